@@ -1,0 +1,118 @@
+"""Extremes of sampled signals, located between time steps (model-spec §6).
+
+The integrator gives each signal and its time derivative at the step ends. Between two
+steps the signal is taken as the cubic Hermite polynomial through those four numbers, so
+a maximum and its time are not tied to the step grid: the error is that of the
+interpolant, O(h⁴), like the integrator's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["hermite_value", "hermite_extrema", "ExtremumTracker"]
+
+
+def hermite_value(y0, m0, y1, m1, step, s):
+    """Cubic Hermite interpolant at fraction ``s`` ∈ [0, 1] of a step of length ``step``."""
+    s2 = s * s
+    s3 = s2 * s
+    return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * step * m0
+            + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * step * m1)
+
+
+def hermite_extrema(y0, m0, y1, m1, step):
+    """Maximum and minimum of the cubic Hermite interpolant over one step.
+
+    Returns ``(max_value, s_of_max, min_value, s_of_min)``, ``s`` the fraction of the step.
+    Candidates are the two ends and the real roots in (0, 1) of the derivative
+    ``a·s² + b·s + c``.
+    """
+    a = 6.0 * (y0 - y1) + 3.0 * step * (m0 + m1)
+    b = 6.0 * (y1 - y0) - step * (4.0 * m0 + 2.0 * m1)
+    c = step * m0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        disc = np.sqrt(b * b - 4.0 * a * c)
+        # Stable quadratic roots; a ≈ 0 degenerates to the linear root -c/b.
+        q = -0.5 * (b + np.copysign(disc, b))
+        roots = np.stack([q / a, c / q, -c / b])
+    roots = np.where(np.isfinite(roots) & (roots > 0.0) & (roots < 1.0), roots, 0.0)
+    candidates = np.concatenate([np.zeros((1,) + np.shape(y0)), np.ones((1,) + np.shape(y0)), roots])
+    values = hermite_value(y0, m0, y1, m1, step, candidates)
+    imax = np.argmax(values, axis=0)[None]
+    imin = np.argmin(values, axis=0)[None]
+    take = np.take_along_axis
+    return (take(values, imax, 0)[0], take(candidates, imax, 0)[0],
+            take(values, imin, 0)[0], take(candidates, imin, 0)[0])
+
+
+class ExtremumTracker:
+    """Running maximum and minimum (and their times) of a signal over a batch of samples.
+
+    Feed it the signal and its derivative at every step end with :meth:`add`, then call
+    :meth:`finish`. Steps are buffered in blocks; per block only the two intervals beside
+    the grid extreme of each sample are refined, so the cost per step is two row copies.
+    """
+
+    def __init__(self, n_samples: int, step: float, block: int = 128):
+        self.step = step
+        self._values = np.empty((block + 2, n_samples))
+        self._slopes = np.empty((block + 2, n_samples))
+        self._fill = 1            # row 0 is the (absent) left neighbour of t = 0
+        self._first_index = -1    # grid index of row 0
+        self.max_value = np.full(n_samples, -np.inf)
+        self.max_time = np.full(n_samples, np.nan)
+        self.min_value = np.full(n_samples, np.inf)
+        self.min_time = np.full(n_samples, np.nan)
+
+    def add(self, values, slopes) -> None:
+        """The signal and its derivative at the next step end (first call: at t = 0)."""
+        self._values[self._fill] = values
+        self._slopes[self._fill] = slopes
+        self._fill += 1
+        if self._fill == self._values.shape[0]:
+            self._scan(self._fill - 1)
+            self._values[:2] = self._values[-2:]
+            self._slopes[:2] = self._slopes[-2:]
+            self._first_index += self._fill - 2
+            self._fill = 2
+
+    def finish(self) -> "ExtremumTracker":
+        """Scan what is still buffered, including the last point. Returns self."""
+        self._scan(self._fill)
+        return self
+
+    def _scan(self, stop: int) -> None:
+        """Refine the extremes among buffered rows 1 .. stop-1."""
+        rows = slice(1, stop)
+        for sign in (1.0, -1.0):
+            grid = sign * self._values[rows]
+            row = np.argmax(grid, axis=0) + 1
+            best, best_time = self._refine(row, sign, stop)
+            if sign > 0:
+                better = best > self.max_value
+                self.max_value = np.where(better, best, self.max_value)
+                self.max_time = np.where(better, best_time, self.max_time)
+            else:
+                best = -best
+                better = best < self.min_value
+                self.min_value = np.where(better, best, self.min_value)
+                self.min_time = np.where(better, best_time, self.min_time)
+
+    def _refine(self, row, sign: float, stop: int):
+        """Best of ``sign``·signal on the grid point ``row`` and its two intervals."""
+        take = lambda a, r: np.take_along_axis(a, r[None], 0)[0]  # noqa: E731
+        y = sign * take(self._values, row)
+        time = (self._first_index + row) * self.step
+        best, best_time = y, time
+        for left in (row - 1, row):
+            right = left + 1
+            exists = (self._first_index + left >= 0) & (right < stop)
+            left_c, right_c = np.clip(left, 0, stop - 1), np.clip(right, 0, stop - 1)
+            hi, s_hi, _, _ = hermite_extrema(
+                sign * take(self._values, left_c), sign * take(self._slopes, left_c),
+                sign * take(self._values, right_c), sign * take(self._slopes, right_c), self.step)
+            better = exists & (hi > best)
+            best = np.where(better, hi, best)
+            best_time = np.where(better, (self._first_index + left + s_hi) * self.step, best_time)
+        return best, best_time

@@ -1,0 +1,1 @@
+"""Pure vectorised physics of the recoil model, one module per phenomenon (numpy only)."""
