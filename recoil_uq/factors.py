@@ -117,7 +117,7 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
                              f"got shape {array.shape}")
         bad = np.flatnonzero(~np.isfinite(array))
         if bad.size:
-            raise ValueError(f"factor {name!r}: non-finite value {array[bad[0]]!r} at sample "
+            raise ValueError(f"factor {name!r}: non-finite value {float(array[bad[0]])!r} at sample "
                              f"{bad[0]}; allowed range {FACTORS[name].range_text()}")
         arrays[name] = array
     lengths = {name: a.size for name, a in arrays.items() if a.size != 1}

@@ -23,6 +23,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Mapping
@@ -48,6 +49,13 @@ MUD_TAIL_STEP = 1.0
 #: A column still not empty by then is reported as a failed sample [s].
 MAX_DISCHARGE_TIME = 1.0e5
 
+#: Largest ω·h allowed for the part of the nonlinear gas spring that the explicit stages
+#: carry (ω = sqrt(|k·K_DAT(xp) − Kt| / m1)); a sample beyond it is solved again with a
+#: step four times smaller, up to MAX_REFINEMENTS times. Near stroke-out that stiffness
+#: grows without bound, so only such samples pay for the small steps.
+STIFFNESS_STEP_LIMIT = 0.3
+MAX_REFINEMENTS = 3
+
 #: Per-sample scalar outputs: name -> (units, long_name).
 METRICS: dict[str, tuple[str, str]] = {
     "max_clearance": ("m", "maximum clearance LMRP-BOP"),
@@ -60,6 +68,18 @@ METRICS: dict[str, tuple[str, str]] = {
     "max_piston_displacement": ("m", "largest tensioner piston displacement |xp|"),
     "max_lmrp_velocity": ("m/s", "largest LMRP speed |du3/dt|"),
     "tensioner_stiffness": ("N/m", "linear DAT stiffness Kt (nonlinear model: at xp = 0)"),
+}
+
+
+#: Time series kept with ``keep_time_series=True``: name -> (dims, units, long_name).
+_SERIES: dict[str, tuple[tuple[str, ...], str, str]] = {
+    "clearance": (("sample", "time"), "m", "clearance LMRP-BOP"),
+    "piston_displacement": (("sample", "time"), "m", "tensioner piston displacement xp"),
+    "mud_length": (("sample", "time"), "m", "mud column length Lm"),
+    "mud_velocity": (("sample", "time"), "m/s", "mud column velocity (downward)"),
+    "wall_friction": (("sample", "time"), "N", "seawater and mud friction on the riser wall Ff"),
+    "block_displacement": (("sample", "block", "time"), "m", "block displacement u from equilibrium"),
+    "block_velocity": (("sample", "block", "time"), "m/s", "block velocity du/dt"),
 }
 
 
@@ -132,6 +152,7 @@ def simulate(samples, *, duration: float = 30.0, time_step: float | None = None,
     batch = _Batch.build({k: v[valid] for k, v in factors.items()}, parameters,
                          float(base_stiffness), options)
     outputs, series = _integrate(batch, parameters, options)
+    _refine_stiff_samples(batch, outputs, series, parameters, options)
     status[valid] = outputs.pop("status")
     return _to_dataset(factors, valid, outputs, series, status, options, parameters)
 
@@ -214,6 +235,13 @@ class _Batch:
                    MudColumn.build(depth, inner, parameters, options.mud_friction))
 
 
+def _subset(batch: _Batch, index) -> _Batch:
+    """The constants of the samples ``index`` only."""
+    fields = {name: value[..., index] for name, value in batch.__dict__.items()
+              if isinstance(value, np.ndarray)}
+    return _Batch(size=len(index), mud=batch.mud.subset(index), **fields)
+
+
 def _modes(stiffness: np.ndarray, masses: np.ndarray):
     """Natural frequencies (3, n) and mass-normalised mode shapes Φ (3, 3, n) of (K, M).
 
@@ -234,7 +262,7 @@ class _Forcing:
         self.parameters = parameters
         modes = batch.modes
         self.on_top = modes[0]                                        # Φᵀ e1, (3, n)
-        self.on_friction = options.friction_sign / 3.0 * modes.sum(axis=0)
+        self.on_friction = options.friction_sign / 3.0 * (modes[0] + modes[1] + modes[2])
         self.on_frontal = options.frontal_sign * modes[2]
         self.drag = options.drag
         self.nonlinear = options.nonlinear_dat
@@ -245,6 +273,7 @@ class _Forcing:
         self.stroke_high = p.rear_end_volume / p.rear_end_area
         self.failed_at = np.full(batch.size, np.nan)
         self.failed_high = np.zeros(batch.size, dtype=bool)
+        self.stiffness_ratio = np.zeros(batch.size)     # max sqrt(|K_DAT·k − Kt| / m1) [rad/s]
 
     def heave_steps(self, half_step: float):
         """Piston heave x0 = A sin(ωt + φ) and its rate [m, m/s] at t = 0, h/2, h, 3h/2, ...
@@ -266,10 +295,14 @@ class _Forcing:
         b = self.batch
         if not self.nonlinear:
             return b.top_stiffness * x0                       # F_top = −Kt (u1 − x0)
-        u1 = np.einsum("kn,kn->n", self.on_top, q)
+        u1 = _dot(self.on_top, q)
         xp = u1 - x0
         self._check_stroke(t, xp)
         xp = np.clip(xp, 0.999 * self.stroke_low, 0.999 * self.stroke_high)
+        # How stiff the part of the gas spring left to the explicit stages is, per step:
+        # near stroke-out it grows without bound and the step must follow (see simulate).
+        excess = np.abs(b.dat_factor * dat_stiffness(xp, self.parameters) - b.top_stiffness)
+        np.maximum(self.stiffness_ratio, np.sqrt(excess / b.masses[0]), out=self.stiffness_ratio)
         return b.dat_factor * (dat_force(xp, self.parameters) - self.preload) + b.top_stiffness * u1
 
     def _check_stroke(self, t: float, xp) -> None:
@@ -282,10 +315,26 @@ class _Forcing:
         g = self.on_top * self.top_force(t, q, x0) + self.on_friction * friction \
             + self.on_frontal * frontal
         if self.drag:
-            velocity = np.einsum("ikn,kn->in", self.batch.modes, p)
-            g += np.einsum("ikn,in->kn", self.batch.modes,
-                           drag_force(velocity, self.batch.drag_coefficient))
+            velocity = _apply(self.batch.modes, p)
+            g += _project(self.batch.modes, drag_force(velocity, self.batch.drag_coefficient))
         return g
+
+
+# Sums over the three blocks or modes written out, so that each sample's arithmetic is the
+# same whatever the batch around it (numpy's einsum may regroup terms by array length).
+def _dot(a, b):
+    """Σ_k a_k·b_k over the leading axis of two (3, n) arrays."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _apply(modes, q):
+    """Physical from modal coordinates: u_i = Σ_k Φ_ik q_k, (3, n)."""
+    return modes[:, 0] * q[0] + modes[:, 1] * q[1] + modes[:, 2] * q[2]
+
+
+def _project(modes, f):
+    """Modal from physical forces: g_k = Σ_i Φ_ik f_i, (3, n)."""
+    return modes[0] * f[0] + modes[1] * f[1] + modes[2] * f[2]
 
 
 def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
@@ -298,25 +347,25 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
     lmrp, top = batch.modes[2], batch.modes[0]
 
     u0 = np.stack([np.zeros(n), -0.5 * batch.elongation, -batch.elongation])   # Eq. (18)
-    q = np.einsum("ikn,in->kn", batch.modes, batch.masses * u0)
+    q = _project(batch.modes, batch.masses * u0)
     p = np.zeros_like(q)
     mud_length, mud_velocity = batch.mud.length.copy(), np.zeros(n)
     discharge = np.full(n, np.nan)
 
     trackers = [ExtremumTracker(n, h) for _ in range(3)]   # clearance, piston, LMRP velocity
-    series: dict[str, list] = {k: [] for k in ("clearance", "piston_displacement", "mud_length",
-                                               "mud_velocity", "wall_friction")}
+    series: dict[str, list] = {k: [] for k in _SERIES}
 
     def record(t, q, p, g, x0, dx0, friction):
-        acceleration = np.einsum("kn,kn->n", lmrp, g - w * w * q)
-        clearance = batch.elongation + np.einsum("kn,kn->n", lmrp, q)
-        velocity = np.einsum("kn,kn->n", lmrp, p)
-        piston = np.einsum("kn,kn->n", top, q) - x0
+        acceleration = _dot(lmrp, g - w * w * q)
+        clearance = batch.elongation + _dot(lmrp, q)
+        velocity = _dot(lmrp, p)
+        piston = _dot(top, q) - x0
         trackers[0].add(clearance, velocity)
-        trackers[1].add(piston, np.einsum("kn,kn->n", top, p) - dx0)
+        trackers[1].add(piston, _dot(top, p) - dx0)
         trackers[2].add(velocity, acceleration)
         if options.keep_time_series:
-            for key, value in zip(series, (clearance, piston, mud_length, mud_velocity, friction)):
+            blocks = (_apply(batch.modes, q), _apply(batch.modes, p))
+            for key, value in zip(series, (clearance, piston, mud_length, mud_velocity, friction) + blocks):
                 series[key].append(value)
         return clearance
 
@@ -362,9 +411,39 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
         "max_lmrp_velocity": np.maximum(speed.max_value, -speed.min_value),
         "tensioner_stiffness": batch.top_stiffness,
         "natural_period": (2.0 * np.pi / w).T,
+        "stiffness_ratio": forcing.stiffness_ratio,
         "status": _status(forcing, discharge),
     }
-    return outputs, {k: np.stack(v, axis=1) for k, v in series.items() if v}
+    return outputs, {k: np.stack(v, axis=-1) for k, v in series.items() if v}
+
+
+def _refine_stiff_samples(batch, outputs, series, parameters, options: _Options) -> None:
+    """Solve again, with smaller steps, the samples whose gas spring outran the step.
+
+    A sample whose measured ω·h exceeded STIFFNESS_STEP_LIMIT is redone once with the step
+    divided by the power of two that brings it under the limit (at most 2**MAX_REFINEMENTS);
+    beyond that it is reported as unresolved. Which samples are redone depends on each
+    sample alone, so a batch still gives the same numbers as its samples solved one by one.
+    Updates ``outputs`` and ``series`` in place.
+    """
+    excess = outputs["stiffness_ratio"] * options.time_step / STIFFNESS_STEP_LIMIT
+    levels = np.minimum(np.ceil(np.log2(np.maximum(excess, 1.0))), MAX_REFINEMENTS).astype(int)
+    levels[outputs["status"] != "ok"] = 0            # stroked out: nothing to refine
+    for level in np.unique(levels[levels > 0]):
+        pending = np.flatnonzero(levels == level)
+        factor = 2**int(level)
+        fine = dataclasses.replace(options, time_step=options.time_step / factor,
+                                   steps=options.steps * factor)
+        redo, redo_series = _integrate(_subset(batch, pending), parameters, fine)
+        for name, values in redo.items():
+            outputs[name][pending] = values
+        for name, values in redo_series.items():
+            series[name][..., pending, :] = values[..., ::factor]
+        unresolved = pending[redo["stiffness_ratio"] * fine.time_step > 2 * STIFFNESS_STEP_LIMIT]
+        for i in unresolved[outputs["status"][unresolved] == "ok"]:
+            outputs["status"][i] = (
+                f"unresolved: the nonlinear DAT near stroke-out is too stiff for time_step "
+                f"{fine.time_step:.3g} s; solve this sample with a smaller time_step")
 
 
 def _empty_columns(mud_step, old_length, old_velocity, discharge, t, h):
@@ -399,6 +478,7 @@ def _drain_tail(mud: MudColumn, length, velocity, discharge, start: float) -> No
     The column does not depend on the riser, so this loop carries only the mud and drops
     emptied samples as it goes. Fills ``discharge`` in place.
     """
+    length, velocity = length.copy(), velocity.copy()
     active = np.flatnonzero(np.isnan(discharge) & (length > 0.0))
     t = start
     while active.size and t < MAX_DISCHARGE_TIME:
@@ -460,15 +540,13 @@ def _to_dataset(factors, valid, outputs, series, status, options: _Options,
     if series:
         time = np.arange(options.steps + 1) * options.time_step
         coords["time"] = ("time", time, {"units": "s", "long_name": "time after disconnection"})
-        meta = {"clearance": ("m", "clearance LMRP-BOP"),
-                "piston_displacement": ("m", "tensioner piston displacement xp"),
-                "mud_length": ("m", "mud column length Lm"),
-                "mud_velocity": ("m/s", "mud column velocity (downward)"),
-                "wall_friction": ("N", "mud and seawater friction on the riser wall Ff")}
+        coords["block"] = ("block", [1, 2, 3], {"long_name": "mass block (1 top, 3 LMRP end)"})
         for name, values in series.items():
-            arr = np.full((n, time.size), np.nan)
+            dims, units, long_name = _SERIES[name]
+            values = np.moveaxis(values, -2, 0)          # sample first: (n, [block,] time)
+            arr = np.full((n,) + values.shape[1:], np.nan)
             arr[valid[keep]] = values[keep]
-            data[name] = (("sample", "time"), arr, {"units": meta[name][0], "long_name": meta[name][1]})
+            data[name] = (dims, arr, {"units": units, "long_name": long_name})
     attrs = {"model": "Wang & Gao (2019) three-mass recoil model, model-spec reading",
              "recoil_uq_version": __version__, "duration": options.duration,
              "time_step": options.time_step, "dat_model": "nonlinear" if options.nonlinear_dat else "linear",

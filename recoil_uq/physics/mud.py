@@ -81,8 +81,8 @@ class MudColumn:
         ``ρ·v²·f·L/(2·Dsi)`` in both.
         """
         p = parameters
-        length = np.asarray(water_depth, dtype=float)
-        d_ri = np.asarray(riser_inner_diameter, dtype=float)
+        length, d_ri = np.broadcast_arrays(np.atleast_1d(np.asarray(water_depth, dtype=float)),
+                                           np.atleast_1d(np.asarray(riser_inner_diameter, dtype=float)))
         d_so, d_si = p.drill_pipe_outer_diameter, p.drill_pipe_inner_diameter
         annulus = 0.25 * np.pi * (d_ri**2 - d_so**2)
         bore = 0.25 * np.pi * d_si**2
