@@ -16,7 +16,10 @@ import sys
 import warnings
 from typing import Callable, Sequence
 
+import numpy as np
+
 from . import __version__
+from .factors import FACTORS
 from .params import ParameterError
 from .pipeline import INDICES_FILE, RESULTS_FILE, RunError, analyze_dir, run_study
 from .study import StudyError
@@ -59,6 +62,73 @@ def _jobs(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r}: allowed: a non-zero integer "
                                          "(1: serial, -1: all cores, -2: all but one)")
     return value
+
+
+# --- simulate -------------------------------------------------------------------------------
+
+def _add_simulate(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "simulate", help="solve one disconnection case and print its metrics",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="""\
+Solve one emergency-disconnection case (by default the base case of Wang & Gao 2019: 3000 m,
+21 in riser, heave 4.42 m at pi/10 rad/s, phase 0) and print its clearance metrics.
+Factors not given stay at the base case. With --png, also write the clearance LMRP-BOP
+against time (the paper's Fig. 9) with its maximum and minimum marked.""")
+    factors = parser.add_argument_group("factors (model-spec §7; SI units, phase in degrees)")
+    for name, factor in FACTORS.items():
+        factors.add_argument(f"--{name.replace('_', '-')}", type=float, metavar=factor.unit.upper(),
+                             help=f"{factor.long_name} [{factor.unit}], "
+                                  f"study range {factor.range_text()}, base {factor.base():g}")
+    solver = parser.add_argument_group("solver options")
+    solver.add_argument("--duration", type=float, default=30.0, help="simulated time [s] (default 30)")
+    solver.add_argument("--time-step", type=float, default=None, help="integration step [s] (default: automatic)")
+    solver.add_argument("--dat-model", choices=("linear", "nonlinear"), default="linear",
+                        help="tensioner as the linear spring Kt or the gas-spring law (default linear)")
+    solver.add_argument("--no-drag", action="store_true", help="switch hydrodynamic drag off")
+    solver.add_argument("--mud-friction", choices=("printed", "darcy"), default="printed",
+                        help="annulus pressure drop as printed (A-2) or textbook Darcy (default printed)")
+    solver.add_argument("--mud-friction-sign", type=float, choices=(-1.0, 0.0, 1.0), default=-1.0,
+                        help="sign of the riser-wall mud friction (-1 down, 0 off, 1 up; default -1)")
+    solver.add_argument("--frontal-force-sign", type=float, choices=(-1.0, 0.0, 1.0), default=-1.0,
+                        help="sign of the frontal mud force on the LMRP (default -1)")
+    solver.add_argument("--collision-margin", type=float, default=0.0,
+                        help="collision when the minimum clearance is below this [m] (default 0)")
+    parser.add_argument("--png", metavar="PATH", help="write the clearance time series figure here")
+    parser.set_defaults(handler=_simulate)
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from . import simulate
+
+    samples = {name: [getattr(args, name)] for name in FACTORS if getattr(args, name) is not None}
+    ds = simulate(samples or {"phase_deg": [0.0]}, duration=args.duration,
+                  time_step=args.time_step, dat_model=args.dat_model, drag=not args.no_drag,
+                  mud_friction=args.mud_friction, mud_friction_sign=args.mud_friction_sign,
+                  frontal_force_sign=args.frontal_force_sign,
+                  collision_margin=args.collision_margin, keep_time_series=args.png is not None)
+    case = ds.isel(sample=0)
+    print(f"status: {case.status.item()}")
+    for name in FACTORS:
+        print(f"  {name:24s} {case[name].item():12.6g} {case[name].attrs['units']}")
+    for name in SIMULATE_REPORT:
+        values = np.atleast_1d(case[name].values)
+        text = ", ".join(str(bool(v)) if values.dtype == bool else f"{v:.6g}" for v in values)
+        units = "" if values.dtype == bool else case[name].attrs.get("units", "")
+        print(f"{name:26s} {text} {units}  ({case[name].attrs['long_name']})")
+    if args.png:
+        from .plotting import plot_clearance_history, save_png
+
+        save_png(plot_clearance_history(ds, sample=0).figure, args.png)
+        print(f"{args.png}: clearance LMRP-BOP against time")
+    return 0 if case.status.item() == "ok" else 1
+
+
+#: What ``recoil-uq simulate`` prints, in order.
+SIMULATE_REPORT = ("max_clearance", "time_of_max_clearance", "min_clearance",
+                   "time_of_min_clearance", "final_clearance", "collision", "static_elongation",
+                   "discharge_time", "max_piston_displacement", "max_lmrp_velocity",
+                   "tensioner_stiffness", "natural_period")
 
 
 # --- run ------------------------------------------------------------------------------------
@@ -135,7 +205,7 @@ def _analyze(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------------------------
 
 #: One adder per command, in the order of ``recoil-uq --help``.
-_COMMANDS: tuple[Callable, ...] = (_add_run, _add_analyze)
+_COMMANDS: tuple[Callable, ...] = (_add_simulate, _add_run, _add_analyze)
 
 
 def build_parser() -> argparse.ArgumentParser:

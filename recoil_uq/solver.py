@@ -43,7 +43,7 @@ __all__ = ["simulate", "DEFAULT_TIME_STEP", "METRICS"]
 
 #: Step used when ``time_step=None`` [s]; meets 1 mm / 0.02 s over the ranges of model-spec §7
 #: (see ``tests/test_solver_reference.py`` and ``docs/model.md``).
-DEFAULT_TIME_STEP = 0.01
+DEFAULT_TIME_STEP = 0.02
 #: Step of the mud column after the riser window, until it is empty [s].
 MUD_TAIL_STEP = 1.0
 #: A column still not empty by then is reported as a failed sample [s].

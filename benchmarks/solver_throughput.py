@@ -1,0 +1,83 @@
+"""Throughput of ``recoil_uq.simulate`` against a per-sample ``solve_ivp`` reference.
+
+Measured side by side in one run on this machine:
+- the cost per sample of one ``simulate`` call on a batch of N random samples across the
+  ranges of model-spec §7 (median of ``--repeats`` runs);
+- the cost per sample of the independent per-sample reference (``tests/reference_model.py``:
+  scalar Python + DOP853, rtol 1e-9, discharge time included), median over ``--reference``
+  samples;
+- their ratio, and the accuracy of ``simulate`` against the reference on those samples.
+
+Usage: ``python benchmarks/solver_throughput.py [--samples 10000] [--repeats 3] [--reference 20]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import recoil_uq
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from reference_model import reference_solve  # noqa: E402
+
+METRICS = ("max_clearance", "min_clearance", "time_of_max_clearance", "time_of_min_clearance",
+           "discharge_time")
+
+
+def random_samples(n: int, seed: int) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return {name: rng.uniform(f.low, f.high, n) for name, f in recoil_uq.FACTORS.items()}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=10_000, help="batch size for simulate")
+    parser.add_argument("--repeats", type=int, default=3, help="timed simulate calls")
+    parser.add_argument("--reference", type=int, default=20, help="samples solved by the reference")
+    parser.add_argument("--dat-model", default="linear", choices=("linear", "nonlinear"))
+    args = parser.parse_args(argv)
+
+    batch = random_samples(args.samples, seed=1)
+    costs = []
+    for _ in range(args.repeats):
+        start = time.perf_counter()
+        recoil_uq.simulate(batch, dat_model=args.dat_model)
+        costs.append((time.perf_counter() - start) / args.samples)
+    ours = statistics.median(costs)
+
+    probe = random_samples(args.reference, seed=2)
+    ds = recoil_uq.simulate(probe, dat_model=args.dat_model)
+    ref_costs, errors = [], {m: [] for m in METRICS}
+    for i in range(args.reference):
+        case = {k: float(v[i]) for k, v in probe.items()}
+        start = time.perf_counter()
+        ref = reference_solve(**case, dat_model=args.dat_model)
+        ref_costs.append(time.perf_counter() - start)
+        if ref["status"] == "ok" and ds.status[i].item() == "ok":
+            for m in METRICS:
+                errors[m].append(abs(ds[m][i].item() - ref[m]))
+    reference = statistics.median(ref_costs)
+
+    print(f"simulate, batch of {args.samples} ({args.dat_model} DAT, default options, "
+          f"time_step {ds.attrs['time_step']} s):")
+    print(f"  per sample: median {ours * 1e3:.3f} ms over {args.repeats} runs "
+          f"(runs: {', '.join(f'{c * 1e3:.3f}' for c in costs)} ms)")
+    print(f"per-sample solve_ivp reference (DOP853, rtol 1e-9, discharge included):")
+    print(f"  per sample: median {reference * 1e3:.1f} ms over {args.reference} samples")
+    print(f"ratio reference / simulate: {reference / ours:.0f}x")
+    compared = len(errors[METRICS[0]])
+    print(f"accuracy of simulate vs the reference on {compared} samples (largest |difference|):")
+    for m in METRICS:
+        unit = "s" if "time" in m else "m"
+        print(f"  {m:24s} {max(errors[m]) if errors[m] else float('nan'):.2e} {unit}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
