@@ -49,7 +49,12 @@ from .factors import FACTORS
 
 __all__ = ["analyze", "sobol_indices", "morris_indices", "uncertainty_statistics",
            "sweep_summary", "grid_summary", "sweep_tables", "failed_runs", "wilson_interval",
-           "DEFAULT_QUANTILES"]
+           "DEFAULT_QUANTILES", "AnalysisError"]
+
+
+class AnalysisError(ValueError):
+    """The stored results cannot be analysed as asked (e.g. failed runs under ``refuse``)."""
+
 
 logger = logging.getLogger(__name__)
 
@@ -230,12 +235,12 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
     if bad.any():
         described = _describe_failed(results, bad)
         if failed == "refuse":
-            raise ValueError(f"Sobol' indices need every run: {described}. Fix the failing "
+            raise AnalysisError(f"Sobol' indices need every run: {described}. Fix the failing "
                              "runs, or set analysis failed = \"drop_blocks\" (unbiased only if "
                              "failures do not depend on the factor values)")
         keep_block = ~bad.reshape(n_blocks, step).any(axis=1)
         if keep_block.sum() < 2:
-            raise ValueError(f"{described}; fewer than 2 Saltelli blocks are left")
+            raise AnalysisError(f"{described}; fewer than 2 Saltelli blocks are left")
         notes.append(f"{described}; dropped {n_blocks - keep_block.sum()} of {n_blocks} "
                      "Saltelli blocks")
         logger.warning("Sobol' analysis: %s", notes[-1])
@@ -328,10 +333,10 @@ def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] |
     if bad.any():
         described = _describe_failed(results, bad)
         if failed == "refuse":
-            raise ValueError(f"Morris analysis refuses failed runs: {described}")
+            raise AnalysisError(f"Morris analysis refuses failed runs: {described}")
         keep = ~bad.reshape(n_traj, size).any(axis=1)
         if keep.sum() < 2:
-            raise ValueError(f"{described}; fewer than 2 complete trajectories are left")
+            raise AnalysisError(f"{described}; fewer than 2 complete trajectories are left")
         notes.append(f"{described}; dropped {n_traj - keep.sum()} of {n_traj} trajectories")
         logger.warning("Morris analysis: %s", notes[-1])
     rows = np.repeat(keep, size)

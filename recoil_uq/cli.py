@@ -20,6 +20,7 @@ import numpy as np
 
 from . import __version__
 from .factors import FACTORS
+from .analysis import AnalysisError
 from .params import ParameterError
 from .pipeline import INDICES_FILE, RESULTS_FILE, RunError, analyze_dir, run_study
 from .study import StudyError
@@ -31,7 +32,7 @@ EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 
 #: The project's own input errors: reported in one line, exit code 2.
-_INPUT_ERRORS = (StudyError, ParameterError, RunError)
+_INPUT_ERRORS = (StudyError, ParameterError, RunError, AnalysisError)
 
 
 class _UsageError(Exception):
@@ -117,9 +118,10 @@ def _simulate(args: argparse.Namespace) -> int:
         units = "" if values.dtype == bool else case[name].attrs.get("units", "")
         print(f"{name:26s} {text} {units}  ({case[name].attrs['long_name']})")
     if args.png:
-        from .plotting import plot_clearance_history, save_png
+        from . import store
+        from .plotting import figure_to_png_bytes, plot_clearance_history
 
-        save_png(plot_clearance_history(ds, sample=0).figure, args.png)
+        store.save_bytes(figure_to_png_bytes(plot_clearance_history(ds, sample=0)), args.png)
         print(f"{args.png}: clearance LMRP-BOP against time")
     return 0 if case.status.item() == "ok" else 1
 
@@ -169,12 +171,21 @@ Everything is checked before any work starts; bad input leaves DIR untouched."""
                              "study file and options were checked)")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar (it is shown only when stderr is a terminal)")
+    parser.add_argument("--backend", choices=("loky", "dask"), default="loky",
+                        help="where the chunks run: loky, processes on this machine (default); "
+                             "dask, a dask.distributed cluster (pip install 'recoil_uq[dask]'; "
+                             "see docs/distributed.md). The results are the same bit for bit")
+    parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                        help="with --backend dask: the address (tcp://host:8786) or scheduler "
+                             "file of a running dask scheduler; without it a local cluster of "
+                             "--n-jobs single-threaded worker processes is started for the run")
     parser.set_defaults(handler=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     result = run_study(args.study, args.out, n_jobs=args.n_jobs, chunk_size=args.chunk_size,
-                       fresh=args.fresh, progress=not args.no_progress)
+                       fresh=args.fresh, progress=not args.no_progress, backend=args.backend,
+                       scheduler=args.scheduler)
     n = result.results.sizes["sample"]
     print(f"{result.results_path}: {n} runs "
           f"({int((result.results['status'] != 'ok').sum())} failed)")

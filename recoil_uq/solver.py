@@ -340,9 +340,9 @@ def _project(modes, f):
 def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
     """Advance all samples over the duration; return per-sample outputs and time series."""
     n, h, half = batch.size, options.time_step, 0.5 * options.time_step
+    sixth = h / 6.0
     w = batch.frequencies
-    cos_h, sin_h = np.cos(w * h), np.sin(w * h)
-    cos_2, sin_2 = np.cos(w * half), np.sin(w * half)
+    rotate_full, rotate_half = _Rotation(w, h), _Rotation(w, half)
     forcing = _Forcing(batch, parameters, options)
     lmrp, top = batch.modes[2], batch.modes[0]
 
@@ -378,20 +378,20 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
         for step in range(options.steps):
             t = step * h
             _, _, friction, frontal = mud_step
-            # Lawson RK4: E(τ) rotates each mode exactly; the forcing g only kicks velocities.
-            q_half = cos_2 * q + sin_2 / w * p                     # E(h/2) y_n
-            p_half = cos_2 * p - w * sin_2 * q
+            # Lawson RK4: E(τ) rotates each mode exactly; the forcing g only kicks velocities,
+            # and E(τ)·(0, g) = (sin(ωτ)/ω·g, cos(ωτ)·g).
+            q_half, p_half = rotate_half(q, p)                     # E(h/2) y_n
             x0_mid, _ = next(heave)
-            g2 = forcing(t + half, q_half + half * sin_2 / w * g1, p_half + half * cos_2 * g1,
-                         friction[1], frontal[1], x0_mid)
+            g2 = forcing(t + half, q_half + half * rotate_half.sin_over_w * g1,
+                         p_half + half * rotate_half.cos * g1, friction[1], frontal[1], x0_mid)
             g3 = forcing(t + half, q_half, p_half + half * g2, friction[2], frontal[2], x0_mid)
-            q_full = cos_h * q + sin_h / w * p                     # E(h) y_n
-            p_full = cos_h * p - w * sin_h * q
+            q_full, p_full = rotate_full(q, p)                     # E(h) y_n
             x0, dx0 = next(heave)
-            g4 = forcing(t + h, q_full + h * sin_2 / w * g3, p_full + h * cos_2 * g3,
-                         friction[3], frontal[3], x0)
-            q = q_full + h / 6.0 * (sin_h / w * g1 + 2.0 * sin_2 / w * (g2 + g3))
-            p = p_full + h / 6.0 * (cos_h * g1 + 2.0 * cos_2 * (g2 + g3) + g4)
+            g4 = forcing(t + h, q_full + h * rotate_half.sin_over_w * g3,
+                         p_full + h * rotate_half.cos * g3, friction[3], frontal[3], x0)
+            g23 = g2 + g3
+            q = q_full + sixth * (rotate_full.sin_over_w * g1 + 2.0 * rotate_half.sin_over_w * g23)
+            p = p_full + sixth * (rotate_full.cos * g1 + 2.0 * rotate_half.cos * g23 + g4)
 
             mud_length, mud_velocity = _empty_columns(mud_step, mud_length, mud_velocity,
                                                       discharge, t, h)
@@ -444,6 +444,18 @@ def _refine_stiff_samples(batch, outputs, series, parameters, options: _Options)
             outputs["status"][i] = (
                 f"unresolved: the nonlinear DAT near stroke-out is too stiff for time_step "
                 f"{fine.time_step:.3g} s; solve this sample with a smaller time_step")
+
+
+class _Rotation:
+    """Exact flow E(τ) of the free modal oscillators q̈ + ω²q = 0 over a time τ."""
+
+    def __init__(self, frequencies, tau: float):
+        angle = frequencies * tau
+        self.cos, sin = np.cos(angle), np.sin(angle)
+        self.sin_over_w, self.w_sin = sin / frequencies, frequencies * sin
+
+    def __call__(self, q, p):
+        return self.cos * q + self.sin_over_w * p, self.cos * p - self.w_sin * q
 
 
 def _empty_columns(mud_step, old_length, old_velocity, discharge, t, h):
