@@ -214,7 +214,8 @@ class _Batch:
     heave_frequency: np.ndarray   # [rad/s]
     phase: np.ndarray             # [rad]
     drag_coefficient: np.ndarray  # c of Eq. (8) per block [N s²/m²]
-    mud: MudColumn
+    mud: MudColumn                # one column per distinct (depth, inner diameter)
+    mud_index: np.ndarray         # the column of each sample
 
     @classmethod
     def build(cls, factors: dict[str, np.ndarray], parameters: RecoilParameters,
@@ -229,17 +230,20 @@ class _Batch:
         drag = (block_drag_coefficient(depth, outer, parameters.seawater_density,
                                        parameters.tangential_drag_coefficient)
                 if options.drag else np.zeros_like(depth))
+        # Sweeps, grids and Morris designs share few mud columns: drain each one once.
+        columns, mud_index = np.unique(np.stack([depth, inner]), axis=1, return_inverse=True)
+        mud = MudColumn.build(columns[0], columns[1], parameters, options.mud_friction)
         return cls(depth.size, riser.static_elongation, riser.block_masses, top, dat_factor,
                    frequencies, modes, factors["heave_amplitude"], factors["heave_frequency"],
-                   np.deg2rad(factors["phase_deg"]), drag,
-                   MudColumn.build(depth, inner, parameters, options.mud_friction))
+                   np.deg2rad(factors["phase_deg"]), drag, mud, mud_index.ravel())
 
 
 def _subset(batch: _Batch, index) -> _Batch:
     """The constants of the samples ``index`` only."""
     fields = {name: value[..., index] for name, value in batch.__dict__.items()
-              if isinstance(value, np.ndarray)}
-    return _Batch(size=len(index), mud=batch.mud.subset(index), **fields)
+              if isinstance(value, np.ndarray) and name != "mud_index"}
+    columns, mud_index = np.unique(batch.mud_index[index], return_inverse=True)
+    return _Batch(size=len(index), mud=batch.mud.subset(columns), mud_index=mud_index, **fields)
 
 
 def _modes(stiffness: np.ndarray, masses: np.ndarray):
@@ -349,8 +353,14 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
     u0 = np.stack([np.zeros(n), -0.5 * batch.elongation, -batch.elongation])   # Eq. (18)
     q = _project(batch.modes, batch.masses * u0)
     p = np.zeros_like(q)
-    mud_length, mud_velocity = batch.mud.length.copy(), np.zeros(n)
-    discharge = np.full(n, np.nan)
+    mud_length, mud_velocity = batch.mud.length.copy(), np.zeros(batch.mud.length.size)
+    discharge = np.full(batch.mud.length.size, np.nan)
+    column = batch.mud_index
+
+    def mud_advance(length, velocity):
+        """A mud RK4 step; its stage forces (riser-wall friction, frontal) per sample."""
+        new_length, new_velocity, friction, frontal = batch.mud.rk4_step(length, velocity, h)
+        return new_length, new_velocity, [f[column] for f in friction], [f[column] for f in frontal]
 
     trackers = [ExtremumTracker(n, h) for _ in range(3)]   # clearance, piston, LMRP velocity
     series: dict[str, list] = {k: [] for k in _SERIES}
@@ -365,11 +375,12 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
         trackers[2].add(velocity, acceleration)
         if options.keep_time_series:
             blocks = (_apply(batch.modes, q), _apply(batch.modes, p))
-            for key, value in zip(series, (clearance, piston, mud_length, mud_velocity, friction) + blocks):
+            mud = (mud_length[column], mud_velocity[column], friction)
+            for key, value in zip(series, (clearance, piston) + mud + blocks):
                 series[key].append(value)
         return clearance
 
-    mud_step = batch.mud.rk4_step(mud_length, mud_velocity, h)
+    mud_step = mud_advance(mud_length, mud_velocity)
     heave = forcing.heave_steps(half)
     x0, dx0 = next(heave)
     g1 = forcing(0.0, q, p, mud_step[2][0], mud_step[3][0], x0)
@@ -395,7 +406,7 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
 
             mud_length, mud_velocity = _empty_columns(mud_step, mud_length, mud_velocity,
                                                       discharge, t, h)
-            mud_step = batch.mud.rk4_step(mud_length, mud_velocity, h)
+            mud_step = mud_advance(mud_length, mud_velocity)
             g1 = forcing(t + h, q, p, mud_step[2][0], mud_step[3][0], x0)
             clearance = record(t + h, q, p, g1, x0, dx0, mud_step[2][0])
 
@@ -406,13 +417,13 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
         "min_clearance": clear.min_value, "time_of_min_clearance": clear.min_time,
         "final_clearance": clearance,
         "static_elongation": batch.elongation,
-        "discharge_time": discharge,
+        "discharge_time": discharge[column],
         "max_piston_displacement": np.maximum(piston.max_value, -piston.min_value),
         "max_lmrp_velocity": np.maximum(speed.max_value, -speed.min_value),
         "tensioner_stiffness": batch.top_stiffness,
         "natural_period": (2.0 * np.pi / w).T,
         "stiffness_ratio": forcing.stiffness_ratio,
-        "status": _status(forcing, discharge),
+        "status": _status(forcing, discharge[column]),
     }
     return outputs, {k: np.stack(v, axis=-1) for k, v in series.items() if v}
 
