@@ -54,10 +54,15 @@ class ExtremumTracker:
     the grid extreme of each sample are refined, so the cost per step is two row copies.
     """
 
-    def __init__(self, n_samples: int, step: float, block: int = 128):
+    def __init__(self, n_samples: int, step: float, block: int = 128,
+                 min_after_first_peak: bool = False):
         self.step = step
         self._values = np.empty((block + 2, n_samples))
         self._slopes = np.empty((block + 2, n_samples))
+        # With min_after_first_peak the minimum is sought only once the signal has first
+        # turned down: the clearance starts at 0 and rises, and that start is no fall-back.
+        self._falling_since = np.ones((block + 2, n_samples), dtype=bool)
+        self._has_fallen = np.zeros(n_samples, dtype=bool) if min_after_first_peak else None
         self._fill = 1            # row 0 is the (absent) left neighbour of t = 0
         self._first_index = -1    # grid index of row 0
         self.max_value = np.full(n_samples, -np.inf)
@@ -69,17 +74,30 @@ class ExtremumTracker:
         """The signal and its derivative at the next step end (first call: at t = 0)."""
         self._values[self._fill] = values
         self._slopes[self._fill] = slopes
+        if self._has_fallen is not None:
+            self._has_fallen |= slopes < 0.0
+            self._falling_since[self._fill] = self._has_fallen
         self._fill += 1
         if self._fill == self._values.shape[0]:
             self._scan(self._fill - 1)
             self._values[:2] = self._values[-2:]
             self._slopes[:2] = self._slopes[-2:]
+            self._falling_since[:2] = self._falling_since[-2:]
             self._first_index += self._fill - 2
             self._fill = 2
 
     def finish(self) -> "ExtremumTracker":
-        """Scan what is still buffered, including the last point. Returns self."""
+        """Scan what is still buffered, including the last point. Returns self.
+
+        With ``min_after_first_peak``, a signal that never turned down has its last value as
+        minimum.
+        """
         self._scan(self._fill)
+        if self._has_fallen is not None:
+            last = self._fill - 1
+            never = ~self._has_fallen
+            self.min_value[never] = self._values[last, never]
+            self.min_time[never] = (self._first_index + last) * self.step
         return self
 
     def _scan(self, stop: int) -> None:
@@ -87,6 +105,8 @@ class ExtremumTracker:
         rows = slice(1, stop)
         for sign in (1.0, -1.0):
             grid = sign * self._values[rows]
+            if sign < 0:
+                grid = np.where(self._falling_since[rows], grid, -np.inf)
             row = np.argmax(grid, axis=0) + 1
             best, best_time = self._refine(row, sign, stop)
             if sign > 0:

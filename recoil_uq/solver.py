@@ -60,7 +60,7 @@ MAX_REFINEMENTS = 3
 METRICS: dict[str, tuple[str, str]] = {
     "max_clearance": ("m", "maximum clearance LMRP-BOP"),
     "time_of_max_clearance": ("s", "time of maximum clearance"),
-    "min_clearance": ("m", "minimum clearance LMRP-BOP"),
+    "min_clearance": ("m", "minimum clearance LMRP-BOP"),            # after the first rise
     "time_of_min_clearance": ("s", "time of minimum clearance"),
     "final_clearance": ("m", "clearance LMRP-BOP at the end of the simulation"),
     "static_elongation": ("m", "static elongation of the riser before disconnection (Eq. C-3)"),
@@ -139,6 +139,9 @@ def simulate(samples, *, duration: float = 30.0, time_step: float | None = None,
         Dimension ``sample`` (and ``mode``, ``time``); the factors as coordinates; the
         metrics of :data:`METRICS`, ``natural_period``, ``collision`` and ``status``
         ("ok" or the reason a sample could not be solved; its metrics are then NaN).
+        ``min_clearance`` is the fall-back minimum: the clearance starts at 0 and rises, so
+        the minimum is sought from the first time the LMRP stops rising (the clearance at
+        the end if it never does); ``collision`` compares it with ``collision_margin``.
     """
     parameters = _resolve_parameters(parameters)
     options = _validate_options(duration, time_step, dat_model, drag, mud_friction,
@@ -362,7 +365,10 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
         new_length, new_velocity, friction, frontal = batch.mud.rk4_step(length, velocity, h)
         return new_length, new_velocity, [f[column] for f in friction], [f[column] for f in frontal]
 
-    trackers = [ExtremumTracker(n, h) for _ in range(3)]   # clearance, piston, LMRP velocity
+    # Clearance (its minimum is the fall-back, after the LMRP first stops rising), piston
+    # displacement, LMRP velocity.
+    trackers = [ExtremumTracker(n, h, min_after_first_peak=True), ExtremumTracker(n, h),
+                ExtremumTracker(n, h)]
     series: dict[str, list] = {k: [] for k in _SERIES}
 
     def record(t, q, p, g, x0, dx0, friction):

@@ -29,7 +29,7 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 import xarray as xr
 
-__all__ = ["save_dataset", "load_dataset", "load_attrs", "save_text", "read_text",
+__all__ = ["save_dataset", "load_dataset", "load_attrs", "save_text", "save_bytes", "read_text",
            "ensure_directory", "list_files", "remove_files", "is_temporary",
            "provenance_attrs", "utc_timestamp", "sha256_text", "JSON_ATTRS", "ENGINE"]
 
@@ -80,10 +80,16 @@ def load_attrs(path: "str | os.PathLike[str]") -> dict[str, Any]:
 
 def save_text(text: str, path: "str | os.PathLike[str]") -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically; return the path."""
+    return save_bytes(text.encode("utf-8"), path)
+
+
+def save_bytes(data: bytes, path: "str | os.PathLike[str]") -> Path:
+    """Write ``data`` (e.g. the PNG of ``plotting.figure_to_png_bytes``) to ``path``
+    atomically (temporary file, fsync, rename); return the path."""
     path = Path(path)
     tmp = _temporary_path(path)
     try:
-        tmp.write_text(text, encoding="utf-8")
+        tmp.write_bytes(bytes(data))
         _fsync_file(tmp)
         os.replace(tmp, path)
     except BaseException:

@@ -533,7 +533,12 @@ def reference_solve(params=None, *, phase_deg=0.0, water_depth=None, heave_ampli
     xp_c = [y[0] - x0(t) for t, y in cand] + [y[0] - x0(t) for j, t, y in records if j == 1]
     v3_c = [abs(y[5]) for t, y in cand] + [abs(y[5]) for j, t, y in records if j == 2]
     i_max = max(range(len(c_t)), key=lambda i: c_t[i][1])
-    i_min = min(range(len(c_t)), key=lambda i: c_t[i][1])
+    # Minimum: the fall-back, i.e. from the first stationary point of c (the first peak:
+    # c starts at 0 and rises) to the end; the start itself is no minimum.
+    peaks = [t for j, t, y in records if j == 0 and t > 0.0]
+    first_peak = min(peaks) if peaks else t_end
+    i_min = min((i for i in range(len(c_t)) if c_t[i][0] >= first_peak),
+                key=lambda i: c_t[i][1])
     out.update(max_clearance=c_t[i_max][1], time_of_max_clearance=c_t[i_max][0],
                min_clearance=c_t[i_min][1], time_of_min_clearance=c_t[i_min][0],
                final_clearance=s.dL + y_end[2],

@@ -170,3 +170,19 @@ def test_bad_input_gives_a_clear_error(kwargs, message):
 def test_parameter_errors_are_value_errors_naming_the_field():
     with pytest.raises(ParameterError, match="'gravity'"):
         P.replace(gravity=0.0)
+
+
+def test_minimum_clearance_is_the_fall_back_not_the_start():
+    # 3 s after disconnection the LMRP is still on its first rise but for the wiggle of the
+    # third mode: the minimum is that wiggle (≈ 0.745 m at 1.40 s), not c(0) = 0.
+    ds = recoil_uq.simulate({"phase_deg": [0.0]}, duration=3.0, keep_time_series=True,
+                            collision_margin=0.5)
+    c, t = ds.clearance.values[0], ds.time.values
+    first_peak = np.flatnonzero(np.diff(c) < 0)[0]
+    assert ds.min_clearance.item() == pytest.approx(c[first_peak:].min(), abs=1e-3)
+    assert ds.time_of_min_clearance.item() > t[first_peak]
+    assert ds.min_clearance.item() > 0.5 and not ds.collision.item()
+    # A run that never stops rising within the window: its minimum is the final clearance.
+    rising = recoil_uq.simulate({"phase_deg": [0.0]}, duration=0.3)
+    assert rising.min_clearance.item() == rising.final_clearance.item()
+    assert rising.time_of_min_clearance.item() == pytest.approx(0.3)
