@@ -213,10 +213,95 @@ def _analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- report ---------------------------------------------------------------------------------
+
+def _add_report(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "report", help="write the HTML report of a finished run",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=f"""\
+Write DIR/report.html for the study stored in DIR ({RESULTS_FILE} and {INDICES_FILE} of
+'recoil-uq run'): one self-contained HTML file (figures embedded, no network resource) with
+the study's summary and provenance, its figures and sortable tables, and the failed runs.
+
+For a study holding the runs of Section 4.4 of Wang & Gao (2019) (studies/section_4_4.toml)
+the report also compares every published number and claim with ours, and the comparison is
+written on its own as DIR/reproduction.html.""")
+    parser.add_argument("dir", metavar="DIR", help="output directory of 'recoil-uq run'")
+    parser.set_defaults(handler=_report)
+
+
+def _report(args: argparse.Namespace) -> int:
+    from .report import REPRODUCTION_FILE, ReportError, write_report
+
+    try:
+        path = write_report(args.dir)
+    except ReportError as error:
+        print(f"{PROG}: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    print(f"{path}: report")
+    if (path.parent / REPRODUCTION_FILE).is_file():
+        print(f"{path.parent / REPRODUCTION_FILE}: Section 4.4 reproduction")
+    return 0
+
+
+# --- nightly --------------------------------------------------------------------------------
+
+EXIT_DRIFT = 1
+
+
+def _add_nightly(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "nightly", help="run the nightly studies, their reports and the drift check",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="""\
+Run every study of the nightly configuration into OUT/YYYY-MM-DD/<study>/ (results,
+analysis, report.html), append the night to OUT/history.json and rewrite OUT/index.html:
+the history of the nights, their key figures (base-case clearances, P(collision), the
+sensitivity rankings) and the drift flags against the previous night.
+
+Exit code: 0 no drift, 1 drift (a key figure moved beyond its tolerance, a ranking changed,
+more runs failed, or a study did not finish), 2 bad input (configuration, study file,
+history file), before any study runs. See docs/nightly.md for scheduling.""")
+    parser.add_argument("--config", metavar="FILE", default="studies/nightly.toml",
+                        help="nightly configuration (default: studies/nightly.toml)")
+    parser.add_argument("--out", metavar="DIR", default="reports",
+                        help="where the nights, history.json and index.html go "
+                             "(default: reports)")
+    parser.add_argument("--date", metavar="YYYY-MM-DD", default=None,
+                        help="the night to record (default: today, UTC); an existing night "
+                             "of that date is replaced")
+    parser.add_argument("--n-jobs", metavar="N", type=_jobs, default=None,
+                        help="worker processes per study (default: the configuration's "
+                             "n_jobs)")
+    parser.set_defaults(handler=_nightly)
+
+
+def _nightly(args: argparse.Namespace) -> int:
+    from .nightly import NightlyError, run_nightly
+
+    try:
+        result = run_nightly(args.config, args.out, args.date, n_jobs=args.n_jobs)
+    except NightlyError as error:
+        print(f"{PROG}: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    for name, record in result.entry["studies"].items():
+        print(f"{name}: {record['status']} ({record['elapsed_s']} s)")
+    print(f"{result.index_path}: index of {result.date}")
+    if result.drift:
+        print(f"{PROG}: drift: {len(result.drift)} flag(s) against "
+              f"{result.entry.get('compared_with') or 'nothing'}:", file=sys.stderr)
+        for flag in result.drift:
+            print(f"  {flag['study']}: {flag['label']}: {flag['message']}", file=sys.stderr)
+        return EXIT_DRIFT
+    return 0
+
+
 # --------------------------------------------------------------------------------------------
 
 #: One adder per command, in the order of ``recoil-uq --help``.
-_COMMANDS: tuple[Callable, ...] = (_add_simulate, _add_run, _add_analyze)
+_COMMANDS: tuple[Callable, ...] = (_add_simulate, _add_run, _add_analyze, _add_report,
+                                   _add_nightly)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -107,11 +107,7 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
         raise ValueError(f"unknown factor(s) {unknown}; known factors: {list(FACTOR_NAMES)}")
     arrays: dict[str, np.ndarray] = {}
     for name, values in columns.items():
-        try:
-            array = np.atleast_1d(np.asarray(values, dtype=float))
-        except (TypeError, ValueError):
-            raise ValueError(f"factor {name!r}: values must be real numbers "
-                             f"[{FACTORS[name].unit}]") from None
+        array = _real_array(name, values)
         if array.ndim != 1:
             raise ValueError(f"factor {name!r}: expected a 1-D array over samples, "
                              f"got shape {array.shape}")
@@ -129,6 +125,36 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     base = base_values(parameters)
     return {name: np.broadcast_to(arrays.get(name, base[name]), (n,)).astype(float)
             for name in FACTOR_NAMES}
+
+
+def _real_array(name: str, values) -> np.ndarray:
+    """``values`` as a float array; booleans, strings and complex numbers are refused."""
+    array = np.atleast_1d(np.asarray(values))
+    if array.dtype.kind == "O":      # mixed Python objects: the only case inspected one by one
+        odd = [v for v in array.ravel()
+               if isinstance(v, (bool, np.bool_, str, bytes, complex)) or not _is_real(v)]
+        if not odd:
+            return array.astype(float)
+        bad = odd[0]
+    elif array.dtype.kind in "iuf":
+        return array.astype(float)
+    else:                            # bool, complex, strings
+        bad = array.ravel()[0].item() if array.size else None
+    raise ValueError(f"factor {name!r}: values must be real numbers [{FACTORS[name].unit}], "
+                     f"got {bad!r}")
+
+
+def _is_real(value) -> bool:
+    try:
+        float(value)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+#: Smallest radial gap between riser bore and drill pipe that the mud model takes [m]:
+#: below it the annulus friction has no physical meaning (and overflows).
+MIN_ANNULUS_GAP = 0.005
 
 
 def physical_violations(factors: Mapping[str, np.ndarray],
@@ -152,6 +178,9 @@ def physical_violations(factors: Mapping[str, np.ndarray],
         (wall <= 0.0, "riser_wall_thickness must be > 0 m"),
         (inner <= pipe, f"riser inner diameter (outer - 2 wall) must exceed the drill pipe "
                         f"outer diameter {pipe} m"),
+        (inner - pipe < 2 * MIN_ANNULUS_GAP,
+         f"the annulus between riser bore and drill pipe must be at least "
+         f"{MIN_ANNULUS_GAP * 1e3:g} mm wide"),
     ]
     reasons = np.full(depth.shape, "", dtype=object)
     for violated, text in checks:

@@ -18,6 +18,7 @@ successful run.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
@@ -62,7 +63,8 @@ class RunResult:
 
 def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[str]", *,
               n_jobs: "int | None" = 1, chunk_size: "int | None" = None, fresh: bool = False,
-              progress: bool = True) -> RunResult:
+              progress: bool = True, backend: "str | None" = None,
+              scheduler: "str | os.PathLike[str] | Any" = None) -> RunResult:
     """Run (or resume) the study in ``study_path`` into ``out_dir`` and analyse it.
 
     Parameters
@@ -72,7 +74,8 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
     out_dir
         Output directory (created); see the module docstring for its layout.
     n_jobs
-        Parallel worker processes, as in joblib (-1: all cores).
+        Parallel worker processes, as in joblib (-1: all cores); with ``backend="dask"`` and
+        no ``scheduler``, the worker processes of the local dask cluster.
     chunk_size
         Runs per chunk; default: that of the chunks already in ``out_dir`` when resuming,
         else the study's ``chunk_size``.
@@ -81,21 +84,29 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
         resuming from them.
     progress
         Progress bar on stderr (when it is a terminal).
+    backend
+        ``"loky"`` (default): joblib processes on this machine; ``"dask"``: a
+        dask.distributed cluster (``docs/distributed.md``), results identical bit for bit.
+    scheduler
+        With ``backend="dask"``: the address (``tcp://host:8786``) or scheduler file of a
+        running dask scheduler, or a ``distributed.Client``; default: a LocalCluster of
+        ``n_jobs`` processes started for the run. The scheduler is reached (and must have a
+        worker) before anything is written.
 
     Raises
     ------
     StudyError
         The study file is invalid.
     RunError
-        A bad option, or ``out_dir`` holds the chunks or results of a different study
-        (pass ``fresh=True``) or of another chunk size.
+        A bad option, a dask scheduler that cannot be reached, or ``out_dir`` holds the
+        chunks or results of a different study (pass ``fresh=True``) or of another chunk size.
     """
     study = load_study(study_path)
     try:
-        runner.check_run_options(study.chunk_size if chunk_size is None else chunk_size, n_jobs)
-    except ValueError as error:  # named as the command-line option
-        option, _, problem = str(error).partition(":")
-        raise RunError(f"--{option.replace('_', '-')}:{problem}") from None
+        runner.check_run_options(study.chunk_size if chunk_size is None else chunk_size, n_jobs,
+                                 backend, scheduler)
+    except ValueError as error:
+        raise _option_error(error) from None
     design = build_design(study)
     options = study.solver_options
     key = _model_key(options)
@@ -110,14 +121,24 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
         _refuse_foreign(out_dir, chunks, fingerprint)
     chunk_size = _resolve_chunk_size(chunk_dir, chunks, fingerprint, chunk_size, study, fresh)
 
-    # All checks passed: from here on, work.
-    store.ensure_directory(chunk_dir)
-    if fresh:
-        store.remove_files(info.path for info in chunks)
-    evaluate = functools.partial(simulate, **options)
-    results = runner.run_samples(design.samples, evaluate, chunk_dir=chunk_dir,
-                                 chunk_size=chunk_size, n_jobs=n_jobs, progress=progress,
-                                 key=key)
+    with contextlib.ExitStack() as stack:
+        opened = backend
+        if scheduler is not None:  # reach the scheduler (and a worker) before writing
+            try:
+                opened = stack.enter_context(runner.open_backend(backend, n_jobs=n_jobs,
+                                                                 scheduler=scheduler))
+            except ValueError as error:
+                raise _option_error(error) from None
+        # All checks passed: from here on, work. (A local dask cluster starts only when
+        # there are chunks to compute.)
+        store.ensure_directory(chunk_dir)
+        _remove_temporaries(out_dir)
+        if fresh:
+            store.remove_files(info.path for info in chunks)
+        evaluate = functools.partial(simulate, **options)
+        results = runner.run_samples(design.samples, evaluate, chunk_dir=chunk_dir,
+                                     chunk_size=chunk_size, n_jobs=n_jobs, progress=progress,
+                                     backend=opened, key=key)
     results = _with_design(results, design, study)
     results_path = store.save_dataset(results, out_dir / RESULTS_FILE)
     store.save_text(study.text, out_dir / STUDY_FILE)
@@ -154,6 +175,21 @@ def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
 
 
 # --------------------------------------------------------------------------------------------
+
+
+def _option_error(error: ValueError) -> RunError:
+    """``"n_jobs: 0: allowed ..."`` of the runner as the command-line option ``--n-jobs``."""
+    option, _, problem = str(error).partition(":")
+    return RunError(f"--{option.replace('_', '-')}:{problem}")
+
+
+def _remove_temporaries(out_dir: Path) -> None:
+    """Delete the temporaries that a killed run left beside results.nc, indices.nc and
+    study.toml (the chunks' own are the runner's). The files they were to replace are
+    intact: writes are atomic."""
+    ours = tuple(f".{name}." for name in (RESULTS_FILE, INDICES_FILE, STUDY_FILE))
+    store.remove_files(path for path in store.list_files(out_dir, ".*")
+                       if store.is_temporary(path) and path.name.startswith(ours))
 
 
 def _model_key(solver_options: dict[str, Any]) -> str:

@@ -10,14 +10,26 @@ Each chunk file records in its attributes the fingerprint of the design it belon
 Running again resumes: a chunk file that is readable and belongs to the same design, chunk
 size and index is reused; a missing chunk is computed; an unreadable (for example truncated)
 chunk or one of another design is recomputed with a :class:`StaleChunkWarning`. The result is
-the same whether a run was interrupted or not, and whatever ``n_jobs`` is: every chunk goes
-through its file before the chunks are concatenated.
+the same whether a run was interrupted or not, and whatever ``n_jobs`` or the backend is:
+every chunk goes through its file before the chunks are concatenated.
+
+Backends (:func:`open_backend`): joblib's process pool ``loky`` (the default) on this
+machine, or joblib's ``dask`` backend on a ``dask.distributed`` cluster: a scheduler given by
+its address or scheduler file (HPC jobs, ``dask scheduler`` / ``dask worker``), or a
+``LocalCluster`` of ``n_jobs`` single-threaded worker processes started for the run. Either
+way a task carries one chunk of the design (a few kB) and the model options; the model
+builds its constants in the worker, and the result comes back to this process, which alone
+writes files (workers need no shared file system). A dask worker lost mid-run (killed,
+pre-empted) costs only the chunks it was computing: the scheduler runs them again on another
+worker (up to ``distributed.scheduler.allowed-failures`` times per chunk).
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import os
 import sys
 import warnings
 from dataclasses import dataclass
@@ -27,13 +39,15 @@ from typing import Any, Callable, Iterator
 import numpy as np
 import pandas as pd
 import xarray as xr
-from joblib import Parallel, delayed
+from joblib import Parallel, cpu_count, delayed, parallel_config
 from tqdm import tqdm
 
 from . import store
 
-__all__ = ["run_samples", "check_run_options", "design_fingerprint", "scan_chunks",
-           "chunk_path", "ChunkInfo", "StaleChunkWarning", "SAMPLE_DIM"]
+__all__ = ["run_samples", "check_run_options", "check_backend_options", "open_backend",
+           "Backend", "BACKENDS",
+           "design_fingerprint", "scan_chunks", "chunk_path", "ChunkInfo", "StaleChunkWarning",
+           "SAMPLE_DIM"]
 
 #: The dimension along which samples run, in every dataset of the engine.
 SAMPLE_DIM = "sample"
@@ -43,6 +57,16 @@ _TEMPORARY_GLOB = ".chunk_*"
 _CHUNK_ATTRS = ("chunk_fingerprint", "chunk_index", "chunk_size", "chunk_start", "chunk_stop")
 
 Evaluate = Callable[[pd.DataFrame], xr.Dataset]
+
+#: Execution backends: joblib's local ones and ``dask`` (joblib's dask.distributed backend).
+BACKENDS = ("loky", "dask", "threading", "multiprocessing")
+#: Environment of the worker processes of a LocalCluster: one BLAS / OpenMP thread each
+#: (the workers are the parallelism; nested BLAS threads would only oversubscribe the cores).
+SINGLE_THREADED_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+                       "MKL_NUM_THREADS": "1", "VECLIB_MAXIMUM_THREADS": "1",
+                       "NUMEXPR_NUM_THREADS": "1"}
+#: Seconds a run waits for the first worker of a dask scheduler (HPC workers may be queued).
+DEFAULT_WAIT_FOR_WORKERS = 120.0
 
 
 class StaleChunkWarning(UserWarning):
@@ -100,9 +124,85 @@ def scan_chunks(chunk_dir: "str | Path") -> list[ChunkInfo]:
     return sorted(infos, key=lambda info: info.index)
 
 
+@dataclass(frozen=True)
+class Backend:
+    """An open execution backend (:func:`open_backend`); pass it to :func:`run_samples`.
+
+    ``client`` is the ``distributed.Client`` of the ``dask`` backend (None otherwise);
+    ``description`` says in a few words where the chunks run.
+    """
+
+    name: str
+    n_jobs: "int | None"
+    client: Any = None
+    description: str = ""
+
+
+@contextlib.contextmanager
+def open_backend(backend: "str | Backend | None" = None, *, n_jobs: "int | None" = 1,
+                 scheduler: Any = None,
+                 wait_for_workers: float = DEFAULT_WAIT_FOR_WORKERS) -> Iterator[Backend]:
+    """Open the backend that :func:`run_samples` runs the chunks on; close it afterwards.
+
+    Parameters
+    ----------
+    backend
+        ``"loky"`` (default, ``None``), ``"threading"``, ``"multiprocessing"``: joblib's
+        backends on this machine, ``n_jobs`` workers. ``"dask"``: joblib's dask backend on a
+        ``dask.distributed`` cluster (needs ``pip install 'recoil_uq[dask]'``). An already
+        open :class:`Backend` is passed through (and not closed here).
+    n_jobs
+        Workers as in joblib (``-1``: all cores). With ``"dask"`` and no ``scheduler``: the
+        number of single-threaded worker processes of the ``distributed.LocalCluster``
+        started for the run; with a ``scheduler`` the cluster decides and ``n_jobs`` is
+        ignored.
+    scheduler
+        ``"dask"`` only: the scheduler's address (``tcp://host:8786``), the path of a
+        scheduler file (``dask scheduler --scheduler-file FILE``), or a
+        ``distributed.Client`` (used as is, not closed here).
+    wait_for_workers
+        ``"dask"`` with a scheduler: seconds to wait for its first worker.
+
+    Raises
+    ------
+    ValueError
+        A bad option, dask not installed, a scheduler that cannot be reached or that has no
+        worker in time. The message starts with the option's name (``"scheduler: ..."``).
+    """
+    check_backend_options(backend, n_jobs, scheduler)
+    if isinstance(backend, Backend):
+        yield backend
+        return
+    name = backend or "loky"
+    if name != "dask":
+        yield Backend(name, n_jobs, None, f"joblib {name}, n_jobs={n_jobs}")
+        return
+    distributed = _import_distributed()
+    if isinstance(scheduler, distributed.Client):
+        _wait_for_workers(scheduler, scheduler, wait_for_workers)
+        _check_workers(scheduler, scheduler)
+        yield Backend("dask", None, scheduler, f"dask scheduler {scheduler.scheduler.address}")
+        return
+    with contextlib.ExitStack() as stack:
+        if scheduler is None:
+            workers = _resolve_n_jobs(n_jobs)
+            cluster = stack.enter_context(distributed.LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True,
+                dashboard_address=":0", env=dict(SINGLE_THREADED_ENV)))
+            client = stack.enter_context(distributed.Client(cluster, set_as_default=False))
+            description = f"dask LocalCluster of {workers} worker process(es)"
+        else:
+            client = stack.enter_context(_connect(distributed, scheduler))
+            _wait_for_workers(client, scheduler, wait_for_workers)
+            _check_workers(client, scheduler)
+            description = f"dask scheduler {client.scheduler.address}"
+        yield Backend("dask", None, client, description)
+
+
 def run_samples(samples: pd.DataFrame, evaluate: Evaluate, *, chunk_dir: "str | Path",
                 chunk_size: int, n_jobs: "int | None" = 1, progress: bool = True,
-                backend: "str | None" = None, key: str = "") -> xr.Dataset:
+                backend: "str | Backend | None" = None, scheduler: Any = None,
+                key: str = "") -> xr.Dataset:
     """Evaluate every row of ``samples`` in chunks, in parallel, resuming from ``chunk_dir``.
 
     Parameters
@@ -119,8 +219,11 @@ def run_samples(samples: pd.DataFrame, evaluate: Evaluate, *, chunk_dir: "str | 
     chunk_size
         Rows per chunk (the last chunk may be shorter). Resuming reuses chunks only of the
         same chunk size.
-    n_jobs, backend
-        As in :class:`joblib.Parallel` (``n_jobs=-1``: all cores; ``backend=None``: loky).
+    n_jobs, backend, scheduler
+        Where the chunks run (:func:`open_backend`): by default joblib's loky processes,
+        ``n_jobs`` of them (``-1``: all cores); ``backend="dask"`` on a dask.distributed
+        cluster, the one at ``scheduler`` or a LocalCluster of ``n_jobs`` processes; or an
+        open :class:`Backend`. The results are the same, bit for bit, on every backend.
     progress
         Show a progress bar on stderr (only when stderr is a terminal).
     key
@@ -132,7 +235,7 @@ def run_samples(samples: pd.DataFrame, evaluate: Evaluate, *, chunk_dir: "str | 
         The chunks concatenated along ``sample``, with coordinate ``sample`` = 0..N-1, the
         attributes of ``evaluate``'s datasets and ``design_fingerprint``.
     """
-    n_samples = _check_arguments(samples, evaluate, chunk_size, n_jobs)
+    n_samples = _check_arguments(samples, evaluate, chunk_size, n_jobs, backend, scheduler)
     fingerprint = design_fingerprint(samples, key)
     chunk_dir = store.ensure_directory(chunk_dir)
     store.remove_files(p for p in store.list_files(chunk_dir, _TEMPORARY_GLOB)
@@ -143,14 +246,25 @@ def run_samples(samples: pd.DataFrame, evaluate: Evaluate, *, chunk_dir: "str | 
             if not _reusable(chunk_path(chunk_dir, k), fingerprint, k, chunk_size, stop - start)]
     done = n_samples - sum(bounds[k][1] - bounds[k][0] for k in todo)
 
+    # One task per chunk, carrying only its rows (built lazily: joblib dispatches a few
+    # chunks ahead of the workers, so the driver never holds the design twice).
     tasks = (delayed(_evaluate_chunk)(evaluate, k,
-                                      samples.iloc[bounds[k][0]:bounds[k][1]]
-                                      .reset_index(drop=True))
+                                      _Rows(samples.iloc[bounds[k][0]:bounds[k][1]]
+                                            .reset_index(drop=True)))
              for k in todo)
-    with tqdm(total=n_samples, initial=done, unit="sample", file=sys.stderr,
-              disable=not (progress and _is_terminal(sys.stderr)), dynamic_ncols=True) as bar:
+    with contextlib.ExitStack() as stack:
+        bar = stack.enter_context(tqdm(
+            total=n_samples, initial=done, unit="sample", file=sys.stderr,
+            disable=not (progress and _is_terminal(sys.stderr)), dynamic_ncols=True))
         if todo:
-            parallel = Parallel(n_jobs=n_jobs, backend=backend, return_as="generator_unordered")
+            opened = stack.enter_context(open_backend(backend, n_jobs=n_jobs,
+                                                      scheduler=scheduler))
+            if opened.client is not None:
+                stack.enter_context(parallel_config(backend="dask", client=opened.client))
+                parallel = Parallel(n_jobs=-1, batch_size=1, return_as="generator_unordered")
+            else:
+                parallel = Parallel(n_jobs=opened.n_jobs, backend=opened.name, batch_size=1,
+                                    return_as="generator_unordered")
             for k, result in parallel(tasks):
                 start, stop = bounds[k]
                 stamped = result.assign_coords({SAMPLE_DIM: np.arange(start, stop)})
@@ -162,26 +276,180 @@ def run_samples(samples: pd.DataFrame, evaluate: Evaluate, *, chunk_dir: "str | 
     return _combine((chunk_path(chunk_dir, k) for k in range(len(bounds))), fingerprint)
 
 
-def check_run_options(chunk_size: Any, n_jobs: Any) -> None:
-    """Raise ``ValueError`` for a ``chunk_size`` or ``n_jobs`` that :func:`run_samples` refuses."""
-    def integer(value: Any) -> bool:
-        return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
-
-    if not integer(chunk_size) or chunk_size < 1:
+def check_run_options(chunk_size: Any, n_jobs: Any, backend: Any = None,
+                      scheduler: Any = None) -> None:
+    """Raise ``ValueError`` for a ``chunk_size``, ``n_jobs``, ``backend`` or ``scheduler``
+    that :func:`run_samples` refuses (without connecting to a scheduler: that is done, and
+    checked, by :func:`open_backend`). The message starts with the option's name."""
+    if not _integer(chunk_size) or chunk_size < 1:
         raise ValueError(f"chunk_size: {chunk_size!r}: allowed: an integer >= 1")
-    if n_jobs is not None and (not integer(n_jobs) or n_jobs == 0):
+    check_backend_options(backend, n_jobs, scheduler)
+
+
+def _integer(value: Any) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def check_backend_options(backend: Any, n_jobs: Any = 1, scheduler: Any = None) -> None:
+    """Raise ``ValueError`` for a ``backend`` or ``scheduler`` that :func:`open_backend`
+    refuses without trying it (a scheduler that cannot be reached is found on opening).
+
+    The message starts with the option's name: ``"backend: 'spark': allowed: ..."``.
+    """
+    if isinstance(backend, Backend):
+        if scheduler is not None:
+            raise ValueError(f"scheduler: {scheduler!r}: give it to open_backend, not with an "
+                             "open Backend")
+        return
+    if n_jobs is not None and (not _integer(n_jobs) or n_jobs == 0):
         raise ValueError(f"n_jobs: {n_jobs!r}: allowed: a non-zero integer (1: serial, "
                          "-1: all cores, -2: all but one) or None")
+    if backend is not None and (not isinstance(backend, str) or backend not in BACKENDS):
+        raise ValueError(f"backend: {backend!r}: allowed: {', '.join(BACKENDS)}")
+    if scheduler is None:
+        return
+    if backend != "dask":
+        raise ValueError(f"scheduler: {scheduler!r}: a scheduler needs backend 'dask' "
+                         f"(--backend dask), got backend {backend or 'loky'!r}")
+    if isinstance(scheduler, os.PathLike):
+        scheduler = os.fspath(scheduler)
+    if isinstance(scheduler, str):
+        if not scheduler.strip():
+            raise ValueError(f"scheduler: {scheduler!r}: allowed: a scheduler address "
+                             "(tcp://host:8786) or the path of a scheduler file")
+        return
+    if type(scheduler).__name__ == "Client" and "distributed" in type(scheduler).__module__:
+        return
+    raise ValueError(f"scheduler: {scheduler!r}: allowed: a scheduler address "
+                     "(tcp://host:8786), the path of a scheduler file, or a distributed.Client")
 
 
-def _check_arguments(samples: Any, evaluate: Any, chunk_size: Any, n_jobs: Any) -> int:
+def _import_distributed():
+    try:
+        import distributed
+    except ImportError as error:
+        raise ValueError(f"backend: 'dask': needs dask.distributed, which is not installed "
+                         f"({error}); install it with: pip install 'recoil_uq[dask]'") from None
+    return distributed
+
+
+def _resolve_n_jobs(n_jobs: "int | None") -> int:
+    """Worker processes for ``n_jobs`` as joblib counts them (-1: all cores, -2: all but one)."""
+    if n_jobs is None:
+        return 1
+    n_jobs = int(n_jobs)
+    return n_jobs if n_jobs > 0 else max(1, cpu_count() + 1 + n_jobs)
+
+
+def _connect(distributed, scheduler: "str | os.PathLike[str]"):
+    """A ``distributed.Client`` of the scheduler at an address or in a scheduler file."""
+    scheduler = os.fspath(scheduler)
+    is_file = os.path.isfile(scheduler)
+    if not is_file:
+        from distributed.comm import registry
+        from distributed.comm.addressing import parse_address, parse_host_port
+
+        try:
+            protocol, location = parse_address(scheduler)
+            registry.get_backend(protocol)
+            if protocol != "inproc":  # the in-process transport has no port
+                parse_host_port(location)
+        except ValueError as error:
+            raise ValueError(f"scheduler: {scheduler!r}: neither a scheduler file nor a "
+                             f"scheduler address ({error}); allowed: an address such as "
+                             "tcp://host:8786 (as 'dask scheduler' prints it) or the path of "
+                             "a scheduler file") from None
+    try:
+        if is_file:
+            return distributed.Client(scheduler_file=scheduler, set_as_default=False)
+        return distributed.Client(scheduler, set_as_default=False)
+    except (OSError, ValueError, TypeError) as error:  # refused, timed out, bad address
+        what = ("the dask scheduler of this scheduler file" if is_file
+                else "a dask scheduler at this address")
+        raise ValueError(f"scheduler: {scheduler!r}: cannot connect to {what} "
+                         f"({type(error).__name__}: {error}); start one with 'dask scheduler' "
+                         "and give the address it prints (tcp://host:8786) or its "
+                         "--scheduler-file") from None
+
+
+def _wait_for_workers(client, scheduler: Any, timeout: float) -> None:
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except (TimeoutError, OSError) as error:
+        address = client.scheduler.address
+        raise ValueError(f"scheduler: {str(scheduler)!r}: no dask worker joined the scheduler "
+                         f"within {timeout:g} s ({type(error).__name__}); start workers with "
+                         f"'dask worker {address}'") from None
+
+
+def _worker_facts() -> dict[str, Any]:
+    """Worker side: what decides the worker's numbers, and its thread-count variables."""
+    from . import __version__
+
+    return {"versions": {"recoil_uq": __version__, "numpy": np.__version__},
+            "threads": {name: os.environ.get(name)
+                        for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}}
+
+
+def _check_workers(client, scheduler: Any) -> None:
+    """Refuse workers that would not give this process's numbers; warn about BLAS threads.
+
+    The results are the same bit for bit only with the same recoil_uq and numpy on every
+    worker (the chunk fingerprints record this process's recoil_uq version). Workers that
+    join later are not checked here. ``dask worker`` (with its nanny, the default) sets
+    OMP_NUM_THREADS=1 and friends (``distributed.nanny.pre-spawn-environ``); a worker
+    started otherwise may not have: a warning, not an error.
+    """
+    try:
+        found = client.run(_worker_facts)
+    except ImportError as error:  # recoil_uq (or a dependency) missing on a worker
+        raise ValueError(f"scheduler: {str(scheduler)!r}: the dask workers cannot import "
+                         f"recoil_uq ({type(error).__name__}: {error}); install the same "
+                         "recoil_uq (pip install 'recoil_uq[dask]') where the workers run"
+                         ) from None
+    except Exception as error:  # noqa: BLE001 - scheduler or workers gone meanwhile
+        raise ValueError(f"scheduler: {str(scheduler)!r}: could not ask the dask workers "
+                         f"for their versions ({type(error).__name__}: {error})") from None
+    mine = _worker_facts()["versions"]
+    for address, facts in sorted(found.items()):
+        if facts["versions"] != mine:
+            theirs = ", ".join(f"{k} {v}" for k, v in facts["versions"].items())
+            ours = ", ".join(f"{k} {v}" for k, v in mine.items())
+            raise ValueError(f"scheduler: {str(scheduler)!r}: worker {address} runs {theirs}, "
+                             f"this process {ours}: install the same versions on the workers "
+                             "(the results must not depend on where a chunk ran)")
+    loose = sorted(address for address, facts in found.items()
+                   if any(value != "1" for value in facts["threads"].values()))
+    if loose:
+        warnings.warn(f"{len(loose)} dask worker(s) (e.g. {loose[0]}) run without "
+                      "OMP_NUM_THREADS=1 / OPENBLAS_NUM_THREADS=1: each worker thread may "
+                      "start several BLAS threads; start workers with 'dask worker' (its nanny "
+                      "sets them) or export them in the worker's job", RuntimeWarning,
+                      stacklevel=4)
+
+
+@dataclass(frozen=True, slots=True)
+class _Rows:
+    """The rows of one chunk, as the argument of a task.
+
+    Not weak-referenceable (slots, no ``__weakref__``), so joblib's dask backend sends it
+    inline with its task instead of scattering it to a single worker beforehand: a scattered
+    chunk dies with that worker and its task with it (FutureCancelledError), whereas a task
+    that carries its data is simply run again on another worker.
+    """
+
+    frame: pd.DataFrame
+
+
+def _check_arguments(samples: Any, evaluate: Any, chunk_size: Any, n_jobs: Any,
+                     backend: Any, scheduler: Any) -> int:
     if not isinstance(samples, pd.DataFrame):
         raise TypeError(f"samples must be a pandas DataFrame, got {type(samples).__name__}")
     if len(samples) == 0:
         raise ValueError("samples is empty: give at least one row")
     if not callable(evaluate):
         raise TypeError(f"evaluate must be callable, got {type(evaluate).__name__}")
-    check_run_options(chunk_size, n_jobs)
+    check_run_options(chunk_size, n_jobs, backend, scheduler)
     return len(samples)
 
 
@@ -192,9 +460,10 @@ def _is_terminal(stream: Any) -> bool:
         return False
 
 
-def _evaluate_chunk(evaluate: Evaluate, index: int, chunk: pd.DataFrame
+def _evaluate_chunk(evaluate: Evaluate, index: int, rows: _Rows
                     ) -> tuple[int, xr.Dataset]:
     """Worker side: one model call on one chunk."""
+    chunk = rows.frame
     result = evaluate(chunk)
     if not isinstance(result, xr.Dataset):
         raise TypeError(f"evaluate returned {type(result).__name__} for chunk {index}, "

@@ -44,6 +44,9 @@ __all__ = ["simulate", "DEFAULT_TIME_STEP", "METRICS"]
 #: Step used when ``time_step=None`` [s]; meets 1 mm / 0.02 s over the ranges of model-spec §7
 #: (see ``tests/test_solver_reference.py`` and ``docs/model.md``).
 DEFAULT_TIME_STEP = 0.02
+#: Longest simulated duration accepted [s], and the largest |collision_margin| [m].
+MAX_DURATION = 3600.0
+MAX_COLLISION_MARGIN = 1000.0
 #: Step of the mud column after the riser window, until it is empty [s].
 MUD_TAIL_STEP = 1.0
 #: A column still not empty by then is reported as a failed sample [s].
@@ -156,6 +159,7 @@ def simulate(samples, *, duration: float = 30.0, time_step: float | None = None,
                          float(base_stiffness), options)
     outputs, series = _integrate(batch, parameters, options)
     _refine_stiff_samples(batch, outputs, series, parameters, options)
+    _flag_non_finite(outputs)
     status[valid] = outputs.pop("status")
     return _to_dataset(factors, valid, outputs, series, status, options, parameters)
 
@@ -182,7 +186,7 @@ def _validate_options(duration, time_step, dat_model, drag, mud_friction, fricti
                              f"{'(' if low_open else '['}{low}, {high}]")
         return value
 
-    duration = number("duration", duration, 0.0, 3600.0)
+    duration = number("duration", duration, 0.0, MAX_DURATION)
     step = DEFAULT_TIME_STEP if time_step is None else number("time_step", time_step, 0.0, duration)
     steps = max(1, math.ceil(duration / step - 1e-9))
     for name, value, allowed in (("dat_model", dat_model, ("linear", "nonlinear")),
@@ -197,7 +201,8 @@ def _validate_options(duration, time_step, dat_model, drag, mud_friction, fricti
         if isinstance(value, bool) or value not in (-1, 0, 1):
             raise ValueError(f"option {name!r} = {value!r}; allowed values: -1, 0, +1")
         signs.append(float(value))
-    margin = number("collision_margin", collision_margin, -1e3, 1e3, low_open=False)
+    margin = number("collision_margin", collision_margin, -MAX_COLLISION_MARGIN,
+                    MAX_COLLISION_MARGIN, low_open=False)
     return _Options(duration, duration / steps, steps, dat_model == "nonlinear", bool(drag),
                     mud_friction, signs[0], signs[1], margin, bool(keep_time_series))
 
@@ -434,6 +439,15 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
     return outputs, {k: np.stack(v, axis=-1) for k, v in series.items() if v}
 
 
+def _flag_non_finite(outputs) -> None:
+    """Last guard: an "ok" sample whose metrics are not all finite is reported, not returned."""
+    for name in METRICS:
+        bad = np.flatnonzero(~np.isfinite(outputs[name]) & (outputs["status"] == "ok"))
+        for i in bad:
+            outputs["status"][i] = (f"numerical failure: {name} is {outputs[name][i]} (the "
+                                    "sample is beyond what the model can integrate)")
+
+
 def _refine_stiff_samples(batch, outputs, series, parameters, options: _Options) -> None:
     """Solve again, with smaller steps, the samples whose gas spring outran the step.
 
@@ -444,8 +458,8 @@ def _refine_stiff_samples(batch, outputs, series, parameters, options: _Options)
     Updates ``outputs`` and ``series`` in place.
     """
     excess = outputs["stiffness_ratio"] * options.time_step / STIFFNESS_STEP_LIMIT
+    excess[(outputs["status"] != "ok") | ~np.isfinite(excess)] = 1.0   # stroked out: no refining
     levels = np.minimum(np.ceil(np.log2(np.maximum(excess, 1.0))), MAX_REFINEMENTS).astype(int)
-    levels[outputs["status"] != "ok"] = 0            # stroked out: nothing to refine
     for level in np.unique(levels[levels > 0]):
         pending = np.flatnonzero(levels == level)
         factor = 2**int(level)

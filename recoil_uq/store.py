@@ -47,18 +47,9 @@ def save_dataset(ds: xr.Dataset, path: "str | os.PathLike[str]") -> Path:
     The parent directory must exist. Attributes that netCDF cannot hold are JSON-encoded (see
     the module docstring); the in-memory dataset is not modified.
     """
-    path = Path(path)
     encoded = _encode(ds)
-    tmp = _temporary_path(path)
-    try:
-        encoded.to_netcdf(tmp, engine=ENGINE, format="NETCDF4")
-        _fsync_file(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    _fsync_directory(path.parent)
-    return path
+    return _write_atomically(path, lambda tmp: encoded.to_netcdf(tmp, engine=ENGINE,
+                                                                  format="NETCDF4"))
 
 
 def load_dataset(path: "str | os.PathLike[str]") -> xr.Dataset:
@@ -86,10 +77,19 @@ def save_text(text: str, path: "str | os.PathLike[str]") -> Path:
 def save_bytes(data: bytes, path: "str | os.PathLike[str]") -> Path:
     """Write ``data`` (e.g. the PNG of ``plotting.figure_to_png_bytes``) to ``path``
     atomically (temporary file, fsync, rename); return the path."""
+    return _write_atomically(path, lambda tmp: tmp.write_bytes(bytes(data)))
+
+
+def _write_atomically(path: "str | os.PathLike[str]", write) -> Path:
+    """``write(tmp)`` a temporary file beside ``path``, fsync it, rename it over ``path``.
+
+    A crash at any moment leaves either the old file or the new one, never half of one; the
+    temporary file is removed if ``write`` fails.
+    """
     path = Path(path)
     tmp = _temporary_path(path)
     try:
-        tmp.write_bytes(bytes(data))
+        write(tmp)
         _fsync_file(tmp)
         os.replace(tmp, path)
     except BaseException:

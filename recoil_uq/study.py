@@ -98,6 +98,7 @@ from typing import Any, Mapping
 from .designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS, Distribution,
                       DistributionError, FactorRange, Sweep)
 from .factors import FACTOR_NAMES, FACTORS
+from .solver import MAX_COLLISION_MARGIN, MAX_DURATION
 
 __all__ = ["Study", "StudyError", "load_study", "parse_study", "METRICS", "DEFAULT_OUTPUTS",
            "FACTOR_KEYS", "SOLVER_OPTIONS", "FAILED_POLICIES"]
@@ -153,6 +154,9 @@ SOLVER_OPTIONS: dict[str, tuple[str, Any]] = {
     "collision_margin": ("non_negative", "m"),
     "keep_time_series": ("bool", None),
 }
+
+#: Upper limits the solver enforces, checked here so that a study fails before any work.
+_SOLVER_LIMITS = {"duration": MAX_DURATION, "collision_margin": MAX_COLLISION_MARGIN}
 
 #: Failed-run policies per design kind; the first one is the default.
 FAILED_POLICIES: dict[str, tuple[str, ...]] = {
@@ -588,6 +592,9 @@ class _Parser:
                     raise self.fail(path, value, f"must be > 0 {detail}")
                 if kind == "non_negative" and not number >= 0.0:
                     raise self.fail(path, value, f"must be >= 0 {detail}")
+                limit = _SOLVER_LIMITS.get(key)
+                if limit is not None and number > limit:
+                    raise self.fail(path, value, f"must be <= {limit:g} {detail} (the solver's limit)")
                 options[key] = number
         if "time_step" in options and options["time_step"] >= options.get("duration", 30.0):
             raise self.fail("solver.time_step", table["time_step"],

@@ -61,3 +61,60 @@ def count_markers(marker_dir: "str | os.PathLike[str]") -> int:
 def wrong_length(chunk: pd.DataFrame) -> xr.Dataset:
     """A broken model: one sample too few."""
     return xr.Dataset({"y": ("sample", np.zeros(len(chunk) - 1))})
+
+
+def fake_simulate(samples: pd.DataFrame, *, marker_dir: str = "", delay: float = 0.0,
+                  **options) -> xr.Dataset:
+    """A cheap stand-in for ``recoil_uq.simulate`` with the same variables and dimensions
+    (for tests of the pipeline that must not pay for the solver).
+
+    The metrics are smooth closed-form functions of the seven factors; ``options`` (the
+    study's solver options) are accepted and ignored. With ``marker_dir`` each call leaves
+    one empty file there, ``<chunk id>.<pid>.<uuid>``, where the chunk id (the first 16 hex
+    digits of the SHA-1 of the chunk's values, :func:`chunk_id`) tells which chunk was
+    evaluated; ``delay`` sleeps that long per call.
+    """
+    from recoil_uq.factors import FACTORS, resolve_samples
+
+    if marker_dir:
+        Path(marker_dir, f"{chunk_id(samples)}.{os.getpid()}.{uuid.uuid4().hex}").touch()
+    if delay:
+        time.sleep(delay)
+    f = resolve_samples(samples)
+    phase = np.deg2rad(f["phase_deg"])
+    reach = f["heave_amplitude"] * (1.0 + 0.5 * np.sin(phase)) / f["dat_stiffness_factor"]
+    stretch = 1e-3 * f["water_depth"] * f["riser_outer_diameter"] / f["riser_wall_thickness"]
+    metrics = {
+        "max_clearance": stretch + reach, "time_of_max_clearance": 1.0 + np.cos(phase) ** 2,
+        "min_clearance": stretch - reach, "time_of_min_clearance": 2.0 + np.sin(phase) ** 2,
+        "final_clearance": stretch, "static_elongation": stretch,
+        "discharge_time": 1e-2 * f["water_depth"], "max_piston_displacement": reach,
+        "max_lmrp_velocity": reach * f["heave_frequency"],
+    }
+    n = len(phase)
+    data = {name: ("sample", value, {"units": "m", "long_name": name})
+            for name, value in metrics.items()}
+    data["natural_period"] = (("sample", "mode"),
+                              np.outer(stretch, [3.0, 2.0, 1.0]), {"units": "s"})
+    data["collision"] = ("sample", metrics["min_clearance"] < 0.0, {"units": "1"})
+    data["status"] = ("sample", np.full(n, "ok", dtype=object), {})
+    coords = {"sample": np.arange(n), "mode": [1, 2, 3]}
+    coords.update({name: ("sample", f[name], {"units": FACTORS[name].unit}) for name in f})
+    return xr.Dataset(data, coords=coords, attrs={"model": "fake_simulate"})
+
+
+def chunk_id(samples: pd.DataFrame) -> str:
+    """Identifies a chunk of a design by its values (see :func:`fake_simulate`)."""
+    import hashlib
+
+    values = np.ascontiguousarray(samples.to_numpy(dtype=float))
+    return hashlib.sha1(values.tobytes()).hexdigest()[:16]
+
+
+def markers_per_chunk(marker_dir: "str | os.PathLike[str]") -> dict[str, int]:
+    """Evaluations per chunk id left by :func:`fake_simulate` in ``marker_dir``."""
+    counts: dict[str, int] = {}
+    for path in Path(marker_dir).iterdir():
+        key = path.name.split(".", 1)[0]
+        counts[key] = counts.get(key, 0) + 1
+    return counts

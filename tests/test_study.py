@@ -11,7 +11,8 @@ from recoil_uq.study import (DEFAULT_OUTPUTS, METRICS, Study, StudyError, load_s
                              parse_study)
 
 ROOT = Path(__file__).resolve().parents[1]
-SHIPPED = sorted((ROOT / "studies").glob("*.toml"))
+# studies/nightly.toml is the configuration of recoil-uq nightly, not a study file
+SHIPPED = sorted(p for p in (ROOT / "studies").glob("*.toml") if p.stem != "nightly")
 TEST_STUDIES = sorted((Path(__file__).resolve().parent / "studies").glob("*.toml"))
 
 HEAD = '[study]\nname = "t"\nseed = 1\n'
