@@ -68,7 +68,7 @@ def main(argv=None) -> int:
           f"time_step {ds.attrs['time_step']} s):")
     print(f"  per sample: median {ours * 1e3:.3f} ms over {args.repeats} runs "
           f"(runs: {', '.join(f'{c * 1e3:.3f}' for c in costs)} ms)")
-    print(f"per-sample solve_ivp reference (DOP853, rtol 1e-9, discharge included):")
+    print("per-sample solve_ivp reference (DOP853, rtol 1e-9, discharge included):")
     print(f"  per sample: median {reference * 1e3:.1f} ms over {args.reference} samples")
     print(f"ratio reference / simulate: {reference / ours:.0f}x")
     compared = len(errors[METRICS[0]])

@@ -536,7 +536,6 @@ def _slug(text: str) -> str:
 
 def _reproduction(results: xr.Dataset) -> "dict[str, Any] | None":
     from . import paper, plotting
-    from .analysis import sweep_tables
     from .reproduction import (NOT_IN_STUDY, compare_values, evaluate_claims,
                                paper_sweep_reference, significance_threshold, summary_counts,
                                sweep_table)

@@ -240,6 +240,8 @@ class _Batch:
                 if options.drag else np.zeros_like(depth))
         # Sweeps, grids and Morris designs share few mud columns: drain each one once.
         columns, mud_index = np.unique(np.stack([depth, inner]), axis=1, return_inverse=True)
+        if columns.shape[1] == depth.size:               # nothing shared: keep sample order
+            columns, mud_index = np.stack([depth, inner]), np.arange(depth.size)
         mud = MudColumn.build(columns[0], columns[1], parameters, options.mud_friction)
         return cls(depth.size, riser.static_elongation, riser.block_masses, top, dat_factor,
                    frequencies, modes, factors["heave_amplitude"], factors["heave_frequency"],
@@ -251,6 +253,8 @@ def _subset(batch: _Batch, index) -> _Batch:
     fields = {name: value[..., index] for name, value in batch.__dict__.items()
               if isinstance(value, np.ndarray) and name != "mud_index"}
     columns, mud_index = np.unique(batch.mud_index[index], return_inverse=True)
+    if columns.size == len(index):
+        columns, mud_index = batch.mud_index[index], np.arange(len(index))
     return _Batch(size=len(index), mud=batch.mud.subset(columns), mud_index=mud_index, **fields)
 
 
@@ -364,11 +368,14 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
     mud_length, mud_velocity = batch.mud.length.copy(), np.zeros(batch.mud.length.size)
     discharge = np.full(batch.mud.length.size, np.nan)
     column = batch.mud_index
+    shared = batch.mud.length.size < n                 # else column maps sample i to i
 
     def mud_advance(length, velocity):
         """A mud RK4 step; its stage forces (riser-wall friction, frontal) per sample."""
         new_length, new_velocity, friction, frontal = batch.mud.rk4_step(length, velocity, h)
-        return new_length, new_velocity, [f[column] for f in friction], [f[column] for f in frontal]
+        if shared:
+            friction, frontal = [f[column] for f in friction], [f[column] for f in frontal]
+        return new_length, new_velocity, friction, frontal
 
     # Clearance (its minimum is the fall-back, after the LMRP first stops rising), piston
     # displacement, LMRP velocity.

@@ -15,7 +15,6 @@ or booleans taken as numbers); the lead closed them.
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -23,6 +22,8 @@ import pytest
 
 import recoil_uq
 from recoil_uq.cli import main
+
+from cli_checks import assert_refused, snapshot
 from recoil_uq.params import ParameterError
 from recoil_uq.pipeline import RunError, run_study
 from recoil_uq.study import StudyError
@@ -185,12 +186,6 @@ STUDY_CASES = [
 ]
 
 
-def _snapshot(directory: Path) -> dict[str, tuple[bytes, int, int]]:
-    return {str(p.relative_to(directory)): (p.read_bytes(), p.stat().st_mtime_ns,
-                                            p.stat().st_ino)
-            for p in sorted(directory.rglob("*")) if p.is_file()}
-
-
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory):
     """An output directory of a finished run, which no bad input may touch."""
@@ -202,32 +197,17 @@ def finished(tmp_path_factory):
     return good, out
 
 
-def _refused(argv: list[str], out: Path, capsys, expected: list[str]) -> str:
-    before = _snapshot(out) if out.exists() else None
-    code = main(argv)
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert err.startswith("recoil-uq: error: ") and err.count("\n") == 1, err
-    for text in expected:
-        assert text in err, (text, err)
-    if before is None:
-        assert not out.exists(), "bad input created the output directory"
-    else:
-        assert _snapshot(out) == before, "bad input touched the output directory"
-    return err
-
-
 @pytest.mark.parametrize("name, text, expected",
                          _params(STUDY_CASES))
 def test_bad_study_file(name, text, expected, finished, tmp_path, capsys):
     _, out = finished
     path = tmp_path / f"{name}.toml"
     path.write_text(text, encoding="utf-8")
-    err = _refused(["run", str(path), "--out", str(out), "--no-progress"], out, capsys,
-                   [f"{path}: ", *expected])
+    err = assert_refused(["run", str(path), "--out", str(out), "--no-progress"], out, capsys,
+                         f"{path}: ", *expected)
     # The same into a new directory: it is not even created.
-    _refused(["run", str(path), "--out", str(tmp_path / "new"), "--no-progress"],
-             tmp_path / "new", capsys, expected)
+    assert_refused(["run", str(path), "--out", str(tmp_path / "new"), "--no-progress"],
+                   tmp_path / "new", capsys, *expected)
     # And through the library: the same message, as a StudyError.
     with pytest.raises(StudyError) as caught:
         run_study(path, out, progress=False)
@@ -236,12 +216,12 @@ def test_bad_study_file(name, text, expected, finished, tmp_path, capsys):
 
 def test_study_file_that_is_not_readable(finished, tmp_path, capsys):
     _, out = finished
-    _refused(["run", str(tmp_path / "missing.toml"), "--out", str(out)], out, capsys,
-             ["missing.toml", "no such study file"])
+    assert_refused(["run", str(tmp_path / "missing.toml"), "--out", str(out)], out, capsys,
+                   "missing.toml", "no such study file")
     (tmp_path / "latin1.toml").write_bytes('[study]\nname = "Sm\xf8rbr\xf8d"\n'.encode("latin-1"))
-    _refused(["run", str(tmp_path / "latin1.toml"), "--out", str(out)], out, capsys,
-             ["latin1.toml", "cannot read"])
-    _refused(["run", str(tmp_path), "--out", str(out)], out, capsys, [str(tmp_path)])
+    assert_refused(["run", str(tmp_path / "latin1.toml"), "--out", str(out)], out, capsys,
+                   "latin1.toml", "cannot read")
+    assert_refused(["run", str(tmp_path), "--out", str(out)], out, capsys, str(tmp_path))
 
 
 # (id, extra command-line arguments, substrings of the error)
@@ -285,7 +265,7 @@ def short_connect_timeout():
 def test_bad_command_line_option(name, extra, expected, finished, capsys, short_connect_timeout):
     good, out = finished
     argv = ["run", str(good)] + (["--out", str(out), *extra] if extra is not None else [])
-    _refused(argv, out, capsys, expected)
+    assert_refused(argv, out, capsys, *expected)
 
 
 # (id, keyword arguments of run_study, substrings of the RunError)
@@ -307,12 +287,12 @@ API_RUN_CASES = [
                          _params(API_RUN_CASES))
 def test_bad_run_study_argument(name, options, expected, finished):
     good, out = finished
-    before = _snapshot(out)
+    before = snapshot(out)
     with pytest.raises(RunError) as caught:
         run_study(good, out, progress=False, fresh=True, **options)
     for text in expected:
         assert text in str(caught.value), (text, str(caught.value))
-    assert _snapshot(out) == before
+    assert snapshot(out) == before
 
 
 # (id, samples, keyword options, exception type, substrings of its message)

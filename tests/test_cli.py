@@ -20,6 +20,8 @@ import xarray as xr
 import recoil_uq
 from recoil_uq import store
 from recoil_uq.cli import main
+
+from cli_checks import assert_refused, snapshot
 from recoil_uq.designs import build_design
 from recoil_uq.factors import FACTOR_NAMES
 from recoil_uq.pipeline import RunError, analyze_dir, run_study
@@ -71,11 +73,6 @@ _PER_RUN_ATTRS = ("created", "study_source")
 def _write(path: Path, text: str) -> Path:
     path.write_text(text, encoding="utf-8")
     return path
-
-
-def _snapshot(directory: Path) -> dict[str, tuple[bytes, int]]:
-    return {str(p.relative_to(directory)): (p.read_bytes(), p.stat().st_mtime_ns)
-            for p in sorted(directory.rglob("*")) if p.is_file()}
 
 
 def _without_run_attrs(ds: xr.Dataset) -> xr.Dataset:
@@ -159,20 +156,6 @@ def test_analyze_rewrites_the_indices_from_the_stored_study(finished, capsys):
     assert after.drop_attrs().identical(before.drop_attrs())
 
 
-def _assert_refused(argv, out: Path, capsys, *expected: str) -> None:
-    before = _snapshot(out) if out.exists() else None
-    code = main(argv)
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert err.startswith("recoil-uq: error: ") and err.count("\n") == 1, err
-    for text in expected:
-        assert text in err, err
-    if before is None:
-        assert not out.exists()
-    else:
-        assert _snapshot(out) == before  # byte for byte, not even touched
-
-
 def test_bad_input_is_refused_before_any_work(finished, tmp_path, capsys):
     study, out = finished
     bad_n = _write(tmp_path / "bad_n.toml", SOBOL.format(seed=7).replace("n = 4", "n = 1000"))
@@ -192,23 +175,23 @@ def test_bad_input_is_refused_before_any_work(finished, tmp_path, capsys):
         (["frobnicate"], ("frobnicate",)),
     ]
     for argv, expected in cases:
-        _assert_refused(argv, out, capsys, *expected)
+        assert_refused(argv, out, capsys, *expected)
     # Chunks written with another chunk size: resume with it, or start fresh.
-    _assert_refused(["run", str(study), "--out", str(out), "--chunk-size", "5"], out, capsys,
+    assert_refused(["run", str(study), "--out", str(out), "--chunk-size", "5"], out, capsys,
                     "chunk size 4", "--fresh")
     # A new directory is not even created for bad input.
-    _assert_refused(["run", str(bad_n), "--out", str(tmp_path / "new")], tmp_path / "new",
+    assert_refused(["run", str(bad_n), "--out", str(tmp_path / "new")], tmp_path / "new",
                     capsys, "design.n")
-    _assert_refused(["analyze", str(tmp_path / "nothing")], tmp_path / "nothing", capsys,
+    assert_refused(["analyze", str(tmp_path / "nothing")], tmp_path / "nothing", capsys,
                     "results.nc", "run the study first")
     # The library refuses the same way (for callers other than the command line).
-    before = _snapshot(out)
+    before = snapshot(out)
     for options, match in (({"n_jobs": 0}, "--n-jobs: 0: allowed"),
                            ({"chunk_size": 0}, "--chunk-size: 0: allowed"),
                            ({"n_jobs": 1.5}, "--n-jobs")):
         with pytest.raises(RunError, match=match):
             run_study(study, out, fresh=True, **options)
-    assert _snapshot(out) == before
+    assert snapshot(out) == before
 
 
 def test_output_of_another_study_is_refused_unless_fresh(finished, tmp_path, capsys):
@@ -217,10 +200,10 @@ def test_output_of_another_study_is_refused_unless_fresh(finished, tmp_path, cap
     first = _write(tmp_path / "first.toml", SOBOL.format(seed=7))
     other = _write(tmp_path / "other.toml", SOBOL.format(seed=8))
     assert main(["run", str(first), "--out", str(out), "--no-progress"]) == 0
-    _assert_refused(["run", str(other), "--out", str(out)], out, capsys,
+    assert_refused(["run", str(other), "--out", str(out)], out, capsys,
                     "different study", "--fresh")
     (out / "results.nc").unlink()  # the chunks alone are enough to refuse
-    _assert_refused(["run", str(other), "--out", str(out)], out, capsys, "chunk")
+    assert_refused(["run", str(other), "--out", str(out)], out, capsys, "chunk")
     assert main(["run", str(other), "--out", str(out), "--fresh", "--no-progress"]) == 0
     results = store.load_dataset(out / "results.nc")
     assert results.attrs["seed"] == 8
@@ -233,7 +216,7 @@ def test_a_failing_run_destroys_nothing_and_resumes(tmp_path, monkeypatch):
     study = _write(tmp_path / "sweep.toml", SWEEP.format(duration=0.5, phases=[0, 90, 180]))
     out = tmp_path / "out"
     first = run_study(study, out, progress=False)
-    finished = _snapshot(out)
+    finished = snapshot(out)
     (out / "chunks" / "chunk_000001.nc").unlink()
     (out / "chunks" / "chunk_000002.nc").unlink()
     calls = []
@@ -247,7 +230,7 @@ def test_a_failing_run_destroys_nothing_and_resumes(tmp_path, monkeypatch):
     monkeypatch.setattr("recoil_uq.pipeline.simulate", crashing)
     with pytest.raises(RuntimeError, match="solver crashed"):  # a bug keeps its traceback
         main(["run", str(study), "--out", str(out), "--no-progress"])
-    now = _snapshot(out)
+    now = snapshot(out)
     for name in ("results.nc", "indices.nc", "study.toml", "chunks/chunk_000000.nc"):
         assert now[name] == finished[name], name
     assert "chunks/chunk_000001.nc" in now and "chunks/chunk_000002.nc" not in now
