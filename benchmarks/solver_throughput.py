@@ -8,7 +8,8 @@ Measured side by side in one run on this machine:
   samples;
 - their ratio, and the accuracy of ``simulate`` against the reference on those samples.
 
-Usage: ``python benchmarks/solver_throughput.py [--samples 10000] [--repeats 3] [--reference 20]``
+Usage: ``python benchmarks/solver_throughput.py [--samples 10000] [--repeats 3] [--reference 20]
+[--time-step H]`` (default: the solver's default step).
 """
 
 from __future__ import annotations
@@ -41,18 +42,21 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3, help="timed simulate calls")
     parser.add_argument("--reference", type=int, default=20, help="samples solved by the reference")
     parser.add_argument("--dat-model", default="linear", choices=("linear", "nonlinear"))
+    parser.add_argument("--time-step", type=float, default=None,
+                        help="integration step of simulate [s] (default: the solver's default)")
     args = parser.parse_args(argv)
+    options = dict(dat_model=args.dat_model, time_step=args.time_step)
 
     batch = random_samples(args.samples, seed=1)
     costs = []
     for _ in range(args.repeats):
         start = time.perf_counter()
-        recoil_uq.simulate(batch, dat_model=args.dat_model)
+        recoil_uq.simulate(batch, **options)
         costs.append((time.perf_counter() - start) / args.samples)
     ours = statistics.median(costs)
 
     probe = random_samples(args.reference, seed=2)
-    ds = recoil_uq.simulate(probe, dat_model=args.dat_model)
+    ds = recoil_uq.simulate(probe, **options)
     ref_costs, errors = [], {m: [] for m in METRICS}
     for i in range(args.reference):
         case = {k: float(v[i]) for k, v in probe.items()}
@@ -64,7 +68,7 @@ def main(argv=None) -> int:
                 errors[m].append(abs(ds[m][i].item() - ref[m]))
     reference = statistics.median(ref_costs)
 
-    print(f"simulate, batch of {args.samples} ({args.dat_model} DAT, default options, "
+    print(f"simulate, batch of {args.samples} ({args.dat_model} DAT, other options default, "
           f"time_step {ds.attrs['time_step']} s):")
     print(f"  per sample: median {ours * 1e3:.3f} ms over {args.repeats} runs "
           f"(runs: {', '.join(f'{c * 1e3:.3f}' for c in costs)} ms)")

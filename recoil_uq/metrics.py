@@ -109,6 +109,8 @@ class ExtremumTracker:
                 grid = np.where(self._falling_since[rows], grid, -np.inf)
             row = np.argmax(grid, axis=0) + 1
             best, best_time = self._refine(row, sign, stop)
+            if sign < 0:       # a block with no fall-back point has no minimum to offer
+                best = np.where(np.isfinite(grid.max(axis=0)), best, -np.inf)
             if sign > 0:
                 better = best > self.max_value
                 self.max_value = np.where(better, best, self.max_value)
@@ -129,6 +131,8 @@ class ExtremumTracker:
             right = left + 1
             exists = (self._first_index + left >= 0) & (right < stop)
             left_c, right_c = np.clip(left, 0, stop - 1), np.clip(right, 0, stop - 1)
+            if sign < 0:       # the fall-back minimum: only intervals after the first turn
+                exists &= take(self._falling_since, left_c)
             hi, s_hi, _, _ = hermite_extrema(
                 sign * take(self._values, left_c), sign * take(self._slopes, left_c),
                 sign * take(self._values, right_c), sign * take(self._slopes, right_c), self.step)

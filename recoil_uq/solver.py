@@ -7,18 +7,19 @@ Integrator
 ----------
 The stiff part of the model is linear: the riser springs ``Kr`` and the tensioner spring.
 In the mass-normalised modes of ``(K, M)`` it is three harmonic oscillators, which are
-advanced exactly. The rest (heave forcing, nonlinear DAT remainder, drag, mud forces) is
-advanced by the classic fourth-order Runge-Kutta scheme on the variation-of-constants form
-(Lawson's integrating-factor RK4). So the step is set by how fast the forcing changes, not
-by the shortest natural period, and the linear mud-free drag-free model is solved to the
-accuracy of the heave quadrature. The mud column, which does not feel the riser, takes
-classic RK4 steps in the same loop and hands its stage forces to the riser stages.
+advanced exactly. The rest (heave forcing, nonlinear DAT remainder, drag, mud forces) enters
+through the exponential Runge-Kutta scheme ETDRK4 [2]_: the forcing over a step is the
+quadratic through its stage values, and its response is integrated exactly against each
+oscillator. So neither the step nor the error constant is set by the shortest natural
+period, only by how fast the forcing changes. The mud column, which does not feel the
+riser, takes classic RK4 steps in the same loop (ETDRK4 with no linear part) and hands its
+stage forces to the riser stages.
 
 References
 ----------
 .. [1] Y. Wang, D. Gao, Ocean Engineering 189 (2019) 106406, doi:10.1016/j.oceaneng.2019.106406
-.. [2] J. D. Lawson, "Generalized Runge-Kutta processes for stable systems with large
-   Lipschitz constants", SIAM J. Numer. Anal. 4 (1967) 372-380.
+.. [2] S. M. Cox, P. C. Matthews, "Exponential time differencing for stiff systems",
+   J. Comput. Phys. 176 (2002) 430-455, doi:10.1006/jcph.2002.6995
 """
 
 from __future__ import annotations
@@ -42,8 +43,8 @@ from .physics.tensioner import dat_force, dat_stiffness, linear_dat_stiffness
 __all__ = ["simulate", "DEFAULT_TIME_STEP", "METRICS"]
 
 #: Step used when ``time_step=None`` [s]; meets 1 mm / 0.02 s over the ranges of model-spec §7
-#: (see ``tests/test_solver_reference.py`` and ``docs/model.md``).
-DEFAULT_TIME_STEP = 0.02
+#: with a margin of 3 or more (see ``tests/test_solver_reference.py`` and ``docs/model.md``).
+DEFAULT_TIME_STEP = 0.05
 #: Longest simulated duration accepted [s], and the largest |collision_margin| [m].
 MAX_DURATION = 3600.0
 MAX_COLLISION_MARGIN = 1000.0
@@ -57,7 +58,7 @@ MAX_DISCHARGE_TIME = 1.0e5
 #: step four times smaller, up to MAX_REFINEMENTS times. Near stroke-out that stiffness
 #: grows without bound, so only such samples pay for the small steps.
 STIFFNESS_STEP_LIMIT = 0.3
-MAX_REFINEMENTS = 3
+MAX_REFINEMENTS = 5
 
 #: Per-sample scalar outputs: name -> (units, long_name).
 METRICS: dict[str, tuple[str, str]] = {
@@ -306,14 +307,20 @@ class _Forcing:
             yield b.amplitude * sin, rate * cos
             sin, cos = sin * cos_step + cos * sin_step, cos * cos_step - sin * sin_step
 
-    def top_force(self, t: float, q, x0):
-        """Tensioner force on block 1 beyond the linear spring ``−Kt·u1`` of the chain [N]."""
+    def top_force(self, t: float, q, x0, step_end: bool):
+        """Tensioner force on block 1 beyond the linear spring ``−Kt·u1`` of the chain [N].
+
+        A stroke-out is judged on the solution at step ends (``step_end``), not on the
+        predictions of the inner stages, which may overshoot where the step is too coarse
+        for the gas spring (those samples are solved again, see simulate).
+        """
         b = self.batch
         if not self.nonlinear:
             return b.top_stiffness * x0                       # F_top = −Kt (u1 − x0)
         u1 = _dot(self.on_top, q)
         xp = u1 - x0
-        self._check_stroke(t, xp)
+        if step_end:
+            self._check_stroke(t, xp)
         xp = np.clip(xp, 0.999 * self.stroke_low, 0.999 * self.stroke_high)
         # How stiff the part of the gas spring left to the explicit stages is, per step:
         # near stroke-out it grows without bound and the step must follow (see simulate).
@@ -327,8 +334,8 @@ class _Forcing:
             self.failed_at[out] = t
             self.failed_high[out] = xp[out] >= self.stroke_high
 
-    def __call__(self, t: float, q, p, friction, frontal, x0):
-        g = self.on_top * self.top_force(t, q, x0) + self.on_friction * friction \
+    def __call__(self, t: float, q, p, friction, frontal, x0, step_end: bool = False):
+        g = self.on_top * self.top_force(t, q, x0, step_end) + self.on_friction * friction \
             + self.on_frontal * frontal
         if self.drag:
             velocity = _apply(self.batch.modes, p)
@@ -356,9 +363,8 @@ def _project(modes, f):
 def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
     """Advance all samples over the duration; return per-sample outputs and time series."""
     n, h, half = batch.size, options.time_step, 0.5 * options.time_step
-    sixth = h / 6.0
     w = batch.frequencies
-    rotate_full, rotate_half = _Rotation(w, h), _Rotation(w, half)
+    full, mid = _Propagator(w, h), _Propagator(w, half)
     forcing = _Forcing(batch, parameters, options)
     lmrp, top = batch.modes[2], batch.modes[0]
 
@@ -378,20 +384,24 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
         return new_length, new_velocity, friction, frontal
 
     # Clearance (its minimum is the fall-back, after the LMRP first stops rising), piston
-    # displacement, LMRP velocity.
-    trackers = [ExtremumTracker(n, h, min_after_first_peak=True), ExtremumTracker(n, h),
-                ExtremumTracker(n, h)]
+    # displacement, LMRP velocity; fed at every half step (the step end and the dense
+    # output at mid-step), so fast modes are sampled finely enough for the Hermite search.
+    trackers = [ExtremumTracker(n, half, min_after_first_peak=True), ExtremumTracker(n, half),
+                ExtremumTracker(n, half)]
     series: dict[str, list] = {k: [] for k in _SERIES}
 
-    def record(t, q, p, g, x0, dx0, friction):
-        acceleration = _dot(lmrp, g - w * w * q)
+    def track(q, p, g, x0, dx0):
         clearance = batch.elongation + _dot(lmrp, q)
         velocity = _dot(lmrp, p)
-        piston = _dot(top, q) - x0
         trackers[0].add(clearance, velocity)
-        trackers[1].add(piston, _dot(top, p) - dx0)
-        trackers[2].add(velocity, acceleration)
+        trackers[1].add(_dot(top, q) - x0, _dot(top, p) - dx0)
+        trackers[2].add(velocity, _dot(lmrp, g - w * w * q))
+        return clearance
+
+    def record(q, p, g, x0, dx0, friction):
+        clearance = track(q, p, g, x0, dx0)
         if options.keep_time_series:
+            piston = _dot(top, q) - x0
             blocks = (_apply(batch.modes, q), _apply(batch.modes, p))
             mud = (mud_length[column], mud_velocity[column], friction)
             for key, value in zip(series, (clearance, piston) + mud + blocks):
@@ -401,35 +411,43 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
     mud_step = mud_advance(mud_length, mud_velocity)
     heave = forcing.heave_steps(half)
     x0, dx0 = next(heave)
-    g1 = forcing(0.0, q, p, mud_step[2][0], mud_step[3][0], x0)
-    record(0.0, q, p, g1, x0, dx0, mud_step[2][0])
+    g1 = forcing(0.0, q, p, mud_step[2][0], mud_step[3][0], x0, step_end=True)
+    record(q, p, g1, x0, dx0, mud_step[2][0])
     with np.errstate(over="ignore", invalid="ignore"):
         for step in range(options.steps):
             t = step * h
             _, _, friction, frontal = mud_step
-            # Lawson RK4: E(τ) rotates each mode exactly; the forcing g only kicks velocities,
-            # and E(τ)·(0, g) = (sin(ωτ)/ω·g, cos(ωτ)·g).
-            q_half, p_half = rotate_half(q, p)                     # E(h/2) y_n
-            x0_mid, _ = next(heave)
-            g2 = forcing(t + half, q_half + half * rotate_half.sin_over_w * g1,
-                         p_half + half * rotate_half.cos * g1, friction[1], frontal[1], x0_mid)
-            g3 = forcing(t + half, q_half, p_half + half * g2, friction[2], frontal[2], x0_mid)
-            q_full, p_full = rotate_full(q, p)                     # E(h) y_n
+            # ETDRK4 stages (Cox & Matthews): E(τ) rotates each mode exactly and the forcing
+            # enters through the exact response of the oscillator to it, (P1, V1)·g.
+            q_half, p_half = mid(q, p)                               # E(h/2) y_n
+            x0_mid, dx0_mid = next(heave)
+            q_a, p_a = q_half + mid.p1 * g1, p_half + mid.v1 * g1
+            g2 = forcing(t + half, q_a, p_a, friction[1], frontal[1], x0_mid)
+            g3 = forcing(t + half, q_half + mid.p1 * g2, p_half + mid.v1 * g2, friction[2],
+                         frontal[2], x0_mid)
+            q_c, p_c = mid(q_a, p_a)
+            kick = 2.0 * g3 - g1
             x0, dx0 = next(heave)
-            g4 = forcing(t + h, q_full + h * rotate_half.sin_over_w * g3,
-                         p_full + h * rotate_half.cos * g3, friction[3], frontal[3], x0)
+            g4 = forcing(t + h, q_c + mid.p1 * kick, p_c + mid.v1 * kick, friction[3],
+                         frontal[3], x0)
             g23 = g2 + g3
-            q = q_full + sixth * (rotate_full.sin_over_w * g1 + 2.0 * rotate_half.sin_over_w * g23)
-            p = p_full + sixth * (rotate_full.cos * g1 + 2.0 * rotate_half.cos * g23 + g4)
+            # Dense output at mid-step: the same quadrature of the forcing up to h/2.
+            track(q_half + mid.dense_p[0] * g1 + mid.dense_p[1] * g23 + mid.dense_p[2] * g4,
+                  p_half + mid.dense_v[0] * g1 + mid.dense_v[1] * g23 + mid.dense_v[2] * g4,
+                  0.5 * g23, x0_mid, dx0_mid)
+            q_full, p_full = full(q, p)                              # E(h) y_n
+            q = q_full + full.step_p[0] * g1 + full.step_p[1] * g23 + full.step_p[2] * g4
+            p = p_full + full.step_v[0] * g1 + full.step_v[1] * g23 + full.step_v[2] * g4
 
             mud_length, mud_velocity = _empty_columns(mud_step, mud_length, mud_velocity,
                                                       discharge, t, h)
             mud_step = mud_advance(mud_length, mud_velocity)
-            g1 = forcing(t + h, q, p, mud_step[2][0], mud_step[3][0], x0)
-            clearance = record(t + h, q, p, g1, x0, dx0, mud_step[2][0])
+            g1 = forcing(t + h, q, p, mud_step[2][0], mud_step[3][0], x0, step_end=True)
+            clearance = record(q, p, g1, x0, dx0, mud_step[2][0])
+        # A sample that diverged (it is flagged in its status) must not warn here either.
+        clear, piston, speed = (tr.finish() for tr in trackers)
 
     _drain_tail(batch.mud, mud_length, mud_velocity, discharge, options.duration)
-    clear, piston, speed = (tr.finish() for tr in trackers)
     outputs = {
         "max_clearance": clear.max_value, "time_of_max_clearance": clear.max_time,
         "min_clearance": clear.min_value, "time_of_min_clearance": clear.min_time,
@@ -484,16 +502,52 @@ def _refine_stiff_samples(batch, outputs, series, parameters, options: _Options)
                 f"{fine.time_step:.3g} s; solve this sample with a smaller time_step")
 
 
-class _Rotation:
-    """Exact flow E(τ) of the free modal oscillators q̈ + ω²q = 0 over a time τ."""
+class _Propagator:
+    """Exact flow of the modal oscillators q̈ + ω²q = g over a time τ, for the ETDRK4 step.
+
+    ``E(τ)`` (:meth:`__call__`) is the free flow. The forcing enters through
+    ``τ·φ_j(iωτ)``, the response at τ of an oscillator at rest to the forcing
+    ``(s/τ)^(j-1)/(j-1)!``: its position part ``Im(τ·φ_j)/ω`` and velocity part ``Re(τ·φ_j)``.
+    ``p1, v1`` are those of j = 1 (constant forcing, the stages). With the forcing over a
+    step of length 2τ (or τ) taken as the quadratic through the stage forces
+    ``g1`` (start), ``(g2 + g3)/2`` (middle) and ``g4`` (end), ``dense_p/v`` weigh
+    ``(g1, g2 + g3, g4)`` for the state at τ in a step of 2τ, and ``step_p/v`` for the state at
+    the end of a step of τ (the ETDRK4 update).
+    """
 
     def __init__(self, frequencies, tau: float):
         angle = frequencies * tau
         self.cos, sin = np.cos(angle), np.sin(angle)
         self.sin_over_w, self.w_sin = sin / frequencies, frequencies * sin
+        responses = [tau * phi for phi in _phi_functions(angle)]
+        (self.p1, p2, p3), (self.v1, v2, v3) = ([r.imag / frequencies for r in responses],
+                                                [r.real for r in responses])
+        # Quadratic g(θ) = g1 + (2(g2+g3) − 3g1 − g4)·θ + 2(g1 − (g2+g3) + g4)·θ², θ = s/step;
+        # its exact response is τ·Σ_j (j−1)!·θ^(j−1)·φ_j times the j-th coefficient.
+        self.dense_p = (self.p1 - 1.5 * p2 + p3, p2 - p3, p3 - 0.5 * p2)
+        self.dense_v = (self.v1 - 1.5 * v2 + v3, v2 - v3, v3 - 0.5 * v2)
+        self.step_p = (self.p1 - 3.0 * p2 + 4.0 * p3, 2.0 * p2 - 4.0 * p3, 4.0 * p3 - p2)
+        self.step_v = (self.v1 - 3.0 * v2 + 4.0 * v3, 2.0 * v2 - 4.0 * v3, 4.0 * v3 - v2)
 
     def __call__(self, q, p):
         return self.cos * q + self.sin_over_w * p, self.cos * p - self.w_sin * q
+
+
+def _phi_functions(x, series_terms: int = 24):
+    """``φ_j(i·x)`` for j = 1, 2, 3 (complex), with ``φ_j(z) = Σ_k z^k/(k+j)!``.
+
+    The recurrence ``φ_j = (φ_(j-1) − 1/(j−1)!)/z`` from ``φ_0 = e^z`` cancels for small
+    |z|, so there (|x| < 1) the series is summed instead.
+    """
+    z = 1j * np.asarray(x, dtype=float)
+    small = np.abs(z) < 1.0
+    z_small, z_large = np.where(small, z, 0.0), np.where(small, 1.0, z)
+    recurrence, out = np.exp(z_large), []
+    for j in range(1, 4):
+        recurrence = (recurrence - 1.0 / math.factorial(j - 1)) / z_large
+        series = sum(z_small**k / math.factorial(k + j) for k in range(series_terms))
+        out.append(np.where(small, series, recurrence))
+    return out
 
 
 def _empty_columns(mud_step, old_length, old_velocity, discharge, t, h):

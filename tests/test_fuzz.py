@@ -191,7 +191,11 @@ def test_a_sample_does_not_depend_on_its_batch():
         part = recoil_uq.simulate(samples.iloc[rows].reset_index(drop=True), **options)
     assert (whole["status"].values[rows] != "ok").any() and (part["status"] == "ok").any()
     for name in part.data_vars:
-        assert part[name].values.tobytes() == whole[name].values[rows].tobytes(), name
+        mine, theirs = part[name].values, whole[name].values[rows]
+        if mine.dtype.kind == "U":       # the width of a string array is its longest entry
+            assert mine.tolist() == theirs.tolist(), name
+        else:
+            assert mine.tobytes() == theirs.tobytes(), name
 
 
 def test_no_runtime_warning_escapes_for_a_stroked_out_sample():
