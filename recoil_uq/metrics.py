@@ -104,13 +104,14 @@ class ExtremumTracker:
         """Refine the extremes among buffered rows 1 .. stop-1."""
         rows = slice(1, stop)
         for sign in (1.0, -1.0):
-            grid = sign * self._values[rows]
-            if sign < 0:
-                grid = np.where(self._falling_since[rows], grid, -np.inf)
-            row = np.argmax(grid, axis=0) + 1
+            if sign > 0:
+                row = np.argmax(self._values[rows], axis=0) + 1
+            else:
+                grid = np.where(self._falling_since[rows], self._values[rows], np.inf)
+                row = np.argmin(grid, axis=0) + 1
             best, best_time = self._refine(row, sign, stop)
             if sign < 0:       # a block with no fall-back point has no minimum to offer
-                best = np.where(np.isfinite(grid.max(axis=0)), best, -np.inf)
+                best = np.where(self._falling_since[rows].any(axis=0), best, -np.inf)
             if sign > 0:
                 better = best > self.max_value
                 self.max_value = np.where(better, best, self.max_value)
