@@ -52,17 +52,17 @@ def test_energy_lost_equals_the_work_of_drag():
 
 @pytest.mark.parametrize("options, steps, lowest", [
     # Smooth forcing (heave only): the fourth order of the ETDRK4 stages (measured 3.99,
-    # 4.00, 4.04).
+    # 4.01, 4.12).
     (dict(drag=False, **NO_MUD), [0.16, 0.08, 0.04, 0.02], 3.3),
     # Drag u̇·|u̇| is only once continuously differentiable where a block turns, so single
-    # halvings are irregular (measured 3.77, 4.63, 2.32, 4.02) around a fourth-order mean.
+    # halvings are irregular (measured 3.77, 4.62, 2.32, 4.07) around a fourth-order mean.
     (dict(drag=True, **NO_MUD), [0.08, 0.04, 0.02, 0.01, 0.005], 2.0),
 ])
 def test_convergence_order_from_step_halvings(options, steps, lowest):
     samples = {"phase_deg": [40.0], "heave_frequency": [np.pi / 4], "water_depth": [2200.0]}
     finals = [recoil_uq.simulate(samples, time_step=h, **options).final_clearance.item()
               for h in steps]
-    exact = recoil_uq.simulate(samples, time_step=0.0003125, **options).final_clearance.item()
+    exact = recoil_uq.simulate(samples, time_step=0.000625, **options).final_clearance.item()
     errors = np.abs(np.array(finals) - exact)
     rates = np.log2(errors[:-1] / errors[1:])
     assert np.all(rates > lowest), rates
