@@ -54,9 +54,10 @@ MUD_TAIL_STEP = 1.0
 MAX_DISCHARGE_TIME = 1.0e5
 
 #: Largest ω·h allowed for the part of the nonlinear gas spring that the explicit stages
-#: carry (ω = sqrt(|k·K_DAT(xp) − Kt| / m1)); a sample beyond it is solved again with a
-#: step four times smaller, up to MAX_REFINEMENTS times. Near stroke-out that stiffness
-#: grows without bound, so only such samples pay for the small steps.
+#: carry (ω = sqrt(|k·K_DAT(xp) − Kt| / m1)); a sample beyond it is solved again with the
+#: step divided by the power of two that brings it under, at most 2**MAX_REFINEMENTS (32,
+#: 1.6 ms at the default step). Near stroke-out that stiffness grows without bound, so only
+#: such samples pay for the small steps.
 STIFFNESS_STEP_LIMIT = 0.3
 MAX_REFINEMENTS = 5
 
