@@ -9,12 +9,15 @@ Measured side by side in one run on this machine:
 - their ratio, and the accuracy of ``simulate`` against the reference on those samples.
 
 Usage: ``python benchmarks/solver_throughput.py [--samples 10000] [--repeats 3] [--reference 20]
-[--time-step H]`` (default: the solver's default step).
+[--time-step H] [--profile]`` (default: the solver's default step; ``--profile`` only
+profiles one call of the batch).
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
+import pstats
 import statistics
 import sys
 import time
@@ -36,6 +39,23 @@ def random_samples(n: int, seed: int) -> dict[str, np.ndarray]:
     return {name: rng.uniform(f.low, f.high, n) for name, f in recoil_uq.FACTORS.items()}
 
 
+def profile(batch, options) -> int:
+    """Where one simulate call spends its time: the functions by own time, and the mud."""
+    profiler = cProfile.Profile()
+    profiler.runcall(recoil_uq.simulate, batch, **options)
+    stats = pstats.Stats(profiler)
+    total = stats.total_tt
+    by_name = {f"{Path(f).name}:{name}": (own, cumulative)
+               for (f, _, name), (_, _, own, cumulative, _) in stats.stats.items()}
+    print(f"one simulate call of {len(next(iter(batch.values())))} samples: {total:.2f} s "
+          "(under cProfile)")
+    for key in ("mud.py:rates", "mud.py:_wall_coefficients", "solver.py:_drain_tail",
+                "metrics.py:add"):
+        print(f"  {key:26s} cumulative {by_name[key][1] / total:5.1%}")
+    stats.sort_stats("tottime").print_stats(12)
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=10_000, help="batch size for simulate")
@@ -44,8 +64,12 @@ def main(argv=None) -> int:
     parser.add_argument("--dat-model", default="linear", choices=("linear", "nonlinear"))
     parser.add_argument("--time-step", type=float, default=None,
                         help="integration step of simulate [s] (default: the solver's default)")
+    parser.add_argument("--profile", action="store_true",
+                        help="only profile one simulate call of the batch (cProfile, top functions)")
     args = parser.parse_args(argv)
     options = dict(dat_model=args.dat_model, time_step=args.time_step)
+    if args.profile:
+        return profile(random_samples(args.samples, seed=1), options)
 
     batch = random_samples(args.samples, seed=1)
     costs = []
