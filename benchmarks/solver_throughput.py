@@ -40,18 +40,19 @@ def random_samples(n: int, seed: int) -> dict[str, np.ndarray]:
 
 
 def profile(batch, options) -> int:
-    """Where one simulate call spends its time: the functions by own time, and the mud."""
+    """Where one simulate call spends its time: the share of the mud column, its tail and the
+    extremum search, then the functions by own time."""
     profiler = cProfile.Profile()
     profiler.runcall(recoil_uq.simulate, batch, **options)
     stats = pstats.Stats(profiler)
     total = stats.total_tt
-    by_name = {f"{Path(f).name}:{name}": (own, cumulative)
-               for (f, _, name), (_, _, own, cumulative, _) in stats.stats.items()}
+    cumulative = {f"{Path(f).name}:{name}": spent
+                  for (f, _, name), (_, _, _, spent, _) in stats.stats.items()}
     print(f"one simulate call of {len(next(iter(batch.values())))} samples: {total:.2f} s "
           "(under cProfile)")
     for key in ("mud.py:rates", "mud.py:_wall_coefficients", "solver.py:_drain_tail",
                 "metrics.py:add"):
-        print(f"  {key:26s} cumulative {by_name[key][1] / total:5.1%}")
+        print(f"  {key:26s} cumulative {cumulative[key] / total:5.1%}")
     stats.sort_stats("tottime").print_stats(12)
     return 0
 

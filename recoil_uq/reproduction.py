@@ -217,16 +217,20 @@ def _monotone(sign: int) -> Callable:
     return rule
 
 
+def _extremum(series, unit, which: str):
+    """Position of the sweep's max or min, its factor value, and "largest/smallest X at Y"."""
+    position = int(np.argmax(series.to_numpy()) if which == "max" else np.argmin(series.to_numpy()))
+    where = float(series.index[position])
+    word = "largest" if which == "max" else "smallest"
+    return position, where, (f"{word} {_fmt(series.iloc[position], unit)} at "
+                             f"{_x(series.index.name, where)}")
+
+
 def _arg(which: str) -> Callable:
     def rule(series, unit, context, at, **_):
         _need(series, 2)
-        position = int(np.argmax(series.to_numpy()) if which == "max"
-                       else np.argmin(series.to_numpy()))
-        where = float(series.index[position])
-        holds = bool(np.isclose(where, at, rtol=_RTOL, atol=1e-12))
-        word = "largest" if which == "max" else "smallest"
-        return holds, (f"{word} {_fmt(series.iloc[position], unit)} at "
-                       f"{_x(series.index.name, where)}")
+        _, where, text = _extremum(series, unit, which)
+        return bool(np.isclose(where, at, rtol=_RTOL, atol=1e-12)), text
     rule.__doc__ = f"the {which}imum over the sweep lies at the given value"
     return rule
 
@@ -234,14 +238,9 @@ def _arg(which: str) -> Callable:
 def _interior(which: str) -> Callable:
     def rule(series, unit, context, **_):
         _need(series, 3)
-        position = int(np.argmax(series.to_numpy()) if which == "max"
-                       else np.argmin(series.to_numpy()))
-        where = float(series.index[position])
+        position, _, text = _extremum(series, unit, which)
         holds = 0 < position < len(series) - 1
-        word = "largest" if which == "max" else "smallest"
-        return holds, (f"{word} {_fmt(series.iloc[position], unit)} at "
-                       f"{_x(series.index.name, where)} "
-                       f"({'inside the range' if holds else 'an end of the range'}); "
+        return holds, (f"{text} ({'inside the range' if holds else 'an end of the range'}); "
                        f"{_listing(series, unit)}")
     rule.__doc__ = f"the {which}imum over the sweep is not at either end"
     return rule
