@@ -44,8 +44,8 @@ _CHILD = r"""
 import functools, json, resource, sys, time
 import numpy as np, pandas as pd
 import recoil_uq
-from recoil_uq.factors import FACTORS
-from recoil_uq.runner import run_samples
+from recoil_uq.model.factors import FACTORS
+from recoil_uq.study.runner import run_samples
 
 def main():
     n, backend, workers, chunk_size, chunk_dir = (int(sys.argv[1]), sys.argv[2],

@@ -3,7 +3,7 @@
 Measured side by side in one run on this machine:
 - the cost per sample of one ``simulate`` call on a batch of N random samples across the
   ranges of model-spec §7 (median of ``--repeats`` runs);
-- the cost per sample of the independent per-sample reference (``tests/reference_model.py``:
+- the cost per sample of the independent per-sample reference (``tests/support/reference_model.py``:
   scalar Python + DOP853, rtol 1e-9, discharge time included), median over ``--reference``
   samples;
 - their ratio, and the accuracy of ``simulate`` against the reference on those samples.
@@ -27,7 +27,7 @@ import numpy as np
 
 import recoil_uq
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "support"))
 from reference_model import reference_solve  # noqa: E402
 
 METRICS = ("max_clearance", "min_clearance", "time_of_max_clearance", "time_of_min_clearance",

@@ -1,17 +1,25 @@
 """recoil_uq: sensitivity and uncertainty studies of drilling-riser recoil after an
 emergency disconnection, on the three-mass model of Wang & Gao (2019),
-doi:10.1016/j.oceaneng.2019.106406."""
+doi:10.1016/j.oceaneng.2019.106406.
 
-from importlib.metadata import PackageNotFoundError, version as _version
+The public face: everything the command line and a user's script need. The layers below
+(``model`` <- ``study`` <- ``report`` <- ``nightly``; docs/architecture.md) import nothing
+from here.
+"""
 
-from .factors import FACTOR_NAMES, FACTORS
-from .params import ParameterError, RecoilParameters, wang_gao_2019
-from .solver import simulate
-
-try:
-    __version__ = _version("recoil_uq")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+unknown"
+from recoil_uq._version import __version__
+from recoil_uq.errors import ModelError, NightlyError, RecoilUQError, ReportError, StudyError
+from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
+from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
+from recoil_uq.model.solver import simulate
+from recoil_uq.nightly.run import run_nightly
+from recoil_uq.report.html import REPORT_FILE, REPRODUCTION_FILE, write_report
+from recoil_uq.report.plotting import plot_clearance_history, save_figure
+from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE, analyze_dir, run_study
+from recoil_uq.study.study_file import load_study
 
 __all__ = ["simulate", "RecoilParameters", "ParameterError", "wang_gao_2019", "FACTORS",
-           "FACTOR_NAMES", "__version__"]
+           "FACTOR_NAMES", "load_study", "run_study", "analyze_dir", "write_report",
+           "run_nightly", "RecoilUQError", "ModelError", "StudyError", "ReportError",
+           "NightlyError", "plot_clearance_history", "save_figure", "RESULTS_FILE",
+           "INDICES_FILE", "REPORT_FILE", "REPRODUCTION_FILE", "__version__"]

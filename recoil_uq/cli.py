@@ -18,21 +18,13 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from . import __version__
-from .factors import FACTORS
-from .analysis import AnalysisError
-from .params import ParameterError
-from .pipeline import INDICES_FILE, RESULTS_FILE, RunError, analyze_dir, run_study
-from .study import StudyError
+import recoil_uq as rq
 
 __all__ = ["main", "build_parser"]
 
 PROG = "recoil-uq"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
-
-#: The project's own input errors: reported in one line, exit code 2.
-_INPUT_ERRORS = (StudyError, ParameterError, RunError, AnalysisError)
 
 
 class _UsageError(Exception):
@@ -77,7 +69,7 @@ Solve one emergency-disconnection case (by default the base case of Wang & Gao 2
 Factors not given stay at the base case. With --png, also write the clearance LMRP-BOP
 against time (the paper's Fig. 9) with its maximum and minimum marked.""")
     factors = parser.add_argument_group("factors (model-spec §7; SI units, phase in degrees)")
-    for name, factor in FACTORS.items():
+    for name, factor in rq.FACTORS.items():
         factors.add_argument(f"--{name.replace('_', '-')}", type=float, metavar=factor.unit.upper(),
                              help=f"{factor.long_name} [{factor.unit}], "
                                   f"study range {factor.range_text()}, base {factor.base():g}")
@@ -100,17 +92,16 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""")
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from . import simulate
 
-    samples = {name: [getattr(args, name)] for name in FACTORS if getattr(args, name) is not None}
-    ds = simulate(samples or {"phase_deg": [0.0]}, duration=args.duration,
+    samples = {name: [getattr(args, name)] for name in rq.FACTORS if getattr(args, name) is not None}
+    ds = rq.simulate(samples or {"phase_deg": [0.0]}, duration=args.duration,
                   time_step=args.time_step, dat_model=args.dat_model, drag=not args.no_drag,
                   mud_friction=args.mud_friction, mud_friction_sign=args.mud_friction_sign,
                   frontal_force_sign=args.frontal_force_sign,
                   collision_margin=args.collision_margin, keep_time_series=args.png is not None)
     case = ds.isel(sample=0)
     print(f"status: {case.status.item()}")
-    for name in FACTORS:
+    for name in rq.FACTORS:
         print(f"  {name:24s} {case[name].item():12.6g} {case[name].attrs['units']}")
     for name in SIMULATE_REPORT:
         values = np.atleast_1d(case[name].values)
@@ -118,10 +109,8 @@ def _simulate(args: argparse.Namespace) -> int:
         units = "" if values.dtype == bool else case[name].attrs.get("units", "")
         print(f"{name:26s} {text} {units}  ({case[name].attrs['long_name']})")
     if args.png:
-        from . import store
-        from .plotting import figure_to_png_bytes, plot_clearance_history
 
-        store.save_bytes(figure_to_png_bytes(plot_clearance_history(ds, sample=0)), args.png)
+        rq.save_figure(rq.plot_clearance_history(ds, sample=0), args.png)
         print(f"{args.png}: clearance LMRP-BOP against time")
     return 0 if case.status.item() == "ok" else 1
 
@@ -183,7 +172,7 @@ Everything is checked before any work starts; bad input leaves DIR untouched."""
 
 
 def _run(args: argparse.Namespace) -> int:
-    result = run_study(args.study, args.out, n_jobs=args.n_jobs, chunk_size=args.chunk_size,
+    result = rq.run_study(args.study, args.out, n_jobs=args.n_jobs, chunk_size=args.chunk_size,
                        fresh=args.fresh, progress=not args.no_progress, backend=args.backend,
                        scheduler=args.scheduler)
     n = result.results.sizes["sample"]
@@ -200,15 +189,15 @@ def _add_analyze(subparsers) -> None:
         "analyze", help="analyse the results of a finished run again",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=f"""\
-Analyse DIR/{RESULTS_FILE} of a finished 'recoil-uq run' again and rewrite DIR/{INDICES_FILE}.
-The study (design and analysis options) is the one stored in DIR/{RESULTS_FILE}; no model run
+Analyse DIR/{rq.RESULTS_FILE} of a finished 'recoil-uq run' again and rewrite DIR/{rq.INDICES_FILE}.
+The study (design and analysis options) is the one stored in DIR/{rq.RESULTS_FILE}; no model run
 is repeated.""")
     parser.add_argument("dir", metavar="DIR", help="output directory of 'recoil-uq run'")
     parser.set_defaults(handler=_analyze)
 
 
 def _analyze(args: argparse.Namespace) -> int:
-    result = analyze_dir(args.dir)
+    result = rq.analyze_dir(args.dir)
     print(f"{result.indices_path}: analysis")
     return 0
 
@@ -220,7 +209,7 @@ def _add_report(subparsers) -> None:
         "report", help="write the HTML report of a finished run",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=f"""\
-Write DIR/report.html for the study stored in DIR ({RESULTS_FILE} and {INDICES_FILE} of
+Write DIR/report.html for the study stored in DIR ({rq.RESULTS_FILE} and {rq.INDICES_FILE} of
 'recoil-uq run'): one self-contained HTML file (figures embedded, no network resource) with
 the study's summary and provenance, its figures and sortable tables, and the failed runs.
 
@@ -232,15 +221,10 @@ written on its own as DIR/reproduction.html.""")
 
 
 def _report(args: argparse.Namespace) -> int:
-    from .report import REPRODUCTION_FILE, ReportError, write_report
 
-    try:
-        path = write_report(args.dir)
-    except ReportError as error:
-        print(f"{PROG}: error: {error}", file=sys.stderr)
-        return EXIT_USAGE
+    path = rq.write_report(args.dir)
     print(f"{path}: report")
-    if (path.parent / REPRODUCTION_FILE).is_file():
+    if (path.parent / rq.REPRODUCTION_FILE).is_file():
         print(f"{path.parent / REPRODUCTION_FILE}: Section 4.4 reproduction")
     return 0
 
@@ -278,13 +262,8 @@ history file), before any study runs. See docs/nightly.md for scheduling.""")
 
 
 def _nightly(args: argparse.Namespace) -> int:
-    from .nightly import NightlyError, run_nightly
 
-    try:
-        result = run_nightly(args.config, args.out, args.date, n_jobs=args.n_jobs)
-    except NightlyError as error:
-        print(f"{PROG}: error: {error}", file=sys.stderr)
-        return EXIT_USAGE
+    result = rq.run_nightly(args.config, args.out, args.date, n_jobs=args.n_jobs)
     for name, record in result.entry["studies"].items():
         print(f"{name}: {record['status']} ({record['elapsed_s']} s)")
     print(f"{result.index_path}: index of {result.date}")
@@ -308,7 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _ArgumentParser(
         prog=PROG, description="Sensitivity and uncertainty studies of drilling-riser recoil "
                                "after an emergency disconnection (Wang & Gao 2019 model).")
-    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {rq.__version__}")
     subparsers = parser.add_subparsers(title="commands", dest="command", metavar="COMMAND")
     for add in _COMMANDS:
         add(subparsers)
@@ -336,7 +315,7 @@ def main(argv: "Sequence[str] | None" = None) -> int:
         warnings.showwarning = _show_warning
         try:
             return args.handler(args)
-        except _INPUT_ERRORS as error:
+        except rq.RecoilUQError as error:
             print(f"{PROG}: error: {error}", file=sys.stderr)
             return EXIT_USAGE
         except KeyboardInterrupt:

@@ -1,0 +1,1 @@
+"""The model layer: parameters, factors, physics, the vectorised solver (imports nothing above)."""

@@ -1,0 +1,189 @@
+"""The study factors (model-spec §7): names, units, base values, ranges, sweep values.
+
+A *factor* is an input that a study varies per sample. Every other physical input stays at
+the parameter set (:mod:`recoil_uq.params`). Factor values are SI except ``phase_deg``,
+whose unit is in its name (degrees are what engineers quote for the heave phase).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+import pandas as pd
+
+from recoil_uq.model.params import RecoilParameters, wang_gao_2019
+
+__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "RISER_GEOMETRY_GROUP", "base_values",
+           "resolve_samples", "physical_violations"]
+
+#: Group name of ``riser_outer_diameter`` and ``riser_wall_thickness`` in Morris/Sobol designs.
+RISER_GEOMETRY_GROUP = "riser geometry"
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One study factor: its name in files and datasets, unit, range and sweep values.
+
+    ``low``/``high`` are the global range of model-spec §7 (``high`` excluded when
+    ``high_inclusive`` is false, as for the phase). ``sweep_values`` are the Section 4.4
+    sweep values of the paper.
+    """
+
+    name: str
+    unit: str
+    long_name: str
+    low: float
+    high: float
+    sweep_values: tuple[float, ...]
+    high_inclusive: bool = True
+    group: str | None = None
+
+    def base(self, parameters: RecoilParameters = wang_gao_2019) -> float:
+        """Base-case value of this factor for ``parameters`` [unit of the factor]."""
+        return _BASE[self.name](parameters)
+
+    def contains(self, value: float) -> bool:
+        """True when ``value`` lies in the global range of §7."""
+        return self.low <= value and (value <= self.high if self.high_inclusive
+                                      else value < self.high)
+
+    def range_text(self) -> str:
+        return f"[{self.low:g}, {self.high:g}{']' if self.high_inclusive else ')'} {self.unit}"
+
+
+_PI = math.pi
+FACTORS: dict[str, Factor] = {f.name: f for f in (
+    Factor("phase_deg", "deg", "heave phase at disconnection", 0.0, 360.0,
+           tuple(float(p) for p in range(0, 360, 30)), high_inclusive=False),
+    Factor("water_depth", "m", "water depth (riser length)", 500.0, 3000.0,
+           (500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0)),
+    Factor("heave_amplitude", "m", "heave amplitude", 2.21, 13.26, (2.21, 4.42, 8.84, 13.26)),
+    Factor("heave_frequency", "rad/s", "heave circular frequency", _PI / 20, _PI / 2,
+           (_PI / 20, _PI / 10, _PI / 5, _PI / 4, _PI / 3, _PI / 2)),
+    Factor("dat_stiffness_factor", "1", "DAT stiffness factor (multiple of K)", 0.5, 4.0,
+           (0.5, 1.0, 2.0, 4.0)),
+    Factor("riser_outer_diameter", "m", "riser outer diameter", 0.4826, 0.5842,
+           (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP),
+    Factor("riser_wall_thickness", "m", "riser wall thickness", 0.01905, 0.03175,
+           (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP),
+)}
+FACTOR_NAMES: tuple[str, ...] = tuple(FACTORS)
+
+_BASE = {
+    "phase_deg": lambda p: 0.0,
+    "water_depth": lambda p: p.water_depth,
+    "heave_amplitude": lambda p: p.heave_amplitude,
+    "heave_frequency": lambda p: p.heave_frequency,
+    "dat_stiffness_factor": lambda p: 1.0,
+    "riser_outer_diameter": lambda p: p.riser_outer_diameter,
+    "riser_wall_thickness": lambda p: 0.5 * (p.riser_outer_diameter - p.riser_inner_diameter),
+}
+
+
+def base_values(parameters: RecoilParameters = wang_gao_2019) -> dict[str, float]:
+    """Base-case value of every factor for ``parameters``."""
+    return {name: factor.base(parameters) for name, factor in FACTORS.items()}
+
+
+def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
+                    parameters: RecoilParameters = wang_gao_2019) -> dict[str, np.ndarray]:
+    """All seven factors as float arrays of one common length, missing ones at the base case.
+
+    Raises ``ValueError`` naming the offending factor for an unknown name, a non-numeric or
+    non-finite value, or arrays of different lengths.
+    """
+    if isinstance(samples, pd.DataFrame):
+        columns = {str(c): samples[c].to_numpy() for c in samples.columns}
+    elif isinstance(samples, Mapping):
+        columns = {str(k): v for k, v in samples.items()}
+    else:
+        raise TypeError("samples must be a pandas DataFrame or a mapping of factor names to "
+                        f"arrays, got {type(samples).__name__}")
+    unknown = sorted(set(columns) - set(FACTOR_NAMES))
+    if unknown:
+        raise ValueError(f"unknown factor(s) {unknown}; known factors: {list(FACTOR_NAMES)}")
+    arrays: dict[str, np.ndarray] = {}
+    for name, values in columns.items():
+        array = _real_array(name, values)
+        if array.ndim != 1:
+            raise ValueError(f"factor {name!r}: expected a 1-D array over samples, "
+                             f"got shape {array.shape}")
+        bad = np.flatnonzero(~np.isfinite(array))
+        if bad.size:
+            raise ValueError(f"factor {name!r}: non-finite value {float(array[bad[0]])!r} at sample "
+                             f"{bad[0]}; allowed range {FACTORS[name].range_text()}")
+        arrays[name] = array
+    lengths = {name: a.size for name, a in arrays.items() if a.size != 1}
+    if len(set(lengths.values())) > 1:
+        raise ValueError(f"factor arrays have different lengths: {lengths}")
+    n = next(iter(lengths.values()), 1)
+    if n == 0:
+        raise ValueError("samples is empty: give at least one sample")
+    base = base_values(parameters)
+    return {name: np.broadcast_to(arrays.get(name, base[name]), (n,)).astype(float)
+            for name in FACTOR_NAMES}
+
+
+def _real_array(name: str, values) -> np.ndarray:
+    """``values`` as a float array; booleans, strings and complex numbers are refused."""
+    array = np.atleast_1d(np.asarray(values))
+    if array.dtype.kind == "O":      # mixed Python objects: the only case inspected one by one
+        odd = [v for v in array.ravel()
+               if isinstance(v, (bool, np.bool_, str, bytes, complex)) or not _is_real(v)]
+        if not odd:
+            return array.astype(float)
+        bad = odd[0]
+    elif array.dtype.kind in "iuf":
+        return array.astype(float)
+    else:                            # bool, complex, strings
+        bad = array.ravel()[0].item() if array.size else None
+    raise ValueError(f"factor {name!r}: values must be real numbers [{FACTORS[name].unit}], "
+                     f"got {bad!r}")
+
+
+def _is_real(value) -> bool:
+    try:
+        float(value)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+#: Smallest radial gap between riser bore and drill pipe that the mud model takes [m]:
+#: below it the annulus friction has no physical meaning (and overflows).
+MIN_ANNULUS_GAP = 0.005
+
+
+def physical_violations(factors: Mapping[str, np.ndarray],
+                        parameters: RecoilParameters = wang_gao_2019) -> np.ndarray:
+    """Per-sample reason ('' when fine) for factor values no riser can have.
+
+    These are flagged per sample by the solver, not raised: a study at the edge of its ranges
+    must not lose its other samples to one impossible combination.
+    """
+    depth = factors["water_depth"]
+    outer = factors["riser_outer_diameter"]
+    wall = factors["riser_wall_thickness"]
+    inner = outer - 2.0 * wall
+    pipe = parameters.drill_pipe_outer_diameter
+    checks = [
+        (depth <= 0.0, "water_depth must be > 0 m"),
+        (factors["heave_amplitude"] < 0.0, "heave_amplitude must be >= 0 m"),
+        (factors["heave_frequency"] <= 0.0, "heave_frequency must be > 0 rad/s"),
+        (factors["dat_stiffness_factor"] <= 0.0, "dat_stiffness_factor must be > 0"),
+        (outer <= 0.0, "riser_outer_diameter must be > 0 m"),
+        (wall <= 0.0, "riser_wall_thickness must be > 0 m"),
+        (inner <= pipe, f"riser inner diameter (outer - 2 wall) must exceed the drill pipe "
+                        f"outer diameter {pipe} m"),
+        (inner - pipe < 2 * MIN_ANNULUS_GAP,
+         f"the annulus between riser bore and drill pipe must be at least "
+         f"{MIN_ANNULUS_GAP * 1e3:g} mm wide"),
+    ]
+    reasons = np.full(depth.shape, "", dtype=object)
+    for violated, text in checks:
+        fresh = violated & (reasons == "")
+        reasons[fresh] = "invalid input: " + text
+    return reasons

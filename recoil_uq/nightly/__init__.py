@@ -1,0 +1,1 @@
+"""The nightly layer: the suite of studies run each night, its history and drift flags."""

@@ -1,0 +1,1 @@
+"""The report layer: figures and HTML pages made from stored study results."""

@@ -1,0 +1,594 @@
+"""Sensitivity indices and uncertainty statistics of study results (the only module using
+SALib analyzers).
+
+:func:`analyze` takes the :class:`~recoil_uq.designs.Design` that produced the runs and the
+results Dataset (dim ``sample``, one scalar variable per metric, optional ``status``) and
+returns a labelled ``xarray.Dataset`` (what the runner stores as ``OUT/indices.nc``):
+
+- Sobol' designs: ``S1, S1_conf, ST, ST_conf`` (``factor`` x ``output``) and, when second order
+  is analysed, ``S2, S2_conf`` (``factor`` x ``factor_j`` x ``output``, symmetric, NaN on the
+  diagonal). ``factor`` holds factor names or group names.
+- Morris designs: ``mu, mu_star, mu_star_conf, sigma`` (``factor`` x ``output``).
+- Monte Carlo / Latin hypercube designs: ``mean, mean_conf, std, minimum, maximum``
+  (``output``), ``quantiles`` (``quantile`` x ``output``) and, when the results hold
+  ``min_clearance``, the probability of collision P(min_clearance < margin) with its Wilson
+  score interval.
+- Sweeps and grids: the outputs re-labelled by sweep / laid out on the grid, for plotting.
+
+A run has *failed* when its ``status`` is not ``"ok"`` or one of the analysed metrics is not
+finite. Sobol' refuses failed runs unless told to drop whole Saltelli blocks; Morris drops the
+trajectories that hold them; uncertainty statistics refuse unless told to drop failed runs.
+What was dropped is recorded in the attributes and logged (logger ``recoil_uq.analysis``).
+
+References
+----------
+.. [1] A. Saltelli et al., "Variance based sensitivity analysis of model output. Design and
+   estimator for the total sensitivity index", Comput. Phys. Commun. 181 (2010) 259-270,
+   doi:10.1016/j.cpc.2009.09.018
+.. [2] F. Campolongo, J. Cariboni, A. Saltelli, "An effective screening design for sensitivity
+   analysis of large models", Environ. Model. Softw. 22 (2007) 1509-1518,
+   doi:10.1016/j.envsoft.2006.10.004
+.. [3] E. B. Wilson, "Probable inference, the law of succession, and statistical inference",
+   J. Am. Stat. Assoc. 22 (1927) 209-212, doi:10.1080/01621459.1927.10502953
+"""
+
+from __future__ import annotations
+
+import copy
+import logging
+from typing import Any, Sequence
+
+import numpy as np
+import xarray as xr
+from scipy.stats import norm
+from SALib.analyze import morris as _salib_morris
+from SALib.analyze import sobol as _salib_sobol
+
+from recoil_uq.study.designs import UNCERTAINTY_KINDS, Design, as_generator
+from recoil_uq.model.factors import FACTORS
+from recoil_uq.errors import StudyError
+
+__all__ = ["analyze", "sobol_indices", "morris_indices", "uncertainty_statistics",
+           "sweep_summary", "grid_summary", "sweep_tables", "failed_runs", "wilson_interval",
+           "DEFAULT_QUANTILES", "AnalysisError"]
+
+
+class AnalysisError(StudyError):
+    """The stored results cannot be analysed as asked (e.g. failed runs under ``refuse``)."""
+
+
+logger = logging.getLogger(__name__)
+
+DEFAULT_QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
+_MAX_LISTED = 20
+
+
+def analyze(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None,
+            **options: Any) -> xr.Dataset:
+    """Indices or statistics of ``results`` for the kind of ``design``.
+
+    Parameters
+    ----------
+    design : Design
+        The design whose runs produced ``results`` (row ``i`` of ``design.samples`` is
+        position ``i`` along ``sample``).
+    results : xarray.Dataset
+        Dim ``sample``; one variable per metric; optional ``status`` (str, ``"ok"`` when the
+        run succeeded). Factor coordinates, when present, must match ``design.samples``.
+    outputs : sequence of str, optional
+        Metrics to analyse; default every float variable with dims ``("sample",)``.
+    **options
+        Passed to :func:`sobol_indices`, :func:`morris_indices`,
+        :func:`uncertainty_statistics`, :func:`sweep_summary` or :func:`grid_summary`
+        (``Study.analysis_options`` holds the right ones).
+    """
+    functions = {"sobol": sobol_indices, "morris": morris_indices, "sweep": sweep_summary,
+                 "grid": grid_summary, **{k: uncertainty_statistics for k in UNCERTAINTY_KINDS}}
+    if design.kind not in functions:
+        raise ValueError(f"unknown design kind {design.kind!r}")
+    return functions[design.kind](design, results, outputs, **options)
+
+
+# --------------------------------------------------------------------------------------------
+# shared checks
+
+
+def _select_outputs(results: xr.Dataset, outputs: Sequence[str] | None) -> list[str]:
+    if outputs is None:
+        chosen = [name for name, var in results.data_vars.items()
+                  if var.dims == ("sample",) and np.issubdtype(var.dtype, np.floating)]
+        if not chosen:
+            raise ValueError("results hold no float variable along 'sample' to analyse")
+        return chosen
+    if isinstance(outputs, str):
+        outputs = [outputs]
+    chosen = list(outputs)
+    for name in chosen:
+        if name not in results.data_vars:
+            raise ValueError(f"output {name!r} is not in the results; available: "
+                             f"{', '.join(map(str, results.data_vars))}")
+        if results[name].dims != ("sample",):
+            raise ValueError(f"output {name!r} has dims {results[name].dims}, expected "
+                             "('sample',)")
+    if not chosen:
+        raise ValueError("give at least one output")
+    return chosen
+
+
+def _check_results(design: Design, results: xr.Dataset) -> None:
+    if "sample" not in results.dims:
+        raise ValueError("results have no 'sample' dimension")
+    n = results.sizes["sample"]
+    if n != len(design.samples):
+        raise ValueError(f"results have {n} samples but the {design.kind} design has "
+                         f"{len(design.samples)} runs")
+    for name in design.samples.columns:
+        if name in results.variables and results[name].dims == ("sample",):
+            given = np.asarray(results[name].values, dtype=float)
+            expected = design.samples[name].to_numpy()
+            if not np.allclose(given, expected, rtol=1e-12, atol=0.0):
+                first = int(np.flatnonzero(~np.isclose(given, expected, rtol=1e-12,
+                                                       atol=0.0))[0])
+                raise ValueError(f"results do not belong to this design: {name!r} of sample "
+                                 f"{first} is {given[first]!r}, the design has "
+                                 f"{expected[first]!r}")
+
+
+def failed_runs(results: xr.Dataset, outputs: Sequence[str]) -> np.ndarray:
+    """Boolean mask over ``sample``: status not ``"ok"`` or a non-finite value in ``outputs``."""
+    n = results.sizes["sample"]
+    bad = np.zeros(n, dtype=bool)
+    if "status" in results.variables:
+        bad |= np.asarray(results["status"].values).astype(str) != "ok"
+    for name in outputs:
+        bad |= ~np.isfinite(np.asarray(results[name].values, dtype=float))
+    return bad
+
+
+def _describe_failed(results: xr.Dataset, bad: np.ndarray) -> str:
+    indices = np.flatnonzero(bad)
+    listed = ", ".join(str(i) for i in indices[:_MAX_LISTED])
+    if indices.size > _MAX_LISTED:
+        listed += f", ... ({indices.size - _MAX_LISTED} more)"
+    text = f"{indices.size} of {bad.size} runs failed (samples {listed})"
+    if "status" in results.variables:
+        reasons = sorted(set(np.asarray(results["status"].values).astype(str)[indices]) - {"ok"})
+        if reasons:
+            text += f"; status: {'; '.join(reasons[:5])}"
+    return text
+
+
+def _index_list(mask: np.ndarray) -> str:
+    return ", ".join(str(i) for i in np.flatnonzero(mask))
+
+
+def _output_coords(results: xr.Dataset, outputs: Sequence[str]) -> dict[str, Any]:
+    units = [str(results[name].attrs.get("units", "")) for name in outputs]
+    names = [str(results[name].attrs.get("long_name", name)) for name in outputs]
+    return {"output": ("output", list(outputs), {"long_name": "analysed output"}),
+            "output_units": ("output", units, {"long_name": "unit of each output"}),
+            "output_long_name": ("output", names, {"long_name": "meaning of each output"})}
+
+
+def _output_unit(results: xr.Dataset, outputs: Sequence[str]) -> str:
+    """The common unit of ``outputs``, or a pointer to the per-output units."""
+    units = {str(results[name].attrs.get("units", "")) for name in outputs}
+    return units.pop() if len(units) == 1 else "see output_units"
+
+
+def _factor_coords(design: Design) -> dict[str, Any]:
+    groups = design.settings["groups"]
+    members = design.settings["members"]
+    return {"factor": ("factor", list(groups), {"long_name": "factor or group of factors"}),
+            "factor_members": ("factor", [", ".join(members[g]) for g in groups],
+                               {"long_name": "factors of each group"})}
+
+
+def _var(dims: tuple[str, ...], data: Any, units: str, long_name: str) -> xr.Variable:
+    return xr.Variable(dims, np.asarray(data), {"units": units, "long_name": long_name})
+
+
+# --------------------------------------------------------------------------------------------
+# Sobol'
+
+
+def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None, *,
+                  calc_second_order: bool | None = None, conf_level: float = 0.95,
+                  num_resamples: int = 100, failed: str = "refuse",
+                  seed: "int | np.random.SeedSequence | None" = None) -> xr.Dataset:
+    """First, total and (optionally) second-order Sobol' indices (``SALib.analyze.sobol``).
+
+    Estimators: Saltelli et al. 2010 [1]_ for S1 and the Jansen form for ST, Saltelli 2002 for
+    S2, each normalised by the sample variance of A and B; ``*_conf`` are half-widths of the
+    ``conf_level`` bootstrap intervals (``num_resamples`` resamples of the base samples,
+    normal approximation).
+
+    Parameters
+    ----------
+    calc_second_order : bool, optional
+        Default: what the design sampled. True on a design without the BA matrices raises;
+        False on one with them analyses only the A, AB and B rows.
+    failed : {"refuse", "drop_blocks"}
+        ``"refuse"`` raises a ValueError listing the failed runs. ``"drop_blocks"`` drops every
+        Saltelli block (the G + 2 or 2 G + 2 runs built from one base pair) that holds a failed
+        run and analyses the rest; the estimators stay valid for the kept blocks, which are an
+        unbiased subsample only when failures do not depend on the factor values.
+    seed : int, SeedSequence or None
+        Seed of the bootstrap (the same for every output).
+    """
+    if design.kind != "sobol":
+        raise ValueError(f"sobol_indices needs a sobol design, got {design.kind!r}")
+    _check_results(design, results)
+    outputs = _select_outputs(results, outputs)
+    sampled = bool(design.settings["second_order"])
+    calc = sampled if calc_second_order is None else bool(calc_second_order)
+    if calc and not sampled:
+        raise ValueError("calc_second_order=True but the design has no second-order samples "
+                         "(build it with second_order=True)")
+    if failed not in ("refuse", "drop_blocks"):
+        raise ValueError(f"failed = {failed!r}; allowed: refuse, drop_blocks")
+    groups = design.settings["groups"]
+    step = 2 * len(groups) + 2 if sampled else len(groups) + 2
+    n_blocks = len(design) // step
+    bad = failed_runs(results, outputs)
+    keep_block = np.ones(n_blocks, dtype=bool)
+    notes = []
+    if bad.any():
+        described = _describe_failed(results, bad)
+        if failed == "refuse":
+            raise AnalysisError(f"Sobol' indices need every run: {described}. Fix the failing "
+                             "runs, or set analysis failed = \"drop_blocks\" (unbiased only if "
+                             "failures do not depend on the factor values)")
+        keep_block = ~bad.reshape(n_blocks, step).any(axis=1)
+        if keep_block.sum() < 2:
+            raise AnalysisError(f"{described}; fewer than 2 Saltelli blocks are left")
+        notes.append(f"{described}; dropped {n_blocks - keep_block.sum()} of {n_blocks} "
+                     "Saltelli blocks")
+        logger.warning("Sobol' analysis: %s", notes[-1])
+    rows = np.repeat(keep_block, step)
+    if sampled and not calc:
+        rows &= design.labels["matrix"].to_numpy() != "BA"
+    n_used = int(keep_block.sum())
+
+    g, m = len(groups), len(outputs)
+    s1, s1c, st, stc = (np.full((g, m), np.nan) for _ in range(4))
+    s2, s2c = np.full((g, g, m), np.nan), np.full((g, g, m), np.nan)
+    for k, name in enumerate(outputs):
+        y = np.asarray(results[name].values, dtype=float)[rows]
+        if np.ptp(y) == 0.0:
+            notes.append(f"{name} is constant: its indices are undefined (NaN)")
+            continue
+        si = _salib_sobol.analyze(copy.deepcopy(design.problem), y, calc_second_order=calc,
+                                  num_resamples=int(num_resamples), conf_level=conf_level,
+                                  print_to_console=False, seed=as_generator(seed))
+        s1[:, k], s1c[:, k] = si["S1"], si["S1_conf"]
+        st[:, k], stc[:, k] = si["ST"], si["ST_conf"]
+        if calc:
+            upper = np.triu(np.ones((g, g), dtype=bool), 1)
+            for target, key in ((s2, "S2"), (s2c, "S2_conf")):
+                values = np.where(upper, np.asarray(si[key], dtype=float), np.nan)
+                target[:, :, k] = np.where(upper, values, values.T)
+
+    level = f"{conf_level:.0%}"
+    data = {
+        "S1": _var(("factor", "output"), s1, "1", "first-order Sobol' index"),
+        "S1_conf": _var(("factor", "output"), s1c, "1",
+                        f"half-width of the {level} bootstrap confidence interval of S1"),
+        "ST": _var(("factor", "output"), st, "1", "total-order Sobol' index"),
+        "ST_conf": _var(("factor", "output"), stc, "1",
+                        f"half-width of the {level} bootstrap confidence interval of ST"),
+    }
+    coords = {**_factor_coords(design), **_output_coords(results, outputs)}
+    if calc:
+        data["S2"] = _var(("factor", "factor_j", "output"), s2, "1",
+                          "second-order Sobol' index (symmetric)")
+        data["S2_conf"] = _var(("factor", "factor_j", "output"), s2c, "1",
+                               f"half-width of the {level} bootstrap confidence interval of S2")
+        coords["factor_j"] = ("factor_j", list(groups),
+                              {"long_name": "second factor or group of a pair"})
+    attrs = {"kind": "sobol", "method": "Saltelli 2010 / Jansen estimators (SALib.analyze.sobol)",
+             "n_runs": len(design), "n_base_samples": int(design.settings["n"]),
+             "n_blocks_used": n_used, "n_failed": int(bad.sum()),
+             "failed_samples": _index_list(bad), "failed_policy": failed,
+             "second_order_sampled": int(sampled), "second_order_analysed": int(calc),
+             "conf_level": float(conf_level), "num_resamples": int(num_resamples),
+             "notes": "; ".join(notes)}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+# --------------------------------------------------------------------------------------------
+# Morris
+
+
+def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None, *,
+                   conf_level: float = 0.95, num_resamples: int = 100,
+                   failed: str = "drop_trajectories",
+                   seed: "int | np.random.SeedSequence | None" = None) -> xr.Dataset:
+    """Morris elementary-effect statistics (``SALib.analyze.morris``).
+
+    An elementary effect is the change of the output when a factor (group) moves by
+    Δ = levels / (2 (levels - 1)) of its range, divided by Δ: the output change over the
+    factor's whole range, linearly extrapolated, in the output's unit. ``mu`` is its mean,
+    ``mu_star`` the mean of its absolute value [2]_, ``sigma`` its standard deviation (NaN for
+    groups of several factors, as SALib gives), ``mu_star_conf`` the half-width of the
+    ``conf_level`` bootstrap interval of ``mu_star``.
+
+    Parameters
+    ----------
+    failed : {"drop_trajectories", "refuse"}
+        ``"drop_trajectories"`` drops the trajectories that hold a failed run (trajectories
+        are independent, so the rest stay a valid Morris sample if failures do not depend on
+        the factor values); at least 2 must remain. ``"refuse"`` raises.
+    """
+    if design.kind != "morris":
+        raise ValueError(f"morris_indices needs a morris design, got {design.kind!r}")
+    _check_results(design, results)
+    outputs = _select_outputs(results, outputs)
+    if failed not in ("drop_trajectories", "refuse"):
+        raise ValueError(f"failed = {failed!r}; allowed: drop_trajectories, refuse")
+    size = len(design.settings["groups"]) + 1
+    n_traj = len(design) // size
+    bad = failed_runs(results, outputs)
+    keep = np.ones(n_traj, dtype=bool)
+    notes = []
+    if bad.any():
+        described = _describe_failed(results, bad)
+        if failed == "refuse":
+            raise AnalysisError(f"Morris analysis refuses failed runs: {described}")
+        keep = ~bad.reshape(n_traj, size).any(axis=1)
+        if keep.sum() < 2:
+            raise AnalysisError(f"{described}; fewer than 2 complete trajectories are left")
+        notes.append(f"{described}; dropped {n_traj - keep.sum()} of {n_traj} trajectories")
+        logger.warning("Morris analysis: %s", notes[-1])
+    rows = np.repeat(keep, size)
+    x = design.samples[list(design.factors)].to_numpy(dtype=float)[rows]
+    g, m = len(design.settings["groups"]), len(outputs)
+    mu, mu_star, mu_star_conf, sigma = (np.full((g, m), np.nan) for _ in range(4))
+    for k, name in enumerate(outputs):
+        y = np.asarray(results[name].values, dtype=float)[rows]
+        si = _salib_morris.analyze(copy.deepcopy(design.problem), x, y,
+                                   num_resamples=int(num_resamples), conf_level=conf_level,
+                                   print_to_console=False,
+                                   num_levels=int(design.settings["levels"]),
+                                   seed=as_generator(seed))
+        mu[:, k] = np.ma.filled(np.ma.asarray(si["mu"], dtype=float), np.nan)
+        mu_star[:, k] = np.ma.filled(np.ma.asarray(si["mu_star"], dtype=float), np.nan)
+        mu_star_conf[:, k] = np.ma.filled(np.ma.asarray(si["mu_star_conf"], dtype=float), np.nan)
+        sigma[:, k] = np.ma.filled(np.ma.asarray(si["sigma"], dtype=float), np.nan)
+    unit = _output_unit(results, outputs)
+    level = f"{conf_level:.0%}"
+    data = {
+        "mu": _var(("factor", "output"), mu, unit, "mean elementary effect"),
+        "mu_star": _var(("factor", "output"), mu_star, unit,
+                        "mean absolute elementary effect"),
+        "mu_star_conf": _var(("factor", "output"), mu_star_conf, unit,
+                             f"half-width of the {level} bootstrap confidence interval of "
+                             "mu_star"),
+        "sigma": _var(("factor", "output"), sigma, unit,
+                      "standard deviation of the elementary effects"),
+    }
+    attrs = {"kind": "morris", "method": "Morris elementary effects, Campolongo mu_star "
+             "(SALib.analyze.morris)", "n_runs": len(design), "n_trajectories": n_traj,
+             "n_trajectories_used": int(keep.sum()),
+             "n_trajectories_dropped": int(n_traj - keep.sum()), "levels":
+             int(design.settings["levels"]), "n_failed": int(bad.sum()),
+             "failed_samples": _index_list(bad), "failed_policy": failed,
+             "conf_level": float(conf_level), "num_resamples": int(num_resamples),
+             "notes": "; ".join(notes)}
+    return xr.Dataset(data, coords={**_factor_coords(design), **_output_coords(results, outputs)},
+                      attrs=attrs)
+
+
+# --------------------------------------------------------------------------------------------
+# uncertainty
+
+
+def wilson_interval(successes: int, trials: int, conf_level: float = 0.95
+                    ) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion [3]_.
+
+    With z the two-sided normal quantile, p = k/n:
+    centre = (p + z^2/(2n)) / (1 + z^2/n), half-width = z sqrt(p(1-p)/n + z^2/(4n^2)) /
+    (1 + z^2/n). Unlike the normal (Wald) interval it stays inside [0, 1] and is not empty
+    at k = 0 or k = n, which matters for rare collisions.
+    """
+    if trials < 1 or not 0 <= successes <= trials:
+        raise ValueError(f"need 0 <= successes <= trials and trials >= 1, got "
+                         f"{successes}/{trials}")
+    if not 0.0 < conf_level < 1.0:
+        raise ValueError(f"conf_level = {conf_level!r} must lie in (0, 1)")
+    z = norm.ppf(0.5 + conf_level / 2.0)
+    n, p = float(trials), successes / trials
+    denominator = 1.0 + z * z / n
+    centre = (p + z * z / (2.0 * n)) / denominator
+    half = z * np.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / denominator
+    # at k = 0 (k = n) the lower (upper) end is 0 (1) exactly; avoid round-off there
+    low = 0.0 if successes == 0 else max(0.0, float(centre - half))
+    high = 1.0 if successes == trials else min(1.0, float(centre + half))
+    return low, high
+
+
+def uncertainty_statistics(design: Design, results: xr.Dataset,
+                           outputs: Sequence[str] | None = None, *,
+                           quantiles: Sequence[float] = DEFAULT_QUANTILES,
+                           conf_level: float = 0.95, failed: str = "refuse",
+                           collision_margin: float = 0.0) -> xr.Dataset:
+    """Mean, standard deviation, quantiles and P(collision) of the outputs.
+
+    ``mean_conf`` is the half-width of the normal-approximation ``conf_level`` interval of
+    the mean, z s / sqrt(n) (exact for i.i.d. Monte Carlo as n grows; conservative for a
+    Latin hypercube, whose mean has no larger variance). ``quantiles`` uses linear
+    interpolation of the empirical distribution. P(collision) = k / n with
+    k = #(min_clearance < ``collision_margin``) and its Wilson score interval
+    (:func:`wilson_interval`).
+
+    Parameters
+    ----------
+    failed : {"refuse", "drop"}
+        ``"drop"`` computes every statistic from the successful runs only: the distribution
+        *conditional on success*, recorded in the attributes.
+    collision_margin : float
+        Clearance below which a run counts as a collision [m].
+    """
+    if design.kind not in UNCERTAINTY_KINDS:
+        raise ValueError(f"uncertainty_statistics needs a {' or '.join(UNCERTAINTY_KINDS)} "
+                         f"design, got {design.kind!r}")
+    _check_results(design, results)
+    outputs = _select_outputs(results, outputs)
+    if failed not in ("refuse", "drop"):
+        raise ValueError(f"failed = {failed!r}; allowed: refuse, drop")
+    q = np.asarray(quantiles, dtype=float)
+    if q.ndim != 1 or q.size == 0 or np.any((q < 0) | (q > 1)):
+        raise ValueError(f"quantiles = {list(quantiles)!r} must be probabilities in [0, 1]")
+    has_clearance = "min_clearance" in results.data_vars
+    checked = list(outputs) + (["min_clearance"] if has_clearance and
+                               "min_clearance" not in outputs else [])
+    bad = failed_runs(results, checked)
+    notes = []
+    if bad.any():
+        described = _describe_failed(results, bad)
+        if failed == "refuse":
+            raise ValueError(f"uncertainty statistics refuse failed runs: {described}. Fix them "
+                             "or set analysis failed = \"drop\" (statistics conditional on "
+                             "success)")
+        notes.append(f"{described}; statistics use the {int((~bad).sum())} successful runs "
+                     "(conditional on success)")
+        logger.warning("uncertainty analysis: %s", notes[-1])
+    ok = ~bad
+    n = int(ok.sum())
+    if n < 2:
+        raise ValueError(f"need at least 2 successful runs, got {n}")
+    values = np.column_stack([np.asarray(results[name].values, dtype=float)[ok]
+                              for name in outputs])
+    z = norm.ppf(0.5 + conf_level / 2.0)
+    std = values.std(axis=0, ddof=1)
+    unit = _output_unit(results, outputs)
+    level = f"{conf_level:.0%}"
+    data = {
+        "mean": _var(("output",), values.mean(axis=0), unit, "mean"),
+        "mean_conf": _var(("output",), z * std / np.sqrt(n), unit,
+                          f"half-width of the {level} confidence interval of the mean"),
+        "std": _var(("output",), std, unit, "standard deviation (ddof = 1)"),
+        "minimum": _var(("output",), values.min(axis=0), unit, "smallest value"),
+        "maximum": _var(("output",), values.max(axis=0), unit, "largest value"),
+        "quantiles": _var(("quantile", "output"), np.quantile(values, q, axis=0), unit,
+                          "empirical quantiles (linear interpolation)"),
+    }
+    coords = {"quantile": ("quantile", q, {"units": "1", "long_name": "probability level"}),
+              **_output_coords(results, outputs)}
+    attrs = {"kind": design.kind, "n_runs": len(design), "n_used": n,
+             "n_failed": int(bad.sum()), "failed_samples": _index_list(bad),
+             "failed_policy": failed, "conf_level": float(conf_level),
+             "notes": "; ".join(notes)}
+    if has_clearance:
+        clearance = np.asarray(results["min_clearance"].values, dtype=float)[ok]
+        k = int(np.sum(clearance < collision_margin))
+        low, high = wilson_interval(k, n, conf_level)
+        what = f"P(min_clearance < {collision_margin:g} m)"
+        data["collision_probability"] = _var((), k / n, "1", f"probability of collision {what}")
+        data["collision_probability_low"] = _var((), low, "1", f"lower end of the {level} "
+                                                 "Wilson score interval of P(collision)")
+        data["collision_probability_high"] = _var((), high, "1", f"upper end of the {level} "
+                                                  "Wilson score interval of P(collision)")
+        data["n_collisions"] = _var((), k, "1", f"number of runs with {what}")
+        if "collision" in results.data_vars and results["collision"].dims == ("sample",):
+            flagged = int(np.sum(np.asarray(results["collision"].values, dtype=bool)[ok]))
+            if flagged != k:  # the solver ran with another margin than the one given here
+                notes.append(f"the results' collision flag counts {flagged} collisions, "
+                             f"min_clearance < {collision_margin:g} m counts {k}")
+                attrs["notes"] = "; ".join(notes)
+        attrs["collision_margin"] = float(collision_margin)
+        attrs["collision_interval"] = "Wilson score"
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+# --------------------------------------------------------------------------------------------
+# sweeps and grids
+
+
+def _kept_variables(results: xr.Dataset, outputs: Sequence[str]) -> list[str]:
+    extra = [name for name in ("status", "collision") if name in results.data_vars
+             and results[name].dims == ("sample",) and name not in outputs]
+    return list(outputs) + extra
+
+
+def sweep_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None
+                  ) -> xr.Dataset:
+    """The outputs of a sweep design, each run labelled by its sweep.
+
+    Dim ``sample``; coords ``sweep`` (sweep name), ``swept_factor``, ``swept_value`` (in the
+    unit given by ``swept_units``). :func:`sweep_tables` splits it into one Dataset per sweep
+    with the swept factor as dimension.
+    """
+    if design.kind != "sweep":
+        raise ValueError(f"sweep_summary needs a sweep design, got {design.kind!r}")
+    _check_results(design, results)
+    outputs = _select_outputs(results, outputs)
+    labels = design.labels
+    factor = labels["factor"].astype(str).to_numpy()
+    units = [design.units.get(f, "") for f in factor]
+    data = {name: results[name].reset_coords(drop=True).variable
+            for name in _kept_variables(results, outputs)}
+    coords = {
+        "sample": ("sample", np.arange(len(design))),
+        "sweep": ("sample", labels["sweep"].astype(str).to_numpy(), {"long_name": "sweep"}),
+        "swept_factor": ("sample", factor, {"long_name": "factor varied by the sweep"}),
+        "swept_value": ("sample", labels["value"].to_numpy(dtype=float),
+                        {"units": "see swept_units", "long_name": "value of the swept factor"}),
+        "swept_units": ("sample", units, {"long_name": "unit of swept_value"}),
+    }
+    bad = failed_runs(results, outputs)
+    attrs = {"kind": "sweep", "sweeps": ", ".join(dict.fromkeys(labels["sweep"].astype(str))),
+             "n_runs": len(design), "n_failed": int(bad.sum()),
+             "failed_samples": _index_list(bad)}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def sweep_tables(summary: xr.Dataset) -> dict[str, xr.Dataset]:
+    """One Dataset per sweep of a :func:`sweep_summary`, the swept factor as dimension.
+
+    ``tables["phase"].max_clearance.plot()`` then labels its axis with the factor's
+    ``long_name`` and unit.
+    """
+    tables = {}
+    for name in dict.fromkeys(summary["sweep"].values.astype(str)):
+        part = summary.isel(sample=np.flatnonzero(summary["sweep"].values.astype(str) == name))
+        factor = str(part["swept_factor"].values[0])
+        unit = str(part["swept_units"].values[0])
+        long_name = FACTORS[factor].long_name if factor in FACTORS else factor
+        part = part.assign_coords({factor: ("sample", part["swept_value"].values,
+                                            {"units": unit, "long_name": long_name})})
+        part = part.swap_dims(sample=factor).drop_vars(
+            ["swept_value", "swept_units", "swept_factor", "sweep"])
+        part.attrs = {**summary.attrs, "sweep": name, "swept_factor": factor}
+        tables[name] = part
+    return tables
+
+
+def grid_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None
+                 ) -> xr.Dataset:
+    """The outputs of a grid design laid out on the grid (one dimension per grid factor).
+
+    ``sample_index`` gives the run of each grid cell.
+    """
+    if design.kind != "grid":
+        raise ValueError(f"grid_summary needs a grid design, got {design.kind!r}")
+    _check_results(design, results)
+    outputs = _select_outputs(results, outputs)
+    grid = design.settings["grid"]
+    dims = tuple(grid)
+    shape = tuple(len(v) for v in grid.values())
+    data = {}
+    for name in _kept_variables(results, outputs):
+        var = results[name]
+        data[name] = xr.Variable(dims, np.asarray(var.values).reshape(shape), dict(var.attrs))
+    data["sample_index"] = xr.Variable(dims, np.arange(len(design)).reshape(shape),
+                                       {"units": "1", "long_name": "run of each grid cell"})
+    coords = {name: (name, np.asarray(values, dtype=float),
+                     {"units": design.units.get(name, ""),
+                      "long_name": FACTORS[name].long_name if name in FACTORS else name})
+              for name, values in grid.items()}
+    bad = failed_runs(results, outputs)
+    attrs = {"kind": "grid", "n_runs": len(design), "n_failed": int(bad.sum()),
+             "failed_samples": _index_list(bad)}
+    return xr.Dataset(data, coords=coords, attrs=attrs)

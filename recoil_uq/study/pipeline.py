@@ -1,0 +1,270 @@
+"""A study from its file to stored results and indices: validate, sample, run, store, analyse.
+
+Layout of an output directory ``OUT``::
+
+    OUT/chunks/chunk_000000.nc ...   results of each chunk of runs (kept for resuming)
+    OUT/results.nc                   every run: factors as coordinates, metrics, status,
+                                     provenance attributes (study text, seed, versions, ...)
+    OUT/indices.nc                   the analysis (recoil_uq.analysis.analyze): sensitivity
+                                     indices, statistics, or the sweep / grid tables
+    OUT/study.toml                   a copy of the study file
+
+Everything that can be checked is checked before anything is written: the study file, the
+options, and that ``OUT`` does not hold chunks or results of a different study. A failed or
+interrupted run destroys nothing: chunks already finished stay and the next run resumes from
+them; ``results.nc`` and ``indices.nc`` are replaced (atomically) only at the end of a
+successful run.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from recoil_uq.study import runner
+
+from recoil_uq.study import store
+from recoil_uq.study.analysis import analyze
+from recoil_uq.study.designs import Design
+from recoil_uq.study.plan import build_design
+from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.solver import simulate
+from recoil_uq.study.study_file import Study, load_study, parse_study
+from recoil_uq._version import __version__
+from recoil_uq.errors import StudyError
+
+__all__ = ["run_study", "analyze_dir", "RunResult", "RunError", "RESULTS_FILE",
+           "INDICES_FILE", "STUDY_FILE", "CHUNK_DIR"]
+
+RESULTS_FILE = "results.nc"
+INDICES_FILE = "indices.nc"
+STUDY_FILE = "study.toml"
+CHUNK_DIR = "chunks"
+
+
+class RunError(StudyError):
+    """An output directory or option that a run cannot use (checked before any work)."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What :func:`run_study` / :func:`analyze_dir` produced."""
+
+    out_dir: Path
+    results_path: Path
+    indices_path: Path
+    results: xr.Dataset
+    indices: xr.Dataset
+    chunk_size: "int | None" = None  # None for analyze_dir
+
+
+def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[str]", *,
+              n_jobs: "int | None" = 1, chunk_size: "int | None" = None, fresh: bool = False,
+              progress: bool = True, backend: "str | None" = None,
+              scheduler: "str | os.PathLike[str] | Any" = None) -> RunResult:
+    """Run (or resume) the study in ``study_path`` into ``out_dir`` and analyse it.
+
+    Parameters
+    ----------
+    study_path
+        TOML study file (``docs/studies.md``).
+    out_dir
+        Output directory (created); see the module docstring for its layout.
+    n_jobs
+        Parallel worker processes, as in joblib (-1: all cores); with ``backend="dask"`` and
+        no ``scheduler``, the worker processes of the local dask cluster.
+    chunk_size
+        Runs per chunk; default: that of the chunks already in ``out_dir`` when resuming,
+        else the study's ``chunk_size``.
+    fresh
+        Discard the chunks already in ``out_dir`` (after all checks passed) instead of
+        resuming from them.
+    progress
+        Progress bar on stderr (when it is a terminal).
+    backend
+        ``"loky"`` (default): joblib processes on this machine; ``"dask"``: a
+        dask.distributed cluster (``docs/distributed.md``), results identical bit for bit.
+    scheduler
+        With ``backend="dask"``: the address (``tcp://host:8786``) or scheduler file of a
+        running dask scheduler, or a ``distributed.Client``; default: a LocalCluster of
+        ``n_jobs`` processes started for the run. The scheduler is reached (and must have a
+        worker) before anything is written.
+
+    Raises
+    ------
+    StudyError
+        The study file is invalid.
+    RunError
+        A bad option, a dask scheduler that cannot be reached, or ``out_dir`` holds the
+        chunks or results of a different study (pass ``fresh=True``) or of another chunk size.
+    """
+    study = load_study(study_path)
+    try:
+        runner.check_run_options(study.chunk_size if chunk_size is None else chunk_size, n_jobs,
+                                 backend, scheduler)
+    except ValueError as error:
+        raise _option_error(error) from None
+    design = build_design(study)
+    options = study.solver_options
+    key = _model_key(options)
+    fingerprint = runner.design_fingerprint(design.samples, key)
+
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise RunError(f"{out_dir}: --out exists and is not a directory")
+    chunk_dir = out_dir / CHUNK_DIR
+    chunks = runner.scan_chunks(chunk_dir)
+    if not fresh:
+        _refuse_foreign(out_dir, chunks, fingerprint)
+    chunk_size = _resolve_chunk_size(chunk_dir, chunks, fingerprint, chunk_size, study, fresh)
+
+    with contextlib.ExitStack() as stack:
+        opened = backend
+        if scheduler is not None:  # reach the scheduler (and a worker) before writing
+            try:
+                opened = stack.enter_context(runner.open_backend(backend, n_jobs=n_jobs,
+                                                                 scheduler=scheduler))
+            except ValueError as error:
+                raise _option_error(error) from None
+        # All checks passed: from here on, work. (A local dask cluster starts only when
+        # there are chunks to compute.)
+        store.ensure_directory(chunk_dir)
+        _remove_temporaries(out_dir)
+        if fresh:
+            store.remove_files(info.path for info in chunks)
+        evaluate = functools.partial(simulate, **options)
+        results = runner.run_samples(design.samples, evaluate, chunk_dir=chunk_dir,
+                                     chunk_size=chunk_size, n_jobs=n_jobs, progress=progress,
+                                     backend=opened, key=key)
+    results = _with_design(results, design, study)
+    results_path = store.save_dataset(results, out_dir / RESULTS_FILE)
+    store.save_text(study.text, out_dir / STUDY_FILE)
+    indices, indices_path = _analyse(design, results, study, out_dir)
+    return RunResult(out_dir, results_path, indices_path, results, indices, chunk_size)
+
+
+def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
+    """Analyse ``out_dir/results.nc`` again (for example after a change of the analysis code)
+    and write ``out_dir/indices.nc``. The study is the one stored in the results file."""
+    out_dir = Path(out_dir)
+    results_path = out_dir / RESULTS_FILE
+    if not results_path.is_file():
+        raise RunError(f"{results_path}: no results file; run the study first "
+                       "(recoil-uq run STUDY.toml --out DIR)")
+    try:
+        results = store.load_dataset(results_path)
+    except (OSError, ValueError) as error:
+        raise RunError(f"{results_path}: cannot read the results file ({error})") from None
+    if "study_text" not in results.attrs:
+        raise RunError(f"{results_path}: study_text: missing: not a results file of "
+                       "recoil-uq run")
+    study = parse_study(results.attrs["study_text"], source=f"{results_path}:study_text")
+    design = build_design(study)
+    if results.sizes.get(runner.SAMPLE_DIM) != len(design) or not all(
+            name in results.coords
+            and np.array_equal(results[name].values, design.samples[name].to_numpy())
+            for name in design.samples.columns):
+        raise RunError(f"{results_path}: the stored runs differ from the design that the "
+                       "stored study gives now (another recoil_uq or SALib version?); rerun "
+                       "the study with --fresh")
+    indices, indices_path = _analyse(design, results, study, out_dir)
+    return RunResult(out_dir, results_path, indices_path, results, indices)
+
+
+# --------------------------------------------------------------------------------------------
+
+
+def _option_error(error: ValueError) -> RunError:
+    """``"n_jobs: 0: allowed ..."`` of the runner as the command-line option ``--n-jobs``."""
+    option, _, problem = str(error).partition(":")
+    return RunError(f"--{option.replace('_', '-')}:{problem}")
+
+
+def _remove_temporaries(out_dir: Path) -> None:
+    """Delete the temporaries that a killed run left beside results.nc, indices.nc and
+    study.toml (the chunks' own are the runner's). The files they were to replace are
+    intact: writes are atomic."""
+    ours = tuple(f".{name}." for name in (RESULTS_FILE, INDICES_FILE, STUDY_FILE))
+    store.remove_files(path for path in store.list_files(out_dir, ".*")
+                       if store.is_temporary(path) and path.name.startswith(ours))
+
+
+def _model_key(solver_options: dict[str, Any]) -> str:
+    """What besides the samples decides the results: solver options and code version."""
+
+    return json.dumps({"model": "recoil_uq.simulate", "recoil_uq_version": __version__,
+                       "solver_options": solver_options}, sort_keys=True)
+
+
+def _refuse_foreign(out_dir: Path, chunks: list[runner.ChunkInfo], fingerprint: str) -> None:
+    foreign = [info for info in chunks if info.fingerprint not in (None, fingerprint)]
+    if foreign:
+        raise RunError(f"{out_dir / CHUNK_DIR}: holds {len(foreign)} chunk(s) of a different "
+                       "study, design, solver options or recoil_uq version (e.g. "
+                       f"{foreign[0].path.name}); pass --fresh to discard them, or choose "
+                       "another --out")
+    results_path = out_dir / RESULTS_FILE
+    if results_path.is_file():
+        try:
+            stored = store.load_attrs(results_path).get("design_fingerprint")
+        except (OSError, ValueError):
+            stored = None  # unreadable: a run replaces it
+        if stored is not None and stored != fingerprint:
+            raise RunError(f"{results_path}: holds the results of a different study, design, "
+                           "solver options or recoil_uq version; pass --fresh to replace "
+                           "them, or choose another --out")
+
+
+def _resolve_chunk_size(chunk_dir: Path, chunks: list[runner.ChunkInfo], fingerprint: str,
+                        requested: "int | None", study: Study, fresh: bool) -> int:
+    sizes = sorted({info.chunk_size for info in chunks if info.fingerprint == fingerprint})
+    if fresh or not sizes:
+        return study.chunk_size if requested is None else requested
+    if requested is None and len(sizes) == 1:
+        return sizes[0]
+    if requested is not None and sizes == [requested]:
+        return requested
+    asked = study.chunk_size if requested is None else requested
+    raise RunError(f"{chunk_dir}: --chunk-size: {asked}: the chunks there were written with "
+                   f"chunk size {', '.join(map(str, sizes))}; resume with that --chunk-size, "
+                   "or pass --fresh to start over")
+
+
+def _with_design(results: xr.Dataset, design: Design, study: Study) -> xr.Dataset:
+    """The run's results with the design's factor values and the provenance attributes."""
+    coords = {}
+    for name in design.samples.columns:
+        attrs = {"units": design.units.get(name, "")}
+        if name in FACTORS:
+            attrs["long_name"] = FACTORS[name].long_name
+        coords[name] = (runner.SAMPLE_DIM, design.samples[name].to_numpy(), attrs)
+    results = results.assign_coords(coords)
+    results.attrs.update(store.provenance_attrs(
+        study_text=study.text, seed=study.seed, solver_options=study.solver_options,
+        design_kind=design.kind, factor_units=design.units))
+    results.attrs.update(study_name=study.name, study_source=study.source,
+                         design_settings=json.dumps(design.settings, sort_keys=True),
+                         design_factors=json.dumps(list(design.factors)))
+    return results
+
+
+def _analyse(design: Design, results: xr.Dataset, study: Study, out_dir: Path
+             ) -> tuple[xr.Dataset, Path]:
+    indices = analyze(design, results, outputs=study.outputs, **study.analysis_options)
+    indices = indices.assign_attrs(
+        {name: results.attrs[name] for name in _INDICES_PROVENANCE if name in results.attrs},
+        results_created=results.attrs.get("created", ""),
+        created=store.utc_timestamp())
+    return indices, store.save_dataset(indices, out_dir / INDICES_FILE)
+
+
+_INDICES_PROVENANCE = ("recoil_uq_version", "study_name", "study_text", "study_sha256", "seed",
+                       "design_kind", "design_fingerprint", "solver_options", "factor_units")

@@ -1,0 +1,250 @@
+"""netCDF reading and writing of datasets, in one place (the only module of the engine that
+touches dataset files).
+
+Every write is atomic: the dataset goes to a temporary file in the target directory, is
+flushed to disk (``fsync``) and then renamed over the target (``os.replace``), so a reader or
+a killed run sees either the old file or the new one, never a half-written file.
+
+Round trips are exact (``xarray.Dataset.identical``):
+
+- boolean variables (netCDF has no boolean type) are stored as ``int8`` with the attribute
+  ``dtype = "bool"`` and decoded back to ``bool`` (xarray's CF convention);
+- string variables (``status``) are stored as netCDF-4 variable-length strings;
+- attributes that netCDF cannot hold (``None``, ``bool``, ``dict``, ``list``, ``tuple``) are
+  stored as JSON text and listed in the attribute :data:`JSON_ATTRS` of their variable or of
+  the dataset, so that loading decodes them to the same Python values.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import uuid
+from datetime import datetime, timezone
+from numbers import Number
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+import xarray as xr
+from recoil_uq._version import __version__
+
+__all__ = ["save_dataset", "load_dataset", "load_attrs", "save_text", "save_bytes", "read_text",
+           "ensure_directory", "list_files", "remove_files", "is_temporary",
+           "provenance_attrs", "utc_timestamp", "sha256_text", "JSON_ATTRS", "ENGINE"]
+
+#: netCDF-4 (HDF5) through the netCDF4 library: int64 and variable-length strings.
+ENGINE = "netcdf4"
+#: Attribute listing (as a JSON list) the attributes stored as JSON text.
+JSON_ATTRS = "json_attrs"
+
+_TEMPORARY_SUFFIX = ".tmp"
+
+
+def save_dataset(ds: xr.Dataset, path: "str | os.PathLike[str]") -> Path:
+    """Write ``ds`` to the netCDF-4 file ``path`` atomically; return the path.
+
+    The parent directory must exist. Attributes that netCDF cannot hold are JSON-encoded (see
+    the module docstring); the in-memory dataset is not modified.
+    """
+    encoded = _encode(ds)
+    return _write_atomically(path, lambda tmp: encoded.to_netcdf(tmp, engine=ENGINE,
+                                                                  format="NETCDF4"))
+
+
+def load_dataset(path: "str | os.PathLike[str]") -> xr.Dataset:
+    """The dataset stored in ``path``, fully loaded into memory, with the file closed.
+
+    Raises ``OSError`` (or ``ValueError``) when the file is missing or not readable netCDF,
+    for example truncated.
+    """
+    with xr.open_dataset(path, engine=ENGINE, decode_timedelta=False) as stored:
+        ds = stored.load()
+    return _decode(ds)
+
+
+def load_attrs(path: "str | os.PathLike[str]") -> dict[str, Any]:
+    """The global attributes of the netCDF file ``path``, decoded, without loading the data."""
+    with xr.open_dataset(path, engine=ENGINE, decode_timedelta=False) as stored:
+        return _decode_attrs(dict(stored.attrs))
+
+
+def save_text(text: str, path: "str | os.PathLike[str]") -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically; return the path."""
+    return save_bytes(text.encode("utf-8"), path)
+
+
+def save_bytes(data: bytes, path: "str | os.PathLike[str]") -> Path:
+    """Write ``data`` (e.g. the PNG of ``plotting.figure_to_png_bytes``) to ``path``
+    atomically (temporary file, fsync, rename); return the path."""
+    return _write_atomically(path, lambda tmp: tmp.write_bytes(bytes(data)))
+
+
+def _write_atomically(path: "str | os.PathLike[str]", write) -> Path:
+    """``write(tmp)`` a temporary file beside ``path``, fsync it, rename it over ``path``.
+
+    A crash at any moment leaves either the old file or the new one, never half of one; the
+    temporary file is removed if ``write`` fails.
+    """
+    path = Path(path)
+    tmp = _temporary_path(path)
+    try:
+        write(tmp)
+        _fsync_file(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    _fsync_directory(path.parent)
+    return path
+
+
+def read_text(path: "str | os.PathLike[str]") -> str:
+    """The UTF-8 text of ``path``."""
+    return Path(path).read_text(encoding="utf-8")
+
+
+def ensure_directory(path: "str | os.PathLike[str]") -> Path:
+    """Create the directory ``path`` (and its parents) unless it exists; return it."""
+    path = Path(path)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def list_files(directory: "str | os.PathLike[str]", pattern: str) -> list[Path]:
+    """Files of ``directory`` whose names match the glob ``pattern``, sorted (none when the
+    directory does not exist)."""
+    directory = Path(directory)
+    return sorted(p for p in directory.glob(pattern) if p.is_file()) if directory.is_dir() else []
+
+
+def remove_files(paths: Iterable["str | os.PathLike[str]"]) -> None:
+    """Delete ``paths`` (those already gone are skipped)."""
+    for path in paths:
+        Path(path).unlink(missing_ok=True)
+
+
+def is_temporary(path: "str | os.PathLike[str]") -> bool:
+    """True for a temporary file left by an interrupted atomic write of this module."""
+    name = Path(path).name
+    return name.startswith(".") and name.endswith(_TEMPORARY_SUFFIX)
+
+
+def provenance_attrs(*, study_text: str, seed: "int | None", solver_options: Mapping[str, Any],
+                     design_kind: str, factor_units: Mapping[str, str],
+                     created: "datetime | None" = None) -> dict[str, Any]:
+    """The provenance attributes of a results file (all netCDF-legal).
+
+    ``study_sha256`` is the SHA-256 of the UTF-8 study text; ``solver_options`` and
+    ``factor_units`` are JSON text (sorted keys); ``seed`` is ``"none"`` for an unseeded study;
+    ``created`` is UTC ISO 8601 (now, unless given).
+    """
+
+    return {
+        "recoil_uq_version": __version__,
+        "study_text": study_text,
+        "study_sha256": sha256_text(study_text),
+        "seed": "none" if seed is None else int(seed),
+        "solver_options": json.dumps(dict(solver_options), sort_keys=True),
+        "design_kind": str(design_kind),
+        "factor_units": json.dumps(dict(factor_units), sort_keys=True),
+        "created": utc_timestamp(created),
+    }
+
+
+def utc_timestamp(moment: "datetime | None" = None) -> str:
+    """``moment`` (default: now) as UTC ISO 8601 to the second, e.g. 2024-05-01T12:00:00+00:00."""
+    return (moment or datetime.now(timezone.utc)).astimezone(timezone.utc).isoformat(
+        timespec="seconds")
+
+
+def sha256_text(text: str) -> str:
+    """Hex SHA-256 of the UTF-8 encoding of ``text``."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+# --- encoding ---------------------------------------------------------------------------
+
+def _native_attr(value: Any) -> bool:
+    """True for attribute values that netCDF stores and returns unchanged (up to numpy type)."""
+    if isinstance(value, (bool, np.bool_)):
+        return False
+    if isinstance(value, (str, Number, np.number)):
+        return True
+    return (isinstance(value, np.ndarray) and value.ndim == 1 and value.size > 0
+            and value.dtype.kind in "iuf")
+
+
+def _encode_attrs(attrs: Mapping[str, Any], where: str) -> dict[str, Any]:
+    if JSON_ATTRS in attrs:
+        raise ValueError(f"{where}: attribute name {JSON_ATTRS!r} is reserved by recoil_uq.store")
+    encoded: dict[str, Any] = {}
+    as_json: list[str] = []
+    for key, value in attrs.items():
+        if _native_attr(value):
+            encoded[key] = value
+            continue
+        try:
+            encoded[key] = json.dumps(value, sort_keys=True, allow_nan=True)
+        except TypeError:
+            raise TypeError(f"{where}: attribute {key!r} = {value!r} can be stored neither "
+                            "as a netCDF attribute nor as JSON") from None
+        as_json.append(key)
+    if as_json:
+        encoded[JSON_ATTRS] = json.dumps(as_json)
+    return encoded
+
+
+def _decode_attrs(attrs: Mapping[str, Any]) -> dict[str, Any]:
+    decoded = dict(attrs)
+    names = decoded.pop(JSON_ATTRS, None)
+    for key in json.loads(names) if names is not None else ():
+        decoded[key] = json.loads(decoded[key])
+    return decoded
+
+
+def _encode(ds: xr.Dataset) -> xr.Dataset:
+    out = ds.copy(deep=False)
+    out.attrs = _encode_attrs(ds.attrs, "dataset")
+    for name, variable in out.variables.items():
+        variable.attrs = _encode_attrs(ds.variables[name].attrs, f"variable {name!r}")
+        # Encodings carried over from a loaded file (source, chunking, string widths) must not
+        # leak into the new file; xarray's defaults are exact for our dtypes.
+        variable.encoding = {}
+        if variable.dtype.kind == "U":
+            variable.encoding = {"dtype": str}  # variable-length, not fixed-width char arrays
+    return out
+
+
+def _decode(ds: xr.Dataset) -> xr.Dataset:
+    ds.attrs = _decode_attrs(ds.attrs)
+    for variable in ds.variables.values():
+        variable.attrs = _decode_attrs(variable.attrs)
+    return ds
+
+
+# --- files ------------------------------------------------------------------------------
+
+def _temporary_path(path: Path) -> Path:
+    """A fresh name beside ``path``; the file is created by its writer, so it gets the usual
+    permissions (``mkstemp`` would make it private to the user)."""
+    return path.with_name(f".{path.name}.{uuid.uuid4().hex}{_TEMPORARY_SUFFIX}")
+
+
+def _fsync_file(path: Path) -> None:
+    with open(path, "rb+") as handle:
+        os.fsync(handle.fileno())
+
+
+def _fsync_directory(directory: Path) -> None:
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:  # platforms without directory handles (Windows)
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)

@@ -1,0 +1,794 @@
+"""Study files: a TOML description of one study, validated into a frozen :class:`Study`.
+
+A study file says which model runs to make (the design), with which solver options, and how
+to analyse them. Every key is checked: unknown keys are rejected at every level, and every
+error is a :class:`StudyError` whose one-line message names the file, the key path, the bad
+value and what is allowed, e.g. ::
+
+    studies/sobol.toml: design.n = 1000: the number of Sobol' base samples must be a power
+    of two >= 2 (e.g. 512, 1024, 2048)
+
+Schema (``docs/studies.md`` has the full reference with examples)::
+
+    [study]                      # required
+    name = "sobol"               # required, non-empty string
+    description = "..."          # optional
+    seed = 20190406              # int >= 0; required for morris, sobol, monte_carlo,
+                                 # latin_hypercube
+    chunk_size = 512             # runs per chunk for the runner, int >= 1
+    outputs = ["max_clearance", "min_clearance", "time_of_min_clearance"]  # metrics analysed
+
+    [solver]                     # optional; keyword options of recoil_uq.simulate
+    duration = 30.0              # s, > 0
+    time_step = 0.01             # s, > 0 and < duration (omit for the solver's default)
+    dat_model = "linear"         # "linear" | "nonlinear"
+    drag = true
+    mud_friction = "printed"     # "printed" | "darcy"
+    mud_friction_sign = -1       # -1 | 0 | 1
+    frontal_force_sign = -1      # -1 | 0 | 1
+    collision_margin = 0.0       # m, >= 0; also the margin of P(collision)
+    keep_time_series = false
+
+    [design]                     # required
+    kind = "sobol"               # sweep | grid | morris | sobol | monte_carlo | latin_hypercube
+    n = 1024                     # sobol: power of two; monte_carlo/latin_hypercube: >= 2
+    second_order = true          # sobol only (default false)
+    trajectories = 40            # morris only, >= 2
+    levels = 4                   # morris only, even >= 2 (default 4)
+    optimal_trajectories = 10    # morris only, optional, 2 <= r < trajectories
+
+    [[sweeps]]                   # sweep designs: one table per sweep, in order
+    name = "phase"               # optional, default the factor key; unique
+    phase_deg = [0, 30, 60]      # exactly one factor key: a list, or "section 4.4"
+    fixed = { water_depth = 1500 }   # optional, this sweep only
+
+    [factors]                    # every other kind: the varied factors
+    phase_deg = [0, 90, 180]     # grid: a list of distinct values, or "section 4.4"
+    [factors.water_depth]        # morris/sobol: uniform range, default the §7 range
+    low = 1000
+    high = 3000
+    group = "riser geometry"     # optional: grouped factors move together, one index
+                                 # (morris/sobol need >= 2 factors or groups)
+    [factors.heave_amplitude]    # monte_carlo/latin_hypercube: a distribution
+    distribution = "truncnormal" # uniform | normal | truncnormal | lognormal | triangular
+    mean = 4.42
+    std = 1.0
+    low = 2.21
+    high = 8.84
+
+    [fixed]                      # optional: factors held at a non-base value in every run
+    water_depth = 1500
+
+    [analysis]                   # optional, kind-specific (see below)
+
+Factor keys are the names of :data:`recoil_uq.factors.FACTORS` (SI units; ``phase_deg`` in
+degrees) or a millimetre alias with the unit in the key (``riser_outer_diameter_mm``,
+``riser_wall_thickness_mm``), converted to metres here and nowhere else. A value given in
+metres under a metre key that only makes sense in millimetres (``riser_outer_diameter =
+533.4``) is rejected with a hint to use the ``_mm`` key. All values must lie in the global
+range of model-spec §7; range bounds (``low``, ``high``) may equal the ends of that range.
+
+``[analysis]`` keys:
+
+- sobol: ``calc_second_order`` (default ``design.second_order``; true needs second-order
+  sampling), ``conf_level`` (0.95), ``num_resamples`` (100), ``failed`` = ``"refuse"``
+  (default: any failed run is an error that lists them) or ``"drop_blocks"`` (drop every
+  Saltelli block that holds a failed run; unbiased only when failures do not depend on the
+  inputs);
+- morris: ``conf_level``, ``num_resamples``, ``failed`` = ``"drop_trajectories"`` (default)
+  or ``"refuse"``;
+- monte_carlo / latin_hypercube: ``quantiles`` (default [0.05, 0.25, 0.5, 0.75, 0.95]),
+  ``conf_level`` (of the P(collision) interval, 0.95), ``failed`` = ``"refuse"`` (default) or
+  ``"drop"`` (statistics of the successful runs only);
+- sweep / grid: none.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+import os
+import tomllib
+from decimal import Decimal
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from recoil_uq.study.designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS, Distribution,
+                      DistributionError, FactorRange, Sweep)
+from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
+from recoil_uq.model.solver import MAX_COLLISION_MARGIN, MAX_DURATION
+from recoil_uq.errors import StudyError
+
+__all__ = ["Study", "StudyError", "load_study", "parse_study", "METRICS", "DEFAULT_OUTPUTS",
+           "FACTOR_KEYS", "SOLVER_OPTIONS", "FAILED_POLICIES"]
+
+
+#: Per-sample scalar metrics of :func:`recoil_uq.simulate` that a study may analyse.
+METRICS = ("max_clearance", "time_of_max_clearance", "min_clearance", "time_of_min_clearance",
+           "final_clearance", "static_elongation", "discharge_time", "max_piston_displacement",
+           "max_lmrp_velocity")
+DEFAULT_OUTPUTS = ("max_clearance", "min_clearance", "time_of_min_clearance")
+DEFAULT_CHUNK_SIZE = 512
+DEFAULT_QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
+
+#: Keys that name a factor in a study file -> (factor name, file units per SI unit, unit in
+#: the file).
+FACTOR_KEYS: dict[str, tuple[str, float, str]] = {
+    **{name: (name, 1.0, f.unit) for name, f in FACTORS.items()},
+    "riser_outer_diameter_mm": ("riser_outer_diameter", 1000.0, "mm"),
+    "riser_wall_thickness_mm": ("riser_wall_thickness", 1000.0, "mm"),
+}
+
+
+def _to_si(value: float, scale: float) -> float:
+    """``value`` in file units -> SI, rounded once from the decimal the file shows.
+
+    482.6 mm becomes the double nearest to 0.4826 m (482.6 / 1000 would give
+    0.48260000000000003), so millimetre keys reproduce the metre values exactly.
+    """
+    if scale == 1.0:
+        return float(value)
+    return float(Decimal(repr(float(value))) / Decimal(repr(scale)))
+
+
+def _from_si(value: float, scale: float) -> float:
+    """SI -> file units, for messages."""
+    if scale == 1.0:
+        return float(value)
+    return float(Decimal(repr(float(value))) * Decimal(repr(scale)))
+
+#: Solver options allowed in ``[solver]``: name -> (kind, detail).
+SOLVER_OPTIONS: dict[str, tuple[str, Any]] = {
+    "duration": ("positive", "s"),
+    "time_step": ("positive", "s"),
+    "dat_model": ("choice", ("linear", "nonlinear")),
+    "drag": ("bool", None),
+    "mud_friction": ("choice", ("printed", "darcy")),
+    "mud_friction_sign": ("sign", None),
+    "frontal_force_sign": ("sign", None),
+    "collision_margin": ("non_negative", "m"),
+    "keep_time_series": ("bool", None),
+}
+
+#: Upper limits the solver enforces, checked here so that a study fails before any work.
+_SOLVER_LIMITS = {"duration": MAX_DURATION, "collision_margin": MAX_COLLISION_MARGIN}
+
+#: Failed-run policies per design kind; the first one is the default.
+FAILED_POLICIES: dict[str, tuple[str, ...]] = {
+    "sobol": ("refuse", "drop_blocks"),
+    "morris": ("drop_trajectories", "refuse"),
+    "monte_carlo": ("refuse", "drop"),
+    "latin_hypercube": ("refuse", "drop"),
+}
+
+_TOP_KEYS = ("study", "solver", "design", "factors", "sweeps", "fixed", "analysis")
+_STUDY_KEYS = ("name", "description", "seed", "chunk_size", "outputs")
+_DESIGN_KEYS = {
+    "sweep": ("kind",),
+    "grid": ("kind",),
+    "morris": ("kind", "trajectories", "levels", "optimal_trajectories"),
+    "sobol": ("kind", "n", "second_order"),
+    "monte_carlo": ("kind", "n"),
+    "latin_hypercube": ("kind", "n"),
+}
+_ANALYSIS_KEYS = {
+    "sweep": (),
+    "grid": (),
+    "morris": ("conf_level", "num_resamples", "failed"),
+    "sobol": ("calc_second_order", "conf_level", "num_resamples", "failed"),
+    "monte_carlo": ("quantiles", "conf_level", "failed"),
+    "latin_hypercube": ("quantiles", "conf_level", "failed"),
+}
+_PAPER_VALUES = "section 4.4"
+_TAIL_LIMIT = 1e-3  # largest probability an unbounded distribution may put outside §7
+
+
+def _pairs(mapping: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
+    return tuple((k, tuple(v) if isinstance(v, list) else v) for k, v in mapping.items())
+
+
+def _unpack(pairs: tuple[tuple[str, Any], ...]) -> dict[str, Any]:
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in pairs}
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study (build it with :func:`load_study` or :func:`parse_study`).
+
+    All values are SI (``phase_deg`` in degrees) and immutable; the ``*_options`` properties
+    return fresh plain dicts (JSON-able) each time.
+
+    Attributes
+    ----------
+    name, description : str
+    kind : str
+        Design kind, one of :data:`recoil_uq.designs.KINDS`.
+    seed : int or None
+        Seed of random designs and of bootstrap confidence intervals.
+    chunk_size : int
+        Runs per chunk for the runner.
+    outputs : tuple of str
+        Metrics analysed (:data:`METRICS`).
+    sweeps : tuple of Sweep
+        Sweep designs only.
+    grid : tuple of (factor, values)
+        Grid designs only, in FACTOR_NAMES order.
+    ranges : tuple of FactorRange
+        Morris / Sobol' designs only, in FACTOR_NAMES order.
+    distributions : tuple of (factor, Distribution)
+        Uncertainty designs only, in FACTOR_NAMES order.
+    fixed : tuple of (factor, value)
+        Factors held at a non-base value in every run.
+    source : str
+        File the study was read from (``"<string>"`` for :func:`parse_study`).
+    text : str
+        The TOML text, for provenance.
+    """
+
+    name: str
+    kind: str
+    description: str = ""
+    seed: int | None = None
+    chunk_size: int = DEFAULT_CHUNK_SIZE
+    outputs: tuple[str, ...] = DEFAULT_OUTPUTS
+    solver: tuple[tuple[str, Any], ...] = ()
+    design: tuple[tuple[str, Any], ...] = ()
+    sweeps: tuple[Sweep, ...] = ()
+    grid: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    ranges: tuple[FactorRange, ...] = ()
+    distributions: tuple[tuple[str, Distribution], ...] = ()
+    fixed: tuple[tuple[str, float], ...] = ()
+    analysis: tuple[tuple[str, Any], ...] = ()
+    source: str = "<string>"
+    text: str = field(default="", repr=False, compare=False)
+
+    @property
+    def solver_options(self) -> dict[str, Any]:
+        """Keyword options for ``recoil_uq.simulate`` (only those the file sets)."""
+        return _unpack(self.solver)
+
+    @property
+    def design_options(self) -> dict[str, Any]:
+        """Kind-specific design settings with defaults filled in (``n``, ``levels``, ...)."""
+        return _unpack(self.design)
+
+    @property
+    def analysis_options(self) -> dict[str, Any]:
+        """Keyword options for :func:`recoil_uq.analysis.analyze`, defaults filled in."""
+        return _unpack(self.analysis)
+
+    @property
+    def varied_factors(self) -> tuple[str, ...]:
+        """The factors the design varies, in FACTOR_NAMES order."""
+        if self.kind == "sweep":
+            swept = {s.factor for s in self.sweeps}
+        elif self.kind == "grid":
+            swept = {name for name, _ in self.grid}
+        elif self.kind in SENSITIVITY_KINDS:
+            swept = {r.name for r in self.ranges}
+        else:
+            swept = {name for name, _ in self.distributions}
+        return tuple(name for name in FACTOR_NAMES if name in swept)
+
+
+def load_study(path: "str | os.PathLike[str]") -> Study:
+    """Read and validate the study file at ``path`` (TOML); raises :class:`StudyError`."""
+    source = os.fspath(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise StudyError(f"{source}: no such study file") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise StudyError(f"{source}: cannot read the study file ({error})") from None
+    return parse_study(text, source=source)
+
+
+def parse_study(text: str, source: str = "<string>") -> Study:
+    """Validate the TOML ``text`` of a study; ``source`` names it in error messages."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise StudyError(f"{source}: not valid TOML: {error}") from None
+    return _Parser(source).study(data, text)
+
+
+# --------------------------------------------------------------------------------------------
+
+
+def _show(value: Any) -> str:
+    """A value as it would be written in TOML, shortened to one line."""
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif isinstance(value, (str, int, float)):
+        text = json.dumps(value) if isinstance(value, str) else repr(value)
+    elif isinstance(value, dict):
+        text = "{" + ", ".join(f"{k} = {_show(v)}" for k, v in value.items()) + "}"
+    elif isinstance(value, list):
+        text = "[" + ", ".join(_show(v) for v in value) + "]"
+    else:
+        text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _type_name(value: Any) -> str:
+    return {bool: "boolean", int: "integer", float: "float", str: "string", list: "array",
+            dict: "table"}.get(type(value), type(value).__name__)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+class _Parser:
+    def __init__(self, source: str):
+        self.source = source
+
+    # ---- errors ------------------------------------------------------------------------
+    def fail(self, key: str, value: Any, problem: str) -> StudyError:
+        return StudyError(f"{self.source}: {key} = {_show(value)}: {problem}")
+
+    def fail_missing(self, key: str, problem: str) -> StudyError:
+        return StudyError(f"{self.source}: {key} is missing: {problem}")
+
+    def check_keys(self, table: Mapping[str, Any], path: str, allowed: tuple[str, ...],
+                   context: str = "") -> None:
+        for key, value in table.items():
+            if key not in allowed:
+                where = f"{path}.{key}" if path else key
+                hint = difflib.get_close_matches(key, allowed, n=1)
+                raise self.fail(where, value, f"unknown key{context}"
+                                + (f" (did you mean {hint[0]!r}?)" if hint else "")
+                                + f"; allowed keys: {', '.join(allowed) or 'none'}")
+
+    # ---- scalars -----------------------------------------------------------------------
+    def table(self, data: Mapping[str, Any], key: str, path: str, required: bool = False
+              ) -> dict[str, Any]:
+        if key not in data:
+            if required:
+                raise self.fail_missing(path, "this table is required")
+            return {}
+        value = data[key]
+        if not isinstance(value, dict):
+            raise self.fail(path, value, f"expected a table, got {_type_name(value)}")
+        return value
+
+    def string(self, value: Any, key: str, choices: tuple[str, ...] | None = None,
+               what: str = "value") -> str:
+        if not isinstance(value, str):
+            raise self.fail(key, value, f"expected a string, got {_type_name(value)}"
+                            + (f"; allowed: {', '.join(choices)}" if choices else ""))
+        if choices is not None and value not in choices:
+            hint = difflib.get_close_matches(value, choices, n=1)
+            raise self.fail(key, value, f"unknown {what}"
+                            + (f" (did you mean {hint[0]!r}?)" if hint else "")
+                            + f"; allowed: {', '.join(choices)}")
+        return value
+
+    def boolean(self, value: Any, key: str) -> bool:
+        if not isinstance(value, bool):
+            raise self.fail(key, value, f"expected true or false, got {_type_name(value)}")
+        return value
+
+    def integer(self, value: Any, key: str, low: int | None = None, what: str = "") -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(key, value, f"expected an integer, got {_type_name(value)}")
+        if low is not None and value < low:
+            raise self.fail(key, value, what or f"must be >= {low}")
+        return value
+
+    def number(self, value: Any, key: str, unit: str = "") -> float:
+        if not _is_number(value):
+            raise self.fail(key, value, f"expected a number{f' [{unit}]' if unit else ''}, "
+                                        f"got {_type_name(value)}")
+        if not math.isfinite(value):
+            raise self.fail(key, value, "must be finite")
+        return float(value)
+
+    def fraction(self, value: Any, key: str, what: str) -> float:
+        number = self.number(value, key)
+        if not 0.0 < number < 1.0:
+            raise self.fail(key, value, f"{what} must lie in (0, 1)")
+        return number
+
+    # ---- factors -----------------------------------------------------------------------
+    def factor_key(self, key: str, path: str, value: Any) -> tuple[str, float, str]:
+        if key in FACTOR_KEYS:
+            return FACTOR_KEYS[key]
+        hint = difflib.get_close_matches(key, FACTOR_KEYS, n=1, cutoff=0.5)
+        raise self.fail(path, value, "unknown factor"
+                        + (f" (did you mean {hint[0]!r}?)" if hint else "")
+                        + f"; allowed factor keys: {', '.join(FACTOR_KEYS)}")
+
+    def unique_factors(self, table: Mapping[str, Any], path: str) -> None:
+        seen: dict[str, str] = {}
+        for key, value in table.items():
+            name = self.factor_key(key, f"{path}.{key}" if path else key, value)[0]
+            if name in seen:
+                raise self.fail(f"{path}.{key}", value,
+                                f"factor {name!r} is already given by the key {seen[name]!r}; "
+                                "give it once")
+            seen[name] = key
+
+    def factor_value(self, value: Any, key: str, name: str, scale: float, unit: str,
+                     bound: bool = False) -> float:
+        """A value of factor ``name`` written in ``unit``, converted to SI and range-checked.
+
+        ``bound`` allows the excluded end of a half-open range (phase 360 deg as a high bound).
+        """
+        number = _to_si(self.number(value, key, unit), scale)
+        factor = FACTORS[name]
+        inside = factor.low <= number <= factor.high if bound else factor.contains(number)
+        if not inside:
+            raise self.fail(key, value, self.range_problem(name, number, scale, unit))
+        return number
+
+    def range_problem(self, name: str, si_value: float, scale: float, unit: str) -> str:
+        factor = FACTORS[name]
+        if scale == 1.0:
+            text = f"outside the §7 range {factor.range_text()}"
+            mm_key = f"{name}_mm"
+            if mm_key in FACTOR_KEYS and factor.contains(_to_si(si_value, 1000.0)):
+                text += (f"; it looks like millimetres: write {mm_key} = {si_value:g}, or give "
+                         f"{name} in metres")
+            return text
+        low, high = _from_si(factor.low, scale), _from_si(factor.high, scale)
+        return (f"outside the §7 range [{low:g}, {high:g}{']' if factor.high_inclusive else ')'}"
+                f" {unit}")
+
+    def values_list(self, value: Any, key: str, name: str, scale: float, unit: str
+                    ) -> tuple[float, ...]:
+        if value == _PAPER_VALUES:
+            return FACTORS[name].sweep_values
+        if not isinstance(value, list) or not value:
+            raise self.fail(key, value, f"expected a non-empty array of numbers [{unit}] or "
+                                        f"{_PAPER_VALUES!r} for the paper's values")
+        values = tuple(self.factor_value(v, f"{key}[{i}]", name, scale, unit)
+                       for i, v in enumerate(value))
+        if len(set(values)) != len(values):
+            raise self.fail(key, value, "values must be distinct")
+        return values
+
+    def fixed_table(self, table: Mapping[str, Any], path: str) -> dict[str, float]:
+        self.unique_factors(table, path)
+        fixed = {}
+        for key, value in table.items():
+            name, scale, unit = FACTOR_KEYS[key]
+            fixed[name] = self.factor_value(value, f"{path}.{key}", name, scale, unit)
+        return fixed
+
+    # ---- sections ----------------------------------------------------------------------
+    def study(self, data: dict[str, Any], text: str) -> Study:
+        self.check_keys(data, "", _TOP_KEYS, " (top-level table)")
+        head = self.table(data, "study", "study", required=True)
+        self.check_keys(head, "study", _STUDY_KEYS)
+        if "name" not in head:
+            raise self.fail_missing("study.name", "give the study a name")
+        name = self.string(head["name"], "study.name")
+        if not name.strip():
+            raise self.fail("study.name", name, "must not be empty")
+        description = self.string(head.get("description", ""), "study.description")
+        seed = None
+        if "seed" in head:
+            seed = self.integer(head["seed"], "study.seed", 0, "must be an integer >= 0")
+        chunk_size = self.integer(head.get("chunk_size", DEFAULT_CHUNK_SIZE), "study.chunk_size",
+                                  1)
+        outputs = self.outputs(head.get("outputs", list(DEFAULT_OUTPUTS)))
+
+        design_table = self.table(data, "design", "design", required=True)
+        if "kind" not in design_table:
+            raise self.fail_missing("design.kind", f"allowed kinds: {', '.join(KINDS)}")
+        kind = self.string(design_table["kind"], "design.kind", KINDS, "design kind")
+        if kind not in ("sweep", "grid") and seed is None:
+            raise self.fail_missing("study.seed", f"a {kind} design is random; give an integer "
+                                    ">= 0 so that it can be reproduced")
+        design = self.design(design_table, kind)
+        solver = self.solver(self.table(data, "solver", "solver"))
+        fixed = self.fixed_table(self.table(data, "fixed", "fixed"), "fixed")
+
+        sweeps: tuple[Sweep, ...] = ()
+        grid: tuple[tuple[str, tuple[float, ...]], ...] = ()
+        ranges: tuple[FactorRange, ...] = ()
+        distributions: tuple[tuple[str, Distribution], ...] = ()
+        if kind == "sweep":
+            if "factors" in data:
+                raise self.fail("factors", data["factors"], "a sweep design takes [[sweeps]] "
+                                "tables, not [factors]")
+            sweeps = self.sweeps(data.get("sweeps"), fixed)
+        else:
+            if "sweeps" in data:
+                raise self.fail("sweeps", data["sweeps"], f"[[sweeps]] is for sweep designs; a "
+                                f"{kind} design takes [factors]")
+            factors = self.table(data, "factors", "factors", required=True)
+            if not factors:
+                raise self.fail("factors", factors, "give at least one factor")
+            self.unique_factors(factors, "factors")
+            for key in factors:
+                if FACTOR_KEYS[key][0] in fixed:
+                    raise self.fail(f"factors.{key}", factors[key],
+                                    f"factor {FACTOR_KEYS[key][0]!r} is also in [fixed]")
+            if kind == "grid":
+                grid = self.grid(factors)
+            elif kind in SENSITIVITY_KINDS:
+                ranges = self.ranges(factors)
+            else:
+                distributions = self.distributions(factors)
+
+        analysis = self.analysis(self.table(data, "analysis", "analysis"), kind, design, seed,
+                                 solver)
+        return Study(name=name, kind=kind, description=description, seed=seed,
+                     chunk_size=chunk_size, outputs=outputs, solver=_pairs(solver),
+                     design=_pairs(design), sweeps=sweeps, grid=grid, ranges=ranges,
+                     distributions=distributions, fixed=tuple(fixed.items()),
+                     analysis=_pairs(analysis), source=self.source, text=text)
+
+    def outputs(self, value: Any) -> tuple[str, ...]:
+        key = "study.outputs"
+        if not isinstance(value, list) or not value:
+            raise self.fail(key, value, f"expected a non-empty array of metric names; allowed: "
+                                        f"{', '.join(METRICS)}")
+        for i, item in enumerate(value):
+            self.string(item, f"{key}[{i}]", METRICS, "metric")
+        if len(set(value)) != len(value):
+            raise self.fail(key, value, "metric names must be distinct")
+        return tuple(value)
+
+    def design(self, table: Mapping[str, Any], kind: str) -> dict[str, Any]:
+        self.check_keys(table, "design", _DESIGN_KEYS[kind], f" for a {kind} design")
+        options: dict[str, Any] = {}
+        if kind == "sobol":
+            if "n" not in table:
+                raise self.fail_missing("design.n", "give the number of Sobol' base samples, "
+                                        "a power of two (e.g. 1024)")
+            n = self.integer(table["n"], "design.n")
+            if n < 2 or n & (n - 1):
+                raise self.fail("design.n", n, "the number of Sobol' base samples must be a "
+                                "power of two >= 2 (e.g. 512, 1024, 2048)")
+            options["n"] = n
+            options["second_order"] = self.boolean(table.get("second_order", False),
+                                                   "design.second_order")
+        elif kind == "morris":
+            if "trajectories" not in table:
+                raise self.fail_missing("design.trajectories",
+                                        "give the number of trajectories (>= 2)")
+            trajectories = self.integer(table["trajectories"], "design.trajectories", 2)
+            levels = self.integer(table.get("levels", 4), "design.levels")
+            if levels < 2 or levels % 2:
+                raise self.fail("design.levels", levels, "must be an even integer >= 2")
+            options.update(trajectories=trajectories, levels=levels)
+            if "optimal_trajectories" in table:
+                r = self.integer(table["optimal_trajectories"], "design.optimal_trajectories")
+                if not 2 <= r < trajectories:
+                    raise self.fail("design.optimal_trajectories", r, "must lie in "
+                                    f"[2, design.trajectories - 1 = {trajectories - 1}]")
+                options["optimal_trajectories"] = r
+        elif kind in UNCERTAINTY_KINDS:
+            if "n" not in table:
+                raise self.fail_missing("design.n", "give the number of runs (>= 2)")
+            options["n"] = self.integer(table["n"], "design.n", 2)
+        return options
+
+    def solver(self, table: Mapping[str, Any]) -> dict[str, Any]:
+        self.check_keys(table, "solver", tuple(SOLVER_OPTIONS))
+        options: dict[str, Any] = {}
+        for key, value in table.items():
+            path = f"solver.{key}"
+            kind, detail = SOLVER_OPTIONS[key]
+            if kind == "choice":
+                options[key] = self.string(value, path, detail, key)
+            elif kind == "bool":
+                options[key] = self.boolean(value, path)
+            elif kind == "sign":
+                if not _is_number(value) or value not in (-1, 0, 1):
+                    raise self.fail(path, value, "allowed values: -1, 0 (off), 1")
+                options[key] = float(value)
+            else:
+                number = self.number(value, path, detail)
+                if kind == "positive" and not number > 0.0:
+                    raise self.fail(path, value, f"must be > 0 {detail}")
+                if kind == "non_negative" and not number >= 0.0:
+                    raise self.fail(path, value, f"must be >= 0 {detail}")
+                limit = _SOLVER_LIMITS.get(key)
+                if limit is not None and number > limit:
+                    raise self.fail(path, value, f"must be <= {limit:g} {detail} (the solver's limit)")
+                options[key] = number
+        if "time_step" in options and options["time_step"] >= options.get("duration", 30.0):
+            raise self.fail("solver.time_step", table["time_step"],
+                            f"must be smaller than the duration ({options.get('duration', 30.0)}"
+                            " s)")
+        return options
+
+    def sweeps(self, value: Any, fixed: Mapping[str, float]) -> tuple[Sweep, ...]:
+        if value is None:
+            raise self.fail_missing("sweeps", "a sweep design needs at least one [[sweeps]] "
+                                    "table")
+        if not isinstance(value, list) or not value or not all(isinstance(v, dict)
+                                                               for v in value):
+            raise self.fail("sweeps", value, "expected one or more [[sweeps]] tables")
+        sweeps = []
+        for i, table in enumerate(value, start=1):
+            path = f"sweeps[{i}]"
+            factor_keys = [k for k in table if k not in ("name", "fixed")]
+            if len(factor_keys) != 1:
+                problem = ("names no factor" if not factor_keys
+                           else f"names {len(factor_keys)} keys ({', '.join(factor_keys)})")
+                raise self.fail(path, table, f"a sweep varies exactly one factor, this one "
+                                f"{problem}; allowed keys: name, fixed, and one factor key of "
+                                f"{', '.join(FACTOR_KEYS)}")
+            key = factor_keys[0]
+            name_, scale, unit = self.factor_key(key, f"{path}.{key}", table[key])
+            values = self.values_list(table[key], f"{path}.{key}", name_, scale, unit)
+            label = self.string(table.get("name", key), f"{path}.name")
+            if not label.strip():
+                raise self.fail(f"{path}.name", label, "must not be empty")
+            own = self.table(table, "fixed", f"{path}.fixed")
+            own_fixed = self.fixed_table(own, f"{path}.fixed")
+            if name_ in own_fixed:
+                raise self.fail(f"{path}.fixed", own, f"fixes the swept factor {name_!r}")
+            if name_ in fixed:
+                raise self.fail(f"{path}.{key}", table[key],
+                                f"factor {name_!r} is also in [fixed]")
+            sweeps.append(Sweep(label, name_, values, tuple({**fixed, **own_fixed}.items())))
+        names = [s.name for s in sweeps]
+        for i, label in enumerate(names, start=1):
+            if names.index(label) != i - 1:
+                raise self.fail(f"sweeps[{i}].name", label, "sweep names must be unique "
+                                "(give each sweep its own name = ...)")
+        return tuple(sweeps)
+
+    def grid(self, factors: Mapping[str, Any]) -> tuple[tuple[str, tuple[float, ...]], ...]:
+        grid = {}
+        for key, value in factors.items():
+            name, scale, unit = FACTOR_KEYS[key]
+            if isinstance(value, dict):
+                raise self.fail(f"factors.{key}", value, "a grid design takes an array of "
+                                f"values [{unit}] (or {_PAPER_VALUES!r}) per factor")
+            grid[name] = self.values_list(value, f"factors.{key}", name, scale, unit)
+        return tuple((name, grid[name]) for name in FACTOR_NAMES if name in grid)
+
+    def ranges(self, factors: Mapping[str, Any]) -> tuple[FactorRange, ...]:
+        ranges = {}
+        groups: dict[str, str] = {}
+        for key, value in factors.items():
+            path = f"factors.{key}"
+            name, scale, unit = FACTOR_KEYS[key]
+            if not isinstance(value, dict):
+                raise self.fail(path, value, "a Morris or Sobol' design takes a table per factor"
+                                f" (low, high [{unit}], group), e.g. [{path}] or {key} = {{}}")
+            self.check_keys(value, path, ("low", "high", "group"))
+            factor = FACTORS[name]
+            low = (self.factor_value(value["low"], f"{path}.low", name, scale, unit, bound=True)
+                   if "low" in value else factor.low)
+            high = (self.factor_value(value["high"], f"{path}.high", name, scale, unit,
+                                      bound=True)
+                    if "high" in value else factor.high)
+            if not low < high:
+                raise self.fail(f"{path}.high", value.get("high", _from_si(high, scale)),
+                                f"must be greater than low = {_from_si(low, scale):g} {unit} "
+                                "(the range is empty or inverted)")
+            group = None
+            if "group" in value:
+                group = self.string(value["group"], f"{path}.group")
+                if not group.strip():
+                    raise self.fail(f"{path}.group", group, "must not be empty")
+                groups[name] = group
+            ranges[name] = FactorRange(name, low, high, group)
+        for name, group in groups.items():
+            if group in ranges and group != name:
+                key = next(k for k in factors if FACTOR_KEYS[k][0] == name)
+                raise self.fail(f"factors.{key}.group", group, "a group may not be named after "
+                                "another varied factor")
+        units = {r.group if r.group is not None else r.name for r in ranges.values()}
+        if len(units) < 2:
+            raise self.fail("factors", factors, "a sensitivity design needs at least 2 factors "
+                            f"or groups, got {len(units)} ({', '.join(sorted(units))})")
+        return tuple(ranges[name] for name in FACTOR_NAMES if name in ranges)
+
+    def distributions(self, factors: Mapping[str, Any]
+                      ) -> tuple[tuple[str, Distribution], ...]:
+        result = {}
+        for key, value in factors.items():
+            path = f"factors.{key}"
+            name, scale, unit = FACTOR_KEYS[key]
+            if not isinstance(value, dict):
+                raise self.fail(path, value, "an uncertainty design takes a table per factor "
+                                "with distribution = ... and its named parameters")
+            if "distribution" not in value:
+                raise self.fail_missing(f"{path}.distribution",
+                                        f"allowed distributions: {', '.join(DISTRIBUTIONS)}")
+            kind = self.string(value["distribution"], f"{path}.distribution",
+                               tuple(DISTRIBUTIONS), "distribution")
+            parameters = DISTRIBUTIONS[kind]
+            self.check_keys(value, path, ("distribution", *parameters),
+                            f" for a {kind} distribution")
+            for p in parameters:
+                if p not in value:
+                    raise self.fail_missing(f"{path}.{p}", f"a {kind} distribution takes "
+                                            f"{', '.join(parameters)}")
+            raw = {p: self.number(value[p], f"{path}.{p}", "1" if p == "log_std" else unit)
+                   for p in parameters}
+            try:  # the checks (std > 0, low <= mode <= high, ...) do not depend on the unit
+                Distribution(kind, raw)
+            except DistributionError as error:
+                p = error.parameter or "distribution"
+                raise self.fail(f"{path}.{p}", value.get(p),
+                                _without_value(str(error), p)) from None
+            si = {}
+            for p in parameters:
+                if p == "log_std":
+                    si[p] = raw[p]
+                elif p == "std":
+                    si[p] = _to_si(raw[p], scale)
+                else:  # a location (low, high, mode, mean, median): inside the §7 range
+                    si[p] = self.factor_value(value[p], f"{path}.{p}", name, scale, unit,
+                                              bound=True)
+            dist = Distribution(kind, si)
+            if kind in ("normal", "lognormal"):
+                frozen = dist.frozen()
+                factor = FACTORS[name]
+                outside = float(frozen.cdf(factor.low) + frozen.sf(factor.high))
+                if outside > _TAIL_LIMIT:
+                    raise self.fail(path, value, f"this {kind} distribution puts "
+                                    f"{outside:.2%} of its probability outside the §7 range "
+                                    f"{self.range_text(name, scale, unit)} (at most "
+                                    f"{_TAIL_LIMIT:.1%} allowed); narrow it or use truncnormal")
+            result[name] = dist
+        return tuple((name, result[name]) for name in FACTOR_NAMES if name in result)
+
+    def range_text(self, name: str, scale: float, unit: str) -> str:
+        factor = FACTORS[name]
+        return (f"[{_from_si(factor.low, scale):g}, {_from_si(factor.high, scale):g}"
+                f"{']' if factor.high_inclusive else ')'} {unit}")
+
+    def analysis(self, table: Mapping[str, Any], kind: str, design: Mapping[str, Any],
+                 seed: int | None, solver: Mapping[str, Any]) -> dict[str, Any]:
+        self.check_keys(table, "analysis", _ANALYSIS_KEYS[kind], f" for a {kind} design")
+        options: dict[str, Any] = {}
+        if kind in ("sweep", "grid"):
+            return options
+        if kind == "sobol":
+            second = design["second_order"]
+            calc = self.boolean(table.get("calc_second_order", second),
+                                "analysis.calc_second_order")
+            if calc and not second:
+                raise self.fail("analysis.calc_second_order", calc, "second-order indices need "
+                                "second-order sampling; set design.second_order = true or drop "
+                                "this key")
+            options["calc_second_order"] = calc
+        if kind in UNCERTAINTY_KINDS:
+            quantiles = table.get("quantiles", list(DEFAULT_QUANTILES))
+            if not isinstance(quantiles, list) or not quantiles:
+                raise self.fail("analysis.quantiles", quantiles, "expected a non-empty array of "
+                                "probabilities in [0, 1]")
+            values = []
+            for i, q in enumerate(quantiles):
+                number = self.number(q, f"analysis.quantiles[{i}]")
+                if not 0.0 <= number <= 1.0:
+                    raise self.fail(f"analysis.quantiles[{i}]", q, "must lie in [0, 1]")
+                values.append(number)
+            if len(set(values)) != len(values):
+                raise self.fail("analysis.quantiles", quantiles, "quantiles must be distinct")
+            options["quantiles"] = sorted(values)
+        options["conf_level"] = self.fraction(table.get("conf_level", 0.95),
+                                              "analysis.conf_level", "the confidence level")
+        if "num_resamples" in _ANALYSIS_KEYS[kind]:
+            options["num_resamples"] = self.integer(table.get("num_resamples", 100),
+                                                    "analysis.num_resamples", 2)
+        policies = FAILED_POLICIES[kind]
+        options["failed"] = self.string(table.get("failed", policies[0]), "analysis.failed",
+                                        policies, f"failed-run policy for a {kind} design")
+        if kind in UNCERTAINTY_KINDS:
+            options["collision_margin"] = float(solver.get("collision_margin", 0.0))
+        else:
+            options["seed"] = seed
+        return options
+
+
+def _without_value(message: str, parameter: str) -> str:
+    """``"std = -1 must be > 0"`` -> ``"must be > 0"`` (the key path already shows the value)."""
+    prefix = f"{parameter} = "
+    if message.startswith(prefix):
+        rest = message[len(prefix):]
+        return rest.split(" ", 1)[1] if " " in rest else rest
+    return message

@@ -1,0 +1,200 @@
+"""Nightly runs (recoil_uq.nightly, recoil-uq nightly): dated nights, the history and index,
+and drift flags. Tiny studies of tests/support/studies/ keep each night to a few seconds."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+import warnings
+from pathlib import Path
+
+import pytest
+
+from headless_chromium import Browser, find_chromium
+from recoil_uq.cli import main
+from recoil_uq.nightly.run import (DEFAULT_TOLERANCES, NightlyError, _drift, _toml,
+                               compare_figures, load_config, run_nightly)
+from recoil_uq.study.study_file import parse_study
+
+REPO = Path(__file__).resolve().parents[2]
+STUDIES = REPO / "tests" / "support" / "studies"
+
+CONFIG = """\
+[nightly]
+description = "test nights"
+
+[drift]
+clearance = 0.001
+ranking = 2
+
+[[studies]]
+name = "sweep"
+file = "{studies}/sweep_small.toml"
+{sweep_overrides}
+[[studies]]
+name = "morris"
+file = "{studies}/morris_small.toml"
+
+[[studies]]
+name = "uncertainty"
+file = "{studies}/uncertainty_small.toml"
+[studies.design]
+n = 8
+"""
+
+
+def _config(folder: Path, name: str = "nightly.toml", sweep_overrides: str = "") -> Path:
+    path = folder / name
+    path.write_text(CONFIG.format(studies=STUDIES, sweep_overrides=sweep_overrides))
+    return path
+
+
+@pytest.fixture(scope="module")
+def nights(tmp_path_factory):
+    """Three nights: a first one, an identical rerun, and one with a planted change (the
+    sweep's water depth fixed at 2000 m instead of the base 3000 m)."""
+    folder = tmp_path_factory.mktemp("nightly")
+    reports = folder / "reports"
+    same = _config(folder)
+    changed = _config(folder, "changed.toml", "[studies.fixed]\nwater_depth = 2000\n")
+    codes = [main(["nightly", "--config", str(same), "--out", str(reports),
+                   "--date", "2026-01-01"]),
+             main(["nightly", "--config", str(same), "--out", str(reports),
+                   "--date", "2026-01-02"]),
+             main(["nightly", "--config", str(changed), "--out", str(reports),
+                   "--date", "2026-01-03"])]
+    history = json.loads((reports / "history.json").read_text())
+    return reports, codes, history
+
+
+def test_dated_nights_and_index(nights):
+    reports, codes, history = nights
+    assert [n["date"] for n in history["nights"]] == ["2026-01-01", "2026-01-02", "2026-01-03"]
+    index = (reports / "index.html").read_text()
+    for night in history["nights"]:
+        assert f'id="night-{night["date"]}"' in index
+        for name, record in night["studies"].items():
+            assert record["status"] == "ok"
+            folder = reports / night["date"] / name
+            assert (folder / "results.nc").is_file() and (folder / "report.html").is_file()
+            assert not (folder / "chunks").exists()
+            assert f'href="{night["date"]}/{name}/report.html"' in index
+    # key figures per night: base-case clearances, P(collision), the top of the ranking
+    figures = history["nights"][0]["studies"]
+    assert "base.max_clearance" in figures["sweep"]["figures"]
+    assert "collision_probability" in figures["uncertainty"]["figures"]
+    ranking = figures["morris"]["figures"]["ranking.mu_star.min_clearance"]["value"]
+    assert sorted(ranking) == ["heave_amplitude", "riser geometry", "water_depth"]
+
+
+def test_identical_rerun_flags_no_drift(nights):
+    reports, codes, history = nights
+    assert codes[:2] == [0, 0]
+    assert history["nights"][0]["compared_with"] is None
+    second = history["nights"][1]
+    assert second["compared_with"] == "2026-01-01" and second["drift"] == []
+    assert second["studies"]["sweep"]["figures"] == history["nights"][0]["studies"][
+        "sweep"]["figures"]
+
+
+def test_planted_change_flags_drift(nights):
+    reports, codes, history = nights
+    assert codes[2] == 1
+    third = history["nights"][2]
+    assert third["compared_with"] == "2026-01-02"
+    flagged = {(f["study"], f["figure"]) for f in third["drift"]}
+    assert ("sweep", "extreme.max_clearance") in flagged
+    assert {study for study, _ in flagged} == {"sweep"}  # the unchanged studies do not drift
+    assert any("study text differs" in note for note in third["notes"])
+    # the study that ran is the one with the override, recorded with the night
+    ran = (reports / "2026-01-03" / "sweep" / "study.toml").read_text()
+    assert tomllib.loads(ran)["fixed"]["water_depth"] == 2000
+    index = (reports / "index.html").read_text()
+    assert "Drift:" in index and "2026-01-03" in index
+
+
+def test_rerun_of_a_night_replaces_it(nights, tmp_path):
+    reports, codes, history = nights
+    copy = tmp_path / "reports"
+    copy.mkdir()
+    (copy / "history.json").write_text(json.dumps(history))
+    result = run_nightly(_config(tmp_path), copy, "2026-01-02")
+    dates = [n["date"] for n in json.loads((copy / "history.json").read_text())["nights"]]
+    assert dates == ["2026-01-01", "2026-01-02", "2026-01-03"]
+    assert result.entry["compared_with"] == "2026-01-01" and not result.drifted
+
+
+def test_index_in_chromium(nights, tmp_path):
+    if find_chromium() is None:
+        reason = ("CHROMIUM NOT FOUND: the index is not checked in a browser "
+                  "(apt-get install -y chromium)")
+        warnings.warn(reason)
+        pytest.skip(reason)
+    reports, _, _ = nights
+    with Browser.launch(tmp_path / "profile") as browser:
+        page = browser.open(reports / "index.html")
+        assert page.console_errors == []
+        assert all(u.startswith(("file:", "data:", "about:")) for u in page.requests)
+        assert page.evaluate("document.querySelectorAll('section[id^=night-]').length") == 3
+        page.screenshot(tmp_path / "index.png")
+
+
+def test_input_errors_exit_2_before_any_work(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(CONFIG.format(studies=STUDIES, sweep_overrides="") + "\n[drift2]\n")
+    assert main(["nightly", "--config", str(bad), "--out", str(tmp_path / "out")]) == 2
+    assert "drift2" in capsys.readouterr().err
+    override = _config(tmp_path, "override.toml", "[studies.design]\nn = 3\n")
+    assert main(["nightly", "--config", str(override), "--out", str(tmp_path / "out")]) == 2
+    assert "design.n" in capsys.readouterr().err  # the sweep design has no n: StudyError
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(NightlyError, match="date"):
+        run_nightly(_config(tmp_path), tmp_path / "out", "01/02/2026")
+
+
+def test_config_checks():
+    config = load_config(REPO / "studies" / "nightly.toml")
+    assert [s.name for s in config.studies] == ["section_4_4", "envelope", "morris", "sobol",
+                                                "uncertainty"]
+    sobol = next(s for s in config.studies if s.name == "sobol")
+    assert parse_study(sobol.text).design_options["n"] == 256
+    assert config.tolerances["ranking"] == 3
+
+
+def test_overridden_study_text_round_trips():
+    text = (STUDIES / "uncertainty_small.toml").read_text()
+    data = tomllib.loads(text)
+    assert tomllib.loads(_toml(data)) == data
+    sweep = tomllib.loads((STUDIES / "sweep_small.toml").read_text())
+    assert tomllib.loads(_toml(sweep)) == sweep
+    assert parse_study(_toml(sweep)).sweeps == parse_study(
+        (STUDIES / "sweep_small.toml").read_text()).sweeps
+
+
+def test_compare_figures_rules():
+    tolerances = dict(DEFAULT_TOLERANCES, clearance=0.01, ranking=2)
+
+    def figure(value, tolerance):
+        return {"label": "x", "value": value, "unit": "m", "tolerance": tolerance}
+
+    before = {"a": figure(1.0, "clearance"), "r": figure(["x", "y", "z"], "ranking"),
+              "n_failed": figure(0, "failed")}
+    assert compare_figures(before, before, tolerances) == []
+    within = {**before, "a": figure(1.009, "clearance"), "r": figure(["x", "y", "w"], "ranking")}
+    assert compare_figures(before, within, tolerances) == []  # only the top 2 count
+    moved = {**before, "a": figure(1.02, "clearance"), "r": figure(["y", "x", "z"], "ranking"),
+             "n_failed": figure(1, "failed")}
+    assert {f["figure"] for f in compare_figures(before, moved, tolerances)} == {"a", "r",
+                                                                                  "n_failed"}
+    undefined = {**before, "a": figure(None, "clearance")}
+    assert [f["figure"] for f in compare_figures(before, undefined, tolerances)] == ["a"]
+
+
+def test_a_study_that_does_not_finish_is_drift():
+    entry = {"recoil_uq_version": "x", "studies": {
+        "ok": {"status": "ok", "study_sha256": "a", "figures": {}},
+        "broken": {"status": "failed: AnalysisError: refused", "study_sha256": "b",
+                   "figures": {}}}}
+    flags, notes = _drift(None, entry, DEFAULT_TOLERANCES)
+    assert [(f["study"], f["figure"]) for f in flags] == [("broken", "status")]
+    assert "did not finish" in flags[0]["message"] and notes == []

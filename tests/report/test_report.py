@@ -1,0 +1,350 @@
+"""HTML reports (recoil_uq.report) and the Section 4.4 reproduction page, checked in a real
+headless Chromium (tests/headless_chromium.py) and against the stored datasets.
+
+The reproduction page is built from the full studies/section_4_4.toml (38 runs, a few
+seconds); the other design kinds use the tiny studies of tests/support/studies/.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import warnings
+from html import unescape
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from headless_chromium import Browser, find_chromium
+from recoil_uq.report import paper
+from recoil_uq.study import store
+from recoil_uq.cli import main
+from recoil_uq.model.factors import base_values
+from recoil_uq.study.pipeline import run_study
+from recoil_uq.report.html import REPORT_FILE, REPRODUCTION_FILE, ReportError, write_report
+from recoil_uq.report.reproduction import evaluate_claims
+
+REPO = Path(__file__).resolve().parents[2]
+SMALL = ("morris_small", "sobol_small", "uncertainty_small", "grid_small", "sweep_failed")
+
+#: A study with a failed run (not in tests/support/studies/, whose studies all run cleanly).
+SWEEP_FAILED = """\
+# A sweep with one run that cannot be solved: the nonlinear DAT at phase 270 deg and a
+# 13.26 m heave starts with the piston beyond the rear-end stroke (xp = 13.26 m > 9.135 m).
+[study]
+name = "sweep_failed"
+description = "Test: a phase sweep whose 270 deg run empties the rear-end gas volume"
+outputs = ["max_clearance", "min_clearance"]
+chunk_size = 3
+
+[solver]
+duration = 3.0
+dat_model = "nonlinear"
+
+[design]
+kind = "sweep"
+
+[[sweeps]]
+name = "phase"
+phase_deg = [0, 90, 270]
+
+[fixed]
+heave_amplitude = 13.26
+"""
+
+# model-spec §8, transcribed again here (independently of recoil_uq/paper.py).
+SPEC_FIG9 = {"max_clearance": 7.254, "time_of_max_clearance": 4.8, "min_clearance": 0.1172,
+             "time_of_min_clearance": 9.7}
+SPEC_TABLE2 = dict(zip((500, 1000, 1500, 2000, 2500, 3000),
+                       (28.0, 54.0, 79.9, 105.8, 131.6, 157.5)))
+SPEC_TABLE3 = {
+    "max_clearance": (7.25, 10.69, 15.12, 12.79, 12.10, 10.25, 7.22, 9.81, 12.11, 12.90,
+                      12.12, 9.94),
+    "time_of_max_clearance": (4.8, 13.8, 1.4, 26.4, 26.3, 26.1, 24.8, 13.3, 11.5, 9.9, 8.2,
+                              6.5),
+    "min_clearance": (0.12, 1.67, 1.67, -10.25, -9.37, -7.02, -7.93, -3.60, -2.34, -3.05,
+                      -2.37, -0.67),
+    "time_of_min_clearance": (9.7, 7.9, 14.6, 6.9, 6.6, 5.3, 4.9, 3.3, 24.7, 22.8, 21.4,
+                              20.3),
+}
+SPEC_AMPLITUDE = {(2.21, "max_clearance"): 6.22, (13.26, "max_clearance"): 18.69,
+                  (2.21, "min_clearance"): 1.24, (13.26, "min_clearance"): -10.36}
+SPEC_STIFFNESS = {"max_clearance": 16.84, "min_clearance": -7.51}  # at K/2
+
+
+def _spec_values() -> dict[str, float]:
+    spec = {f"fig9.{k}": v for k, v in SPEC_FIG9.items()}
+    spec.update({f"table2.depth_{d}.discharge_time": v for d, v in SPEC_TABLE2.items()})
+    for output, values in SPEC_TABLE3.items():
+        spec.update({f"table3.phase_{30 * k}.{output}": v for k, v in enumerate(values)})
+    for (amplitude, output), value in SPEC_AMPLITUDE.items():
+        spec[f"sec4.4.3.amplitude_{amplitude:g}.{output}"] = value
+        # the times of Sec. 4.4.3 are in the paper's text (not in §8): peak 4.8 s, trough 9.7 s
+        spec[f"sec4.4.3.amplitude_{amplitude:g}.time_of_{output}"] = (
+            4.8 if output == "max_clearance" else 9.7)
+    spec.update({f"sec4.4.5.stiffness_0.5.{k}": v for k, v in SPEC_STIFFNESS.items()})
+    return spec
+
+
+# --- fixtures ---------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def section(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("section_4_4")
+    run_study(REPO / "studies" / "section_4_4.toml", out, progress=False)
+    write_report(out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory) -> dict[str, Path]:
+    dirs = {}
+    for name in SMALL:
+        out = tmp_path_factory.mktemp(name)
+        study = REPO / "tests" / "support" / "studies" / f"{name}.toml"
+        if name == "sweep_failed":
+            study = out.parent / "sweep_failed.toml"
+            study.write_text(SWEEP_FAILED)
+        run_study(study, out, progress=False)
+        write_report(out)
+        dirs[name] = out
+    return dirs
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    executable = find_chromium()
+    if executable is None:
+        reason = ("CHROMIUM NOT FOUND: the report tests in a real browser are SKIPPED. "
+                  "Install it: apt-get install -y chromium (or set RECOIL_UQ_CHROMIUM)")
+        warnings.warn(reason)
+        pytest.skip(reason)
+    with Browser.launch(tmp_path_factory.mktemp("chromium-profile"), executable) as running:
+        yield running
+
+
+def _screenshot_dir(tmp_path: Path) -> Path:
+    """Screenshots go to $RECOIL_UQ_SCREENSHOTS when set (to look at them), else tmp."""
+    target = Path(os.environ.get("RECOIL_UQ_SCREENSHOTS", tmp_path))
+    target.mkdir(parents=True, exist_ok=True)
+    return target
+
+
+# --- in the browser ---------------------------------------------------------------------
+
+_DECODE_IMAGES = """Promise.all(Array.from(document.images).map(function (img) {
+    return img.decode().then(function () { return img.naturalWidth; },
+                             function () { return 0; });
+}))"""
+
+
+def _check_page(browser: Browser, path: Path, screenshot: Path) -> object:
+    page = browser.open(path, offline=True)
+    widths = page.evaluate(_DECODE_IMAGES, await_promise=True)
+    assert widths and all(w > 0 for w in widths), f"{path}: images that do not decode: {widths}"
+    assert page.console_errors == [], f"{path}: {page.console_errors}"
+    foreign = [u for u in page.requests if not u.startswith(("file:", "data:", "about:"))]
+    assert foreign == [], f"{path} asked the network for {foreign}"
+    page.screenshot(screenshot)
+    assert screenshot.stat().st_size > 10_000
+    return page
+
+
+def test_section_report_in_chromium(section, browser, tmp_path):
+    shots = _screenshot_dir(tmp_path)
+    page = _check_page(browser, section / REPORT_FILE, shots / "report_section_4_4.png")
+    n_img = page.evaluate("document.images.length")
+    assert n_img == len(re.findall(r"<img ", (section / REPORT_FILE).read_text()))
+    assert n_img >= 15  # base case, 7 sweeps x 2, reproduction figures
+    page.evaluate("document.getElementById('table-claims').scrollIntoView()")
+    page.screenshot(shots / "report_section_4_4_claims.png")
+    _check_page(browser, section / REPRODUCTION_FILE, shots / "reproduction_section_4_4.png")
+
+
+@pytest.mark.parametrize("name", SMALL)
+def test_small_reports_in_chromium(small, browser, tmp_path, name):
+    _check_page(browser, small[name] / REPORT_FILE,
+                _screenshot_dir(tmp_path) / f"report_{name}.png")
+
+
+def test_tables_sort_when_a_header_is_clicked(section, browser):
+    page = browser.open(section / REPORT_FILE)
+    column = "Array.from(document.querySelectorAll('#table-published-values tbody tr'))" \
+             ".map(function (r) { return Number(r.cells[4].getAttribute('data-sort')); })"
+    before = page.evaluate(column)
+    page.evaluate("document.querySelectorAll('#table-published-values th')[4].click()")
+    ascending = page.evaluate(column)
+    page.evaluate("document.querySelectorAll('#table-published-values th')[4].click()")
+    descending = page.evaluate(column)
+    assert ascending == sorted(before) and descending == sorted(before, reverse=True)
+    assert page.console_errors == []
+
+
+# --- without a browser ------------------------------------------------------------------
+
+def test_reports_are_self_contained(section, small):
+    for path in [section / REPORT_FILE, section / REPRODUCTION_FILE,
+                 *(d / REPORT_FILE for d in small.values())]:
+        html = path.read_text(encoding="utf-8")
+        assert "<link" not in html and not re.search(r"<script[^>]+src=", html)
+        for attribute, value in re.findall(r"\b(src|href)=\"([^\"]*)\"", html):
+            assert value.startswith(("data:image/png;base64,", "#")) or value in (
+                REPRODUCTION_FILE, REPORT_FILE), f"{path}: {attribute}={value[:60]}"
+        assert "url(" not in html.split("<body>")[0].replace("url(#", "")  # no CSS imports
+
+
+def test_report_shows_provenance(section):
+    html = (section / REPORT_FILE).read_text(encoding="utf-8")
+    results = store.load_dataset(section / "results.nc")
+    assert results.attrs["study_sha256"] in html
+    assert results.attrs["created"] in html
+    assert f"recoil_uq (runs)</dt><dd>{results.attrs['recoil_uq_version']}" in html
+    assert 'name = "section_4_4"' in unescape(html)  # the study file text
+    assert "<code>dat_model</code>" in html  # solver options
+
+
+def test_failed_runs_are_listed(small):
+    html = (small["sweep_failed"] / REPORT_FILE).read_text(encoding="utf-8")
+    results = store.load_dataset(small["sweep_failed"] / "results.nc")
+    status = [str(s) for s in results["status"].values]
+    failed = [s for s in status if s != "ok"]
+    assert len(failed) == 1 and "rear-end gas volume emptied" in failed[0]
+    assert 'id="table-failed"' in html and failed[0] in html
+    assert 'id="table-failed"' not in (small["grid_small"] / REPORT_FILE).read_text()
+
+
+class _Rows(HTMLParser):
+    """The rows (data-key -> cells with text and data-sort) of one table of a page."""
+
+    def __init__(self, table_id: str):
+        super().__init__()
+        self.table_id, self.inside, self.rows = table_id, False, {}
+        self.key = self.cell = None
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if tag == "div" and attrs.get("id") == f"table-{self.table_id}":
+            self.inside = True
+        elif self.inside and tag == "tr" and "data-key" in attrs:
+            self.key = attrs["data-key"]
+            self.rows[self.key] = []
+        elif self.inside and self.key and tag == "td":
+            self.cell = {"text": "", "sort": attrs.get("data-sort")}
+            self.rows[self.key].append(self.cell)
+
+    def handle_endtag(self, tag):
+        if tag == "td":
+            self.cell = None
+        elif tag == "table" and self.inside:
+            self.inside = False
+
+    def handle_data(self, data):
+        if self.cell is not None:
+            self.cell["text"] += data
+
+
+def _page_rows(path: Path, table_id: str) -> dict[str, list[dict]]:
+    parser = _Rows(table_id)
+    parser.feed(path.read_text(encoding="utf-8"))
+    return parser.rows
+
+
+def test_paper_module_matches_model_spec_section_8():
+    spec = _spec_values()
+    transcribed = {v.key: v.value for v in paper.PUBLISHED_VALUES}
+    assert transcribed == spec
+
+
+def _our_run(results, factor: str, value: float) -> int:
+    """The run with ``factor`` = ``value`` and the rest at the base case, found here
+    directly in the dataset."""
+    base = base_values()
+    match = np.ones(results.sizes["sample"], dtype=bool)
+    for name, default in base.items():
+        target = value if name == factor else default
+        match &= np.abs(results[name].values - target) <= 1e-9 * max(1.0, abs(target))
+    (hits,) = np.nonzero(match)
+    assert hits.size >= 1, (factor, value)
+    return int(hits[0])
+
+
+def test_reproduction_page_numbers(section):
+    rows = _page_rows(section / REPRODUCTION_FILE, "published-values")
+    spec = _spec_values()
+    assert set(rows) == set(spec)
+    results = store.load_dataset(section / "results.nc")
+    values = {v.key: v for v in paper.PUBLISHED_VALUES}
+    for key, cells in rows.items():
+        source, quantity, run, paper_cell, ours_cell, difference, tolerance, verdict, _ = cells
+        # the paper's column: the value of model-spec §8, as printed
+        assert float(paper_cell["sort"]) == spec[key]
+        assert float(paper_cell["text"].split()[0]) == spec[key]
+        # ours: the stored dataset, for the run of the published number
+        value = values[key]
+        ours = float(results[value.output].values[_our_run(results, value.factor,
+                                                           value.factor_value)])
+        assert float(ours_cell["sort"]) == ours
+        shown = float(ours_cell["text"].split()[0])
+        assert shown == pytest.approx(ours, rel=1e-3, abs=1e-3)
+        assert float(difference["sort"]) == pytest.approx(ours - spec[key], abs=1e-12)
+        allowed = float(tolerance["sort"])
+        expected = "reproduced" if abs(ours - spec[key]) <= allowed else "not reproduced"
+        assert verdict["text"] == expected, key
+    # the known non-reproductions (docs/model.md §§4-5)
+    assert rows["table2.depth_3000.discharge_time"][7]["text"] == "not reproduced"
+    assert float(rows["table2.depth_3000.discharge_time"][4]["sort"]) == pytest.approx(1104.6,
+                                                                                       abs=1)
+    assert rows["fig9.min_clearance"][7]["text"] == "not reproduced"
+    assert float(rows["fig9.min_clearance"][4]["sort"]) == pytest.approx(-5.863, abs=0.01)
+    assert "modal solution" in rows["fig9.max_clearance"][8]["text"]
+
+
+def test_reproduction_claims_follow_their_rules(section):
+    """The verdicts on the page are those of the rules, and a few rules recomputed here."""
+    rows = _page_rows(section / REPRODUCTION_FILE, "claims")
+    results = store.load_dataset(section / "results.nc")
+    table = evaluate_claims(results)
+    assert set(rows) == set(table["key"]) == {c.key for c in paper.CLAIMS}
+    for row in table.itertuples():
+        assert rows[row.key][4]["text"] == row.verdict
+        assert row.verdict in ("reproduced", "not reproduced")  # every run is in the study
+
+    def sweep(factor, output, values):
+        return np.array([results[output].values[_our_run(results, factor, v)] for v in values])
+
+    phases = np.arange(0.0, 360.0, 30.0)
+    favourable = phases[np.argmax(sweep("phase_deg", "min_clearance", phases))]
+    assert (rows["sec4.4.1.favourable"][4]["text"] == "reproduced") == (favourable == 60.0)
+    amplitude = sweep("heave_amplitude", "max_clearance", (2.21, 4.42, 8.84, 13.26))
+    assert (rows["sec4.4.3.max_grows"][4]["text"] == "reproduced") == bool(
+        np.all(np.diff(amplitude) > 0))
+    frequencies = np.pi / np.array([20, 10, 5, 4, 3, 2])
+    best = np.argmax(sweep("heave_frequency", "min_clearance", frequencies))
+    assert (rows["sec4.4.4.optimal"][4]["text"] == "reproduced") == (0 < best < 5)
+    wall = sweep("riser_wall_thickness", "max_clearance", (0.01905, 0.0254, 0.03175))
+    assert (rows["sec4.4.6.wall"][4]["text"] == "reproduced") == bool(np.all(np.diff(wall) < 0))
+    for key in ("sec4.4.1.favourable", "sec4.4.4.optimal"):  # not reproduced: a reason
+        if rows[key][4]["text"] == "not reproduced":
+            assert "→" in rows[key][5]["text"]
+
+
+def test_report_command(section, tmp_path, capsys):
+    copy = tmp_path / "copy"
+    shutil.copytree(section, copy)
+    (copy / REPORT_FILE).unlink()
+    assert main(["report", str(copy)]) == 0
+    assert (copy / REPORT_FILE).is_file() and (copy / REPRODUCTION_FILE).is_file()
+    assert "report" in capsys.readouterr().out
+    assert main(["report", str(tmp_path / "missing")]) == 2
+    assert "results.nc: missing" in capsys.readouterr().err
+    with pytest.raises(ReportError):
+        write_report(tmp_path / "missing")
+
+
+def test_no_reproduction_page_for_other_studies(small):
+    for name in ("morris_small", "sobol_small", "uncertainty_small"):
+        assert not (small[name] / REPRODUCTION_FILE).exists()
+        assert 'id="reproduction"' not in (small[name] / REPORT_FILE).read_text()

@@ -1,0 +1,276 @@
+"""The driver killed with SIGKILL at any moment: the rerun resumes, recomputes no finished
+chunk, finds no half-written or corrupt file, and ends with the dataset of an uninterrupted
+run.
+
+The driver is a subprocess running :func:`recoil_uq.pipeline.run_study` on a 43-chunk
+Sobol' study with a cheap stand-in for the solver (``evaluators.fake_simulate``, which
+leaves a marker file per evaluation, named after the chunk it evaluated).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from recoil_uq.study import pipeline
+
+from recoil_uq.study import store
+from recoil_uq.study.plan import build_design
+from recoil_uq.study.pipeline import run_study
+from recoil_uq.study.runner import chunk_path, scan_chunks
+from recoil_uq.study.study_file import load_study
+
+import evaluators
+from evaluators import chunk_id, markers_per_chunk
+
+REPO = Path(__file__).resolve().parents[2]
+
+# 32 x (2 x 3 + 2) = 256 runs in chunks of 6: 43 chunks, the last one of 4 runs.
+STUDY = """\
+[study]
+name = "faults"
+seed = 11
+chunk_size = 6
+outputs = ["max_clearance", "min_clearance"]
+
+[solver]
+duration = 5.0
+
+[design]
+kind = "sobol"
+n = 32
+second_order = true
+
+[factors]
+phase_deg = {}
+water_depth = {}
+riser_outer_diameter_mm = { group = "riser geometry" }
+riser_wall_thickness_mm = { group = "riser geometry" }
+
+[analysis]
+num_resamples = 10
+"""
+N_CHUNKS = 43
+DELAY = 0.06  # seconds per chunk evaluation, so that kills land in the middle of the work
+
+_DRIVER = r"""
+import functools, sys
+from pathlib import Path
+import recoil_uq.study.pipeline as pipeline
+from evaluators import fake_simulate
+
+study, out, markers, n_jobs = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+delay = float(sys.argv[5])
+pipeline.simulate = functools.partial(fake_simulate, marker_dir=markers, delay=delay)
+if len(sys.argv) > 6:  # die inside an atomic write: SIGKILL when syncing a temporary file
+    import os, signal
+    import recoil_uq.store as store
+    prefix, nth, half = "." + sys.argv[6], int(sys.argv[7]), sys.argv[8] == "half"
+    calls, fsync = [0], store._fsync_file
+    def dying_fsync(path):
+        if Path(path).name.startswith(prefix):
+            calls[0] += 1
+            if calls[0] == nth:
+                if half:  # as if killed while the bytes were still being written
+                    Path(path).write_bytes(Path(path).read_bytes()[: Path(path).stat().st_size // 2])
+                os.kill(os.getpid(), signal.SIGKILL)
+        fsync(path)
+    store._fsync_file = dying_fsync
+if __name__ == "__main__":
+    pipeline.run_study(study, out, n_jobs=n_jobs, progress=False)
+"""
+
+_PER_RUN_ATTRS = ("created", "study_source")
+
+
+def _env() -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(REPO / "tests"), str(REPO), os.environ.get("PYTHONPATH", "")])}
+
+
+def _driver(study: Path, out: Path, markers: Path, n_jobs: int, *hook: str,
+            delay: float = DELAY) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", _DRIVER, str(study), str(out), str(markers),
+                             str(n_jobs), str(delay), *hook],
+                            env=_env(), start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _kill(process: subprocess.Popen) -> bool:
+    """SIGKILL the driver and its workers (its process group); True if it was still running."""
+    alive = process.poll() is None
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    process.wait()
+    process.stderr.close()
+    return alive
+
+
+def _strip(ds: xr.Dataset) -> xr.Dataset:
+    return ds.drop_attrs(deep=False).assign_attrs(
+        {k: v for k, v in ds.attrs.items() if k not in _PER_RUN_ATTRS})
+
+
+def _assert_bitwise_equal(a: xr.Dataset, b: xr.Dataset) -> None:
+    assert _strip(a).identical(_strip(b))
+    for name in a.variables:
+        assert a[name].values.tobytes() == b[name].values.tobytes(), name
+
+
+def _chunk_files(chunk_dir: Path) -> dict[str, tuple[int, int]]:
+    return {p.name: (p.stat().st_ino, p.stat().st_mtime_ns)
+            for p in chunk_dir.glob("chunk_*.nc")}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory, request):
+    """The uninterrupted run (in this process, same stand-in model)."""
+    root = tmp_path_factory.mktemp("reference")
+    study = root / "faults.toml"
+    study.write_text(STUDY)
+    patch = pytest.MonkeyPatch()
+    patch.setattr(pipeline, "simulate", evaluators.fake_simulate)
+    try:
+        result = run_study(study, root / "out", progress=False)
+    finally:
+        patch.undo()
+    design = build_design(load_study(study))
+    size = load_study(study).chunk_size
+    ids = [chunk_id(design.samples.iloc[start:start + size].reset_index(drop=True))
+           for start in range(0, len(design), size)]
+    assert len(ids) == len(set(ids)) == N_CHUNKS
+    return result, ids
+
+
+def _wait(condition, process: subprocess.Popen, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition() and process.poll() is None:
+        assert time.monotonic() < deadline, "the driver made no progress within 60 s"
+        time.sleep(0.002)
+
+
+def test_driver_killed_at_random_moments_resumes_without_recomputing(reference, tmp_path):
+    result, ids = reference
+    study = tmp_path / "faults.toml"
+    study.write_text(STUDY)
+    out, markers = tmp_path / "out", tmp_path / "markers"
+    chunk_dir = out / "chunks"
+    markers.mkdir()
+    reference_chunks = {chunk_path("", k).name: store.load_dataset(
+        chunk_path(result.out_dir / "chunks", k)) for k in range(N_CHUNKS)}
+
+    rng = np.random.default_rng(20261212)
+    # Moments: during the start (imports, checks), after a random number of chunks plus a
+    # random part of a chunk (computing, writing, renaming), and once all chunks are done
+    # (combining, results.nc, analysis, indices.nc).
+    plan = ["start", "chunks", "chunks", "chunks", "chunks", "end", "chunks", "chunks", "end"]
+    kills: list[str] = []
+    finished: dict[str, tuple[int, int]] = {}   # chunk file -> (inode, mtime) when first seen
+    evaluations_when_finished: dict[str, int] = {}
+    for round_, moment in enumerate(plan):
+        n_jobs = 1 + round_ % 2
+        before = len(_chunk_files(chunk_dir)) if chunk_dir.exists() else 0
+        process = _driver(study, out, markers, n_jobs)
+        if moment == "start":
+            time.sleep(rng.uniform(0.05, 1.0))
+        elif moment == "chunks":
+            target = min(before + int(rng.integers(1, 5)), N_CHUNKS)
+            _wait(lambda: len(list(chunk_dir.glob("chunk_*.nc"))) >= target, process)
+            time.sleep(rng.uniform(0.0, 1.5 * DELAY))
+        else:
+            _wait(lambda: len(list(chunk_dir.glob("chunk_*.nc"))) >= N_CHUNKS, process)
+            time.sleep(rng.uniform(0.0, 0.4))
+        if _kill(process):
+            kills.append(f"{moment}:{len(_chunk_files(chunk_dir)) if chunk_dir.exists() else 0}")
+
+        # Nothing on disk is half-written: every chunk file reads back, belongs to this
+        # design and holds exactly the uninterrupted run's numbers.
+        infos = scan_chunks(chunk_dir)
+        assert all(info.fingerprint is not None for info in infos), infos
+        assert len({info.fingerprint for info in infos}) <= 1
+        for info in infos:
+            _assert_bitwise_equal(store.load_dataset(info.path), reference_chunks[info.path.name])
+        if (out / "results.nc").exists():
+            _assert_bitwise_equal(store.load_dataset(out / "results.nc"), result.results)
+        # No finished chunk was touched or evaluated again since it was first seen.
+        now = _chunk_files(chunk_dir) if chunk_dir.exists() else {}
+        counts = markers_per_chunk(markers)
+        for name, stat in finished.items():
+            assert now[name] == stat, f"{name} was rewritten after round {round_}"
+        for name in set(now) - set(finished):
+            finished[name] = now[name]
+            evaluations_when_finished[name] = counts[ids[int(name[6:12])]]
+
+    assert len(kills) >= 5, kills  # the driver really died that often in the middle of it
+    final = subprocess.run([sys.executable, "-c", _DRIVER, str(study), str(out), str(markers),
+                            "2", str(DELAY)], env=_env(), capture_output=True, text=True,
+                           timeout=120)
+    assert final.returncode == 0, final.stderr
+    assert "warning" not in final.stderr.lower(), final.stderr  # nothing stale or broken
+    counts = markers_per_chunk(markers)
+    recomputed = [name for name, n in evaluations_when_finished.items()
+                  if counts[ids[int(name[6:12])]] != n]
+    assert recomputed == []  # the count of recomputed finished chunks is 0
+    assert set(counts) == set(ids)  # and every chunk was computed
+    assert _chunk_files(chunk_dir) == {**finished, **{k: v for k, v in _chunk_files(
+        chunk_dir).items() if k not in finished}}
+    for name, stat in finished.items():
+        assert (chunk_dir / name).stat().st_ino == stat[0]
+    assert not [p for p in out.rglob(".*") if p.is_file()]  # no temporaries left anywhere
+    _assert_bitwise_equal(store.load_dataset(out / "results.nc"), result.results)
+    assert store.load_dataset(out / "indices.nc").drop_attrs().identical(
+        result.indices.drop_attrs())
+
+
+@pytest.mark.parametrize("target, nth, how", [
+    ("chunk_", 3, "half"),          # a chunk half-written when the driver died
+    ("results.nc", 1, "complete"),  # results.nc written but not yet renamed into place
+    ("indices.nc", 1, "half"),
+])
+def test_killed_inside_an_atomic_write(reference, tmp_path, target, nth, how):
+    """SIGKILL in the middle of writing a file: the file it replaces (if any) is intact,
+    the temporary is ignored and cleaned up by the rerun, which ends as an uninterrupted
+    run."""
+    result, _ = reference
+    study = tmp_path / "faults.toml"
+    study.write_text(STUDY)
+    out, markers = tmp_path / "out", tmp_path / "markers"
+    markers.mkdir()
+    if target != "chunk_":  # a finished earlier run whose files must survive the kill
+        first = _driver(study, out, markers, 1, delay=0.0)
+        assert first.wait(timeout=120) == 0, first.stderr.read()
+        first.stderr.close()
+        for k in (5, 17):
+            chunk_path(out / "chunks", k).unlink()
+    old = {p.name: p.read_bytes() for p in out.glob("*.nc")}
+    process = _driver(study, out, markers, 1, target, str(nth), how, delay=0.0)
+    assert process.wait(timeout=120) == -signal.SIGKILL, process.stderr.read()
+    process.stderr.close()
+    where = out / "chunks" if target == "chunk_" else out
+    leftovers = [p for p in where.glob(f".{target}*") if store.is_temporary(p)]
+    assert len(leftovers) == 1  # the temporary it was writing, and nothing else
+    if target in old:  # the file it was replacing is untouched
+        assert (out / target).read_bytes() == old[target]
+    infos = scan_chunks(out / "chunks")
+    assert all(info.fingerprint is not None for info in infos)
+    if target == "chunk_":
+        assert len(infos) == nth - 1
+
+    final = _driver(study, out, markers, 2, delay=0.0)
+    assert final.wait(timeout=120) == 0
+    assert "warning" not in final.stderr.read().lower()
+    final.stderr.close()
+    assert not [p for p in out.rglob(".*") if p.is_file()]  # temporaries cleaned up
+    _assert_bitwise_equal(store.load_dataset(out / "results.nc"), result.results)
+    assert store.load_dataset(out / "indices.nc").drop_attrs().identical(
+        result.indices.drop_attrs())
