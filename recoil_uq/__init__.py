@@ -10,6 +10,8 @@ from here.
 from recoil_uq._version import __version__
 from recoil_uq.errors import ModelError, NightlyError, RecoilUQError, ReportError, StudyError
 from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
+from recoil_uq.model.metrics import METRICS
+from recoil_uq.model.options import DEFAULT_DURATION, SolverOptions
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
 from recoil_uq.model.solver import simulate
 from recoil_uq.nightly.run import run_nightly
@@ -19,7 +21,7 @@ from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE, analyze_dir, ru
 from recoil_uq.study.study_file import load_study
 
 __all__ = ["simulate", "RecoilParameters", "ParameterError", "wang_gao_2019", "FACTORS",
-           "FACTOR_NAMES", "load_study", "run_study", "analyze_dir", "write_report",
+           "FACTOR_NAMES", "METRICS", "SolverOptions", "DEFAULT_DURATION", "load_study", "run_study", "analyze_dir", "write_report",
            "run_nightly", "RecoilUQError", "ModelError", "StudyError", "ReportError",
            "NightlyError", "plot_clearance_history", "save_figure", "RESULTS_FILE",
            "INDICES_FILE", "REPORT_FILE", "REPRODUCTION_FILE", "__version__"]

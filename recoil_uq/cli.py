@@ -74,7 +74,8 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""")
                              help=f"{factor.long_name} [{factor.unit}], "
                                   f"study range {factor.range_text()}, base {factor.base():g}")
     solver = parser.add_argument_group("solver options")
-    solver.add_argument("--duration", type=float, default=30.0, help="simulated time [s] (default 30)")
+    solver.add_argument("--duration", type=float, default=None,
+                        help=f"simulated time [s] (default {rq.DEFAULT_DURATION:g})")
     solver.add_argument("--time-step", type=float, default=None, help="integration step [s] (default: automatic)")
     solver.add_argument("--dat-model", choices=("linear", "nonlinear"), default="linear",
                         help="tensioner as the linear spring Kt or the gas-spring law (default linear)")
@@ -103,7 +104,7 @@ def _simulate(args: argparse.Namespace) -> int:
     print(f"status: {case.status.item()}")
     for name in rq.FACTORS:
         print(f"  {name:24s} {case[name].item():12.6g} {case[name].attrs['units']}")
-    for name in SIMULATE_REPORT:
+    for name in rq.METRICS:
         values = np.atleast_1d(case[name].values)
         text = ", ".join(str(bool(v)) if values.dtype == bool else f"{v:.6g}" for v in values)
         units = "" if values.dtype == bool else case[name].attrs.get("units", "")
@@ -113,13 +114,6 @@ def _simulate(args: argparse.Namespace) -> int:
         rq.save_figure(rq.plot_clearance_history(ds, sample=0), args.png)
         print(f"{args.png}: clearance LMRP-BOP against time")
     return 0 if case.status.item() == "ok" else 1
-
-
-#: What ``recoil-uq simulate`` prints, in order.
-SIMULATE_REPORT = ("max_clearance", "time_of_max_clearance", "min_clearance",
-                   "time_of_min_clearance", "final_clearance", "collision", "static_elongation",
-                   "discharge_time", "max_piston_displacement", "max_lmrp_velocity",
-                   "tensioner_stiffness", "natural_period")
 
 
 # --- run ------------------------------------------------------------------------------------

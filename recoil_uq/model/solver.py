@@ -34,6 +34,8 @@ import xarray as xr
 
 from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, physical_violations, resolve_samples
 from recoil_uq.model.extrema import ExtremumTracker, hermite_value
+from recoil_uq.model.metrics import METRICS, SCALAR_METRICS
+from recoil_uq.model.options import DEFAULT_TIME_STEP, SolverOptions
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.hydrodynamics import block_drag_coefficient, drag_force
 from recoil_uq.model.physics.mud import MudColumn
@@ -41,14 +43,8 @@ from recoil_uq.model.physics.riser import riser_properties, stiffness_matrix
 from recoil_uq.model.physics.tensioner import dat_force, dat_stiffness, linear_dat_stiffness
 from recoil_uq._version import __version__
 
-__all__ = ["simulate", "DEFAULT_TIME_STEP", "METRICS"]
+__all__ = ["simulate", "DEFAULT_TIME_STEP"]
 
-#: Step used when ``time_step=None`` [s]; meets 1 mm / 0.02 s over the ranges of model-spec §7
-#: with a margin of 3 or more (see ``tests/test_solver_reference.py`` and ``docs/model.md``).
-DEFAULT_TIME_STEP = 0.05
-#: Longest simulated duration accepted [s], and the largest |collision_margin| [m].
-MAX_DURATION = 3600.0
-MAX_COLLISION_MARGIN = 1000.0
 #: Step of the mud column after the riser window, until it is empty [s].
 MUD_TAIL_STEP = 1.0
 #: A column still not empty by then is reported as a failed sample [s].
@@ -61,21 +57,6 @@ MAX_DISCHARGE_TIME = 1.0e5
 #: such samples pay for the small steps.
 STIFFNESS_STEP_LIMIT = 0.3
 MAX_REFINEMENTS = 5
-
-#: Per-sample scalar outputs: name -> (units, long_name).
-METRICS: dict[str, tuple[str, str]] = {
-    "max_clearance": ("m", "maximum clearance LMRP-BOP"),
-    "time_of_max_clearance": ("s", "time of maximum clearance"),
-    "min_clearance": ("m", "minimum clearance LMRP-BOP"),            # after the first rise
-    "time_of_min_clearance": ("s", "time of minimum clearance"),
-    "final_clearance": ("m", "clearance LMRP-BOP at the end of the simulation"),
-    "static_elongation": ("m", "static elongation of the riser before disconnection (Eq. C-3)"),
-    "discharge_time": ("s", "time for the mud column to empty"),
-    "max_piston_displacement": ("m", "largest tensioner piston displacement |xp|"),
-    "max_lmrp_velocity": ("m/s", "largest LMRP speed |du3/dt|"),
-    "tensioner_stiffness": ("N/m", "linear DAT stiffness Kt (nonlinear model: at xp = 0)"),
-}
-
 
 #: Time series kept with ``keep_time_series=True``: name -> (dims, units, long_name).
 _SERIES: dict[str, tuple[tuple[str, ...], str, str]] = {
@@ -91,6 +72,8 @@ _SERIES: dict[str, tuple[tuple[str, ...], str, str]] = {
 
 @dataclass(frozen=True)
 class _Options:
+    """The run settings the integrator reads, resolved from :class:`SolverOptions`."""
+
     duration: float
     time_step: float
     steps: int
@@ -101,9 +84,17 @@ class _Options:
     frontal_sign: float
     collision_margin: float
     keep_time_series: bool
+    given: SolverOptions
+
+    @classmethod
+    def of(cls, given: SolverOptions) -> "_Options":
+        return cls(given.duration, given.step, given.steps, given.dat_model == "nonlinear",
+                   given.drag, given.mud_friction, given.mud_friction_sign,
+                   given.frontal_force_sign, given.collision_margin, given.keep_time_series,
+                   given)
 
 
-def simulate(samples, *, duration: float = 30.0, time_step: float | None = None,
+def simulate(samples, *, duration: float | None = None, time_step: float | None = None,
              dat_model: str = "linear", drag: bool = True, mud_friction: str = "printed",
              mud_friction_sign: float = -1.0, frontal_force_sign: float = -1.0,
              collision_margin: float = 0.0, keep_time_series: bool = False,
@@ -117,8 +108,8 @@ def simulate(samples, *, duration: float = 30.0, time_step: float | None = None,
         ``heave_amplitude`` [m], ``heave_frequency`` [rad/s], ``dat_stiffness_factor`` [-],
         ``riser_outer_diameter`` [m], ``riser_wall_thickness`` [m]. A missing factor takes
         the base case; an unknown name raises ValueError.
-    duration : float
-        Simulated time after disconnection [s].
+    duration : float, optional
+        Simulated time after disconnection [s]; default :data:`DEFAULT_DURATION` (30 s).
     time_step : float, optional
         Integration step [s]; default :data:`DEFAULT_TIME_STEP`. Rounded down so that a
         whole number of steps spans ``duration``.
@@ -143,16 +134,19 @@ def simulate(samples, *, duration: float = 30.0, time_step: float | None = None,
     -------
     xarray.Dataset
         Dimension ``sample`` (and ``mode``, ``time``); the factors as coordinates; the
-        metrics of :data:`METRICS`, ``natural_period``, ``collision`` and ``status``
+        metrics of :data:`recoil_uq.model.metrics.METRICS`, ``natural_period``, ``collision`` and ``status``
         ("ok" or the reason a sample could not be solved; its metrics are then NaN).
         ``min_clearance`` is the fall-back minimum: the clearance starts at 0 and rises, so
         the minimum is sought from the first time the LMRP stops rising (the clearance at
         the end if it never does); ``collision`` compares it with ``collision_margin``.
     """
     parameters = _resolve_parameters(parameters)
-    options = _validate_options(duration, time_step, dat_model, drag, mud_friction,
-                                mud_friction_sign, frontal_force_sign, collision_margin,
-                                keep_time_series)
+    given = SolverOptions(duration=duration, time_step=time_step, dat_model=dat_model,
+                          drag=drag, mud_friction=mud_friction,
+                          mud_friction_sign=mud_friction_sign,
+                          frontal_force_sign=frontal_force_sign,
+                          collision_margin=collision_margin, keep_time_series=keep_time_series)
+    options = _Options.of(given)
     base_stiffness = (dat_stiffness(0.0, parameters) if options.nonlinear_dat
                       else linear_dat_stiffness(parameters))
     factors = resolve_samples(samples, parameters)
@@ -176,38 +170,6 @@ def _resolve_parameters(parameters) -> RecoilParameters:
         return wang_gao_2019.replace(**dict(parameters))
     raise ParameterError("parameters must be a RecoilParameters, a mapping of overrides or "
                          f"None, got {type(parameters).__name__}")
-
-
-def _validate_options(duration, time_step, dat_model, drag, mud_friction, friction_sign,
-                      frontal_sign, collision_margin, keep_time_series) -> _Options:
-    def number(name, value, low, high, low_open=True):
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-            raise ValueError(f"option {name!r}: expected a number, got {value!r}")
-        value = float(value)
-        if not (math.isfinite(value) and (value > low if low_open else value >= low) and value <= high):
-            raise ValueError(f"option {name!r} = {value!r} is outside the allowed range "
-                             f"{'(' if low_open else '['}{low}, {high}]")
-        return value
-
-    duration = number("duration", duration, 0.0, MAX_DURATION)
-    step = DEFAULT_TIME_STEP if time_step is None else number("time_step", time_step, 0.0, duration)
-    steps = max(1, math.ceil(duration / step - 1e-9))
-    for name, value, allowed in (("dat_model", dat_model, ("linear", "nonlinear")),
-                                 ("mud_friction", mud_friction, ("printed", "darcy"))):
-        if value not in allowed:
-            raise ValueError(f"option {name!r} = {value!r}; allowed values: {list(allowed)}")
-    for name, value in (("drag", drag), ("keep_time_series", keep_time_series)):
-        if not isinstance(value, (bool, np.bool_)):
-            raise ValueError(f"option {name!r}: expected true or false, got {value!r}")
-    signs = []
-    for name, value in (("mud_friction_sign", friction_sign), ("frontal_force_sign", frontal_sign)):
-        if isinstance(value, bool) or value not in (-1, 0, 1):
-            raise ValueError(f"option {name!r} = {value!r}; allowed values: -1, 0, +1")
-        signs.append(float(value))
-    margin = number("collision_margin", collision_margin, -MAX_COLLISION_MARGIN,
-                    MAX_COLLISION_MARGIN, low_open=False)
-    return _Options(duration, duration / steps, steps, dat_model == "nonlinear", bool(drag),
-                    mud_friction, signs[0], signs[1], margin, bool(keep_time_series))
 
 
 @dataclass(frozen=True)
@@ -468,7 +430,7 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
 
 def _flag_non_finite(outputs) -> None:
     """Last guard: an "ok" sample whose metrics are not all finite is reported, not returned."""
-    for name in METRICS:
+    for name in SCALAR_METRICS:
         bad = np.flatnonzero(~np.isfinite(outputs[name]) & (outputs["status"] == "ok"))
         for i in bad:
             outputs["status"][i] = (f"numerical failure: {name} is {outputs[name][i]} (the "
@@ -628,10 +590,12 @@ def _to_dataset(factors, valid, outputs, series, status, options: _Options,
         out[~ok] = np.nan
         return out
 
-    data = {name: ("sample", full(outputs[name]), {"units": u, "long_name": ln})
-            for name, (u, ln) in METRICS.items()}
+    def attrs(name):
+        return {"units": METRICS[name].unit, "long_name": METRICS[name].long_name}
+
+    data = {name: ("sample", full(outputs[name]), attrs(name)) for name in SCALAR_METRICS}
     data["natural_period"] = (("sample", "mode"), full(outputs["natural_period"], (3,)),
-                              {"units": "s", "long_name": "natural period of the linear model"})
+                              attrs("natural_period"))
     collision = np.zeros(n, dtype=bool)
     collision[ok] = data["min_clearance"][1][ok] < options.collision_margin
     data["collision"] = ("sample", collision,

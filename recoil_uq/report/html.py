@@ -35,6 +35,7 @@ from jinja2 import Environment, PackageLoader, StrictUndefined
 from recoil_uq._version import __version__
 
 from recoil_uq.study import store
+from recoil_uq.model.metrics import ANALYSABLE_METRICS, label_of
 from recoil_uq.model.factors import FACTORS, FACTOR_NAMES
 from recoil_uq.report.plotting import figure_to_png_bytes
 from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE
@@ -60,13 +61,6 @@ FIGURE_DPI = 110
 REPRODUCTION_MIN_SHARE = 0.5
 _MAX_TABLE_ROWS = 2000  # longer run tables are cut (the data is in results.nc)
 
-_METRIC_NAMES = {
-    "max_clearance": "max clearance", "time_of_max_clearance": "time of max",
-    "min_clearance": "min clearance", "time_of_min_clearance": "time of min",
-    "final_clearance": "final clearance", "static_elongation": "ΔL",
-    "discharge_time": "discharge time", "max_piston_displacement": "max |xp|",
-    "max_lmrp_velocity": "max LMRP speed",
-}
 _KIND_TITLES = {"sweep": "one-at-a-time sweeps", "grid": "full-factorial grid",
                 "morris": "Morris screening", "sobol": "Sobol' variance-based sensitivity",
                 "monte_carlo": "Monte Carlo uncertainty propagation",
@@ -169,7 +163,7 @@ def _factor_cell(name: str, value: float) -> Cell:
 
 def _metric_header(ds: xr.Dataset, name: str) -> str:
     unit = str(ds[name].attrs.get("units", "")) if name in ds.variables else ""
-    label = _METRIC_NAMES.get(name, name.replace("_", " "))
+    label = label_of(name)
     return f"{label} [{unit}]" if unit and unit != "1" else label
 
 
@@ -329,7 +323,7 @@ def _outputs(results: xr.Dataset, indices: xr.Dataset) -> list[str]:
     try:
         return list(parse_study(study).outputs)
     except ValueError:
-        return [name for name in _METRIC_NAMES if name in results.data_vars]
+        return [name for name in ANALYSABLE_METRICS if name in results.data_vars]
 
 
 class _Reruns:
@@ -396,7 +390,7 @@ def _grid_section(results, indices, outputs, reruns) -> tuple[list, list]:
         for output in ("min_clearance", "max_clearance", "time_of_min_clearance"):
             if output in indices:
                 group.append(_figure(
-                    f"Operability envelope: {_METRIC_NAMES.get(output, output)} over "
+                    f"Operability envelope: {label_of(output)} over "
                     f"{' × '.join(FACTORS[d].long_name if d in FACTORS else d for d in dims)}"
                     " (each cell one run; the black line bounds the runs without collision)",
                     lambda output=output: plotting.plot_envelope(indices, output),
@@ -428,7 +422,7 @@ def _morris_section(results, indices, outputs, reruns) -> tuple[list, list]:
     for output in outputs:
         unit = str(indices["output_units"].sel(output=output).values) \
             if "output_units" in indices.coords else ""
-        figure = _figure(f"Morris screening of {_METRIC_NAMES.get(output, output)}: σ "
+        figure = _figure(f"Morris screening of {label_of(output)}: σ "
                          "against μ* (bars: bootstrap interval of μ*)",
                          lambda output=output: plotting.plot_morris(indices, output),
                          f"morris-{output}")
@@ -436,7 +430,7 @@ def _morris_section(results, indices, outputs, reruns) -> tuple[list, list]:
         tables.append(_indices_table(
             indices, [("mu", f"μ [{unit}]"), ("mu_star", f"μ* [{unit}]"),
                       ("mu_star_conf", f"± μ* [{unit}]"), ("sigma", f"σ [{unit}]")],
-            f"Morris elementary effects of {_METRIC_NAMES.get(output, output)} "
+            f"Morris elementary effects of {label_of(output)} "
             "(an effect is the output change over the factor's whole range, linearly "
             "extrapolated)", output, f"morris-{output}"))
     return figures, tables
@@ -447,20 +441,20 @@ def _sobol_section(results, indices, outputs, reruns) -> tuple[list, list]:
     figures, tables = [], []
     for output in outputs:
         group = []
-        figures.append((_METRIC_NAMES.get(output, output), group))
-        group.append(_figure(f"Sobol' indices of {_METRIC_NAMES.get(output, output)}: "
+        figures.append((label_of(output), group))
+        group.append(_figure(f"Sobol' indices of {label_of(output)}: "
                                "first order S1 and total ST with bootstrap intervals",
                                lambda output=output: plotting.plot_sobol_indices(indices,
                                                                                  output),
                                f"sobol-{output}"))
         if "S2" in indices:
             group.append(_figure(f"Second-order Sobol' indices of "
-                                   f"{_METRIC_NAMES.get(output, output)}",
+                                   f"{label_of(output)}",
                                    lambda output=output: plotting.plot_sobol_s2(indices, output),
                                    f"sobol-s2-{output}"))
         tables.append(_indices_table(
             indices, [("S1", "S1"), ("S1_conf", "± S1"), ("ST", "ST"), ("ST_conf", "± ST")],
-            f"Sobol' indices of {_METRIC_NAMES.get(output, output)}", output,
+            f"Sobol' indices of {label_of(output)}", output,
             f"sobol-{output}"))
     return figures, tables
 
@@ -475,7 +469,7 @@ def _uncertainty_section(results, indices, outputs, reruns) -> tuple[list, list]
                                lambda: plotting.plot_collision_probability(indices),
                                "collision-probability"))
     for output in outputs:
-        group.append(_figure(f"Distribution of {_METRIC_NAMES.get(output, output)} over "
+        group.append(_figure(f"Distribution of {label_of(output)} over "
                                "the runs (mean and quantiles marked)",
                                lambda output=output: plotting.plot_histogram(
                                    results, output, statistics=indices), f"hist-{output}"))
@@ -491,7 +485,7 @@ def _uncertainty_section(results, indices, outputs, reruns) -> tuple[list, list]
         part = indices.sel(output=output)
         unit = (str(indices["output_units"].sel(output=output).values)
                 if "output_units" in indices.coords else "")
-        rows.append((_text(_METRIC_NAMES.get(output, output)), _text(unit),
+        rows.append((_text(label_of(output)), _text(unit),
                      _number(part["mean"].values, 4), _number(part["mean_conf"].values, 2),
                      _number(part["std"].values, 3), _number(part["minimum"].values, 4),
                      *(_number(v, 4) for v in np.atleast_1d(part["quantiles"].values)),
@@ -649,7 +643,7 @@ def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.P
         "description": _study_description(results),
         "n_runs": n, "n_failed": failed, "n_collisions": _collisions(results),
         "margin": _collision_margin(results),
-        "outputs": [(_METRIC_NAMES.get(o, o), o) for o in outputs],
+        "outputs": [(label_of(o), o) for o in outputs],
         "figures": figures, "tables": tables, "failed": _failed_table(results),
         "notes": notes, "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
         "factor_summary": _factor_summary(results),

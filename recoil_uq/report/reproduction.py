@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from recoil_uq.model.metrics import label_of
 from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, base_values
 from recoil_uq.report.paper import (CLAIMS, PUBLISHED_VALUES, REASONS, SIGNIFICANT_FRACTION, TOLERANCES, Claim,
                     Check, PublishedValue)
@@ -35,15 +36,6 @@ NOT_IN_STUDY = "not in this study"
 
 _RTOL = 1e-9  # factor values are matched to this relative tolerance
 
-_LONG_NAMES = {
-    "max_clearance": "max clearance",
-    "time_of_max_clearance": "time of max clearance",
-    "min_clearance": "min clearance",
-    "time_of_min_clearance": "time of min clearance",
-    "discharge_time": "discharge time",
-    "final_clearance": "final clearance",
-    "static_elongation": "static elongation ΔL",
-}
 
 
 # --- finding runs -----------------------------------------------------------------------
@@ -135,7 +127,7 @@ def compare_values(results: xr.Dataset,
             verdict = REPRODUCED if ok else NOT_REPRODUCED
         rows.append({
             "key": value.key, "source": value.source,
-            "quantity": _LONG_NAMES.get(value.output, value.output), "output": value.output,
+            "quantity": label_of(value.output), "output": value.output,
             "factor": value.factor, "factor_value": value.factor_value,
             "factor_unit": FACTORS[value.factor].unit,
             "paper": value.value, "ours": ours, "difference": ours - value.value,
@@ -316,8 +308,8 @@ def _close(results: xr.Dataset, check: Check) -> tuple[bool, str]:
     second = sweep_series(results, check.factor, params["other"])
     value, other = _at(first, params["at"]), _at(second, params["at"])
     holds = abs(value - other) <= params["fraction"] * abs(other)
-    return holds, (f"{_LONG_NAMES.get(check.output, check.output)} {_fmt(value, 'm')}, "
-                   f"{_LONG_NAMES.get(params['other'], params['other'])} {_fmt(other, 'm')} "
+    return holds, (f"{label_of(check.output)} {_fmt(value, 'm')}, "
+                   f"{label_of(params['other'])} {_fmt(other, 'm')} "
                    f"(difference {value - other:+.2f} m)")
 
 
@@ -327,10 +319,10 @@ def _describe(check: Check) -> str:
         if key in params:
             params[key] = _x(check.factor, params[key])
     if "other" in params:
-        params["other"] = _LONG_NAMES.get(params["other"], params["other"])
+        params["other"] = label_of(params["other"])
     what = RULES[check.rule][1].format(**params)
     factor = FACTORS[check.factor].long_name
-    return f"{_LONG_NAMES.get(check.output, check.output)} vs {factor}: {what}"
+    return f"{label_of(check.output)} vs {factor}: {what}"
 
 
 def _threshold(results: xr.Dataset) -> float:

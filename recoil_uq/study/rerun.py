@@ -21,7 +21,8 @@ import pandas as pd
 import xarray as xr
 
 from recoil_uq.model.factors import FACTOR_NAMES
-from recoil_uq.model.solver import METRICS, simulate
+from recoil_uq.model.metrics import METRICS
+from recoil_uq.model.solver import simulate
 
 __all__ = ["rerun", "sweep_samples", "sweep_time_series", "grid_from_results",
            "solver_options_of"]
@@ -124,7 +125,7 @@ def _check_rerun(stored: xr.Dataset, solved: xr.Dataset) -> None:
             first = int(np.flatnonzero(~np.isclose(new, old, rtol=1e-9, atol=1e-9,
                                                    equal_nan=True))[0])
             raise ValueError(f"{name} of the runs solved again differs from the stored results "
-                             f"({new[first]!r} vs {old[first]!r} {METRICS[name][0]}): another "
+                             f"({new[first]!r} vs {old[first]!r} {METRICS[name].unit}): another "
                              "model, parameter set or recoil_uq version? Pass the solver "
                              "options and parameters of the study, or check=False")
 

@@ -20,13 +20,13 @@ Schema (``docs/studies.md`` has the full reference with examples)::
 
     [solver]                     # optional; keyword options of recoil_uq.simulate
     duration = 30.0              # s, > 0
-    time_step = 0.01             # s, > 0 and < duration (omit for the solver's default)
+    time_step = 0.01             # s, > 0 and <= duration (omit for the solver's default)
     dat_model = "linear"         # "linear" | "nonlinear"
     drag = true
     mud_friction = "printed"     # "printed" | "darcy"
     mud_friction_sign = -1       # -1 | 0 | 1
     frontal_force_sign = -1      # -1 | 0 | 1
-    collision_margin = 0.0       # m, >= 0; also the margin of P(collision)
+    collision_margin = 0.0       # m, in [-1000, 1000]; also the margin of P(collision)
     keep_time_series = false
 
     [design]                     # required
@@ -98,17 +98,16 @@ from typing import Any, Mapping
 from recoil_uq.study.designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS, Distribution,
                       DistributionError, FactorRange, Sweep)
 from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
-from recoil_uq.model.solver import MAX_COLLISION_MARGIN, MAX_DURATION
+from recoil_uq.model.metrics import ANALYSABLE_METRICS
+from recoil_uq.model.options import OPTION_RULES, OptionError, SolverOptions
 from recoil_uq.errors import StudyError
 
 __all__ = ["Study", "StudyError", "load_study", "parse_study", "METRICS", "DEFAULT_OUTPUTS",
-           "FACTOR_KEYS", "SOLVER_OPTIONS", "FAILED_POLICIES"]
+           "FACTOR_KEYS", "FAILED_POLICIES"]
 
 
 #: Per-sample scalar metrics of :func:`recoil_uq.simulate` that a study may analyse.
-METRICS = ("max_clearance", "time_of_max_clearance", "min_clearance", "time_of_min_clearance",
-           "final_clearance", "static_elongation", "discharge_time", "max_piston_displacement",
-           "max_lmrp_velocity")
+METRICS = ANALYSABLE_METRICS
 DEFAULT_OUTPUTS = ("max_clearance", "min_clearance", "time_of_min_clearance")
 DEFAULT_CHUNK_SIZE = 512
 DEFAULT_QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
@@ -138,22 +137,6 @@ def _from_si(value: float, scale: float) -> float:
     if scale == 1.0:
         return float(value)
     return float(Decimal(repr(float(value))) * Decimal(repr(scale)))
-
-#: Solver options allowed in ``[solver]``: name -> (kind, detail).
-SOLVER_OPTIONS: dict[str, tuple[str, Any]] = {
-    "duration": ("positive", "s"),
-    "time_step": ("positive", "s"),
-    "dat_model": ("choice", ("linear", "nonlinear")),
-    "drag": ("bool", None),
-    "mud_friction": ("choice", ("printed", "darcy")),
-    "mud_friction_sign": ("sign", None),
-    "frontal_force_sign": ("sign", None),
-    "collision_margin": ("non_negative", "m"),
-    "keep_time_series": ("bool", None),
-}
-
-#: Upper limits the solver enforces, checked here so that a study fails before any work.
-_SOLVER_LIMITS = {"duration": MAX_DURATION, "collision_margin": MAX_COLLISION_MARGIN}
 
 #: Failed-run policies per design kind; the first one is the default.
 FAILED_POLICIES: dict[str, tuple[str, ...]] = {
@@ -570,34 +553,27 @@ class _Parser:
         return options
 
     def solver(self, table: Mapping[str, Any]) -> dict[str, Any]:
-        self.check_keys(table, "solver", tuple(SOLVER_OPTIONS))
+        """The ``[solver]`` table: TOML types checked here, values by the solver's own rules
+        (:class:`~recoil_uq.model.options.SolverOptions`), so a study fails before any work
+        exactly where ``simulate`` would."""
+        self.check_keys(table, "solver", tuple(OPTION_RULES))
         options: dict[str, Any] = {}
         for key, value in table.items():
-            path = f"solver.{key}"
-            kind, detail = SOLVER_OPTIONS[key]
-            if kind == "choice":
-                options[key] = self.string(value, path, detail, key)
-            elif kind == "bool":
+            path, rule = f"solver.{key}", OPTION_RULES[key]
+            if rule.kind == "choice":
+                options[key] = self.string(value, path, rule.choices, key)
+            elif rule.kind == "bool":
                 options[key] = self.boolean(value, path)
-            elif kind == "sign":
-                if not _is_number(value) or value not in (-1, 0, 1):
-                    raise self.fail(path, value, "allowed values: -1, 0 (off), 1")
-                options[key] = float(value)
+            elif rule.kind == "number":
+                options[key] = self.number(value, path, rule.unit)
             else:
-                number = self.number(value, path, detail)
-                if kind == "positive" and not number > 0.0:
-                    raise self.fail(path, value, f"must be > 0 {detail}")
-                if kind == "non_negative" and not number >= 0.0:
-                    raise self.fail(path, value, f"must be >= 0 {detail}")
-                limit = _SOLVER_LIMITS.get(key)
-                if limit is not None and number > limit:
-                    raise self.fail(path, value, f"must be <= {limit:g} {detail} (the solver's limit)")
-                options[key] = number
-        if "time_step" in options and options["time_step"] >= options.get("duration", 30.0):
-            raise self.fail("solver.time_step", table["time_step"],
-                            f"must be smaller than the duration ({options.get('duration', 30.0)}"
-                            " s)")
-        return options
+                options[key] = value
+        try:
+            checked = SolverOptions.from_mapping(options)
+        except OptionError as error:
+            raise self.fail(f"solver.{error.option}", table[error.option],
+                            f"allowed: {error.allowed}") from None
+        return {key: getattr(checked, key) for key in options}
 
     def sweeps(self, value: Any, fixed: Mapping[str, float]) -> tuple[Sweep, ...]:
         if value is None:

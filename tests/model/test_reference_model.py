@@ -27,17 +27,7 @@ def base():
 
 
 def test_table1_matches_package_parameters():
-    # Load recoil_uq/params.py by path: it imports only the standard library, so this does not
-    # import recoil_uq/__init__ (and with it the solver under test).
-    path = pathlib.Path(__file__).resolve().parents[2] / "recoil_uq" / "params.py"
-    spec = importlib.util.spec_from_file_location("_params_for_reference_test", path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod  # dataclasses look the module up while building the class
-    try:
-        spec.loader.exec_module(mod)
-    finally:
-        del sys.modules[spec.name]
-    pkg = mod.wang_gao_2019
+    from recoil_uq.model.params import wang_gao_2019 as pkg
     for name, value in vars(rm.TABLE1).items():
         assert getattr(pkg, name) == pytest.approx(value, rel=1e-15), name
 

@@ -192,9 +192,9 @@ MALFORMED = [
     ("bad mud friction", SWEEP + "[solver]\nmud_friction = 'moody'\n[[sweeps]]\nphase_deg = [0]\n",
      ["solver.mud_friction = \"moody\"", "printed, darcy"]),
     ("bad sign", SWEEP + "[solver]\nmud_friction_sign = 2\n[[sweeps]]\nphase_deg = [0]\n",
-     ["solver.mud_friction_sign = 2", "-1, 0 (off), 1"]),
+     ["solver.mud_friction_sign = 2", "-1 (downward), 0 (off), +1"]),
     ("time step too long", SWEEP + "[solver]\nduration = 5\ntime_step = 10\n"
-     "[[sweeps]]\nphase_deg = [0]\n", ["solver.time_step = 10", "smaller than the duration"]),
+     "[[sweeps]]\nphase_deg = [0]\n", ["solver.time_step = 10", "at most the duration"]),
     ("negative seed", SOBOL.replace("seed = 1", "seed = -3") + TWO,
      ["study.seed = -3", "integer >= 0"]),
     ("missing seed", SOBOL.replace("seed = 1\n", "") + TWO,

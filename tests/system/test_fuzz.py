@@ -22,7 +22,7 @@ import pytest
 
 import recoil_uq
 from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, MIN_ANNULUS_GAP
-from recoil_uq.model.solver import METRICS
+from recoil_uq.model.metrics import SCALAR_METRICS as METRICS
 
 DURATION = 5.0
 #: No clearance of a successful sample is this large, even with the inputs beyond §7 of

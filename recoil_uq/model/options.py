@@ -1,0 +1,182 @@
+"""Solver options: one frozen, validated record, whichever door they come through.
+
+``simulate(...)`` keywords, a study file's ``[solver]`` table and the command line all build a
+:class:`SolverOptions`; its rules (:data:`OPTION_RULES`) are the only ones. Two choices the
+three doors used to disagree on, now one rule each:
+
+- ``collision_margin`` may be negative (within ±1000 m): ``collision`` is then "the LMRP fell
+  more than that far below its level at disconnection", which is how the paper's
+  formulation (whose fall-back minimum is always negative) is screened for the worst cases.
+- ``time_step == duration`` is allowed: one step is a valid (coarse) solution.
+
+Invalid values raise :class:`OptionError` before any work, naming the option, the value and
+the allowed values. Options are stored with results as one JSON attribute
+(:meth:`SolverOptions.to_json`) and read back by :meth:`SolverOptions.from_json`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from recoil_uq.errors import ModelError
+
+__all__ = ["SolverOptions", "OptionError", "OptionRule", "OPTION_RULES", "DEFAULT_DURATION",
+           "DEFAULT_TIME_STEP", "MAX_DURATION", "MAX_COLLISION_MARGIN"]
+
+#: Simulated time after disconnection when ``duration`` is not given [s].
+DEFAULT_DURATION = 30.0
+#: Step used when ``time_step=None`` [s]; meets 1 mm / 0.02 s over the ranges of model-spec §7
+#: with a margin of 3 or more (see ``tests/model/test_solver_reference.py``, docs/model.md).
+DEFAULT_TIME_STEP = 0.05
+#: Longest simulated duration accepted [s], and the largest |collision_margin| [m].
+MAX_DURATION = 3600.0
+MAX_COLLISION_MARGIN = 1000.0
+
+
+class OptionError(ModelError):
+    """A solver option with a bad value; ``option`` names it, ``allowed`` says what is allowed."""
+
+    def __init__(self, option: str, value: Any, allowed: str):
+        super().__init__(f"option {option!r} = {value!r}: allowed: {allowed}")
+        self.option, self.value, self.allowed = option, value, allowed
+
+
+@dataclass(frozen=True)
+class OptionRule:
+    """What one option accepts: ``kind`` is "number", "choice", "bool" or "sign"."""
+
+    kind: str
+    unit: str = ""
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    choices: tuple = ()
+    help: str = ""
+
+    def allowed(self) -> str:
+        if self.kind == "choice":
+            return ", ".join(repr(c) for c in self.choices)
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "sign":
+            return "-1 (downward), 0 (off), +1"
+        left = "(" if self.low_open else "["
+        unit = f" {self.unit}" if self.unit else ""
+        return f"a number in {left}{self.low:g}, {self.high:g}]{unit}"
+
+    def check(self, name: str, value: Any) -> Any:
+        """The value in its canonical type, or OptionError."""
+        if self.kind == "choice":
+            if isinstance(value, str) and value in self.choices:
+                return value
+        elif self.kind == "bool":
+            if isinstance(value, (bool, np.bool_)):
+                return bool(value)
+        elif self.kind == "sign":
+            if _is_number(value) and value in (-1, 0, 1):
+                return float(value)
+        elif _is_number(value):
+            number = float(value)
+            above = number > self.low if self.low_open else number >= self.low
+            if math.isfinite(number) and above and number <= self.high:
+                return number
+        raise OptionError(name, value, self.allowed())
+
+
+def _is_number(value: Any) -> bool:
+    return not isinstance(value, (bool, np.bool_)) and isinstance(
+        value, (int, float, np.integer, np.floating))
+
+
+#: The rule of every option; ``time_step`` is further bounded by the duration.
+OPTION_RULES: dict[str, OptionRule] = {
+    "duration": OptionRule("number", "s", 0.0, MAX_DURATION, low_open=True,
+                           help="simulated time after disconnection"),
+    "time_step": OptionRule("number", "s", 0.0, MAX_DURATION, low_open=True,
+                            help="integration step (rounded down to divide the duration)"),
+    "dat_model": OptionRule("choice", choices=("linear", "nonlinear"),
+                            help="tensioner as the linear spring Kt or the gas law Eq. (3)"),
+    "drag": OptionRule("bool", help="hydrodynamic drag on the blocks, Eq. (8)"),
+    "mud_friction": OptionRule("choice", choices=("printed", "darcy"),
+                               help="annulus pressure drop as printed (A-2) or Darcy-Weisbach"),
+    "mud_friction_sign": OptionRule("sign", help="sign of the riser-wall friction Ff/3"),
+    "frontal_force_sign": OptionRule("sign", help="sign of the frontal force Fend on the LMRP"),
+    "collision_margin": OptionRule("number", "m", -MAX_COLLISION_MARGIN, MAX_COLLISION_MARGIN,
+                                   help="collision: minimum clearance below this"),
+    "keep_time_series": OptionRule("bool", help="also return the time series"),
+}
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """The validated options of one :func:`recoil_uq.simulate` call.
+
+    ``duration`` None means :data:`DEFAULT_DURATION`; ``time_step`` None means
+    :data:`DEFAULT_TIME_STEP`. Every field is checked against :data:`OPTION_RULES` on
+    construction.
+    """
+
+    duration: float | None = None
+    time_step: float | None = None
+    dat_model: str = "linear"
+    drag: bool = True
+    mud_friction: str = "printed"
+    mud_friction_sign: float = -1.0
+    frontal_force_sign: float = -1.0
+    collision_margin: float = 0.0
+    keep_time_series: bool = False
+
+    def __post_init__(self):
+        duration = DEFAULT_DURATION if self.duration is None else self.duration
+        object.__setattr__(self, "duration", OPTION_RULES["duration"].check("duration", duration))
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if field.name in ("duration",) or (field.name == "time_step" and value is None):
+                continue
+            object.__setattr__(self, field.name, OPTION_RULES[field.name].check(field.name, value))
+        if self.time_step is not None and self.time_step > self.duration:
+            raise OptionError("time_step", self.time_step,
+                              f"a number in (0, {self.duration:g}] s (at most the duration)")
+
+    @classmethod
+    def from_mapping(cls, options: Mapping[str, Any]) -> "SolverOptions":
+        """From keyword options; an unknown name raises OptionError listing the known ones."""
+        unknown = sorted(set(options) - set(OPTION_RULES))
+        if unknown:
+            raise OptionError(unknown[0], options[unknown[0]],
+                              f"one of the options {', '.join(OPTION_RULES)}")
+        return cls(**dict(options))
+
+    @property
+    def steps(self) -> int:
+        """Number of steps spanning the duration (the step is rounded down to divide it)."""
+        step = DEFAULT_TIME_STEP if self.time_step is None else self.time_step
+        return max(1, math.ceil(self.duration / step - 1e-9))
+
+    @property
+    def step(self) -> float:
+        """The step actually taken [s]: ``duration / steps``."""
+        return self.duration / self.steps
+
+    def given(self) -> dict[str, Any]:
+        """The options that differ from the defaults (what a study file sets)."""
+        default = SolverOptions()
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if getattr(self, f.name) != getattr(default, f.name)}
+
+    def to_json(self) -> str:
+        """All options as one JSON object (the ``solver_options`` attribute of a dataset)."""
+        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: "str | Mapping[str, Any] | None") -> "SolverOptions":
+        """Read back :meth:`to_json` (or a mapping, or an empty attribute: the defaults)."""
+        if not text:
+            return cls()
+        return cls.from_mapping(json.loads(text) if isinstance(text, str) else dict(text))
