@@ -195,7 +195,8 @@ def _var(dims: tuple[str, ...], data: Any, units: str, long_name: str) -> xr.Var
 def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None, *,
                   calc_second_order: bool | None = None, conf_level: float = 0.95,
                   num_resamples: int = 100, failed: str = "refuse",
-                  seed: "int | np.random.SeedSequence | None" = None) -> xr.Dataset:
+                  seed: "int | np.random.SeedSequence | None" = None,
+                  keep_resamples: bool = False) -> xr.Dataset:
     """First, total and (optionally) second-order Sobol' indices (``SALib.analyze.sobol``).
 
     Estimators: Saltelli et al. 2010 [1]_ for S1 and the Jansen form for ST, Saltelli 2002 for
@@ -215,6 +216,11 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
         unbiased subsample only when failures do not depend on the factor values.
     seed : int, SeedSequence or None
         Seed of the bootstrap (the same for every output).
+    keep_resamples : bool
+        Also return ``S1_resamples`` and ``ST_resamples`` (``resample`` x ``factor`` x
+        ``output``): the estimates on each bootstrap resample (SALib's ``keep_resamples``;
+        the same resampled base samples for every factor, so a resample gives a whole
+        ranking). The indices and intervals are the same either way.
     """
     if design.kind != "sobol":
         raise ValueError(f"sobol_indices needs a sobol design, got {design.kind!r}")
@@ -253,6 +259,7 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
     g, m = len(groups), len(outputs)
     s1, s1c, st, stc = (np.full((g, m), np.nan) for _ in range(4))
     s2, s2c = np.full((g, g, m), np.nan), np.full((g, g, m), np.nan)
+    s1r, str_ = (np.full((int(num_resamples), g, m), np.nan) for _ in range(2))
     for k, name in enumerate(outputs):
         y = np.asarray(results[name].values, dtype=float)[rows]
         if np.ptp(y) == 0.0:
@@ -260,9 +267,12 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
             continue
         si = _salib_sobol.analyze(copy.deepcopy(design.problem), y, calc_second_order=calc,
                                   num_resamples=int(num_resamples), conf_level=conf_level,
-                                  print_to_console=False, seed=as_generator(seed))
+                                  print_to_console=False, seed=as_generator(seed),
+                                  keep_resamples=bool(keep_resamples))
         s1[:, k], s1c[:, k] = si["S1"], si["S1_conf"]
         st[:, k], stc[:, k] = si["ST"], si["ST_conf"]
+        if keep_resamples:
+            s1r[:, :, k], str_[:, :, k] = si["S1_conf_all"], si["ST_conf_all"]
         if calc:
             upper = np.triu(np.ones((g, g), dtype=bool), 1)
             for target, key in ((s2, "S2"), (s2c, "S2_conf")):
@@ -286,6 +296,10 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
                                f"half-width of the {level} bootstrap confidence interval of S2")
         coords["factor_j"] = ("factor_j", list(groups),
                               {"long_name": "second factor or group of a pair"})
+    if keep_resamples:
+        for key, values in (("S1", s1r), ("ST", str_)):
+            data[f"{key}_resamples"] = _var(("resample", "factor", "output"), values, "1",
+                                            f"{key} on each bootstrap resample")
     attrs = {"kind": "sobol", "method": "Saltelli 2010 / Jansen estimators (SALib.analyze.sobol)",
              "n_runs": len(design), "n_base_samples": int(design.settings["n"]),
              "n_blocks_used": n_used, "n_failed": int(bad.sum()),

@@ -7,6 +7,9 @@ Layout of an output directory ``OUT``::
                                      provenance attributes (study text, seed, versions, ...)
     OUT/indices.nc                   the analysis (recoil_uq.analysis.analyze): sensitivity
                                      indices, statistics, or the sweep / grid tables
+    OUT/convergence.nc               Sobol' studies: S1, ST and their intervals on every
+                                     power-of-two prefix N of the design
+                                     (recoil_uq.study.convergence.sobol_convergence)
     OUT/study.toml                   a copy of the study file
 
 Everything that can be checked is checked before anything is written: the study file, the
@@ -33,6 +36,7 @@ from recoil_uq.study import runner
 
 from recoil_uq.study import store
 from recoil_uq.study.analysis import analyze
+from recoil_uq.study.convergence import sobol_convergence
 from recoil_uq.study.designs import Design
 from recoil_uq.study.plan import build_design
 from recoil_uq.model.factors import FACTORS
@@ -42,10 +46,11 @@ from recoil_uq._version import __version__
 from recoil_uq.errors import StudyError
 
 __all__ = ["run_study", "analyze_dir", "RunResult", "RunError", "RESULTS_FILE",
-           "INDICES_FILE", "STUDY_FILE", "CHUNK_DIR"]
+           "INDICES_FILE", "CONVERGENCE_FILE", "STUDY_FILE", "CHUNK_DIR"]
 
 RESULTS_FILE = "results.nc"
 INDICES_FILE = "indices.nc"
+CONVERGENCE_FILE = "convergence.nc"
 STUDY_FILE = "study.toml"
 CHUNK_DIR = "chunks"
 
@@ -64,6 +69,7 @@ class RunResult:
     results: xr.Dataset
     indices: xr.Dataset
     chunk_size: "int | None" = None  # None for analyze_dir
+    convergence: "xr.Dataset | None" = None  # Sobol' studies only
 
 
 def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[str]", *,
@@ -147,8 +153,9 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
     results = _with_design(results, design, study)
     results_path = store.save_dataset(results, out_dir / RESULTS_FILE)
     store.save_text(study.text, out_dir / STUDY_FILE)
-    indices, indices_path = _analyse(design, results, study, out_dir)
-    return RunResult(out_dir, results_path, indices_path, results, indices, chunk_size)
+    indices, indices_path, convergence = _analyse(design, results, study, out_dir)
+    return RunResult(out_dir, results_path, indices_path, results, indices, chunk_size,
+                     convergence)
 
 
 def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
@@ -175,8 +182,9 @@ def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
         raise RunError(f"{results_path}: the stored runs differ from the design that the "
                        "stored study gives now (another recoil_uq or SALib version?); rerun "
                        "the study with --fresh")
-    indices, indices_path = _analyse(design, results, study, out_dir)
-    return RunResult(out_dir, results_path, indices_path, results, indices)
+    indices, indices_path, convergence = _analyse(design, results, study, out_dir)
+    return RunResult(out_dir, results_path, indices_path, results, indices,
+                     convergence=convergence)
 
 
 # --------------------------------------------------------------------------------------------
@@ -192,7 +200,8 @@ def _remove_temporaries(out_dir: Path) -> None:
     """Delete the temporaries that a killed run left beside results.nc, indices.nc and
     study.toml (the chunks' own are the runner's). The files they were to replace are
     intact: writes are atomic."""
-    ours = tuple(f".{name}." for name in (RESULTS_FILE, INDICES_FILE, STUDY_FILE))
+    ours = tuple(f".{name}." for name in (RESULTS_FILE, INDICES_FILE, CONVERGENCE_FILE,
+                                          STUDY_FILE))
     store.remove_files(path for path in store.list_files(out_dir, ".*")
                        if store.is_temporary(path) and path.name.startswith(ours))
 
@@ -257,13 +266,22 @@ def _with_design(results: xr.Dataset, design: Design, study: Study) -> xr.Datase
 
 
 def _analyse(design: Design, results: xr.Dataset, study: Study, out_dir: Path
-             ) -> tuple[xr.Dataset, Path]:
+             ) -> tuple[xr.Dataset, Path, "xr.Dataset | None"]:
+    """indices.nc and, for Sobol' studies, convergence.nc (written after indices.nc)."""
     indices = analyze(design, results, outputs=study.outputs, **study.analysis_options)
-    indices = indices.assign_attrs(
-        {name: results.attrs[name] for name in _INDICES_PROVENANCE if name in results.attrs},
-        results_created=results.attrs.get("created", ""),
-        created=store.utc_timestamp())
-    return indices, store.save_dataset(indices, out_dir / INDICES_FILE)
+    provenance = {name: results.attrs[name] for name in _INDICES_PROVENANCE
+                  if name in results.attrs}
+    stamp = {"results_created": results.attrs.get("created", ""),
+             "created": store.utc_timestamp()}
+    indices = indices.assign_attrs(provenance, **stamp)
+    indices_path = store.save_dataset(indices, out_dir / INDICES_FILE)
+    convergence = None
+    if design.kind == "sobol":
+        convergence = sobol_convergence(design, results, study.outputs,
+                                        **study.analysis_options)
+        convergence = convergence.assign_attrs(provenance, **stamp)
+        store.save_dataset(convergence, out_dir / CONVERGENCE_FILE)
+    return indices, indices_path, convergence
 
 
 _INDICES_PROVENANCE = ("recoil_uq_version", "study_name", "study_text", "study_sha256", "seed",
