@@ -36,7 +36,7 @@ from recoil_uq.study import runner
 
 from recoil_uq.study import store
 from recoil_uq.study.analysis import analyze
-from recoil_uq.study.convergence import sobol_convergence
+from recoil_uq.study.convergence import StopRule, sobol_convergence
 from recoil_uq.study.designs import Design
 from recoil_uq.study.plan import build_design
 from recoil_uq.model.factors import FACTORS
@@ -147,10 +147,10 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
         if fresh:
             store.remove_files(info.path for info in chunks)
         evaluate = functools.partial(simulate, **options)
-        results = runner.run_samples(design.samples, evaluate, chunk_dir=chunk_dir,
-                                     chunk_size=chunk_size, n_jobs=n_jobs, progress=progress,
-                                     backend=opened, key=key)
-    results = _with_design(results, design, study)
+        run = functools.partial(runner.run_samples, evaluate=evaluate, chunk_dir=chunk_dir,
+                                chunk_size=chunk_size, n_jobs=n_jobs, progress=progress,
+                                backend=opened, key=key, fingerprint=fingerprint)
+        design, results = _run_stages(study, design, run)
     results_path = store.save_dataset(results, out_dir / RESULTS_FILE)
     store.save_text(study.text, out_dir / STUDY_FILE)
     indices, indices_path, convergence = _analyse(design, results, study, out_dir)
@@ -175,6 +175,9 @@ def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
                        "recoil-uq run")
     study = parse_study(results.attrs["study_text"], source=f"{results_path}:study_text")
     design = build_design(study)
+    if study.kind == "sobol":  # the n the run reached (design.stop may have doubled it)
+        n = json.loads(results.attrs.get("design_settings", "{}")).get("n", len(design))
+        design = build_design(study, n=int(n))
     if results.sizes.get(runner.SAMPLE_DIM) != len(design) or not all(
             name in results.coords
             and np.array_equal(results[name].values, design.samples[name].to_numpy())
@@ -265,12 +268,50 @@ def _with_design(results: xr.Dataset, design: Design, study: Study) -> xr.Datase
     return results
 
 
+def _stop_rule(study: Study) -> "StopRule | None":
+    options = study.design_options
+    if "stop_ci_width" not in options:
+        return None
+    return StopRule(options["stop_ci_width"], options["stop_max_n"])
+
+
+def _run_stages(study: Study, design: Design, run: Any) -> tuple[Design, xr.Dataset]:
+    """Run the design (``run(samples, breaks=...)``: :func:`runner.run_samples` with its
+    options) and, under ``design.stop``, double N until the stop rule holds.
+
+    Each stage extends the same scrambled Sobol' sequence: its first rows are the previous
+    stage's design (checked here, bit for bit), and the chunks never straddle the end of a
+    stage, so every finished chunk stays valid and is reused. The decisions depend only on
+    the results, so an interrupted study, run again, takes the same stages.
+    """
+    rule = _stop_rule(study)
+    if rule is None:
+        return design, _with_design(run(design.samples), design, study)
+    stages = [int(design.settings["n"])]
+    first_rows = len(design)
+    while True:
+        breaks = [first_rows * 2 ** k for k in range(len(stages))]
+        results = _with_design(run(design.samples, breaks=breaks), design, study)
+        indices = analyze(design, results, outputs=study.outputs, **study.analysis_options)
+        reason = rule.reason(indices, stages[-1])
+        if reason is not None:
+            results.attrs.update(rule.attrs(indices, stages[-1], reason, stages))
+            return design, results
+        longer = build_design(study, n=2 * stages[-1])
+        if not longer.samples.iloc[:len(design)].equals(design.samples):
+            raise RunError(f"{study.source}: design.stop: the design at n = {2 * stages[-1]} "
+                           f"does not extend the one at n = {stages[-1]} (another SALib or "
+                           "scipy?); automatic stopping needs nested Sobol' designs")
+        design = longer
+        stages.append(2 * stages[-1])
+
+
 def _analyse(design: Design, results: xr.Dataset, study: Study, out_dir: Path
              ) -> tuple[xr.Dataset, Path, "xr.Dataset | None"]:
     """indices.nc and, for Sobol' studies, convergence.nc (written after indices.nc)."""
     indices = analyze(design, results, outputs=study.outputs, **study.analysis_options)
-    provenance = {name: results.attrs[name] for name in _INDICES_PROVENANCE
-                  if name in results.attrs}
+    provenance = {name: value for name, value in results.attrs.items()
+                  if name in _INDICES_PROVENANCE or name.startswith("stop_")}
     stamp = {"results_created": results.attrs.get("created", ""),
              "created": store.utc_timestamp()}
     indices = indices.assign_attrs(provenance, **stamp)

@@ -17,12 +17,16 @@ from recoil_uq.study.study_file import Study
 __all__ = ["build_design"]
 
 
-def build_design(study: Study) -> Design:
+def build_design(study: Study, n: "int | None" = None) -> Design:
     """The design of a validated study: all seven factors as columns, SI, fixed order.
 
     Factors the study does not vary are at :func:`recoil_uq.factors.base_values` (phase 0)
-    or at the study's ``[fixed]`` values. Random designs use ``study.seed``.
+    or at the study's ``[fixed]`` values. Random designs use ``study.seed``. ``n`` replaces
+    ``design.n`` of a Sobol' study (a later stage of ``design.stop``: the same sequence,
+    longer).
     """
+    if n is not None and study.kind != "sobol":
+        raise ValueError(f"n = {n!r}: only a sobol design can be built at another n")
     base = base_values()
     base.update(dict(study.fixed))
     base = {name: base[name] for name in FACTOR_NAMES}
@@ -35,7 +39,7 @@ def build_design(study: Study) -> Design:
         return grid_design({name: grid[name] for name in FACTOR_NAMES if name in grid}, base,
                            units=units)
     if study.kind == "sobol":
-        return sobol_design(_ordered(study.ranges), options["n"],
+        return sobol_design(_ordered(study.ranges), options["n"] if n is None else n,
                             second_order=options["second_order"], seed=study.seed, base=base,
                             units=units)
     if study.kind == "morris":

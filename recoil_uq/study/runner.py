@@ -34,7 +34,7 @@ import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 import pandas as pd
@@ -45,7 +45,7 @@ from tqdm import tqdm
 from recoil_uq.study import store
 from recoil_uq._version import __version__
 
-__all__ = ["run_samples", "check_run_options", "check_backend_options", "open_backend",
+__all__ = ["run_samples", "chunk_bounds", "check_run_options", "check_backend_options", "open_backend",
            "Backend", "BACKENDS",
            "design_fingerprint", "scan_chunks", "chunk_path", "ChunkInfo", "StaleChunkWarning",
            "SAMPLE_DIM"]
@@ -203,7 +203,8 @@ def open_backend(backend: "str | Backend | None" = None, *, n_jobs: "int | None"
 def run_samples(samples: pd.DataFrame, evaluate: Evaluate, *, chunk_dir: "str | Path",
                 chunk_size: int, n_jobs: "int | None" = 1, progress: bool = True,
                 backend: "str | Backend | None" = None, scheduler: Any = None,
-                key: str = "") -> xr.Dataset:
+                key: str = "", breaks: "Sequence[int]" = (),
+                fingerprint: "str | None" = None) -> xr.Dataset:
     """Evaluate every row of ``samples`` in chunks, in parallel, resuming from ``chunk_dir``.
 
     Parameters
@@ -229,6 +230,16 @@ def run_samples(samples: pd.DataFrame, evaluate: Evaluate, *, chunk_dir: "str | 
         Show a progress bar on stderr (only when stderr is a terminal).
     key
         Identifies the model and its options in the fingerprint (:func:`design_fingerprint`).
+    breaks
+        Row positions where a chunk must end, besides every ``chunk_size`` rows: the rows
+        between two breaks are chunked on their own. A design grown by appending rows
+        (the stages of an automatically stopped Sobol' study) breaks where each stage ends,
+        so the chunks of the earlier stages keep their rows.
+    fingerprint
+        The identity that chunks record and must match to be reused; default
+        :func:`design_fingerprint` of ``samples`` and ``key``. A design grown by appending
+        rows passes the fingerprint of its first stage, which stays valid for the rows of
+        the later stages because they are determined by the same settings.
 
     Returns
     -------
@@ -237,12 +248,12 @@ def run_samples(samples: pd.DataFrame, evaluate: Evaluate, *, chunk_dir: "str | 
         attributes of ``evaluate``'s datasets and ``design_fingerprint``.
     """
     n_samples = _check_arguments(samples, evaluate, chunk_size, n_jobs, backend, scheduler)
-    fingerprint = design_fingerprint(samples, key)
+    if fingerprint is None:
+        fingerprint = design_fingerprint(samples, key)
     chunk_dir = store.ensure_directory(chunk_dir)
     store.remove_files(p for p in store.list_files(chunk_dir, _TEMPORARY_GLOB)
                        if store.is_temporary(p))
-    bounds = [(start, min(start + chunk_size, n_samples))
-              for start in range(0, n_samples, chunk_size)]
+    bounds = chunk_bounds(n_samples, chunk_size, breaks)
     todo = [k for k, (start, stop) in enumerate(bounds)
             if not _reusable(chunk_path(chunk_dir, k), fingerprint, k, chunk_size, stop - start)]
     done = n_samples - sum(bounds[k][1] - bounds[k][0] for k in todo)
@@ -275,6 +286,16 @@ def run_samples(samples: pd.DataFrame, evaluate: Evaluate, *, chunk_dir: "str | 
                 del result, stamped  # the chunk lives on disk now
                 bar.update(stop - start)
     return _combine((chunk_path(chunk_dir, k) for k in range(len(bounds))), fingerprint)
+
+
+def chunk_bounds(n_samples: int, chunk_size: int, breaks: "Sequence[int]" = ()
+                 ) -> list[tuple[int, int]]:
+    """``(start, stop)`` rows of each chunk: every ``chunk_size`` rows, restarting at each
+    of ``breaks`` (row positions; those outside ``(0, n_samples)`` are ignored)."""
+    edges = sorted({0, n_samples, *(int(b) for b in breaks if 0 < b < n_samples)})
+    return [(start, min(start + chunk_size, end))
+            for begin, end in zip(edges[:-1], edges[1:])
+            for start in range(begin, end, chunk_size)]
 
 
 def check_run_options(chunk_size: Any, n_jobs: Any, backend: Any = None,

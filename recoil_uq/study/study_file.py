@@ -33,6 +33,8 @@ Schema (``docs/studies.md`` has the full reference with examples)::
     kind = "sobol"               # sweep | grid | morris | sobol | monte_carlo | latin_hypercube
     n = 1024                     # sobol: power of two; monte_carlo/latin_hypercube: >= 2
     second_order = true          # sobol only (default false)
+    stop = { ci_width = 0.05, max_n = 65536 }  # sobol only, optional: double n until every
+                                 # S1/ST interval is <= ci_width wide, or n = max_n
     trajectories = 40            # morris only, >= 2
     levels = 4                   # morris only, even >= 2 (default 4)
     optimal_trajectories = 10    # morris only, optional, 2 <= r < trajectories
@@ -152,7 +154,7 @@ _DESIGN_KEYS = {
     "sweep": ("kind",),
     "grid": ("kind",),
     "morris": ("kind", "trajectories", "levels", "optimal_trajectories"),
-    "sobol": ("kind", "n", "second_order"),
+    "sobol": ("kind", "n", "second_order", "stop"),
     "monte_carlo": ("kind", "n"),
     "latin_hypercube": ("kind", "n"),
 }
@@ -531,6 +533,8 @@ class _Parser:
             options["n"] = n
             options["second_order"] = self.boolean(table.get("second_order", False),
                                                    "design.second_order")
+            if "stop" in table:
+                options.update(self.stop(table["stop"], n))
         elif kind == "morris":
             if "trajectories" not in table:
                 raise self.fail_missing("design.trajectories",
@@ -551,6 +555,25 @@ class _Parser:
                 raise self.fail_missing("design.n", "give the number of runs (>= 2)")
             options["n"] = self.integer(table["n"], "design.n", 2)
         return options
+
+    def stop(self, value: Any, n: int) -> dict[str, Any]:
+        """``design.stop`` -> design options ``stop_ci_width`` and ``stop_max_n``."""
+        key = "design.stop"
+        if not isinstance(value, dict):
+            raise self.fail(key, value, "expected a table { ci_width = 0.05, max_n = 65536 }")
+        self.check_keys(value, key, ("ci_width", "max_n"))
+        for name in ("ci_width", "max_n"):
+            if name not in value:
+                raise self.fail_missing(f"{key}.{name}", "give both ci_width (largest full "
+                                        "width of an S1/ST interval) and max_n (largest n)")
+        width = self.number(value["ci_width"], f"{key}.ci_width")
+        if not 0.0 < width < 2.0:
+            raise self.fail(f"{key}.ci_width", value["ci_width"], "the largest accepted full "
+                            "width of an S1/ST interval must lie in (0, 2)")
+        max_n = self.integer(value["max_n"], f"{key}.max_n")
+        if max_n < n or max_n & (max_n - 1):
+            raise self.fail(f"{key}.max_n", max_n, f"must be a power of two >= design.n = {n}")
+        return {"stop_ci_width": width, "stop_max_n": max_n}
 
     def solver(self, table: Mapping[str, Any]) -> dict[str, Any]:
         """The ``[solver]`` table: TOML types checked here, values by the solver's own rules

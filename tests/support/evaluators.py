@@ -118,3 +118,26 @@ def markers_per_chunk(marker_dir: "str | os.PathLike[str]") -> dict[str, int]:
         key = path.name.split(".", 1)[0]
         counts[key] = counts.get(key, 0) + 1
     return counts
+
+
+def ishigami_simulate(samples: pd.DataFrame, *, ranges: "dict[str, tuple[float, float]]",
+                      marker_dir: str = "", delay: float = 0.0, **options) -> xr.Dataset:
+    """Ishigami (a = 7, b = 0.1) as a stand-in for ``recoil_uq.simulate`` in a study.
+
+    ``ranges`` maps three factor names, in the order x1, x2, x3, to the ``(low, high)`` range
+    the study varies them over; each is mapped affinely onto [-pi, pi], which leaves the
+    Sobol' indices those of Ishigami (:data:`ISHIGAMI_S1`, :data:`ISHIGAMI_ST`). The function
+    is returned as ``max_clearance`` [m] (a metric a study may analyse), ``status`` is "ok".
+    ``marker_dir`` and ``delay`` as for :func:`fake_simulate` (markers named by chunk id).
+    """
+    if marker_dir:
+        Path(marker_dir, f"{chunk_id(samples)}.{os.getpid()}.{uuid.uuid4().hex}").touch()
+    if delay:
+        time.sleep(delay)
+    x = [-math.pi + 2.0 * math.pi * (samples[name].to_numpy(dtype=float) - low) / (high - low)
+         for name, (low, high) in ranges.items()]
+    y = np.sin(x[0]) + 7.0 * np.sin(x[1]) ** 2 + 0.1 * x[2] ** 4 * np.sin(x[0])
+    n = len(y)
+    return xr.Dataset({"max_clearance": ("sample", y, {"units": "m", "long_name": "Ishigami"}),
+                       "status": ("sample", np.full(n, "ok", dtype=object), {})},
+                      coords={"sample": np.arange(n)}, attrs={"model": "ishigami_simulate"})
