@@ -9,6 +9,7 @@ leaves a marker file per evaluation, named after the chunk it evaluated).
 
 from __future__ import annotations
 
+import functools
 import os
 import signal
 import subprocess
@@ -25,7 +26,7 @@ from recoil_uq.study import pipeline
 from recoil_uq.study import store
 from recoil_uq.study.plan import build_design
 from recoil_uq.study.pipeline import run_study
-from recoil_uq.study.runner import chunk_path, scan_chunks
+from recoil_uq.study.runner import chunk_bounds, chunk_path, scan_chunks
 from recoil_uq.study.study_file import load_study
 
 import evaluators
@@ -72,7 +73,7 @@ delay = float(sys.argv[5])
 pipeline.simulate = functools.partial(fake_simulate, marker_dir=markers, delay=delay)
 if len(sys.argv) > 6:  # die inside an atomic write: SIGKILL when syncing a temporary file
     import os, signal
-    import recoil_uq.store as store
+    import recoil_uq.study.store as store
     prefix, nth, half = "." + sys.argv[6], int(sys.argv[7]), sys.argv[8] == "half"
     calls, fsync = [0], store._fsync_file
     def dying_fsync(path):
@@ -93,7 +94,7 @@ _PER_RUN_ATTRS = ("created", "study_source")
 
 def _env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(REPO / "tests"), str(REPO), os.environ.get("PYTHONPATH", "")])}
+        [str(REPO / "tests" / "support"), str(REPO), os.environ.get("PYTHONPATH", "")])}
 
 
 def _driver(study: Path, out: Path, markers: Path, n_jobs: int, *hook: str,
@@ -274,3 +275,115 @@ def test_killed_inside_an_atomic_write(reference, tmp_path, target, nth, how):
     _assert_bitwise_equal(store.load_dataset(out / "results.nc"), result.results)
     assert store.load_dataset(out / "indices.nc").drop_attrs().identical(
         result.indices.drop_attrs())
+
+
+# --------------------------------------------------------------------------------------------
+# automatic stopping: killed while the design is being extended
+
+# Ishigami (evaluators.ishigami_simulate) on a Sobol' design that doubles from N = 16 to
+# max_n = 256 (ci_width = 0.01 is never reached): stages of 80, 80, 160, 320, 640 runs in
+# chunks of 40, 32 chunks in all, 30 of them written while extending.
+STOP_STUDY = """\
+[study]
+name = "faults-stop"
+seed = 13
+chunk_size = 40
+outputs = ["max_clearance"]
+
+[design]
+kind = "sobol"
+n = 16
+stop = { ci_width = 0.01, max_n = 256 }
+
+[factors]
+phase_deg = { low = 0, high = 360 }
+water_depth = { low = 1000, high = 3000 }
+heave_amplitude = { low = 3, high = 9 }
+
+[analysis]
+num_resamples = 10
+"""
+STOP_RANGES = {"phase_deg": (0.0, 360.0), "water_depth": (1000.0, 3000.0),
+               "heave_amplitude": (3.0, 9.0)}
+STOP_CHUNKS = 32
+STOP_DELAY = 0.05
+
+_STOP_DRIVER = r"""
+import functools, sys
+import recoil_uq.study.pipeline as pipeline
+from evaluators import ishigami_simulate
+study, out, markers, n_jobs, delay = sys.argv[1:6]
+ranges = {"phase_deg": (0.0, 360.0), "water_depth": (1000.0, 3000.0),
+          "heave_amplitude": (3.0, 9.0)}
+pipeline.simulate = functools.partial(ishigami_simulate, ranges=ranges, marker_dir=markers,
+                                      delay=float(delay))
+if __name__ == "__main__":
+    pipeline.run_study(study, out, n_jobs=int(n_jobs), progress=False)
+"""
+
+
+def _stop_driver(study: Path, out: Path, markers: Path, n_jobs: int) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", _STOP_DRIVER, str(study), str(out),
+                             str(markers), str(n_jobs), str(STOP_DELAY)],
+                            env=_env(), start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def test_killed_while_extending_the_design_resumes_without_recomputing(tmp_path, monkeypatch):
+    """SIGKILL at random moments of the extension phase (computing a stage, analysing
+    between stages, writing the final files): the rerun takes the same stages, evaluates no
+    finished chunk again (counted with marker files: 0 recomputed) and ends with the
+    results, indices and convergence of an uninterrupted run."""
+    study = tmp_path / "stop.toml"
+    study.write_text(STOP_STUDY)
+    monkeypatch.setattr(pipeline, "simulate", functools.partial(
+        evaluators.ishigami_simulate, ranges=STOP_RANGES))
+    reference = run_study(study, tmp_path / "reference", progress=False)
+    assert reference.indices.attrs["stop_reason"] == "max_n"
+    assert reference.indices.attrs["stop_stages"] == "16, 32, 64, 128, 256"
+    design = build_design(load_study(study), n=256)
+    bounds = chunk_bounds(len(design), 40, [80 * 2 ** k for k in range(5)])
+    ids = [chunk_id(design.samples.iloc[a:b].reset_index(drop=True)) for a, b in bounds]
+    assert len(ids) == len(set(ids)) == STOP_CHUNKS
+
+    out, markers = tmp_path / "out", tmp_path / "markers"
+    chunk_dir = out / "chunks"
+    markers.mkdir()
+    rng = np.random.default_rng(20261215)
+    finished: dict[str, tuple[int, int]] = {}
+    evaluations_when_finished: dict[str, int] = {}
+    kills = []
+    for round_, target in enumerate(sorted(rng.integers(3, STOP_CHUNKS + 1, size=3))):
+        process = _stop_driver(study, out, markers, 1 + round_ % 2)
+        _wait(lambda: len(list(chunk_dir.glob("chunk_*.nc"))) >= target, process)
+        time.sleep(rng.uniform(0.0, 3 * STOP_DELAY))
+        if _kill(process):
+            kills.append(len(_chunk_files(chunk_dir)))
+        for info in scan_chunks(chunk_dir):  # nothing half-written, nothing foreign
+            _assert_bitwise_equal(store.load_dataset(info.path),
+                                  store.load_dataset(reference.out_dir / "chunks"
+                                                     / info.path.name))
+        now, counts = _chunk_files(chunk_dir), markers_per_chunk(markers)
+        for name, stat in finished.items():
+            assert now[name] == stat, f"{name} was rewritten after round {round_}"
+        for name in set(now) - set(finished):
+            finished[name] = now[name]
+            evaluations_when_finished[name] = counts[ids[int(name[6:12])]]
+    assert len(kills) >= 2, kills
+    assert max(kills) > 2  # killed in the extension phase (the first stage has 2 chunks)
+
+    final = _stop_driver(study, out, markers, 1)
+    assert final.wait(timeout=120) == 0, final.stderr.read()
+    assert "warning" not in final.stderr.read().lower()
+    final.stderr.close()
+    counts = markers_per_chunk(markers)
+    recomputed = [name for name, n in evaluations_when_finished.items()
+                  if counts[ids[int(name[6:12])]] != n]
+    assert recomputed == []  # 0 finished chunks recomputed
+    assert set(counts) == set(ids)
+    for name in ("results.nc", "indices.nc", "convergence.nc"):
+        got, expected = (store.load_dataset(d / name) for d in (out, reference.out_dir))
+        _assert_bitwise_equal(got.drop_attrs(), expected.drop_attrs())
+        assert _strip(got).attrs.keys() == _strip(expected).attrs.keys()
+        for key in ("stop_reason", "stop_stages", "stop_message", "n_base_samples"):
+            assert got.attrs.get(key) == expected.attrs.get(key), key
