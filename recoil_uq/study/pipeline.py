@@ -10,6 +10,8 @@ Layout of an output directory ``OUT``::
     OUT/convergence.nc               Sobol' studies: S1, ST and their intervals on every
                                      power-of-two prefix N of the design
                                      (recoil_uq.study.convergence.sobol_convergence)
+    OUT/regional.nc                  uncertainty studies with analysis.rsa or .delta:
+                                     regional sensitivity of pass/fail and delta indices
     OUT/study.toml                   a copy of the study file
 
 Everything that can be checked is checked before anything is written: the study file, the
@@ -35,7 +37,7 @@ import xarray as xr
 from recoil_uq.study import runner
 
 from recoil_uq.study import store
-from recoil_uq.study.analysis import analyze
+from recoil_uq.study.analysis import analyze, delta_indices, regional_sensitivity
 from recoil_uq.study.convergence import StopRule, sobol_convergence
 from recoil_uq.study.designs import Design
 from recoil_uq.study.plan import build_design
@@ -46,11 +48,12 @@ from recoil_uq._version import __version__
 from recoil_uq.errors import StudyError
 
 __all__ = ["run_study", "analyze_dir", "RunResult", "RunError", "RESULTS_FILE",
-           "INDICES_FILE", "CONVERGENCE_FILE", "STUDY_FILE", "CHUNK_DIR"]
+           "INDICES_FILE", "CONVERGENCE_FILE", "REGIONAL_FILE", "STUDY_FILE", "CHUNK_DIR"]
 
 RESULTS_FILE = "results.nc"
 INDICES_FILE = "indices.nc"
 CONVERGENCE_FILE = "convergence.nc"
+REGIONAL_FILE = "regional.nc"
 STUDY_FILE = "study.toml"
 CHUNK_DIR = "chunks"
 
@@ -70,6 +73,7 @@ class RunResult:
     indices: xr.Dataset
     chunk_size: "int | None" = None  # None for analyze_dir
     convergence: "xr.Dataset | None" = None  # Sobol' studies only
+    regional: "xr.Dataset | None" = None  # uncertainty studies asking for rsa or delta
 
 
 def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[str]", *,
@@ -153,9 +157,9 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
         design, results = _run_stages(study, design, run)
     results_path = store.save_dataset(results, out_dir / RESULTS_FILE)
     store.save_text(study.text, out_dir / STUDY_FILE)
-    indices, indices_path, convergence = _analyse(design, results, study, out_dir)
+    indices, indices_path, extra = _analyse(design, results, study, out_dir)
     return RunResult(out_dir, results_path, indices_path, results, indices, chunk_size,
-                     convergence)
+                     **extra)
 
 
 def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
@@ -185,9 +189,8 @@ def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
         raise RunError(f"{results_path}: the stored runs differ from the design that the "
                        "stored study gives now (another recoil_uq or SALib version?); rerun "
                        "the study with --fresh")
-    indices, indices_path, convergence = _analyse(design, results, study, out_dir)
-    return RunResult(out_dir, results_path, indices_path, results, indices,
-                     convergence=convergence)
+    indices, indices_path, extra = _analyse(design, results, study, out_dir)
+    return RunResult(out_dir, results_path, indices_path, results, indices, **extra)
 
 
 # --------------------------------------------------------------------------------------------
@@ -204,7 +207,7 @@ def _remove_temporaries(out_dir: Path) -> None:
     study.toml (the chunks' own are the runner's). The files they were to replace are
     intact: writes are atomic."""
     ours = tuple(f".{name}." for name in (RESULTS_FILE, INDICES_FILE, CONVERGENCE_FILE,
-                                          STUDY_FILE))
+                                          REGIONAL_FILE, STUDY_FILE))
     store.remove_files(path for path in store.list_files(out_dir, ".*")
                        if store.is_temporary(path) and path.name.startswith(ours))
 
@@ -307,8 +310,9 @@ def _run_stages(study: Study, design: Design, run: Any) -> tuple[Design, xr.Data
 
 
 def _analyse(design: Design, results: xr.Dataset, study: Study, out_dir: Path
-             ) -> tuple[xr.Dataset, Path, "xr.Dataset | None"]:
-    """indices.nc and, for Sobol' studies, convergence.nc (written after indices.nc)."""
+             ) -> tuple[xr.Dataset, Path, dict[str, xr.Dataset]]:
+    """indices.nc and, after it, convergence.nc (Sobol') or regional.nc (uncertainty
+    studies asking for rsa or delta); returns the extra datasets by RunResult field."""
     indices = analyze(design, results, outputs=study.outputs, **study.analysis_options)
     provenance = {name: value for name, value in results.attrs.items()
                   if name in _INDICES_PROVENANCE or name.startswith("stop_")}
@@ -316,14 +320,36 @@ def _analyse(design: Design, results: xr.Dataset, study: Study, out_dir: Path
              "created": store.utc_timestamp()}
     indices = indices.assign_attrs(provenance, **stamp)
     indices_path = store.save_dataset(indices, out_dir / INDICES_FILE)
-    convergence = None
+    extra = {}
     if design.kind == "sobol":
-        convergence = sobol_convergence(design, results, study.outputs,
-                                        **study.analysis_options)
-        convergence = convergence.assign_attrs(provenance, **stamp)
-        store.save_dataset(convergence, out_dir / CONVERGENCE_FILE)
-    return indices, indices_path, convergence
+        extra["convergence"] = sobol_convergence(design, results, study.outputs,
+                                                 **study.analysis_options)
+    regional = study.regional_options
+    if regional.get("rsa") or regional.get("delta"):
+        extra["regional"] = _regional(design, results, study)
+    for name, ds in extra.items():
+        extra[name] = ds.assign_attrs(provenance, **stamp)
+        store.save_dataset(extra[name], out_dir / _EXTRA_FILES[name])
+    return indices, indices_path, extra
 
 
+def _regional(design: Design, results: xr.Dataset, study: Study) -> xr.Dataset:
+    """RSA of the pass/fail outcome and delta indices of the outputs, one dataset."""
+    options, analysis = study.regional_options, study.analysis_options
+    parts = []
+    if options["rsa"]:
+        parts.append(regional_sensitivity(
+            design, results, options["rsa_output"], threshold=options["rsa_threshold"],
+            unsafe=options["rsa_unsafe"], bins=options["rsa_bins"],
+            failed=analysis["failed"]))
+    if options["delta"]:
+        parts.append(delta_indices(design, results, study.outputs,
+                                   num_resamples=options["delta_resamples"],
+                                   conf_level=analysis["conf_level"],
+                                   failed=analysis["failed"], seed=options["seed"]))
+    return xr.merge(parts, compat="equals", join="exact", combine_attrs="no_conflicts")
+
+
+_EXTRA_FILES = {"convergence": CONVERGENCE_FILE, "regional": REGIONAL_FILE}
 _INDICES_PROVENANCE = ("recoil_uq_version", "study_name", "study_text", "study_sha256", "seed",
                        "design_kind", "design_fingerprint", "solver_options", "factor_units")

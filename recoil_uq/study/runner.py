@@ -45,7 +45,8 @@ from tqdm import tqdm
 from recoil_uq.study import store
 from recoil_uq._version import __version__
 
-__all__ = ["run_samples", "chunk_bounds", "check_run_options", "check_backend_options", "open_backend",
+__all__ = ["run_samples", "chunk_bounds", "check_run_options", "check_backend_options",
+           "open_backend",
            "Backend", "BACKENDS",
            "design_fingerprint", "scan_chunks", "chunk_path", "ChunkInfo", "StaleChunkWarning",
            "SAMPLE_DIM"]

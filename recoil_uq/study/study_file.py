@@ -81,7 +81,11 @@ range of model-spec §7; range bounds (``low``, ``high``) may equal the ends of 
   or ``"refuse"``;
 - monte_carlo / latin_hypercube: ``quantiles`` (default [0.05, 0.25, 0.5, 0.75, 0.95]),
   ``conf_level`` (of the P(collision) interval, 0.95), ``failed`` = ``"refuse"`` (default) or
-  ``"drop"`` (statistics of the successful runs only);
+  ``"drop"`` (statistics of the successful runs only); ``rsa`` (false) with ``rsa_output``
+  (a metric, default ``"min_clearance"``), ``rsa_threshold`` (in its unit; default the
+  collision margin for min_clearance), ``rsa_unsafe`` (``"below"`` or ``"above"`` the
+  threshold), ``rsa_bins`` (10); ``delta`` (false) with ``delta_resamples`` (10): regional
+  and delta indices (``Study.regional_options``, ``OUT/regional.nc``);
 - sweep / grid: none.
 """
 
@@ -100,12 +104,12 @@ from typing import Any, Mapping
 from recoil_uq.study.designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS, Distribution,
                       DistributionError, FactorRange, Sweep)
 from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
-from recoil_uq.model.metrics import ANALYSABLE_METRICS
+from recoil_uq.model.metrics import ANALYSABLE_METRICS, METRICS as _METRIC_TABLE
 from recoil_uq.model.options import OPTION_RULES, OptionError, SolverOptions
 from recoil_uq.errors import StudyError
 
 __all__ = ["Study", "StudyError", "load_study", "parse_study", "METRICS", "DEFAULT_OUTPUTS",
-           "FACTOR_KEYS", "FAILED_POLICIES"]
+           "FACTOR_KEYS", "FAILED_POLICIES", "REGIONAL_KEYS"]
 
 
 #: Per-sample scalar metrics of :func:`recoil_uq.simulate` that a study may analyse.
@@ -148,6 +152,9 @@ FAILED_POLICIES: dict[str, tuple[str, ...]] = {
     "latin_hypercube": ("refuse", "drop"),
 }
 
+#: ``[analysis]`` keys of uncertainty designs that ask for regional (RSA) and delta indices.
+REGIONAL_KEYS = ("rsa", "rsa_output", "rsa_threshold", "rsa_unsafe", "rsa_bins", "delta",
+                 "delta_resamples")
 _TOP_KEYS = ("study", "solver", "design", "factors", "sweeps", "fixed", "analysis")
 _STUDY_KEYS = ("name", "description", "seed", "chunk_size", "outputs")
 _DESIGN_KEYS = {
@@ -163,8 +170,8 @@ _ANALYSIS_KEYS = {
     "grid": (),
     "morris": ("conf_level", "num_resamples", "failed"),
     "sobol": ("calc_second_order", "conf_level", "num_resamples", "failed"),
-    "monte_carlo": ("quantiles", "conf_level", "failed"),
-    "latin_hypercube": ("quantiles", "conf_level", "failed"),
+    "monte_carlo": ("quantiles", "conf_level", "failed", *REGIONAL_KEYS),
+    "latin_hypercube": ("quantiles", "conf_level", "failed", *REGIONAL_KEYS),
 }
 _PAPER_VALUES = "section 4.4"
 _TAIL_LIMIT = 1e-3  # largest probability an unbounded distribution may put outside §7
@@ -226,6 +233,7 @@ class Study:
     distributions: tuple[tuple[str, Distribution], ...] = ()
     fixed: tuple[tuple[str, float], ...] = ()
     analysis: tuple[tuple[str, Any], ...] = ()
+    regional: tuple[tuple[str, Any], ...] = ()
     source: str = "<string>"
     text: str = field(default="", repr=False, compare=False)
 
@@ -243,6 +251,12 @@ class Study:
     def analysis_options(self) -> dict[str, Any]:
         """Keyword options for :func:`recoil_uq.analysis.analyze`, defaults filled in."""
         return _unpack(self.analysis)
+
+    @property
+    def regional_options(self) -> dict[str, Any]:
+        """Uncertainty designs: what ``[analysis]`` asks of regional (``rsa``) and delta
+        indices, defaults filled in (``rsa`` and ``delta`` False when not asked for)."""
+        return _unpack(self.regional)
 
     @property
     def varied_factors(self) -> tuple[str, ...]:
@@ -500,13 +514,16 @@ class _Parser:
             else:
                 distributions = self.distributions(factors)
 
-        analysis = self.analysis(self.table(data, "analysis", "analysis"), kind, design, seed,
-                                 solver)
+        analysis_table = self.table(data, "analysis", "analysis")
+        analysis = self.analysis(analysis_table, kind, design, seed, solver)
+        regional = (self.regional(analysis_table, solver, seed, outputs)
+                    if kind in UNCERTAINTY_KINDS else {})
         return Study(name=name, kind=kind, description=description, seed=seed,
                      chunk_size=chunk_size, outputs=outputs, solver=_pairs(solver),
                      design=_pairs(design), sweeps=sweeps, grid=grid, ranges=ranges,
                      distributions=distributions, fixed=tuple(fixed.items()),
-                     analysis=_pairs(analysis), source=self.source, text=text)
+                     analysis=_pairs(analysis), regional=_pairs(regional),
+                     source=self.source, text=text)
 
     def outputs(self, value: Any) -> tuple[str, ...]:
         key = "study.outputs"
@@ -781,6 +798,43 @@ class _Parser:
             options["collision_margin"] = float(solver.get("collision_margin", 0.0))
         else:
             options["seed"] = seed
+        return options
+
+
+    def regional(self, table: Mapping[str, Any], solver: Mapping[str, Any], seed: int | None,
+                 outputs: tuple[str, ...]) -> dict[str, Any]:
+        """``rsa*`` and ``delta*`` keys of ``[analysis]`` (uncertainty designs)."""
+        options: dict[str, Any] = {
+            "rsa": self.boolean(table.get("rsa", False), "analysis.rsa"),
+            "delta": self.boolean(table.get("delta", False), "analysis.delta")}
+        rsa_keys = [k for k in table if k.startswith("rsa_")]
+        if rsa_keys and not options["rsa"]:
+            raise self.fail(f"analysis.{rsa_keys[0]}", table[rsa_keys[0]],
+                            "set analysis.rsa = true to ask for regional sensitivity")
+        if "delta_resamples" in table and not options["delta"]:
+            raise self.fail("analysis.delta_resamples", table["delta_resamples"],
+                            "set analysis.delta = true to ask for delta indices")
+        if options["rsa"]:
+            output = self.string(table.get("rsa_output", "min_clearance"),
+                                 "analysis.rsa_output", METRICS, "metric")
+            if "rsa_threshold" in table:
+                threshold = self.number(table["rsa_threshold"], "analysis.rsa_threshold",
+                                        _METRIC_TABLE[output].unit)
+            elif output == "min_clearance":  # unsafe: a collision, as the solver flags it
+                threshold = float(solver.get("collision_margin", 0.0))
+            else:
+                raise self.fail_missing("analysis.rsa_threshold", f"give the value of "
+                                        f"{output} [{_METRIC_TABLE[output].unit}] that separates "
+                                        "safe from unsafe runs")
+            options.update(
+                rsa_output=output, rsa_threshold=threshold,
+                rsa_unsafe=self.string(table.get("rsa_unsafe", "below"), "analysis.rsa_unsafe",
+                                       ("below", "above"), "side"),
+                rsa_bins=self.integer(table.get("rsa_bins", 10), "analysis.rsa_bins", 2))
+        if options["delta"]:
+            options["delta_resamples"] = self.integer(table.get("delta_resamples", 10),
+                                                      "analysis.delta_resamples", 2)
+        options["seed"] = seed
         return options
 
 
