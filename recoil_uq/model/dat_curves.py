@@ -7,6 +7,7 @@ import xarray as xr
 
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.tensioner import dat_force, dat_stiffness, linear_dat_stiffness
+from recoil_uq.errors import ModelError
 
 __all__ = ["dat_curves"]
 
@@ -37,12 +38,12 @@ def dat_curves(parameters: "RecoilParameters | None" = None, piston_displacement
     p = wang_gao_2019 if parameters is None else parameters
     if piston_displacement is None:
         if points < 2:
-            raise ValueError(f"points = {points!r}: need at least 2")
+            raise ModelError(f"points = {points!r}: need at least 2")
         xp = np.linspace(-p.stiffness_piston_range, p.stiffness_piston_range, int(points))
     else:
         xp = np.asarray(piston_displacement, dtype=float)
         if xp.ndim != 1 or xp.size < 2 or not np.all(np.isfinite(xp)):
-            raise ValueError("piston_displacement must be a 1-D array of at least 2 finite "
+            raise ModelError("piston_displacement must be a 1-D array of at least 2 finite "
                              "values [m]")
     range_text = f"|xp| <= {p.stiffness_piston_range:g} m"
     return xr.Dataset(

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
+from recoil_uq.errors import ModelError
 
 __all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "RISER_GEOMETRY_GROUP", "base_values",
            "resolve_samples", "physical_violations"]
@@ -29,7 +30,9 @@ class Factor:
 
     ``low``/``high`` are the global range of model-spec §7 (``high`` excluded when
     ``high_inclusive`` is false, as for the phase). ``sweep_values`` are the Section 4.4
-    sweep values of the paper.
+    sweep values of the paper. ``display_unit`` and ``display_scale`` say how tables,
+    figures and study files show the factor to people (riser diameters in mm: value [m] ×
+    1000); the data stay SI.
     """
 
     name: str
@@ -40,6 +43,13 @@ class Factor:
     sweep_values: tuple[float, ...]
     high_inclusive: bool = True
     group: str | None = None
+    display_unit: str = ""
+    display_scale: float = 1.0
+
+    @property
+    def shown_unit(self) -> str:
+        """The unit people read the factor in (``display_unit``, else the SI unit)."""
+        return self.display_unit or self.unit
 
     def base(self, parameters: RecoilParameters = wang_gao_2019) -> float:
         """Base-case value of this factor for ``parameters`` [unit of the factor]."""
@@ -66,9 +76,11 @@ FACTORS: dict[str, Factor] = {f.name: f for f in (
     Factor("dat_stiffness_factor", "1", "DAT stiffness factor (multiple of K)", 0.5, 4.0,
            (0.5, 1.0, 2.0, 4.0)),
     Factor("riser_outer_diameter", "m", "riser outer diameter", 0.4826, 0.5842,
-           (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP),
+           (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP, display_unit="mm",
+           display_scale=1000.0),
     Factor("riser_wall_thickness", "m", "riser wall thickness", 0.01905, 0.03175,
-           (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP),
+           (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP, display_unit="mm",
+           display_scale=1000.0),
 )}
 FACTOR_NAMES: tuple[str, ...] = tuple(FACTORS)
 
@@ -100,28 +112,28 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     elif isinstance(samples, Mapping):
         columns = {str(k): v for k, v in samples.items()}
     else:
-        raise TypeError("samples must be a pandas DataFrame or a mapping of factor names to "
+        raise ModelError("samples must be a pandas DataFrame or a mapping of factor names to "
                         f"arrays, got {type(samples).__name__}")
     unknown = sorted(set(columns) - set(FACTOR_NAMES))
     if unknown:
-        raise ValueError(f"unknown factor(s) {unknown}; known factors: {list(FACTOR_NAMES)}")
+        raise ModelError(f"unknown factor(s) {unknown}; known factors: {list(FACTOR_NAMES)}")
     arrays: dict[str, np.ndarray] = {}
     for name, values in columns.items():
         array = _real_array(name, values)
         if array.ndim != 1:
-            raise ValueError(f"factor {name!r}: expected a 1-D array over samples, "
+            raise ModelError(f"factor {name!r}: expected a 1-D array over samples, "
                              f"got shape {array.shape}")
         bad = np.flatnonzero(~np.isfinite(array))
         if bad.size:
-            raise ValueError(f"factor {name!r}: non-finite value {float(array[bad[0]])!r} at sample "
+            raise ModelError(f"factor {name!r}: non-finite value {float(array[bad[0]])!r} at sample "
                              f"{bad[0]}; allowed range {FACTORS[name].range_text()}")
         arrays[name] = array
     lengths = {name: a.size for name, a in arrays.items() if a.size != 1}
     if len(set(lengths.values())) > 1:
-        raise ValueError(f"factor arrays have different lengths: {lengths}")
+        raise ModelError(f"factor arrays have different lengths: {lengths}")
     n = next(iter(lengths.values()), 1)
     if n == 0:
-        raise ValueError("samples is empty: give at least one sample")
+        raise ModelError("samples is empty: give at least one sample")
     base = base_values(parameters)
     return {name: np.broadcast_to(arrays.get(name, base[name]), (n,)).astype(float)
             for name in FACTOR_NAMES}
@@ -140,7 +152,7 @@ def _real_array(name: str, values) -> np.ndarray:
         return array.astype(float)
     else:                            # bool, complex, strings
         bad = array.ravel()[0].item() if array.size else None
-    raise ValueError(f"factor {name!r}: values must be real numbers [{FACTORS[name].unit}], "
+    raise ModelError(f"factor {name!r}: values must be real numbers [{FACTORS[name].unit}], "
                      f"got {bad!r}")
 
 

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Metric", "METRICS", "SCALAR_METRICS", "ANALYSABLE_METRICS", "label_of"]
+import numpy as np
+
+__all__ = ["Metric", "METRICS", "SCALAR_METRICS", "ANALYSABLE_METRICS", "label_of", "succeeded"]
 
 
 @dataclass(frozen=True)
@@ -62,3 +64,11 @@ def label_of(name: str) -> str:
     """The short label of an output (its name with spaces if it is not in the table)."""
     metric = METRICS.get(name)
     return metric.label if metric else name.replace("_", " ")
+
+
+def succeeded(results) -> "np.ndarray":
+    """Boolean mask over ``sample``: the runs whose ``status`` is "ok" (all of them when the
+    dataset has no ``status``, e.g. a synthetic evaluator's). The one test of a successful run."""
+    if "status" not in results.variables:
+        return np.ones(results.sizes["sample"], dtype=bool)
+    return np.asarray(results["status"].values).astype(str) == "ok"

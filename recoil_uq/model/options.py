@@ -26,7 +26,7 @@ import numpy as np
 
 from recoil_uq.errors import ModelError
 
-__all__ = ["SolverOptions", "OptionError", "OptionRule", "OPTION_RULES", "DEFAULT_DURATION",
+__all__ = ["SolverOptions", "OptionError", "stored_options", "OptionRule", "OPTION_RULES", "DEFAULT_DURATION",
            "DEFAULT_TIME_STEP", "MAX_DURATION", "MAX_COLLISION_MARGIN"]
 
 #: Simulated time after disconnection when ``duration`` is not given [s].
@@ -180,3 +180,12 @@ class SolverOptions:
         if not text:
             return cls()
         return cls.from_mapping(json.loads(text) if isinstance(text, str) else dict(text))
+
+
+def stored_options(attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``solver_options`` JSON attribute of a dataset (the options a study file set),
+    decoded; ``{}`` (the defaults) when it is missing or empty. The one decoder of it."""
+    options = attrs.get("solver_options", {})
+    if isinstance(options, str):
+        return dict(json.loads(options)) if options else {}
+    return dict(options or {})

@@ -12,12 +12,14 @@ References
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 from recoil_uq.errors import ModelError
 
-__all__ = ["RecoilParameters", "ParameterError", "wang_gao_2019", "parameter_table"]
+__all__ = ["RecoilParameters", "ParameterError", "wang_gao_2019", "parameter_table",
+           "stored_parameters"]
 
 
 class ParameterError(ModelError):
@@ -107,6 +109,10 @@ class RecoilParameters:
             raise ParameterError(f"unknown parameter(s) {unknown}; known: {sorted(field_names())}")
         return dataclasses.replace(self, **changes)
 
+    def to_json(self) -> str:
+        """Every field as one JSON object (the ``parameters`` attribute of a dataset)."""
+        return json.dumps(dataclasses.asdict(self))
+
     @classmethod
     def from_mapping(cls, values: Mapping[str, float], base: "RecoilParameters | None" = None
                      ) -> "RecoilParameters":
@@ -169,3 +175,17 @@ wang_gao_2019 = RecoilParameters(
     tangential_drag_coefficient=0.015,
     gravity=9.81,
 )
+
+
+def stored_parameters(attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``parameters`` attribute of a dataset, decoded: field name -> value.
+
+    Reads :meth:`RecoilParameters.to_json` and, for result folders written before it, the
+    older ``"name=value; name=value"`` text (values then come back as their repr strings).
+    ``{}`` when the attribute is missing. The one decoder of it.
+    """
+    text = str(attrs.get("parameters", "")).strip()
+    if text.startswith("{"):
+        return dict(json.loads(text))
+    pairs = (item.partition("=") for item in text.split(";") if item.strip())
+    return {name.strip(): value.strip() for name, _, value in pairs}

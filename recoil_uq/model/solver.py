@@ -622,5 +622,5 @@ def _to_dataset(factors, valid, outputs, series, status, options: _Options,
              "drag": int(options.drag), "mud_friction": options.mud_friction,
              "mud_friction_sign": options.friction_sign, "frontal_force_sign": options.frontal_sign,
              "collision_margin": options.collision_margin,
-             "parameters": "; ".join(f"{k}={v!r}" for k, v in parameters.__dict__.items())}
+             "parameters": parameters.to_json()}
     return xr.Dataset(data, coords=coords, attrs=attrs)

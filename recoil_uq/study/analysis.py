@@ -46,6 +46,7 @@ from SALib.analyze import sobol as _salib_sobol
 
 from recoil_uq.study.designs import UNCERTAINTY_KINDS, Design, as_generator
 from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.metrics import succeeded
 from recoil_uq.errors import StudyError
 
 __all__ = ["analyze", "sobol_indices", "morris_indices", "uncertainty_statistics",
@@ -85,7 +86,7 @@ def analyze(design: Design, results: xr.Dataset, outputs: Sequence[str] | None =
     functions = {"sobol": sobol_indices, "morris": morris_indices, "sweep": sweep_summary,
                  "grid": grid_summary, **{k: uncertainty_statistics for k in UNCERTAINTY_KINDS}}
     if design.kind not in functions:
-        raise ValueError(f"unknown design kind {design.kind!r}")
+        raise AnalysisError(f"unknown design kind {design.kind!r}")
     return functions[design.kind](design, results, outputs, **options)
 
 
@@ -98,29 +99,29 @@ def _select_outputs(results: xr.Dataset, outputs: Sequence[str] | None) -> list[
         chosen = [name for name, var in results.data_vars.items()
                   if var.dims == ("sample",) and np.issubdtype(var.dtype, np.floating)]
         if not chosen:
-            raise ValueError("results hold no float variable along 'sample' to analyse")
+            raise AnalysisError("results hold no float variable along 'sample' to analyse")
         return chosen
     if isinstance(outputs, str):
         outputs = [outputs]
     chosen = list(outputs)
     for name in chosen:
         if name not in results.data_vars:
-            raise ValueError(f"output {name!r} is not in the results; available: "
+            raise AnalysisError(f"output {name!r} is not in the results; available: "
                              f"{', '.join(map(str, results.data_vars))}")
         if results[name].dims != ("sample",):
-            raise ValueError(f"output {name!r} has dims {results[name].dims}, expected "
+            raise AnalysisError(f"output {name!r} has dims {results[name].dims}, expected "
                              "('sample',)")
     if not chosen:
-        raise ValueError("give at least one output")
+        raise AnalysisError("give at least one output")
     return chosen
 
 
 def _check_results(design: Design, results: xr.Dataset) -> None:
     if "sample" not in results.dims:
-        raise ValueError("results have no 'sample' dimension")
+        raise AnalysisError("results have no 'sample' dimension")
     n = results.sizes["sample"]
     if n != len(design.samples):
-        raise ValueError(f"results have {n} samples but the {design.kind} design has "
+        raise AnalysisError(f"results have {n} samples but the {design.kind} design has "
                          f"{len(design.samples)} runs")
     for name in design.samples.columns:
         if name in results.variables and results[name].dims == ("sample",):
@@ -129,17 +130,14 @@ def _check_results(design: Design, results: xr.Dataset) -> None:
             if not np.allclose(given, expected, rtol=1e-12, atol=0.0):
                 first = int(np.flatnonzero(~np.isclose(given, expected, rtol=1e-12,
                                                        atol=0.0))[0])
-                raise ValueError(f"results do not belong to this design: {name!r} of sample "
+                raise AnalysisError(f"results do not belong to this design: {name!r} of sample "
                                  f"{first} is {given[first]!r}, the design has "
                                  f"{expected[first]!r}")
 
 
 def failed_runs(results: xr.Dataset, outputs: Sequence[str]) -> np.ndarray:
     """Boolean mask over ``sample``: status not ``"ok"`` or a non-finite value in ``outputs``."""
-    n = results.sizes["sample"]
-    bad = np.zeros(n, dtype=bool)
-    if "status" in results.variables:
-        bad |= np.asarray(results["status"].values).astype(str) != "ok"
+    bad = ~succeeded(results)
     for name in outputs:
         bad |= ~np.isfinite(np.asarray(results[name].values, dtype=float))
     return bad
@@ -217,16 +215,16 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
         Seed of the bootstrap (the same for every output).
     """
     if design.kind != "sobol":
-        raise ValueError(f"sobol_indices needs a sobol design, got {design.kind!r}")
+        raise AnalysisError(f"sobol_indices needs a sobol design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     sampled = bool(design.settings["second_order"])
     calc = sampled if calc_second_order is None else bool(calc_second_order)
     if calc and not sampled:
-        raise ValueError("calc_second_order=True but the design has no second-order samples "
+        raise AnalysisError("calc_second_order=True but the design has no second-order samples "
                          "(build it with second_order=True)")
     if failed not in ("refuse", "drop_blocks"):
-        raise ValueError(f"failed = {failed!r}; allowed: refuse, drop_blocks")
+        raise AnalysisError(f"failed = {failed!r}; allowed: refuse, drop_blocks")
     groups = design.settings["groups"]
     step = 2 * len(groups) + 2 if sampled else len(groups) + 2
     n_blocks = len(design) // step
@@ -321,11 +319,11 @@ def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] |
         the factor values); at least 2 must remain. ``"refuse"`` raises.
     """
     if design.kind != "morris":
-        raise ValueError(f"morris_indices needs a morris design, got {design.kind!r}")
+        raise AnalysisError(f"morris_indices needs a morris design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     if failed not in ("drop_trajectories", "refuse"):
-        raise ValueError(f"failed = {failed!r}; allowed: drop_trajectories, refuse")
+        raise AnalysisError(f"failed = {failed!r}; allowed: drop_trajectories, refuse")
     size = len(design.settings["groups"]) + 1
     n_traj = len(design) // size
     bad = failed_runs(results, outputs)
@@ -393,10 +391,10 @@ def wilson_interval(successes: int, trials: int, conf_level: float = 0.95
     at k = 0 or k = n, which matters for rare collisions.
     """
     if trials < 1 or not 0 <= successes <= trials:
-        raise ValueError(f"need 0 <= successes <= trials and trials >= 1, got "
+        raise AnalysisError(f"need 0 <= successes <= trials and trials >= 1, got "
                          f"{successes}/{trials}")
     if not 0.0 < conf_level < 1.0:
-        raise ValueError(f"conf_level = {conf_level!r} must lie in (0, 1)")
+        raise AnalysisError(f"conf_level = {conf_level!r} must lie in (0, 1)")
     z = norm.ppf(0.5 + conf_level / 2.0)
     n, p = float(trials), successes / trials
     denominator = 1.0 + z * z / n
@@ -431,15 +429,15 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
         Clearance below which a run counts as a collision [m].
     """
     if design.kind not in UNCERTAINTY_KINDS:
-        raise ValueError(f"uncertainty_statistics needs a {' or '.join(UNCERTAINTY_KINDS)} "
+        raise AnalysisError(f"uncertainty_statistics needs a {' or '.join(UNCERTAINTY_KINDS)} "
                          f"design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     if failed not in ("refuse", "drop"):
-        raise ValueError(f"failed = {failed!r}; allowed: refuse, drop")
+        raise AnalysisError(f"failed = {failed!r}; allowed: refuse, drop")
     q = np.asarray(quantiles, dtype=float)
     if q.ndim != 1 or q.size == 0 or np.any((q < 0) | (q > 1)):
-        raise ValueError(f"quantiles = {list(quantiles)!r} must be probabilities in [0, 1]")
+        raise AnalysisError(f"quantiles = {list(quantiles)!r} must be probabilities in [0, 1]")
     has_clearance = "min_clearance" in results.data_vars
     checked = list(outputs) + (["min_clearance"] if has_clearance and
                                "min_clearance" not in outputs else [])
@@ -448,7 +446,7 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
     if bad.any():
         described = _describe_failed(results, bad)
         if failed == "refuse":
-            raise ValueError(f"uncertainty statistics refuse failed runs: {described}. Fix them "
+            raise AnalysisError(f"uncertainty statistics refuse failed runs: {described}. Fix them "
                              "or set analysis failed = \"drop\" (statistics conditional on "
                              "success)")
         notes.append(f"{described}; statistics use the {int((~bad).sum())} successful runs "
@@ -457,7 +455,7 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
     ok = ~bad
     n = int(ok.sum())
     if n < 2:
-        raise ValueError(f"need at least 2 successful runs, got {n}")
+        raise AnalysisError(f"need at least 2 successful runs, got {n}")
     values = np.column_stack([np.asarray(results[name].values, dtype=float)[ok]
                               for name in outputs])
     z = norm.ppf(0.5 + conf_level / 2.0)
@@ -521,7 +519,7 @@ def sweep_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
     with the swept factor as dimension.
     """
     if design.kind != "sweep":
-        raise ValueError(f"sweep_summary needs a sweep design, got {design.kind!r}")
+        raise AnalysisError(f"sweep_summary needs a sweep design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     labels = design.labels
@@ -572,7 +570,7 @@ def grid_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | N
     ``sample_index`` gives the run of each grid cell.
     """
     if design.kind != "grid":
-        raise ValueError(f"grid_summary needs a grid design, got {design.kind!r}")
+        raise AnalysisError(f"grid_summary needs a grid design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     grid = design.settings["grid"]

@@ -21,26 +21,15 @@ import pandas as pd
 import xarray as xr
 
 from recoil_uq.model.factors import FACTOR_NAMES
-from recoil_uq.model.metrics import METRICS
+from recoil_uq.model.metrics import METRICS, succeeded
+from recoil_uq.model.options import stored_options
 from recoil_uq.model.solver import simulate
 
-__all__ = ["rerun", "sweep_samples", "sweep_time_series", "grid_from_results",
-           "solver_options_of"]
+__all__ = ["rerun", "sweep_samples", "sweep_time_series", "grid_from_results"]
 
 #: Stored metrics that :func:`rerun` compares with the re-solved ones.
 _CHECKED = ("max_clearance", "time_of_max_clearance", "min_clearance", "time_of_min_clearance",
             "final_clearance")
-
-
-def solver_options_of(results: xr.Dataset) -> dict[str, Any]:
-    """The solver options stored in a ``results.nc`` (its ``solver_options`` JSON attribute).
-
-    An empty dict (the solver's defaults) when the attribute is missing.
-    """
-    options = results.attrs.get("solver_options", {})
-    if isinstance(options, str):
-        options = json.loads(options) if options else {}
-    return dict(options)
 
 
 def rerun(results: xr.Dataset, samples: "Sequence[int] | np.ndarray | None" = None, *,
@@ -58,7 +47,7 @@ def rerun(results: xr.Dataset, samples: "Sequence[int] | np.ndarray | None" = No
         Positions along ``sample`` of the runs to solve again; default all of them.
     solver_options : mapping, optional
         Keyword options of :func:`~recoil_uq.simulate`; default those stored with the
-        results (:func:`solver_options_of`), with the ``duration`` and ``time_step`` that
+        results (:func:`~recoil_uq.model.options.stored_options`), with the ``duration`` and ``time_step`` that
         the runs had (their attributes) where the study left them to the solver's defaults.
         ``keep_time_series`` is always true.
     parameters : RecoilParameters or mapping, optional
@@ -90,7 +79,7 @@ def rerun(results: xr.Dataset, samples: "Sequence[int] | np.ndarray | None" = No
     frame = pd.DataFrame({name: np.asarray(chosen[name].values, dtype=float)
                           for name in FACTOR_NAMES})
     if solver_options is None:
-        options = solver_options_of(results)
+        options = stored_options(results.attrs)
         # The step and duration the runs really had (simulate records them), so that a later
         # change of the solver's defaults does not change the runs solved again.
         for name in ("duration", "time_step"):
@@ -109,8 +98,8 @@ def rerun(results: xr.Dataset, samples: "Sequence[int] | np.ndarray | None" = No
 
 
 def _check_rerun(stored: xr.Dataset, solved: xr.Dataset) -> None:
-    ok_stored = _ok(stored)
-    ok_solved = _ok(solved)
+    ok_stored = succeeded(stored)
+    ok_solved = succeeded(solved)
     if not np.array_equal(ok_stored, ok_solved):
         first = int(np.flatnonzero(ok_stored != ok_solved)[0])
         raise ValueError(f"run {stored['sample'].values[first]!r} solved again has status "
@@ -128,12 +117,6 @@ def _check_rerun(stored: xr.Dataset, solved: xr.Dataset) -> None:
                              f"({new[first]!r} vs {old[first]!r} {METRICS[name].unit}): another "
                              "model, parameter set or recoil_uq version? Pass the solver "
                              "options and parameters of the study, or check=False")
-
-
-def _ok(ds: xr.Dataset) -> np.ndarray:
-    if "status" not in ds.variables:
-        return np.ones(ds.sizes["sample"], dtype=bool)
-    return np.asarray(ds["status"].values).astype(str) == "ok"
 
 
 def sweep_samples(summary: xr.Dataset, sweep: str) -> np.ndarray:

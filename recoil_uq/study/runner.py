@@ -44,6 +44,7 @@ from tqdm import tqdm
 
 from recoil_uq.study import store
 from recoil_uq._version import __version__
+from recoil_uq.errors import StudyError
 
 __all__ = ["run_samples", "check_run_options", "check_backend_options", "open_backend",
            "Backend", "BACKENDS",
@@ -283,7 +284,7 @@ def check_run_options(chunk_size: Any, n_jobs: Any, backend: Any = None,
     that :func:`run_samples` refuses (without connecting to a scheduler: that is done, and
     checked, by :func:`open_backend`). The message starts with the option's name."""
     if not _integer(chunk_size) or chunk_size < 1:
-        raise ValueError(f"chunk_size: {chunk_size!r}: allowed: an integer >= 1")
+        raise StudyError(f"chunk_size: {chunk_size!r}: allowed: an integer >= 1")
     check_backend_options(backend, n_jobs, scheduler)
 
 
@@ -299,29 +300,29 @@ def check_backend_options(backend: Any, n_jobs: Any = 1, scheduler: Any = None) 
     """
     if isinstance(backend, Backend):
         if scheduler is not None:
-            raise ValueError(f"scheduler: {scheduler!r}: give it to open_backend, not with an "
+            raise StudyError(f"scheduler: {scheduler!r}: give it to open_backend, not with an "
                              "open Backend")
         return
     if n_jobs is not None and (not _integer(n_jobs) or n_jobs == 0):
-        raise ValueError(f"n_jobs: {n_jobs!r}: allowed: a non-zero integer (1: serial, "
+        raise StudyError(f"n_jobs: {n_jobs!r}: allowed: a non-zero integer (1: serial, "
                          "-1: all cores, -2: all but one) or None")
     if backend is not None and (not isinstance(backend, str) or backend not in BACKENDS):
-        raise ValueError(f"backend: {backend!r}: allowed: {', '.join(BACKENDS)}")
+        raise StudyError(f"backend: {backend!r}: allowed: {', '.join(BACKENDS)}")
     if scheduler is None:
         return
     if backend != "dask":
-        raise ValueError(f"scheduler: {scheduler!r}: a scheduler needs backend 'dask' "
+        raise StudyError(f"scheduler: {scheduler!r}: a scheduler needs backend 'dask' "
                          f"(--backend dask), got backend {backend or 'loky'!r}")
     if isinstance(scheduler, os.PathLike):
         scheduler = os.fspath(scheduler)
     if isinstance(scheduler, str):
         if not scheduler.strip():
-            raise ValueError(f"scheduler: {scheduler!r}: allowed: a scheduler address "
+            raise StudyError(f"scheduler: {scheduler!r}: allowed: a scheduler address "
                              "(tcp://host:8786) or the path of a scheduler file")
         return
     if type(scheduler).__name__ == "Client" and "distributed" in type(scheduler).__module__:
         return
-    raise ValueError(f"scheduler: {scheduler!r}: allowed: a scheduler address "
+    raise StudyError(f"scheduler: {scheduler!r}: allowed: a scheduler address "
                      "(tcp://host:8786), the path of a scheduler file, or a distributed.Client")
 
 
@@ -329,7 +330,7 @@ def _import_distributed():
     try:
         import distributed
     except ImportError as error:
-        raise ValueError(f"backend: 'dask': needs dask.distributed, which is not installed "
+        raise StudyError(f"backend: 'dask': needs dask.distributed, which is not installed "
                          f"({error}); install it with: pip install 'recoil_uq[dask]'") from None
     return distributed
 
@@ -356,7 +357,7 @@ def _connect(distributed, scheduler: "str | os.PathLike[str]"):
             if protocol != "inproc":  # the in-process transport has no port
                 parse_host_port(location)
         except ValueError as error:
-            raise ValueError(f"scheduler: {scheduler!r}: neither a scheduler file nor a "
+            raise StudyError(f"scheduler: {scheduler!r}: neither a scheduler file nor a "
                              f"scheduler address ({error}); allowed: an address such as "
                              "tcp://host:8786 (as 'dask scheduler' prints it) or the path of "
                              "a scheduler file") from None
@@ -367,7 +368,7 @@ def _connect(distributed, scheduler: "str | os.PathLike[str]"):
     except (OSError, ValueError, TypeError) as error:  # refused, timed out, bad address
         what = ("the dask scheduler of this scheduler file" if is_file
                 else "a dask scheduler at this address")
-        raise ValueError(f"scheduler: {scheduler!r}: cannot connect to {what} "
+        raise StudyError(f"scheduler: {scheduler!r}: cannot connect to {what} "
                          f"({type(error).__name__}: {error}); start one with 'dask scheduler' "
                          "and give the address it prints (tcp://host:8786) or its "
                          "--scheduler-file") from None
@@ -378,7 +379,7 @@ def _wait_for_workers(client, scheduler: Any, timeout: float) -> None:
         client.wait_for_workers(1, timeout=timeout)
     except (TimeoutError, OSError) as error:
         address = client.scheduler.address
-        raise ValueError(f"scheduler: {str(scheduler)!r}: no dask worker joined the scheduler "
+        raise StudyError(f"scheduler: {str(scheduler)!r}: no dask worker joined the scheduler "
                          f"within {timeout:g} s ({type(error).__name__}); start workers with "
                          f"'dask worker {address}'") from None
 
@@ -403,19 +404,19 @@ def _check_workers(client, scheduler: Any) -> None:
     try:
         found = client.run(_worker_facts)
     except ImportError as error:  # recoil_uq (or a dependency) missing on a worker
-        raise ValueError(f"scheduler: {str(scheduler)!r}: the dask workers cannot import "
+        raise StudyError(f"scheduler: {str(scheduler)!r}: the dask workers cannot import "
                          f"recoil_uq ({type(error).__name__}: {error}); install the same "
                          "recoil_uq (pip install 'recoil_uq[dask]') where the workers run"
                          ) from None
     except Exception as error:  # noqa: BLE001 - scheduler or workers gone meanwhile
-        raise ValueError(f"scheduler: {str(scheduler)!r}: could not ask the dask workers "
+        raise StudyError(f"scheduler: {str(scheduler)!r}: could not ask the dask workers "
                          f"for their versions ({type(error).__name__}: {error})") from None
     mine = _worker_facts()["versions"]
     for address, facts in sorted(found.items()):
         if facts["versions"] != mine:
             theirs = ", ".join(f"{k} {v}" for k, v in facts["versions"].items())
             ours = ", ".join(f"{k} {v}" for k, v in mine.items())
-            raise ValueError(f"scheduler: {str(scheduler)!r}: worker {address} runs {theirs}, "
+            raise StudyError(f"scheduler: {str(scheduler)!r}: worker {address} runs {theirs}, "
                              f"this process {ours}: install the same versions on the workers "
                              "(the results must not depend on where a chunk ran)")
     loose = sorted(address for address, facts in found.items()
@@ -446,7 +447,7 @@ def _check_arguments(samples: Any, evaluate: Any, chunk_size: Any, n_jobs: Any,
     if not isinstance(samples, pd.DataFrame):
         raise TypeError(f"samples must be a pandas DataFrame, got {type(samples).__name__}")
     if len(samples) == 0:
-        raise ValueError("samples is empty: give at least one row")
+        raise StudyError("samples is empty: give at least one row")
     if not callable(evaluate):
         raise TypeError(f"evaluate must be callable, got {type(evaluate).__name__}")
     check_run_options(chunk_size, n_jobs, backend, scheduler)
@@ -469,7 +470,7 @@ def _evaluate_chunk(evaluate: Evaluate, index: int, rows: _Rows
         raise TypeError(f"evaluate returned {type(result).__name__} for chunk {index}, "
                         "expected an xarray.Dataset")
     if result.sizes.get(SAMPLE_DIM) != len(chunk):
-        raise ValueError(f"evaluate returned {result.sizes.get(SAMPLE_DIM)} samples along "
+        raise StudyError(f"evaluate returned {result.sizes.get(SAMPLE_DIM)} samples along "
                          f"{SAMPLE_DIM!r} for chunk {index} of {len(chunk)} rows")
     return index, result
 

@@ -116,8 +116,8 @@ DEFAULT_QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 #: the file).
 FACTOR_KEYS: dict[str, tuple[str, float, str]] = {
     **{name: (name, 1.0, f.unit) for name, f in FACTORS.items()},
-    "riser_outer_diameter_mm": ("riser_outer_diameter", 1000.0, "mm"),
-    "riser_wall_thickness_mm": ("riser_wall_thickness", 1000.0, "mm"),
+    **{f"{name}_{f.display_unit}": (name, f.display_scale, f.display_unit)
+       for name, f in FACTORS.items() if f.display_unit},
 }
 
 

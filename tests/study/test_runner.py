@@ -188,7 +188,7 @@ def test_killed_run_resumes_without_recomputing(tmp_path, n_jobs):
     chunk_dir, markers = tmp_path / "chunks", tmp_path / "markers"
     markers.mkdir()
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(REPO / "tests"), str(REPO), os.environ.get("PYTHONPATH", "")])}
+        [str(REPO / "tests" / "support"), str(REPO), os.environ.get("PYTHONPATH", "")])}
     process = subprocess.Popen([sys.executable, "-c", _INTERRUPTED_RUN, str(chunk_dir),
                                 str(markers), str(n_jobs)], env=env, start_new_session=True)
     try:

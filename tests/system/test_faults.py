@@ -93,7 +93,7 @@ _PER_RUN_ATTRS = ("created", "study_source")
 
 def _env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(REPO / "tests"), str(REPO), os.environ.get("PYTHONPATH", "")])}
+        [str(REPO / "tests" / "support"), str(REPO), os.environ.get("PYTHONPATH", "")])}
 
 
 def _driver(study: Path, out: Path, markers: Path, n_jobs: int, *hook: str,

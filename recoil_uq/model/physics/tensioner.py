@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from recoil_uq.model.params import RecoilParameters
+from recoil_uq.errors import ModelError
 
 __all__ = ["gas_volumes", "dat_force", "dat_stiffness", "linear_dat_stiffness"]
 
@@ -77,6 +78,6 @@ def linear_dat_stiffness(parameters: RecoilParameters) -> float:
     ends = np.array([-1.0, 1.0]) * parameters.stiffness_piston_range
     stiffness = dat_stiffness(ends, parameters)
     if not np.all(np.isfinite(stiffness)):
-        raise ValueError(f"stiffness_piston_range = {parameters.stiffness_piston_range} m strokes "
+        raise ModelError(f"stiffness_piston_range = {parameters.stiffness_piston_range} m strokes "
                          "a DAT gas volume out; choose a range inside the cylinder")
     return float(stiffness.max())
