@@ -330,8 +330,8 @@ SIMULATE_CASES = [
     ("factor-lengths", {"phase_deg": [0.0, 1.0], "water_depth": [1e3, 2e3, 3e3]}, {},
      ValueError, ["'phase_deg': 2", "'water_depth': 3"]),
     ("samples-empty", pd.DataFrame({"phase_deg": []}), {}, ValueError, ["empty"]),
-    ("samples-list", [1.0, 2.0], {}, TypeError, ["got list"]),
-    ("samples-none", None, {}, TypeError, ["got NoneType"]),
+    ("samples-list", [1.0, 2.0], {}, ValueError, ["got list"]),
+    ("samples-none", None, {}, ValueError, ["got NoneType"]),
     ("factor-complex", {"phase_deg": [1j]}, {}, ValueError, ["'phase_deg'"]),
     # found by this corpus: the value was not named / booleans were taken as 1.0
     ("factor-string", {"phase_deg": ["north"]}, {}, ValueError, ["'phase_deg'", "'north'"]),
