@@ -312,3 +312,30 @@ def test_every_small_study_runs_end_to_end(study, tmp_path):
     indices = store.load_dataset(out / "indices.nc")
     assert indices.attrs["design_kind"] == design.kind
     assert analyze_dir(out).indices.drop_attrs().identical(indices.drop_attrs())
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["simulate", "--duration", "-1"], "option 'duration' = -1.0: allowed: a number in (0, 3600] s"),
+    (["simulate", "--time-step", "0"], "option 'time_step' = 0.0: allowed: a number in (0, 3600] s"),
+    (["simulate", "--duration", "1", "--time-step", "2"], "at most the duration"),
+])
+def test_bad_simulate_options_give_one_line_not_a_traceback(argv, expected, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("recoil-uq: error: ") and err.count("\n") == 1 and expected in err, err
+
+
+def test_failed_runs_refused_by_the_uncertainty_analysis_give_one_line(tmp_path, monkeypatch,
+                                                                        capsys):
+    def one_failure(samples, **options):  # the first run of the study fails
+        ds = recoil_uq.simulate(samples, **options)
+        status = ds["status"].values.astype(object)
+        status[0] = "numerical failure: planted by the test"
+        return ds.assign(status=("sample", status.astype(str)))
+
+    monkeypatch.setattr("recoil_uq.study.pipeline.simulate", one_failure)
+    study = REPO / "tests" / "support" / "studies" / "monte_carlo_small.toml"
+    assert main(["run", str(study), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("recoil-uq: error: ") and err.count("\n") == 1, err
+    assert "refuse failed runs" in err and "planted by the test" in err, err
