@@ -219,7 +219,7 @@ def _report(args: argparse.Namespace) -> int:
     path = rq.write_report(args.dir)
     print(f"{path}: report")
     if (path.parent / rq.REPRODUCTION_FILE).is_file():
-        print(f"{path.parent / REPRODUCTION_FILE}: Section 4.4 reproduction")
+        print(f"{path.parent / rq.REPRODUCTION_FILE}: Section 4.4 reproduction")
     return 0
 
 
