@@ -16,7 +16,7 @@ from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_20
 from recoil_uq.model.solver import simulate
 from recoil_uq.nightly.run import run_nightly
 from recoil_uq.report.html import REPORT_FILE, REPRODUCTION_FILE, write_report
-from recoil_uq.report.plotting import plot_clearance_history, save_figure
+from recoil_uq.report.figures import plot_clearance_history, save_figure
 from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE, analyze_dir, run_study
 from recoil_uq.study.study_file import load_study
 

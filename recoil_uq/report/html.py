@@ -12,7 +12,7 @@ claim of Wang & Gao (2019) beside ours (:mod:`recoil_uq.reproduction`).
 :func:`render_index` renders the nightly history (:mod:`recoil_uq.nightly`) as HTML.
 
 The pages are Jinja2 templates in ``recoil_uq/report/templates``. Figures are drawn by
-:mod:`recoil_uq.plotting` from data prepared by :mod:`recoil_uq.curves`,
+:mod:`recoil_uq.report.figures` from data prepared by :mod:`recoil_uq.curves`,
 :mod:`recoil_uq.analysis` and :mod:`recoil_uq.reproduction`; nothing is computed here that
 the engine does not store, except re-solving a sweep's runs with their time series for the
 families of clearance curves (checked against the stored metrics).
@@ -37,13 +37,15 @@ from recoil_uq._version import __version__
 from recoil_uq.study import store
 from recoil_uq.model.metrics import ANALYSABLE_METRICS, label_of
 from recoil_uq.model.factors import FACTORS, FACTOR_NAMES
-from recoil_uq.report.plotting import figure_to_png_bytes
+from recoil_uq.report.figures import (figure_to_png_bytes, plot_cdf, plot_clearance_history,
+                                      plot_collision_probability, plot_envelope, plot_histogram,
+                                      plot_morris, plot_sobol_indices, plot_sobol_s2,
+                                      plot_sweep_clearance, plot_sweep_extremes)
 from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE
 from recoil_uq.study.study_file import parse_study
 from recoil_uq.study.rerun import rerun
 from recoil_uq.study.analysis import sweep_tables
 from recoil_uq.study.rerun import sweep_samples
-from recoil_uq.report import plotting
 from recoil_uq.report import paper
 from recoil_uq.report.reproduction import (NOT_IN_STUDY, compare_values, evaluate_claims, paper_sweep_reference, significance_threshold, summary_counts, sweep_table)
 from recoil_uq.report.reproduction import find_run
@@ -367,14 +369,14 @@ def _sweep_section(results, indices, outputs, reruns) -> tuple[list, list]:
             f"Sweep “{name}”: clearance LMRP–BOP against time, one curve per "
             f"{FACTORS[factor].long_name if factor in FACTORS else factor} "
             "(▲ maximum, ▼ minimum; the runs solved again with their time series)",
-            lambda positions=positions, name=name, factor=factor: plotting.plot_sweep_clearance(
+            lambda positions=positions, name=name, factor=factor: plot_sweep_clearance(
                 reruns.of(positions, sweep=name, swept_factor=factor)),
             f"sweep-{_slug(name)}-curves"))
         if clearance_outputs:
             group.append(_figure(
                 f"Sweep “{name}”: clearance extremes against "
                 f"{FACTORS[factor].long_name if factor in FACTORS else factor}",
-                lambda table=table: plotting.plot_sweep_extremes(table, clearance_outputs),
+                lambda table=table: plot_sweep_extremes(table, clearance_outputs),
                 f"sweep-{_slug(name)}-extremes"))
         tables.append(_run_table(results, [factor], outputs, f"Sweep “{name}”",
                                  positions, f"sweep-{_slug(name)}"))
@@ -393,7 +395,7 @@ def _grid_section(results, indices, outputs, reruns) -> tuple[list, list]:
                     f"Operability envelope: {label_of(output)} over "
                     f"{' × '.join(FACTORS[d].long_name if d in FACTORS else d for d in dims)}"
                     " (each cell one run; the black line bounds the runs without collision)",
-                    lambda output=output: plotting.plot_envelope(indices, output),
+                    lambda output=output: plot_envelope(indices, output),
                     f"envelope-{output}"))
     tables = [_run_table(results, dims, outputs, "Runs of the grid", table_id="grid")]
     return figures, tables
@@ -424,7 +426,7 @@ def _morris_section(results, indices, outputs, reruns) -> tuple[list, list]:
             if "output_units" in indices.coords else ""
         figure = _figure(f"Morris screening of {label_of(output)}: σ "
                          "against μ* (bars: bootstrap interval of μ*)",
-                         lambda output=output: plotting.plot_morris(indices, output),
+                         lambda output=output: plot_morris(indices, output),
                          f"morris-{output}")
         group.append(figure)
         tables.append(_indices_table(
@@ -444,13 +446,13 @@ def _sobol_section(results, indices, outputs, reruns) -> tuple[list, list]:
         figures.append((label_of(output), group))
         group.append(_figure(f"Sobol' indices of {label_of(output)}: "
                                "first order S1 and total ST with bootstrap intervals",
-                               lambda output=output: plotting.plot_sobol_indices(indices,
+                               lambda output=output: plot_sobol_indices(indices,
                                                                                  output),
                                f"sobol-{output}"))
         if "S2" in indices:
             group.append(_figure(f"Second-order Sobol' indices of "
                                    f"{label_of(output)}",
-                                   lambda output=output: plotting.plot_sobol_s2(indices, output),
+                                   lambda output=output: plot_sobol_s2(indices, output),
                                    f"sobol-s2-{output}"))
         tables.append(_indices_table(
             indices, [("S1", "S1"), ("S1_conf", "± S1"), ("ST", "ST"), ("ST_conf", "± ST")],
@@ -466,17 +468,17 @@ def _uncertainty_section(results, indices, outputs, reruns) -> tuple[list, list]
     if "collision_probability" in indices:
         group.append(_figure("Probability of collision P(min clearance < margin) with its "
                                "Wilson score interval",
-                               lambda: plotting.plot_collision_probability(indices),
+                               lambda: plot_collision_probability(indices),
                                "collision-probability"))
     for output in outputs:
         group.append(_figure(f"Distribution of {label_of(output)} over "
                                "the runs (mean and quantiles marked)",
-                               lambda output=output: plotting.plot_histogram(
+                               lambda output=output: plot_histogram(
                                    results, output, statistics=indices), f"hist-{output}"))
         if output == "min_clearance":
             group.append(_figure("Empirical CDF of the minimum clearance; P(collision) at "
                                    "the collision margin",
-                                   lambda: plotting.plot_cdf(results, output,
+                                   lambda: plot_cdf(results, output,
                                                              statistics=indices),
                                    "cdf-min_clearance"))
     quantiles = [float(q) for q in indices["quantile"].values] if "quantile" in indices else []
@@ -579,7 +581,7 @@ def _reproduction(results: xr.Dataset) -> "dict[str, Any] | None":
             continue
         reference = paper_sweep_reference(factor, outputs)
         figures.append(_figure(caption, lambda table=table, outputs=outputs,
-                               reference=reference: plotting.plot_sweep_extremes(
+                               reference=reference: plot_sweep_extremes(
                                    table, outputs, reference=reference),
                                f"reproduction-{factor}"))
     tolerance_text = ", ".join(
@@ -664,7 +666,7 @@ def _base_case_figure(results: xr.Dataset, reruns: _Reruns) -> "FigureImage | No
         return None
     return _figure("Base case (Table 1, phase 0°): clearance LMRP–BOP against time, the "
                    "paper's Fig. 9 (run solved again with its time series)",
-                   lambda: plotting.plot_clearance_history(reruns.of([position]), 0),
+                   lambda: plot_clearance_history(reruns.of([position]), 0),
                    "base-case")
 
 

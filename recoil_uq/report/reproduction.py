@@ -431,7 +431,7 @@ def paper_sweep_reference(factor: str, outputs: Sequence[str],
                           values: Sequence[PublishedValue] = PUBLISHED_VALUES) -> xr.Dataset:
     """The published values of ``outputs`` along ``factor`` as a Dataset (NaN where the paper
     gives none), attribute ``source`` naming where they are printed; for
-    ``recoil_uq.plotting.plot_sweep_extremes(..., reference=...)``.
+    ``recoil_uq.report.figures.plot_sweep_extremes(..., reference=...)``.
 
     Fig. 9 is the base case, so it gives the value at the base of every sweep where no
     value of the sweep's own source is printed.

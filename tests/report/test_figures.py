@@ -1,4 +1,5 @@
-"""Figures (recoil_uq.plotting) and their data (recoil_uq.curves) on real, small datasets.
+"""Figures (recoil_uq.report.figures) and their data (recoil_uq.study.rerun) on real, small
+datasets.
 
 Every plot function is drawn from what the engine really produces: short ``simulate`` runs
 and the tiny studies of ``tests/support/studies`` run through ``recoil_uq.pipeline.run_study``
@@ -21,7 +22,8 @@ from matplotlib.figure import Figure
 import recoil_uq
 from recoil_uq.model.dat_curves import dat_curves
 from recoil_uq.study import rerun as curves
-from recoil_uq.report import plotting
+from recoil_uq.report import figures
+from recoil_uq.report.figures import envelope
 from recoil_uq.study import store
 from recoil_uq.study.analysis import sweep_tables
 from recoil_uq.cli import main
@@ -59,7 +61,7 @@ def run_dir(tmp_path_factory):
 
 def check_png(obj, path: Path) -> np.ndarray:
     """Write ``obj`` (Axes or Figure) as PNG; assert the image is not blank; return it."""
-    data = plotting.figure_to_png_bytes(obj)
+    data = figures.figure_to_png_bytes(obj)
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     store.save_bytes(data, path)
     assert path.stat().st_size > 10_000
@@ -78,7 +80,7 @@ def lines_with_marker(ax: Axes, marker: str):
 
 
 def test_clearance_history_marks_the_solver_extremes(base_case, tmp_path):
-    ax = plotting.plot_clearance_history(base_case)
+    ax = figures.plot_clearance_history(base_case)
     assert isinstance(ax, Axes) and isinstance(ax.figure, Figure)
     assert ax.get_xlabel().endswith("[s]") and ax.get_ylabel().endswith("[m]")
     assert "clearance" in ax.get_ylabel().lower()
@@ -97,11 +99,11 @@ def test_clearance_history_marks_the_solver_extremes(base_case, tmp_path):
 def test_clearance_history_needs_time_series_and_one_sample(tmp_path):
     no_series = recoil_uq.simulate({"phase_deg": [0.0]}, duration=2.0)
     with pytest.raises(ValueError, match="keep_time_series"):
-        plotting.plot_clearance_history(no_series)
+        figures.plot_clearance_history(no_series)
     two = recoil_uq.simulate({"phase_deg": [0.0, 90.0]}, duration=4.0, keep_time_series=True)
     with pytest.raises(ValueError, match="sample="):
-        plotting.plot_clearance_history(two)
-    ax = plotting.plot_clearance_history(two, sample=1)
+        figures.plot_clearance_history(two)
+    ax = figures.plot_clearance_history(two, sample=1)
     np.testing.assert_array_equal(ax.get_lines()[0].get_ydata(),
                                   two["clearance"].isel(sample=1).values)
     assert "phase 90 deg" in ax.get_title()
@@ -110,12 +112,12 @@ def test_clearance_history_needs_time_series_and_one_sample(tmp_path):
 def test_clearance_history_draws_on_a_given_axes(base_case):
     fig = Figure()
     left, right = fig.subplots(1, 2)
-    assert plotting.plot_clearance_history(base_case, ax=right) is right
+    assert figures.plot_clearance_history(base_case, ax=right) is right
     assert not left.get_lines()
 
 
 def test_mud_discharge_figure_shows_forces_in_kilonewtons(base_case, tmp_path):
-    fig = plotting.figure_mud_discharge(base_case)
+    fig = figures.figure_mud_discharge(base_case)
     axes = fig.get_axes()
     assert len(axes) == 3
     labels = [" ".join(ax.get_ylabel().split()) for ax in axes]
@@ -130,8 +132,8 @@ def test_mud_discharge_figure_shows_forces_in_kilonewtons(base_case, tmp_path):
 
 def test_time_series_rejects_unknown_series(base_case):
     with pytest.raises(ValueError, match="no 'nonsense'"):
-        plotting.plot_time_series(base_case, "nonsense")
-    ax = plotting.plot_time_series(base_case, "piston_displacement")
+        figures.plot_time_series(base_case, "nonsense")
+    ax = figures.plot_time_series(base_case, "piston_displacement")
     assert ax.get_ylabel() == "Tensioner piston displacement xp [m]"
 
 
@@ -159,7 +161,7 @@ def test_dat_curves_values():
 
 def test_dat_figures_label_units(tmp_path):
     dat = dat_curves()
-    fig = plotting.figure_dat_curves(dat)
+    fig = figures.figure_dat_curves(dat)
     force_ax, stiffness_ax = fig.get_axes()
     assert force_ax.get_ylabel().endswith("[MN]")
     assert stiffness_ax.get_ylabel().endswith("[kN/m]")
@@ -211,7 +213,7 @@ def test_sweep_clearance_family(run_dir, tmp_path):
     for sweep, labels in (("phase", ["0 deg", "180 deg"]),
                           ("riser outer diameter", ["482.6 mm", "533.4 mm", "584.2 mm"])):
         series = curves.sweep_time_series(results, summary, sweep)
-        ax = plotting.plot_sweep_clearance(series)
+        ax = figures.plot_sweep_clearance(series)
         legend = ax.get_legend()
         assert [t.get_text() for t in legend.get_texts()] == labels
         assert legend.get_title().get_text() == (
@@ -220,14 +222,14 @@ def test_sweep_clearance_family(run_dir, tmp_path):
         assert len(lines_with_marker(ax, "^")) == len(labels)
         check_png(ax, tmp_path / f"sweep_{len(labels)}.png")
     with pytest.raises(ValueError, match="swept factor"):
-        plotting.plot_sweep_clearance(recoil_uq.simulate({"phase_deg": [0.0]}, duration=1.0,
+        figures.plot_sweep_clearance(recoil_uq.simulate({"phase_deg": [0.0]}, duration=1.0,
                                                          keep_time_series=True))
 
 
 def test_sweep_extremes_against_the_factor(run_dir, tmp_path):
     _, summary = run_dir("sweep_small")
     tables = sweep_tables(summary)
-    ax = plotting.plot_sweep_extremes(tables["riser outer diameter"])
+    ax = figures.plot_sweep_extremes(tables["riser outer diameter"])
     assert ax.get_xlabel() == "Riser outer diameter [mm]"
     assert ax.get_ylabel() == "Clearance LMRP-BOP [m]"
     maximum = lines_with_marker(ax, "^")[0]
@@ -239,13 +241,13 @@ def test_sweep_extremes_against_the_factor(run_dir, tmp_path):
     paper = xr.Dataset({"max_clearance": ("phase_deg", [7.25, 7.22]),
                         "min_clearance": ("phase_deg", [0.12, -7.93])},
                        coords={"phase_deg": [0.0, 180.0]}, attrs={"source": "paper Table 3"})
-    ax = plotting.plot_sweep_extremes(tables["phase"], reference=paper)
+    ax = figures.plot_sweep_extremes(tables["phase"], reference=paper)
     assert ax.get_xlabel() == "Heave phase at disconnection [deg]"
     texts = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "Maximum clearance LMRP-BOP, paper Table 3" in texts
     check_png(ax, tmp_path / "extremes_phase.png")
     with pytest.raises(ValueError, match="sweep_tables"):
-        plotting.plot_sweep_extremes(summary)
+        figures.plot_sweep_extremes(summary)
 
 
 # --------------------------------------------------------------------------------------------
@@ -254,19 +256,19 @@ def test_sweep_extremes_against_the_factor(run_dir, tmp_path):
 
 def test_morris_scatter(run_dir, tmp_path):
     _, indices = run_dir("morris_small")
-    ax = plotting.plot_morris(indices, "max_clearance")
+    ax = figures.plot_morris(indices, "max_clearance")
     assert ax.get_xlabel().endswith("μ* [m]") and ax.get_ylabel().endswith("σ [m]")
     names = {t.get_text() for t in ax.texts}
     assert {"heave amplitude", "water depth (riser length)", "riser geometry"} <= names
     assert "max" in ax.get_title().lower()
     check_png(ax, tmp_path / "morris.png")
     with pytest.raises(ValueError, match="available: max_clearance, min_clearance"):
-        plotting.plot_morris(indices, "discharge_time")
+        figures.plot_morris(indices, "discharge_time")
 
 
 def test_sobol_bars_and_second_order_map(run_dir, tmp_path):
     _, indices = run_dir("sobol_small")
-    ax = plotting.plot_sobol_indices(indices, "min_clearance")
+    ax = figures.plot_sobol_indices(indices, "min_clearance")
     assert ax.get_xlabel().startswith("Sobol' index [–]")
     assert len(ax.patches) == 2 * indices.sizes["factor"]
     widths = [p.get_width() for p in ax.patches]
@@ -275,7 +277,7 @@ def test_sobol_bars_and_second_order_map(run_dir, tmp_path):
         "heave phase at disconnection", "heave amplitude", "riser geometry"]
     check_png(ax, tmp_path / "sobol.png")
 
-    ax = plotting.plot_sobol_s2(indices, "max_clearance")
+    ax = figures.plot_sobol_s2(indices, "max_clearance")
     colorbar_axes = [a for a in ax.figure.get_axes() if a is not ax]
     assert colorbar_axes[0].get_ylabel() == "Second-order Sobol' index S2 [–]"
     shown = ax.get_images()[0].get_array()
@@ -285,7 +287,7 @@ def test_sobol_bars_and_second_order_map(run_dir, tmp_path):
     check_png(ax, tmp_path / "sobol_s2.png")
     _, morris = run_dir("morris_small")
     with pytest.raises(ValueError, match="no 'S2'"):
-        plotting.plot_sobol_s2(morris, "max_clearance")
+        figures.plot_sobol_s2(morris, "max_clearance")
 
 
 # --------------------------------------------------------------------------------------------
@@ -294,7 +296,7 @@ def test_sobol_bars_and_second_order_map(run_dir, tmp_path):
 
 def test_histogram_and_cdf(run_dir, tmp_path):
     results, indices = run_dir("uncertainty_small")
-    ax = plotting.plot_histogram(results, "min_clearance", statistics=indices)
+    ax = figures.plot_histogram(results, "min_clearance", statistics=indices)
     assert ax.get_xlabel() == "Minimum clearance LMRP-BOP [m]"
     assert ax.get_ylabel().startswith("Number of runs")
     margin = [line for line in ax.get_lines() if line.get_label().startswith("collision margin")]
@@ -302,28 +304,28 @@ def test_histogram_and_cdf(run_dir, tmp_path):
     assert sum(p.get_height() for p in ax.patches) == results.sizes["sample"]
     check_png(ax, tmp_path / "histogram.png")
 
-    ax = plotting.plot_cdf(results, "min_clearance", statistics=indices)
+    ax = figures.plot_cdf(results, "min_clearance", statistics=indices)
     assert ax.get_ylabel().startswith("Cumulative probability")
     texts = [t.get_text() for t in ax.get_legend().get_texts()]
     p = float(indices["collision_probability"])
     assert any(t.startswith(f"P(collision) = {p:.3g}") for t in texts)
     check_png(ax, tmp_path / "cdf.png")
 
-    ax = plotting.plot_histogram(results, "max_clearance")   # without statistics
+    ax = figures.plot_histogram(results, "max_clearance")   # without statistics
     assert ax.get_xlabel() == "Maximum clearance LMRP-BOP [m]"
     with pytest.raises(ValueError, match="not a per-run output"):
-        plotting.plot_cdf(results, "natural_period")
+        figures.plot_cdf(results, "natural_period")
 
 
 def test_collision_probability(run_dir, tmp_path):
     _, lhs = run_dir("uncertainty_small")
     _, mc = run_dir("monte_carlo_small")
-    ax = plotting.plot_collision_probability(lhs)
+    ax = figures.plot_collision_probability(lhs)
     assert ax.get_xlabel() == "Probability of collision P(min_clearance < 0.5 m) [–]"
     low, high = (float(lhs[f"collision_probability_{e}"]) for e in ("low", "high"))
     assert any(f"[{low:.3g}, {high:.3g}]" in t.get_text() for t in ax.texts)
     check_png(ax, tmp_path / "pcoll.png")
-    ax = plotting.plot_collision_probability({"LHS": lhs, "Monte Carlo": mc})
+    ax = figures.plot_collision_probability({"LHS": lhs, "Monte Carlo": mc})
     labels = [t.get_text() for t in ax.get_yticklabels()]
     assert labels == ["LHS\n(margin 0.5 m)", "Monte Carlo\n(margin 0 m)"]   # margins differ
     assert ax.get_xlabel().endswith("[–]")
@@ -340,7 +342,7 @@ def test_envelope_from_indices_and_from_results(run_dir, tmp_path):
     xr.testing.assert_equal(grid["min_clearance"].reset_coords(drop=True),
                             indices["min_clearance"].reset_coords(drop=True))
     for source in (indices, grid):
-        ax = plotting.plot_envelope(source)
+        ax = figures.plot_envelope(source)
         assert ax.get_xlabel() == "Heave phase at disconnection [deg]"
         assert ax.get_ylabel() == "Heave amplitude [m]"
         colorbar = [a for a in ax.figure.get_axes() if a is not ax][0]
@@ -353,19 +355,19 @@ def test_envelope_from_indices_and_from_results(run_dir, tmp_path):
         outline = ax.collections[1].get_segments()
         assert 0 < safe < 6 and len(outline) > 0
         check_png(ax, tmp_path / "envelope.png")
-    ax = plotting.plot_envelope(indices, "max_clearance")
+    ax = figures.plot_envelope(indices, "max_clearance")
     check_png(ax, tmp_path / "envelope_max.png")
     with pytest.raises(ValueError, match="exactly two grid factors"):
-        plotting.plot_envelope(indices.isel(heave_amplitude=0))
+        figures.plot_envelope(indices.isel(heave_amplitude=0))
 
 
 def test_region_outline_follows_the_cell_edges():
-    edges_x = plotting._cell_edges(np.array([0.0, 1.0, 2.0]))
-    edges_y = plotting._cell_edges(np.array([10.0, 20.0]))
+    edges_x = envelope.cell_edges(np.array([0.0, 1.0, 2.0]))
+    edges_y = envelope.cell_edges(np.array([10.0, 20.0]))
     np.testing.assert_allclose(edges_x, [-0.5, 0.5, 1.5, 2.5])
     np.testing.assert_allclose(edges_y, [5.0, 15.0, 25.0])
     inside = np.array([[True, False, False], [False, False, False]])   # one corner cell
-    segments = plotting._region_outline(inside, edges_x, edges_y)
+    segments = envelope.region_outline(inside, edges_x, edges_y)
     assert sorted(map(tuple, map(np.ravel, segments))) == sorted([
         (-0.5, 5.0, -0.5, 15.0), (0.5, 5.0, 0.5, 15.0),
         (-0.5, 5.0, 0.5, 5.0), (-0.5, 15.0, 0.5, 15.0)])
@@ -375,12 +377,14 @@ def test_region_outline_follows_the_cell_edges():
 # no global state, matplotlib only here, the CLI's figure
 
 
-def test_no_pyplot_state_and_matplotlib_only_in_plotting():
+def test_no_pyplot_state_and_matplotlib_only_in_figures():
     assert Gcf.get_num_fig_managers() == 0                 # nothing registered with pyplot
-    code = ("import sys, recoil_uq.report.plotting, recoil_uq.study.rerun; "
+    code = ("import sys, recoil_uq.report.figures, recoil_uq.study.rerun; "
             "sys.exit('matplotlib.pyplot' in sys.modules)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
-    importers = [path.name for path in PACKAGE.rglob("*.py") if path.name != "plotting.py"
+    figures_dir = PACKAGE / "report" / "figures"
+    importers = [str(path.relative_to(PACKAGE)) for path in PACKAGE.rglob("*.py")
+                 if figures_dir not in path.parents
                  and any(line.lstrip().startswith(("import matplotlib", "from matplotlib"))
                          for line in path.read_text(encoding="utf-8").splitlines())]
     assert importers == []

@@ -1,0 +1,152 @@
+"""What every figure family shares: display units and labels, the collision margin line,
+figure creation (not through pyplot) and PNG output.
+
+Labels are ``long_name [units]`` from the variables' attributes; forces and stiffnesses are
+shown in kN or MN and riser diameters and wall thicknesses in mm (display only).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import textwrap
+from typing import Any, Mapping
+
+import numpy as np
+import xarray as xr
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from recoil_uq.model.factors import FACTORS
+from recoil_uq.study import store
+
+__all__ = ["FIGSIZE", "PNG_DPI", "figure_to_png_bytes", "save_figure"]
+
+
+#: Size of a figure made by a ``plot_*`` function [in].
+FIGSIZE = (7.0, 4.2)
+#: Resolution of :func:`figure_to_png_bytes` [dots per inch].
+PNG_DPI = 150
+
+MAX_COLOUR = "tab:blue"
+MIN_COLOUR = "tab:red"
+MARGIN_COLOUR = "0.35"
+#: Variables shown in millimetres when stored in metres (engineers quote pipe sizes in mm).
+_MILLIMETRE_VARIABLES = frozenset({"riser_outer_diameter", "riser_wall_thickness"})
+#: Units shown with an SI prefix chosen from the magnitude of the data.
+_PREFIXED_UNITS = frozenset({"N", "N/m", "Pa", "J", "W"})
+
+
+def new_axes(ax: "Axes | None", figsize=FIGSIZE) -> Axes:
+    """``ax``, or the Axes of a new Figure (not through pyplot: nothing registered globally)."""
+    if ax is not None:
+        return ax
+    return Figure(figsize=figsize, layout="constrained").add_subplot()
+
+
+def unit_text(units: str) -> str:
+    """The unit as shown in a label (an en dash for dimensionless)."""
+    return "–" if units in ("1", "-", "") else units
+
+
+def sentence(text: str) -> str:
+    """``text`` with its first letter in upper case."""
+    return text[:1].upper() + text[1:]
+
+
+def display_unit(name: str, attrs: Mapping[str, Any], values=None) -> tuple[float, str]:
+    """Scale factor and unit to show a variable in (values are multiplied by the factor)."""
+    units = str(attrs.get("units", ""))
+    if name in _MILLIMETRE_VARIABLES and units == "m":
+        return 1e3, "mm"
+    if units in _PREFIXED_UNITS and values is not None:
+        finite = np.abs(np.asarray(values, dtype=float))
+        finite = finite[np.isfinite(finite)]
+        largest = float(finite.max()) if finite.size else 0.0
+        for factor, prefix in ((1e-9, "G"), (1e-6, "M"), (1e-3, "k")):
+            if largest >= 1.0 / factor:
+                return factor, prefix + units
+    return 1.0, units
+
+
+def axis_label(name: str, attrs: Mapping[str, Any], unit: "str | None" = None,
+           width: "int | None" = None) -> str:
+    """``Long name [unit]`` of a variable, wrapped to ``width`` characters when given."""
+    long_name = str(attrs.get("long_name", name))
+    unit = str(attrs.get("units", "")) if unit is None else unit
+    text = f"{sentence(long_name)} [{unit_text(unit)}]"
+    return textwrap.fill(text, width, break_long_words=False) if width else text
+
+
+def var_label(var: xr.DataArray, values=None, width: "int | None" = None) -> tuple[float, str]:
+    factor, unit = display_unit(str(var.name), var.attrs, var.values if values is None else values)
+    return factor, axis_label(str(var.name), var.attrs, unit, width)
+
+
+def factor_name(name: str) -> str:
+    """Readable name of a factor or group (the factor's long name when it is one)."""
+    return FACTORS[name].long_name if name in FACTORS else name
+
+
+def value_text(name: str, value: float, attrs: Mapping[str, Any]) -> str:
+    factor, unit = display_unit(name, attrs)
+    unit = unit_text(unit)
+    return f"{value * factor:.4g} {unit}" if unit != "–" else f"{value * factor:.4g}"
+
+
+def degree_ticks(axis, units: str) -> None:
+    """Ticks at round angles (multiples of 10, 30, 45, 60 or 90 deg) on an axis shown in deg."""
+    if units == "deg":
+        axis.set_major_locator(MaxNLocator(nbins=9, steps=[1, 3, 4.5, 6, 9, 10]))
+
+
+def collision_margin(*datasets: "xr.Dataset | None") -> float:
+    """The collision margin stored with the data (solver attribute or solver options) [m]."""
+    for ds in datasets:
+        if ds is None:
+            continue
+        if "collision_margin" in ds.attrs:
+            return float(ds.attrs["collision_margin"])
+        options = ds.attrs.get("solver_options")
+        if isinstance(options, str) and options:
+            options = json.loads(options)
+        if isinstance(options, Mapping) and "collision_margin" in options:
+            return float(options["collision_margin"])
+    return 0.0
+
+
+def _one_sample(ds: xr.Dataset, sample: "int | None", needs: str) -> xr.Dataset:
+    if needs not in ds.data_vars:
+        raise ValueError(f"the dataset has no {needs!r}: solve with keep_time_series=True "
+                         "(or recoil_uq.study.rerun.rerun for stored runs)")
+    if "sample" not in ds.dims:
+        return ds
+    if sample is None:
+        if ds.sizes["sample"] != 1:
+            raise ValueError(f"the dataset holds {ds.sizes['sample']} samples; choose one with "
+                             "sample=<position>")
+        sample = 0
+    return ds.isel(sample=int(sample))
+
+
+def margin_line(ax: Axes, margin: float, *, vertical: bool = False,
+                label: bool = True) -> None:
+    """The dashed collision-margin line [m], horizontal (or vertical), labelled for a legend."""
+    text = f"collision margin {margin:g} m" if label else None
+    line = ax.axvline if vertical else ax.axhline
+    line(margin, color=MARGIN_COLOUR, linestyle="--", linewidth=1.0, label=text, zorder=1)
+
+
+def save_figure(figure: "Figure | Axes", path, *, dpi: int = PNG_DPI):
+    """Write the figure (or the figure of an Axes) to ``path`` as PNG, atomically; the path."""
+    return store.save_bytes(figure_to_png_bytes(figure, dpi=dpi), path)
+
+
+def figure_to_png_bytes(figure: "Figure | Axes", *, dpi: int = PNG_DPI) -> bytes:
+    """The figure (or the figure of an Axes) as PNG bytes, for ``store.save_bytes`` or for
+    embedding (base64) in an HTML report."""
+    fig = figure.figure if isinstance(figure, Axes) else figure
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi)
+    return buffer.getvalue()

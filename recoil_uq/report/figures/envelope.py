@@ -1,0 +1,131 @@
+"""The operability envelope: an output over a two-factor grid, the safe region outlined."""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from matplotlib import colors as mcolors
+from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
+from matplotlib.lines import Line2D
+
+from recoil_uq.report.figures.common import (
+    new_axes, display_unit, axis_label, degree_ticks, collision_margin)
+
+__all__ = ["plot_envelope", "cell_edges", "region_outline"]
+
+
+def cell_edges(centres: np.ndarray) -> np.ndarray:
+    """Edges of the cells around sorted centres (midpoints; half a spacing beyond the ends),
+    as ``pcolormesh(shading="nearest")`` draws them."""
+    if centres.size == 1:
+        return np.array([centres[0] - 0.5, centres[0] + 0.5])
+    mid = 0.5 * (centres[1:] + centres[:-1])
+    return np.concatenate([[2 * centres[0] - mid[0]], mid, [2 * centres[-1] - mid[-1]]])
+
+
+def region_outline(inside: np.ndarray, x_edges: np.ndarray, y_edges: np.ndarray) -> list:
+    """Segments of the cell edges between cells inside and outside a region (``inside`` is
+    (ny, nx)), and of the outer border where the region touches it."""
+    padded = np.pad(inside, 1, constant_values=False)
+    segments = []
+    for j in range(inside.shape[0]):          # vertical edges: between columns i-1 and i
+        for i in range(inside.shape[1] + 1):
+            if padded[j + 1, i] != padded[j + 1, i + 1]:
+                segments.append([(x_edges[i], y_edges[j]), (x_edges[i], y_edges[j + 1])])
+    for j in range(inside.shape[0] + 1):      # horizontal edges: between rows j-1 and j
+        for i in range(inside.shape[1]):
+            if padded[j, i + 1] != padded[j + 1, i + 1]:
+                segments.append([(x_edges[i], y_edges[j]), (x_edges[i + 1], y_edges[j])])
+    return segments
+
+
+def plot_envelope(grid: xr.Dataset, output: str = "min_clearance", *,
+                  ax: "Axes | None" = None, margin: "float | None" = None,
+                  x: "str | None" = None, y: "str | None" = None,
+                  cmap: "str | None" = None) -> Axes:
+    """An output over a two-factor grid (phase x heave amplitude), safe region outlined.
+
+    Parameters
+    ----------
+    grid : xarray.Dataset
+        The ``indices.nc`` of a grid study (or :func:`recoil_uq.study.rerun.grid_from_results`
+        of its ``results.nc``): two dimensions, the grid factors, with ``output`` and
+        ``min_clearance`` laid out on them.
+    output : str
+        The colour field; each cell is one run (``pcolormesh``, no interpolation).
+    margin : float, optional
+        Collision margin [m]; default the one the study's solver used. The safe region, the
+        runs without collision (``min_clearance >= margin``, the complement of the solver's
+        ``collision``), is outlined in black along the cell edges.
+    x, y : str, optional
+        Grid dimensions on the horizontal and vertical axes; default the first and second.
+    cmap : str, optional
+        Default for ``min_clearance``: red-blue centred on the margin when some runs stay
+        above it, else yellow (at the margin) to dark red; viridis for other outputs.
+    Failed runs (NaN) are blank cells marked with x.
+    """
+    if output not in grid.data_vars:
+        raise ValueError(f"{output!r} is not in the grid; available: "
+                         f"{', '.join(map(str, grid.data_vars))}")
+    var = grid[output]
+    if var.ndim != 2:
+        raise ValueError(f"{output!r} has dims {var.dims}: the envelope needs exactly two grid "
+                         "factors (select the others first, e.g. grid.sel(water_depth=3000))")
+    x = x or var.dims[0]
+    y = y or next(d for d in var.dims if d != x)
+    grid = grid.sortby([x, y])
+    var = grid[output]
+    margin = collision_margin(grid) if margin is None else float(margin)
+    ax = new_axes(ax)
+    xscale, xunit = display_unit(x, grid[x].attrs)
+    yscale, yunit = display_unit(y, grid[y].attrs)
+    xs = np.asarray(grid[x].values, dtype=float) * xscale
+    ys = np.asarray(grid[y].values, dtype=float) * yscale
+    z = np.asarray(var.transpose(y, x).values, dtype=float)
+    finite = z[np.isfinite(z)]
+    norm = None
+    if cmap is None:
+        cmap = "viridis"
+        if output == "min_clearance" and finite.size:
+            low, high = float(finite.min()), float(finite.max())
+            spread = max(high - low, 1e-6)
+            if high - margin > 0.05 * spread and margin - low > 0.05 * spread:
+                cmap = "RdBu"
+                norm = mcolors.TwoSlopeNorm(vcenter=margin, vmin=low, vmax=high)
+            elif margin - low > 0.05 * spread:      # nothing clearly above the margin
+                cmap = "YlOrRd_r"
+                norm = mcolors.Normalize(vmin=low, vmax=max(high, margin))
+    x_edges, y_edges = cell_edges(xs), cell_edges(ys)
+    mesh = ax.pcolormesh(x_edges, y_edges, np.ma.masked_invalid(z), cmap=cmap, norm=norm,
+                         edgecolors="face", linewidth=0.0)
+    ax.figure.colorbar(mesh, ax=ax, label=axis_label(output, var.attrs, width=34))
+    handles = []
+    if "min_clearance" in grid.data_vars:
+        clearance = np.asarray(grid["min_clearance"].transpose(y, x).values, dtype=float)
+        safe = np.isfinite(clearance) & (clearance >= margin)
+        segments = region_outline(safe, x_edges, y_edges)
+        if segments:
+            ax.add_collection(LineCollection(segments, colors="black", linewidths=2.2,
+                                             capstyle="projecting"))
+        handles.append(Line2D([], [], color="black", linewidth=2.2,
+                              label=f"safe: min clearance ≥ {margin:g} m "
+                                    f"({int(safe.sum())} of {safe.size} runs)"))
+    failed = ~np.isfinite(z)
+    if failed.any():
+        fx, fy = np.meshgrid(xs, ys)
+        ax.plot(fx[failed], fy[failed], "kx", markersize=6, linestyle="none")
+        handles.append(Line2D([], [], color="black", marker="x", linestyle="none",
+                              label="failed run"))
+    ax.set_xlim(x_edges[0], x_edges[-1])
+    ax.set_ylim(y_edges[0], y_edges[-1])
+    ax.set_xlabel(axis_label(x, grid[x].attrs, xunit))
+    ax.set_ylabel(axis_label(y, grid[y].attrs, yunit))
+    degree_ticks(ax.xaxis, xunit)
+    degree_ticks(ax.yaxis, yunit)
+    if handles:
+        ax.legend(handles=handles, fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.0),
+                  frameon=False, ncols=len(handles))
+    ax.set_title(f"Operability envelope: {var.attrs.get('long_name', output)}", fontsize=9,
+                 pad=22 if handles else None)
+    return ax

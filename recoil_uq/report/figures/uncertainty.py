@@ -1,0 +1,177 @@
+"""Uncertainty studies: histogram and CDF of an output, P(collision) with its Wilson
+interval."""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+import xarray as xr
+from matplotlib.axes import Axes
+from matplotlib.ticker import MaxNLocator
+
+from recoil_uq.report.figures.common import (
+    MIN_COLOUR, new_axes, sentence, axis_label, var_label, collision_margin, margin_line)
+
+__all__ = ["plot_histogram", "plot_cdf", "plot_collision_probability"]
+
+
+def _run_values(results: xr.Dataset, output: str) -> tuple[np.ndarray, int]:
+    """Values of ``output`` of the successful runs, and how many runs were left out."""
+    if output not in results.data_vars or results[output].dims != ("sample",):
+        raise ValueError(f"{output!r} is not a per-run output of the results; available: "
+                         + ", ".join(n for n, v in results.data_vars.items()
+                                     if v.dims == ("sample",)))
+    values = np.asarray(results[output].values, dtype=float)
+    ok = np.isfinite(values)
+    if "status" in results.variables:
+        ok &= np.asarray(results["status"].values).astype(str) == "ok"
+    if ok.sum() == 0:
+        raise ValueError(f"no successful run has a finite {output!r}")
+    return values[ok], int((~ok).sum())
+
+
+def _statistics_for(statistics: "xr.Dataset | None", output: str) -> "xr.Dataset | None":
+    if statistics is None or "output" not in statistics.dims:
+        return None
+    if output not in [str(o) for o in statistics["output"].values]:
+        return None
+    return statistics.sel(output=output)
+
+
+def _runs_text(n: int, left_out: int) -> str:
+    return f"{n} runs" + (f" ({left_out} failed, left out)" if left_out else "")
+
+
+def plot_histogram(results: xr.Dataset, output: str = "min_clearance", *,
+                   statistics: "xr.Dataset | None" = None, ax: "Axes | None" = None,
+                   bins: "int | str" = "auto") -> Axes:
+    """Histogram of one output over the runs of an uncertainty study.
+
+    Parameters
+    ----------
+    results : xarray.Dataset
+        ``results.nc`` of the study (failed runs are left out and counted in the title).
+    output : str
+        A per-run output, e.g. ``min_clearance``.
+    statistics : xarray.Dataset, optional
+        The study's ``indices.nc``: marks the mean and the quantiles of ``output``.
+    bins
+        Passed to :meth:`matplotlib.axes.Axes.hist`.
+
+    For ``min_clearance`` the collision margin of the study is drawn as a dashed line.
+    """
+    values, left_out = _run_values(results, output)
+    var = results[output]
+    ax = new_axes(ax)
+    scale, xlabel = var_label(var, values)
+    ax.hist(values * scale, bins=bins, color="tab:blue", alpha=0.75, edgecolor="white")
+    stats = _statistics_for(statistics, output)
+    if stats is not None:
+        ax.axvline(float(stats["mean"].values) * scale, color="black", linewidth=1.5,
+                   label=f"mean {float(stats['mean'].values) * scale:.3g}")
+        if "quantiles" in stats.data_vars:
+            for q, value in zip(stats["quantile"].values, stats["quantiles"].values):
+                ax.axvline(float(value) * scale, color="black", linestyle=":", linewidth=1.0)
+            qs = ", ".join(f"{float(q):g}" for q in stats["quantile"].values)
+            ax.plot([], [], color="black", linestyle=":", label=f"quantiles {qs}")
+    if output == "min_clearance":
+        margin_line(ax, collision_margin(statistics, results) * scale, vertical=True)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("Number of runs [–]")
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.grid(True, alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    ax.set_title(f"{sentence(str(var.attrs.get('long_name', output)))}: "
+                 f"{_runs_text(values.size, left_out)}", fontsize=9)
+    return ax
+
+
+def plot_cdf(results: xr.Dataset, output: str = "min_clearance", *,
+             statistics: "xr.Dataset | None" = None, ax: "Axes | None" = None) -> Axes:
+    """Empirical cumulative distribution of one output over the runs of an uncertainty study.
+
+    Input as :func:`plot_histogram`. With ``statistics`` the quantiles are marked, and for
+    ``min_clearance`` P(collision) with its Wilson interval is drawn at the collision margin
+    (where the CDF gives the probability of a clearance below the margin).
+    """
+    values, left_out = _run_values(results, output)
+    var = results[output]
+    ax = new_axes(ax)
+    scale, xlabel = var_label(var, values)
+    ax.ecdf(values * scale, color="tab:blue", linewidth=1.5, label="empirical CDF")
+    stats = _statistics_for(statistics, output)
+    if stats is not None and "quantiles" in stats.data_vars:
+        ax.plot(np.asarray(stats["quantiles"].values, dtype=float) * scale,
+                np.asarray(stats["quantile"].values, dtype=float), "o", color="black",
+                markersize=4, label="quantiles")
+    if output == "min_clearance":
+        margin = collision_margin(statistics, results)
+        margin_line(ax, margin * scale, vertical=True)
+        if statistics is not None and "collision_probability" in statistics.data_vars:
+            p = float(statistics["collision_probability"].values)
+            low = float(statistics["collision_probability_low"].values)
+            high = float(statistics["collision_probability_high"].values)
+            ax.errorbar([margin * scale], [p], yerr=[[p - low], [high - p]], fmt="D",
+                        color=MIN_COLOUR, capsize=4,
+                        label=f"P(collision) = {p:.3g} [{low:.3g}, {high:.3g}]")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("Cumulative probability [–]")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.set_title(f"{sentence(str(var.attrs.get('long_name', output)))}: "
+                 f"{_runs_text(values.size, left_out)}", fontsize=9)
+    return ax
+
+
+def plot_collision_probability(statistics: "xr.Dataset | Mapping[str, xr.Dataset]", *,
+                               ax: "Axes | None" = None) -> Axes:
+    """P(collision) with its Wilson score interval, for one study or several side by side.
+
+    ``statistics`` is the ``indices.nc`` of an uncertainty study (``collision_probability``,
+    ``collision_probability_low`` / ``_high``, ``n_collisions``, attribute
+    ``collision_margin``), or a mapping from a label to such datasets (one row each, in the
+    mapping's order). Rows name their collision margin when the studies' margins differ.
+    """
+    studies = ({str(statistics.attrs.get("study_name", "study")): statistics}
+               if isinstance(statistics, xr.Dataset) else dict(statistics))
+    if not studies:
+        raise ValueError("give at least one uncertainty analysis")
+    for label, ds in studies.items():
+        if "collision_probability" not in ds.data_vars:
+            raise ValueError(f"{label}: no collision_probability (not the indices.nc of an "
+                             "uncertainty study with min_clearance)")
+    margins = {label: collision_margin(ds) for label, ds in studies.items()}
+    same_margin = len(set(margins.values())) == 1
+    ax = new_axes(ax, figsize=(7.0, 1.6 + 0.65 * len(studies)))
+    highs = []
+    for row, (label, ds) in enumerate(studies.items()):
+        p = float(ds["collision_probability"].values)
+        low = float(ds["collision_probability_low"].values)
+        high = float(ds["collision_probability_high"].values)
+        highs.append(high)
+        ax.errorbar([p], [row], xerr=[[p - low], [high - p]], fmt="o", color=MIN_COLOUR,
+                    ecolor=MIN_COLOUR, capsize=5, markersize=7)
+        k = int(ds["n_collisions"].values) if "n_collisions" in ds.data_vars else None
+        n = ds.attrs.get("n_used")
+        counts = f"{k}/{n} runs; " if k is not None and n is not None else ""
+        level = ds.attrs.get("conf_level")
+        level = f"{float(level):.0%} " if level is not None else ""
+        ax.annotate(f"P = {p:.3g} ({counts}{level}Wilson [{low:.3g}, {high:.3g}])", (p, row),
+                    xytext=(0, 10), textcoords="offset points", fontsize=8,
+                    ha="right" if p > 0.6 else ("left" if p < 0.2 else "center"))
+    labels = list(studies) if same_margin else [f"{label}\n(margin {margins[label]:g} m)"
+                                                  for label in studies]
+    ax.set_yticks(np.arange(len(studies)), labels)
+    ax.set_ylim(len(studies) - 0.4, -0.7)
+    right = 1.0 if max(highs) > 0.5 else min(1.0, 1.3 * max(highs) + 1e-3)
+    ax.set_xlim(-0.02 * right, right * 1.02)
+    if same_margin:
+        first = next(iter(studies.values()))
+        ax.set_xlabel(axis_label("collision_probability", first["collision_probability"].attrs))
+    else:
+        ax.set_xlabel("Probability of collision P(min_clearance < margin) [–]")
+    ax.grid(True, axis="x", alpha=0.3)
+    return ax
