@@ -60,7 +60,7 @@ from recoil_uq.study.pipeline import STUDY_FILE, run_study
 from recoil_uq.report.html import write_report
 from recoil_uq._version import __version__
 from recoil_uq.study.pipeline import CHUNK_DIR
-from recoil_uq.report.html import render_index
+from recoil_uq.nightly.index import render_index
 from recoil_uq.errors import NightlyError
 
 __all__ = ["run_nightly", "load_config", "NightlyConfig", "NightlyStudy", "NightlyResult",

@@ -23,8 +23,8 @@ import xarray as xr
 
 from recoil_uq.model.metrics import label_of
 from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, base_values
-from recoil_uq.report.paper import (CLAIMS, PUBLISHED_VALUES, REASONS, SIGNIFICANT_FRACTION, TOLERANCES, Claim,
-                    Check, PublishedValue)
+from recoil_uq.report.paper import (CLAIMS, PUBLISHED_VALUES, REASONS, SIGNIFICANT_FRACTION,
+                                    TOLERANCES, Check, Claim, PublishedValue)
 
 __all__ = ["compare_values", "evaluate_claims", "find_run", "sweep_series", "sweep_table",
            "paper_sweep_reference", "significance_threshold", "summary_counts", "RULES",

@@ -1,0 +1,398 @@
+"""The sections of a study report, one function per design kind, and the reproduction of
+Section 4.4.
+
+A section function ``(results, indices, outputs, reruns) -> (figures, tables)`` gives the
+figure groups (``[(title, [FigureImage, ...]), ...]``) and the tables
+(:class:`~recoil_uq.report.page.Table`) of its design kind; :data:`SECTIONS` maps a design
+kind to it. Figures are drawn by :mod:`recoil_uq.report.figures` from data prepared by
+:mod:`recoil_uq.study.rerun`, :mod:`recoil_uq.study.analysis` and
+:mod:`recoil_uq.report.reproduction`.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+import xarray as xr
+
+from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
+from recoil_uq.model.metrics import label_of
+from recoil_uq.report import paper
+from recoil_uq.report.figures import (plot_cdf, plot_clearance_history,
+                                      plot_collision_probability, plot_envelope, plot_histogram,
+                                      plot_morris, plot_sobol_indices, plot_sobol_s2,
+                                      plot_sweep_clearance, plot_sweep_extremes)
+from recoil_uq.report.page import (MAX_TABLE_ROWS, Cell, FigureImage, Table, embed_figure,
+                                   factor_cell, factor_header, factor_text, metric_header,
+                                   number_cell, printed_cell, slug, text_cell, verdict_cell)
+from recoil_uq.report.reproduction import (NOT_IN_STUDY, compare_values, evaluate_claims,
+                                           find_run, paper_sweep_reference,
+                                           significance_threshold, summary_counts, sweep_table)
+from recoil_uq.study.analysis import sweep_tables
+from recoil_uq.study.rerun import rerun, sweep_samples
+
+__all__ = ["SECTIONS", "REPRODUCTION_MIN_SHARE", "Reruns", "sweep_section", "grid_section",
+           "morris_section", "sobol_section", "uncertainty_section", "reproduction_section",
+           "base_case_figure", "failed_table", "run_table", "factor_summary", "status_counts"]
+
+#: A reproduction section is added when the results hold at least this share of the runs of
+#: the published numbers (all of them for studies/section_4_4.toml).
+REPRODUCTION_MIN_SHARE = 0.5
+
+
+def status_counts(results: xr.Dataset) -> tuple[int, int, np.ndarray]:
+    """Number of runs, number of failed runs, and the status of each run."""
+    n = results.sizes["sample"]
+    status = (np.asarray(results["status"].values).astype(str) if "status" in results
+              else np.full(n, "ok"))
+    return n, int((status != "ok").sum()), status
+
+
+def failed_table(results: xr.Dataset) -> "Table | None":
+    """The failed runs with their factors and status; None when every run succeeded."""
+    n, failed, status = status_counts(results)
+    if not failed:
+        return None
+    positions = np.flatnonzero(status != "ok")
+    factors = [name for name in FACTOR_NAMES if name in results.variables]
+    rows = []
+    for i in positions[:MAX_TABLE_ROWS]:
+        rows.append((number_cell(int(results["sample"].values[i]), 6),
+                     *(factor_cell(name, float(results[name].values[i])) for name in factors),
+                     text_cell(status[i], "bad")))
+    note = (f"{failed} of {n} runs failed" +
+            (f"; the first {MAX_TABLE_ROWS} are listed" if failed > MAX_TABLE_ROWS else ""))
+    return Table("Failed runs (status ≠ ok)",
+                 ("sample", *(factor_header(n) for n in factors), "status"), tuple(rows),
+                 note, id="failed")
+
+
+def run_table(results: xr.Dataset, factors: Sequence[str], outputs: Sequence[str],
+              caption: str, positions: "Sequence[int] | None" = None, table_id: str = ""
+              ) -> Table:
+    """The runs at ``positions`` (default all): factors, outputs, collision and status."""
+    n = results.sizes["sample"]
+    positions = np.arange(n) if positions is None else np.asarray(positions, dtype=int)
+    _, _, status = status_counts(results)
+    collide = (np.asarray(results["collision"].values, dtype=bool)
+               if "collision" in results else None)
+    rows = []
+    for i in positions[:MAX_TABLE_ROWS]:
+        row = [number_cell(int(results["sample"].values[i]), 6)]
+        row += [factor_cell(name, float(results[name].values[i])) for name in factors]
+        row += [number_cell(results[name].values[i], 4) for name in outputs]
+        if collide is not None:
+            row.append(text_cell("yes" if collide[i] else "no", "bad" if collide[i] else "ok"))
+        row.append(text_cell(status[i], "ok" if status[i] == "ok" else "bad"))
+        rows.append(tuple(row))
+    columns = ("sample", *(factor_header(f) for f in factors),
+               *(metric_header(results, o) for o in outputs),
+               *(("collision",) if collide is not None else ()), "status")
+    note = (f"first {MAX_TABLE_ROWS} of {len(positions)} runs; all are in results.nc"
+            if len(positions) > MAX_TABLE_ROWS else "")
+    return Table(caption, columns, tuple(rows), note, id=table_id)
+
+
+class Reruns:
+    """Runs of the study solved again with their time series, on first use, checked against
+    the stored metrics. With ``batch_all`` (sweeps) every run is solved in one batched
+    solver call; otherwise only the runs asked for."""
+
+    def __init__(self, results: xr.Dataset):
+        self.results = results
+        self.batch_all = False
+        self._series: dict[tuple[int, ...], "xr.Dataset | Exception"] = {}
+
+    def of(self, positions: Sequence[int], **attrs: Any) -> xr.Dataset:
+        positions = tuple(int(i) for i in positions)
+        key = () if self.batch_all else positions
+        if key not in self._series:
+            try:
+                self._series[key] = rerun(self.results, list(key) or None)
+            except ValueError as error:  # remembered: every figure of these runs says it
+                self._series[key] = error
+        solved = self._series[key]
+        if isinstance(solved, Exception):
+            raise solved
+        part = solved.isel(sample=list(positions)) if self.batch_all else solved.copy()
+        part.attrs.update(attrs)
+        return part
+
+
+def sweep_section(results, indices, outputs, reruns) -> tuple[list, list]:
+    """One-at-a-time sweeps: per sweep the family of clearance curves (runs solved again),
+    the clearance extremes against the swept value, and the runs."""
+    figures, tables = [], []
+    reruns.batch_all = True  # every run of a sweep is drawn
+    clearance_outputs = [o for o in ("max_clearance", "min_clearance") if o in indices]
+    for name, table in sweep_tables(indices).items():
+        factor = table.attrs["swept_factor"]
+        positions = [int(i) for i in sweep_samples(indices, name)]
+        group: list[FigureImage] = []
+        figures.append((f"Sweep “{name}”", group))
+        group.append(embed_figure(
+            f"Sweep “{name}”: clearance LMRP–BOP against time, one curve per "
+            f"{FACTORS[factor].long_name if factor in FACTORS else factor} "
+            "(▲ maximum, ▼ minimum; the runs solved again with their time series)",
+            lambda positions=positions, name=name, factor=factor: plot_sweep_clearance(
+                reruns.of(positions, sweep=name, swept_factor=factor)),
+            f"sweep-{slug(name)}-curves"))
+        if clearance_outputs:
+            group.append(embed_figure(
+                f"Sweep “{name}”: clearance extremes against "
+                f"{FACTORS[factor].long_name if factor in FACTORS else factor}",
+                lambda table=table: plot_sweep_extremes(table, clearance_outputs),
+                f"sweep-{slug(name)}-extremes"))
+        tables.append(run_table(results, [factor], outputs, f"Sweep “{name}”",
+                                positions, f"sweep-{slug(name)}"))
+    return figures, tables
+
+
+def grid_section(results, indices, outputs, reruns) -> tuple[list, list]:
+    """A full-factorial grid: the operability envelopes (two-factor grids) and the runs."""
+    dims = [d for d in indices["sample_index"].dims] if "sample_index" in indices else []
+    group: list[FigureImage] = []
+    figures = [("Operability envelope", group)] if len(dims) == 2 else []
+    if len(dims) == 2:
+        for output in ("min_clearance", "max_clearance", "time_of_min_clearance"):
+            if output in indices:
+                group.append(embed_figure(
+                    f"Operability envelope: {label_of(output)} over "
+                    f"{' × '.join(FACTORS[d].long_name if d in FACTORS else d for d in dims)}"
+                    " (each cell one run; the black line bounds the runs without collision)",
+                    lambda output=output: plot_envelope(indices, output),
+                    f"envelope-{output}"))
+    tables = [run_table(results, dims, outputs, "Runs of the grid", table_id="grid")]
+    return figures, tables
+
+
+def _indices_table(indices, measure_columns, caption, output, table_id) -> Table:
+    part = indices.sel(output=output)
+    factors = [str(f) for f in part["factor"].values]
+    members = ([str(m) for m in part["factor_members"].values]
+               if "factor_members" in part.coords else factors)
+    rows = []
+    for k, factor in enumerate(factors):
+        row = [text_cell(factor), text_cell(members[k])]
+        for variable, _ in measure_columns:
+            row.append(number_cell(part[variable].values[k], 3) if variable in part else
+                       Cell("–", "", "na"))
+        rows.append(tuple(row))
+    return Table(caption, ("factor or group", "members", *(h for _, h in measure_columns)),
+                 tuple(rows), id=table_id)
+
+
+def morris_section(results, indices, outputs, reruns) -> tuple[list, list]:
+    """Morris screening: sigma against mu* and the elementary effects of each output."""
+    group: list[FigureImage] = []
+    figures, tables = [("Elementary effects", group)], []
+    for output in outputs:
+        unit = str(indices["output_units"].sel(output=output).values) \
+            if "output_units" in indices.coords else ""
+        group.append(embed_figure(f"Morris screening of {label_of(output)}: σ against μ* "
+                                  "(bars: bootstrap interval of μ*)",
+                                  lambda output=output: plot_morris(indices, output),
+                                  f"morris-{output}"))
+        tables.append(_indices_table(
+            indices, [("mu", f"μ [{unit}]"), ("mu_star", f"μ* [{unit}]"),
+                      ("mu_star_conf", f"± μ* [{unit}]"), ("sigma", f"σ [{unit}]")],
+            f"Morris elementary effects of {label_of(output)} "
+            "(an effect is the output change over the factor's whole range, linearly "
+            "extrapolated)", output, f"morris-{output}"))
+    return figures, tables
+
+
+def sobol_section(results, indices, outputs, reruns) -> tuple[list, list]:
+    """Sobol' indices of each output: S1 and ST (and S2 when computed) as figures and tables."""
+    figures, tables = [], []
+    for output in outputs:
+        group = []
+        figures.append((label_of(output), group))
+        group.append(embed_figure(f"Sobol' indices of {label_of(output)}: first order S1 and "
+                                  "total ST with bootstrap intervals",
+                                  lambda output=output: plot_sobol_indices(indices, output),
+                                  f"sobol-{output}"))
+        if "S2" in indices:
+            group.append(embed_figure(f"Second-order Sobol' indices of {label_of(output)}",
+                                      lambda output=output: plot_sobol_s2(indices, output),
+                                      f"sobol-s2-{output}"))
+        tables.append(_indices_table(
+            indices, [("S1", "S1"), ("S1_conf", "± S1"), ("ST", "ST"), ("ST_conf", "± ST")],
+            f"Sobol' indices of {label_of(output)}", output,
+            f"sobol-{output}"))
+    return figures, tables
+
+
+def uncertainty_section(results, indices, outputs, reruns) -> tuple[list, list]:
+    """Uncertainty propagation: P(collision), the distributions and statistics of the
+    outputs, and the runs."""
+    group: list[FigureImage] = []
+    figures = [("Distributions of the outputs", group)]
+    if "collision_probability" in indices:
+        group.append(embed_figure("Probability of collision P(min clearance < margin) with "
+                                  "its Wilson score interval",
+                                  lambda: plot_collision_probability(indices),
+                                  "collision-probability"))
+    for output in outputs:
+        group.append(embed_figure(f"Distribution of {label_of(output)} over the runs (mean "
+                                  "and quantiles marked)",
+                                  lambda output=output: plot_histogram(
+                                      results, output, statistics=indices), f"hist-{output}"))
+        if output == "min_clearance":
+            group.append(embed_figure("Empirical CDF of the minimum clearance; P(collision) "
+                                      "at the collision margin",
+                                      lambda: plot_cdf(results, output, statistics=indices),
+                                      "cdf-min_clearance"))
+    quantiles = [float(q) for q in indices["quantile"].values] if "quantile" in indices else []
+    rows = []
+    for output in outputs:
+        part = indices.sel(output=output)
+        unit = (str(indices["output_units"].sel(output=output).values)
+                if "output_units" in indices.coords else "")
+        rows.append((text_cell(label_of(output)), text_cell(unit),
+                     number_cell(part["mean"].values, 4),
+                     number_cell(part["mean_conf"].values, 2),
+                     number_cell(part["std"].values, 3),
+                     number_cell(part["minimum"].values, 4),
+                     *(number_cell(v, 4) for v in np.atleast_1d(part["quantiles"].values)),
+                     number_cell(part["maximum"].values, 4)))
+    columns = ("output", "unit", "mean", "± mean", "std", "minimum",
+               *(f"{q:.0%} quantile" if q * 100 == int(q * 100) else f"q {q:g}"
+                 for q in quantiles), "maximum")
+    tables = [Table("Statistics of the outputs", columns, tuple(rows),
+                    f"{indices.attrs.get('n_used', '?')} runs used; ± mean is the half-width "
+                    f"of the {float(indices.attrs.get('conf_level', 0.95)):.0%} interval of "
+                    "the mean", id="statistics")]
+    if "collision_probability" in indices:
+        p = float(indices["collision_probability"].values)
+        tables.append(Table(
+            "Probability of collision",
+            ("margin [m]", "collisions", "runs", "P(collision)", "Wilson low", "Wilson high"),
+            ((number_cell(indices.attrs.get("collision_margin", 0.0), 3),
+              number_cell(int(indices["n_collisions"].values), 6),
+              number_cell(indices.attrs.get("n_used", float("nan")), 6), number_cell(p, 4),
+              number_cell(indices["collision_probability_low"].values, 4),
+              number_cell(indices["collision_probability_high"].values, 4)),),
+            f"{float(indices.attrs.get('conf_level', 0.95)):.0%} Wilson score interval",
+            id="collision"))
+    varied = [name for name in FACTOR_NAMES if name in results.variables
+              and np.ptp(np.asarray(results[name].values, dtype=float)) > 0]
+    tables.append(run_table(results, varied, outputs, "Runs", table_id="runs"))
+    return figures, tables
+
+
+#: The section function of each design kind.
+SECTIONS = {"sweep": sweep_section, "grid": grid_section, "morris": morris_section,
+            "sobol": sobol_section, "monte_carlo": uncertainty_section,
+            "latin_hypercube": uncertainty_section}
+
+
+def reproduction_section(results: xr.Dataset) -> "dict[str, Any] | None":
+    """The reproduction of Section 4.4 (tables of published numbers and claims beside ours,
+    sweep figures with the published values) as the templates' context; None when the
+    results hold fewer than :data:`REPRODUCTION_MIN_SHARE` of the published runs."""
+    values = compare_values(results)
+    found = float((values["verdict"] != NOT_IN_STUDY).mean())
+    if found < REPRODUCTION_MIN_SHARE:
+        return None
+    claims = evaluate_claims(results)
+    value_rows = []
+    for row in values.itertuples():
+        factor = factor_text(row.factor, row.factor_value)
+        digits = 5 if row.output == "discharge_time" else 4
+        value_rows.append((
+            text_cell(row.source), text_cell(row.quantity),
+            Cell(factor, sort=repr(row.factor_value)),
+            printed_cell(row.paper, row.unit), number_cell(row.ours, digits, row.unit),
+            number_cell(row.difference, 3, row.unit),
+            number_cell(row.tolerance, 2, row.unit, strip=True),
+            verdict_cell(row.verdict), _reason_cell(row.reason_key, row.reason_title, row.note),
+        ))
+    claim_rows = []
+    for row in claims.itertuples():
+        claim_rows.append((text_cell(row.source), text_cell(row.claim),
+                           text_cell(row.rule, "rule"), text_cell(row.ours, "evidence"),
+                           verdict_cell(row.verdict),
+                           _reason_cell(row.reason_key, row.reason_title, row.note)))
+    used = list(dict.fromkeys([*values["reason_key"], *claims["reason_key"]]))
+    reasons = [(key, *paper.REASONS[key]) for key in used if key]
+    value_table = Table(
+        "Published numbers (model-spec §8) beside ours",
+        ("source", "quantity", "run", "paper", "ours", "ours − paper", "tolerance", "verdict",
+         "reason / note"), tuple(value_rows), id="published-values",
+        keys=tuple(values["key"]))
+    claim_table = Table(
+        "Qualitative claims (Secs. 4.3–4.4.6, Conclusion 2) checked by explicit rules",
+        ("source", "claim", "rule", "ours", "verdict", "reason / note"), tuple(claim_rows),
+        id="claims", keys=tuple(claims["key"]))
+
+    # figures: our sweeps with the published values as open markers
+    figures = []
+    for factor, outputs, caption in (
+            ("phase_deg", ("max_clearance", "min_clearance"),
+             "Clearance extremes against the phase at disconnection: ours (lines) and "
+             "Table 3 (open markers)"),
+            ("water_depth", ("discharge_time",),
+             "Mud discharge time against water depth: ours (line) and Table 2 (open markers)"),
+            ("heave_amplitude", ("max_clearance", "min_clearance"),
+             "Clearance extremes against heave amplitude: ours and Sec. 4.4.3 (open markers)"),
+            ("dat_stiffness_factor", ("max_clearance", "min_clearance"),
+             "Clearance extremes against DAT stiffness: ours and Sec. 4.4.5 / Fig. 9 (open "
+             "markers)")):
+        table = sweep_table(results, factor)
+        if table is None or any(o not in table for o in outputs):
+            continue
+        reference = paper_sweep_reference(factor, outputs)
+        figures.append(embed_figure(caption, lambda table=table, outputs=outputs,
+                                    reference=reference: plot_sweep_extremes(
+                                        table, outputs, reference=reference),
+                                    f"reproduction-{factor}"))
+    tolerance_text = ", ".join(
+        f"{name} {amount:g}{' m' if name == 'clearance' else ' s' if name == 'time' else ''}"
+        + (" (relative)" if kind == "relative" else "")
+        for name, (kind, amount) in paper.TOLERANCES.items())
+    return {
+        "value_table": value_table, "claim_table": claim_table, "figures": figures,
+        "reasons": reasons,
+        "value_counts": summary_counts(values), "claim_counts": summary_counts(claims),
+        "reference": paper.REFERENCE, "tolerances": tolerance_text,
+        "significant_fraction": paper.SIGNIFICANT_FRACTION,
+        "threshold": significance_threshold(results),
+    }
+
+
+def _reason_cell(key: str, title: str, note: str) -> Cell:
+    """The reason of a non-reproduction as a short title (the full text is listed below the
+    tables, anchor ``reason-<key>``), with the transcription note."""
+    parts = [f"→ {title}" if key else "", note]
+    return Cell(" · ".join(p for p in parts if p), sort=key or note, cls="reason",
+                href=f"#reason-{key}" if key else "")
+
+
+def base_case_figure(results: xr.Dataset, reruns: Reruns) -> "FigureImage | None":
+    """Fig. 9 for the base case run (phase 0°) when the study has one, else None."""
+    position = find_run(results, "phase_deg", 0.0)
+    if position is None:
+        return None
+    return embed_figure("Base case (Table 1, phase 0°): clearance LMRP–BOP against time, the "
+                        "paper's Fig. 9 (run solved again with its time series)",
+                        lambda: plot_clearance_history(reruns.of([position]), 0),
+                        "base-case")
+
+
+def factor_summary(results: xr.Dataset) -> Table:
+    """Smallest, largest and number of distinct values of each factor over the runs."""
+    rows = []
+    for name in FACTOR_NAMES:
+        if name not in results.variables:
+            continue
+        values = np.asarray(results[name].values, dtype=float)
+        distinct = np.unique(np.round(values, 12))  # 25.4 mm and the base 0.0254 m agree
+        rows.append((text_cell(FACTORS[name].long_name), text_cell(name),
+                     factor_cell(name, float(values.min())),
+                     factor_cell(name, float(values.max())), number_cell(distinct.size, 6)))
+    return Table("Factors over the runs", ("factor", "name in files",
+                                           "smallest", "largest", "distinct values"),
+                 tuple(rows), "riser diameter and wall in mm, phase in degrees, the rest SI",
+                 id="factors")
