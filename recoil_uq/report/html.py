@@ -35,7 +35,8 @@ from recoil_uq.report.sections import (SECTIONS, Reruns, base_case_figure, facto
                                        failed_table, reproduction_section, status_counts)
 from recoil_uq.study import store
 from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE
-from recoil_uq.study.rerun import solver_options_of
+from recoil_uq.model.options import stored_options
+from recoil_uq.model.params import stored_parameters
 from recoil_uq.study.study_file import parse_study
 
 __all__ = ["write_report", "render_report", "ReportError", "REPORT_FILE", "REPRODUCTION_FILE"]
@@ -70,21 +71,17 @@ def _load(out_dir: Path) -> tuple[xr.Dataset, xr.Dataset]:
 def _collision_margin(results: xr.Dataset) -> float:
     if "collision_margin" in results.attrs:
         return float(results.attrs["collision_margin"])
-    return float(solver_options_of(results).get("collision_margin", 0.0))
+    return float(stored_options(results.attrs).get("collision_margin", 0.0))
 
 
 def _provenance(results: xr.Dataset, indices: xr.Dataset, out_dir: Path) -> dict[str, Any]:
     attrs = results.attrs
-    options = solver_options_of(results)
+    options = stored_options(results.attrs)
     effective = [(key, attrs[key]) for key in ("duration", "time_step", "dat_model", "drag",
                                                 "mud_friction", "mud_friction_sign",
                                                 "frontal_force_sign", "collision_margin")
                  if key in attrs]
-    parameters = []
-    text = str(attrs.get("parameters", ""))
-    for item in filter(None, (part.strip() for part in text.split(";"))):
-        name, _, value = item.partition("=")
-        parameters.append((name.strip(), value.strip()))
+    parameters = [(name, str(value)) for name, value in stored_parameters(attrs).items()]
     design_settings = attrs.get("design_settings", "")
     return {
         "study_name": str(attrs.get("study_name", out_dir.name)),

@@ -100,8 +100,9 @@ def verdict_cell(text: str) -> Cell:
 
 def factor_text(name: str, value: float) -> str:
     """A factor value with its display unit (mm for the riser sizes, degrees for the phase)."""
-    if name in ("riser_outer_diameter", "riser_wall_thickness"):
-        return f"{value * 1000:.4g} mm"
+    factor = FACTORS.get(name)
+    if factor is not None and factor.display_unit:
+        return f"{value * factor.display_scale:.4g} {factor.display_unit}"
     if name == "heave_frequency":
         return f"{value:.4g} rad/s"
     unit = FACTORS[name].unit if name in FACTORS else ""
@@ -111,17 +112,15 @@ def factor_text(name: str, value: float) -> str:
 
 def factor_header(name: str) -> str:
     """A column header ``long name [display unit]`` for a factor."""
-    if name in ("riser_outer_diameter", "riser_wall_thickness"):
-        return f"{FACTORS[name].long_name} [mm]"
     if name in FACTORS:
-        unit = FACTORS[name].unit
+        unit = FACTORS[name].shown_unit
         return f"{FACTORS[name].long_name} [{'–' if unit == '1' else unit}]"
     return name
 
 
 def factor_cell(name: str, value: float) -> Cell:
     """A factor value as a number cell, in its display unit."""
-    scale = 1000.0 if name in ("riser_outer_diameter", "riser_wall_thickness") else 1.0
+    scale = FACTORS[name].display_scale if name in FACTORS else 1.0
     return number_cell(value * scale, 5, strip=True)
 
 

@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from recoil_uq.model.metrics import label_of
+from recoil_uq.model.metrics import label_of, succeeded
 from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, base_values
 from recoil_uq.report.paper import (CLAIMS, PUBLISHED_VALUES, REASONS, SIGNIFICANT_FRACTION,
                                     TOLERANCES, Check, Claim, PublishedValue)
@@ -49,12 +49,6 @@ def _factor_table(results: xr.Dataset) -> pd.DataFrame:
                          for name in FACTOR_NAMES})
 
 
-def _ok(results: xr.Dataset) -> np.ndarray:
-    if "status" not in results.variables:
-        return np.ones(results.sizes["sample"], dtype=bool)
-    return np.asarray(results["status"].values).astype(str) == "ok"
-
-
 def _others_at_base(table: pd.DataFrame, factor: str) -> np.ndarray:
     base = base_values()
     keep = np.ones(len(table), dtype=bool)
@@ -68,7 +62,7 @@ def find_run(results: xr.Dataset, factor: str, value: float) -> "int | None":
     """Position along ``sample`` of the successful run with ``factor`` = ``value`` and every
     other factor at the base case (the first such run), or None."""
     table = _factor_table(results)
-    match = (_others_at_base(table, factor) & _ok(results)
+    match = (_others_at_base(table, factor) & succeeded(results)
              & np.isclose(table[factor].to_numpy(), value, rtol=_RTOL, atol=1e-12))
     hits = np.flatnonzero(match)
     return int(hits[0]) if hits.size else None
@@ -78,7 +72,7 @@ def sweep_series(results: xr.Dataset, factor: str, output: str) -> pd.Series:
     """``output`` of the successful runs that vary ``factor`` alone (the others at the base
     case), indexed by the factor value, sorted; one run per value."""
     table = _factor_table(results)
-    keep = _others_at_base(table, factor) & _ok(results)
+    keep = _others_at_base(table, factor) & succeeded(results)
     x = table[factor].to_numpy()[keep]
     y = np.asarray(results[output].values, dtype=float)[keep]
     order = np.argsort(x, kind="stable")
@@ -168,8 +162,8 @@ def _x(factor: str, value: float) -> str:
     unit = FACTORS[factor].unit
     if factor == "heave_frequency":
         return f"{value:.3f} rad/s"
-    if factor in ("riser_outer_diameter", "riser_wall_thickness"):
-        return f"{value * 1000:g} mm"
+    if FACTORS[factor].display_unit:
+        return f"{value * FACTORS[factor].display_scale:g} {FACTORS[factor].display_unit}"
     if factor == "dat_stiffness_factor":
         return {0.5: "K/2", 1.0: "K"}.get(float(value), f"{value:g}K")
     if unit == "1":

@@ -33,7 +33,6 @@ MAX_COLOUR = "tab:blue"
 MIN_COLOUR = "tab:red"
 MARGIN_COLOUR = "0.35"
 #: Variables shown in millimetres when stored in metres (engineers quote pipe sizes in mm).
-_MILLIMETRE_VARIABLES = frozenset({"riser_outer_diameter", "riser_wall_thickness"})
 #: Units shown with an SI prefix chosen from the magnitude of the data.
 _PREFIXED_UNITS = frozenset({"N", "N/m", "Pa", "J", "W"})
 
@@ -58,8 +57,9 @@ def sentence(text: str) -> str:
 def display_unit(name: str, attrs: Mapping[str, Any], values=None) -> tuple[float, str]:
     """Scale factor and unit to show a variable in (values are multiplied by the factor)."""
     units = str(attrs.get("units", ""))
-    if name in _MILLIMETRE_VARIABLES and units == "m":
-        return 1e3, "mm"
+    factor = FACTORS.get(name)
+    if factor is not None and factor.display_unit and units == factor.unit:
+        return factor.display_scale, factor.display_unit
     if units in _PREFIXED_UNITS and values is not None:
         finite = np.abs(np.asarray(values, dtype=float))
         finite = finite[np.isfinite(finite)]

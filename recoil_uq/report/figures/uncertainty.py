@@ -10,6 +10,7 @@ import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.ticker import MaxNLocator
 
+from recoil_uq.model.metrics import succeeded
 from recoil_uq.report.figures.common import (
     MIN_COLOUR, new_axes, sentence, axis_label, var_label, collision_margin, margin_line)
 
@@ -23,9 +24,7 @@ def _run_values(results: xr.Dataset, output: str) -> tuple[np.ndarray, int]:
                          + ", ".join(n for n, v in results.data_vars.items()
                                      if v.dims == ("sample",)))
     values = np.asarray(results[output].values, dtype=float)
-    ok = np.isfinite(values)
-    if "status" in results.variables:
-        ok &= np.asarray(results["status"].values).astype(str) == "ok"
+    ok = np.isfinite(values) & succeeded(results)
     if ok.sum() == 0:
         raise ValueError(f"no successful run has a finite {output!r}")
     return values[ok], int((~ok).sum())
