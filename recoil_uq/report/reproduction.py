@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from recoil_uq.errors import ReportError
 from recoil_uq.model.metrics import label_of, succeeded
 from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, base_values
 from recoil_uq.report.paper import (CLAIMS, PUBLISHED_VALUES, REASONS, SIGNIFICANT_FRACTION,
@@ -43,7 +44,7 @@ _RTOL = 1e-9  # factor values are matched to this relative tolerance
 def _factor_table(results: xr.Dataset) -> pd.DataFrame:
     missing = [name for name in FACTOR_NAMES if name not in results.variables]
     if missing:
-        raise ValueError(f"results lack the factor coordinates {missing}: not a results.nc "
+        raise ReportError(f"results lack the factor coordinates {missing}: not a results.nc "
                          "of recoil_uq")
     return pd.DataFrame({name: np.asarray(results[name].values, dtype=float)
                          for name in FACTOR_NAMES})
@@ -330,7 +331,7 @@ def _threshold(results: xr.Dataset) -> float:
 
 def _run_check(results: xr.Dataset, check: Check, context: _Context) -> tuple[bool, str]:
     if check.rule not in RULES:
-        raise ValueError(f"unknown rule {check.rule!r}; known: {', '.join(RULES)}")
+        raise ReportError(f"unknown rule {check.rule!r}; known: {', '.join(RULES)}")
     if check.output not in results.data_vars:
         raise _Missing(f"no {check.output} in the results")
     if check.rule == "close_to_output":

@@ -10,6 +10,7 @@ import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from recoil_uq.errors import ReportError
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.report.figures.common import (
     MAX_COLOUR, MIN_COLOUR, new_axes, axis_label, var_label, value_text, collision_margin,
@@ -20,13 +21,13 @@ __all__ = ["plot_clearance_history", "plot_time_series", "figure_mud_discharge"]
 
 def _one_sample(ds: xr.Dataset, sample: "int | None", needs: str) -> xr.Dataset:
     if needs not in ds.data_vars:
-        raise ValueError(f"the dataset has no {needs!r}: solve with keep_time_series=True "
+        raise ReportError(f"the dataset has no {needs!r}: solve with keep_time_series=True "
                          "(or recoil_uq.study.rerun.rerun for stored runs)")
     if "sample" not in ds.dims:
         return ds
     if sample is None:
         if ds.sizes["sample"] != 1:
-            raise ValueError(f"the dataset holds {ds.sizes['sample']} samples; choose one with "
+            raise ReportError(f"the dataset holds {ds.sizes['sample']} samples; choose one with "
                              "sample=<position>")
         sample = 0
     return ds.isel(sample=int(sample))
@@ -127,7 +128,7 @@ def plot_time_series(ds: xr.Dataset, name: str, sample: "int | None" = None, *,
     case = _one_sample(ds, sample, name)
     var = case[name]
     if var.dims != ("time",):
-        raise ValueError(f"{name!r} has dims {var.dims} per sample; expected ('time',)")
+        raise ReportError(f"{name!r} has dims {var.dims} per sample; expected ('time',)")
     ax = new_axes(ax)
     factor, ylabel = var_label(var, width=label_width)
     line_kwargs.setdefault("color", "black")

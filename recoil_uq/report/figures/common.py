@@ -8,7 +8,6 @@ shown in kN or MN and riser diameters and wall thicknesses in mm (display only).
 from __future__ import annotations
 
 import io
-import json
 import textwrap
 from typing import Any, Mapping
 
@@ -19,6 +18,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.options import stored_options
 from recoil_uq.study import store
 
 __all__ = ["FIGSIZE", "PNG_DPI", "figure_to_png_bytes", "save_figure"]
@@ -108,26 +108,10 @@ def collision_margin(*datasets: "xr.Dataset | None") -> float:
             continue
         if "collision_margin" in ds.attrs:
             return float(ds.attrs["collision_margin"])
-        options = ds.attrs.get("solver_options")
-        if isinstance(options, str) and options:
-            options = json.loads(options)
-        if isinstance(options, Mapping) and "collision_margin" in options:
+        options = stored_options(ds.attrs)
+        if "collision_margin" in options:
             return float(options["collision_margin"])
     return 0.0
-
-
-def _one_sample(ds: xr.Dataset, sample: "int | None", needs: str) -> xr.Dataset:
-    if needs not in ds.data_vars:
-        raise ValueError(f"the dataset has no {needs!r}: solve with keep_time_series=True "
-                         "(or recoil_uq.study.rerun.rerun for stored runs)")
-    if "sample" not in ds.dims:
-        return ds
-    if sample is None:
-        if ds.sizes["sample"] != 1:
-            raise ValueError(f"the dataset holds {ds.sizes['sample']} samples; choose one with "
-                             "sample=<position>")
-        sample = 0
-    return ds.isel(sample=int(sample))
 
 
 def margin_line(ax: Axes, margin: float, *, vertical: bool = False,

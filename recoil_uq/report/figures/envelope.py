@@ -9,6 +9,7 @@ from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.lines import Line2D
 
+from recoil_uq.errors import ReportError
 from recoil_uq.report.figures.common import (
     new_axes, display_unit, axis_label, degree_ticks, collision_margin)
 
@@ -66,11 +67,11 @@ def plot_envelope(grid: xr.Dataset, output: str = "min_clearance", *,
     Failed runs (NaN) are blank cells marked with x.
     """
     if output not in grid.data_vars:
-        raise ValueError(f"{output!r} is not in the grid; available: "
+        raise ReportError(f"{output!r} is not in the grid; available: "
                          f"{', '.join(map(str, grid.data_vars))}")
     var = grid[output]
     if var.ndim != 2:
-        raise ValueError(f"{output!r} has dims {var.dims}: the envelope needs exactly two grid "
+        raise ReportError(f"{output!r} has dims {var.dims}: the envelope needs exactly two grid "
                          "factors (select the others first, e.g. grid.sel(water_depth=3000))")
     x = x or var.dims[0]
     y = y or next(d for d in var.dims if d != x)

@@ -8,6 +8,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.axes import Axes
 
+from recoil_uq.errors import ReportError
 from recoil_uq.report.figures.common import (
     MAX_COLOUR, MIN_COLOUR, new_axes, unit_text, factor_name)
 
@@ -31,11 +32,11 @@ def _check_output(indices: xr.Dataset, output: str, variables: Sequence[str]) ->
     for name in variables:
         if name not in indices.data_vars:
             kind = indices.attrs.get("kind", "?")
-            raise ValueError(f"the dataset (kind {kind!r}) has no {name!r}; "
+            raise ReportError(f"the dataset (kind {kind!r}) has no {name!r}; "
                              f"expected the indices.nc of a study with {', '.join(variables)}")
     available = [str(o) for o in indices["output"].values]
     if output not in available:
-        raise ValueError(f"output {output!r} was not analysed; available: {', '.join(available)}")
+        raise ReportError(f"output {output!r} was not analysed; available: {', '.join(available)}")
 
 
 def plot_morris(indices: xr.Dataset, output: str, *, ax: "Axes | None" = None) -> Axes:

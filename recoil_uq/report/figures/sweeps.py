@@ -10,6 +10,7 @@ import xarray as xr
 from matplotlib import colormaps
 from matplotlib.axes import Axes
 
+from recoil_uq.errors import ReportError
 from recoil_uq.report.figures.common import (
     MAX_COLOUR, MIN_COLOUR, new_axes, unit_text, sentence, display_unit, axis_label,
     factor_name, value_text, degree_ticks, collision_margin, margin_line)
@@ -34,11 +35,11 @@ def plot_sweep_clearance(series: xr.Dataset, factor: "str | None" = None, *,
         Mark each curve's maximum (▲) and minimum (▼) at the times the solver located.
     """
     if "clearance" not in series.data_vars:
-        raise ValueError("the dataset has no 'clearance': solve with keep_time_series=True "
+        raise ReportError("the dataset has no 'clearance': solve with keep_time_series=True "
                          "(recoil_uq.study.rerun.sweep_time_series)")
     factor = factor or series.attrs.get("swept_factor")
     if factor is None or factor not in series.variables:
-        raise ValueError("name the swept factor: factor=<factor name> (the dataset has no "
+        raise ReportError("name the swept factor: factor=<factor name> (the dataset has no "
                          "'swept_factor' attribute)")
     ax = new_axes(ax, figsize=(8.0, 4.4))
     values = np.asarray(series[factor].values, dtype=float)
@@ -92,13 +93,13 @@ def plot_sweep_extremes(table: xr.Dataset,
         same factor; drawn as open markers, named by ``reference.attrs["source"]``.
     """
     if len(table.dims) != 1 or "sample" in table.dims:
-        raise ValueError("expected one sweep table, with the swept factor as its only "
+        raise ReportError("expected one sweep table, with the swept factor as its only "
                          f"dimension, got dims {tuple(table.dims)}; use "
                          "recoil_uq.study.analysis.sweep_tables(indices)[name]")
     (factor,) = table.dims
     for name in outputs:
         if name not in table.data_vars:
-            raise ValueError(f"output {name!r} is not in the sweep table; available: "
+            raise ReportError(f"output {name!r} is not in the sweep table; available: "
                              f"{', '.join(map(str, table.data_vars))}")
     ax = new_axes(ax)
     scale, xunit = display_unit(factor, table[factor].attrs)

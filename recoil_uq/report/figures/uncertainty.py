@@ -10,6 +10,7 @@ import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.ticker import MaxNLocator
 
+from recoil_uq.errors import ReportError
 from recoil_uq.model.metrics import succeeded
 from recoil_uq.report.figures.common import (
     MIN_COLOUR, new_axes, sentence, axis_label, var_label, collision_margin, margin_line)
@@ -20,13 +21,13 @@ __all__ = ["plot_histogram", "plot_cdf", "plot_collision_probability"]
 def _run_values(results: xr.Dataset, output: str) -> tuple[np.ndarray, int]:
     """Values of ``output`` of the successful runs, and how many runs were left out."""
     if output not in results.data_vars or results[output].dims != ("sample",):
-        raise ValueError(f"{output!r} is not a per-run output of the results; available: "
+        raise ReportError(f"{output!r} is not a per-run output of the results; available: "
                          + ", ".join(n for n, v in results.data_vars.items()
                                      if v.dims == ("sample",)))
     values = np.asarray(results[output].values, dtype=float)
     ok = np.isfinite(values) & succeeded(results)
     if ok.sum() == 0:
-        raise ValueError(f"no successful run has a finite {output!r}")
+        raise ReportError(f"no successful run has a finite {output!r}")
     return values[ok], int((~ok).sum())
 
 
@@ -137,10 +138,10 @@ def plot_collision_probability(statistics: "xr.Dataset | Mapping[str, xr.Dataset
     studies = ({str(statistics.attrs.get("study_name", "study")): statistics}
                if isinstance(statistics, xr.Dataset) else dict(statistics))
     if not studies:
-        raise ValueError("give at least one uncertainty analysis")
+        raise ReportError("give at least one uncertainty analysis")
     for label, ds in studies.items():
         if "collision_probability" not in ds.data_vars:
-            raise ValueError(f"{label}: no collision_probability (not the indices.nc of an "
+            raise ReportError(f"{label}: no collision_probability (not the indices.nc of an "
                              "uncertainty study with min_clearance)")
     margins = {label: collision_margin(ds) for label, ds in studies.items()}
     same_margin = len(set(margins.values())) == 1
