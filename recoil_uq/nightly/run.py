@@ -34,6 +34,15 @@ Configuration::
 
 A study with overrides is run from the study text with the overrides merged in (comments
 are lost); the text that ran is the ``study.toml`` of the night and in the provenance.
+
+Sobol' indices carry their confidence intervals (half-widths ``c``) into the history, and
+a change is drift only where the intervals say it is real: an S1 or ST that moved by
+|Δ| drifts when |Δ| > ``index`` *and* |Δ| > sqrt(c_before² + c_now²) (the half-width, at
+the same level, of the difference of two independent estimates); so a change inside both
+intervals (|Δ| <= min(c_before, c_now)) is never drift. A changed ST ranking drifts only
+when two factors that swapped places are told apart by their intervals in one of the two
+nights (|ST_a - ST_b| > sqrt(c_a² + c_b²)). Figures without intervals (history written
+before) are compared by their tolerance alone.
 """
 
 from __future__ import annotations
@@ -277,8 +286,15 @@ def _toml(data: Mapping[str, Any]) -> str:
 
 # --- key figures ------------------------------------------------------------------------
 
-def _figure(label: str, value: Any, unit: str, tolerance: str, *, headline: bool = False
-            ) -> dict[str, Any]:
+def _number(value: Any) -> "float | None":
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _figure(label: str, value: Any, unit: str, tolerance: str, *, headline: bool = False,
+            **extra: Any) -> dict[str, Any]:
+    """A key figure; ``extra`` adds fields (``conf``: half-width of the value's interval,
+    ``intervals``: factor -> [ST, half-width] of a Sobol' ranking)."""
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value.item()
     if isinstance(value, (bool, np.bool_)):
@@ -288,7 +304,7 @@ def _figure(label: str, value: Any, unit: str, tolerance: str, *, headline: bool
     elif isinstance(value, (float, np.floating)):
         value = float(value) if math.isfinite(float(value)) else None
     return {"label": label, "value": value, "unit": unit, "tolerance": tolerance,
-            "headline": headline}
+            "headline": headline, **extra}
 
 
 def _base_run(results: xr.Dataset) -> "int | None":
@@ -367,21 +383,30 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
                                      else ("ST", "ST", "index"))
         for output in outputs:
             values = np.asarray(indices[measure].sel(output=output).values, dtype=float)
+            confs = {name: (np.asarray(indices[f"{name}_conf"].sel(output=output).values,
+                                       dtype=float) if kind == "sobol" else None)
+                     for name in ("S1", "ST")}
+            ranked = {}
+            if kind == "sobol":
+                ranked["intervals"] = {f: [_number(v), _number(c)]
+                                       for f, v, c in zip(factors, values, confs["ST"])}
             figures[f"ranking.{measure}.{output}"] = _figure(
                 f"ranking by {label} of {output}", _ranking(values, factors), "", "ranking",
-                headline=output == headline)
+                headline=output == headline, **ranked)
             scale = (float(np.nanmax(np.abs(values))) if kind == "morris"
                      and np.isfinite(values).any() else 1.0)
-            for factor, value in zip(factors, values):
+            for j, (factor, value) in enumerate(zip(factors, values)):
+                extra = {"conf": _number(confs["ST"][j])} if kind == "sobol" else {}
                 figures[f"{measure}.{output}.{factor}"] = _figure(
                     f"{label} of {output}: {factor}",
                     value / scale if scale > 0 else value,
-                    "of the largest" if kind == "morris" else "", tolerance)
+                    "of the largest" if kind == "morris" else "", tolerance, **extra)
             if kind == "sobol":
                 first = np.asarray(indices["S1"].sel(output=output).values, dtype=float)
-                for factor, value in zip(factors, first):
+                for j, (factor, value) in enumerate(zip(factors, first)):
                     figures[f"S1.{output}.{factor}"] = _figure(
-                        f"S1 of {output}: {factor}", value, "", "index")
+                        f"S1 of {output}: {factor}", value, "", "index",
+                        conf=_number(confs["S1"][j]))
     if kind in ("monte_carlo", "latin_hypercube"):
         if "collision_probability" in indices:
             figures["collision_probability"] = _figure(
@@ -422,7 +447,9 @@ def compare_figures(previous: Mapping[str, Mapping[str, Any]],
         message = None
         if kind == "ranking":
             top = int(tolerances.get("ranking", DEFAULT_TOLERANCES["ranking"]))
-            if list(old or [])[:top] != list(new or [])[:top]:
+            if list(old or [])[:top] != list(new or [])[:top] and _real_reorder(
+                    list(old or []), list(new or []), top, before.get("intervals"),
+                    now.get("intervals")):
                 message = (f"top {top} changed: {', '.join(list(old or [])[:top])} → "
                            f"{', '.join(list(new or [])[:top])}")
         elif kind == "runs":
@@ -437,15 +464,47 @@ def compare_figures(previous: Mapping[str, Mapping[str, Any]],
                 message = f"{_show(old)} → {_show(new)}: a value became undefined"
         else:
             allowed = float(tolerances.get(kind, 0.0))
-            if abs(float(new) - float(old)) > allowed:
+            change = abs(float(new) - float(old))
+            noise = _interval_of_difference(before.get("conf"), now.get("conf"))
+            if change > allowed and (noise is None or change > noise):
                 unit = now.get("unit", "")
+                beyond = "" if noise is None else f", beyond the intervals ±{noise:.4g}"
                 message = (f"{_show(old)} → {_show(new)} {unit} (change "
-                           f"{float(new) - float(old):+.4g}, tolerance {allowed:g})").replace(
-                               "  ", " ")
+                           f"{float(new) - float(old):+.4g}, tolerance {allowed:g}{beyond})"
+                           ).replace("  ", " ")
         if message:
             flags.append({"figure": key, "label": now.get("label", key), "previous": old,
                           "current": new, "tolerance": kind, "message": message})
     return flags
+
+
+def _interval_of_difference(before: "float | None", now: "float | None") -> "float | None":
+    """Half-width of the interval of the difference of two independent estimates with
+    half-widths ``before`` and ``now`` (same level): sqrt(before² + now²); None if either is
+    unknown."""
+    if before is None or now is None:
+        return None
+    return math.hypot(float(before), float(now))
+
+
+def _real_reorder(old: list[str], new: list[str], top: int,
+                  before: "Mapping[str, Any] | None", now: "Mapping[str, Any] | None") -> bool:
+    """Whether a change of the top-``top`` order is real: some pair of factors that swapped
+    places (one of them in a top ``top``) is told apart by its ST intervals in one of the two
+    nights. Without intervals every change is real."""
+    if not before or not now:
+        return True
+    for a in old:
+        for b in old:
+            if old.index(a) >= old.index(b) or a not in new or b not in new:
+                continue
+            if new.index(a) < new.index(b) or min(old.index(a), new.index(b)) >= top:
+                continue  # same order, or a swap below the top
+            for intervals in (before, now):
+                (va, ca), (vb, cb) = (intervals.get(f, (None, None)) for f in (a, b))
+                if None in (va, ca, vb, cb) or abs(va - vb) > math.hypot(ca, cb):
+                    return True
+    return False
 
 
 def _show(value: Any) -> str:

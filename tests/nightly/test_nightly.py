@@ -198,3 +198,38 @@ def test_a_study_that_does_not_finish_is_drift():
     flags, notes = _drift(None, entry, DEFAULT_TOLERANCES)
     assert [(f["study"], f["figure"]) for f in flags] == [("broken", "status")]
     assert "did not finish" in flags[0]["message"] and notes == []
+
+
+def test_sobol_indices_drift_only_where_their_intervals_say_the_change_is_real():
+    """docs/nightly.md: an index that moved by |d| > index drifts only if also
+    |d| > sqrt(c_before^2 + c_now^2); a change inside both intervals never drifts. A
+    changed ST ranking drifts only if a swapped pair is told apart by its intervals."""
+    tolerances = dict(DEFAULT_TOLERANCES, index=0.02, ranking=2)
+
+    def index(value, conf):
+        return {"label": "ST", "value": value, "unit": "", "tolerance": "index", "conf": conf}
+
+    def ranking(order, intervals):
+        return {"label": "r", "value": order, "unit": "", "tolerance": "ranking",
+                "intervals": intervals}
+
+    before = {"ST": index(0.50, 0.04)}
+    inside = {"ST": index(0.53, 0.04)}     # |d| = 0.03 <= both half-widths
+    between = {"ST": index(0.555, 0.04)}   # 0.04 < 0.055 <= hypot(0.04, 0.04) = 0.0566
+    beyond = {"ST": index(0.56, 0.04)}     # 0.06 > 0.0566
+    assert compare_figures(before, inside, tolerances) == []
+    assert compare_figures(before, between, tolerances) == []
+    flags = compare_figures(before, beyond, tolerances)
+    assert [f["figure"] for f in flags] == ["ST"] and "beyond the intervals" in flags[0][
+        "message"]
+    # without intervals (history of before the rule) the tolerance alone decides
+    assert len(compare_figures({"ST": index(0.50, None)}, inside, tolerances)) == 1
+
+    close = {"a": [0.40, 0.05], "b": [0.38, 0.05], "c": [0.10, 0.01]}
+    swapped_close = {"a": [0.38, 0.05], "b": [0.40, 0.05], "c": [0.10, 0.01]}
+    swapped_far = {"a": [0.30, 0.01], "b": [0.40, 0.01], "c": [0.10, 0.01]}
+    old = {"r": ranking(["a", "b", "c"], close)}
+    assert compare_figures(old, {"r": ranking(["b", "a", "c"], swapped_close)},
+                           tolerances) == []
+    assert [f["figure"] for f in compare_figures(
+        old, {"r": ranking(["b", "a", "c"], swapped_far)}, tolerances)] == ["r"]
