@@ -22,7 +22,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 import xarray as xr
@@ -32,9 +32,11 @@ from recoil_uq.errors import ReportError
 from recoil_uq.model.metrics import ANALYSABLE_METRICS, label_of
 from recoil_uq.report.page import environment
 from recoil_uq.report.sections import (SECTIONS, Reruns, base_case_figure, factor_summary,
-                                       failed_table, reproduction_section, status_counts)
+                                       failed_table, reproduction_section, status_counts,
+                                       summary_findings)
 from recoil_uq.study import store
-from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE
+from recoil_uq.study.pipeline import (CONVERGENCE_FILE, INDICES_FILE, REGIONAL_FILE,
+                                      RESULTS_FILE)
 from recoil_uq.model.options import stored_options
 from recoil_uq.model.params import stored_parameters
 from recoil_uq.study.study_file import parse_study
@@ -66,6 +68,19 @@ def _load(out_dir: Path) -> tuple[xr.Dataset, xr.Dataset]:
         raise ReportError(f"{out_dir / RESULTS_FILE}: study_text: missing: not a results "
                           "file of recoil-uq run")
     return results, indices
+
+
+def _load_extra(out_dir: Path) -> dict[str, xr.Dataset]:
+    """The study's convergence.nc and regional.nc, those that exist and can be read."""
+    extra = {}
+    for name, file in (("convergence", CONVERGENCE_FILE), ("regional", REGIONAL_FILE)):
+        path = out_dir / file
+        if path.is_file():
+            try:
+                extra[name] = store.load_dataset(path)
+            except (OSError, ValueError) as error:
+                raise ReportError(f"{path}: cannot read it ({error})") from None
+    return extra
 
 
 def _collision_margin(results: xr.Dataset) -> float:
@@ -131,9 +146,15 @@ def _outputs(results: xr.Dataset, indices: xr.Dataset) -> list[str]:
 
 
 def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.PathLike[str]"
-                  = ".", *, reproduction: "bool | None" = None) -> tuple[str, "str | None"]:
+                  = ".", *, reproduction: "bool | None" = None,
+                  extra: "Mapping[str, xr.Dataset] | None" = None) -> tuple[str, "str | None"]:
     """The HTML of the report of a study, and that of its reproduction page (None when the
     study holds no Section 4.4 runs, or ``reproduction=False``).
+
+    ``extra`` holds the study's ``convergence.nc`` (``"convergence"``, Sobol' studies: the
+    convergence figures, the stop reason and whether each ranking is settled) and
+    ``regional.nc`` (``"regional"``, uncertainty studies: the regional sensitivity figures
+    and the delta indices), when they exist.
 
     ``reproduction=None`` adds the reproduction when the results hold at least
     :data:`~recoil_uq.report.sections.REPRODUCTION_MIN_SHARE` of the runs of the published
@@ -145,7 +166,9 @@ def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.P
     n, failed, _ = status_counts(results)
     section = SECTIONS.get(kind)
     reruns = Reruns(results)
-    figures, tables = section(results, indices, outputs, reruns) if section else ([], [])
+    extra = dict(extra or {})
+    figures, tables = (section(results, indices, outputs, reruns, extra) if section
+                       else ([], []))
     base = base_case_figure(results, reruns) if kind in ("sweep", "grid") else None
     if base is not None:
         figures.insert(0, ("Base case", [base]))
@@ -163,7 +186,7 @@ def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.P
         "margin": _collision_margin(results),
         "outputs": [(label_of(o), o) for o in outputs],
         "figures": figures, "tables": tables, "failed": failed_table(results),
-        "notes": notes, "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
+        "notes": notes, "findings": summary_findings(kind, extra), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
         "factor_summary": factor_summary(results),
     }
     env = environment()
@@ -202,7 +225,8 @@ def write_report(out_dir: "str | os.PathLike[str]", *, reproduction: "bool | Non
     """
     out_dir = Path(out_dir)
     results, indices = _load(out_dir)
-    html, page = render_report(results, indices, out_dir, reproduction=reproduction)
+    html, page = render_report(results, indices, out_dir, reproduction=reproduction,
+                               extra=_load_extra(out_dir))
     path = store.save_text(html, out_dir / REPORT_FILE)
     if page is not None:
         store.save_text(page, out_dir / REPRODUCTION_FILE)

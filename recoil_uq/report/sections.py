@@ -1,17 +1,19 @@
 """The sections of a study report, one function per design kind, and the reproduction of
 Section 4.4.
 
-A section function ``(results, indices, outputs, reruns) -> (figures, tables)`` gives the
-figure groups (``[(title, [FigureImage, ...]), ...]``) and the tables
+A section function ``(results, indices, outputs, reruns, extra) -> (figures, tables)`` gives
+the figure groups (``[(title, [FigureImage, ...]), ...]``) and the tables
 (:class:`~recoil_uq.report.page.Table`) of its design kind; :data:`SECTIONS` maps a design
-kind to it. Figures are drawn by :mod:`recoil_uq.report.figures` from data prepared by
+kind to it. ``extra`` holds the study's other datasets by name (``"convergence"``:
+``convergence.nc`` of a Sobol' study, ``"regional"``: ``regional.nc`` of an uncertainty
+study), when they exist. Figures are drawn by :mod:`recoil_uq.report.figures` from data prepared by
 :mod:`recoil_uq.study.rerun`, :mod:`recoil_uq.study.analysis` and
 :mod:`recoil_uq.report.reproduction`.
 """
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import xarray as xr
@@ -21,8 +23,10 @@ from recoil_uq.model.metrics import label_of
 from recoil_uq.report import paper
 from recoil_uq.report.figures import (plot_cdf, plot_clearance_history,
                                       plot_collision_probability, plot_envelope, plot_histogram,
-                                      plot_morris, plot_sobol_indices, plot_sobol_s2,
+                                      plot_morris, plot_rsa_cdfs, plot_sobol_convergence,
+                                      plot_sobol_indices, plot_sobol_s2,
                                       plot_sweep_clearance, plot_sweep_extremes)
+from recoil_uq.report.figures.common import factor_name, sentence
 from recoil_uq.report.page import (MAX_TABLE_ROWS, Cell, FigureImage, Table, embed_figure,
                                    factor_cell, factor_header, factor_text, metric_header,
                                    number_cell, printed_cell, slug, text_cell, verdict_cell)
@@ -34,11 +38,16 @@ from recoil_uq.study.rerun import rerun, sweep_samples
 
 __all__ = ["SECTIONS", "REPRODUCTION_MIN_SHARE", "Reruns", "sweep_section", "grid_section",
            "morris_section", "sobol_section", "uncertainty_section", "reproduction_section",
-           "base_case_figure", "failed_table", "run_table", "factor_summary", "status_counts"]
+           "base_case_figure", "failed_table", "run_table", "factor_summary", "status_counts",
+           "ranking_sentences", "summary_findings", "SETTLED_SHARE"]
 
 #: A reproduction section is added when the results hold at least this share of the runs of
 #: the published numbers (all of them for studies/section_4_4.toml).
 REPRODUCTION_MIN_SHARE = 0.5
+#: A Sobol' ranking counts as settled when at least this share of the bootstrap resamples
+#: keeps its top order.
+SETTLED_SHARE = 0.95
+Extra = Mapping[str, xr.Dataset]
 
 
 def status_counts(results: xr.Dataset) -> tuple[int, int, np.ndarray]:
@@ -120,7 +129,7 @@ class Reruns:
         return part
 
 
-def sweep_section(results, indices, outputs, reruns) -> tuple[list, list]:
+def sweep_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list, list]:
     """One-at-a-time sweeps: per sweep the family of clearance curves (runs solved again),
     the clearance extremes against the swept value, and the runs."""
     figures, tables = [], []
@@ -149,7 +158,7 @@ def sweep_section(results, indices, outputs, reruns) -> tuple[list, list]:
     return figures, tables
 
 
-def grid_section(results, indices, outputs, reruns) -> tuple[list, list]:
+def grid_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list, list]:
     """A full-factorial grid: the operability envelopes (two-factor grids) and the runs."""
     dims = [d for d in indices["sample_index"].dims] if "sample_index" in indices else []
     group: list[FigureImage] = []
@@ -183,7 +192,7 @@ def _indices_table(indices, measure_columns, caption, output, table_id) -> Table
                  tuple(rows), id=table_id)
 
 
-def morris_section(results, indices, outputs, reruns) -> tuple[list, list]:
+def morris_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list, list]:
     """Morris screening: sigma against mu* and the elementary effects of each output."""
     group: list[FigureImage] = []
     figures, tables = [("Elementary effects", group)], []
@@ -203,7 +212,7 @@ def morris_section(results, indices, outputs, reruns) -> tuple[list, list]:
     return figures, tables
 
 
-def sobol_section(results, indices, outputs, reruns) -> tuple[list, list]:
+def sobol_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list, list]:
     """Sobol' indices of each output: S1 and ST (and S2 when computed) as figures and tables."""
     figures, tables = [], []
     for output in outputs:
@@ -217,6 +226,16 @@ def sobol_section(results, indices, outputs, reruns) -> tuple[list, list]:
             group.append(embed_figure(f"Second-order Sobol' indices of {label_of(output)}",
                                       lambda output=output: plot_sobol_s2(indices, output),
                                       f"sobol-s2-{output}"))
+        convergence = extra.get("convergence")
+        if convergence is not None:
+            stop = convergence.attrs.get("stop_message")
+            group.append(embed_figure(
+                f"Convergence of the Sobol' indices of {label_of(output)} over the prefixes "
+                f"of the design (bands: bootstrap intervals). "
+                f"{ranking_sentences(convergence)[output]}" + (f" The study {stop}." if stop
+                                                               else ""),
+                lambda output=output: plot_sobol_convergence(convergence, output),
+                f"sobol-convergence-{output}"))
         tables.append(_indices_table(
             indices, [("S1", "S1"), ("S1_conf", "± S1"), ("ST", "ST"), ("ST_conf", "± ST")],
             f"Sobol' indices of {label_of(output)}", output,
@@ -224,7 +243,7 @@ def sobol_section(results, indices, outputs, reruns) -> tuple[list, list]:
     return figures, tables
 
 
-def uncertainty_section(results, indices, outputs, reruns) -> tuple[list, list]:
+def uncertainty_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list, list]:
     """Uncertainty propagation: P(collision), the distributions and statistics of the
     outputs, and the runs."""
     group: list[FigureImage] = []
@@ -276,10 +295,84 @@ def uncertainty_section(results, indices, outputs, reruns) -> tuple[list, list]:
               number_cell(indices["collision_probability_high"].values, 4)),),
             f"{float(indices.attrs.get('conf_level', 0.95)):.0%} Wilson score interval",
             id="collision"))
+    regional = extra.get("regional")
+    if regional is not None:
+        _regional_parts(regional, figures, tables)
     varied = [name for name in FACTOR_NAMES if name in results.variables
               and np.ptp(np.asarray(results[name].values, dtype=float)) > 0]
     tables.append(run_table(results, varied, outputs, "Runs", table_id="runs"))
     return figures, tables
+
+
+def _regional_parts(regional: xr.Dataset, figures: list, tables: list) -> None:
+    """The RSA figures (safe and unsafe CDFs per factor) and tables, and the delta table."""
+    factors = [str(f) for f in regional["factor"].values]
+    if "ks_statistic" in regional:
+        rule = regional.attrs.get("rsa_rule", "")
+        group = [embed_figure(f"Regional sensitivity: empirical CDFs of "
+                              f"{factor_name(factor)} over the safe and the unsafe runs "
+                              f"(unsafe: {rule})",
+                              lambda factor=factor: plot_rsa_cdfs(regional, factor),
+                              f"rsa-{factor}") for factor in factors]
+        figures.append(("Which factors decide safe or unsafe (regional sensitivity)", group))
+        strongest = regional["rsa"].max("rsa_bin")
+        tables.append(Table(
+            f"Regional sensitivity of {rule}",
+            ("factor", "Smirnov distance safe/unsafe", "p-value",
+             f"largest Cramér-von Mises statistic over {regional.attrs.get('rsa_bins')} "
+             f"quantile bins of {regional.attrs.get('rsa_output')}"),
+            tuple((text_cell(factor_name(f)), number_cell(regional["ks_statistic"].sel(
+                factor=f).values, 3), number_cell(regional["ks_pvalue"].sel(factor=f).values,
+                                                  2),
+                   number_cell(strongest.sel(factor=f).values, 3)) for f in factors),
+            f"{regional.attrs.get('n_unsafe')} unsafe and {regional.attrs.get('n_safe')} safe "
+            "runs; a distance near 1 means the factor alone separates them, near 0 that it "
+            "does not (SALib.analyze.rsa; scipy.stats.ks_2samp)", id="rsa"))
+    if "delta" in regional:
+        outputs = [str(o) for o in regional["output"].values]
+        tables.append(Table(
+            "Moment-independent delta indices",
+            ("factor", *(f"{label_of(o)} {h}" for o in outputs for h in ("δ", "± δ"))),
+            tuple((text_cell(factor_name(f)),
+                   *(number_cell(regional[v].sel(factor=f, output=o).values, 3)
+                     for o in outputs for v in ("delta", "delta_conf"))) for f in factors),
+            "Borgonovo's δ (SALib.analyze.delta, delta_raw), in [0, 1]: the expected shift of "
+            "the output's distribution when the factor is known", id="delta"))
+
+
+def ranking_sentences(convergence: xr.Dataset) -> dict[str, str]:
+    """Per output, a plain sentence saying whether its ranking by ST is settled at the
+    study's N (share of bootstrap resamples keeping the top order >= :data:`SETTLED_SHARE`)."""
+    last = convergence.isel(n_base=-1)
+    n = int(last["n_base"].values)
+    top = int(convergence.attrs.get("ranking_top", 3))
+    resamples = convergence.attrs.get("num_resamples", "?")
+    sentences = {}
+    for output in (str(o) for o in convergence["output"].values):
+        share = float(last["top_order_probability"].sel(output=output).values)
+        values = np.asarray(last["ST"].sel(output=output).values, dtype=float)
+        if not np.isfinite(share):
+            sentences[output] = f"{sentence(label_of(output))}: no ranking (no indices)."
+            continue
+        order = [str(convergence["factor"].values[i]) for i in np.argsort(-values)[:top]]
+        verdict = ("settled" if share >= SETTLED_SHARE
+                   else "not settled yet: more runs would be needed to trust it")
+        sentences[output] = (f"{sentence(label_of(output))}: the top-{top} order by ST "
+                             f"({' > '.join(factor_name(f) for f in order)}) holds in "
+                             f"{100 * share:.0f} % of the {resamples} bootstrap resamples at "
+                             f"N = {n}: {verdict}.")
+    return sentences
+
+
+def summary_findings(kind: str, extra: Extra) -> list[str]:
+    """Sentences for the summary: how an automatically stopped Sobol' study stopped, and
+    whether each output's ranking is settled."""
+    convergence = extra.get("convergence")
+    if kind != "sobol" or convergence is None:
+        return []
+    stop = convergence.attrs.get("stop_message")
+    return ([f"The study {stop}."] if stop else []) + list(
+        ranking_sentences(convergence).values())
 
 
 #: The section function of each design kind.

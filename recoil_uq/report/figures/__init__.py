@@ -28,9 +28,11 @@ Modules, their functions, the data they draw and the paper's figure:
   :func:`recoil_uq.study.rerun.sweep_time_series`; :func:`plot_sweep_extremes` (Table 3),
   from one table of :func:`recoil_uq.study.analysis.sweep_tables`.
 - ``sensitivity``: :func:`plot_morris`, :func:`plot_sobol_indices`, :func:`plot_sobol_s2`,
-  from the ``indices.nc`` of a Morris or Sobol' study.
+  from the ``indices.nc`` of a Morris or Sobol' study; :func:`plot_sobol_convergence`, from
+  its ``convergence.nc``.
 - ``uncertainty``: :func:`plot_histogram`, :func:`plot_cdf` (``results.nc``, optionally with
-  ``indices.nc``), :func:`plot_collision_probability` (``indices.nc`` of uncertainty studies).
+  ``indices.nc``), :func:`plot_collision_probability` (``indices.nc`` of uncertainty studies),
+  :func:`plot_rsa_cdfs` (``regional.nc``: safe and unsafe runs of one factor).
 - ``envelope``: :func:`plot_envelope`, from the ``indices.nc`` of a grid study (or
   :func:`recoil_uq.study.rerun.grid_from_results`).
 - ``common``: display units and labels shared by the families; :func:`figure_to_png_bytes`,
@@ -42,13 +44,15 @@ from recoil_uq.report.figures.clearance import (figure_mud_discharge, plot_clear
 from recoil_uq.report.figures.common import FIGSIZE, PNG_DPI, figure_to_png_bytes, save_figure
 from recoil_uq.report.figures.dat import figure_dat_curves, plot_dat_force, plot_dat_stiffness
 from recoil_uq.report.figures.envelope import plot_envelope
-from recoil_uq.report.figures.sensitivity import plot_morris, plot_sobol_indices, plot_sobol_s2
+from recoil_uq.report.figures.sensitivity import (plot_morris, plot_sobol_convergence,
+                                                  plot_sobol_indices, plot_sobol_s2)
 from recoil_uq.report.figures.sweeps import plot_sweep_clearance, plot_sweep_extremes
 from recoil_uq.report.figures.uncertainty import (plot_cdf, plot_collision_probability,
-                                                  plot_histogram)
+                                                  plot_histogram, plot_rsa_cdfs)
 
 __all__ = ["plot_clearance_history", "plot_time_series", "figure_mud_discharge",
            "save_figure", "plot_dat_force", "plot_dat_stiffness", "figure_dat_curves",
            "plot_sweep_clearance", "plot_sweep_extremes", "plot_morris", "plot_sobol_indices",
-           "plot_sobol_s2", "plot_histogram", "plot_cdf", "plot_collision_probability",
+           "plot_sobol_s2", "plot_sobol_convergence", "plot_rsa_cdfs", "plot_histogram",
+           "plot_cdf", "plot_collision_probability",
            "plot_envelope", "figure_to_png_bytes", "FIGSIZE", "PNG_DPI"]

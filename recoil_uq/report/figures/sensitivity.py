@@ -12,7 +12,7 @@ from recoil_uq.errors import ReportError
 from recoil_uq.report.figures.common import (
     MAX_COLOUR, MIN_COLOUR, new_axes, unit_text, factor_name)
 
-__all__ = ["plot_morris", "plot_sobol_indices", "plot_sobol_s2"]
+__all__ = ["plot_morris", "plot_sobol_indices", "plot_sobol_s2", "plot_sobol_convergence"]
 
 
 def _output_units(indices: xr.Dataset, variable: str, output: str) -> str:
@@ -153,4 +153,43 @@ def plot_sobol_s2(indices: xr.Dataset, output: str, *, ax: "Axes | None" = None,
                        shrink=0.85)
     ax.set_title(f"Second-order Sobol' indices\n{_output_long_name(indices, output)}",
                  fontsize=9)
+    return ax
+
+
+def plot_sobol_convergence(convergence: xr.Dataset, output: str, *,
+                           ax: "Axes | None" = None) -> Axes:
+    """S1 (dashed) and ST (solid) of every factor of one output against the number of base
+    samples N, each with its bootstrap interval as a band.
+
+    ``convergence`` is the ``convergence.nc`` of a Sobol' study (``S1, S1_conf, ST, ST_conf``
+    over ``n_base`` x ``factor`` x ``output``, :func:`recoil_uq.study.convergence.
+    sobol_convergence`); N on a base-2 logarithmic axis. The stop reason of an automatically
+    stopped study is in the title.
+    """
+    _check_output(convergence, output, ("S1", "S1_conf", "ST", "ST_conf"))
+    ax = new_axes(ax)
+    part = convergence.sel(output=output)
+    n = np.asarray(convergence["n_base"].values, dtype=float)
+    for k, factor in enumerate(str(f) for f in part["factor"].values):
+        colour = f"C{k % 10}"
+        for key, style in (("ST", "-"), ("S1", "--")):
+            values = np.asarray(part[key].sel(factor=factor).values, dtype=float)
+            conf = np.asarray(part[f"{key}_conf"].sel(factor=factor).values, dtype=float)
+            ax.plot(n, values, style, color=colour, marker="o", markersize=3,
+                    label=f"{key} {factor_name(factor)}" if key == "ST" else None)
+            ax.fill_between(n, values - conf, values + conf, color=colour, alpha=0.12,
+                            linewidth=0)
+    ax.set_xscale("log", base=2)
+    ax.axhline(0.0, color="0.4", linewidth=0.8)
+    level = convergence.attrs.get("conf_level")
+    band = f"; bands ± {float(level):.0%} interval" if level is not None else ""
+    ax.set_xlabel(f"Number of base samples N (ST solid, S1 dashed{band})")
+    ax.set_ylabel("Sobol' index [–]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="best", ncol=2)
+    reason = convergence.attrs.get("stop_reason")
+    stop = {"ci_width": f"; stopped: every interval ≤ {convergence.attrs.get('stop_ci_width')}",
+            "max_n": "; stopped at max_n before converging"}.get(reason, "")
+    ax.set_title(f"Convergence of the Sobol' indices: {_output_long_name(convergence, output)}"
+                 f"{stop}", fontsize=9)
     return ax

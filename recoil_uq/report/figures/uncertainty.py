@@ -13,9 +13,10 @@ from matplotlib.ticker import MaxNLocator
 from recoil_uq.errors import ReportError
 from recoil_uq.model.metrics import succeeded
 from recoil_uq.report.figures.common import (
-    MIN_COLOUR, new_axes, sentence, axis_label, var_label, collision_margin, margin_line)
+    MAX_COLOUR, MIN_COLOUR, new_axes, sentence, axis_label, var_label, collision_margin,
+    margin_line, display_unit, factor_name)
 
-__all__ = ["plot_histogram", "plot_cdf", "plot_collision_probability"]
+__all__ = ["plot_histogram", "plot_cdf", "plot_collision_probability", "plot_rsa_cdfs"]
 
 
 def _run_values(results: xr.Dataset, output: str) -> tuple[np.ndarray, int]:
@@ -174,4 +175,45 @@ def plot_collision_probability(statistics: "xr.Dataset | Mapping[str, xr.Dataset
     else:
         ax.set_xlabel("Probability of collision P(min_clearance < margin) [–]")
     ax.grid(True, axis="x", alpha=0.3)
+    return ax
+
+
+def plot_rsa_cdfs(regional: xr.Dataset, factor: str, *, ax: "Axes | None" = None) -> Axes:
+    """Regional sensitivity of a pass/fail outcome: the empirical CDFs of one factor over the
+    safe and over the unsafe runs.
+
+    ``regional`` is the ``regional.nc`` of an uncertainty study with ``analysis.rsa``
+    (``ecdf_value``, ``ecdf_safe``, ``ecdf_unsafe`` over ``ecdf_level`` x ``factor``,
+    :func:`recoil_uq.study.analysis.regional_sensitivity`). Curves that coincide: the factor
+    does not decide pass or fail; curves far apart: it does (the title gives their largest
+    distance, the Smirnov statistic, and its p-value).
+    """
+    for name in ("ecdf_value", "ecdf_safe", "ecdf_unsafe"):
+        if name not in regional.data_vars:
+            raise ReportError(f"the dataset has no {name!r}; expected the regional.nc of a "
+                              "study with analysis.rsa = true")
+    factors = [str(f) for f in regional["factor"].values]
+    if factor not in factors:
+        raise ReportError(f"factor {factor!r} is not in the regional analysis; available: "
+                          f"{', '.join(factors)}")
+    ax = new_axes(ax)
+    part = regional.sel(factor=factor)
+    unit = str(part["factor_units"].values) if "factor_units" in part.coords else ""
+    scale, shown = display_unit(factor, {"units": unit})
+    x = np.asarray(part["ecdf_value"].values, dtype=float) * scale
+    rule = regional.attrs.get("rsa_rule", "unsafe")
+    for key, colour, label in (("ecdf_safe", MAX_COLOUR, f"safe ({regional.attrs.get('n_safe')}"
+                                f" runs)"),
+                               ("ecdf_unsafe", MIN_COLOUR, f"unsafe: {rule} "
+                                f"({regional.attrs.get('n_unsafe')} runs)")):
+        ax.step(x, np.asarray(part[key].values, dtype=float), where="post", color=colour,
+                label=label)
+    ax.set_xlabel(axis_label(factor, {"units": unit, "long_name": factor_name(factor)}, shown))
+    ax.set_ylabel("Empirical CDF")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    ks, p = (float(part[name].values) for name in ("ks_statistic", "ks_pvalue"))
+    ax.set_title(f"Safe and unsafe runs: {factor_name(factor)} (Smirnov distance {ks:.3f}, "
+                 f"p = {p:.2g})", fontsize=9)
     return ax
