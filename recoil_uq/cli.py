@@ -172,8 +172,20 @@ def _run(args: argparse.Namespace) -> int:
     n = result.results.sizes["sample"]
     print(f"{result.results_path}: {n} runs "
           f"({int((result.results['status'] != 'ok').sum())} failed)")
-    print(f"{result.indices_path}: analysis")
+    _print_analysis(result)
     return 0
+
+
+def _print_analysis(result) -> None:
+    """The analysis files that run_study or analyze_dir wrote (``result``), and how an
+    automatic stop ended."""
+    print(f"{result.indices_path}: analysis")
+    if "stop_message" in result.indices.attrs:
+        print(f"  {result.indices.attrs['stop_message']}")
+    for name, data in ((rq.CONVERGENCE_FILE, result.convergence),
+                       (rq.REGIONAL_FILE, result.regional)):
+        if data is not None:
+            print(f"{result.out_dir / name}: {name.removesuffix('.nc')}")
 
 
 # --- analyze --------------------------------------------------------------------------------
@@ -192,7 +204,7 @@ is repeated.""")
 
 def _analyze(args: argparse.Namespace) -> int:
     result = rq.analyze_dir(args.dir)
-    print(f"{result.indices_path}: analysis")
+    _print_analysis(result)
     return 0
 
 

@@ -92,8 +92,8 @@ def finished(tmp_path_factory):
 
 def test_run_writes_results_indices_and_provenance(finished):
     study, out = finished
-    assert sorted(p.name for p in out.iterdir()) == ["chunks", "indices.nc", "results.nc",
-                                                     "study.toml"]
+    assert sorted(p.name for p in out.iterdir()) == ["chunks", "convergence.nc", "indices.nc",
+                                                     "results.nc", "study.toml"]
     assert len(list((out / "chunks").glob("chunk_*.nc"))) == 4  # 16 runs, chunks of 4
     results = store.load_dataset(out / "results.nc")
     assert results.sizes["sample"] == 16
