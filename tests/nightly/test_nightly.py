@@ -12,8 +12,10 @@ import pytest
 
 from headless_chromium import Browser, find_chromium
 from recoil_uq.cli import main
-from recoil_uq.nightly.run import (DEFAULT_TOLERANCES, NightlyError, _drift, _toml,
-                               compare_figures, load_config, run_nightly)
+from recoil_uq.errors import NightlyError
+from recoil_uq.nightly.config import apply_overrides, load_config
+from recoil_uq.nightly.drift import DEFAULT_TOLERANCES, compare_figures, night_drift
+from recoil_uq.nightly.run import run_nightly
 from recoil_uq.study.study_file import parse_study
 
 REPO = Path(__file__).resolve().parents[2]
@@ -162,13 +164,19 @@ def test_config_checks():
 
 
 def test_overridden_study_text_round_trips():
-    text = (STUDIES / "uncertainty_small.toml").read_text()
-    data = tomllib.loads(text)
-    assert tomllib.loads(_toml(data)) == data
-    sweep = tomllib.loads((STUDIES / "sweep_small.toml").read_text())
-    assert tomllib.loads(_toml(sweep)) == sweep
-    assert parse_study(_toml(sweep)).sweeps == parse_study(
-        (STUDIES / "sweep_small.toml").read_text()).sweeps
+    path = STUDIES / "uncertainty_small.toml"
+    data = tomllib.loads(path.read_text())
+    assert tomllib.loads(apply_overrides(path.read_text(), {}, path)) == data
+    path = STUDIES / "sweep_small.toml"
+    sweep = tomllib.loads(path.read_text())
+    written = apply_overrides(path.read_text(), {}, path)
+    assert tomllib.loads(written) == sweep
+    assert parse_study(written).sweeps == parse_study(path.read_text()).sweeps
+    merged = tomllib.loads(apply_overrides(path.read_text(), {"fixed": {"water_depth": 2000}},
+                                           path))
+    assert merged["fixed"]["water_depth"] == 2000
+    assert {k: v for k, v in merged.items() if k != "fixed"} == {
+        k: v for k, v in sweep.items() if k != "fixed"}
 
 
 def test_compare_figures_rules():
@@ -195,6 +203,6 @@ def test_a_study_that_does_not_finish_is_drift():
         "ok": {"status": "ok", "study_sha256": "a", "figures": {}},
         "broken": {"status": "failed: AnalysisError: refused", "study_sha256": "b",
                    "figures": {}}}}
-    flags, notes = _drift(None, entry, DEFAULT_TOLERANCES)
+    flags, notes = night_drift(None, entry, DEFAULT_TOLERANCES)
     assert [(f["study"], f["figure"]) for f in flags] == [("broken", "status")]
     assert "did not finish" in flags[0]["message"] and notes == []

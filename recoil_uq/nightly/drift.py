@@ -1,0 +1,235 @@
+"""Key figures of a night's studies and the drift flags between two nights.
+
+:func:`key_figures` extracts what the nightly history tracks of one study (base-case
+clearances, extremes, P(collision), the sensitivity rankings, ...); :func:`compare_figures`
+flags every figure that moved beyond its tolerance since the previous night, and
+:func:`night_drift` does so for all studies of a night (a study that did not finish is
+drift too).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+import numpy as np
+import xarray as xr
+
+from recoil_uq.model.factors import FACTOR_NAMES, base_values
+
+__all__ = ["key_figures", "compare_figures", "night_drift", "DEFAULT_TOLERANCES"]
+
+#: Drift tolerances when the configuration does not set them (recoil_uq.nightly.config).
+DEFAULT_TOLERANCES: dict[str, float] = {
+    "clearance": 0.005, "time": 0.05, "probability": 0.01, "index": 0.02, "effect": 0.02,
+    "ranking": 3, "failed": 0,
+}
+
+
+def _figure(label: str, value: Any, unit: str, tolerance: str, *, headline: bool = False
+            ) -> dict[str, Any]:
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value.item()
+    if isinstance(value, (bool, np.bool_)):
+        value = bool(value)
+    elif isinstance(value, (int, np.integer)):
+        value = int(value)
+    elif isinstance(value, (float, np.floating)):
+        value = float(value) if math.isfinite(float(value)) else None
+    return {"label": label, "value": value, "unit": unit, "tolerance": tolerance,
+            "headline": headline}
+
+
+def _base_run(results: xr.Dataset) -> "int | None":
+    base = base_values()
+    keep = np.ones(results.sizes["sample"], dtype=bool)
+    for name in FACTOR_NAMES:
+        if name not in results.variables:
+            return None
+        keep &= np.isclose(np.asarray(results[name].values, dtype=float), base[name],
+                           rtol=1e-9, atol=1e-12)
+    if "status" in results.variables:
+        keep &= np.asarray(results["status"].values).astype(str) == "ok"
+    hits = np.flatnonzero(keep)
+    return int(hits[0]) if hits.size else None
+
+
+def _ranking(values: np.ndarray, factors: list[str]) -> list[str]:
+    order = sorted(range(len(factors)),
+                   key=lambda i: (-values[i] if np.isfinite(values[i]) else math.inf, i))
+    return [factors[i] for i in order]
+
+
+def _headline_output(outputs: list[str]) -> "str | None":
+    for name in ("min_clearance", "max_clearance"):
+        if name in outputs:
+            return name
+    return outputs[0] if outputs else None
+
+
+def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str, Any]]:
+    """The figures of one study that the nightly history tracks, by key.
+
+    Each is ``{"label", "value", "unit", "tolerance", "headline"}``: ``tolerance`` names the
+    drift tolerance that applies (:data:`DEFAULT_TOLERANCES`), ``headline`` marks the few
+    shown in the overview of ``index.html``; a ranking's value is the list of factors (or
+    groups) from the most to the least influential.
+    """
+    figures: dict[str, dict[str, Any]] = {}
+    n = results.sizes["sample"]
+    status = (np.asarray(results["status"].values).astype(str) if "status" in results
+              else np.full(n, "ok"))
+    ok = status == "ok"
+    figures["n_runs"] = _figure("runs", n, "", "runs")
+    figures["n_failed"] = _figure("failed runs", int((~ok).sum()), "", "failed")
+    kind = str(indices.attrs.get("kind", results.attrs.get("design_kind", "")))
+
+    base = _base_run(results)
+    if base is not None:
+        for name, label in (("max_clearance", "base case: max clearance"),
+                            ("time_of_max_clearance", "base case: time of max clearance"),
+                            ("min_clearance", "base case: min clearance"),
+                            ("time_of_min_clearance", "base case: time of min clearance")):
+            if name in results.data_vars:
+                figures[f"base.{name}"] = _figure(
+                    label, results[name].values[base], "s" if "time" in name else "m",
+                    "time" if "time" in name else "clearance",
+                    headline=kind == "sweep" and name in ("max_clearance", "min_clearance"))
+    if kind in ("sweep", "grid") and ok.any():
+        for name, label, pick in (("max_clearance", "largest max clearance", np.nanmax),
+                                  ("min_clearance", "lowest min clearance", np.nanmin)):
+            if name in results.data_vars:
+                values = np.asarray(results[name].values, dtype=float)[ok]
+                figures[f"extreme.{name}"] = _figure(
+                    label, pick(values), "m", "clearance",
+                    headline=kind == "grid" and name == "min_clearance")
+        if "collision" in results.data_vars:
+            share = float(np.mean(np.asarray(results["collision"].values, dtype=bool)[ok]))
+            figures["collision_share"] = _figure("share of runs that collide", share, "",
+                                                 "probability")
+
+    outputs = [str(o) for o in indices["output"].values] if "output" in indices.coords else []
+    headline = _headline_output(outputs)
+    if kind in ("morris", "sobol"):
+        factors = [str(f) for f in indices["factor"].values]
+        measure, label, tolerance = (("mu_star", "mu*", "effect") if kind == "morris"
+                                     else ("ST", "ST", "index"))
+        for output in outputs:
+            values = np.asarray(indices[measure].sel(output=output).values, dtype=float)
+            figures[f"ranking.{measure}.{output}"] = _figure(
+                f"ranking by {label} of {output}", _ranking(values, factors), "", "ranking",
+                headline=output == headline)
+            scale = (float(np.nanmax(np.abs(values))) if kind == "morris"
+                     and np.isfinite(values).any() else 1.0)
+            for factor, value in zip(factors, values):
+                figures[f"{measure}.{output}.{factor}"] = _figure(
+                    f"{label} of {output}: {factor}",
+                    value / scale if scale > 0 else value,
+                    "of the largest" if kind == "morris" else "", tolerance)
+            if kind == "sobol":
+                first = np.asarray(indices["S1"].sel(output=output).values, dtype=float)
+                for factor, value in zip(factors, first):
+                    figures[f"S1.{output}.{factor}"] = _figure(
+                        f"S1 of {output}: {factor}", value, "", "index")
+    if kind in ("monte_carlo", "latin_hypercube"):
+        if "collision_probability" in indices:
+            figures["collision_probability"] = _figure(
+                "P(collision)", indices["collision_probability"].values, "", "probability",
+                headline=True)
+        quantiles = indices["quantile"].values if "quantile" in indices.coords else []
+        for output in outputs:
+            unit = str(results[output].attrs.get("units", "")) if output in results else ""
+            tolerance = "time" if unit == "s" else "clearance" if unit == "m" else "probability"
+            if unit not in ("m", "s"):
+                continue  # e.g. velocities: no declared tolerance
+            figures[f"mean.{output}"] = _figure(f"mean {output}",
+                                                indices["mean"].sel(output=output).values,
+                                                unit, tolerance)
+            for q in quantiles:
+                if float(q) in (0.05, 0.95):
+                    figures[f"quantile_{float(q):g}.{output}"] = _figure(
+                        f"{float(q):.0%} quantile of {output}",
+                        indices["quantiles"].sel(output=output, quantile=q).values,
+                        unit, tolerance)
+    return figures
+
+
+def compare_figures(previous: Mapping[str, Mapping[str, Any]],
+                    current: Mapping[str, Mapping[str, Any]],
+                    tolerances: Mapping[str, float]) -> list[dict[str, Any]]:
+    """The drift flags between two nights' key figures of one study: every figure of both
+    whose change exceeds its tolerance (a ranking whose top ``tolerances["ranking"]``
+    entries changed order, a number that moved by more than its tolerance or became
+    missing, more failed runs than allowed)."""
+    flags = []
+    for key, now in current.items():
+        if key not in previous:
+            continue
+        before = previous[key]
+        kind = now.get("tolerance", "")
+        old, new = before.get("value"), now.get("value")
+        message = None
+        if kind == "ranking":
+            top = int(tolerances.get("ranking", DEFAULT_TOLERANCES["ranking"]))
+            if list(old or [])[:top] != list(new or [])[:top]:
+                message = (f"top {top} changed: {', '.join(list(old or [])[:top])} → "
+                           f"{', '.join(list(new or [])[:top])}")
+        elif kind == "runs":
+            if old != new:
+                message = f"{old} → {new} runs"
+        elif kind == "failed":
+            allowed = tolerances.get("failed", 0)
+            if (new or 0) - (old or 0) > allowed:
+                message = f"{old} → {new} failed runs (allowed growth {allowed})"
+        elif old is None or new is None:
+            if old != new:
+                message = f"{_show(old)} → {_show(new)}: a value became undefined"
+        else:
+            allowed = float(tolerances.get(kind, 0.0))
+            if abs(float(new) - float(old)) > allowed:
+                unit = now.get("unit", "")
+                message = (f"{_show(old)} → {_show(new)} {unit} (change "
+                           f"{float(new) - float(old):+.4g}, tolerance {allowed:g})").replace(
+                               "  ", " ")
+        if message:
+            flags.append({"figure": key, "label": now.get("label", key), "previous": old,
+                          "current": new, "tolerance": kind, "message": message})
+    return flags
+
+
+def _show(value: Any) -> str:
+    if value is None:
+        return "undefined"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def night_drift(previous: "Mapping[str, Any] | None", entry: Mapping[str, Any],
+                tolerances: Mapping[str, float]) -> tuple[list[dict[str, Any]], list[str]]:
+    """The drift flags of a night ``entry`` against the ``previous`` one (None: the first
+    night; only studies that did not finish are flagged), and notes (new studies, changed
+    study texts, another recoil_uq version)."""
+    flags: list[dict[str, Any]] = []
+    notes: list[str] = []
+    for name, record in entry["studies"].items():
+        if record["status"] != "ok":
+            flags.append({"study": name, "figure": "status", "label": "study",
+                          "previous": None, "current": record["status"], "tolerance": "",
+                          "message": f"the study did not finish: {record['status']}"})
+            continue
+        if previous is None:
+            continue
+        before = previous.get("studies", {}).get(name)
+        if before is None:
+            notes.append(f"{name}: new in this night, nothing to compare with")
+            continue
+        if before.get("study_sha256") != record["study_sha256"]:
+            notes.append(f"{name}: the study text differs from {previous['date']}")
+        for flag in compare_figures(before.get("figures", {}), record["figures"], tolerances):
+            flags.append({"study": name, **flag})
+    if previous is not None and previous.get("recoil_uq_version") != entry["recoil_uq_version"]:
+        notes.append(f"recoil_uq {previous.get('recoil_uq_version')} → "
+                     f"{entry['recoil_uq_version']}")
+    return flags, notes
+
