@@ -40,7 +40,7 @@ from typing import Any, Sequence
 
 import numpy as np
 import xarray as xr
-from scipy.stats import norm
+from scipy.stats import binomtest, norm
 from SALib.analyze import morris as _salib_morris
 from SALib.analyze import sobol as _salib_sobol
 
@@ -385,7 +385,8 @@ def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] |
 
 def wilson_interval(successes: int, trials: int, conf_level: float = 0.95
                     ) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion [3]_.
+    """Wilson score interval of a binomial proportion [3]_, from
+    ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``.
 
     With z the two-sided normal quantile, p = k/n:
     centre = (p + z^2/(2n)) / (1 + z^2/n), half-width = z sqrt(p(1-p)/n + z^2/(4n^2)) /
@@ -397,15 +398,9 @@ def wilson_interval(successes: int, trials: int, conf_level: float = 0.95
                          f"{successes}/{trials}")
     if not 0.0 < conf_level < 1.0:
         raise ValueError(f"conf_level = {conf_level!r} must lie in (0, 1)")
-    z = norm.ppf(0.5 + conf_level / 2.0)
-    n, p = float(trials), successes / trials
-    denominator = 1.0 + z * z / n
-    centre = (p + z * z / (2.0 * n)) / denominator
-    half = z * np.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / denominator
-    # at k = 0 (k = n) the lower (upper) end is 0 (1) exactly; avoid round-off there
-    low = 0.0 if successes == 0 else max(0.0, float(centre - half))
-    high = 1.0 if successes == trials else min(1.0, float(centre + half))
-    return low, high
+    interval = binomtest(int(successes), int(trials)).proportion_ci(
+        confidence_level=conf_level, method="wilson")
+    return float(interval.low), float(interval.high)
 
 
 def uncertainty_statistics(design: Design, results: xr.Dataset,

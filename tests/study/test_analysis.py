@@ -274,6 +274,19 @@ def test_wilson_interval_textbook_values():
     assert wilson_interval(100, 100)[1] == 1.0
 
 
+@pytest.mark.parametrize("k, n, level", [(1, 7, 0.9), (3, 10, 0.95), (17, 256, 0.99),
+                                         (250, 256, 0.95)])
+def test_wilson_interval_is_the_closed_form(k, n, level):
+    """Wilson (1927): centre (p + z^2/2n) / (1 + z^2/n), half-width
+    z sqrt(p(1-p)/n + z^2/4n^2) / (1 + z^2/n); equal to round-off."""
+    z = stats.norm.ppf(0.5 + level / 2)
+    p = k / n
+    centre = (p + z ** 2 / (2 * n)) / (1 + z ** 2 / n)
+    half = z * np.sqrt(p * (1 - p) / n + z ** 2 / (4 * n ** 2)) / (1 + z ** 2 / n)
+    np.testing.assert_allclose(wilson_interval(k, n, level), (centre - half, centre + half),
+                               rtol=0, atol=1e-14)
+
+
 @pytest.mark.parametrize("method", ["latin_hypercube", "monte_carlo"])
 def test_uniform_through_linear_model(method):
     """x ~ U(-1, 3), y = 2 x + 1: mean 3, std 4 / sqrt(3), quantile q at 8 q - 1."""
