@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from headless_chromium import Browser, find_chromium
+from selenium_chromium import Browser, missing
 from recoil_uq.cli import main
 from recoil_uq.errors import NightlyError
 from recoil_uq.nightly.config import apply_overrides, load_config
@@ -127,9 +127,9 @@ def test_rerun_of_a_night_replaces_it(nights, tmp_path):
 
 
 def test_index_in_chromium(nights, tmp_path):
-    if find_chromium() is None:
-        reason = ("CHROMIUM NOT FOUND: the index is not checked in a browser "
-                  "(apt-get install -y chromium)")
+    problem = missing()
+    if problem is not None:
+        reason = f"NO BROWSER: the index is not checked in a browser: {problem}"
         warnings.warn(reason)
         pytest.skip(reason)
     reports, _, _ = nights

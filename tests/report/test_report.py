@@ -1,5 +1,6 @@
 """HTML reports (recoil_uq.report) and the Section 4.4 reproduction page, checked in a real
-headless Chromium (tests/headless_chromium.py) and against the stored datasets.
+headless Chromium (Selenium and chromedriver: tests/support/selenium_chromium.py) and
+against the stored datasets.
 
 The reproduction page is built from the full studies/section_4_4.toml (38 runs, a few
 seconds); the other design kinds use the tiny studies of tests/support/studies/.
@@ -18,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from headless_chromium import Browser, find_chromium
+from selenium_chromium import Browser, missing
 from recoil_uq.report import paper
 from recoil_uq.study import store
 from recoil_uq.cli import main
@@ -116,13 +117,12 @@ def small(tmp_path_factory) -> dict[str, Path]:
 
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
-    executable = find_chromium()
-    if executable is None:
-        reason = ("CHROMIUM NOT FOUND: the report tests in a real browser are SKIPPED. "
-                  "Install it: apt-get install -y chromium (or set RECOIL_UQ_CHROMIUM)")
+    problem = missing()
+    if problem is not None:
+        reason = f"NO BROWSER: the report tests in a real browser are SKIPPED: {problem}"
         warnings.warn(reason)
         pytest.skip(reason)
-    with Browser.launch(tmp_path_factory.mktemp("chromium-profile"), executable) as running:
+    with Browser.launch(tmp_path_factory.mktemp("chromium-profile")) as running:
         yield running
 
 
@@ -143,7 +143,7 @@ _DECODE_IMAGES = """Promise.all(Array.from(document.images).map(function (img) {
 
 def _check_page(browser: Browser, path: Path, screenshot: Path) -> object:
     page = browser.open(path, offline=True)
-    widths = page.evaluate(_DECODE_IMAGES, await_promise=True)
+    widths = page.evaluate(_DECODE_IMAGES)  # the promise is awaited
     assert widths and all(w > 0 for w in widths), f"{path}: images that do not decode: {widths}"
     assert page.console_errors == [], f"{path}: {page.console_errors}"
     foreign = [u for u in page.requests if not u.startswith(("file:", "data:", "about:"))]
