@@ -15,6 +15,7 @@ from typing import Any, Mapping
 import numpy as np
 import xarray as xr
 
+from recoil_uq.model.metrics import succeeded
 from recoil_uq.model.factors import FACTOR_NAMES, base_values
 
 __all__ = ["key_figures", "compare_figures", "night_drift", "DEFAULT_TOLERANCES"]
@@ -42,14 +43,12 @@ def _figure(label: str, value: Any, unit: str, tolerance: str, *, headline: bool
 
 def _base_run(results: xr.Dataset) -> "int | None":
     base = base_values()
-    keep = np.ones(results.sizes["sample"], dtype=bool)
+    keep = succeeded(results)
     for name in FACTOR_NAMES:
         if name not in results.variables:
             return None
         keep &= np.isclose(np.asarray(results[name].values, dtype=float), base[name],
                            rtol=1e-9, atol=1e-12)
-    if "status" in results.variables:
-        keep &= np.asarray(results["status"].values).astype(str) == "ok"
     hits = np.flatnonzero(keep)
     return int(hits[0]) if hits.size else None
 
@@ -77,9 +76,7 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
     """
     figures: dict[str, dict[str, Any]] = {}
     n = results.sizes["sample"]
-    status = (np.asarray(results["status"].values).astype(str) if "status" in results
-              else np.full(n, "ok"))
-    ok = status == "ok"
+    ok = succeeded(results)
     figures["n_runs"] = _figure("runs", n, "", "runs")
     figures["n_failed"] = _figure("failed runs", int((~ok).sum()), "", "failed")
     kind = str(indices.attrs.get("kind", results.attrs.get("design_kind", "")))

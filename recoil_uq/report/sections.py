@@ -17,7 +17,7 @@ import numpy as np
 import xarray as xr
 
 from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
-from recoil_uq.model.metrics import label_of
+from recoil_uq.model.metrics import label_of, succeeded
 from recoil_uq.report import paper
 from recoil_uq.report.figures import (plot_cdf, plot_clearance_history,
                                       plot_collision_probability, plot_envelope, plot_histogram,
@@ -43,10 +43,10 @@ REPRODUCTION_MIN_SHARE = 0.5
 
 def status_counts(results: xr.Dataset) -> tuple[int, int, np.ndarray]:
     """Number of runs, number of failed runs, and the status of each run."""
-    n = results.sizes["sample"]
+    n, ok = results.sizes["sample"], succeeded(results)
     status = (np.asarray(results["status"].values).astype(str) if "status" in results
               else np.full(n, "ok"))
-    return n, int((status != "ok").sum()), status
+    return n, int((~ok).sum()), status
 
 
 def failed_table(results: xr.Dataset) -> "Table | None":
@@ -54,7 +54,7 @@ def failed_table(results: xr.Dataset) -> "Table | None":
     n, failed, status = status_counts(results)
     if not failed:
         return None
-    positions = np.flatnonzero(status != "ok")
+    positions = np.flatnonzero(~succeeded(results))
     factors = [name for name in FACTOR_NAMES if name in results.variables]
     rows = []
     for i in positions[:MAX_TABLE_ROWS]:
