@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["hermite_value", "hermite_extrema", "ExtremumTracker"]
+__all__ = ["hermite_value", "hermite_slope", "hermite_extrema", "hermite_zero_crossing",
+           "ExtremumTracker", "CrossingTracker"]
 
 
 def hermite_value(y0, m0, y1, m1, step, s):
@@ -19,6 +20,27 @@ def hermite_value(y0, m0, y1, m1, step, s):
     s3 = s2 * s
     return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * step * m0
             + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * step * m1)
+
+
+def hermite_slope(y0, m0, y1, m1, step, s):
+    """Time derivative of the cubic Hermite interpolant at fraction ``s`` of the step."""
+    return ((6 * s * s - 6 * s) * (y0 - y1) / step + (3 * s * s - 4 * s + 1) * m0
+            + (3 * s * s - 2 * s) * m1)
+
+
+def hermite_zero_crossing(y0, m0, y1, m1, h, iterations: int = 8):
+    """Fraction of the step where the Hermite cubic from y0 >= 0 to y1 <= 0 crosses zero.
+
+    Newton from the chord's root, kept inside [0, 1]; the signal falls through the step
+    (a mud column length, a stroke or clearance reserve), so a few iterations reach round-off.
+    """
+    s = np.clip(y0 / (y0 - y1), 0.0, 1.0)
+    for _ in range(iterations):
+        value = hermite_value(y0, m0, y1, m1, h, s)
+        slope = ((6 * s * s - 6 * s) * (y0 - y1) + (3 * s * s - 4 * s + 1) * h * m0
+                 + (3 * s * s - 2 * s) * h * m1)
+        s = np.clip(s - value / np.where(slope < 0.0, slope, -1e-300), 0.0, 1.0)
+    return s
 
 
 def hermite_extrema(y0, m0, y1, m1, step):
@@ -141,3 +163,49 @@ class ExtremumTracker:
             best = np.where(better, hi, best)
             best_time = np.where(better, (self._first_index + left + s_hi) * self.step, best_time)
         return best, best_time
+
+
+class CrossingTracker:
+    """First time a signal falls to zero, per sample, located on the Hermite cubic.
+
+    Feed the signal and its derivative at equally spaced points with :meth:`add` (first call:
+    t = 0). A crossing is a step from ``y > 0`` to ``y <= 0`` (``strict=False``: from
+    ``y >= 0`` to ``y < 0``). A sample that is already at or below zero where it is first
+    watched (t = 0, or when it becomes ``armed``) crosses there, at ``start_time`` if given.
+    ``time`` and ``slope`` (the derivative there) are NaN until a crossing.
+    """
+
+    def __init__(self, n_samples: int, step: float, strict: bool = True,
+                 check_start: bool = True):
+        self.step, self.strict, self.check_start = step, strict, check_start
+        self.time = np.full(n_samples, np.nan)
+        self.slope = np.full(n_samples, np.nan)
+        self._previous = None
+        self._armed = np.zeros(n_samples, dtype=bool)
+        self._index = 0
+
+    def add(self, values, slopes, armed=None, start_time=None) -> None:
+        values = np.asarray(values, dtype=float)
+        armed = np.ones(values.shape, dtype=bool) if armed is None else np.asarray(armed)
+        t = self._index * self.step
+        open_ = np.isnan(self.time) & armed
+        fresh = open_ & ~self._armed & (self.check_start or self._index > 0)
+        below = values <= 0.0 if self.strict else values < 0.0
+        start = fresh & below
+        if start.any():
+            when = t if start_time is None else np.broadcast_to(start_time, values.shape)[start]
+            self.time[start] = when
+            self.slope[start] = np.asarray(slopes)[start]
+        if self._previous is not None:
+            y0, m0 = self._previous
+            above = y0 > 0.0 if self.strict else y0 >= 0.0
+            crossed = np.flatnonzero(open_ & self._armed & above & below)
+            if crossed.size:
+                a, b = y0[crossed], m0[crossed]
+                c, d = values[crossed], np.asarray(slopes)[crossed]
+                s = hermite_zero_crossing(a, b, c, d, self.step)
+                self.time[crossed] = t - self.step + s * self.step
+                self.slope[crossed] = hermite_slope(a, b, c, d, self.step, s)
+        self._previous = (values, np.asarray(slopes, dtype=float))
+        self._armed = self._armed | armed
+        self._index += 1

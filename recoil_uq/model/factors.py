@@ -14,10 +14,12 @@ from typing import Mapping
 import numpy as np
 import pandas as pd
 
+from recoil_uq.errors import ModelError
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
 
 __all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "RISER_GEOMETRY_GROUP", "base_values",
-           "resolve_samples", "physical_violations"]
+           "resolve_samples", "physical_violations", "FORCE_BALANCE_FACTORS", "ARS_FACTORS",
+           "check_factor_scope"]
 
 #: Group name of ``riser_outer_diameter`` and ``riser_wall_thickness`` in Morris/Sobol designs.
 RISER_GEOMETRY_GROUP = "riser geometry"
@@ -69,6 +71,16 @@ FACTORS: dict[str, Factor] = {f.name: f for f in (
            (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP),
     Factor("riser_wall_thickness", "m", "riser wall thickness", 0.01905, 0.03175,
            (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP),
+    # model-spec-engineering E9.1
+    Factor("top_tension_ratio", "1", "tension setting / reference top tension", 0.75, 1.3,
+           (0.75, 0.9, 1.0, 1.1, 1.3)),
+    Factor("ars_delay", "s", "anti-recoil valve delay before closure", 0.0, 2.0,
+           (0.0, 0.5, 1.0, 2.0)),
+    Factor("ars_ramp_time", "s", "anti-recoil valve closing time", 0.2, 3.0, (0.2, 1.0, 2.0, 3.0)),
+    Factor("ars_orifice_diameter", "m", "anti-recoil residual orifice diameter", 0.0381, 0.1524,
+           (0.0381, 0.0508, 0.0762, 0.1016, 0.1524)),
+    Factor("mud_density", "kg/m3", "drilling mud density", 1200.0, 2000.0,
+           (1200.0, 1400.0, 1600.0, 1800.0, 2000.0)),
 )}
 FACTOR_NAMES: tuple[str, ...] = tuple(FACTORS)
 
@@ -80,7 +92,42 @@ _BASE = {
     "dat_stiffness_factor": lambda p: 1.0,
     "riser_outer_diameter": lambda p: p.riser_outer_diameter,
     "riser_wall_thickness": lambda p: 0.5 * (p.riser_outer_diameter - p.riser_inner_diameter),
+    "top_tension_ratio": lambda p: 1.0,
+    "ars_delay": lambda p: 0.0,
+    "ars_ramp_time": lambda p: 1.0,
+    "ars_orifice_diameter": lambda p: 0.0762,
+    "mud_density": lambda p: p.mud_density,
 }
+
+#: Factors only the force balance takes (E1); the ``ars_*`` ones also need the valve.
+FORCE_BALANCE_FACTORS = ("top_tension_ratio", "ars_delay", "ars_ramp_time",
+                         "ars_orifice_diameter")
+ARS_FACTORS = ("ars_delay", "ars_ramp_time", "ars_orifice_diameter")
+
+
+def check_factor_scope(samples: "pd.DataFrame | Mapping[str, object]", force_balance: bool,
+                       anti_recoil: bool, parameters: RecoilParameters = wang_gao_2019) -> None:
+    """Refuse force-balance factors where the run cannot use them (E1, E9.1).
+
+    A column that holds only the factor's base value is accepted anywhere (study designs carry
+    every factor, the unvaried ones at the base case). Raises :class:`ModelError` (a
+    ``ValueError``) naming the factor.
+    """
+    names = samples.columns if isinstance(samples, pd.DataFrame) else list(samples)
+    base = base_values(parameters)
+    for name in names:
+        if name not in FORCE_BALANCE_FACTORS:
+            continue
+        values = np.atleast_1d(np.asarray(samples[name], dtype=float))
+        if np.all(values == base[name]):
+            continue
+        if not force_balance:
+            raise ModelError(f"factor {name!r}: only formulation='force_balance' takes it; "
+                             "allowed with 'wang_gao_2019': absent or its base value "
+                             f"{base[name]:g}")
+        if name in ARS_FACTORS and not anti_recoil:
+            raise ModelError(f"factor {name!r}: needs anti_recoil=True; allowed without the "
+                             f"valve: absent or its base value {base[name]:g}")
 
 
 def base_values(parameters: RecoilParameters = wang_gao_2019) -> dict[str, float]:
@@ -181,6 +228,12 @@ def physical_violations(factors: Mapping[str, np.ndarray],
         (inner - pipe < 2 * MIN_ANNULUS_GAP,
          f"the annulus between riser bore and drill pipe must be at least "
          f"{MIN_ANNULUS_GAP * 1e3:g} mm wide"),
+        (factors["top_tension_ratio"] <= 0.0, "top_tension_ratio must be > 0"),
+        (factors["ars_delay"] < 0.0, "ars_delay must be >= 0 s"),
+        (factors["ars_ramp_time"] <= 0.0, "ars_ramp_time must be > 0 s"),
+        (factors["ars_orifice_diameter"] <= 0.0, "ars_orifice_diameter must be > 0 m"),
+        (factors["mud_density"] <= parameters.seawater_density,
+         f"mud_density must exceed seawater_density {parameters.seawater_density:g} kg/m3"),
     ]
     reasons = np.full(depth.shape, "", dtype=object)
     for violated, text in checks:

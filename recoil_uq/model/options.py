@@ -27,7 +27,8 @@ import numpy as np
 from recoil_uq.errors import ModelError
 
 __all__ = ["SolverOptions", "OptionError", "OptionRule", "OPTION_RULES", "DEFAULT_DURATION",
-           "DEFAULT_TIME_STEP", "MAX_DURATION", "MAX_COLLISION_MARGIN"]
+           "DEFAULT_TIME_STEP", "MAX_DURATION", "MAX_COLLISION_MARGIN", "FORMULATIONS",
+           "FORCE_BALANCE_OPTIONS"]
 
 #: Simulated time after disconnection when ``duration`` is not given [s].
 DEFAULT_DURATION = 30.0
@@ -49,7 +50,12 @@ class OptionError(ModelError):
 
 @dataclass(frozen=True)
 class OptionRule:
-    """What one option accepts: ``kind`` is "number", "choice", "bool" or "sign"."""
+    """What one option accepts.
+
+    ``kind`` is "number", "choice", "bool", "sign", "limits" (a pair ``(s_down, s_up)`` with
+    ``s_down < 0 < s_up``) or "basis" (one of ``choices`` or a number in the range).
+    ``optional``: None is accepted (it means "the default of the formulation").
+    """
 
     kind: str
     unit: str = ""
@@ -58,8 +64,18 @@ class OptionRule:
     low_open: bool = False
     choices: tuple = ()
     help: str = ""
+    optional: bool = False
 
     def allowed(self) -> str:
+        text = self._allowed()
+        return f"None or {text}" if self.optional else text
+
+    def _allowed(self) -> str:
+        if self.kind == "limits":
+            return f"a pair (s_down, s_up) of numbers with s_down < 0 < s_up [{self.unit}]"
+        if self.kind == "basis":
+            return (", ".join(repr(c) for c in self.choices)
+                    + f" or a number > {self.low:g} {self.unit}")
         if self.kind == "choice":
             return ", ".join(repr(c) for c in self.choices)
         if self.kind == "bool":
@@ -72,6 +88,18 @@ class OptionRule:
 
     def check(self, name: str, value: Any) -> Any:
         """The value in its canonical type, or OptionError."""
+        if value is None and self.optional:
+            return None
+        if self.kind == "limits":
+            if (isinstance(value, (tuple, list, np.ndarray)) and len(value) == 2
+                    and all(_is_number(v) and math.isfinite(float(v)) for v in value)
+                    and float(value[0]) < 0.0 < float(value[1])):
+                return (float(value[0]), float(value[1]))
+            raise OptionError(name, value, self.allowed())
+        if self.kind == "basis" and isinstance(value, str):
+            if value in self.choices:
+                return value
+            raise OptionError(name, value, self.allowed())
         if self.kind == "choice":
             if isinstance(value, str) and value in self.choices:
                 return value
@@ -81,7 +109,7 @@ class OptionRule:
         elif self.kind == "sign":
             if _is_number(value) and value in (-1, 0, 1):
                 return float(value)
-        elif _is_number(value):
+        elif _is_number(value):    # "number" and the numeric form of "basis"
             number = float(value)
             above = number > self.low if self.low_open else number >= self.low
             if math.isfinite(number) and above and number <= self.high:
@@ -110,7 +138,40 @@ OPTION_RULES: dict[str, OptionRule] = {
     "collision_margin": OptionRule("number", "m", -MAX_COLLISION_MARGIN, MAX_COLLISION_MARGIN,
                                    help="collision: minimum clearance below this"),
     "keep_time_series": OptionRule("bool", help="also return the time series"),
+    # The engineering formulation, model-spec-engineering E1-E9.
+    "formulation": OptionRule("choice", choices=("wang_gao_2019", "force_balance"),
+                              help="the paper's displacement model or the force balance (E1)"),
+    "inertia": OptionRule("choice", choices=("submerged", "dry", "dry_contents"), optional=True,
+                          help="block inertia (E4.3); None: submerged (paper), dry (force balance)"),
+    "stroke_limits": OptionRule("limits", "m", optional=True,
+                                help="piston stroke limits (s_down, s_up) from mid-stroke (E4.4)"),
+    "tension_basis": OptionRule("basis", "N", 0.0, math.inf, low_open=True, optional=True,
+                                choices=("rp16q", "wang_gao_2019"),
+                                help="reference top tension T_ref (E2.2); None: rp16q"),
+    "tensioner_stiffness": OptionRule("number", "N/m", 0.0, math.inf, low_open=True, optional=True,
+                                      help="linear tensioner stiffness K0 (E3.2); None: K_G(0)"),
+    "dynamic_tension_limit": OptionRule("number", "N", 0.0, math.inf, low_open=True, optional=True,
+                                        help="dynamic tension limit DTL (E2.4); None: T_ref/0.9"),
+    "anti_recoil": OptionRule("bool", optional=True, help="anti-recoil valve (E6); None: off"),
+    "ars_direction": OptionRule("choice", choices=("up", "both"), optional=True,
+                                help="strokes the valve throttles (E6.3); None: up"),
+    "clearance_margin": OptionRule("number", "m", -MAX_COLLISION_MARGIN, MAX_COLLISION_MARGIN,
+                                   optional=True, help="clearance check limit (E8); None: 1 m"),
+    "tensioner_force_limit": OptionRule("number", "N", -math.inf, math.inf, optional=True,
+                                        help="min_tension check limit (E8); None: 0 N"),
+    "effective_tension_limit": OptionRule("number", "N", -math.inf, math.inf, optional=True,
+                                          help="effective tension check limits (E8); None: 0 N"),
+    "lmrp_velocity_limit": OptionRule("number", "m/s", 0.0, math.inf, low_open=True, optional=True,
+                                      help="LMRP up-velocity check limit (E8); None: 5 m/s"),
 }
+
+#: The formulations of model-spec-engineering E1 (the first is the default).
+FORMULATIONS = OPTION_RULES["formulation"].choices
+#: Options that only the force balance takes (E1); with the paper's formulation they must be None.
+FORCE_BALANCE_OPTIONS = ("tension_basis", "tensioner_stiffness", "dynamic_tension_limit",
+                         "anti_recoil", "ars_direction", "clearance_margin",
+                         "tensioner_force_limit", "effective_tension_limit",
+                         "lmrp_velocity_limit")
 
 
 @dataclass(frozen=True)
@@ -131,6 +192,18 @@ class SolverOptions:
     frontal_force_sign: float = -1.0
     collision_margin: float = 0.0
     keep_time_series: bool = False
+    formulation: str = "wang_gao_2019"
+    inertia: str | None = None
+    stroke_limits: tuple[float, float] | None = None
+    tension_basis: str | float | None = None
+    tensioner_stiffness: float | None = None
+    dynamic_tension_limit: float | None = None
+    anti_recoil: bool | None = None
+    ars_direction: str | None = None
+    clearance_margin: float | None = None
+    tensioner_force_limit: float | None = None
+    effective_tension_limit: float | None = None
+    lmrp_velocity_limit: float | None = None
 
     def __post_init__(self):
         duration = DEFAULT_DURATION if self.duration is None else self.duration
@@ -143,6 +216,30 @@ class SolverOptions:
         if self.time_step is not None and self.time_step > self.duration:
             raise OptionError("time_step", self.time_step,
                               f"a number in (0, {self.duration:g}] s (at most the duration)")
+        if self.formulation != "force_balance":
+            for name in FORCE_BALANCE_OPTIONS:
+                if getattr(self, name) is not None:
+                    raise OptionError(name, getattr(self, name),
+                                      "None (only formulation='force_balance' takes it)")
+        if self.tensioner_stiffness is not None and self.dat_model == "nonlinear":
+            raise OptionError("tensioner_stiffness", self.tensioner_stiffness,
+                              "None with dat_model='nonlinear' (the gas law sets the stiffness)")
+
+    @property
+    def force_balance(self) -> bool:
+        """True for the engineering formulation (model-spec-engineering)."""
+        return self.formulation == "force_balance"
+
+    @property
+    def anti_recoil_on(self) -> bool:
+        """The anti-recoil valve is modelled (E6)."""
+        return bool(self.anti_recoil)
+
+    def resolved_inertia(self) -> str:
+        """The inertia option with its per-formulation default (E4.3)."""
+        if self.inertia is not None:
+            return self.inertia
+        return "dry" if self.force_balance else "submerged"
 
     @classmethod
     def from_mapping(cls, options: Mapping[str, Any]) -> "SolverOptions":
@@ -173,6 +270,10 @@ class SolverOptions:
     def to_json(self) -> str:
         """All options as one JSON object (the ``solver_options`` attribute of a dataset)."""
         return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    def as_keywords(self) -> dict[str, Any]:
+        """The options as :func:`recoil_uq.simulate` keywords."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
     @classmethod
     def from_json(cls, text: "str | Mapping[str, Any] | None") -> "SolverOptions":

@@ -70,6 +70,25 @@ class RecoilParameters:
     stiffness_piston_range: float = _field("m", "piston range |xp| <= Sp over which the linear DAT stiffness Kt is the maximum")
     tangential_drag_coefficient: float = _field("-", "tangential drag coefficient Ct (Eq. 8)", 0.0, math.inf, True)
     gravity: float = _field("m/s2", "gravitational acceleration g")
+    # The engineering formulation (model-spec-engineering E9.3); the paper's ignores them.
+    tensioner_units: float = field(default=6.0, metadata={
+        "unit": "-", "meaning": "number of tensioner units N_u of the force balance (RP 16Q)",
+        "low": 1.0, "high": math.inf, "low_inclusive": True})
+    tensioners_out_of_service: float = field(default=1.0, metadata={
+        "unit": "-", "meaning": "tensioner units subject to sudden failure n (RP 16Q)",
+        "low": 0.0, "high": math.inf, "low_inclusive": True})
+    ring_reduction_factor: float = field(default=0.90, metadata={
+        "unit": "-", "meaning": "ring/setting reduction factor R_f (RP 16Q)",
+        "low": 0.0, "high": 1.0, "low_inclusive": False})
+    weight_tolerance_factor: float = field(default=1.05, metadata={
+        "unit": "-", "meaning": "weight tolerance factor f_wt (RP 16Q)",
+        "low": 1.0, "high": 2.0, "low_inclusive": True})
+    oil_density: float = field(default=870.0, metadata={
+        "unit": "kg/m3", "meaning": "hydraulic oil density of the anti-recoil valve",
+        "low": 0.0, "high": math.inf, "low_inclusive": False})
+    orifice_discharge_coefficient: float = field(default=0.61, metadata={
+        "unit": "-", "meaning": "discharge coefficient Cd of the anti-recoil orifice",
+        "low": 0.0, "high": 1.0, "low_inclusive": False})
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -95,6 +114,14 @@ class RecoilParameters:
             raise ParameterError(
                 f"parameter 'mud_density' = {self.mud_density} kg/m3 must exceed seawater_density "
                 f"= {self.seawater_density} kg/m3 (the mud column must drain)")
+        for name in ("tensioner_units", "tensioners_out_of_service"):
+            if float(getattr(self, name)) != round(float(getattr(self, name))):
+                raise ParameterError(f"parameter {name!r} = {getattr(self, name)!r} must be "
+                                     "integer-valued")
+        if not self.tensioners_out_of_service < self.tensioner_units:
+            raise ParameterError(
+                f"parameter 'tensioner_units' = {self.tensioner_units} must exceed "
+                f"tensioners_out_of_service = {self.tensioners_out_of_service}")
         if not self.seawater_density < self.steel_density:
             raise ParameterError(
                 f"parameter 'steel_density' = {self.steel_density} kg/m3 must exceed "

@@ -32,14 +32,21 @@ from typing import Mapping
 import numpy as np
 import xarray as xr
 
-from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, physical_violations, resolve_samples
-from recoil_uq.model.extrema import ExtremumTracker, hermite_value
-from recoil_uq.model.metrics import METRICS, SCALAR_METRICS
-from recoil_uq.model.options import DEFAULT_TIME_STEP, SolverOptions
+from recoil_uq.model.factors import (FACTORS, FACTOR_NAMES, check_factor_scope,
+                                     physical_violations, resolve_samples)
+from recoil_uq.model.extrema import CrossingTracker, ExtremumTracker, hermite_zero_crossing
+from recoil_uq.model.metrics import CHECKS, METRICS, metrics_of
+from recoil_uq.model.options import DEFAULT_TIME_STEP, OptionError, SolverOptions
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
+from recoil_uq.model.physics.acceptance import acceptance
+from recoil_uq.model.physics.anti_recoil import (closure, delivered_force, valve_coefficient,
+                                                 valve_force)
 from recoil_uq.model.physics.hydrodynamics import block_drag_coefficient, drag_force
 from recoil_uq.model.physics.mud import MudColumn
-from recoil_uq.model.physics.riser import riser_properties, stiffness_matrix
+from recoil_uq.model.physics.riser import inertia_masses, riser_properties, stiffness_matrix
+from recoil_uq.model.physics.tension import (GasSpring, bore_area, connected_state,
+                                             equilibrium_piston, gas_stiffness,
+                                             reference_top_tension, rod_end_precharge, weights)
 from recoil_uq.model.physics.tensioner import dat_force, dat_stiffness, linear_dat_stiffness
 from recoil_uq._version import __version__
 
@@ -51,23 +58,35 @@ MUD_TAIL_STEP = 1.0
 MAX_DISCHARGE_TIME = 1.0e5
 
 #: Largest ω·h allowed for the part of the nonlinear gas spring that the explicit stages
-#: carry (ω = sqrt(|k·K_DAT(xp) − Kt| / m1)); a sample beyond it is solved again with the
+#: carry (ω = sqrt(|k·K_DAT(xp) − Kt| / m1)), and the largest λ_v·h of the anti-recoil
+#: valve (λ_v = 2·c_v·|ẋp|/m1, model-spec-engineering E11); a sample beyond it is solved again with the
 #: step divided by the power of two that brings it under, at most 2**MAX_REFINEMENTS (32,
 #: 1.6 ms at the default step). Near stroke-out that stiffness grows without bound, so only
 #: such samples pay for the small steps.
 STIFFNESS_STEP_LIMIT = 0.3
 MAX_REFINEMENTS = 5
 
-#: Time series kept with ``keep_time_series=True``: name -> (dims, units, long_name).
-_SERIES: dict[str, tuple[tuple[str, ...], str, str]] = {
-    "clearance": (("sample", "time"), "m", "clearance LMRP-BOP"),
-    "piston_displacement": (("sample", "time"), "m", "tensioner piston displacement xp"),
-    "mud_length": (("sample", "time"), "m", "mud column length Lm"),
-    "mud_velocity": (("sample", "time"), "m/s", "mud column velocity (downward)"),
-    "wall_friction": (("sample", "time"), "N", "seawater and mud friction on the riser wall Ff"),
-    "block_displacement": (("sample", "block", "time"), "m", "block displacement u from equilibrium"),
-    "block_velocity": (("sample", "block", "time"), "m/s", "block velocity du/dt"),
+#: Time series kept with ``keep_time_series=True``: name -> (dims, units, long_name, scope).
+_SERIES: dict[str, tuple[tuple[str, ...], str, str, str]] = {
+    "clearance": (("sample", "time"), "m", "clearance LMRP-BOP", "both"),
+    "piston_displacement": (("sample", "time"), "m", "tensioner piston displacement xp", "both"),
+    "mud_length": (("sample", "time"), "m", "mud column length Lm", "both"),
+    "mud_velocity": (("sample", "time"), "m/s", "mud column velocity (downward)", "both"),
+    "wall_friction": (("sample", "time"), "N", "seawater and mud friction on the riser wall Ff",
+                      "both"),
+    "block_displacement": (("sample", "block", "time"), "m", "block displacement u", "both"),
+    "block_velocity": (("sample", "block", "time"), "m/s", "block velocity du/dt", "both"),
+    "tensioner_force": (("sample", "time"), "N", "delivered tensioner force F_T",
+                        "force_balance"),
+    "effective_tension": (("sample", "spring", "time"), "N", "effective tension T_eff of each "
+                          "riser spring", "force_balance"),
 }
+
+#: The E4.4 default stroke limits of the paper's nonlinear law, as fractions of the gas
+#: volumes that may be used: each volume keeps at least 10 % of its initial value.
+PAPER_STROKE_FRACTION = 0.9
+#: Depths of the two riser springs as fractions of L (E7.2).
+SPRING_DEPTHS = (1.0 / 3.0, 2.0 / 3.0)
 
 
 @dataclass(frozen=True)
@@ -84,37 +103,77 @@ class _Options:
     frontal_sign: float
     collision_margin: float
     keep_time_series: bool
+    force_balance: bool
+    anti_recoil: bool
+    both_ways: bool
+    stroke_limits: tuple[float, float] | None
     given: SolverOptions
 
     @classmethod
-    def of(cls, given: SolverOptions) -> "_Options":
+    def of(cls, given: SolverOptions, parameters: RecoilParameters) -> "_Options":
         return cls(given.duration, given.step, given.steps, given.dat_model == "nonlinear",
                    given.drag, given.mud_friction, given.mud_friction_sign,
                    given.frontal_force_sign, given.collision_margin, given.keep_time_series,
-                   given)
+                   given.force_balance, given.anti_recoil_on, given.ars_direction == "both",
+                   _stroke_limits(given, parameters), given)
+
+
+def _stroke_limits(given: SolverOptions, parameters: RecoilParameters):
+    """The stroke limits (s_down, s_up) of E4.4 [m], or None (no stroke-out watched).
+
+    Raises OptionError where a nonlinear law's limits leave a gas volume <= 0 (E3.2).
+    """
+    p = parameters
+    limits = given.stroke_limits
+    if limits is None:
+        if given.force_balance:
+            limits = (-8.0, 8.0)
+        elif given.dat_model == "nonlinear":
+            limits = (-PAPER_STROKE_FRACTION * p.rod_end_volume / p.rod_end_area,
+                      PAPER_STROKE_FRACTION * p.rear_end_volume / p.rear_end_area)
+    if limits is not None and given.dat_model == "nonlinear" and not (
+            p.rod_end_volume + p.rod_end_area * limits[0] > 0.0
+            and p.rear_end_volume - p.rear_end_area * limits[1] > 0.0):
+        raise OptionError("stroke_limits", given.stroke_limits,
+                          f"limits inside the gas volumes, ({-p.rod_end_volume / p.rod_end_area:.4g}, "
+                          f"{p.rear_end_volume / p.rear_end_area:.4g}) m exclusive")
+    return limits
 
 
 def simulate(samples, *, duration: float | None = None, time_step: float | None = None,
              dat_model: str = "linear", drag: bool = True, mud_friction: str = "printed",
              mud_friction_sign: float = -1.0, frontal_force_sign: float = -1.0,
              collision_margin: float = 0.0, keep_time_series: bool = False,
-             parameters: RecoilParameters | Mapping[str, float] | None = None) -> xr.Dataset:
+             parameters: RecoilParameters | Mapping[str, float] | None = None,
+             formulation: str = "wang_gao_2019", inertia: str | None = None,
+             stroke_limits: tuple[float, float] | None = None,
+             tension_basis: str | float | None = None,
+             tensioner_stiffness: float | None = None,
+             dynamic_tension_limit: float | None = None, anti_recoil: bool | None = None,
+             ars_direction: str | None = None, clearance_margin: float | None = None,
+             tensioner_force_limit: float | None = None,
+             effective_tension_limit: float | None = None,
+             lmrp_velocity_limit: float | None = None) -> xr.Dataset:
     """Recoil response of a batch of samples after an emergency disconnection.
 
     Parameters
     ----------
     samples : pandas.DataFrame or mapping of factor name to array
-        Study factors per sample (model-spec §7): ``phase_deg`` [deg], ``water_depth`` [m],
-        ``heave_amplitude`` [m], ``heave_frequency`` [rad/s], ``dat_stiffness_factor`` [-],
-        ``riser_outer_diameter`` [m], ``riser_wall_thickness`` [m]. A missing factor takes
-        the base case; an unknown name raises ValueError.
+        Study factors per sample (model-spec §7, model-spec-engineering E9.1):
+        ``phase_deg`` [deg], ``water_depth`` [m], ``heave_amplitude`` [m],
+        ``heave_frequency`` [rad/s], ``dat_stiffness_factor`` [-], ``riser_outer_diameter``
+        [m], ``riser_wall_thickness`` [m], ``mud_density`` [kg/m³]; force balance only:
+        ``top_tension_ratio`` [-] and, with the valve, ``ars_delay`` [s], ``ars_ramp_time``
+        [s], ``ars_orifice_diameter`` [m]. A missing factor takes the base case; an unknown
+        name, or a force-balance factor off its base value where the run cannot use it,
+        raises ValueError.
     duration : float, optional
         Simulated time after disconnection [s]; default :data:`DEFAULT_DURATION` (30 s).
     time_step : float, optional
         Integration step [s]; default :data:`DEFAULT_TIME_STEP`. Rounded down so that a
         whole number of steps spans ``duration``.
     dat_model : {"linear", "nonlinear"}
-        Tensioner as the spring ``Kt`` of Sec. 4.4.5, or the gas-spring force law Eq. (3).
+        Tensioner as a linear spring or the gas-spring force law (Eq. 3; E3.2).
     drag : bool
         Hydrodynamic drag on the blocks (Eq. 8).
     mud_friction : {"printed", "darcy"}
@@ -129,34 +188,63 @@ def simulate(samples, *, duration: float | None = None, time_step: float | None 
     parameters : RecoilParameters or mapping, optional
         The parameter set (default :data:`~recoil_uq.params.wang_gao_2019`), or a mapping
         of field overrides applied to it.
+    formulation : {"wang_gao_2019", "force_balance"}
+        The paper's displacement model (default, model-spec §5) or the engineering force
+        balance (model-spec-engineering E1-E8).
+    inertia : {"submerged", "dry", "dry_contents"}, optional
+        Block inertia (E4.3); None: "submerged" for the paper, "dry" for the force balance.
+    stroke_limits : (float, float), optional
+        Piston stroke limits ``(s_down, s_up)`` [m] (E4.4); None: (−8, 8) m in force
+        balance, the 10 %-volume limits for the paper's nonlinear law, none for its linear one.
+    tension_basis : {"rp16q", "wang_gao_2019"} or float, optional
+        Reference top tension (E2.2) [N if a number]; None: "rp16q". Force balance only, as
+        are all the keywords below.
+    tensioner_stiffness : float, optional
+        Linear tensioner stiffness K0 [N/m] (E3.2); None: the gas-law tangent at the setting.
+    dynamic_tension_limit : float, optional
+        DTL [N] (E2.4); None: T_ref/0.9.
+    anti_recoil : bool, optional
+        The anti-recoil valve (E6); None: off.
+    ars_direction : {"up", "both"}, optional
+        Strokes the valve throttles (E6.3); None: "up".
+    clearance_margin, tensioner_force_limit, effective_tension_limit, lmrp_velocity_limit : float, optional
+        Limits of the acceptance checks (E8) [m, N, N, m/s]; None: 1 m, 0 N, 0 N, 5 m/s.
 
     Returns
     -------
     xarray.Dataset
         Dimension ``sample`` (and ``mode``, ``time``); the factors as coordinates; the
-        metrics of :data:`recoil_uq.model.metrics.METRICS`, ``natural_period``, ``collision`` and ``status``
-        ("ok" or the reason a sample could not be solved; its metrics are then NaN).
-        ``min_clearance`` is the fall-back minimum: the clearance starts at 0 and rises, so
-        the minimum is sought from the first time the LMRP stops rising (the clearance at
-        the end if it never does); ``collision`` compares it with ``collision_margin``.
+        metrics of :data:`recoil_uq.model.metrics.METRICS` of the formulation
+        (:func:`~recoil_uq.model.metrics.metrics_of`), ``collision`` and ``status`` ("ok" or
+        the reason a sample could not be solved; its metrics are then NaN). ``min_clearance``
+        is the fall-back minimum: the clearance starts at 0 and rises, so the minimum is
+        sought from the first time the LMRP stops rising (the clearance at the end if it
+        never does). A stroke-out is an outcome, not a failure (E4.4).
     """
     parameters = _resolve_parameters(parameters)
     given = SolverOptions(duration=duration, time_step=time_step, dat_model=dat_model,
                           drag=drag, mud_friction=mud_friction,
                           mud_friction_sign=mud_friction_sign,
                           frontal_force_sign=frontal_force_sign,
-                          collision_margin=collision_margin, keep_time_series=keep_time_series)
-    options = _Options.of(given)
-    base_stiffness = (dat_stiffness(0.0, parameters) if options.nonlinear_dat
-                      else linear_dat_stiffness(parameters))
+                          collision_margin=collision_margin, keep_time_series=keep_time_series,
+                          formulation=formulation, inertia=inertia, stroke_limits=stroke_limits,
+                          tension_basis=tension_basis, tensioner_stiffness=tensioner_stiffness,
+                          dynamic_tension_limit=dynamic_tension_limit, anti_recoil=anti_recoil,
+                          ars_direction=ars_direction, clearance_margin=clearance_margin,
+                          tensioner_force_limit=tensioner_force_limit,
+                          effective_tension_limit=effective_tension_limit,
+                          lmrp_velocity_limit=lmrp_velocity_limit)
+    options = _Options.of(given, parameters)
     factors = resolve_samples(samples, parameters)
+    check_factor_scope(samples, options.force_balance, options.anti_recoil, parameters)
     status = physical_violations(factors, parameters)
     valid = np.flatnonzero(status == "")
-    batch = _Batch.build({k: v[valid] for k, v in factors.items()}, parameters,
-                         float(base_stiffness), options)
+    batch = _Batch.build({k: v[valid] for k, v in factors.items()}, parameters, options)
     outputs, series = _integrate(batch, parameters, options)
     _refine_stiff_samples(batch, outputs, series, parameters, options)
-    _flag_non_finite(outputs)
+    _flag_non_finite(outputs, options)
+    if options.force_balance:
+        outputs.update(_checks(outputs, options))
     status[valid] = outputs.pop("status")
     return _to_dataset(factors, valid, outputs, series, status, options, parameters)
 
@@ -174,12 +262,15 @@ def _resolve_parameters(parameters) -> RecoilParameters:
 
 @dataclass(frozen=True)
 class _Batch:
-    """Per-sample constants of the integration, arrays over the valid samples."""
+    """Per-sample constants of the integration, arrays over the valid samples.
+
+    Force-balance fields (E2-E6) hold zeros in the paper's formulation.
+    """
 
     size: int
-    elongation: np.ndarray        # ΔL [m]
+    elongation: np.ndarray        # clearance offset: ΔL (paper), −u_BOP (force balance) [m]
     masses: np.ndarray            # (3, n) [kg]
-    top_stiffness: np.ndarray     # Kt, linear part of the tensioner [N/m]
+    top_stiffness: np.ndarray     # Kt or k·K0, the tensioner spring of the modes [N/m]
     dat_factor: np.ndarray        # k_factor [-]
     frequencies: np.ndarray       # ω_k of the modes, (3, n) ascending [rad/s]
     modes: np.ndarray             # Φ[i, k, n]: u_i = Σ_k Φ_ik q_k, Φᵀ M Φ = I
@@ -187,30 +278,115 @@ class _Batch:
     heave_frequency: np.ndarray   # [rad/s]
     phase: np.ndarray             # [rad]
     drag_coefficient: np.ndarray  # c of Eq. (8) per block [N s²/m²]
-    mud: MudColumn                # one column per distinct (depth, inner diameter)
+    mud: MudColumn                # one column per distinct (depth, inner diameter, density)
     mud_index: np.ndarray         # the column of each sample
+    initial_displacement: np.ndarray  # u(0), (3, n) [m]
+    initial_velocity: np.ndarray      # u̇(0), (3, n) [m/s]
+    initial_piston: np.ndarray    # xp(0) [m]
+    stroke_low: np.ndarray        # s_down [m] (−inf: none)
+    stroke_high: np.ndarray       # s_up [m] (+inf: none)
+    weights: np.ndarray           # (W1, W2, W3), (3, n) [N]
+    setting: np.ndarray           # T_set [N]
+    precharge: np.ndarray         # p_h0 [Pa]
+    riser_stiffness: np.ndarray   # Kr [N/m]
+    bore_share: np.ndarray        # A_i / (Aa + Ain): contents force on the wall per A·Δp [-]
+    valve: np.ndarray             # c_res [N s²/m²]
+    valve_delay: np.ndarray       # t_d [s]
+    valve_ramp: np.ndarray        # t_r [s]
+    water_depth: np.ndarray       # L [m]
+    fixed: dict                   # per-sample outputs known before integration (E2, E5, E7.4)
 
     @classmethod
     def build(cls, factors: dict[str, np.ndarray], parameters: RecoilParameters,
-              base_stiffness: float, options: _Options) -> "_Batch":
+              options: _Options) -> "_Batch":
+        p = parameters
         depth = factors["water_depth"]
         outer = factors["riser_outer_diameter"]
         inner = outer - 2.0 * factors["riser_wall_thickness"]
+        density = factors["mud_density"]
         riser = riser_properties(depth, outer, inner, parameters)
+        masses = inertia_masses(riser, depth, outer, inner, density, parameters,
+                                options.given.resolved_inertia())
         dat_factor = factors["dat_stiffness_factor"]
-        top = dat_factor * base_stiffness
-        frequencies, modes = _modes(stiffness_matrix(top, riser.spring_stiffness), riser.block_masses)
-        drag = (block_drag_coefficient(depth, outer, parameters.seawater_density,
-                                       parameters.tangential_drag_coefficient)
+        amplitude, omega = factors["heave_amplitude"], factors["heave_frequency"]
+        phase = np.deg2rad(factors["phase_deg"])
+        heave, heave_rate = amplitude * np.sin(phase), amplitude * omega * np.cos(phase)
+        zeros = np.zeros_like(depth)
+        low, high = options.stroke_limits or (-np.inf, np.inf)
+        low, high = np.full_like(depth, low), np.full_like(depth, high)
+        kr = riser.spring_stiffness
+        if options.force_balance:
+            engineering = _force_balance_constants(factors, riser, masses, inner, kr, heave,
+                                                   heave_rate, low, high, parameters, options)
+            top, elongation, initial_u, initial_v, initial_xp, weight, setting, precharge, \
+                fixed = engineering
+        else:
+            base_stiffness = (dat_stiffness(0.0, parameters) if options.nonlinear_dat
+                              else linear_dat_stiffness(parameters))
+            top = dat_factor * float(base_stiffness)
+            elongation = riser.static_elongation
+            initial_u = np.stack([zeros, -0.5 * elongation, -elongation])     # Eq. (18)
+            initial_v = np.zeros_like(initial_u)
+            initial_xp, weight, setting, precharge, fixed = -heave, np.zeros_like(initial_u), \
+                zeros, zeros, {}
+        frequencies, modes = _modes(stiffness_matrix(top, kr), masses)
+        drag = (block_drag_coefficient(depth, outer, p.seawater_density,
+                                       p.tangential_drag_coefficient)
                 if options.drag else np.zeros_like(depth))
         # Sweeps, grids and Morris designs share few mud columns: drain each one once.
-        columns, mud_index = np.unique(np.stack([depth, inner]), axis=1, return_inverse=True)
+        key = np.stack([depth, inner, density])
+        columns, mud_index = np.unique(key, axis=1, return_inverse=True)
         if columns.shape[1] == depth.size:               # nothing shared: keep sample order
-            columns, mud_index = np.stack([depth, inner]), np.arange(depth.size)
-        mud = MudColumn.build(columns[0], columns[1], parameters, options.mud_friction)
-        return cls(depth.size, riser.static_elongation, riser.block_masses, top, dat_factor,
-                   frequencies, modes, factors["heave_amplitude"], factors["heave_frequency"],
-                   np.deg2rad(factors["phase_deg"]), drag, mud, mud_index.ravel())
+            columns, mud_index = key, np.arange(depth.size)
+        mud_index = mud_index.ravel()
+        mud = MudColumn.build(columns[0], columns[1], parameters, options.mud_friction,
+                              mud_density=columns[2])
+        anti = options.force_balance and options.anti_recoil
+        valve = valve_coefficient(factors["ars_orifice_diameter"], p) if anti else zeros
+        return cls(depth.size, elongation, masses, top, dat_factor, frequencies, modes,
+                   amplitude, omega, phase, drag, mud, mud_index, initial_u, initial_v,
+                   initial_xp, low, high, weight, setting, precharge, kr,
+                   bore_area(inner) / mud.area[mud_index], valve, factors["ars_delay"],
+                   factors["ars_ramp_time"], depth, fixed)
+
+    def spring(self, nonlinear: bool) -> GasSpring:
+        """The force-balance tensioner spring of these samples (E3.2)."""
+        return GasSpring(self.setting, self.top_stiffness, self.dat_factor, self.precharge,
+                         self.stroke_low, self.stroke_high, nonlinear)
+
+
+def _force_balance_constants(factors, riser, masses, inner, kr, heave, heave_rate, low, high,
+                             parameters: RecoilParameters, options: _Options):
+    """Setting, tensioner, connected initial state and the outputs known before integration."""
+    p, given = parameters, options.given
+    depth, density = factors["water_depth"], factors["mud_density"]
+    weight = weights(riser.line_mass, p)
+    reference = reference_top_tension(given.tension_basis or "rp16q", weight, density, inner,
+                                      depth, riser.top_tension, p)
+    setting = factors["top_tension_ratio"] * reference
+    precharge = rod_end_precharge(setting, p)
+    if given.tensioner_stiffness is not None:
+        base = np.full_like(setting, given.tensioner_stiffness)
+    else:
+        base = gas_stiffness(0.0, precharge, p)
+    top = factors["dat_stiffness_factor"] * base
+    spring = GasSpring(setting, top, factors["dat_stiffness_factor"], precharge, low, high,
+                       options.nonlinear_dat)
+    state = connected_state(spring, weight, kr, heave, heave_rate, p)
+    overpull = setting - weight.total
+    equilibrium = equilibrium_piston(spring, weight, p)
+    mud_term = (density - p.seawater_density) * p.gravity * bore_area(inner) * depth
+    limit = given.dynamic_tension_limit
+    fixed = {
+        "top_tension": setting, "reference_top_tension": reference,
+        "dynamic_tension_limit": reference / 0.9 if limit is None else np.full_like(setting, limit),
+        "overpull": overpull, "release_force": state.tensioner_force - weight.total,
+        "equilibrium_piston_displacement": equilibrium,
+        "equilibrium_clearance": equilibrium + 2.0 * overpull / kr,
+        "connected_effective_tension": state.tensioner_force - weight.line - mud_term,
+    }
+    return (top, -state.bop, state.displacement, state.velocity, state.piston, weight.blocks,
+            setting, precharge, fixed)
 
 
 def _subset(batch: _Batch, index) -> _Batch:
@@ -220,7 +396,9 @@ def _subset(batch: _Batch, index) -> _Batch:
     columns, mud_index = np.unique(batch.mud_index[index], return_inverse=True)
     if columns.size == len(index):
         columns, mud_index = batch.mud_index[index], np.arange(len(index))
-    return _Batch(size=len(index), mud=batch.mud.subset(columns), mud_index=mud_index, **fields)
+    fixed = {name: value[index] for name, value in batch.fixed.items()}
+    return _Batch(size=len(index), mud=batch.mud.subset(columns), mud_index=mud_index,
+                  fixed=fixed, **fields)
 
 
 def _modes(stiffness: np.ndarray, masses: np.ndarray):
@@ -235,6 +413,50 @@ def _modes(stiffness: np.ndarray, masses: np.ndarray):
     return np.sqrt(eigenvalues).T, np.ascontiguousarray(modes.transpose(1, 2, 0))
 
 
+class _Tensioner:
+    """The force-balance tensioner at one stage: gas spring, valve and floor (E3, E6).
+
+    Attributes are per-sample arrays: ``rate`` ẋp, ``gas`` F_gas, ``stiffness`` −dF_gas/dxp,
+    ``raw`` F_gas + F_v (before the floor), ``delivered`` F_T, and for the valve
+    ``coefficient`` c_v(t), ``coefficient_rate`` ċ_v, ``unit_force``/``unit_slope`` F_v and
+    dF_v/dẋp per unit c_v.
+    """
+
+    def __init__(self, batch: _Batch, spring: GasSpring, parameters, both_ways: bool, t,
+                 u1, v1, x0, dx0):
+        xp = u1 - x0
+        self.rate = v1 - dx0
+        self.gas, self.stiffness = spring.force_and_stiffness(xp, parameters)
+        if batch.valve.any():
+            schedule, schedule_rate = closure(t, batch.valve_delay, batch.valve_ramp)
+            self.coefficient = batch.valve * schedule
+            self.coefficient_rate = batch.valve * schedule_rate
+            self.unit_force, self.unit_slope = valve_force(self.rate, 1.0, both_ways)
+            self.raw = self.gas + self.coefficient * self.unit_force
+        else:
+            self.coefficient = None
+            self.raw = self.gas
+        self.delivered = delivered_force(self.raw)
+
+    def rate_of_raw(self, acceleration_xp):
+        """d(F_gas + F_v)/dt from ẍp [N/s] (E11)."""
+        slope = -self.stiffness * self.rate
+        if self.coefficient is not None:
+            slope = slope + self.coefficient_rate * self.unit_force \
+                + self.coefficient * self.unit_slope * acceleration_xp
+        return slope
+
+    def stiffness_rate(self, batch: _Batch):
+        """max(ω of the gas spring beyond the modal one, λ_v of the valve) [1/s] (E11)."""
+        floored = self.raw <= 0.0
+        excess = np.where(floored, batch.top_stiffness, np.abs(self.stiffness - batch.top_stiffness))
+        rate = np.sqrt(excess / batch.masses[0])
+        if self.coefficient is not None:
+            valve = np.abs(self.coefficient * self.unit_slope) / batch.masses[0]
+            rate = np.maximum(rate, np.where(floored, 0.0, valve))
+        return rate
+
+
 class _Forcing:
     """Modal forcing g = Φᵀ f(t, u, u̇) of everything that is not the linear spring chain."""
 
@@ -247,14 +469,12 @@ class _Forcing:
         self.on_frontal = options.frontal_sign * modes[2]
         self.drag = options.drag
         self.nonlinear = options.nonlinear_dat
+        self.force_balance = options.force_balance
+        self.both_ways = options.both_ways
+        self.gravity = -_project(modes, batch.weights)                # −Φᵀ W
+        self.spring = batch.spring(options.nonlinear_dat) if options.force_balance else None
         self.preload = float(dat_force(0.0, parameters))
-        p = parameters
-        # Failure when a gas volume is not positive: xp outside (low, high) [m].
-        self.stroke_low = -p.rod_end_volume / p.rod_end_area
-        self.stroke_high = p.rear_end_volume / p.rear_end_area
-        self.failed_at = np.full(batch.size, np.nan)
-        self.failed_high = np.zeros(batch.size, dtype=bool)
-        self.stiffness_ratio = np.zeros(batch.size)     # max sqrt(|K_DAT·k − Kt| / m1) [rad/s]
+        self.stiffness_ratio = np.zeros(batch.size)   # max rate of the explicit stiff terms [1/s]
 
     def heave_steps(self, half_step: float):
         """Piston heave x0 = A sin(ωt + φ) and its rate [m, m/s] at t = 0, h/2, h, 3h/2, ...
@@ -271,36 +491,39 @@ class _Forcing:
             yield b.amplitude * sin, rate * cos
             sin, cos = sin * cos_step + cos * sin_step, cos * cos_step - sin * sin_step
 
-    def top_force(self, t: float, q, x0, step_end: bool):
+    def tensioner(self, t: float, q, p, x0, dx0) -> _Tensioner:
+        """The force-balance tensioner in modal state (q, p) at time t."""
+        return _Tensioner(self.batch, self.spring, self.parameters, self.both_ways, t,
+                          _dot(self.on_top, q), _dot(self.on_top, p), x0, dx0)
+
+    def top_force(self, t: float, q, p, x0, dx0):
         """Tensioner force on block 1 beyond the linear spring ``−Kt·u1`` of the chain [N].
 
-        A stroke-out is judged on the solution at step ends (``step_end``), not on the
-        predictions of the inner stages, which may overshoot where the step is too coarse
-        for the gas spring (those samples are solved again, see simulate).
+        Records how stiff the part of the tensioner left to the explicit stages is (see
+        :func:`_refine_stiff_samples`).
         """
         b = self.batch
+        if self.force_balance:
+            tensioner = self.tensioner(t, q, p, x0, dx0)
+            np.maximum(self.stiffness_ratio, tensioner.stiffness_rate(b), out=self.stiffness_ratio)
+            return tensioner.delivered + b.top_stiffness * _dot(self.on_top, q)
         if not self.nonlinear:
             return b.top_stiffness * x0                       # F_top = −Kt (u1 − x0)
         u1 = _dot(self.on_top, q)
         xp = u1 - x0
-        if step_end:
-            self._check_stroke(t, xp)
-        xp = np.clip(xp, 0.999 * self.stroke_low, 0.999 * self.stroke_high)
-        # How stiff the part of the gas spring left to the explicit stages is, per step:
-        # near stroke-out it grows without bound and the step must follow (see simulate).
-        excess = np.abs(b.dat_factor * dat_stiffness(xp, self.parameters) - b.top_stiffness)
+        # Beyond the stroke limits the gas law is continued by its tangent (E4.4).
+        edge = np.clip(xp, b.stroke_low, b.stroke_high)
+        stiffness = dat_stiffness(edge, self.parameters)
+        force = dat_force(edge, self.parameters) - stiffness * (xp - edge)
+        excess = np.abs(b.dat_factor * stiffness - b.top_stiffness)
         np.maximum(self.stiffness_ratio, np.sqrt(excess / b.masses[0]), out=self.stiffness_ratio)
-        return b.dat_factor * (dat_force(xp, self.parameters) - self.preload) + b.top_stiffness * u1
+        return b.dat_factor * (force - self.preload) + b.top_stiffness * u1
 
-    def _check_stroke(self, t: float, xp) -> None:
-        out = ((xp <= self.stroke_low) | (xp >= self.stroke_high)) & np.isnan(self.failed_at)
-        if out.any():
-            self.failed_at[out] = t
-            self.failed_high[out] = xp[out] >= self.stroke_high
-
-    def __call__(self, t: float, q, p, friction, frontal, x0, step_end: bool = False):
-        g = self.on_top * self.top_force(t, q, x0, step_end) + self.on_friction * friction \
+    def __call__(self, t: float, q, p, friction, frontal, x0, dx0):
+        g = self.on_top * self.top_force(t, q, p, x0, dx0) + self.on_friction * friction \
             + self.on_frontal * frontal
+        if self.force_balance:
+            g += self.gravity
         if self.drag:
             velocity = _apply(self.batch.modes, p)
             g += _project(self.batch.modes, drag_force(velocity, self.batch.drag_coefficient))
@@ -324,17 +547,145 @@ def _project(modes, f):
     return modes[0] * f[0] + modes[1] * f[1] + modes[2] * f[2]
 
 
+class _Monitor:
+    """Everything observed along the trajectory at each half step (step ends and mid-steps).
+
+    Extremes (located between the points on Hermite cubics), crossings (stroke-out, first
+    fall, re-contact) and, in force balance, the tensioner force, effective tensions and the
+    energy the valve and floor take out (Simpson's rule over each step).
+    """
+
+    def __init__(self, batch: _Batch, forcing: _Forcing, options: _Options):
+        n, self.half = batch.size, 0.5 * options.time_step
+        self.batch, self.forcing, self.options = batch, forcing, options
+        half = self.half
+        self.clearance = ExtremumTracker(n, half, min_after_first_peak=True)
+        self.piston = ExtremumTracker(n, half)
+        self.speed = ExtremumTracker(n, half)
+        self.fall = CrossingTracker(n, half, strict=False, check_start=False)
+        self.recontact = CrossingTracker(n, half)
+        self.watch_stroke = options.stroke_limits is not None
+        self.stroke = (CrossingTracker(n, half), CrossingTracker(n, half))
+        self.force_balance = options.force_balance
+        if self.force_balance:
+            self.force = ExtremumTracker(n, half)
+            self.tension = (ExtremumTracker(n, half), ExtremumTracker(n, half))
+            self.energy = np.zeros(n)
+            self.contents = np.zeros((2, n))
+        self.index = 0
+        self.last = None      # the force-balance series values of the latest point
+
+    def observe(self, q, p, g, x0, dx0, end: bool):
+        """Feed the state at the next half step; returns the clearance there [m]."""
+        b = self.batch
+        lmrp, top = b.modes[2], b.modes[0]
+        t = self.index * self.half
+        clearance = b.elongation + _dot(lmrp, q)
+        # at t = 0 the LMRP is at rest exactly (E5), not to the round-off of the modes
+        velocity = b.initial_velocity[2] if self.index == 0 else _dot(lmrp, p)
+        acceleration = _dot(lmrp, g - b.frequencies * b.frequencies * q)
+        self.clearance.add(clearance, velocity)
+        xp, rate = _dot(top, q) - x0, _dot(top, p) - dx0
+        self.piston.add(xp, rate)
+        self.speed.add(velocity, acceleration)
+        self.fall.add(velocity, acceleration)
+        fallen = ~np.isnan(self.fall.time)
+        self.recontact.add(clearance, velocity, armed=fallen, start_time=self.fall.time)
+        if self.watch_stroke:
+            self.stroke[0].add(b.stroke_high - xp, -rate)
+            self.stroke[1].add(xp - b.stroke_low, rate)
+        if self.force_balance:
+            self._observe_forces(t, q, p, g, x0, dx0, end)
+        self.index += 1
+        return clearance
+
+    def _observe_forces(self, t, q, p, g, x0, dx0, end: bool):
+        b = self.batch
+        tensioner = self.forcing.tensioner(t, q, p, x0, dx0)
+        top_acceleration = _dot(b.modes[0], g - b.frequencies * b.frequencies * q)
+        acceleration_xp = top_acceleration + b.heave_frequency**2 * x0      # ẍp = ü1 − ẍ0
+        self.force.add(tensioner.raw, tensioner.rate_of_raw(acceleration_xp))
+        u, v = _apply(b.modes, q), _apply(b.modes, p)
+        tensions = []
+        for j in range(2):
+            # the contents term is held over the half step (it changes slowly, E11)
+            value = b.riser_stiffness * (u[j] - u[j + 1]) - b.bore_share * self.contents[j]
+            self.tension[j].add(value, b.riser_stiffness * (v[j] - v[j + 1]))
+            tensions.append(value)
+        weight = (1.0 if self.index == 0 else 2.0 if end else 4.0) * self.options.time_step / 6.0
+        self.energy += weight * (tensioner.gas - tensioner.delivered) * tensioner.rate
+        self.last = (tensioner.delivered, np.stack(tensions))
+        self._last_weight_term = (tensioner.gas - tensioner.delivered) * tensioner.rate
+
+    def update_contents(self, mud: MudColumn, length, velocity, column) -> None:
+        """The contents' excess pressure force A·Δp at the spring depths (E7.3), per sample."""
+        if self.force_balance:
+            depths = [f * mud.length for f in SPRING_DEPTHS]
+            forces = mud.contents_excess_force(length, velocity, depths)
+            self.contents = np.stack([f[column] for f in forces])
+
+    def finish(self) -> dict:
+        """The observed outputs (E9.4)."""
+        b, n = self.batch, self.batch.size
+        clear, piston, speed = self.clearance.finish(), self.piston.finish(), self.speed.finish()
+        out = {
+            "max_clearance": clear.max_value, "time_of_max_clearance": clear.max_time,
+            "min_clearance": clear.min_value, "time_of_min_clearance": clear.min_time,
+            "max_piston_displacement": np.maximum(piston.max_value, -piston.min_value),
+            "max_lmrp_velocity": np.maximum(speed.max_value, -speed.min_value),
+            "highest_piston_displacement": piston.max_value,
+            "time_of_highest_piston_displacement": piston.max_time,
+            "lowest_piston_displacement": piston.min_value,
+            "time_of_lowest_piston_displacement": piston.min_time,
+            "initial_piston_displacement": b.initial_piston,
+            "max_lmrp_up_velocity": speed.max_value,
+            "time_of_max_lmrp_up_velocity": speed.max_time,
+            "time_of_first_fall": self.fall.time,
+            "time_of_recontact": self.recontact.time,
+            # at the start of the fall the LMRP is at rest: no impact speed (E8)
+            "recontact_speed": np.where(self.recontact.time == self.fall.time, 0.0,
+                                        -self.recontact.slope),
+        }
+        stroke_time, stroke_speed = np.full(n, np.nan), np.full(n, np.nan)
+        if self.watch_stroke:
+            up, down = self.stroke
+            first_up = ~(down.time < up.time)
+            stroke_time = np.where(first_up, up.time, down.time)
+            stroke_speed = np.abs(np.where(first_up, up.slope, down.slope))
+        out.update({"time_of_stroke_out": stroke_time, "stroke_out_speed": stroke_speed})
+        if self.force_balance:
+            force = self.force.finish()
+            t1, t2 = (tr.finish() for tr in self.tension)
+            lower = t2.min_value < t1.min_value
+            self.energy -= self.options.time_step / 6.0 * self._last_weight_term
+            out.update({
+                "max_tensioner_force": np.maximum(force.max_value, 0.0),
+                "time_of_max_tensioner_force": force.max_time,
+                "min_tensioner_force": force.min_value,
+                "time_of_min_tensioner_force": force.min_time,
+                "min_effective_tension": np.where(lower, t2.min_value, t1.min_value),
+                "time_of_min_effective_tension": np.where(lower, t2.min_time, t1.min_time),
+                "depth_of_min_effective_tension": b.water_depth * np.where(
+                    lower, SPRING_DEPTHS[1], SPRING_DEPTHS[0]),
+                "ars_coefficient": b.valve,
+                "ars_energy": self.energy,
+            })
+            out.update(b.fixed)
+        return out
+
+
 def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
     """Advance all samples over the duration; return per-sample outputs and time series."""
     n, h, half = batch.size, options.time_step, 0.5 * options.time_step
     w = batch.frequencies
     full, mid = _Propagator(w, h), _Propagator(w, half)
     forcing = _Forcing(batch, parameters, options)
-    lmrp, top = batch.modes[2], batch.modes[0]
+    monitor = _Monitor(batch, forcing, options)
+    top = batch.modes[0]
 
-    u0 = np.stack([np.zeros(n), -0.5 * batch.elongation, -batch.elongation])   # Eq. (18)
-    q = _project(batch.modes, batch.masses * u0)
-    p = np.zeros_like(q)
+    q = _project(batch.modes, batch.masses * batch.initial_displacement)
+    p = (_project(batch.modes, batch.masses * batch.initial_velocity) if options.force_balance
+         else np.zeros_like(q))
     mud_length, mud_velocity = batch.mud.length.copy(), np.zeros(batch.mud.length.size)
     discharge = np.full(batch.mud.length.size, np.nan)
     column = batch.mud_index
@@ -347,35 +698,26 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
             friction, frontal = [f[column] for f in friction], [f[column] for f in frontal]
         return new_length, new_velocity, friction, frontal
 
-    # Clearance (its minimum is the fall-back, after the LMRP first stops rising), piston
-    # displacement, LMRP velocity; fed at every half step (the step end and the dense
-    # output at mid-step), so fast modes are sampled finely enough for the Hermite search.
-    trackers = [ExtremumTracker(n, half, min_after_first_peak=True), ExtremumTracker(n, half),
-                ExtremumTracker(n, half)]
-    series: dict[str, list] = {k: [] for k in _SERIES}
-
-    def track(q, p, g, x0, dx0):
-        clearance = batch.elongation + _dot(lmrp, q)
-        velocity = _dot(lmrp, p)
-        trackers[0].add(clearance, velocity)
-        trackers[1].add(_dot(top, q) - x0, _dot(top, p) - dx0)
-        trackers[2].add(velocity, _dot(lmrp, g - w * w * q))
-        return clearance
+    kept = [k for k, v in _SERIES.items() if v[3] == "both" or options.force_balance]
+    series: dict[str, list] = {k: [] for k in kept}
 
     def record(q, p, g, x0, dx0, friction):
-        clearance = track(q, p, g, x0, dx0)
+        clearance = monitor.observe(q, p, g, x0, dx0, end=True)
         if options.keep_time_series:
-            piston = _dot(top, q) - x0
-            blocks = (_apply(batch.modes, q), _apply(batch.modes, p))
-            mud = (mud_length[column], mud_velocity[column], friction)
-            for key, value in zip(series, (clearance, piston) + mud + blocks):
-                series[key].append(value)
+            values = {"clearance": clearance, "piston_displacement": _dot(top, q) - x0,
+                      "mud_length": mud_length[column], "mud_velocity": mud_velocity[column],
+                      "wall_friction": friction, "block_displacement": _apply(batch.modes, q),
+                      "block_velocity": _apply(batch.modes, p)}
+            if options.force_balance:
+                values["tensioner_force"], values["effective_tension"] = monitor.last
+            for key in kept:
+                series[key].append(values[key])
         return clearance
 
     mud_step = mud_advance(mud_length, mud_velocity)
     heave = forcing.heave_steps(half)
     x0, dx0 = next(heave)
-    g1 = forcing(0.0, q, p, mud_step[2][0], mud_step[3][0], x0, step_end=True)
+    g1 = forcing(0.0, q, p, mud_step[2][0], mud_step[3][0], x0, dx0)
     record(q, p, g1, x0, dx0, mud_step[2][0])
     with np.errstate(over="ignore", invalid="ignore"):
         for step in range(options.steps):
@@ -386,51 +728,67 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
             q_half, p_half = mid(q, p)                               # E(h/2) y_n
             x0_mid, dx0_mid = next(heave)
             q_a, p_a = q_half + mid.p1 * g1, p_half + mid.v1 * g1
-            g2 = forcing(t + half, q_a, p_a, friction[1], frontal[1], x0_mid)
+            g2 = forcing(t + half, q_a, p_a, friction[1], frontal[1], x0_mid, dx0_mid)
             g3 = forcing(t + half, q_half + mid.p1 * g2, p_half + mid.v1 * g2, friction[2],
-                         frontal[2], x0_mid)
+                         frontal[2], x0_mid, dx0_mid)
             q_c, p_c = mid(q_a, p_a)
             kick = 2.0 * g3 - g1
             x0, dx0 = next(heave)
             g4 = forcing(t + h, q_c + mid.p1 * kick, p_c + mid.v1 * kick, friction[3],
-                         frontal[3], x0)
+                         frontal[3], x0, dx0)
             g23 = g2 + g3
             # Dense output at mid-step: the same quadrature of the forcing up to h/2.
-            track(q_half + mid.dense_p[0] * g1 + mid.dense_p[1] * g23 + mid.dense_p[2] * g4,
-                  p_half + mid.dense_v[0] * g1 + mid.dense_v[1] * g23 + mid.dense_v[2] * g4,
-                  0.5 * g23, x0_mid, dx0_mid)
+            monitor.observe(q_half + mid.dense_p[0] * g1 + mid.dense_p[1] * g23 + mid.dense_p[2] * g4,
+                            p_half + mid.dense_v[0] * g1 + mid.dense_v[1] * g23 + mid.dense_v[2] * g4,
+                            0.5 * g23, x0_mid, dx0_mid, end=False)
             q_full, p_full = full(q, p)                              # E(h) y_n
             q = q_full + full.step_p[0] * g1 + full.step_p[1] * g23 + full.step_p[2] * g4
             p = p_full + full.step_v[0] * g1 + full.step_v[1] * g23 + full.step_v[2] * g4
 
             mud_length, mud_velocity = _empty_columns(mud_step, mud_length, mud_velocity,
                                                       discharge, t, h)
+            monitor.update_contents(batch.mud, mud_length, mud_velocity, column)
             mud_step = mud_advance(mud_length, mud_velocity)
-            g1 = forcing(t + h, q, p, mud_step[2][0], mud_step[3][0], x0, step_end=True)
+            g1 = forcing(t + h, q, p, mud_step[2][0], mud_step[3][0], x0, dx0)
             clearance = record(q, p, g1, x0, dx0, mud_step[2][0])
         # A sample that diverged (it is flagged in its status) must not warn here either.
-        clear, piston, speed = (tr.finish() for tr in trackers)
+        outputs = monitor.finish()
 
     _drain_tail(batch.mud, mud_length, mud_velocity, discharge, options.duration)
-    outputs = {
-        "max_clearance": clear.max_value, "time_of_max_clearance": clear.max_time,
-        "min_clearance": clear.min_value, "time_of_min_clearance": clear.min_time,
+    outputs.update({
         "final_clearance": clearance,
         "static_elongation": batch.elongation,
         "discharge_time": discharge[column],
-        "max_piston_displacement": np.maximum(piston.max_value, -piston.min_value),
-        "max_lmrp_velocity": np.maximum(speed.max_value, -speed.min_value),
         "tensioner_stiffness": batch.top_stiffness,
         "natural_period": (2.0 * np.pi / w).T,
         "stiffness_ratio": forcing.stiffness_ratio,
-        "status": _status(forcing, discharge[column]),
-    }
+        "status": _status(discharge[column]),
+    })
     return outputs, {k: np.stack(v, axis=-1) for k, v in series.items() if v}
 
 
-def _flag_non_finite(outputs) -> None:
+def _checks(outputs, options: _Options) -> dict:
+    """The acceptance checks of E8 from the outputs of the force balance."""
+    given = options.given
+    s_down, s_up = options.stroke_limits
+    limits = {
+        "clearance": 1.0 if given.clearance_margin is None else given.clearance_margin,
+        "stroke_up": s_up, "stroke_down": s_down,
+        "max_tension": outputs["dynamic_tension_limit"],
+        "min_tension": given.tensioner_force_limit or 0.0,
+        "effective_tension": given.effective_tension_limit or 0.0,
+        "connected_tension": given.effective_tension_limit or 0.0,
+        "lmrp_velocity": 5.0 if given.lmrp_velocity_limit is None else given.lmrp_velocity_limit,
+    }
+    return acceptance({name: outputs[name] for name in CHECKS.values()}, limits)
+
+
+def _flag_non_finite(outputs, options: _Options) -> None:
     """Last guard: an "ok" sample whose metrics are not all finite is reported, not returned."""
-    for name in SCALAR_METRICS:
+    for name in metrics_of(options.given.formulation):
+        metric = METRICS[name]
+        if metric.kind != "scalar" or metric.event or name not in outputs:
+            continue
         bad = np.flatnonzero(~np.isfinite(outputs[name]) & (outputs["status"] == "ok"))
         for i in bad:
             outputs["status"][i] = (f"numerical failure: {name} is {outputs[name][i]} (the "
@@ -438,16 +796,18 @@ def _flag_non_finite(outputs) -> None:
 
 
 def _refine_stiff_samples(batch, outputs, series, parameters, options: _Options) -> None:
-    """Solve again, with smaller steps, the samples whose gas spring outran the step.
+    """Solve again, with smaller steps, the samples whose stiff explicit terms outran the step.
 
-    A sample whose measured ω·h exceeded STIFFNESS_STEP_LIMIT is redone once with the step
-    divided by the power of two that brings it under the limit (at most 2**MAX_REFINEMENTS);
-    beyond that it is reported as unresolved. Which samples are redone depends on each
-    sample alone, so a batch still gives the same numbers as its samples solved one by one.
-    Updates ``outputs`` and ``series`` in place.
+    The rate of the part of the tensioner left to the explicit stages (the nonlinear gas
+    spring beyond the modal stiffness, ω; the anti-recoil valve, λ_v = 2·c_v·|ẋp|/m1, E11)
+    times the step must stay under STIFFNESS_STEP_LIMIT. A sample beyond it is redone once
+    with the step divided by the power of two that brings it under the limit (at most
+    2**MAX_REFINEMENTS); beyond that it is reported as unresolved. Which samples are redone
+    depends on each sample alone, so a batch still gives the same numbers as its samples
+    solved one by one. Updates ``outputs`` and ``series`` in place.
     """
     excess = outputs["stiffness_ratio"] * options.time_step / STIFFNESS_STEP_LIMIT
-    excess[(outputs["status"] != "ok") | ~np.isfinite(excess)] = 1.0   # stroked out: no refining
+    excess[(outputs["status"] != "ok") | ~np.isfinite(excess)] = 1.0
     levels = np.minimum(np.ceil(np.log2(np.maximum(excess, 1.0))), MAX_REFINEMENTS).astype(int)
     for level in np.unique(levels[levels > 0]):
         pending = np.flatnonzero(levels == level)
@@ -460,9 +820,11 @@ def _refine_stiff_samples(batch, outputs, series, parameters, options: _Options)
         for name, values in redo_series.items():
             series[name][..., pending, :] = values[..., ::factor]
         unresolved = pending[redo["stiffness_ratio"] * fine.time_step > 2 * STIFFNESS_STEP_LIMIT]
+        what = ("the tensioner (gas spring or anti-recoil valve)" if options.force_balance
+                else "the nonlinear DAT near stroke-out")
         for i in unresolved[outputs["status"][unresolved] == "ok"]:
             outputs["status"][i] = (
-                f"unresolved: the nonlinear DAT near stroke-out is too stiff for time_step "
+                f"unresolved: {what} is too stiff for time_step "
                 f"{fine.time_step:.3g} s; solve this sample with a smaller time_step")
 
 
@@ -519,25 +881,10 @@ def _empty_columns(mud_step, old_length, old_velocity, discharge, t, h):
     length, velocity = mud_step[0], mud_step[1]
     crossed = np.flatnonzero((length <= 0.0) & (old_length > 0.0))
     if crossed.size:
-        discharge[crossed] = t + h * _zero_crossing(old_length[crossed], -old_velocity[crossed],
+        discharge[crossed] = t + h * hermite_zero_crossing(old_length[crossed], -old_velocity[crossed],
                                                     length[crossed], -velocity[crossed], h)
     emptied = length <= 0.0
     return np.where(emptied, 0.0, length), np.where(emptied, 0.0, velocity)
-
-
-def _zero_crossing(y0, m0, y1, m1, h, iterations: int = 8):
-    """Fraction of the step where the Hermite cubic from y0 > 0 to y1 <= 0 crosses zero.
-
-    Newton from the chord's root, kept inside [0, 1]; the column length falls
-    monotonically through a step, so a few iterations reach round-off.
-    """
-    s = np.clip(y0 / (y0 - y1), 0.0, 1.0)
-    for _ in range(iterations):
-        value = hermite_value(y0, m0, y1, m1, h, s)
-        slope = ((6 * s * s - 6 * s) * (y0 - y1) + (3 * s * s - 4 * s + 1) * h * m0
-                 + (3 * s * s - 2 * s) * h * m1)
-        s = np.clip(s - value / np.where(slope < 0.0, slope, -1e-300), 0.0, 1.0)
-    return s
 
 
 def _drain_tail(mud: MudColumn, length, velocity, discharge, start: float) -> None:
@@ -563,14 +910,9 @@ def _drain_tail(mud: MudColumn, length, velocity, discharge, start: float) -> No
         active = active[np.isnan(done)]
 
 
-def _status(forcing: _Forcing, discharge) -> np.ndarray:
-    status = np.full(forcing.batch.size, "ok", dtype=object)
-    for i in np.flatnonzero(~np.isnan(forcing.failed_at)):
-        end, limit = (("rear", forcing.stroke_high) if forcing.failed_high[i]
-                      else ("rod", forcing.stroke_low))
-        status[i] = (f"nonlinear DAT: {end}-end gas volume emptied at t = "
-                     f"{forcing.failed_at[i]:.3f} s (piston displacement reached {limit:.3f} m)")
-    for i in np.flatnonzero(np.isnan(discharge) & (status == "ok")):
+def _status(discharge) -> np.ndarray:
+    status = np.full(discharge.size, "ok", dtype=object)
+    for i in np.flatnonzero(np.isnan(discharge)):
         status[i] = f"mud column not empty after {MAX_DISCHARGE_TIME:g} s"
     return status
 
@@ -584,16 +926,28 @@ def _to_dataset(factors, valid, outputs, series, status, options: _Options,
     ok &= status == "ok"
     keep = ok[valid]                       # among the integrated samples, the successful ones
 
-    def full(values, trailing=()):
-        out = np.full((n,) + trailing, np.nan)
+    def full(values, trailing=(), fill=np.nan, dtype=float):
+        out = np.full((n,) + trailing, fill, dtype=dtype)
         out[valid] = values
-        out[~ok] = np.nan
+        out[~ok] = fill
         return out
 
     def attrs(name):
         return {"units": METRICS[name].unit, "long_name": METRICS[name].long_name}
 
-    data = {name: ("sample", full(outputs[name]), attrs(name)) for name in SCALAR_METRICS}
+    outputs["stroke_out"] = np.isfinite(outputs["time_of_stroke_out"])
+    if options.force_balance:
+        outputs["lift_off"] = outputs["release_force"] > 0.0
+    data = {}
+    for name in metrics_of(options.given.formulation):
+        kind = METRICS[name].kind
+        if kind == "scalar":
+            data[name] = ("sample", full(outputs[name]), attrs(name))
+        elif kind == "flag" and name != "collision":
+            data[name] = ("sample", full(outputs[name], fill=False, dtype=bool), attrs(name))
+        elif kind == "text":
+            data[name] = ("sample", full(outputs[name], fill="", dtype=object).astype(str),
+                          attrs(name))
     data["natural_period"] = (("sample", "mode"), full(outputs["natural_period"], (3,)),
                               attrs("natural_period"))
     collision = np.zeros(n, dtype=bool)
@@ -610,17 +964,30 @@ def _to_dataset(factors, valid, outputs, series, status, options: _Options,
         time = np.arange(options.steps + 1) * options.time_step
         coords["time"] = ("time", time, {"units": "s", "long_name": "time after disconnection"})
         coords["block"] = ("block", [1, 2, 3], {"long_name": "mass block (1 top, 3 LMRP end)"})
+        if options.force_balance:
+            coords["spring"] = ("spring", [1, 2], {"long_name": "riser spring (1 top, 2 bottom)"})
         for name, values in series.items():
-            dims, units, long_name = _SERIES[name]
+            dims, units, long_name, _ = _SERIES[name]
             values = np.moveaxis(values, -2, 0)          # sample first: (n, [block,] time)
             arr = np.full((n,) + values.shape[1:], np.nan)
             arr[valid[keep]] = values[keep]
             data[name] = (dims, arr, {"units": units, "long_name": long_name})
-    attrs = {"model": "Wang & Gao (2019) three-mass recoil model, model-spec reading",
+    given = options.given
+    model = ("force balance by tension setting, model-spec-engineering reading"
+             if options.force_balance else
+             "Wang & Gao (2019) three-mass recoil model, model-spec reading")
+    attrs = {"model": model, "formulation": given.formulation,
              "recoil_uq_version": __version__, "duration": options.duration,
              "time_step": options.time_step, "dat_model": "nonlinear" if options.nonlinear_dat else "linear",
              "drag": int(options.drag), "mud_friction": options.mud_friction,
              "mud_friction_sign": options.friction_sign, "frontal_force_sign": options.frontal_sign,
              "collision_margin": options.collision_margin,
+             "inertia": given.resolved_inertia(),
              "parameters": "; ".join(f"{k}={v!r}" for k, v in parameters.__dict__.items())}
+    if options.stroke_limits is not None:
+        attrs["stroke_limits"] = list(options.stroke_limits)
+    if options.force_balance:
+        attrs.update({"tension_basis": str(given.tension_basis or "rp16q"),
+                      "anti_recoil": int(options.anti_recoil),
+                      "ars_direction": given.ars_direction or "up"})
     return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -77,9 +77,15 @@ def test_mud_switch_error_at_the_default_step_is_far_below_a_millimetre():
         np.testing.assert_allclose(ds[name], fine[name], atol=2e-4)
 
 
+#: The seven factors of model-spec §7.
+PAPER_FACTORS = ("phase_deg", "water_depth", "heave_amplitude", "heave_frequency",
+                 "dat_stiffness_factor", "riser_outer_diameter", "riser_wall_thickness")
+
+
 def random_samples(n, seed):
     rng = np.random.default_rng(seed)
-    return {name: rng.uniform(f.low, f.high, n) for name, f in recoil_uq.FACTORS.items()}
+    return {name: rng.uniform(recoil_uq.FACTORS[name].low, recoil_uq.FACTORS[name].high, n)
+            for name in PAPER_FACTORS}
 
 
 @pytest.mark.parametrize("options", [{}, dict(dat_model="nonlinear", mud_friction="darcy")])
@@ -120,16 +126,19 @@ def test_collision_flag_follows_the_margin():
     assert recoil_uq.simulate({"phase_deg": [0.0]}).collision.item()      # min ≈ −5.86 m < 0
 
 
-def test_stroke_out_is_reported_per_sample_and_spares_the_batch():
-    # Phase 270°: xp(0) = −A·sin φ = 13.26 m, beyond the rear-end limit Vli/Ap = 9.135 m.
+def test_stroke_out_is_an_outcome_per_sample_and_spares_the_batch():
+    # Phase 270°: xp(0) = −A·sin φ = 13.26 m, beyond the rear-end limit 0.9·Vli/Ap = 8.222 m
+    # of model-spec-engineering E4.4: a stroke-out at t = 0, status "ok" (it used to be a
+    # "gas volume emptied" failure); the tangent continuation keeps every metric finite.
     samples = {"heave_amplitude": [13.26, 4.42], "dat_stiffness_factor": [0.5, 1.0],
                "phase_deg": [270.0, 0.0]}
     ds = recoil_uq.simulate(samples, dat_model="nonlinear")
-    assert ds.status[0].item() == ("nonlinear DAT: rear-end gas volume emptied at t = 0.000 s "
-                                   "(piston displacement reached 9.135 m)")
-    assert np.isnan(ds.max_clearance[0]) and not ds.collision[0]
+    assert ds.status[0].item() == "ok" and ds.stroke_out[0].item()
+    assert ds.time_of_stroke_out[0].item() == 0.0
+    assert ds.initial_piston_displacement[0].item() == pytest.approx(13.26, abs=1e-12)
+    assert np.isfinite(ds.max_clearance[0])
     alone = recoil_uq.simulate({k: v[1:] for k, v in samples.items()}, dat_model="nonlinear")
-    assert ds.status[1].item() == "ok"
+    assert ds.status[1].item() == "ok" and not ds.stroke_out[1].item()
     assert ds.max_clearance[1].item() == alone.max_clearance.item()
 
 

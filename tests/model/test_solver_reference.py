@@ -39,10 +39,15 @@ OPTION_SETS = [
 ]
 
 
+#: The seven factors of model-spec §7 (the reference model knows these).
+PAPER_FACTORS = ("phase_deg", "water_depth", "heave_amplitude", "heave_frequency",
+                 "dat_stiffness_factor", "riser_outer_diameter", "riser_wall_thickness")
+
+
 def random_cases(n, seed, max_amplitude=13.26):
     rng = np.random.default_rng(seed)
-    cases = [{name: float(rng.uniform(f.low, f.high)) for name, f in recoil_uq.FACTORS.items()}
-             for _ in range(n)]
+    cases = [{name: float(rng.uniform(recoil_uq.FACTORS[name].low, recoil_uq.FACTORS[name].high))
+              for name in PAPER_FACTORS} for _ in range(n)]
     for case in cases:
         case["heave_amplitude"] = min(case["heave_amplitude"], max_amplitude)
     return cases
@@ -52,15 +57,25 @@ def random_cases(n, seed, max_amplitude=13.26):
                          ids=lambda o: ",".join(f"{k}={v}" for k, v in o.items()) if isinstance(o, dict) else str(o))
 def test_full_model_against_per_sample_solve_ivp(seed, options):
     # Without drag the nonlinear DAT mostly strokes out at large heave; keep it moderate there.
-    undamped_nonlinear = options.get("dat_model") == "nonlinear" and options.get("drag") is False
-    cases = random_cases(4, seed=100 + seed, max_amplitude=5.0 if undamped_nonlinear else 13.26)
+    # The nonlinear law strokes out (E4.4) beyond 8.2 m, where it is the tangent, not the
+    # reference's gas law: keep most of those samples inside the limits.
+    nonlinear = options.get("dat_model") == "nonlinear"
+    undamped_nonlinear = nonlinear and options.get("drag") is False
+    cases = random_cases(4, seed=100 + seed, max_amplitude=5.0 if undamped_nonlinear
+                         else 8.0 if nonlinear else 13.26)
     ds = recoil_uq.simulate({k: [c[k] for c in cases] for k in cases[0]}, **options)
     compared = 0
     for i, case in enumerate(cases):
         ref = reference_solve(**case, **options, compute_discharge_time=(i == 0))
         if ref["status"] != "ok" or ds.status[i].item() != "ok":
-            # Only the nonlinear DAT can fail; both must then say so, or ours be unresolved.
+            # Only the nonlinear DAT can fail in the reference (a gas volume emptied); ours
+            # reports that as the stroke-out outcome of model-spec-engineering E4.4.
             assert options.get("dat_model") == "nonlinear", (case, ref["status"], ds.status[i].item())
+            assert ds.stroke_out[i].item() or ds.status[i].item().startswith("unresolved"), case
+            continue
+        if ds.stroke_out[i].item() and options.get("dat_model") == "nonlinear":
+            # Beyond the E4.4 limits (10 % gas volume left) our law is the tangent
+            # continuation, the reference's the gas law itself: not the same model there.
             continue
         compared += 1
         for name in ("max_clearance", "min_clearance", "final_clearance"):
@@ -73,7 +88,7 @@ def test_full_model_against_per_sample_solve_ivp(seed, options):
         np.testing.assert_allclose(ds.natural_period[i], ref["natural_periods"], rtol=1e-10)
         if i == 0:
             assert ds.discharge_time[i].item() == pytest.approx(ref["discharge_time"], abs=0.05)
-    assert compared >= 2
+    assert compared >= (1 if nonlinear else 2)
 
 
 def test_base_case_against_the_spec_sanity_values():

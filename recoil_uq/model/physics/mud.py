@@ -73,16 +73,20 @@ class MudColumn:
 
     @classmethod
     def build(cls, water_depth, riser_inner_diameter, parameters: RecoilParameters,
-              friction: str = "printed") -> "MudColumn":
+              friction: str = "printed", mud_density=None) -> "MudColumn":
         """Constants for riser length ``water_depth`` [m] and inner diameter [m] per sample.
 
         ``friction="printed"`` uses the annulus drop as printed in (A-2),
         ``Δp = ρ·v²·f·L/Dh``; ``"darcy"`` the textbook ``ρ·v²·f·L/(2·Dh)``. The bore uses
-        ``ρ·v²·f·L/(2·Dsi)`` in both.
+        ``ρ·v²·f·L/(2·Dsi)`` in both. ``mud_density`` [kg/m³] per sample replaces
+        ``parameters.mud_density`` (the ``mud_density`` factor, model-spec-engineering E9.1).
         """
         p = parameters
-        length, d_ri = np.broadcast_arrays(np.atleast_1d(np.asarray(water_depth, dtype=float)),
-                                           np.atleast_1d(np.asarray(riser_inner_diameter, dtype=float)))
+        length, d_ri, rho_m = np.broadcast_arrays(
+            np.atleast_1d(np.asarray(water_depth, dtype=float)),
+            np.atleast_1d(np.asarray(riser_inner_diameter, dtype=float)),
+            np.atleast_1d(np.asarray(p.mud_density if mud_density is None else mud_density,
+                                     dtype=float)))
         d_so, d_si = p.drill_pipe_outer_diameter, p.drill_pipe_inner_diameter
         annulus = 0.25 * np.pi * (d_ri**2 - d_so**2)
         bore = 0.25 * np.pi * d_si**2
@@ -93,7 +97,7 @@ class MudColumn:
         effective = np.stack([annulus_scale * hydraulic, annulus_scale * hydraulic, 2.0 * d_si * ones])
         wall_area = np.stack([annulus, annulus, bore * ones])
         viscosity = np.array([p.seawater_viscosity, p.mud_viscosity])[None, :, None]
-        density = np.array([p.seawater_density, p.mud_density])[None, :, None]
+        density = np.stack([np.full_like(rho_m, p.seawater_density), rho_m])[None]
         roughness = np.array([p.riser_inner_roughness, p.drill_pipe_outer_roughness,
                               p.drill_pipe_inner_roughness])[:, None, None]
         area = annulus + bore
@@ -105,10 +109,10 @@ class MudColumn:
             / diameter[:, None, :],
             roughness_term=(roughness / 3.7) ** 1.11,
             force_per_dynamic=(wall_area / effective)[:, None, :] * density,
-            frontal_coefficient=0.5 * p.mud_density * area,
-            drive_per_length=(p.mud_density - p.seawater_density) * p.gravity * area,
+            frontal_coefficient=0.5 * rho_m * area,
+            drive_per_length=(rho_m - p.seawater_density) * p.gravity * area,
             mass_water=p.seawater_density * area,
-            mass_excess=(p.mud_density - p.seawater_density) * area,
+            mass_excess=(rho_m - p.seawater_density) * area,
         )
 
     def subset(self, index) -> "MudColumn":
@@ -170,6 +174,34 @@ class MudColumn:
         mass = self.mass_water * self.length + self.mass_excess * mud
         acceleration = (self.drive_per_length * mud - total - frontal) / mass * active
         return acceleration, riser_wall, frontal
+
+    def contents_excess_force(self, mud_length, velocity, depths):
+        """``A·Δp(x)``, the contents' excess pressure force at each depth of ``depths`` [N].
+
+        model-spec-engineering E7.3: ``dp/dx = ρ(x)·(g − a) − (friction per length)/A`` from
+        the column top at sea level, seawater over ``[0, Lw]`` and mud over ``[Lw, L]``, each
+        fluid's wall forces spread over its length. ``A·Δp(L) = Fend``; 0 once the column is
+        empty. ``depths`` is a sequence of per-sample arrays [m]; returns a list of arrays.
+        """
+        c = self._wall_coefficients(velocity)
+        water, mud = self._fluid_lengths(mud_length)
+        active = mud > 0.0
+        wall_water = velocity * (c[0, 0] + c[1, 0] + c[2, 0]) * water
+        wall_mud = velocity * (c[0, 1] + c[1, 1] + c[2, 1]) * mud
+        drive = self.drive_per_length * mud
+        frontal = self.frontal_coefficient * velocity * np.abs(velocity) * active
+        mass_mud = (self.mass_water + self.mass_excess) * mud
+        acceleration = (drive - wall_water - wall_mud - frontal) / (
+            self.mass_water * water + mass_mud)
+        above = self.mass_water * water * acceleration + wall_water    # seawater share
+        below = drive - mass_mud * acceleration - wall_mud             # mud share
+        out = []
+        with np.errstate(invalid="ignore", divide="ignore"):
+            for x in depths:
+                in_water = -np.where(water > 0.0, np.minimum(x, water) / water, 0.0) * above
+                in_mud = np.where(x > water, (x - water) / np.where(active, mud, 1.0), 0.0) * below
+                out.append(np.where(active, in_water + in_mud, 0.0))
+        return out
 
     def rk4_step(self, mud_length, velocity, step):
         """One classic Runge-Kutta step of ``dLm/dt = −v``, ``dv/dt`` of :meth:`rates`.

@@ -16,7 +16,11 @@ import numpy as np
 
 from recoil_uq.model.params import RecoilParameters
 
-__all__ = ["RiserProperties", "riser_properties", "stiffness_matrix", "mass_matrix"]
+__all__ = ["RiserProperties", "riser_properties", "inertia_masses", "INERTIAS",
+           "stiffness_matrix", "mass_matrix"]
+
+#: The inertia options of model-spec-engineering E4.3.
+INERTIAS = ("submerged", "dry", "dry_contents")
 
 
 class RiserProperties(NamedTuple):
@@ -68,6 +72,32 @@ def riser_properties(water_depth, riser_outer_diameter, riser_inner_diameter,
     masses = np.stack([third + p.tensioner_mass, third, third + p.lmrp_mass])
     return RiserProperties(steel_area, axial_rigidity, line_mass, weight_per_length,
                            top_tension, elongation, equivalent, 2.0 * equivalent, masses)
+
+
+def inertia_masses(riser: RiserProperties, water_depth, riser_outer_diameter,
+                   riser_inner_diameter, mud_density, parameters: RecoilParameters,
+                   inertia: str = "submerged") -> np.ndarray:
+    """Block masses (m1, m2, m3) of an ``inertia`` option (model-spec-engineering E4.3) [kg].
+
+    ``"submerged"``: the paper's Eq. (6), ``riser.block_masses``. ``"dry"``: line inertia
+    ``ρs·A_s·L + mb·Lb`` and the LMRP's dry mass ``MLMRP·ρs/(ρs − ρw)`` (buoyancy is a
+    pressure force, not inertia). ``"dry_contents"``: dry plus the mud in the bore
+    ``ρm·(Aa + Ain)·L`` (an upper bound: the mud also acts through the wall friction).
+    """
+    if inertia == "submerged":
+        return riser.block_masses
+    p = parameters
+    length = np.asarray(water_depth, dtype=float)
+    line = p.steel_density * riser.steel_area * length + p.buoyancy_mass_per_length * p.buoyancy_length
+    if inertia == "dry_contents":
+        flow_area = 0.25 * np.pi * (np.asarray(riser_inner_diameter) ** 2
+                                    - p.drill_pipe_outer_diameter**2 + p.drill_pipe_inner_diameter**2)
+        line = line + np.asarray(mud_density) * flow_area * length
+    elif inertia != "dry":
+        raise ValueError(f"inertia {inertia!r}: allowed: {', '.join(map(repr, INERTIAS))}")
+    lmrp = p.lmrp_mass * p.steel_density / (p.steel_density - p.seawater_density)
+    third = line / 3.0
+    return np.stack([third + p.tensioner_mass, third, third + lmrp])
 
 
 def stiffness_matrix(top_stiffness, spring_stiffness) -> np.ndarray:
