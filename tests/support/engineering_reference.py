@@ -457,12 +457,13 @@ class ForceBalanceModel:
         xpd0 = -x0d0 / (1.0 + 2.0 * K0 / Kr)
         Td = -K0 * xpd0
         y0 = np.array([u1, u2, u3, 2.0 * Td / Kr, Td / Kr, 0.0, self.L, 0.0, 0.0])
-        # the valve is open at t = 0 (c_v(0) = 0, E6.2), so only the floor can cut F_gas
-        info = dict(xp0=xp0, xpd0=xpd0, F_T0=max(0.0, F_T0), R0=max(0.0, F_T0) - self.W_tot,
-                    x00=x00)
+        # E5: F_T0 = F_gas(xp0) (valve open at t = 0, E6.2), R0 = F_T0 - W_tot
+        info = dict(xp0=xp0, xpd0=xpd0, F_T0=F_T0, R0=F_T0 - self.W_tot, x00=x00)
         return y0, info
 
     def initial_mode(self, y0: np.ndarray) -> _Mode:
+        """Integration mode at t = 0: mud at rest (laminar), floor iff F_gas(xp0) < 0,
+        valve branch from the sign of the piston velocity, gas-law branch from xp0."""
         xp0 = y0[0] - self.x0(0.0)
         xpd0 = y0[3] - self.x0dot(0.0)
         Fg = self.f_gas(xp0)[0]
@@ -654,12 +655,8 @@ def _next_mode(mdl: ForceBalanceModel, mode: _Mode, tags: list, y: np.ndarray):
     y = y.copy()
     mud, floor, vsign, branch, sched = mode
     for tag in tags:
-        if tag[0] == "mud":
-            new, v_snap = rm._next_mud_mode(mdl.s, tag[1:], y[6])
-            if tag[1] == "discharged":
-                new, v_snap = ("done",), None
-                y[6] = 0.0
-            mud = new
+        if tag[0] == "mud":  # the base oracle's regime logic (incl. Filippov sliding)
+            mud, v_snap = rm._next_mud_mode(mdl.s, tag[1:], y[6])
             if v_snap is not None:
                 y[7] = v_snap
         elif tag[0] == "floor":
