@@ -178,10 +178,11 @@ def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
         raise RunError(f"{results_path}: study_text: missing: not a results file of "
                        "recoil-uq run")
     study = parse_study(results.attrs["study_text"], source=f"{results_path}:study_text")
-    design = build_design(study)
+    n = None
     if study.kind == "sobol":  # the n the run reached (design.stop may have doubled it)
-        n = json.loads(results.attrs.get("design_settings", "{}")).get("n", len(design))
-        design = build_design(study, n=int(n))
+        n = int(json.loads(results.attrs.get("design_settings", "{}")).get(
+            "n", study.design_options["n"]))
+    design = build_design(study, n=n)
     if results.sizes.get(runner.SAMPLE_DIM) != len(design) or not all(
             name in results.coords
             and np.array_equal(results[name].values, design.samples[name].to_numpy())
