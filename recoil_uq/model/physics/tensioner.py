@@ -19,16 +19,45 @@ __all__ = ["gas_volumes", "dat_force", "dat_stiffness", "linear_dat_stiffness"]
 
 
 def gas_volumes(piston_displacement, parameters: RecoilParameters):
-    """Rod-end and rear-end gas volumes of one tensioner [m3].
+    r"""Rod-end and rear-end gas volumes of one tensioner, Eqs. (B-1), (B-2) of [1]_.
 
-    ``Vh = Vhi + Ar·xp`` and ``Vl = Vli − Ap·xp`` (App. B). A volume at or below zero means
-    the piston has stroked out: the sample is physically impossible.
+    A volume at or below zero means the piston has stroked out: the sample is physically
+    impossible (:func:`dat_force` and :func:`dat_stiffness` return NaN there).
 
     Parameters
     ----------
     piston_displacement : array_like
-        Piston displacement relative to the cylinder, positive when the rod-end volume grows [m].
+        Piston displacement xp relative to the cylinder, positive when the rod-end gas volume
+        grows (the riser rises relative to the cylinder) [m].
     parameters : RecoilParameters
+        Tensioner count N, rod- and rear-end areas Ar, Ap [m²], initial gas volumes Vhi,
+        Vli [m³], initial pressures phi, pli [Pa] and polytropic exponent n [-].
+
+    Returns
+    -------
+    rod_end : numpy.ndarray
+        Rod-end gas volume Vh, the shape of ``piston_displacement`` [m³].
+    rear_end : numpy.ndarray
+        Rear-end gas volume Vl, the shape of ``piston_displacement`` [m³].
+
+    Notes
+    -----
+    .. math::
+
+       V_h = V_{hi} + A_r x_p \quad \text{(B-1)}, \qquad
+       V_l = V_{li} - A_p x_p \quad \text{(B-2)}
+
+    References
+    ----------
+    .. [1] Y. Wang, D. Gao, Ocean Engineering 189 (2019) 106406,
+       doi:10.1016/j.oceaneng.2019.106406
+
+    Examples
+    --------
+    >>> from recoil_uq.model.params import wang_gao_2019
+    >>> rod, rear = gas_volumes(4.42, wang_gao_2019)
+    >>> round(float(rod), 6), round(float(rear), 6)
+    (6.905216, 1.161354)
     """
     xp = np.asarray(piston_displacement, dtype=float)
     p = parameters
@@ -36,11 +65,47 @@ def gas_volumes(piston_displacement, parameters: RecoilParameters):
 
 
 def dat_force(piston_displacement, parameters: RecoilParameters):
-    """Tension force of all N tensioners, Eq. (3) of [1]_ [N].
+    r"""Tension force of all N direct-acting tensioners, Eq. (3) of [1]_.
 
-    ``F = N·[phi·(Vhi/(Vhi + Ar·xp))^n·Ar − pli·(Vli/(Vli − Ap·xp))^n·Ap]``, polytropic gas.
-    About 6.81 MN at ``xp = 0`` for :data:`~recoil_uq.params.wang_gao_2019`. Returns NaN where
-    a gas volume is not positive (see :func:`gas_volumes`).
+    Polytropic gas springs on both sides of each piston (B-3), force on the rod (B-4), N units
+    in parallel (model-spec §3).
+
+    Parameters
+    ----------
+    piston_displacement : array_like
+        Piston displacement xp relative to the cylinder, positive when the rod-end gas volume
+        grows (the riser rises relative to the cylinder) [m].
+    parameters : RecoilParameters
+        Tensioner count N, rod- and rear-end areas Ar, Ap [m²], initial gas volumes Vhi,
+        Vli [m³], initial pressures phi, pli [Pa] and polytropic exponent n [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        Total upward tensioner force F_DAT, the shape of ``piston_displacement``; NaN where a
+        gas volume is not positive (see :func:`gas_volumes`) [N].
+
+    Notes
+    -----
+    .. math::
+
+       F_{DAT}(x_p) = N\left[p_{hi}\left(\frac{V_{hi}}{V_{hi} + A_r x_p}\right)^n A_r
+                      - p_{li}\left(\frac{V_{li}}{V_{li} - A_p x_p}\right)^n A_p\right]
+
+    The force falls as ``xp`` grows: it is largest at negative ``xp`` (the paper's Fig. 5).
+    About 6.81 MN at ``xp = 0`` for :data:`~recoil_uq.model.params.wang_gao_2019`
+    (model-spec §3).
+
+    References
+    ----------
+    .. [1] Y. Wang, D. Gao, Ocean Engineering 189 (2019) 106406,
+       doi:10.1016/j.oceaneng.2019.106406
+
+    Examples
+    --------
+    >>> from recoil_uq.model.params import wang_gao_2019
+    >>> round(float(dat_force(0.0, wang_gao_2019)) / 1e6, 5)
+    6.80739
     """
     p = parameters
     rod, rear = gas_volumes(piston_displacement, p)
@@ -52,10 +117,44 @@ def dat_force(piston_displacement, parameters: RecoilParameters):
 
 
 def dat_stiffness(piston_displacement, parameters: RecoilParameters):
-    """Stiffness of all N tensioners ``K = −dF/dxp``, Eq. (4) of [1]_ [N/m].
+    r"""Stiffness of all N tensioners, ``K = −dF/dxp``, Eq. (4) of [1]_.
 
-    ``K = N·n·[phi·Ar²·Vhi^n/(Vhi + Ar·xp)^(n+1) + pli·Ap²·Vli^n/(Vli − Ap·xp)^(n+1)]``.
-    Convex in ``xp``: it falls, then rises (the paper's Fig. 6). NaN where a volume is not positive.
+    Parameters
+    ----------
+    piston_displacement : array_like
+        Piston displacement xp relative to the cylinder, positive when the rod-end gas volume
+        grows (the riser rises relative to the cylinder) [m].
+    parameters : RecoilParameters
+        Tensioner count N, rod- and rear-end areas Ar, Ap [m²], initial gas volumes Vhi,
+        Vli [m³], initial pressures phi, pli [Pa] and polytropic exponent n [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        Total tensioner stiffness K_DAT (positive: the force falls as ``xp`` grows), the shape
+        of ``piston_displacement``; NaN where a gas volume is not positive [N/m].
+
+    Notes
+    -----
+    .. math::
+
+       K_{DAT}(x_p) = -\frac{dF_{DAT}}{dx_p}
+                    = N n\left[\frac{p_{hi} A_r^2 V_{hi}^n}{(V_{hi} + A_r x_p)^{n+1}}
+                    + \frac{p_{li} A_p^2 V_{li}^n}{(V_{li} - A_p x_p)^{n+1}}\right]
+
+    N units in parallel add their stiffnesses, Eqs. (B-5), (B-6). Convex in ``xp``: it falls,
+    then rises (the paper's Fig. 6).
+
+    References
+    ----------
+    .. [1] Y. Wang, D. Gao, Ocean Engineering 189 (2019) 106406,
+       doi:10.1016/j.oceaneng.2019.106406
+
+    Examples
+    --------
+    >>> from recoil_uq.model.params import wang_gao_2019
+    >>> round(float(dat_stiffness(0.0, wang_gao_2019)) / 1e3, 3)
+    315.86
     """
     p = parameters
     n = p.polytropic_exponent
@@ -68,12 +167,48 @@ def dat_stiffness(piston_displacement, parameters: RecoilParameters):
 
 
 def linear_dat_stiffness(parameters: RecoilParameters) -> float:
-    """Spring stiffness Kt of the linear DAT model: max of K over ``|xp| <= Sp`` [N/m].
+    r"""Spring stiffness Kt of the linear DAT model: the maximum of K over ``|xp| <= Sp``.
 
-    Sec. 4.4.5 of [1]_: "the maximum spring stiffness is chosen". K is convex in ``xp``, so
-    the maximum over the interval is at one of its ends (≈ 449 kN/m at ``xp = −Sp`` for the
-    base case). The range ``Sp`` is ``parameters.stiffness_piston_range``, whatever the
-    sample's heave amplitude. Raises ValueError when the range strokes a volume out.
+    Sec. 4.4.5 of [1]_: "the maximum spring stiffness is chosen" (model-spec §3). The range
+    ``Sp`` is ``parameters.stiffness_piston_range``, whatever the sample's heave amplitude; the
+    study factor ``dat_stiffness_factor`` scales the result elsewhere.
+
+    Parameters
+    ----------
+    parameters : RecoilParameters
+        Tensioner count N, rod- and rear-end areas Ar, Ap [m²], initial gas volumes Vhi,
+        Vli [m³], initial pressures phi, pli [Pa] and polytropic exponent n [-].
+        ``stiffness_piston_range`` is Sp [m].
+
+    Returns
+    -------
+    float
+        Kt, the largest :func:`dat_stiffness` over ``−Sp <= xp <= Sp`` [N/m].
+
+    Raises
+    ------
+    ModelError
+        When ``xp = ±Sp`` strokes a gas volume out.
+
+    Notes
+    -----
+    .. math::
+
+       K_t = \max_{|x_p| \le S_p} K_{DAT}(x_p) = \max\{K_{DAT}(-S_p),\ K_{DAT}(S_p)\}
+
+    K_DAT of Eq. (4) is convex in ``xp``, so the maximum over the interval is at one of its
+    ends: ≈ 449 kN/m at ``xp = −Sp`` for the base case (model-spec §3).
+
+    References
+    ----------
+    .. [1] Y. Wang, D. Gao, Ocean Engineering 189 (2019) 106406,
+       doi:10.1016/j.oceaneng.2019.106406
+
+    Examples
+    --------
+    >>> from recoil_uq.model.params import wang_gao_2019
+    >>> round(linear_dat_stiffness(wang_gao_2019) / 1e3, 3)
+    449.027
     """
     ends = np.array([-1.0, 1.0]) * parameters.stiffness_piston_range
     stiffness = dat_stiffness(ends, parameters)
