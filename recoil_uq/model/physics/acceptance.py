@@ -20,10 +20,62 @@ MARGIN_SIGN = {"clearance": 1.0, "stroke_up": -1.0, "stroke_down": 1.0, "max_ten
 
 
 def acceptance(values: Mapping[str, np.ndarray], limits: Mapping[str, np.ndarray]) -> dict:
-    """``limit_<k>``, ``margin_<k>``, ``pass_<k>`` of every check, ``safe`` and ``failed_checks``.
+    r"""Limits, signed margins and pass flags of the acceptance checks of a disconnect (E8).
 
-    ``values`` maps the value outputs of :data:`~recoil_uq.model.metrics.CHECKS` to arrays,
-    ``limits`` each check name to its limit (scalar or array). A NaN value fails its check.
+    Parameters
+    ----------
+    values : Mapping[str, numpy.ndarray]
+        The value output of every check, keyed by its output name in
+        :data:`~recoil_uq.model.metrics.CHECKS` (``min_clearance`` [m],
+        ``highest_piston_displacement`` and ``lowest_piston_displacement`` [m],
+        ``max_tensioner_force`` and ``min_tensioner_force`` [N], ``min_effective_tension``
+        and ``connected_effective_tension`` [N], ``max_lmrp_up_velocity`` (upward) [m/s]),
+        arrays over samples. A NaN value fails its check.
+    limits : Mapping[str, array_like]
+        Each check name to its limit, scalar or per sample, in the unit of its value.
+
+    Returns
+    -------
+    dict
+        For every check ``k``: ``limit_<k>`` (float array, the value's unit), ``margin_<k>``
+        (the value's unit, ≥ 0 passes) and ``pass_<k>`` (bool); ``safe`` (bool: all pass) and
+        ``failed_checks`` (object array of the failed check names joined by ``","`` in the
+        order of ``CHECKS``, ``""`` when safe).
+
+    Notes
+    -----
+    .. math::
+
+       \text{margin}_k = s_k\,(\text{value}_k - \text{limit}_k), \qquad
+       \text{pass}_k = \text{margin}_k \ge 0
+
+    with :math:`s_k = +1` for a lower bound and :math:`-1` for an upper bound
+    (:data:`MARGIN_SIGN`). The limits' defaults and sources: clearance margin 1 m [G], the
+    stroke limits (E3.3), the dynamic tension limit T_ref/0.9 (API RP 16Q [2]_), no slack
+    tensioners and positive effective tension (ABS and RP 16Q, as quoted in E8), LMRP
+    velocity 5 m/s [G].
+
+    References
+    ----------
+    .. [1] recoil_uq model-spec-engineering (/work/shared/model-spec-engineering.md), E8.
+    .. [2] API RP 16Q, "Design, selection, operation and maintenance of marine drilling riser
+       systems" (quoted from memory, see docs/engineering.md).
+
+    Examples
+    --------
+    The default force-balance row of E10.3 against the default limits:
+
+    >>> import numpy as np
+    >>> values = {"min_clearance": 1.3318, "highest_piston_displacement": 13.849,
+    ...           "lowest_piston_displacement": -0.494, "max_tensioner_force": 16.1287e6,
+    ...           "min_tensioner_force": 5.6967e6, "min_effective_tension": 0.4929e6,
+    ...           "connected_effective_tension": 5.4224e6, "max_lmrp_up_velocity": 8.628}
+    >>> limits = {"clearance": 1.0, "stroke_up": 8.0, "stroke_down": -8.0,
+    ...           "max_tension": 17.521777e6, "min_tension": 0.0, "effective_tension": 0.0,
+    ...           "connected_tension": 0.0, "lmrp_velocity": 5.0}
+    >>> out = acceptance({k: np.array([v]) for k, v in values.items()}, limits)
+    >>> out["failed_checks"].tolist(), round(float(out["margin_stroke_up"][0]), 4)
+    (['stroke_up,lmrp_velocity'], -5.849)
     """
     out: dict[str, np.ndarray] = {}
     first = np.asarray(values[CHECKS["clearance"]])
