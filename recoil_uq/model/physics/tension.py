@@ -386,7 +386,7 @@ class GasSpring(NamedTuple):
     nonlinear: bool
 
     def force_and_stiffness(self, xp, parameters: RecoilParameters):
-        """Spring force and stiffness at ``xp`` (model-spec-engineering E3.2, E4.4).
+        r"""Spring force and stiffness at ``xp`` (model-spec-engineering E3.2, E4.4).
 
         Parameters
         ----------
@@ -402,6 +402,31 @@ class GasSpring(NamedTuple):
             F_gas(xp), positive upward [N].
         stiffness : numpy.ndarray
             K(xp) = −dF_gas/dxp [N/m].
+
+        Notes
+        -----
+        .. math::
+
+           K(x_p) = K \quad \text{(linear)}, \qquad
+           K(x_p) = k\,K_G(s), \; s = \min(\max(x_p, s_{down}), s_{up}) \quad \text{(nonlinear)}
+
+        Beyond a stroke limit the nonlinear law continues along its tangent (C¹, E4.4), so
+        its stiffness there is that at the limit.
+
+        Examples
+        --------
+        The nonlinear law 1 m beyond the +8 m limit keeps the stiffness at the limit,
+        2951.161 kN/m (E10.4):
+
+        >>> from recoil_uq.model.params import wang_gao_2019 as p
+        >>> import numpy as np
+        >>> precharge = rod_end_precharge(15.769599381751213e6, p)
+        >>> spring = GasSpring(*np.atleast_1d(15.769599381751213e6,
+        ...                                   gas_stiffness(0.0, precharge, p), 1.0, precharge,
+        ...                                   -8.0, 8.0), nonlinear=True)
+        >>> force, stiffness = spring.force_and_stiffness(np.array([9.0]), p)
+        >>> round(float(stiffness[0]) / 1e3, 3)
+        2951.161
         """
         if not self.nonlinear:
             return self.setting - self.stiffness * xp, self.stiffness
