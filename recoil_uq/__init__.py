@@ -13,6 +13,7 @@ from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
 from recoil_uq.model.metrics import METRICS
 from recoil_uq.model.options import DEFAULT_DURATION, SolverOptions
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
+from recoil_uq.model.physics.waves import HeaveComponents, HeaveRAO, SdofRAO, SpectrumTable
 from recoil_uq.model.solver import simulate
 from recoil_uq.nightly.run import run_nightly
 from recoil_uq.report.html import REPORT_FILE, REPRODUCTION_FILE, write_report
@@ -24,4 +25,5 @@ __all__ = ["simulate", "RecoilParameters", "ParameterError", "wang_gao_2019", "F
            "FACTOR_NAMES", "METRICS", "SolverOptions", "DEFAULT_DURATION", "load_study", "run_study", "analyze_dir", "write_report",
            "run_nightly", "RecoilUQError", "ModelError", "StudyError", "ReportError",
            "NightlyError", "plot_clearance_history", "save_figure", "RESULTS_FILE",
-           "INDICES_FILE", "REPORT_FILE", "REPRODUCTION_FILE", "__version__"]
+           "INDICES_FILE", "REPORT_FILE", "REPRODUCTION_FILE", "HeaveComponents", "HeaveRAO",
+           "SdofRAO", "SpectrumTable", "__version__"]

@@ -9,15 +9,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
+from recoil_uq.errors import ModelError
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
+from recoil_uq.model.physics.waves import sea_state_violations
 
-__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "RISER_GEOMETRY_GROUP", "base_values",
-           "resolve_samples", "physical_violations"]
+__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "REGULAR_HEAVE_FACTORS", "SEA_STATE_FACTORS",
+           "SPECTRUM_FACTORS", "HEAVE_MODES", "RISER_GEOMETRY_GROUP", "factor_names",
+           "base_values", "resolve_samples", "physical_violations"]
 
 #: Group name of ``riser_outer_diameter`` and ``riser_wall_thickness`` in Morris/Sobol designs.
 RISER_GEOMETRY_GROUP = "riser geometry"
@@ -69,8 +72,40 @@ FACTORS: dict[str, Factor] = {f.name: f for f in (
            (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP),
     Factor("riser_wall_thickness", "m", "riser wall thickness", 0.01905, 0.03175,
            (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP),
+    # Sea state of heave="irregular" (seastate-spec §4.2); ranges are the study ranges.
+    Factor("significant_wave_height", "m", "significant wave height Hs", 0.5, 15.0,
+           (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)),
+    Factor("peak_period", "s", "spectral peak period Tp", 3.0, 25.0,
+           (6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0)),
+    Factor("peak_enhancement", "1", "JONSWAP peak enhancement factor gamma", 1.0, 7.0,
+           (1.0, 2.0, 3.3, 5.0, 7.0)),
+    Factor("wave_seed", "1", "seed of the wave realisation (PCG64)", 0.0, 2.0**53,
+           (0.0,), high_inclusive=False),
+    Factor("disconnect_time", "s", "disconnect instant in the wave realisation", 0.0, 3600.0,
+           (0.0, 90.0, 180.0, 270.0)),
 )}
-FACTOR_NAMES: tuple[str, ...] = tuple(FACTORS)
+#: The regular-heave heave factors: the sinusoid A sin(ωt + φ) of model-spec §5.
+REGULAR_HEAVE_FACTORS: tuple[str, ...] = ("phase_deg", "heave_amplitude", "heave_frequency")
+#: The sea-state factors of heave="irregular" (seastate-spec §4.2).
+SEA_STATE_FACTORS: tuple[str, ...] = ("significant_wave_height", "peak_period",
+                                      "peak_enhancement", "wave_seed", "disconnect_time")
+#: Sea-state factors that explicit ``heave_components`` replace (all but the instant).
+SPECTRUM_FACTORS: tuple[str, ...] = SEA_STATE_FACTORS[:4]
+#: The factors of the default model (regular heave), in the column order of designs.
+FACTOR_NAMES: tuple[str, ...] = tuple(n for n in FACTORS if n not in SEA_STATE_FACTORS)
+HEAVE_MODES = ("regular", "irregular")
+
+
+def factor_names(heave: str = "regular") -> tuple[str, ...]:
+    """The factors a model with ``heave`` ("regular" or "irregular") takes, in column order.
+
+    Irregular heave replaces the three sinusoid factors by the sea-state factors.
+    """
+    if heave == "regular":
+        return FACTOR_NAMES
+    if heave == "irregular":
+        return tuple(n for n in FACTOR_NAMES if n not in REGULAR_HEAVE_FACTORS) + SEA_STATE_FACTORS
+    raise ValueError(f"heave = {heave!r}; allowed: {', '.join(map(repr, HEAVE_MODES))}")
 
 _BASE = {
     "phase_deg": lambda p: 0.0,
@@ -80,20 +115,42 @@ _BASE = {
     "dat_stiffness_factor": lambda p: 1.0,
     "riser_outer_diameter": lambda p: p.riser_outer_diameter,
     "riser_wall_thickness": lambda p: 0.5 * (p.riser_outer_diameter - p.riser_inner_diameter),
+    "significant_wave_height": lambda p: 6.0,     # [G] seastate-spec §4.2
+    "peak_period": lambda p: 12.0,                # [G]
+    "peak_enhancement": lambda p: 3.3,            # [L] DNV-RP-C205
+    "wave_seed": lambda p: 0.0,
+    "disconnect_time": lambda p: 0.0,
 }
 
 
-def base_values(parameters: RecoilParameters = wang_gao_2019) -> dict[str, float]:
-    """Base-case value of every factor for ``parameters``."""
-    return {name: factor.base(parameters) for name, factor in FACTORS.items()}
+def base_values(parameters: RecoilParameters = wang_gao_2019, heave: str = "regular"
+                ) -> dict[str, float]:
+    """Base-case value of every factor of the ``heave`` mode (:func:`factor_names`)."""
+    return {name: FACTORS[name].base(parameters) for name in factor_names(heave)}
 
 
 def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
-                    parameters: RecoilParameters = wang_gao_2019) -> dict[str, np.ndarray]:
-    """All seven factors as float arrays of one common length, missing ones at the base case.
+                    parameters: RecoilParameters = wang_gao_2019, *, heave: str = "regular",
+                    unused: Mapping[str, Sequence[str]] | None = None,
+                    optional: Sequence[str] = (), size: int | None = None
+                    ) -> dict[str, np.ndarray]:
+    """The factors of :func:`factor_names` ``(heave)`` as float arrays of one common length,
+    missing ones at the base case.
 
     Raises ``ValueError`` naming the offending factor for an unknown name, a non-numeric or
-    non-finite value, or arrays of different lengths.
+    non-finite value, arrays of different lengths, or a factor the heave mode does not use
+    (seastate-spec §4.2: the sinusoid factors with irregular heave, the sea-state factors
+    with regular heave).
+
+    Parameters
+    ----------
+    unused : mapping of str to names, optional
+        Factors something else replaces, by what replaces them (e.g. ``"heave_components"``):
+        they are left out, and giving one is a ValueError naming both.
+    optional : names
+        Factors that are returned only when given (no base value).
+    size : int, optional
+        Number of samples when no factor array says it (explicit per-sample components).
     """
     if isinstance(samples, pd.DataFrame):
         columns = {str(c): samples[c].to_numpy() for c in samples.columns}
@@ -102,9 +159,19 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     else:
         raise TypeError("samples must be a pandas DataFrame or a mapping of factor names to "
                         f"arrays, got {type(samples).__name__}")
-    unknown = sorted(set(columns) - set(FACTOR_NAMES))
+    unknown = sorted(set(columns) - set(FACTORS))
     if unknown:
-        raise ValueError(f"unknown factor(s) {unknown}; known factors: {list(FACTOR_NAMES)}")
+        raise ValueError(f"unknown factor(s) {unknown}; known factors: {list(FACTORS)}")
+    names = factor_names(heave)
+    wrong = [n for n in FACTORS if n in columns and n not in names]
+    if wrong:
+        raise ModelError(f"heave={heave!r} does not use factor(s) {wrong}")
+    for replacement, replaced in (unused or {}).items():
+        wrong = [n for n in replaced if n in columns]
+        if wrong:
+            raise ModelError(f"{replacement} does not use factor(s) {wrong}")
+        names = tuple(n for n in names if n not in replaced)
+    names = tuple(n for n in names if n in columns or n not in optional)
     arrays: dict[str, np.ndarray] = {}
     for name, values in columns.items():
         array = _real_array(name, values)
@@ -119,12 +186,14 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     lengths = {name: a.size for name, a in arrays.items() if a.size != 1}
     if len(set(lengths.values())) > 1:
         raise ValueError(f"factor arrays have different lengths: {lengths}")
-    n = next(iter(lengths.values()), 1)
+    n = next(iter(lengths.values()), 1 if size is None else size)
     if n == 0:
         raise ValueError("samples is empty: give at least one sample")
-    base = base_values(parameters)
+    if size is not None and n != size:
+        raise ModelError(f"factor arrays have {n} samples, heave_components {size}")
+    base = base_values(parameters, heave)
     return {name: np.broadcast_to(arrays.get(name, base[name]), (n,)).astype(float)
-            for name in FACTOR_NAMES}
+            for name in names}
 
 
 def _real_array(name: str, values) -> np.ndarray:
@@ -159,7 +228,7 @@ MIN_ANNULUS_GAP = 0.005
 
 def physical_violations(factors: Mapping[str, np.ndarray],
                         parameters: RecoilParameters = wang_gao_2019) -> np.ndarray:
-    """Per-sample reason ('' when fine) for factor values no riser can have.
+    """Per-sample reason ('' when fine) for factor values no riser or sea state can have.
 
     These are flagged per sample by the solver, not raised: a study at the edge of its ranges
     must not lose its other samples to one impossible combination.
@@ -169,10 +238,15 @@ def physical_violations(factors: Mapping[str, np.ndarray],
     wall = factors["riser_wall_thickness"]
     inner = outer - 2.0 * wall
     pipe = parameters.drill_pipe_outer_diameter
+    never = np.zeros(depth.shape, dtype=bool)
+
+    def check(name, bad):          # only the factors of the sample's heave mode are there
+        return bad(factors[name]) if name in factors else never
+
     checks = [
         (depth <= 0.0, "water_depth must be > 0 m"),
-        (factors["heave_amplitude"] < 0.0, "heave_amplitude must be >= 0 m"),
-        (factors["heave_frequency"] <= 0.0, "heave_frequency must be > 0 rad/s"),
+        (check("heave_amplitude", lambda a: a < 0.0), "heave_amplitude must be >= 0 m"),
+        (check("heave_frequency", lambda w: w <= 0.0), "heave_frequency must be > 0 rad/s"),
         (factors["dat_stiffness_factor"] <= 0.0, "dat_stiffness_factor must be > 0"),
         (outer <= 0.0, "riser_outer_diameter must be > 0 m"),
         (wall <= 0.0, "riser_wall_thickness must be > 0 m"),
@@ -186,4 +260,7 @@ def physical_violations(factors: Mapping[str, np.ndarray],
     for violated, text in checks:
         fresh = violated & (reasons == "")
         reasons[fresh] = "invalid input: " + text
+    sea = sea_state_violations(**{n: factors[n] for n in SEA_STATE_FACTORS if n in factors})
+    fresh = (np.broadcast_to(sea, depth.shape) != "") & (reasons == "")
+    reasons[fresh] = np.broadcast_to(sea, depth.shape)[fresh]
     return reasons

@@ -46,6 +46,15 @@ METRICS: dict[str, Metric] = {
     "max_piston_displacement": Metric("m", "largest tensioner piston displacement |xp|",
                                       "max |xp|"),
     "max_lmrp_velocity": Metric("m/s", "largest LMRP speed |du3/dt|", "max LMRP speed"),
+    # the vessel heave (seastate-spec §4.3), in both heave modes
+    "significant_heave": Metric("m", "significant heave of the realisation 4 sqrt(m0) (2 sqrt(2) A "
+                                "for regular heave)", "significant heave"),
+    "heave_zero_crossing_period": Metric("s", "mean zero-crossing period of the heave "
+                                         "2 pi sqrt(m0/m2)", "heave zero-crossing period"),
+    "heave_at_disconnect": Metric("m", "heave x0 at the disconnection", "heave at disconnect"),
+    "heave_velocity_at_disconnect": Metric("m/s", "heave velocity dx0/dt at the disconnection",
+                                           "heave velocity at disconnect"),
+    "max_heave": Metric("m", "largest heave |x0| over the simulation", "max |x0|"),
     "tensioner_stiffness": Metric("N/m", "linear DAT stiffness Kt (nonlinear model: at xp = 0)",
                                   "DAT stiffness", analysable=False),
     "natural_period": Metric("s", "natural period of the linear model", "natural period",

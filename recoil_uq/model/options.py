@@ -22,15 +22,22 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+import hashlib
+
 import numpy as np
 
 from recoil_uq.errors import ModelError
+from recoil_uq.model.physics.waves import (MAX_COMPONENTS, RAO_NAMES, HeaveRAO, SdofRAO,
+                                           SpectrumTable, UnityRAO, rao_from_columns)
 
 __all__ = ["SolverOptions", "OptionError", "OptionRule", "OPTION_RULES", "DEFAULT_DURATION",
-           "DEFAULT_TIME_STEP", "MAX_DURATION", "MAX_COLLISION_MARGIN"]
+           "DEFAULT_IRREGULAR_DURATION", "DEFAULT_TIME_STEP", "MAX_DURATION",
+           "MAX_COLLISION_MARGIN", "rao_label"]
 
 #: Simulated time after disconnection when ``duration`` is not given [s].
 DEFAULT_DURATION = 30.0
+#: The same for ``heave="irregular"`` [s] (seastate-spec §5: 7.5 peak periods at Tp 12 s).
+DEFAULT_IRREGULAR_DURATION = 90.0
 #: Step used when ``time_step=None`` [s]; meets 1 mm / 0.02 s over the ranges of model-spec §7
 #: with a margin of 3 or more (see ``tests/model/test_solver_reference.py``, docs/model.md).
 DEFAULT_TIME_STEP = 0.05
@@ -49,7 +56,9 @@ class OptionError(ModelError):
 
 @dataclass(frozen=True)
 class OptionRule:
-    """What one option accepts: ``kind`` is "number", "choice", "bool" or "sign"."""
+    """What one option accepts: ``kind`` is "number", "integer", "choice", "bool", "sign",
+    "band" (a pair 0 < low < high), "rao" or "spectrum" (a name or a table, seastate-spec
+    §1.2, §2)."""
 
     kind: str
     unit: str = ""
@@ -66,6 +75,15 @@ class OptionRule:
             return "true or false"
         if self.kind == "sign":
             return "-1 (downward), 0 (off), +1"
+        if self.kind == "integer":
+            return f"an integer in [{self.low:g}, {self.high:g}]"
+        if self.kind == "band":
+            return "(low, high) with 0 < low < high, multiples of the peak frequency"
+        if self.kind == "rao":
+            return (", ".join(map(repr, RAO_NAMES)) + ", a HeaveRAO, an SdofRAO or a table "
+                    "{frequency_rad_s | period_s, amplitude, phase_rad | phase_deg}")
+        if self.kind == "spectrum":
+            return "'jonswap' or a SpectrumTable (or {frequency = [...], density = [...]})"
         left = "(" if self.low_open else "["
         unit = f" {self.unit}" if self.unit else ""
         return f"a number in {left}{self.low:g}, {self.high:g}]{unit}"
@@ -81,12 +99,72 @@ class OptionRule:
         elif self.kind == "sign":
             if _is_number(value) and value in (-1, 0, 1):
                 return float(value)
+        elif self.kind == "integer":
+            if _is_number(value) and float(value).is_integer() and self.low <= value <= self.high:
+                return int(value)
+        elif self.kind == "band":
+            if (isinstance(value, (tuple, list)) and len(value) == 2
+                    and all(_is_number(v) and math.isfinite(v) for v in value)
+                    and 0.0 < value[0] < value[1]):
+                return (float(value[0]), float(value[1]))
+        elif self.kind == "rao":
+            return _rao(name, value, self.allowed())
+        elif self.kind == "spectrum":
+            if value == "jonswap" or isinstance(value, SpectrumTable):
+                return value
+            if isinstance(value, Mapping) and set(value) == {"frequency", "density"}:
+                return SpectrumTable(value["frequency"], value["density"])
         elif _is_number(value):
             number = float(value)
             above = number > self.low if self.low_open else number >= self.low
             if math.isfinite(number) and above and number <= self.high:
                 return number
         raise OptionError(name, value, self.allowed())
+
+
+def _rao(name: str, value: Any, allowed: str):
+    """The option ``rao`` in its canonical form: a name, or an RAO object (seastate-spec §2).
+
+    A mapping is a table of named columns (:func:`~recoil_uq.model.physics.waves.rao_from_columns`)
+    or ``{"sdof": {"natural_period": ..., "damping_ratio": ...}}``.
+    """
+    if isinstance(value, str) and value in RAO_NAMES:
+        return value
+    if isinstance(value, (HeaveRAO, SdofRAO, UnityRAO)):
+        return value
+    if isinstance(value, Mapping) and set(value) == {"sdof"} and isinstance(value["sdof"], Mapping):
+        return SdofRAO(**dict(value["sdof"]))
+    if isinstance(value, Mapping) and value:
+        return rao_from_columns(value)
+    raise OptionError(name, value, allowed)
+
+
+def rao_label(rao: Any) -> str:
+    """The RAO as the ``rao`` dataset attribute names it (seastate-spec §4.1): its name,
+    ``sdof(Tn=.. s, zeta=..)`` or ``table:<sha1 of the rows>``."""
+    if isinstance(rao, str):
+        return rao
+    if isinstance(rao, SdofRAO):
+        return f"sdof(natural_period={rao.natural_period:g} s, damping_ratio={rao.damping_ratio:g})"
+    if isinstance(rao, UnityRAO):
+        return "unity"
+    rows = np.stack([rao.frequency, rao.amplitude, rao.phase], axis=1)
+    return "table:" + hashlib.sha1(np.ascontiguousarray(rows).tobytes()).hexdigest()
+
+
+def _jsonable(value: Any) -> Any:
+    """An option value as JSON data that :meth:`SolverOptions.from_mapping` reads back."""
+    if isinstance(value, HeaveRAO):
+        return {"frequency_rad_s": value.frequency.tolist(), "amplitude": value.amplitude.tolist(),
+                "phase_rad": value.phase.tolist()}
+    if isinstance(value, SdofRAO):
+        return {"sdof": {"natural_period": value.natural_period,
+                         "damping_ratio": value.damping_ratio}}
+    if isinstance(value, UnityRAO):
+        return "unity"
+    if isinstance(value, SpectrumTable):
+        return {"frequency": value.frequency.tolist(), "density": value.density.tolist()}
+    return value
 
 
 def _is_number(value: Any) -> bool:
@@ -110,6 +188,19 @@ OPTION_RULES: dict[str, OptionRule] = {
     "collision_margin": OptionRule("number", "m", -MAX_COLLISION_MARGIN, MAX_COLLISION_MARGIN,
                                    help="collision: minimum clearance below this"),
     "keep_time_series": OptionRule("bool", help="also return the time series"),
+    # Irregular heave (seastate-spec §4.1)
+    "heave": OptionRule("choice", choices=("regular", "irregular"),
+                        help="heave A sin(wt + phi), or a sea state (JONSWAP x RAO)"),
+    "wave_spectrum": OptionRule("spectrum", help="wave spectrum: JONSWAP or a table"),
+    "spectrum_normalisation": OptionRule("choice", choices=("dnv", "exact"),
+                                         help="JONSWAP A_gamma: 1 - 0.287 ln(gamma), or m0 = Hs^2/16"),
+    "rao": OptionRule("rao", help="heave RAO at the moonpool"),
+    "wave_components": OptionRule("integer", "", 1, MAX_COMPONENTS,
+                                  help="number N of wave components"),
+    "frequency_band": OptionRule("band", help="realisation band (b_lo, b_hi) x peak frequency"),
+    "component_amplitudes": OptionRule("choice", choices=("rayleigh", "deterministic"),
+                                       help="Rayleigh-distributed or deterministic amplitudes"),
+    "keep_heave_components": OptionRule("bool", help="also return the heave components"),
 }
 
 
@@ -117,7 +208,8 @@ OPTION_RULES: dict[str, OptionRule] = {
 class SolverOptions:
     """The validated options of one :func:`recoil_uq.simulate` call.
 
-    ``duration`` None means :data:`DEFAULT_DURATION`; ``time_step`` None means
+    ``duration`` None means :data:`DEFAULT_DURATION` (:data:`DEFAULT_IRREGULAR_DURATION`
+    with ``heave="irregular"``); ``time_step`` None means
     :data:`DEFAULT_TIME_STEP`. Every field is checked against :data:`OPTION_RULES` on
     construction.
     """
@@ -131,9 +223,19 @@ class SolverOptions:
     frontal_force_sign: float = -1.0
     collision_margin: float = 0.0
     keep_time_series: bool = False
+    heave: str = "regular"
+    wave_spectrum: Any = "jonswap"
+    spectrum_normalisation: str = "dnv"
+    rao: Any = "sdof"
+    wave_components: int = 256
+    frequency_band: tuple[float, float] = (0.5, 4.0)
+    component_amplitudes: str = "rayleigh"
+    keep_heave_components: bool = False
 
     def __post_init__(self):
-        duration = DEFAULT_DURATION if self.duration is None else self.duration
+        heave = OPTION_RULES["heave"].check("heave", self.heave)
+        default = DEFAULT_IRREGULAR_DURATION if heave == "irregular" else DEFAULT_DURATION
+        duration = default if self.duration is None else self.duration
         object.__setattr__(self, "duration", OPTION_RULES["duration"].check("duration", duration))
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
@@ -165,14 +267,16 @@ class SolverOptions:
         return self.duration / self.steps
 
     def given(self) -> dict[str, Any]:
-        """The options that differ from the defaults (what a study file sets)."""
-        default = SolverOptions()
+        """The options that differ from the defaults (what a study file sets); the duration
+        is compared with the default of the heave mode."""
+        default = dataclasses.replace(SolverOptions(), duration=SolverOptions(heave=self.heave).duration)
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
-                if getattr(self, f.name) != getattr(default, f.name)}
+                if _jsonable(getattr(self, f.name)) != _jsonable(getattr(default, f.name))}
 
     def to_json(self) -> str:
         """All options as one JSON object (the ``solver_options`` attribute of a dataset)."""
-        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+        return json.dumps({f.name: _jsonable(getattr(self, f.name))
+                           for f in dataclasses.fields(self)}, sort_keys=True)
 
     @classmethod
     def from_json(cls, text: "str | Mapping[str, Any] | None") -> "SolverOptions":

@@ -32,10 +32,11 @@ from typing import Mapping
 import numpy as np
 import xarray as xr
 
-from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, physical_violations, resolve_samples
+from recoil_uq.model.factors import FACTORS, physical_violations
 from recoil_uq.model.extrema import ExtremumTracker, hermite_value
+from recoil_uq.model.heave import GENERATOR, build_heave, resolve_heave_samples
 from recoil_uq.model.metrics import METRICS, SCALAR_METRICS
-from recoil_uq.model.options import DEFAULT_TIME_STEP, SolverOptions
+from recoil_uq.model.options import DEFAULT_TIME_STEP, SolverOptions, rao_label
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.hydrodynamics import block_drag_coefficient, drag_force
 from recoil_uq.model.physics.mud import MudColumn
@@ -67,6 +68,13 @@ _SERIES: dict[str, tuple[tuple[str, ...], str, str]] = {
     "wall_friction": (("sample", "time"), "N", "seawater and mud friction on the riser wall Ff"),
     "block_displacement": (("sample", "block", "time"), "m", "block displacement u from equilibrium"),
     "block_velocity": (("sample", "block", "time"), "m/s", "block velocity du/dt"),
+    "heave": (("sample", "time"), "m", "vessel heave at the tensioner x0"),
+}
+#: Heave components kept with ``keep_heave_components=True`` (realisation time, §3.6).
+_COMPONENTS: dict[str, tuple[str, str]] = {
+    "component_frequency": ("rad/s", "heave component frequency omega_k"),
+    "component_amplitude": ("m", "heave component amplitude c_k (after the RAO)"),
+    "component_phase": ("rad", "heave component phase psi_k at realisation time 0"),
 }
 
 
@@ -98,7 +106,11 @@ def simulate(samples, *, duration: float | None = None, time_step: float | None 
              dat_model: str = "linear", drag: bool = True, mud_friction: str = "printed",
              mud_friction_sign: float = -1.0, frontal_force_sign: float = -1.0,
              collision_margin: float = 0.0, keep_time_series: bool = False,
-             parameters: RecoilParameters | Mapping[str, float] | None = None) -> xr.Dataset:
+             parameters: RecoilParameters | Mapping[str, float] | None = None,
+             heave: str | None = None, wave_spectrum="jonswap",
+             spectrum_normalisation: str = "dnv", rao="sdof", wave_components: int = 256,
+             frequency_band=(0.5, 4.0), component_amplitudes: str = "rayleigh",
+             heave_components=None, keep_heave_components: bool = False) -> xr.Dataset:
     """Recoil response of a batch of samples after an emergency disconnection.
 
     Parameters
@@ -129,6 +141,32 @@ def simulate(samples, *, duration: float | None = None, time_step: float | None 
     parameters : RecoilParameters or mapping, optional
         The parameter set (default :data:`~recoil_uq.params.wang_gao_2019`), or a mapping
         of field overrides applied to it.
+    heave : {"regular", "irregular"}, optional
+        ``"regular"`` (default): ``A sin(ωt + φ)`` from ``heave_amplitude``,
+        ``heave_frequency``, ``phase_deg``. ``"irregular"``: a sea state (seastate-spec
+        §3), from the factors ``significant_wave_height`` [m], ``peak_period`` [s],
+        ``peak_enhancement``, ``wave_seed`` and ``disconnect_time`` [s]; every sample its own
+        sea state, seed and instant. The default duration is then 90 s.
+    wave_spectrum : "jonswap" or SpectrumTable
+        JONSWAP (DNV-RP-C205 form, §1.1) or a table (§1.2; no ``peak_period`` or
+        ``peak_enhancement`` then, ``significant_wave_height`` scales it when given).
+    spectrum_normalisation : {"dnv", "exact"}
+        JONSWAP ``A_γ = 1 − 0.287 ln γ``, or the exact ``m0 = Hs²/16``.
+    rao : str, HeaveRAO, SdofRAO or mapping
+        Heave RAO at the moonpool (§2): "sdof" (Tn 10 s, ζ 0.5), "unity",
+        "generic_drillship_head", "generic_drillship_beam", a table or an SdofRAO.
+    wave_components : int
+        N components, in [1, 4096].
+    frequency_band : (float, float)
+        Band ``(b_lo, b_hi)`` as multiples of the peak frequency.
+    component_amplitudes : {"rayleigh", "deterministic"}
+        Rayleigh-distributed amplitudes (Eq. 3.4) or ``c_k = c̄_k``.
+    heave_components : HeaveComponents, optional
+        Explicit realisation-time components, (K,) shared or (n_samples, K) (§3.6); imply
+        ``heave="irregular"`` and replace the spectrum factors (not ``disconnect_time``).
+    keep_heave_components : bool
+        Also return ``component_frequency`` [rad/s], ``component_amplitude`` [m] and
+        ``component_phase`` [rad] (sample, component), in realisation time.
 
     Returns
     -------
@@ -141,23 +179,36 @@ def simulate(samples, *, duration: float | None = None, time_step: float | None 
         the end if it never does); ``collision`` compares it with ``collision_margin``.
     """
     parameters = _resolve_parameters(parameters)
+    if heave is None:
+        heave = "regular" if heave_components is None else "irregular"
     given = SolverOptions(duration=duration, time_step=time_step, dat_model=dat_model,
                           drag=drag, mud_friction=mud_friction,
                           mud_friction_sign=mud_friction_sign,
                           frontal_force_sign=frontal_force_sign,
-                          collision_margin=collision_margin, keep_time_series=keep_time_series)
+                          collision_margin=collision_margin, keep_time_series=keep_time_series,
+                          heave=heave, wave_spectrum=wave_spectrum,
+                          spectrum_normalisation=spectrum_normalisation, rao=rao,
+                          wave_components=wave_components, frequency_band=frequency_band,
+                          component_amplitudes=component_amplitudes,
+                          keep_heave_components=keep_heave_components)
     options = _Options.of(given)
     base_stiffness = (dat_stiffness(0.0, parameters) if options.nonlinear_dat
                       else linear_dat_stiffness(parameters))
-    factors = resolve_samples(samples, parameters)
+    factors = resolve_heave_samples(samples, parameters, given, heave_components)
     status = physical_violations(factors, parameters)
     valid = np.flatnonzero(status == "")
+    explicit = None if heave_components is None else heave_components.subset(valid)
     batch = _Batch.build({k: v[valid] for k, v in factors.items()}, parameters,
-                         float(base_stiffness), options)
+                         float(base_stiffness), options, explicit)
     outputs, series = _integrate(batch, parameters, options)
     _refine_stiff_samples(batch, outputs, series, parameters, options)
     _flag_non_finite(outputs)
+    outputs.update(batch.heave.summary())      # properties of the input: not flagged above
     status[valid] = outputs.pop("status")
+    if options.given.keep_heave_components:
+        components = batch.heave.components()
+        series.update(component_frequency=components.frequency,
+                      component_amplitude=components.amplitude, component_phase=components.phase)
     return _to_dataset(factors, valid, outputs, series, status, options, parameters)
 
 
@@ -183,16 +234,14 @@ class _Batch:
     dat_factor: np.ndarray        # k_factor [-]
     frequencies: np.ndarray       # ω_k of the modes, (3, n) ascending [rad/s]
     modes: np.ndarray             # Φ[i, k, n]: u_i = Σ_k Φ_ik q_k, Φᵀ M Φ = I
-    amplitude: np.ndarray         # heave amplitude [m]
-    heave_frequency: np.ndarray   # [rad/s]
-    phase: np.ndarray             # [rad]
+    heave: object                 # RegularHeave or IrregularHeave (recoil_uq.model.heave)
     drag_coefficient: np.ndarray  # c of Eq. (8) per block [N s²/m²]
     mud: MudColumn                # one column per distinct (depth, inner diameter)
     mud_index: np.ndarray         # the column of each sample
 
     @classmethod
     def build(cls, factors: dict[str, np.ndarray], parameters: RecoilParameters,
-              base_stiffness: float, options: _Options) -> "_Batch":
+              base_stiffness: float, options: _Options, components=None) -> "_Batch":
         depth = factors["water_depth"]
         outer = factors["riser_outer_diameter"]
         inner = outer - 2.0 * factors["riser_wall_thickness"]
@@ -209,8 +258,8 @@ class _Batch:
             columns, mud_index = np.stack([depth, inner]), np.arange(depth.size)
         mud = MudColumn.build(columns[0], columns[1], parameters, options.mud_friction)
         return cls(depth.size, riser.static_elongation, riser.block_masses, top, dat_factor,
-                   frequencies, modes, factors["heave_amplitude"], factors["heave_frequency"],
-                   np.deg2rad(factors["phase_deg"]), drag, mud, mud_index.ravel())
+                   frequencies, modes, build_heave(factors, options.given, components), drag,
+                   mud, mud_index.ravel())
 
 
 def _subset(batch: _Batch, index) -> _Batch:
@@ -220,7 +269,8 @@ def _subset(batch: _Batch, index) -> _Batch:
     columns, mud_index = np.unique(batch.mud_index[index], return_inverse=True)
     if columns.size == len(index):
         columns, mud_index = batch.mud_index[index], np.arange(len(index))
-    return _Batch(size=len(index), mud=batch.mud.subset(columns), mud_index=mud_index, **fields)
+    return _Batch(size=len(index), mud=batch.mud.subset(columns), mud_index=mud_index,
+                  heave=batch.heave.subset(index), **fields)
 
 
 def _modes(stiffness: np.ndarray, masses: np.ndarray):
@@ -255,21 +305,6 @@ class _Forcing:
         self.failed_at = np.full(batch.size, np.nan)
         self.failed_high = np.zeros(batch.size, dtype=bool)
         self.stiffness_ratio = np.zeros(batch.size)     # max sqrt(|K_DAT·k − Kt| / m1) [rad/s]
-
-    def heave_steps(self, half_step: float):
-        """Piston heave x0 = A sin(ωt + φ) and its rate [m, m/s] at t = 0, h/2, h, 3h/2, ...
-
-        A generator: each value follows from the previous by the angle-addition rotation
-        through ω·h/2, which is exact but for round-off (~1e-13 after 10⁴ steps) and far
-        cheaper than a sine and cosine per stage.
-        """
-        b = self.batch
-        sin, cos = np.sin(b.phase), np.cos(b.phase)
-        sin_step, cos_step = np.sin(b.heave_frequency * half_step), np.cos(b.heave_frequency * half_step)
-        rate = b.amplitude * b.heave_frequency
-        while True:
-            yield b.amplitude * sin, rate * cos
-            sin, cos = sin * cos_step + cos * sin_step, cos * cos_step - sin * sin_step
 
     def top_force(self, t: float, q, x0, step_end: bool):
         """Tensioner force on block 1 beyond the linear spring ``−Kt·u1`` of the chain [N].
@@ -348,10 +383,10 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
         return new_length, new_velocity, friction, frontal
 
     # Clearance (its minimum is the fall-back, after the LMRP first stops rising), piston
-    # displacement, LMRP velocity; fed at every half step (the step end and the dense
+    # displacement, LMRP velocity, heave; fed at every half step (the step end and the dense
     # output at mid-step), so fast modes are sampled finely enough for the Hermite search.
     trackers = [ExtremumTracker(n, half, min_after_first_peak=True), ExtremumTracker(n, half),
-                ExtremumTracker(n, half)]
+                ExtremumTracker(n, half), ExtremumTracker(n, half)]
     series: dict[str, list] = {k: [] for k in _SERIES}
 
     def track(q, p, g, x0, dx0):
@@ -360,6 +395,7 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
         trackers[0].add(clearance, velocity)
         trackers[1].add(_dot(top, q) - x0, _dot(top, p) - dx0)
         trackers[2].add(velocity, _dot(lmrp, g - w * w * q))
+        trackers[3].add(x0, dx0)
         return clearance
 
     def record(q, p, g, x0, dx0, friction):
@@ -368,12 +404,12 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
             piston = _dot(top, q) - x0
             blocks = (_apply(batch.modes, q), _apply(batch.modes, p))
             mud = (mud_length[column], mud_velocity[column], friction)
-            for key, value in zip(series, (clearance, piston) + mud + blocks):
+            for key, value in zip(series, (clearance, piston) + mud + blocks + (x0,)):
                 series[key].append(value)
         return clearance
 
     mud_step = mud_advance(mud_length, mud_velocity)
-    heave = forcing.heave_steps(half)
+    heave = batch.heave.steps(half)
     x0, dx0 = next(heave)
     g1 = forcing(0.0, q, p, mud_step[2][0], mud_step[3][0], x0, step_end=True)
     record(q, p, g1, x0, dx0, mud_step[2][0])
@@ -409,7 +445,7 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
             g1 = forcing(t + h, q, p, mud_step[2][0], mud_step[3][0], x0, step_end=True)
             clearance = record(q, p, g1, x0, dx0, mud_step[2][0])
         # A sample that diverged (it is flagged in its status) must not warn here either.
-        clear, piston, speed = (tr.finish() for tr in trackers)
+        clear, piston, speed, vessel = (tr.finish() for tr in trackers)
 
     _drain_tail(batch.mud, mud_length, mud_velocity, discharge, options.duration)
     outputs = {
@@ -420,6 +456,7 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
         "discharge_time": discharge[column],
         "max_piston_displacement": np.maximum(piston.max_value, -piston.min_value),
         "max_lmrp_velocity": np.maximum(speed.max_value, -speed.min_value),
+        "max_heave": np.maximum(vessel.max_value, -vessel.min_value),
         "tensioner_stiffness": batch.top_stiffness,
         "natural_period": (2.0 * np.pi / w).T,
         "stiffness_ratio": forcing.stiffness_ratio,
@@ -430,7 +467,7 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
 
 def _flag_non_finite(outputs) -> None:
     """Last guard: an "ok" sample whose metrics are not all finite is reported, not returned."""
-    for name in SCALAR_METRICS:
+    for name in (name for name in SCALAR_METRICS if name in outputs):
         bad = np.flatnonzero(~np.isfinite(outputs[name]) & (outputs["status"] == "ok"))
         for i in bad:
             outputs["status"][i] = (f"numerical failure: {name} is {outputs[name][i]} (the "
@@ -603,9 +640,15 @@ def _to_dataset(factors, valid, outputs, series, status, options: _Options,
                           f"{options.collision_margin:g} m (collision)"})
     data["status"] = ("sample", status.astype(str), {"long_name": "ok, or why the sample failed"})
     coords = {"sample": np.arange(n), "mode": [1, 2, 3]}
-    for name in FACTOR_NAMES:
+    for name in factors:
         factor = FACTORS[name]
         coords[name] = ("sample", factors[name], {"units": factor.unit, "long_name": factor.long_name})
+    for name, (units, long_name) in _COMPONENTS.items():
+        if name in series:
+            values = series.pop(name)
+            arr = np.full((n, values.shape[1]), np.nan)
+            arr[valid[keep]] = values[keep]
+            data[name] = (("sample", "component"), arr, {"units": units, "long_name": long_name})
     if series:
         time = np.arange(options.steps + 1) * options.time_step
         coords["time"] = ("time", time, {"units": "s", "long_name": "time after disconnection"})
@@ -622,5 +665,17 @@ def _to_dataset(factors, valid, outputs, series, status, options: _Options,
              "drag": int(options.drag), "mud_friction": options.mud_friction,
              "mud_friction_sign": options.friction_sign, "frontal_force_sign": options.frontal_sign,
              "collision_margin": options.collision_margin,
+             **_heave_attrs(options.given),
              "parameters": "; ".join(f"{k}={v!r}" for k, v in parameters.__dict__.items())}
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _heave_attrs(given: SolverOptions) -> dict:
+    """The heave attributes of a dataset (seastate-spec §4.1)."""
+    spectrum = given.wave_spectrum
+    return {"heave": given.heave,
+            "wave_spectrum": spectrum if isinstance(spectrum, str) else "table",
+            "spectrum_normalisation": given.spectrum_normalisation, "rao": rao_label(given.rao),
+            "wave_components": given.wave_components,
+            "frequency_band": list(given.frequency_band),
+            "component_amplitudes": given.component_amplitudes, "generator": GENERATOR}

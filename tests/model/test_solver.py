@@ -79,7 +79,7 @@ def test_mud_switch_error_at_the_default_step_is_far_below_a_millimetre():
 
 def random_samples(n, seed):
     rng = np.random.default_rng(seed)
-    return {name: rng.uniform(f.low, f.high, n) for name, f in recoil_uq.FACTORS.items()}
+    return {name: rng.uniform(f.low, f.high, n) for name, f in recoil_uq.FACTORS.items() if name in recoil_uq.FACTOR_NAMES}
 
 
 @pytest.mark.parametrize("options", [{}, dict(dat_model="nonlinear", mud_friction="darcy")])

@@ -41,7 +41,7 @@ OPTION_SETS = [
 
 def random_cases(n, seed, max_amplitude=13.26):
     rng = np.random.default_rng(seed)
-    cases = [{name: float(rng.uniform(f.low, f.high)) for name, f in recoil_uq.FACTORS.items()}
+    cases = [{name: float(rng.uniform(f.low, f.high)) for name, f in recoil_uq.FACTORS.items() if name in recoil_uq.FACTOR_NAMES}
              for _ in range(n)]
     for case in cases:
         case["heave_amplitude"] = min(case["heave_amplitude"], max_amplitude)

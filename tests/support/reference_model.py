@@ -434,12 +434,16 @@ def reference_solve(params=None, *, phase_deg=0.0, water_depth=None, heave_ampli
                     heave_frequency=None, dat_stiffness_factor=1.0, riser_outer_diameter=None,
                     riser_wall_thickness=None, duration=30.0, dat_model="linear", drag=True,
                     mud_friction="printed", mud_friction_sign=-1.0, frontal_force_sign=-1.0,
-                    rtol=1e-9, atol=1e-11, compute_discharge_time=True) -> dict:
+                    rtol=1e-9, atol=1e-11, compute_discharge_time=True,
+                    heave_sum=None) -> dict:
     """Integrate one sample of the three-mass recoil model (spec §5, Eqs. 5-8, 18) coupled
     with the whole-fluid-column mud discharge (spec §4, Eq. 1, App. A).
 
     ``params``: object with the ``RecoilParameters`` field names (None: :data:`TABLE1`).
     Factor arguments None take the base value (wall thickness base = (Dro - Dri)/2).
+    ``heave_sum``: ``(omega, c, psi)`` arrays; the heave is then the sum of sinusoids
+    ``x0(t) = Σ c_k sin(omega_k t + psi_k)`` in model time (seastate-spec Eq. 3.7 with the
+    disconnect instant folded into psi), instead of A sin(ωt + φ).
     Returns a dict of the spec §6 metrics plus ``status``, ``Kt``, ``F_DAT0``,
     ``mode_shapes`` and ``solution`` (a :class:`PiecewiseSolution` of
     [u1, u2, u3, v1, v2, v3, Lm, vm]; None on failure). Extremes are located with events.
@@ -462,6 +466,15 @@ def reference_solve(params=None, *, phase_deg=0.0, water_depth=None, heave_ampli
 
     def x0dot(t):
         return A * om * math.cos(om * t + ph)
+
+    if heave_sum is not None:
+        w_k, c_k, psi_k = (np.asarray(a, dtype=float).ravel() for a in heave_sum)
+
+        def x0(t):  # noqa: F811  (the sea-state heave replaces the sinusoid)
+            return float(np.dot(c_k, np.sin(w_k * t + psi_k)))
+
+        def x0dot(t):  # noqa: F811
+            return float(np.dot(c_k * w_k, np.cos(w_k * t + psi_k)))
 
     def f_top(xp):
         if linear:

@@ -60,7 +60,7 @@ COMBOS = [(dat, drag, mud, float(fs), float(ff))
 def corners() -> pd.DataFrame:
     """The 2^7 corners of the §7 box (the phase at 0 and just below 360)."""
     ends = [(f.low, f.high if f.high_inclusive else np.nextafter(f.high, -np.inf))
-            for f in FACTORS.values()]
+            for f in (FACTORS[name] for name in FACTOR_NAMES)]
     return pd.DataFrame(list(itertools.product(*ends)), columns=list(FACTOR_NAMES))
 
 
@@ -69,7 +69,7 @@ def fuzz_samples(rng: np.random.Generator, n: int) -> pd.DataFrame:
     or impossible (10 %); plus riser walls that leave no bore, a bore exactly the drill
     pipe's diameter (no annulus), or a hair wider (an annulus of 1e-17 m)."""
     columns = {}
-    for name, factor in FACTORS.items():
+    for name, factor in ((name, FACTORS[name]) for name in FACTOR_NAMES):
         kind = rng.choice(4, p=(0.45, 0.25, 0.20, 0.10), size=n)
         high = factor.high if factor.high_inclusive else np.nextafter(factor.high, -np.inf)
         values = rng.uniform(factor.low, factor.high, n)

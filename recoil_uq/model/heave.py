@@ -1,0 +1,181 @@
+"""The vessel heave that drives the tensioner, as the solver's time loop sees it.
+
+Two generators with one interface, for a batch of samples:
+
+- :class:`RegularHeave`: ``x0 = A sin(ωt + φ)`` (model-spec §5), the default;
+- :class:`IrregularHeave`: ``x0(t) = Σ_k c_k sin(ω_k (t + t_d) + ψ_k)``, a sea state
+  (seastate-spec §3.4, Eqs. 3.7-3.8), from seeded or explicit components
+  (:mod:`recoil_uq.model.physics.waves`).
+
+Each gives :meth:`steps` (x0 and ẋ0 at t = 0, h/2, h, 3h/2, ..., the ETDRK4 stage times),
+:meth:`subset` (the samples the stiff-sample refinement solves again) and :meth:`summary`
+(the heave outputs of seastate-spec §4.3). :func:`build_heave` picks one from the options.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+from recoil_uq.errors import ModelError
+from recoil_uq.model.factors import SPECTRUM_FACTORS, resolve_samples
+from recoil_uq.model.options import SolverOptions
+from recoil_uq.model.params import RecoilParameters
+from recoil_uq.model.physics.waves import (HeaveComponents, heave_at_disconnect,
+                                           heave_components, heave_zero_crossing_period,
+                                           regular_components, significant_heave)
+
+__all__ = ["RegularHeave", "IrregularHeave", "build_heave", "resolve_heave_samples",
+           "REANCHOR_HALF_STEPS", "GENERATOR"]
+
+#: The irregular rotation is recomputed from its argument every so many half steps, which
+#: keeps its round-off below 1e-12 m (seastate-spec §3.10).
+REANCHOR_HALF_STEPS = 1024
+#: The pinned generator, as the ``generator`` dataset attribute states it (seastate-spec §3.5).
+GENERATOR = "PCG64(SeedSequence(wave_seed)).random_raw; (bits>>11)*2**-53; u, v[, w]"
+
+
+class RegularHeave:
+    """``x0 = A sin(ωt + φ)`` per sample: amplitude A [m], frequency ω [rad/s], phase φ [rad]."""
+
+    def __init__(self, amplitude, frequency, phase):
+        self.amplitude, self.frequency, self.phase = amplitude, frequency, phase
+
+    def steps(self, half_step: float):
+        """Piston heave x0 = A sin(ωt + φ) and its rate [m, m/s] at t = 0, h/2, h, 3h/2, ...
+
+        A generator: each value follows from the previous by the angle-addition rotation
+        through ω·h/2, which is exact but for round-off (~1e-13 after 10⁴ steps) and far
+        cheaper than a sine and cosine per stage.
+        """
+        sin, cos = np.sin(self.phase), np.cos(self.phase)
+        sin_step, cos_step = np.sin(self.frequency * half_step), np.cos(self.frequency * half_step)
+        rate = self.amplitude * self.frequency
+        while True:
+            yield self.amplitude * sin, rate * cos
+            sin, cos = sin * cos_step + cos * sin_step, cos * cos_step - sin * sin_step
+
+    def subset(self, index) -> "RegularHeave":
+        return RegularHeave(self.amplitude[index], self.frequency[index], self.phase[index])
+
+    def summary(self) -> dict[str, np.ndarray]:
+        """Heave outputs of seastate-spec §4.3, regular column (all but ``max_heave``)."""
+        a, w, phi = self.amplitude, self.frequency, self.phase
+        return {"significant_heave": 2.0 * np.sqrt(2.0) * a,
+                "heave_zero_crossing_period": 2.0 * np.pi / w,
+                "heave_at_disconnect": a * np.sin(phi),
+                "heave_velocity_at_disconnect": a * w * np.cos(phi)}
+
+    def components(self) -> HeaveComponents:
+        """The sinusoid as one realisation component per sample (seastate-spec §3.9)."""
+        return regular_components(self.amplitude, self.frequency, self.phase)
+
+
+class IrregularHeave:
+    """A sum of sinusoids per sample, seen from the disconnect instant.
+
+    Parameters
+    ----------
+    components : HeaveComponents
+        Realisation-time components ``x(τ) = Σ c_k sin(ω_k τ + ψ_k)``, (n, K) or shared (K,).
+    disconnect_time : numpy.ndarray
+        t_d per sample [s]; model time is t = τ − t_d.
+    """
+
+    def __init__(self, components: HeaveComponents, disconnect_time):
+        self.realisation = components
+        self.disconnect_time = np.asarray(disconnect_time, dtype=float)
+        shifted = components.at_disconnect(self.disconnect_time)     # ψ_k + ω_k t_d, (n, K)
+        self.frequency = np.ascontiguousarray(shifted.frequency)
+        self.amplitude = np.ascontiguousarray(shifted.amplitude)
+        self.phase = np.ascontiguousarray(shifted.phase)
+
+    def steps(self, half_step: float):
+        """x0 and ẋ0 [m, m/s] at t = 0, h/2, h, ... by per-component complex rotation.
+
+        ``z_k ← z_k·exp(i ω_k h/2)``, ``x0 = Σ c_k Im z_k``, ``ẋ0 = Σ c_k ω_k Re z_k``
+        (seastate-spec §3.10); every :data:`REANCHOR_HALF_STEPS` half steps z is computed
+        again from its argument ``ω_k t + ψ_k`` so that round-off does not accumulate.
+        The sums run along each sample's own row, so a sample's numbers do not depend on
+        the batch around it.
+        """
+        omega, c, psi = self.frequency, self.amplitude, self.phase
+        rate = c * omega
+        turn = np.exp(1j * omega * half_step)
+        index = 0
+        while True:
+            if index % REANCHOR_HALF_STEPS == 0:
+                z = np.exp(1j * (omega * (index * half_step) + psi))
+            else:
+                z *= turn
+            yield np.einsum("ij,ij->i", c, z.imag), np.einsum("ij,ij->i", rate, z.real)
+            index += 1
+
+    def subset(self, index) -> "IrregularHeave":
+        return IrregularHeave(self.realisation.subset(index), self.disconnect_time[index])
+
+    def summary(self) -> dict[str, np.ndarray]:
+        """Heave outputs of seastate-spec §4.3, irregular column (all but ``max_heave``)."""
+        x0, rate = heave_at_disconnect(self.realisation, self.disconnect_time)
+        n = self.disconnect_time.shape
+        return {"significant_heave": np.broadcast_to(significant_heave(self.realisation), n),
+                "heave_zero_crossing_period":
+                    np.broadcast_to(heave_zero_crossing_period(self.realisation), n),
+                "heave_at_disconnect": np.broadcast_to(x0, n),
+                "heave_velocity_at_disconnect": np.broadcast_to(rate, n)}
+
+    def components(self) -> HeaveComponents:
+        """The realisation-time components, (n, K)."""
+        n = self.disconnect_time.shape + self.realisation.frequency.shape[-1:]
+        c = self.realisation
+        return HeaveComponents(*(np.broadcast_to(a, n) for a in (c.frequency, c.amplitude, c.phase)))
+
+
+def resolve_heave_samples(samples, parameters: RecoilParameters, options: SolverOptions,
+                          components: HeaveComponents | None = None) -> dict[str, np.ndarray]:
+    """The factors of the samples for the heave mode of ``options`` (seastate-spec §4.2).
+
+    Explicit ``components`` replace the spectrum factors (they must not be given), a
+    spectrum table replaces ``peak_period`` and ``peak_enhancement`` and takes
+    ``significant_wave_height`` only when given; per-sample components set the number of
+    samples. Raises ValueError naming the factors a mode does not use.
+    """
+    unused, optional, size = {}, (), None
+    if components is not None:
+        if options.heave != "irregular":
+            raise ModelError("heave_components imply heave='irregular', got "
+                             f"heave={options.heave!r}")
+        unused["heave_components"] = SPECTRUM_FACTORS
+        size = components.frequency.shape[0] if components.frequency.ndim == 2 else None
+    elif options.heave == "irregular" and options.wave_spectrum != "jonswap":
+        unused["wave_spectrum=SpectrumTable"] = ("peak_period", "peak_enhancement")
+        optional = ("significant_wave_height",)
+    return resolve_samples(samples, parameters, heave=options.heave, unused=unused,
+                           optional=optional, size=size)
+
+
+def build_heave(factors: Mapping[str, np.ndarray], options: SolverOptions,
+                components: HeaveComponents | None = None):
+    """The heave of the samples ``factors`` (valid ones only, seastate-spec §4.2).
+
+    ``heave="regular"``: from ``heave_amplitude``, ``heave_frequency``, ``phase_deg``.
+    ``heave="irregular"``: explicit ``components`` (already restricted to these samples),
+    else the seeded realisation of the sea-state factors (JONSWAP or a table, the RAO and
+    the discretisation options), both at ``disconnect_time``.
+    """
+    if options.heave == "regular":
+        return RegularHeave(factors["heave_amplitude"], factors["heave_frequency"],
+                            np.deg2rad(factors["phase_deg"]))
+    if components is None:
+        table = options.wave_spectrum != "jonswap"
+        components = heave_components(
+            wave_seed=factors["wave_seed"],
+            significant_wave_height=factors.get("significant_wave_height"),
+            peak_period=None if table else factors["peak_period"],
+            peak_enhancement=None if table else factors["peak_enhancement"],
+            wave_spectrum=options.wave_spectrum,
+            spectrum_normalisation=options.spectrum_normalisation, rao=options.rao,
+            wave_components=options.wave_components, frequency_band=options.frequency_band,
+            component_amplitudes=options.component_amplitudes)
+    return IrregularHeave(components, factors["disconnect_time"])
