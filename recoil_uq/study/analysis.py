@@ -50,7 +50,12 @@ from recoil_uq.errors import StudyError
 
 __all__ = ["analyze", "sobol_indices", "morris_indices", "uncertainty_statistics",
            "sweep_summary", "grid_summary", "sweep_tables", "failed_runs", "wilson_interval",
+           "wilson_score_interval", "sea_state_statistics", "UNSAFE_VARIABLE",
            "DEFAULT_QUANTILES", "AnalysisError"]
+
+#: The per-run flag that makes a run of a sea-state grid "unsafe" (seastate-spec §6). The
+#: acceptance checks of the engineering formulation will replace it by "not safe".
+UNSAFE_VARIABLE = "collision"
 
 
 class AnalysisError(StudyError):
@@ -83,7 +88,8 @@ def analyze(design: Design, results: xr.Dataset, outputs: Sequence[str] | None =
         (``Study.analysis_options`` holds the right ones).
     """
     functions = {"sobol": sobol_indices, "morris": morris_indices, "sweep": sweep_summary,
-                 "grid": grid_summary, **{k: uncertainty_statistics for k in UNCERTAINTY_KINDS}}
+                 "grid": grid_summary, "sea_state_grid": sea_state_statistics,
+                 **{k: uncertainty_statistics for k in UNCERTAINTY_KINDS}}
     if design.kind not in functions:
         raise ValueError(f"unknown design kind {design.kind!r}")
     return functions[design.kind](design, results, outputs, **options)
@@ -341,7 +347,10 @@ def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] |
         notes.append(f"{described}; dropped {n_traj - keep.sum()} of {n_traj} trajectories")
         logger.warning("Morris analysis: %s", notes[-1])
     rows = np.repeat(keep, size)
-    x = design.samples[list(design.factors)].to_numpy(dtype=float)[rows]
+    # a bounded factor moves along its unbounded coordinate (designs.FactorRange)
+    x = np.column_stack([design.labels[f"{name} (unbounded)"] if name in
+                         design.settings.get("bounded", {}) else design.samples[name]
+                         for name in design.factors]).astype(float)[rows]
     g, m = len(design.settings["groups"]), len(outputs)
     mu, mu_star, mu_star_conf, sigma = (np.full((g, m), np.nan) for _ in range(4))
     for k, name in enumerate(outputs):
@@ -397,14 +406,26 @@ def wilson_interval(successes: int, trials: int, conf_level: float = 0.95
                          f"{successes}/{trials}")
     if not 0.0 < conf_level < 1.0:
         raise ValueError(f"conf_level = {conf_level!r} must lie in (0, 1)")
+    low, high = wilson_score_interval(successes / trials, trials, conf_level)
+    return float(low), float(high)
+
+
+def wilson_score_interval(proportion, trials, conf_level: float = 0.95):
+    """Wilson score interval of Eq. (7.1) of seastate-spec for arrays of ``p̂`` and ``n``.
+
+    ``p̂`` need not be k/n with an integer k: several disconnect instants per seed give
+    ``p̂ = k/(n·m)`` with n the number of seeds (seastate-spec §7.1). At p̂ = 0 (1) the
+    lower (upper) end is 0 (1) exactly. Equal to
+    ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")`` for integer k.
+    """
+    p, n = np.asarray(proportion, dtype=float), np.asarray(trials, dtype=float)
     z = norm.ppf(0.5 + conf_level / 2.0)
-    n, p = float(trials), successes / trials
-    denominator = 1.0 + z * z / n
-    centre = (p + z * z / (2.0 * n)) / denominator
-    half = z * np.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / denominator
-    # at k = 0 (k = n) the lower (upper) end is 0 (1) exactly; avoid round-off there
-    low = 0.0 if successes == 0 else max(0.0, float(centre - half))
-    high = 1.0 if successes == trials else min(1.0, float(centre + half))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        denominator = 1.0 + z * z / n
+        centre = (p + z * z / (2.0 * n)) / denominator
+        half = z * np.sqrt(p * (1.0 - p) / n + z * z / (4.0 * n * n)) / denominator
+    low = np.where(p == 0.0, 0.0, np.maximum(0.0, centre - half))
+    high = np.where(p == 1.0, 1.0, np.minimum(1.0, centre + half))
     return low, high
 
 
@@ -591,4 +612,119 @@ def grid_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | N
     bad = failed_runs(results, outputs)
     attrs = {"kind": "grid", "n_runs": len(design), "n_failed": int(bad.sum()),
              "failed_samples": _index_list(bad)}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+# --------------------------------------------------------------------------------------------
+# sea-state operability grid
+
+
+def sea_state_statistics(design: Design, results: xr.Dataset,
+                         outputs: Sequence[str] | None = None, *,
+                         quantiles: Sequence[float] = DEFAULT_QUANTILES,
+                         conf_level: float = 0.95, unsafe_probability_limit: float = 0.01,
+                         failed: str = "refuse") -> xr.Dataset:
+    """P(unsafe) per sea state with its Wilson interval, operability and the limiting Hs
+    (seastate-spec §7.1).
+
+    Dims ``(significant_wave_height, peak_period)``: ``n_runs``, ``n_failed``, ``n_unsafe``
+    (runs whose :data:`UNSAFE_VARIABLE` is true), ``unsafe_probability`` p̂ = k/(n·m),
+    ``unsafe_probability_low/high`` (Eq. 7.1 with n the number of distinct seeds of the cell,
+    conservative for m > 1 instants per seed, whose windows are correlated),
+    ``operable`` (upper bound < P* = ``unsafe_probability_limit``), ``admissible`` (not
+    steeper than the design's limit; other cells are NaN and not operable), ``quantiles``
+    of each output on ``(quantile, output, Hs, Tp)``; and
+    ``limiting_significant_wave_height(peak_period)``: the largest admissible grid Hs such that
+    every admissible cell up to it at that Tp is operable, 0 if none is.
+
+    ``failed="refuse"`` raises on any failed run; ``"drop"`` leaves them out of n.
+    """
+    if design.kind != "sea_state_grid":
+        raise ValueError(f"sea_state_statistics needs a sea_state_grid design, got {design.kind!r}")
+    _check_results(design, results)
+    outputs = _select_outputs(results, outputs)
+    if failed not in ("refuse", "drop"):
+        raise ValueError(f"failed = {failed!r}; allowed: refuse, drop")
+    if UNSAFE_VARIABLE not in results.data_vars:
+        raise ValueError(f"results hold no {UNSAFE_VARIABLE!r} flag to count unsafe runs")
+    if not 0.0 < unsafe_probability_limit < 1.0:
+        raise ValueError(f"unsafe_probability_limit = {unsafe_probability_limit!r} must lie in (0, 1)")
+    q = np.asarray(quantiles, dtype=float)
+    bad = failed_runs(results, outputs)
+    if bad.any() and failed == "refuse":
+        raise AnalysisError(f"the sea-state grid refuses failed runs: "
+                            f"{_describe_failed(results, bad)}. Fix them or set analysis "
+                            "failed = \"drop\" (probabilities of the successful runs)")
+    settings = design.settings
+    heights = np.asarray(settings["grid"]["significant_wave_height"], dtype=float)
+    periods = np.asarray(settings["grid"]["peak_period"], dtype=float)
+    admissible = np.asarray(settings["admissible"], dtype=bool)
+    instants = int(settings["disconnect_instants"])
+    shape = admissible.shape
+    cell = (design.labels["height_index"].to_numpy() * shape[1]
+            + design.labels["period_index"].to_numpy())
+    ok = ~bad
+    unsafe = np.asarray(results[UNSAFE_VARIABLE].values, dtype=bool) & ok
+    count = lambda mask: np.bincount(cell[mask], minlength=admissible.size).reshape(shape)  # noqa: E731
+    n_runs, n_used, n_unsafe = count(np.ones_like(ok)), count(ok), count(unsafe)
+    seeds = np.zeros(admissible.size)          # distinct seeds with a successful run, per cell
+    realisation = design.labels["realisation"].to_numpy()
+    pairs = np.unique(np.stack([cell[ok], realisation[ok]]), axis=1)
+    np.add.at(seeds, pairs[0], 1.0)
+    seeds = seeds.reshape(shape)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p_hat = np.where(n_used > 0, n_unsafe / n_used, np.nan)
+    low, high = wilson_score_interval(p_hat, seeds, conf_level)
+    low, high = (np.where(admissible & (n_used > 0), x, np.nan) for x in (low, high))
+    p_hat = np.where(admissible, p_hat, np.nan)
+    operable = admissible & (high < unsafe_probability_limit)
+    table = np.full((q.size, len(outputs)) + shape, np.nan)
+    for k, name in enumerate(outputs):
+        values = np.asarray(results[name].values, dtype=float)
+        for c in np.unique(cell[ok]):
+            table[:, k, c // shape[1], c % shape[1]] = np.quantile(values[ok & (cell == c)], q)
+    limiting = np.zeros(periods.size)
+    for b in range(periods.size):
+        for a in range(heights.size):
+            if not admissible[a, b]:
+                continue
+            if not operable[a, b]:
+                break
+            limiting[b] = heights[a]
+    level = f"{conf_level:.0%}"
+    dims = ("significant_wave_height", "peak_period")
+    data = {
+        "n_runs": _var(dims, n_runs, "1", "runs of the cell"),
+        "n_failed": _var(dims, n_runs - n_used, "1", "failed runs of the cell (left out)"),
+        "n_unsafe": _var(dims, n_unsafe, "1", f"unsafe runs ({UNSAFE_VARIABLE})"),
+        "unsafe_probability": _var(dims, p_hat, "1", f"P(unsafe) = P({UNSAFE_VARIABLE})"),
+        "unsafe_probability_low": _var(dims, low, "1", f"lower end of the {level} Wilson "
+                                       "score interval of P(unsafe)"),
+        "unsafe_probability_high": _var(dims, high, "1", f"upper end of the {level} Wilson "
+                                        "score interval of P(unsafe)"),
+        "operable": _var(dims, operable, "1", f"upper bound of P(unsafe) below "
+                         f"{unsafe_probability_limit:g}"),
+        "admissible": _var(dims, admissible, "1", "sea state not steeper than "
+                           f"{settings['max_steepness']:g} (run)"),
+        "quantiles": _var(("quantile", "output") + dims, table, _output_unit(results, outputs),
+                          "empirical quantiles per cell (linear interpolation)"),
+        "limiting_significant_wave_height": _var(
+            ("peak_period",), limiting, "m", "largest Hs up to which every admissible cell "
+            "is operable (0: none)"),
+    }
+    coords = {
+        "significant_wave_height": ("significant_wave_height", heights,
+                                    {"units": "m", "long_name": FACTORS[
+                                        "significant_wave_height"].long_name}),
+        "peak_period": ("peak_period", periods,
+                        {"units": "s", "long_name": FACTORS["peak_period"].long_name}),
+        "quantile": ("quantile", q, {"units": "1", "long_name": "probability level"}),
+        **_output_coords(results, outputs),
+    }
+    attrs = {"kind": "sea_state_grid", "n_runs": len(design), "n_failed": int(bad.sum()),
+             "failed_samples": _index_list(bad), "failed_policy": failed,
+             "conf_level": float(conf_level),
+             "unsafe_probability_limit": float(unsafe_probability_limit),
+             "unsafe_criterion": UNSAFE_VARIABLE, "unsafe_interval": "Wilson score, n = seeds",
+             "realisations": int(settings["realisations"]), "disconnect_instants": instants}
     return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -50,10 +50,15 @@ from recoil_uq.errors import StudyError
 __all__ = ["KINDS", "SENSITIVITY_KINDS", "UNCERTAINTY_KINDS", "DISTRIBUTIONS", "Design",
            "FactorRange", "Distribution", "DistributionError", "Sweep", "as_generator",
            "sweep_design", "grid_design", "morris_design", "sobol_design",
-           "uncertainty_design"]
+           "uncertainty_design", "sea_state_grid_design", "study_wave_seeds",
+           "wave_steepness", "SEED_STRIDE"]
 
 #: Design kinds, in the order the docs present them.
-KINDS = ("sweep", "grid", "morris", "sobol", "monte_carlo", "latin_hypercube")
+KINDS = ("sweep", "grid", "morris", "sobol", "monte_carlo", "latin_hypercube", "sea_state_grid")
+#: Wave seeds of a study: ``study.seed·SEED_STRIDE + i`` for realisation i (seastate-spec §7.1).
+SEED_STRIDE = 2**20
+#: Gravity of the steepness filter [m/s²] (seastate-spec §1.3).
+GRAVITY = 9.81
 SENSITIVITY_KINDS = ("morris", "sobol")
 UNCERTAINTY_KINDS = ("monte_carlo", "latin_hypercube")
 
@@ -101,12 +106,34 @@ class FactorRange:
 
     ``group`` puts factors that share it into one group: they move together and get one
     index (e.g. ``"riser geometry"``). ``None`` means the factor is its own group.
+
+    ``max_velocity`` [unit/s] and ``max_acceleration`` [unit/s²] make the factor the amplitude
+    A of a harmonic motion at the frequency column ``frequency`` [rad/s], bounded by
+    ``A_max(ω) = min(high, max_velocity/ω, max_acceleration/ω²)`` (seastate-spec Eq. 7.2): the
+    design samples ``u`` uniform on [0, 1] and sets ``A = low + u·(A_max(ω) − low)``. The
+    indices are then those of u ("bounded").
     """
 
     name: str
     low: float
     high: float
     group: str | None = None
+    max_velocity: float | None = None
+    max_acceleration: float | None = None
+    frequency: str = "heave_frequency"
+
+    @property
+    def bounded(self) -> bool:
+        return self.max_velocity is not None or self.max_acceleration is not None
+
+    def limit(self, frequency: np.ndarray) -> np.ndarray:
+        """``A_max(ω)`` of Eq. 7.2 [unit of the factor]."""
+        bound = np.full(np.shape(frequency), self.high)
+        if self.max_velocity is not None:
+            bound = np.minimum(bound, self.max_velocity / frequency)
+        if self.max_acceleration is not None:
+            bound = np.minimum(bound, self.max_acceleration / frequency**2)
+        return bound
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
@@ -409,6 +436,34 @@ def _clipped(factors: Sequence[FactorRange], scaled: np.ndarray) -> dict[str, np
     return {f.name: np.clip(scaled[:, j], f.low, f.high) for j, f in enumerate(factors)}
 
 
+def _bounded(factors: Sequence[FactorRange], samples: pd.DataFrame, labels: pd.DataFrame
+             ) -> dict[str, str]:
+    """Map each bounded factor's column from [low, high] to ``low + u·(A_max(ω) − low)``.
+
+    The unbounded column (``low + u·(high − low)``, what SALib sampled) moves to
+    ``labels["<name> (unbounded)"]``, the coordinate of the elementary effects. Returns the
+    ``bounded`` design setting: name -> the rule, in words.
+    """
+    rules = {}
+    for f in factors:
+        if not f.bounded:
+            continue
+        if f.frequency not in samples.columns:
+            raise ValueError(f"factor {f.name!r}: its bound needs the column {f.frequency!r}")
+        sampled = samples[f.name].to_numpy()
+        u = (sampled - f.low) / (f.high - f.low)
+        limit = f.limit(samples[f.frequency].to_numpy())
+        if np.any(limit < f.low):
+            raise ValueError(f"factor {f.name!r}: A_max(omega) falls below low = {f.low:g} "
+                             f"for {f.frequency} up to {samples[f.frequency].max():g}")
+        labels[f"{f.name} (unbounded)"] = sampled
+        samples[f.name] = f.low + u * (limit - f.low)
+        rules[f.name] = (f"u on [0, 1]; {f.name} = {f.low:g} + u (A_max - {f.low:g}), A_max = "
+                         f"min({f.high:g}, {f.max_velocity}/w, {f.max_acceleration}/w^2), "
+                         f"w = {f.frequency}")
+    return rules
+
+
 def _members(factors: Sequence[FactorRange]) -> dict[str, list[str]]:
     members: dict[str, list[str]] = {}
     for f in factors:
@@ -462,7 +517,7 @@ def sobol_design(factors: Sequence[FactorRange], n: int, *, second_order: bool =
     labels = _labels(rows, block=np.arange(rows) // step, matrix=matrix, moved=moved)
     samples = _with_base(_clipped(factors, unit_sample), base, rows)
     settings = {"n": int(n), "second_order": bool(second_order), "groups": group_names,
-                "members": _members(factors)}
+                "members": _members(factors), "bounded": _bounded(factors, samples, labels)}
     return Design("sobol", samples, tuple(problem["names"]), problem, labels, settings,
                   _units(samples, units))
 
@@ -514,7 +569,8 @@ def morris_design(factors: Sequence[FactorRange], trajectories: int, *, levels: 
     samples = _with_base(_clipped(factors, unit_sample), base, rows)
     settings = {"trajectories": int(trajectories), "levels": int(levels),
                 "optimal_trajectories": optimal_trajectories, "n_trajectories": rows // size,
-                "groups": group_names, "members": _members(factors)}
+                "groups": group_names, "members": _members(factors),
+                "bounded": _bounded(factors, samples, labels)}
     return Design("morris", samples, tuple(problem["names"]), problem, labels, settings,
                   _units(samples, units))
 
@@ -578,3 +634,78 @@ def uncertainty_design(distributions: Mapping[str, Any], n: int, *,
 def _units(samples: pd.DataFrame, units: Mapping[str, str] | None) -> dict[str, str]:
     units = dict(units or {})
     return {c: units.get(c, "") for c in samples.columns}
+
+
+def study_wave_seeds(seed: int, count: int) -> np.ndarray:
+    """Wave seeds ``seed·2²⁰ + i``, i = 0..count−1 (seastate-spec §7.1, §4.2) [-].
+
+    The same i gives the same seed in every cell of a sea-state grid: common random numbers.
+    ``seed`` must lie in [0, 2³²) so that the seeds stay below 2⁵³ (exact in float64).
+    """
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) \
+            or not 0 <= seed < 2**32:
+        raise ValueError(f"seed = {seed!r} must be an integer in [0, 2**32) for wave seeds")
+    if count >= SEED_STRIDE:
+        raise ValueError(f"at most {SEED_STRIDE - 1} wave seeds per study, got {count}")
+    return float(seed) * SEED_STRIDE + np.arange(count, dtype=float)
+
+
+def wave_steepness(significant_wave_height, peak_period):
+    """Significant steepness ``S_p = 2π·Hs/(g·Tp²)`` [-] (seastate-spec §1.3)."""
+    return 2.0 * np.pi * np.asarray(significant_wave_height, dtype=float) / (
+        GRAVITY * np.asarray(peak_period, dtype=float) ** 2)
+
+
+def sea_state_grid_design(significant_wave_height: Sequence[float],
+                          peak_period: Sequence[float], *, realisations: int,
+                          disconnect_instants: int = 1, instant_spacing: float = 90.0,
+                          max_steepness: float = 1.0 / 15.0, seed: int = 0,
+                          base: Mapping[str, float] | None = None,
+                          units: Mapping[str, str] | None = None) -> Design:
+    """Hs × Tp cells × realisations × disconnect instants (seastate-spec §7.1).
+
+    Cell (Hs_a, Tp_b), realisation i, instant j gets ``wave_seed = seed·2²⁰ + i`` (the same
+    seeds in every cell: common random numbers) and ``disconnect_time = j·instant_spacing``.
+    Cells steeper than ``max_steepness`` (:func:`wave_steepness`) are not run. Rows are in C
+    order over (Hs, Tp, i, j), admissible cells only.
+
+    ``labels`` has ``height_index``, ``period_index``, ``realisation`` and ``instant`` per row;
+    ``settings`` the grid, the ``admissible`` table (rows Hs, columns Tp) and the counts.
+    """
+    heights = np.asarray(significant_wave_height, dtype=float).ravel()
+    periods = np.asarray(peak_period, dtype=float).ravel()
+    for name, values in (("significant_wave_height", heights), ("peak_period", periods)):
+        if values.size == 0 or np.unique(values).size != values.size or np.any(values <= 0):
+            raise ValueError(f"{name}: give distinct values > 0, got {values.tolist()}")
+    for name, value in (("realisations", realisations), ("disconnect_instants",
+                                                         disconnect_instants)):
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
+                or value < 1:
+            raise ValueError(f"{name} = {value!r} must be an integer >= 1")
+    if disconnect_instants > 1 and not instant_spacing > 0:
+        raise ValueError(f"instant_spacing = {instant_spacing!r} must be > 0 s")
+    seeds = study_wave_seeds(seed, int(realisations))
+    instants = np.arange(int(disconnect_instants)) * float(instant_spacing)
+    admissible = wave_steepness(heights[:, None], periods[None, :]) <= max_steepness
+    a, b, i, j = (index.ravel() for index in np.meshgrid(
+        np.arange(heights.size), np.arange(periods.size), np.arange(seeds.size),
+        np.arange(instants.size), indexing="ij"))
+    run = admissible[a, b]
+    a, b, i, j = a[run], b[run], i[run], j[run]
+    n = a.size
+    if n == 0:
+        raise ValueError(f"no cell of the grid is at most max_steepness = {max_steepness:g} steep")
+    varied = {"significant_wave_height": heights[a], "peak_period": periods[b],
+              "wave_seed": seeds[i], "disconnect_time": instants[j]}
+    samples = _with_base(varied, base, n)
+    labels = _labels(n, height_index=a, period_index=b, realisation=i, instant=j)
+    settings = {"grid": {"significant_wave_height": heights.tolist(),
+                         "peak_period": periods.tolist()},
+                "admissible": admissible.tolist(), "realisations": int(realisations),
+                "disconnect_instants": int(disconnect_instants),
+                "instant_spacing": float(instant_spacing), "max_steepness": float(max_steepness),
+                "skipped_cells": [[float(heights[r]), float(periods[c])]
+                                  for r, c in zip(*np.nonzero(~admissible))],
+                "seed_stride": SEED_STRIDE}
+    return Design("sea_state_grid", samples, ("significant_wave_height", "peak_period"), None,
+                  labels, settings, _units(samples, units))

@@ -8,31 +8,42 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from recoil_uq.model.factors import FACTOR_NAMES, FACTORS, base_values
+from recoil_uq.model.factors import FACTORS, base_values, factor_names
 from recoil_uq.study.designs import (UNCERTAINTY_KINDS, KINDS, Design, FactorRange, grid_design,
-                                     morris_design, sobol_design, sweep_design,
-                                     uncertainty_design)
+                                     morris_design, sea_state_grid_design, sobol_design,
+                                     study_wave_seeds, sweep_design, uncertainty_design)
 from recoil_uq.study.study_file import Study
 
 __all__ = ["build_design"]
 
 
 def build_design(study: Study) -> Design:
-    """The design of a validated study: all seven factors as columns, SI, fixed order.
+    """The design of a validated study: the factors of its heave mode as columns
+    (:func:`recoil_uq.model.factors.factor_names`), SI, fixed order.
 
     Factors the study does not vary are at :func:`recoil_uq.factors.base_values` (phase 0)
-    or at the study's ``[fixed]`` values. Random designs use ``study.seed``.
+    or at the study's ``[fixed]`` values. Random designs use ``study.seed``; with irregular
+    heave a Monte Carlo or Latin hypercube run i gets ``wave_seed = seed·2²⁰ + i``
+    (seastate-spec §4.2) unless the study fixes it.
     """
-    base = base_values()
+    names = factor_names(study.heave)
+    base = base_values(heave=study.heave)
     base.update(dict(study.fixed))
-    base = {name: base[name] for name in FACTOR_NAMES}
-    units = {name: FACTORS[name].unit for name in FACTOR_NAMES}
+    base = {name: base[name] for name in names}
+    units = {name: FACTORS[name].unit for name in names}
     options = study.design_options
+    if study.kind == "sea_state_grid":
+        return sea_state_grid_design(
+            options["significant_wave_height"], options["peak_period"],
+            realisations=options["realisations"],
+            disconnect_instants=options["disconnect_instants"],
+            instant_spacing=options["instant_spacing"], max_steepness=options["max_steepness"],
+            seed=study.seed, base=base, units=units)
     if study.kind == "sweep":
         return sweep_design(study.sweeps, base, units=units)
     if study.kind == "grid":
         grid = dict(study.grid)
-        return grid_design({name: grid[name] for name in FACTOR_NAMES if name in grid}, base,
+        return grid_design({name: grid[name] for name in names if name in grid}, base,
                            units=units)
     if study.kind == "sobol":
         return sobol_design(_ordered(study.ranges), options["n"],
@@ -45,7 +56,10 @@ def build_design(study: Study) -> Design:
                              seed=study.seed, base=base, units=units)
     if study.kind in UNCERTAINTY_KINDS:
         dists = dict(study.distributions)
-        return uncertainty_design({name: dists[name] for name in FACTOR_NAMES if name in dists},
+        if study.heave == "irregular" and "wave_seed" not in dists \
+                and "wave_seed" not in dict(study.fixed):
+            base["wave_seed"] = study_wave_seeds(study.seed, options["n"])
+        return uncertainty_design({name: dists[name] for name in names if name in dists},
                                   options["n"], method=study.kind, seed=study.seed, base=base,
                                   units=units)
     raise ValueError(f"unknown design kind {study.kind!r}; allowed: {', '.join(KINDS)}")
@@ -54,4 +68,4 @@ def build_design(study: Study) -> Design:
 def _ordered(ranges: Sequence[FactorRange]) -> list[FactorRange]:
     """Ranges in FACTOR_NAMES order, so that reordering a study file keeps the design."""
     by_name = {r.name: r for r in ranges}
-    return [by_name[name] for name in FACTOR_NAMES if name in by_name]
+    return [by_name[name] for name in FACTORS if name in by_name]

@@ -97,10 +97,12 @@ from typing import Any, Mapping
 
 from recoil_uq.study.designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS, Distribution,
                       DistributionError, FactorRange, Sweep)
-from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
+from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import ANALYSABLE_METRICS
 from recoil_uq.model.options import OPTION_RULES, OptionError, SolverOptions
-from recoil_uq.errors import StudyError
+from recoil_uq.model.physics.waves import read_rao_csv
+from recoil_uq.model.factors import factor_names
+from recoil_uq.errors import ModelError, StudyError
 
 __all__ = ["Study", "StudyError", "load_study", "parse_study", "METRICS", "DEFAULT_OUTPUTS",
            "FACTOR_KEYS", "FAILED_POLICIES"]
@@ -144,7 +146,10 @@ FAILED_POLICIES: dict[str, tuple[str, ...]] = {
     "morris": ("drop_trajectories", "refuse"),
     "monte_carlo": ("refuse", "drop"),
     "latin_hypercube": ("refuse", "drop"),
+    "sea_state_grid": ("refuse", "drop"),
 }
+#: Default P* of a sea-state grid: a cell is operable when the upper Wilson bound is below it.
+DEFAULT_UNSAFE_PROBABILITY_LIMIT = 0.01
 
 _TOP_KEYS = ("study", "solver", "design", "factors", "sweeps", "fixed", "analysis")
 _STUDY_KEYS = ("name", "description", "seed", "chunk_size", "outputs")
@@ -155,6 +160,8 @@ _DESIGN_KEYS = {
     "sobol": ("kind", "n", "second_order"),
     "monte_carlo": ("kind", "n"),
     "latin_hypercube": ("kind", "n"),
+    "sea_state_grid": ("kind", "significant_wave_height", "peak_period", "realisations",
+                       "disconnect_instants", "instant_spacing", "max_steepness"),
 }
 _ANALYSIS_KEYS = {
     "sweep": (),
@@ -163,6 +170,7 @@ _ANALYSIS_KEYS = {
     "sobol": ("calc_second_order", "conf_level", "num_resamples", "failed"),
     "monte_carlo": ("quantiles", "conf_level", "failed"),
     "latin_hypercube": ("quantiles", "conf_level", "failed"),
+    "sea_state_grid": ("quantiles", "conf_level", "unsafe_probability_limit", "failed"),
 }
 _PAPER_VALUES = "section 4.4"
 _TAIL_LIMIT = 1e-3  # largest probability an unbounded distribution may put outside §7
@@ -243,8 +251,15 @@ class Study:
         return _unpack(self.analysis)
 
     @property
+    def heave(self) -> str:
+        """The heave mode of the study's solver ("regular" or "irregular")."""
+        return dict(self.solver).get("heave", "regular")
+
+    @property
     def varied_factors(self) -> tuple[str, ...]:
         """The factors the design varies, in FACTOR_NAMES order."""
+        if self.kind == "sea_state_grid":
+            return ("significant_wave_height", "peak_period")
         if self.kind == "sweep":
             swept = {s.factor for s in self.sweeps}
         elif self.kind == "grid":
@@ -253,7 +268,7 @@ class Study:
             swept = {r.name for r in self.ranges}
         else:
             swept = {name for name, _ in self.distributions}
-        return tuple(name for name in FACTOR_NAMES if name in swept)
+        return tuple(name for name in FACTORS if name in swept)
 
 
 def load_study(path: "str | os.PathLike[str]") -> Study:
@@ -468,10 +483,23 @@ class _Parser:
                                     ">= 0 so that it can be reproduced")
         design = self.design(design_table, kind)
         solver = self.solver(self.table(data, "solver", "solver"))
+        heave = solver.get("heave", "regular")
+        self.check_heave(kind, heave, seed, data)
         fixed = self.fixed_table(self.table(data, "fixed", "fixed"), "fixed")
 
         sweeps: tuple[Sweep, ...] = ()
         grid: tuple[tuple[str, tuple[float, ...]], ...] = ()
+        if kind == "sea_state_grid":
+            if "factors" in data or "sweeps" in data:
+                key = "factors" if "factors" in data else "sweeps"
+                raise self.fail(key, data[key], "a sea_state_grid design takes its grid in "
+                                "[design] (significant_wave_height, peak_period); hold other "
+                                "factors in [fixed]")
+            for name in ("significant_wave_height", "peak_period", "wave_seed",
+                         "disconnect_time"):
+                if name in fixed:
+                    raise self.fail(f"fixed.{name}", fixed[name], "the sea_state_grid design "
+                                    "sets this factor per run")
         ranges: tuple[FactorRange, ...] = ()
         distributions: tuple[tuple[str, Distribution], ...] = ()
         if kind == "sweep":
@@ -479,7 +507,7 @@ class _Parser:
                 raise self.fail("factors", data["factors"], "a sweep design takes [[sweeps]] "
                                 "tables, not [factors]")
             sweeps = self.sweeps(data.get("sweeps"), fixed)
-        else:
+        elif kind != "sea_state_grid":
             if "sweeps" in data:
                 raise self.fail("sweeps", data["sweeps"], f"[[sweeps]] is for sweep designs; a "
                                 f"{kind} design takes [factors]")
@@ -505,6 +533,33 @@ class _Parser:
                      design=_pairs(design), sweeps=sweeps, grid=grid, ranges=ranges,
                      distributions=distributions, fixed=tuple(fixed.items()),
                      analysis=_pairs(analysis), source=self.source, text=text)
+
+    def check_heave(self, kind: str, heave: str, seed: int | None, data: Mapping[str, Any]
+                    ) -> None:
+        """The heave mode fits the design (seastate-spec §4.2, §7.1) and every factor named
+        in [factors], [fixed] and [[sweeps]] belongs to it."""
+        if kind == "sea_state_grid" and heave != "irregular":
+            raise self.fail("solver.heave", heave, "a sea_state_grid design needs "
+                            "heave = \"irregular\"")
+        if kind in SENSITIVITY_KINDS and heave == "irregular":
+            raise self.fail("solver.heave", heave, f"a {kind} design cannot take irregular "
+                            "heave: the wave seed is intrinsic noise, not a factor; use "
+                            "sea_state_grid, monte_carlo or latin_hypercube")
+        if heave == "irregular" and kind in ("sea_state_grid", *UNCERTAINTY_KINDS) \
+                and not (seed is not None and seed < 2**32):
+            raise self.fail("study.seed", seed, "irregular heave derives the wave seeds "
+                            "seed * 2**20 + i from it: it must be an integer in [0, 2**32)")
+        allowed = factor_names(heave)
+        tables = [("fixed", data.get("fixed")), ("factors", data.get("factors"))]
+        tables += [(f"sweeps[{i}]", {k: v for k, v in sweep.items() if k not in ("name", "fixed")})
+                   for i, sweep in enumerate(data.get("sweeps") or [], start=1)
+                   if isinstance(sweep, dict)]
+        for path, table in tables:
+            for key, value in (table or {}).items() if isinstance(table, dict) else ():
+                name = FACTOR_KEYS.get(key, (key,))[0]
+                if name in FACTORS and name not in allowed:
+                    raise self.fail(f"{path}.{key}", value, f"heave = {heave!r} does not use "
+                                    f"this factor; its factors: {', '.join(allowed)}")
 
     def outputs(self, value: Any) -> tuple[str, ...]:
         key = "study.outputs"
@@ -550,6 +605,27 @@ class _Parser:
             if "n" not in table:
                 raise self.fail_missing("design.n", "give the number of runs (>= 2)")
             options["n"] = self.integer(table["n"], "design.n", 2)
+        elif kind == "sea_state_grid":
+            for name in ("significant_wave_height", "peak_period", "realisations"):
+                if name not in table:
+                    raise self.fail_missing(f"design.{name}", "a sea_state_grid design needs "
+                                            "significant_wave_height, peak_period (arrays) "
+                                            "and realisations")
+            for name in ("significant_wave_height", "peak_period"):
+                options[name] = list(self.values_list(table[name], f"design.{name}", name, 1.0,
+                                                      FACTORS[name].unit))
+            options["realisations"] = self.integer(table["realisations"], "design.realisations", 1)
+            options["disconnect_instants"] = self.integer(table.get("disconnect_instants", 1),
+                                                          "design.disconnect_instants", 1)
+            options["instant_spacing"] = self.number(table.get("instant_spacing", 90.0),
+                                                     "design.instant_spacing", "s")
+            if options["instant_spacing"] <= 0:
+                raise self.fail("design.instant_spacing", table["instant_spacing"], "must be > 0 s")
+            options["max_steepness"] = self.number(table.get("max_steepness", 1.0 / 15.0),
+                                                   "design.max_steepness")
+            if options["max_steepness"] <= 0:
+                raise self.fail("design.max_steepness", table["max_steepness"], "must be > 0 "
+                                "(2 pi Hs / (g Tp^2); 1/15 by default)")
         return options
 
     def solver(self, table: Mapping[str, Any]) -> dict[str, Any]:
@@ -566,14 +642,38 @@ class _Parser:
                 options[key] = self.boolean(value, path)
             elif rule.kind == "number":
                 options[key] = self.number(value, path, rule.unit)
+            elif rule.kind == "integer":
+                options[key] = self.integer(value, path)
+            elif rule.kind == "rao" and isinstance(value, dict) and set(value) == {"file"}:
+                options[key] = self.rao_file(value["file"], f"{path}.file")
             else:
                 options[key] = value
         try:
             checked = SolverOptions.from_mapping(options)
-        except OptionError as error:
+        except (OptionError, ModelError) as error:
+            option = getattr(error, "option", None)
+            if option is None:          # a table the waves module refused: it names itself
+                option = next(k for k in ("rao", "wave_spectrum") if k in options)
+                raise self.fail(f"solver.{option}", table[option], str(error)) from None
             raise self.fail(f"solver.{error.option}", table[error.option],
                             f"allowed: {error.allowed}") from None
-        return {key: getattr(checked, key) for key in options}
+        # tables stay as the file gives them (JSON-able provenance); simulate reads them
+        return {key: value if OPTION_RULES[key].kind in ("rao", "spectrum")
+                else getattr(checked, key) for key, value in options.items()}
+
+    def rao_file(self, value: Any, key: str) -> dict[str, list[float]]:
+        """An RAO CSV (seastate-spec §4.5), relative to the study file, as its columns."""
+        name = self.string(value, key)
+        base = Path(self.source).parent if self.source != "<string>" else Path.cwd()
+        path = Path(name) if Path(name).is_absolute() else base / name
+        try:
+            rao = read_rao_csv(path.read_text(encoding="utf-8"))
+        except OSError as error:
+            raise self.fail(key, value, f"cannot read the RAO table ({error})") from None
+        except ModelError as error:
+            raise self.fail(key, value, str(error)) from None
+        return {"frequency_rad_s": rao.frequency.tolist(), "amplitude": rao.amplitude.tolist(),
+                "phase_rad": rao.phase.tolist()}
 
     def sweeps(self, value: Any, fixed: Mapping[str, float]) -> tuple[Sweep, ...]:
         if value is None:
@@ -621,7 +721,7 @@ class _Parser:
                 raise self.fail(f"factors.{key}", value, "a grid design takes an array of "
                                 f"values [{unit}] (or {_PAPER_VALUES!r}) per factor")
             grid[name] = self.values_list(value, f"factors.{key}", name, scale, unit)
-        return tuple((name, grid[name]) for name in FACTOR_NAMES if name in grid)
+        return tuple((name, grid[name]) for name in FACTORS if name in grid)
 
     def ranges(self, factors: Mapping[str, Any]) -> tuple[FactorRange, ...]:
         ranges = {}
@@ -659,7 +759,7 @@ class _Parser:
         if len(units) < 2:
             raise self.fail("factors", factors, "a sensitivity design needs at least 2 factors "
                             f"or groups, got {len(units)} ({', '.join(sorted(units))})")
-        return tuple(ranges[name] for name in FACTOR_NAMES if name in ranges)
+        return tuple(ranges[name] for name in FACTORS if name in ranges)
 
     def distributions(self, factors: Mapping[str, Any]
                       ) -> tuple[tuple[str, Distribution], ...]:
@@ -710,7 +810,7 @@ class _Parser:
                                     f"{self.range_text(name, scale, unit)} (at most "
                                     f"{_TAIL_LIMIT:.1%} allowed); narrow it or use truncnormal")
             result[name] = dist
-        return tuple((name, result[name]) for name in FACTOR_NAMES if name in result)
+        return tuple((name, result[name]) for name in FACTORS if name in result)
 
     def range_text(self, name: str, scale: float, unit: str) -> str:
         factor = FACTORS[name]
@@ -723,6 +823,10 @@ class _Parser:
         options: dict[str, Any] = {}
         if kind in ("sweep", "grid"):
             return options
+        if kind == "sea_state_grid":
+            options["unsafe_probability_limit"] = self.fraction(
+                table.get("unsafe_probability_limit", DEFAULT_UNSAFE_PROBABILITY_LIMIT),
+                "analysis.unsafe_probability_limit", "the unsafe probability limit P*")
         if kind == "sobol":
             second = design["second_order"]
             calc = self.boolean(table.get("calc_second_order", second),
@@ -732,7 +836,7 @@ class _Parser:
                                 "second-order sampling; set design.second_order = true or drop "
                                 "this key")
             options["calc_second_order"] = calc
-        if kind in UNCERTAINTY_KINDS:
+        if kind in UNCERTAINTY_KINDS or kind == "sea_state_grid":
             quantiles = table.get("quantiles", list(DEFAULT_QUANTILES))
             if not isinstance(quantiles, list) or not quantiles:
                 raise self.fail("analysis.quantiles", quantiles, "expected a non-empty array of "
@@ -756,7 +860,7 @@ class _Parser:
                                         policies, f"failed-run policy for a {kind} design")
         if kind in UNCERTAINTY_KINDS:
             options["collision_margin"] = float(solver.get("collision_margin", 0.0))
-        else:
+        elif kind in SENSITIVITY_KINDS:
             options["seed"] = seed
         return options
 

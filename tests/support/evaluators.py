@@ -76,10 +76,7 @@ def fake_simulate(samples: pd.DataFrame, *, marker_dir: str = "", delay: float =
     """
     from recoil_uq.model.factors import FACTORS, resolve_samples
 
-    if marker_dir:
-        Path(marker_dir, f"{chunk_id(samples)}.{os.getpid()}.{uuid.uuid4().hex}").touch()
-    if delay:
-        time.sleep(delay)
+    _mark(samples, marker_dir, delay)
     f = resolve_samples(samples)
     phase = np.deg2rad(f["phase_deg"])
     reach = f["heave_amplitude"] * (1.0 + 0.5 * np.sin(phase)) / f["dat_stiffness_factor"]
@@ -101,6 +98,34 @@ def fake_simulate(samples: pd.DataFrame, *, marker_dir: str = "", delay: float =
     coords = {"sample": np.arange(n), "mode": [1, 2, 3]}
     coords.update({name: ("sample", f[name], {"units": FACTORS[name].unit}) for name in f})
     return xr.Dataset(data, coords=coords, attrs={"model": "fake_simulate"})
+
+
+def _mark(samples: pd.DataFrame, marker_dir: str, delay: float) -> None:
+    """Leave the marker file of one evaluation and sleep (see :func:`fake_simulate`)."""
+    if marker_dir:
+        Path(marker_dir, f"{chunk_id(samples)}.{os.getpid()}.{uuid.uuid4().hex}").touch()
+    if delay:
+        time.sleep(delay)
+
+
+def fake_sea_state_simulate(samples: pd.DataFrame, *, marker_dir: str = "", delay: float = 0.0,
+                            **options) -> xr.Dataset:
+    """A cheap stand-in for ``recoil_uq.simulate(..., heave="irregular")``: min clearance
+    ``1 − Hs·(0.2 + r)`` with r in [0, 1) a hash of the wave seed, so that P(collision)
+    grows with Hs; markers and delay as :func:`fake_simulate`."""
+    from recoil_uq.model.factors import FACTORS, resolve_samples
+
+    _mark(samples, marker_dir, delay)
+    f = resolve_samples(samples, heave="irregular")
+    r = np.modf(np.abs(np.sin(f["wave_seed"] * 12.9898 + f["disconnect_time"])) * 43758.5453)[0]
+    minimum = 1.0 - f["significant_wave_height"] * (0.2 + r) * (12.0 / f["peak_period"])
+    data = {"min_clearance": ("sample", minimum, {"units": "m"}),
+            "max_clearance": ("sample", 2.0 + f["significant_wave_height"] * r, {"units": "m"}),
+            "collision": ("sample", minimum < 0.0, {"units": "1"}),
+            "status": ("sample", np.full(minimum.size, "ok", dtype=object), {})}
+    coords = {"sample": np.arange(minimum.size)}
+    coords.update({name: ("sample", f[name], {"units": FACTORS[name].unit}) for name in f})
+    return xr.Dataset(data, coords=coords, attrs={"model": "fake_sea_state_simulate"})
 
 
 def chunk_id(samples: pd.DataFrame) -> str:
