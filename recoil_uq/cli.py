@@ -88,6 +88,12 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""")
                         help="sign of the frontal mud force on the LMRP (default -1)")
     solver.add_argument("--collision-margin", type=float, default=0.0,
                         help="collision when the minimum clearance is below this [m] (default 0)")
+    solver.add_argument("--heave", choices=("regular", "irregular"), default="regular",
+                        help="heave A sin(wt + phi), or a sea state from the sea-state factors "
+                             "(docs/sea_states.md; default regular)")
+    solver.add_argument("--rao", default="sdof",
+                        choices=("sdof", "unity", "generic_drillship_head", "generic_drillship_beam"),
+                        help="heave RAO with --heave irregular (default sdof)")
     parser.add_argument("--png", metavar="PATH", help="write the clearance time series figure here")
     parser.set_defaults(handler=_simulate)
 
@@ -95,14 +101,15 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""")
 def _simulate(args: argparse.Namespace) -> int:
 
     samples = {name: [getattr(args, name)] for name in rq.FACTORS if getattr(args, name) is not None}
-    ds = rq.simulate(samples or {"phase_deg": [0.0]}, duration=args.duration,
+    ds = rq.simulate(samples, duration=args.duration,
                   time_step=args.time_step, dat_model=args.dat_model, drag=not args.no_drag,
                   mud_friction=args.mud_friction, mud_friction_sign=args.mud_friction_sign,
                   frontal_force_sign=args.frontal_force_sign,
-                  collision_margin=args.collision_margin, keep_time_series=args.png is not None)
+                  collision_margin=args.collision_margin, keep_time_series=args.png is not None,
+                  heave=args.heave, rao=args.rao)
     case = ds.isel(sample=0)
     print(f"status: {case.status.item()}")
-    for name in rq.FACTORS:
+    for name in (name for name in rq.FACTORS if name in case.coords):
         print(f"  {name:24s} {case[name].item():12.6g} {case[name].attrs['units']}")
     for name in rq.METRICS:
         values = np.atleast_1d(case[name].values)

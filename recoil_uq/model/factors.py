@@ -31,8 +31,9 @@ class Factor:
     """One study factor: its name in files and datasets, unit, range and sweep values.
 
     ``low``/``high`` are the global range of model-spec §7 (``high`` excluded when
-    ``high_inclusive`` is false, as for the phase). ``sweep_values`` are the Section 4.4
-    sweep values of the paper.
+    ``high_inclusive`` is false, as for the phase), the default range of a sensitivity
+    design. ``accepted_low`` (default ``low``) is the smallest value a study may give.
+    ``sweep_values`` are the Section 4.4 sweep values of the paper.
     """
 
     name: str
@@ -43,18 +44,26 @@ class Factor:
     sweep_values: tuple[float, ...]
     high_inclusive: bool = True
     group: str | None = None
+    accepted_low: float | None = None
 
     def base(self, parameters: RecoilParameters = wang_gao_2019) -> float:
         """Base-case value of this factor for ``parameters`` [unit of the factor]."""
         return _BASE[self.name](parameters)
 
-    def contains(self, value: float) -> bool:
-        """True when ``value`` lies in the global range of §7."""
-        return self.low <= value and (value <= self.high if self.high_inclusive
-                                      else value < self.high)
+    @property
+    def accepted(self) -> float:
+        """The smallest value a study may give [unit of the factor]."""
+        return self.low if self.accepted_low is None else self.accepted_low
+
+    def contains(self, value: float, bound: bool = False) -> bool:
+        """True when ``value`` lies in the accepted range (``bound``: the excluded high end
+        too, as a range bound)."""
+        return self.accepted <= value and (value <= self.high if self.high_inclusive or bound
+                                           else value < self.high)
 
     def range_text(self) -> str:
-        return f"[{self.low:g}, {self.high:g}{']' if self.high_inclusive else ')'} {self.unit}"
+        return (f"[{self.accepted:g}, {self.high:g}{']' if self.high_inclusive else ')'} "
+                f"{self.unit}")
 
 
 _PI = math.pi
@@ -63,7 +72,9 @@ FACTORS: dict[str, Factor] = {f.name: f for f in (
            tuple(float(p) for p in range(0, 360, 30)), high_inclusive=False),
     Factor("water_depth", "m", "water depth (riser length)", 500.0, 3000.0,
            (500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0)),
-    Factor("heave_amplitude", "m", "heave amplitude", 2.21, 13.26, (2.21, 4.42, 8.84, 13.26)),
+    # Accepted from 0.5 m: the physically bounded box of seastate-spec §7.3 starts there.
+    Factor("heave_amplitude", "m", "heave amplitude", 2.21, 13.26, (2.21, 4.42, 8.84, 13.26),
+           accepted_low=0.5),
     Factor("heave_frequency", "rad/s", "heave circular frequency", _PI / 20, _PI / 2,
            (_PI / 20, _PI / 10, _PI / 5, _PI / 4, _PI / 3, _PI / 2)),
     Factor("dat_stiffness_factor", "1", "DAT stiffness factor (multiple of K)", 0.5, 4.0,

@@ -95,6 +95,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+import numpy as np
+
 from recoil_uq.study.designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS, Distribution,
                       DistributionError, FactorRange, Sweep)
 from recoil_uq.model.factors import FACTORS
@@ -173,6 +175,8 @@ _ANALYSIS_KEYS = {
     "sea_state_grid": ("quantiles", "conf_level", "unsafe_probability_limit", "failed"),
 }
 _PAPER_VALUES = "section 4.4"
+#: Bounds of the regular-heave amplitude box (seastate-spec §7.3) and their units.
+_BOUND_KEYS = {"max_velocity": "m/s", "max_acceleration": "m/s2"}
 _TAIL_LIMIT = 1e-3  # largest probability an unbounded distribution may put outside §7
 
 
@@ -417,7 +421,7 @@ class _Parser:
         """
         number = _to_si(self.number(value, key, unit), scale)
         factor = FACTORS[name]
-        inside = factor.low <= number <= factor.high if bound else factor.contains(number)
+        inside = factor.contains(number, bound)
         if not inside:
             raise self.fail(key, value, self.range_problem(name, number, scale, unit))
         return number
@@ -431,7 +435,7 @@ class _Parser:
                 text += (f"; it looks like millimetres: write {mm_key} = {si_value:g}, or give "
                          f"{name} in metres")
             return text
-        low, high = _from_si(factor.low, scale), _from_si(factor.high, scale)
+        low, high = _from_si(factor.accepted, scale), _from_si(factor.high, scale)
         return (f"outside the §7 range [{low:g}, {high:g}{']' if factor.high_inclusive else ')'}"
                 f" {unit}")
 
@@ -495,11 +499,11 @@ class _Parser:
                 raise self.fail(key, data[key], "a sea_state_grid design takes its grid in "
                                 "[design] (significant_wave_height, peak_period); hold other "
                                 "factors in [fixed]")
-            for name in ("significant_wave_height", "peak_period", "wave_seed",
-                         "disconnect_time"):
-                if name in fixed:
-                    raise self.fail(f"fixed.{name}", fixed[name], "the sea_state_grid design "
-                                    "sets this factor per run")
+            for factor in ("significant_wave_height", "peak_period", "wave_seed",
+                           "disconnect_time"):
+                if factor in fixed:
+                    raise self.fail(f"fixed.{factor}", fixed[factor], "the sea_state_grid "
+                                    "design sets this factor per run")
         ranges: tuple[FactorRange, ...] = ()
         distributions: tuple[tuple[str, Distribution], ...] = ()
         if kind == "sweep":
@@ -732,7 +736,7 @@ class _Parser:
             if not isinstance(value, dict):
                 raise self.fail(path, value, "a Morris or Sobol' design takes a table per factor"
                                 f" (low, high [{unit}], group), e.g. [{path}] or {key} = {{}}")
-            self.check_keys(value, path, ("low", "high", "group"))
+            self.check_keys(value, path, ("low", "high", "group", *_BOUND_KEYS))
             factor = FACTORS[name]
             low = (self.factor_value(value["low"], f"{path}.low", name, scale, unit, bound=True)
                    if "low" in value else factor.low)
@@ -749,7 +753,22 @@ class _Parser:
                 if not group.strip():
                     raise self.fail(f"{path}.group", group, "must not be empty")
                 groups[name] = group
-            ranges[name] = FactorRange(name, low, high, group)
+            bounds = {}
+            for key in _BOUND_KEYS:
+                if key in value:
+                    if name != "heave_amplitude":
+                        raise self.fail(f"{path}.{key}", value[key], "only heave_amplitude "
+                                        "takes a velocity or acceleration bound")
+                    bounds[key] = self.number(value[key], f"{path}.{key}", _BOUND_KEYS[key])
+                    if bounds[key] <= 0:
+                        raise self.fail(f"{path}.{key}", value[key], "must be > 0")
+            if bounds and "heave_frequency" in factors and isinstance(factors["heave_frequency"], dict):
+                top = factors["heave_frequency"].get("high", FACTORS["heave_frequency"].high)
+                probe = FactorRange(name, low, high, None, **bounds)
+                if float(probe.limit(np.array(float(top)))) < low:
+                    raise self.fail(path, value, f"the bound A_max(omega) falls below low = "
+                                    f"{low:g} m at heave_frequency {top:g} rad/s")
+            ranges[name] = FactorRange(name, low, high, group, **bounds)
         for name, group in groups.items():
             if group in ranges and group != name:
                 key = next(k for k in factors if FACTOR_KEYS[k][0] == name)
@@ -814,7 +833,7 @@ class _Parser:
 
     def range_text(self, name: str, scale: float, unit: str) -> str:
         factor = FACTORS[name]
-        return (f"[{_from_si(factor.low, scale):g}, {_from_si(factor.high, scale):g}"
+        return (f"[{_from_si(factor.accepted, scale):g}, {_from_si(factor.high, scale):g}"
                 f"{']' if factor.high_inclusive else ')'} {unit}")
 
     def analysis(self, table: Mapping[str, Any], kind: str, design: Mapping[str, Any],

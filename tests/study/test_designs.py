@@ -11,7 +11,7 @@ from recoil_uq.study.designs import (Distribution, DistributionError, FactorRang
                                      as_generator, grid_design, morris_design, sobol_design,
                                      sweep_design, uncertainty_design)
 from recoil_uq.study.plan import build_design
-from recoil_uq.model.factors import FACTOR_NAMES, FACTORS, base_values
+from recoil_uq.model.factors import factor_names, FACTOR_NAMES, FACTORS, base_values
 from recoil_uq.study.study_file import load_study, parse_study
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -217,9 +217,16 @@ def test_shipped_random_designs_sizes_and_ranges():
     for design in (sobol, morris):
         for name in FACTOR_NAMES:
             f = FACTORS[name]
-            assert design.samples[name].between(f.low, f.high).all(), name
+            assert design.samples[name].between(f.accepted, f.high).all(), name
+        # seastate-spec Eq. 7.2: heave velocity <= 4 m/s, acceleration <= 2.8 m/s2
+        a, w = design.samples.heave_amplitude, design.samples.heave_frequency
+        assert (a * w <= 4.0 + 1e-12).all() and (a * w**2 <= 2.8 + 1e-12).all()
+        assert a.min() < 1.0 and a.max() > 6.0
     unc = build_design(load_study(ROOT / "studies" / "uncertainty.toml"))
     assert len(unc) == 2048 and (unc.samples.water_depth == 3000.0).all()
+    np.testing.assert_array_equal(unc.samples.wave_seed, 20190406 * 2**20 + np.arange(2048))
+    operability = build_design(load_study(ROOT / "studies" / "operability.toml"))
+    assert len(operability) == 57 * 400        # seastate-spec §7.2
     grid = build_design(load_study(ROOT / "studies" / "envelope.toml"))
     assert len(grid) == 24 * 6 and grid.factors == ("phase_deg", "heave_amplitude")
 
@@ -228,7 +235,7 @@ def test_shipped_random_designs_sizes_and_ranges():
 def test_test_studies_build(path):
     study = load_study(path)
     design = build_design(study)
-    assert list(design.samples.columns) == list(FACTOR_NAMES)
+    assert list(design.samples.columns) == list(factor_names(study.heave))
     assert design.kind == study.kind
     assert np.isfinite(design.samples.to_numpy()).all()
 

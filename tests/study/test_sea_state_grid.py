@@ -216,3 +216,32 @@ def test_grid_study_killed_mid_run_resumes_identically(tmp_path, monkeypatch):
     assert resumed.results.drop_attrs().identical(reference.results.drop_attrs())
     assert resumed.indices.drop_attrs().identical(reference.indices.drop_attrs())
     assert pd.Series(resumed.indices.limiting_significant_wave_height.values).notna().all()
+
+
+# --------------------------------------------------------------------------------------------
+# the physically bounded regular-heave box (seastate-spec §7.3)
+
+BOX = ('[study]\nname = "b"\nseed = 3\n[design]\nkind = "sobol"\nn = 64\n[factors]\n'
+       'heave_amplitude = { low = 0.5, high = 7.0, max_velocity = 4.0, max_acceleration = 2.8 }\n'
+       'heave_frequency = { low = 0.3141592653589793, high = 0.7853981633974483 }\n')
+
+
+def test_bounded_box_samples_u_and_respects_eq_7_2():
+    design = build_design(parse_study(BOX))
+    a, w = design.samples.heave_amplitude.to_numpy(), design.samples.heave_frequency.to_numpy()
+    limit = np.minimum(7.0, np.minimum(4.0 / w, 2.8 / w**2))
+    u = (design.labels["heave_amplitude (unbounded)"].to_numpy() - 0.5) / 6.5
+    np.testing.assert_allclose(a, 0.5 + u * (limit - 0.5), rtol=1e-14)
+    assert (a * w <= 4.0 + 1e-12).all() and (a * w**2 <= 2.8 + 1e-12).all()
+    # Eq. 7.2 at T = 8 s and 10 s: A_max = 4.54 m and 6.37 m
+    probe = dict(zip(["8", "10"], np.minimum(4.0 / (2 * np.pi / np.array([8, 10])),
+                                             2.8 / (2 * np.pi / np.array([8, 10]))**2)))
+    assert probe["8"] == pytest.approx(4.54, abs=0.005) and probe["10"] == pytest.approx(6.37, abs=0.005)
+    assert "heave_amplitude" in design.settings["bounded"]
+
+
+def test_bounded_box_errors():
+    with pytest.raises(StudyError, match="only heave_amplitude takes"):
+        parse_study(BOX.replace("heave_frequency = {", "heave_frequency = { max_velocity = 1.0,"))
+    with pytest.raises(StudyError, match="falls below low"):
+        parse_study(BOX.replace("max_acceleration = 2.8", "max_acceleration = 0.2"))

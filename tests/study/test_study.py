@@ -23,11 +23,11 @@ TWO = "[factors]\nwater_depth = {}\nheave_amplitude = {}\n"
 
 
 def test_shipped_studies():
-    assert [p.stem for p in SHIPPED] == ["envelope", "morris", "section_4_4", "sobol",
-                                         "uncertainty"]
+    assert [p.stem for p in SHIPPED] == ["envelope", "morris", "operability", "section_4_4",
+                                         "sobol", "uncertainty"]
     kinds = {p.stem: load_study(p).kind for p in SHIPPED}
-    assert kinds == {"envelope": "grid", "morris": "morris", "section_4_4": "sweep",
-                     "sobol": "sobol", "uncertainty": "latin_hypercube"}
+    assert kinds == {"envelope": "grid", "morris": "morris", "operability": "sea_state_grid",
+                     "section_4_4": "sweep", "sobol": "sobol", "uncertainty": "latin_hypercube"}
     sobol = load_study(ROOT / "studies" / "sobol.toml")
     assert sobol.design_options == {"n": 1024, "second_order": True}
     assert sobol.analysis_options["calc_second_order"] is True
@@ -36,7 +36,8 @@ def test_shipped_studies():
     assert sum(g is None for g in groups.values()) == 5
     unc = load_study(ROOT / "studies" / "uncertainty.toml")
     assert unc.analysis_options["collision_margin"] == 0.0
-    assert unc.source.endswith("uncertainty.toml") and "[factors.phase_deg]" in unc.text
+    assert unc.source.endswith("uncertainty.toml") and unc.heave == "irregular"
+    assert "[factors.significant_wave_height]" in unc.text
 
 
 @pytest.mark.parametrize("path", TEST_STUDIES, ids=lambda p: p.stem)
