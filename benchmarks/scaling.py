@@ -44,7 +44,7 @@ _CHILD = r"""
 import functools, json, resource, sys, time
 import numpy as np, pandas as pd
 import recoil_uq
-from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
 from recoil_uq.study.runner import run_samples
 
 def main():
@@ -52,7 +52,8 @@ def main():
                                                   int(sys.argv[3]), int(sys.argv[4]), sys.argv[5])
     options = json.loads(sys.argv[6])
     rng = np.random.default_rng(20261212)
-    samples = pd.DataFrame({name: rng.uniform(f.low, f.high, n) for name, f in FACTORS.items()})
+    samples = pd.DataFrame({name: rng.uniform(FACTORS[name].low, FACTORS[name].high, n)
+                            for name in FACTOR_NAMES})
     evaluate = functools.partial(recoil_uq.simulate, **options)
     start = time.perf_counter()
     ds = run_samples(samples, evaluate, chunk_dir=chunk_dir, chunk_size=chunk_size,

@@ -36,7 +36,8 @@ METRICS = ("max_clearance", "min_clearance", "time_of_max_clearance", "time_of_m
 
 def random_samples(n: int, seed: int) -> dict[str, np.ndarray]:
     rng = np.random.default_rng(seed)
-    return {name: rng.uniform(f.low, f.high, n) for name, f in recoil_uq.FACTORS.items()}
+    return {name: rng.uniform(recoil_uq.FACTORS[name].low, recoil_uq.FACTORS[name].high, n)
+            for name in recoil_uq.FACTOR_NAMES}
 
 
 def profile(batch, options) -> int:
