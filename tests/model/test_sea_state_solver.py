@@ -202,3 +202,21 @@ def test_option_and_factor_rules():
     assert ds.status.values[2].startswith("invalid input: peak_enhancement")
     assert ds.status.values[3].startswith("invalid input: wave_seed")
     assert np.isnan(ds.min_clearance.values[1:]).all()
+
+
+def test_v9_probability_of_collision_per_window():
+    # seastate-spec §5 / V9 (reference implementation, mud forces off, beam drillship RAO,
+    # Tp 12 s, gamma 3.3, N 256, seeds 0-39): P(90 s) = 0.25 at Hs 1 m and 0.88 at Hs 2 m,
+    # P(30 s) = 0.10 at Hs 1 m; with mud forces 40/40 collide at Hs 1 m, median -1.67 m.
+    seeds = {"peak_period": np.full(40, 12.0), "wave_seed": np.arange(40)}
+    counts = {}
+    for hs, duration in ((1.0, 90.0), (2.0, 90.0), (1.0, 30.0)):
+        ds = recoil_uq.simulate({"significant_wave_height": np.full(40, hs), **seeds},
+                                heave="irregular", rao="generic_drillship_beam",
+                                duration=duration, **NO_MUD)
+        counts[hs, duration] = int(ds.collision.sum())
+    assert counts == {(1.0, 90.0): 10, (2.0, 90.0): 35, (1.0, 30.0): 4}
+    mud = recoil_uq.simulate({"significant_wave_height": np.full(40, 1.0), **seeds},
+                             heave="irregular", rao="generic_drillship_beam")
+    assert int(mud.collision.sum()) == 40
+    assert float(np.median(mud.min_clearance)) == pytest.approx(-1.67, abs=0.005)
