@@ -10,7 +10,9 @@ on a batch (median of ``--repeats`` calls):
   row sums per half step, timed alone on the same batch) and in drawing the components.
 
 Target of the issue: irregular 90 s <= 6x regular 30 s per core (3x is the window), and
-the operability study (57 cells x 400 runs of 90 s) in <= 3 min on 2 cores.
+the operability study (57 cells x 400 runs of 90 s) in <= 3 min on 2 cores. The shipped
+``studies/operability.toml`` runs the force balance with the anti-recoil valve: its cost is
+printed too (``--force-balance``).
 
 Usage: ``python benchmarks/sea_state_throughput.py [--samples 256] [--repeats 3]``
 """
@@ -45,6 +47,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=256)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--force-balance", action="store_true",
+                        help="also time the force balance with the anti-recoil valve")
     args = parser.parse_args(argv)
     n = args.samples
     rng = np.random.default_rng(13)
@@ -84,6 +88,15 @@ def main(argv=None) -> int:
     minutes = OPERABILITY_RUNS * t_irregular / 2 / 60
     print(f"  operability study ({OPERABILITY_RUNS} runs of 90 s) on 2 cores: "
           f"{minutes:.1f} min (target <= 3)")
+    if args.force_balance:
+        engineering = dict(formulation="force_balance", anti_recoil=True, rao=SEA["rao"])
+        t_fb_regular = timed(lambda: recoil_uq.simulate(
+            regular, **{k: v for k, v in engineering.items() if k != "rao"}), args.repeats) / n
+        t_fb = timed(lambda: recoil_uq.simulate(irregular, heave="irregular", **engineering),
+                     args.repeats) / n
+        print(f"  force balance + anti-recoil valve: regular 30 s {t_fb_regular * 1e3:8.3f} ms, "
+              f"irregular 90 s {t_fb * 1e3:8.3f} ms (ratio {t_fb / t_fb_regular:5.2f}); "
+              f"operability study {OPERABILITY_RUNS * t_fb / 2 / 60:.1f} min on 2 cores")
     return 0
 
 

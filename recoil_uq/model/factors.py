@@ -20,7 +20,8 @@ from recoil_uq.model.physics.waves import sea_state_violations
 
 __all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "REGULAR_HEAVE_FACTORS", "SEA_STATE_FACTORS",
            "SPECTRUM_FACTORS", "HEAVE_MODES", "RISER_GEOMETRY_GROUP", "factor_names",
-           "base_values", "resolve_samples", "physical_violations"]
+           "base_values", "resolve_samples", "physical_violations", "FORCE_BALANCE_FACTORS",
+           "ARS_FACTORS", "check_factor_scope"]
 
 #: Group name of ``riser_outer_diameter`` and ``riser_wall_thickness`` in Morris/Sobol designs.
 RISER_GEOMETRY_GROUP = "riser geometry"
@@ -33,7 +34,9 @@ class Factor:
     ``low``/``high`` are the global range of model-spec §7 (``high`` excluded when
     ``high_inclusive`` is false, as for the phase), the default range of a sensitivity
     design. ``accepted_low`` (default ``low``) is the smallest value a study may give.
-    ``sweep_values`` are the Section 4.4 sweep values of the paper.
+    ``sweep_values`` are the Section 4.4 sweep values of the paper. ``display_unit`` and
+    ``display_scale`` say how tables, figures and study files show the factor to people
+    (riser diameters in mm: value [m] × 1000); the data stay SI.
     """
 
     name: str
@@ -45,6 +48,13 @@ class Factor:
     high_inclusive: bool = True
     group: str | None = None
     accepted_low: float | None = None
+    display_unit: str = ""
+    display_scale: float = 1.0
+
+    @property
+    def shown_unit(self) -> str:
+        """The unit people read the factor in (``display_unit``, else the SI unit)."""
+        return self.display_unit or self.unit
 
     def base(self, parameters: RecoilParameters = wang_gao_2019) -> float:
         """Base-case value of this factor for ``parameters`` [unit of the factor]."""
@@ -80,9 +90,22 @@ FACTORS: dict[str, Factor] = {f.name: f for f in (
     Factor("dat_stiffness_factor", "1", "DAT stiffness factor (multiple of K)", 0.5, 4.0,
            (0.5, 1.0, 2.0, 4.0)),
     Factor("riser_outer_diameter", "m", "riser outer diameter", 0.4826, 0.5842,
-           (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP),
+           (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP, display_unit="mm",
+           display_scale=1000.0),
     Factor("riser_wall_thickness", "m", "riser wall thickness", 0.01905, 0.03175,
-           (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP),
+           (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP, display_unit="mm",
+           display_scale=1000.0),
+    # model-spec-engineering E9.1
+    Factor("top_tension_ratio", "1", "tension setting / reference top tension", 0.75, 1.3,
+           (0.75, 0.9, 1.0, 1.1, 1.3)),
+    Factor("ars_delay", "s", "anti-recoil valve delay before closure", 0.0, 2.0,
+           (0.0, 0.5, 1.0, 2.0)),
+    Factor("ars_ramp_time", "s", "anti-recoil valve closing time", 0.2, 3.0, (0.2, 1.0, 2.0, 3.0)),
+    Factor("ars_orifice_diameter", "m", "anti-recoil residual orifice diameter", 0.0381, 0.1524,
+           (0.0381, 0.0508, 0.0762, 0.1016, 0.1524), display_unit="in",
+           display_scale=1.0 / 0.0254),
+    Factor("mud_density", "kg/m3", "drilling mud density", 1200.0, 2000.0,
+           (1200.0, 1400.0, 1600.0, 1800.0, 2000.0)),
     # Sea state of heave="irregular" (seastate-spec §4.2); ranges are the study ranges.
     Factor("significant_wave_height", "m", "significant wave height Hs", 0.5, 15.0,
            (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)),
@@ -131,7 +154,42 @@ _BASE = {
     "peak_enhancement": lambda p: 3.3,            # [L] DNV-RP-C205
     "wave_seed": lambda p: 0.0,
     "disconnect_time": lambda p: 0.0,
+    "top_tension_ratio": lambda p: 1.0,
+    "ars_delay": lambda p: 0.0,
+    "ars_ramp_time": lambda p: 1.0,
+    "ars_orifice_diameter": lambda p: 0.0762,
+    "mud_density": lambda p: p.mud_density,
 }
+
+#: Factors only the force balance takes (E1); the ``ars_*`` ones also need the valve.
+FORCE_BALANCE_FACTORS = ("top_tension_ratio", "ars_delay", "ars_ramp_time",
+                         "ars_orifice_diameter")
+ARS_FACTORS = ("ars_delay", "ars_ramp_time", "ars_orifice_diameter")
+
+
+def check_factor_scope(samples: "pd.DataFrame | Mapping[str, object]", force_balance: bool,
+                       anti_recoil: bool, parameters: RecoilParameters = wang_gao_2019) -> None:
+    """Refuse force-balance factors where the run cannot use them (E1, E9.1).
+
+    A column that holds only the factor's base value is accepted anywhere (study designs carry
+    every factor, the unvaried ones at the base case). Raises :class:`ModelError` (a
+    ``ValueError``) naming the factor.
+    """
+    names = samples.columns if isinstance(samples, pd.DataFrame) else list(samples)
+    base = base_values(parameters)
+    for name in names:
+        if name not in FORCE_BALANCE_FACTORS:
+            continue
+        values = np.atleast_1d(np.asarray(samples[name], dtype=float))
+        if np.all(values == base[name]):
+            continue
+        if not force_balance:
+            raise ModelError(f"factor {name!r}: only formulation='force_balance' takes it; "
+                             "allowed with 'wang_gao_2019': absent or its base value "
+                             f"{base[name]:g}")
+        if name in ARS_FACTORS and not anti_recoil:
+            raise ModelError(f"factor {name!r}: needs anti_recoil=True; allowed without the "
+                             f"valve: absent or its base value {base[name]:g}")
 
 
 def base_values(parameters: RecoilParameters = wang_gao_2019, heave: str = "regular"
@@ -168,11 +226,11 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     elif isinstance(samples, Mapping):
         columns = {str(k): v for k, v in samples.items()}
     else:
-        raise TypeError("samples must be a pandas DataFrame or a mapping of factor names to "
+        raise ModelError("samples must be a pandas DataFrame or a mapping of factor names to "
                         f"arrays, got {type(samples).__name__}")
     unknown = sorted(set(columns) - set(FACTORS))
     if unknown:
-        raise ValueError(f"unknown factor(s) {unknown}; known factors: {list(FACTORS)}")
+        raise ModelError(f"unknown factor(s) {unknown}; known factors: {list(FACTORS)}")
     names = factor_names(heave)
     wrong = [n for n in FACTORS if n in columns and n not in names]
     if wrong:
@@ -187,19 +245,19 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     for name, values in columns.items():
         array = _real_array(name, values)
         if array.ndim != 1:
-            raise ValueError(f"factor {name!r}: expected a 1-D array over samples, "
+            raise ModelError(f"factor {name!r}: expected a 1-D array over samples, "
                              f"got shape {array.shape}")
         bad = np.flatnonzero(~np.isfinite(array))
         if bad.size:
-            raise ValueError(f"factor {name!r}: non-finite value {float(array[bad[0]])!r} at sample "
+            raise ModelError(f"factor {name!r}: non-finite value {float(array[bad[0]])!r} at sample "
                              f"{bad[0]}; allowed range {FACTORS[name].range_text()}")
         arrays[name] = array
     lengths = {name: a.size for name, a in arrays.items() if a.size != 1}
     if len(set(lengths.values())) > 1:
-        raise ValueError(f"factor arrays have different lengths: {lengths}")
+        raise ModelError(f"factor arrays have different lengths: {lengths}")
     n = next(iter(lengths.values()), 1 if size is None else size)
     if n == 0:
-        raise ValueError("samples is empty: give at least one sample")
+        raise ModelError("samples is empty: give at least one sample")
     if size is not None and n != size:
         raise ModelError(f"factor arrays have {n} samples, heave_components {size}")
     base = base_values(parameters, heave)
@@ -220,7 +278,7 @@ def _real_array(name: str, values) -> np.ndarray:
         return array.astype(float)
     else:                            # bool, complex, strings
         bad = array.ravel()[0].item() if array.size else None
-    raise ValueError(f"factor {name!r}: values must be real numbers [{FACTORS[name].unit}], "
+    raise ModelError(f"factor {name!r}: values must be real numbers [{FACTORS[name].unit}], "
                      f"got {bad!r}")
 
 
@@ -266,6 +324,12 @@ def physical_violations(factors: Mapping[str, np.ndarray],
         (inner - pipe < 2 * MIN_ANNULUS_GAP,
          f"the annulus between riser bore and drill pipe must be at least "
          f"{MIN_ANNULUS_GAP * 1e3:g} mm wide"),
+        (factors["top_tension_ratio"] <= 0.0, "top_tension_ratio must be > 0"),
+        (factors["ars_delay"] < 0.0, "ars_delay must be >= 0 s"),
+        (factors["ars_ramp_time"] <= 0.0, "ars_ramp_time must be > 0 s"),
+        (factors["ars_orifice_diameter"] <= 0.0, "ars_orifice_diameter must be > 0 m"),
+        (factors["mud_density"] <= parameters.seawater_density,
+         f"mud_density must exceed seawater_density {parameters.seawater_density:g} kg/m3"),
     ]
     reasons = np.full(depth.shape, "", dtype=object)
     for violated, text in checks:

@@ -7,7 +7,8 @@ Two generators with one interface, for a batch of samples:
   (seastate-spec §3.4, Eqs. 3.7-3.8), from seeded or explicit components
   (:mod:`recoil_uq.model.physics.waves`).
 
-Each gives :meth:`steps` (x0 and ẋ0 at t = 0, h/2, h, 3h/2, ..., the ETDRK4 stage times),
+Each gives :meth:`steps` (x0, ẋ0 and, when asked, ẍ0 at t = 0, h/2, h, 3h/2, ..., the
+ETDRK4 stage times),
 :meth:`subset` (the samples the stiff-sample refinement solves again) and :meth:`summary`
 (the heave outputs of seastate-spec §4.3). :func:`build_heave` picks one from the options.
 """
@@ -42,8 +43,10 @@ class RegularHeave:
     def __init__(self, amplitude, frequency, phase):
         self.amplitude, self.frequency, self.phase = amplitude, frequency, phase
 
-    def steps(self, half_step: float):
-        """Piston heave x0 = A sin(ωt + φ) and its rate [m, m/s] at t = 0, h/2, h, 3h/2, ...
+    def steps(self, half_step: float, acceleration: bool = False):
+        """Piston heave x0 = A sin(ωt + φ), its rate and acceleration [m, m/s, m/s²] at
+        t = 0, h/2, h, 3h/2, ... (the acceleration ``−ω²x0`` only with ``acceleration``, else
+        None).
 
         A generator: each value follows from the previous by the angle-addition rotation
         through ω·h/2, which is exact but for round-off (~1e-13 after 10⁴ steps) and far
@@ -53,7 +56,8 @@ class RegularHeave:
         sin_step, cos_step = np.sin(self.frequency * half_step), np.cos(self.frequency * half_step)
         rate = self.amplitude * self.frequency
         while True:
-            yield self.amplitude * sin, rate * cos
+            x0 = self.amplitude * sin
+            yield x0, rate * cos, -(self.frequency**2 * x0) if acceleration else None
             sin, cos = sin * cos_step + cos * sin_step, cos * cos_step - sin * sin_step
 
     def subset(self, index) -> "RegularHeave":
@@ -91,17 +95,20 @@ class IrregularHeave:
         self.amplitude = np.ascontiguousarray(shifted.amplitude)
         self.phase = np.ascontiguousarray(shifted.phase)
 
-    def steps(self, half_step: float):
-        """x0 and ẋ0 [m, m/s] at t = 0, h/2, h, ... by per-component complex rotation.
+    def steps(self, half_step: float, acceleration: bool = False):
+        """x0, ẋ0 [m, m/s] and, with ``acceleration``, ẍ0 [m/s²] (else None) at
+        t = 0, h/2, h, ... by per-component complex rotation.
 
-        ``z_k ← z_k·exp(i ω_k h/2)``, ``x0 = Σ c_k Im z_k``, ``ẋ0 = Σ c_k ω_k Re z_k``
-        (seastate-spec §3.10); every :data:`REANCHOR_HALF_STEPS` half steps z is computed
+        ``z_k ← z_k·exp(i ω_k h/2)``, ``x0 = Σ c_k Im z_k``, ``ẋ0 = Σ c_k ω_k Re z_k``,
+        ``ẍ0 = −Σ c_k ω_k² Im z_k`` (seastate-spec Eq. 3.8, §3.10); every
+        :data:`REANCHOR_HALF_STEPS` half steps z is computed
         again from its argument ``ω_k t + ψ_k`` so that round-off does not accumulate.
         The sums run along each sample's own row, so a sample's numbers do not depend on
         the batch around it.
         """
         omega, c, psi = self.frequency, self.amplitude, self.phase
         rate = c * omega
+        curvature = rate * omega if acceleration else None
         turn = np.exp(1j * omega * half_step)
         index = 0
         while True:
@@ -109,7 +116,8 @@ class IrregularHeave:
                 z = np.exp(1j * (omega * (index * half_step) + psi))
             else:
                 z *= turn
-            yield np.einsum("ij,ij->i", c, z.imag), np.einsum("ij,ij->i", rate, z.real)
+            yield (np.einsum("ij,ij->i", c, z.imag), np.einsum("ij,ij->i", rate, z.real),
+                   -np.einsum("ij,ij->i", curvature, z.imag) if acceleration else None)
             index += 1
 
     def subset(self, index) -> "IrregularHeave":

@@ -30,9 +30,10 @@ from recoil_uq.errors import ModelError
 from recoil_uq.model.physics.waves import (MAX_COMPONENTS, RAO_NAMES, HeaveRAO, SdofRAO,
                                            SpectrumTable, UnityRAO, rao_from_columns)
 
-__all__ = ["SolverOptions", "OptionError", "OptionRule", "OPTION_RULES", "DEFAULT_DURATION",
-           "DEFAULT_IRREGULAR_DURATION", "DEFAULT_TIME_STEP", "MAX_DURATION",
-           "MAX_COLLISION_MARGIN", "rao_label"]
+__all__ = ["SolverOptions", "OptionError", "stored_options", "OptionRule", "OPTION_RULES",
+           "DEFAULT_DURATION", "DEFAULT_IRREGULAR_DURATION", "DEFAULT_TIME_STEP",
+           "MAX_DURATION", "MAX_COLLISION_MARGIN", "FORMULATIONS", "FORCE_BALANCE_OPTIONS",
+           "rao_label"]
 
 #: Simulated time after disconnection when ``duration`` is not given [s].
 DEFAULT_DURATION = 30.0
@@ -56,9 +57,14 @@ class OptionError(ModelError):
 
 @dataclass(frozen=True)
 class OptionRule:
-    """What one option accepts: ``kind`` is "number", "integer", "choice", "bool", "sign",
-    "band" (a pair 0 < low < high), "rao" or "spectrum" (a name or a table, seastate-spec
-    §1.2, §2)."""
+    """What one option accepts.
+
+    ``kind`` is "number", "integer", "choice", "bool", "sign", "limits" (a pair
+    ``(s_down, s_up)`` with ``s_down < 0 < s_up``), "basis" (one of ``choices`` or a number in
+    the range), "band" (a pair 0 < low < high), "rao" or "spectrum" (a name or a table,
+    seastate-spec §1.2, §2). ``optional``: None is accepted (it means "the default of the
+    formulation").
+    """
 
     kind: str
     unit: str = ""
@@ -67,8 +73,18 @@ class OptionRule:
     low_open: bool = False
     choices: tuple = ()
     help: str = ""
+    optional: bool = False
 
     def allowed(self) -> str:
+        text = self._allowed()
+        return f"None or {text}" if self.optional else text
+
+    def _allowed(self) -> str:
+        if self.kind == "limits":
+            return f"a pair (s_down, s_up) of numbers with s_down < 0 < s_up [{self.unit}]"
+        if self.kind == "basis":
+            return (", ".join(repr(c) for c in self.choices)
+                    + f" or a number > {self.low:g} {self.unit}")
         if self.kind == "choice":
             return ", ".join(repr(c) for c in self.choices)
         if self.kind == "bool":
@@ -90,6 +106,18 @@ class OptionRule:
 
     def check(self, name: str, value: Any) -> Any:
         """The value in its canonical type, or OptionError."""
+        if value is None and self.optional:
+            return None
+        if self.kind == "limits":
+            if (isinstance(value, (tuple, list, np.ndarray)) and len(value) == 2
+                    and all(_is_number(v) and math.isfinite(float(v)) for v in value)
+                    and float(value[0]) < 0.0 < float(value[1])):
+                return (float(value[0]), float(value[1]))
+            raise OptionError(name, value, self.allowed())
+        if self.kind == "basis" and isinstance(value, str):
+            if value in self.choices:
+                return value
+            raise OptionError(name, value, self.allowed())
         if self.kind == "choice":
             if isinstance(value, str) and value in self.choices:
                 return value
@@ -114,7 +142,7 @@ class OptionRule:
                 return value
             if isinstance(value, Mapping) and set(value) == {"frequency", "density"}:
                 return SpectrumTable(value["frequency"], value["density"])
-        elif _is_number(value):
+        elif _is_number(value):    # "number" and the numeric form of "basis"
             number = float(value)
             above = number > self.low if self.low_open else number >= self.low
             if math.isfinite(number) and above and number <= self.high:
@@ -188,6 +216,31 @@ OPTION_RULES: dict[str, OptionRule] = {
     "collision_margin": OptionRule("number", "m", -MAX_COLLISION_MARGIN, MAX_COLLISION_MARGIN,
                                    help="collision: minimum clearance below this"),
     "keep_time_series": OptionRule("bool", help="also return the time series"),
+    # The engineering formulation, model-spec-engineering E1-E9.
+    "formulation": OptionRule("choice", choices=("wang_gao_2019", "force_balance"),
+                              help="the paper's displacement model or the force balance (E1)"),
+    "inertia": OptionRule("choice", choices=("submerged", "dry", "dry_contents"), optional=True,
+                          help="block inertia (E4.3); None: submerged (paper), dry (force balance)"),
+    "stroke_limits": OptionRule("limits", "m", optional=True,
+                                help="piston stroke limits (s_down, s_up) from mid-stroke (E4.4)"),
+    "tension_basis": OptionRule("basis", "N", 0.0, math.inf, low_open=True, optional=True,
+                                choices=("rp16q", "wang_gao_2019"),
+                                help="reference top tension T_ref (E2.2); None: rp16q"),
+    "tensioner_stiffness": OptionRule("number", "N/m", 0.0, math.inf, low_open=True, optional=True,
+                                      help="linear tensioner stiffness K0 (E3.2); None: K_G(0)"),
+    "dynamic_tension_limit": OptionRule("number", "N", 0.0, math.inf, low_open=True, optional=True,
+                                        help="dynamic tension limit DTL (E2.4); None: T_ref/0.9"),
+    "anti_recoil": OptionRule("bool", optional=True, help="anti-recoil valve (E6); None: off"),
+    "ars_direction": OptionRule("choice", choices=("up", "both"), optional=True,
+                                help="strokes the valve throttles (E6.3); None: up"),
+    "clearance_margin": OptionRule("number", "m", -MAX_COLLISION_MARGIN, MAX_COLLISION_MARGIN,
+                                   optional=True, help="clearance check limit (E8); None: 1 m"),
+    "tensioner_force_limit": OptionRule("number", "N", -math.inf, math.inf, optional=True,
+                                        help="min_tension check limit (E8); None: 0 N"),
+    "effective_tension_limit": OptionRule("number", "N", -math.inf, math.inf, optional=True,
+                                          help="effective tension check limits (E8); None: 0 N"),
+    "lmrp_velocity_limit": OptionRule("number", "m/s", 0.0, math.inf, low_open=True, optional=True,
+                                      help="LMRP up-velocity check limit (E8); None: 5 m/s"),
     # Irregular heave (seastate-spec §4.1)
     "heave": OptionRule("choice", choices=("regular", "irregular"),
                         help="heave A sin(wt + phi), or a sea state (JONSWAP x RAO)"),
@@ -202,6 +255,14 @@ OPTION_RULES: dict[str, OptionRule] = {
                                        help="Rayleigh-distributed or deterministic amplitudes"),
     "keep_heave_components": OptionRule("bool", help="also return the heave components"),
 }
+
+#: The formulations of model-spec-engineering E1 (the first is the default).
+FORMULATIONS = OPTION_RULES["formulation"].choices
+#: Options that only the force balance takes (E1); with the paper's formulation they must be None.
+FORCE_BALANCE_OPTIONS = ("tension_basis", "tensioner_stiffness", "dynamic_tension_limit",
+                         "anti_recoil", "ars_direction", "clearance_margin",
+                         "tensioner_force_limit", "effective_tension_limit",
+                         "lmrp_velocity_limit")
 
 
 @dataclass(frozen=True)
@@ -223,6 +284,18 @@ class SolverOptions:
     frontal_force_sign: float = -1.0
     collision_margin: float = 0.0
     keep_time_series: bool = False
+    formulation: str = "wang_gao_2019"
+    inertia: str | None = None
+    stroke_limits: tuple[float, float] | None = None
+    tension_basis: str | float | None = None
+    tensioner_stiffness: float | None = None
+    dynamic_tension_limit: float | None = None
+    anti_recoil: bool | None = None
+    ars_direction: str | None = None
+    clearance_margin: float | None = None
+    tensioner_force_limit: float | None = None
+    effective_tension_limit: float | None = None
+    lmrp_velocity_limit: float | None = None
     heave: str = "regular"
     wave_spectrum: Any = "jonswap"
     spectrum_normalisation: str = "dnv"
@@ -245,6 +318,30 @@ class SolverOptions:
         if self.time_step is not None and self.time_step > self.duration:
             raise OptionError("time_step", self.time_step,
                               f"a number in (0, {self.duration:g}] s (at most the duration)")
+        if self.formulation != "force_balance":
+            for name in FORCE_BALANCE_OPTIONS:
+                if getattr(self, name) is not None:
+                    raise OptionError(name, getattr(self, name),
+                                      "None (only formulation='force_balance' takes it)")
+        if self.tensioner_stiffness is not None and self.dat_model == "nonlinear":
+            raise OptionError("tensioner_stiffness", self.tensioner_stiffness,
+                              "None with dat_model='nonlinear' (the gas law sets the stiffness)")
+
+    @property
+    def force_balance(self) -> bool:
+        """True for the engineering formulation (model-spec-engineering)."""
+        return self.formulation == "force_balance"
+
+    @property
+    def anti_recoil_on(self) -> bool:
+        """The anti-recoil valve is modelled (E6)."""
+        return bool(self.anti_recoil)
+
+    def resolved_inertia(self) -> str:
+        """The inertia option with its per-formulation default (E4.3)."""
+        if self.inertia is not None:
+            return self.inertia
+        return "dry" if self.force_balance else "submerged"
 
     @classmethod
     def from_mapping(cls, options: Mapping[str, Any]) -> "SolverOptions":
@@ -278,9 +375,22 @@ class SolverOptions:
         return json.dumps({f.name: _jsonable(getattr(self, f.name))
                            for f in dataclasses.fields(self)}, sort_keys=True)
 
+    def as_keywords(self) -> dict[str, Any]:
+        """The options as :func:`recoil_uq.simulate` keywords."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
     @classmethod
     def from_json(cls, text: "str | Mapping[str, Any] | None") -> "SolverOptions":
         """Read back :meth:`to_json` (or a mapping, or an empty attribute: the defaults)."""
         if not text:
             return cls()
         return cls.from_mapping(json.loads(text) if isinstance(text, str) else dict(text))
+
+
+def stored_options(attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``solver_options`` JSON attribute of a dataset (the options a study file set),
+    decoded; ``{}`` (the defaults) when it is missing or empty. The one decoder of it."""
+    options = attrs.get("solver_options", {})
+    if isinstance(options, str):
+        return dict(json.loads(options)) if options else {}
+    return dict(options or {})

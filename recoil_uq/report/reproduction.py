@@ -21,10 +21,11 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from recoil_uq.model.metrics import label_of
+from recoil_uq.errors import ReportError
+from recoil_uq.model.metrics import label_of, succeeded
 from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, base_values
-from recoil_uq.report.paper import (CLAIMS, PUBLISHED_VALUES, REASONS, SIGNIFICANT_FRACTION, TOLERANCES, Claim,
-                    Check, PublishedValue)
+from recoil_uq.report.paper import (CLAIMS, PUBLISHED_VALUES, REASONS, SIGNIFICANT_FRACTION,
+                                    TOLERANCES, Check, Claim, PublishedValue)
 
 __all__ = ["compare_values", "evaluate_claims", "find_run", "sweep_series", "sweep_table",
            "paper_sweep_reference", "significance_threshold", "summary_counts", "RULES",
@@ -43,16 +44,10 @@ _RTOL = 1e-9  # factor values are matched to this relative tolerance
 def _factor_table(results: xr.Dataset) -> pd.DataFrame:
     missing = [name for name in FACTOR_NAMES if name not in results.variables]
     if missing:
-        raise ValueError(f"results lack the factor coordinates {missing}: not a results.nc "
+        raise ReportError(f"results lack the factor coordinates {missing}: not a results.nc "
                          "of recoil_uq")
     return pd.DataFrame({name: np.asarray(results[name].values, dtype=float)
                          for name in FACTOR_NAMES})
-
-
-def _ok(results: xr.Dataset) -> np.ndarray:
-    if "status" not in results.variables:
-        return np.ones(results.sizes["sample"], dtype=bool)
-    return np.asarray(results["status"].values).astype(str) == "ok"
 
 
 def _others_at_base(table: pd.DataFrame, factor: str) -> np.ndarray:
@@ -68,7 +63,7 @@ def find_run(results: xr.Dataset, factor: str, value: float) -> "int | None":
     """Position along ``sample`` of the successful run with ``factor`` = ``value`` and every
     other factor at the base case (the first such run), or None."""
     table = _factor_table(results)
-    match = (_others_at_base(table, factor) & _ok(results)
+    match = (_others_at_base(table, factor) & succeeded(results)
              & np.isclose(table[factor].to_numpy(), value, rtol=_RTOL, atol=1e-12))
     hits = np.flatnonzero(match)
     return int(hits[0]) if hits.size else None
@@ -78,7 +73,7 @@ def sweep_series(results: xr.Dataset, factor: str, output: str) -> pd.Series:
     """``output`` of the successful runs that vary ``factor`` alone (the others at the base
     case), indexed by the factor value, sorted; one run per value."""
     table = _factor_table(results)
-    keep = _others_at_base(table, factor) & _ok(results)
+    keep = _others_at_base(table, factor) & succeeded(results)
     x = table[factor].to_numpy()[keep]
     y = np.asarray(results[output].values, dtype=float)[keep]
     order = np.argsort(x, kind="stable")
@@ -168,8 +163,8 @@ def _x(factor: str, value: float) -> str:
     unit = FACTORS[factor].unit
     if factor == "heave_frequency":
         return f"{value:.3f} rad/s"
-    if factor in ("riser_outer_diameter", "riser_wall_thickness"):
-        return f"{value * 1000:g} mm"
+    if FACTORS[factor].display_unit:
+        return f"{value * FACTORS[factor].display_scale:g} {FACTORS[factor].display_unit}"
     if factor == "dat_stiffness_factor":
         return {0.5: "K/2", 1.0: "K"}.get(float(value), f"{value:g}K")
     if unit == "1":
@@ -336,7 +331,7 @@ def _threshold(results: xr.Dataset) -> float:
 
 def _run_check(results: xr.Dataset, check: Check, context: _Context) -> tuple[bool, str]:
     if check.rule not in RULES:
-        raise ValueError(f"unknown rule {check.rule!r}; known: {', '.join(RULES)}")
+        raise ReportError(f"unknown rule {check.rule!r}; known: {', '.join(RULES)}")
     if check.output not in results.data_vars:
         raise _Missing(f"no {check.output} in the results")
     if check.rule == "close_to_output":
@@ -431,7 +426,7 @@ def paper_sweep_reference(factor: str, outputs: Sequence[str],
                           values: Sequence[PublishedValue] = PUBLISHED_VALUES) -> xr.Dataset:
     """The published values of ``outputs`` along ``factor`` as a Dataset (NaN where the paper
     gives none), attribute ``source`` naming where they are printed; for
-    ``recoil_uq.plotting.plot_sweep_extremes(..., reference=...)``.
+    ``recoil_uq.report.figures.plot_sweep_extremes(..., reference=...)``.
 
     Fig. 9 is the base case, so it gives the value at the base of every sweep where no
     value of the sweep's own source is printed.

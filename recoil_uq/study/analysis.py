@@ -40,22 +40,36 @@ from typing import Any, Sequence
 
 import numpy as np
 import xarray as xr
-from scipy.stats import norm
+from scipy.stats import binomtest, norm
 from SALib.analyze import morris as _salib_morris
 from SALib.analyze import sobol as _salib_sobol
 
 from recoil_uq.study.designs import UNCERTAINTY_KINDS, Design, as_generator
 from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.metrics import succeeded
 from recoil_uq.errors import StudyError
 
 __all__ = ["analyze", "sobol_indices", "morris_indices", "uncertainty_statistics",
            "sweep_summary", "grid_summary", "sweep_tables", "failed_runs", "wilson_interval",
-           "wilson_score_interval", "sea_state_statistics", "UNSAFE_VARIABLE",
+           "wilson_score_interval", "sea_state_statistics", "unsafe_runs", "SAFE_VARIABLE",
+           "UNSAFE_VARIABLE",
            "DEFAULT_QUANTILES", "AnalysisError"]
 
-#: The per-run flag that makes a run of a sea-state grid "unsafe" (seastate-spec §6). The
-#: acceptance checks of the engineering formulation will replace it by "not safe".
+#: The per-run flags that decide whether a run of a sea-state grid is "unsafe" (seastate-spec
+#: §6, issue 13): a run that fails an acceptance check of the force balance (``safe`` false),
+#: else, in the paper's formulation (no checks), a ``collision``.
+SAFE_VARIABLE = "safe"
 UNSAFE_VARIABLE = "collision"
+
+
+def unsafe_runs(results: xr.Dataset) -> tuple[np.ndarray, str]:
+    """The unsafe mask over ``sample`` and its criterion in words (see :data:`SAFE_VARIABLE`)."""
+    if SAFE_VARIABLE in results.data_vars:
+        return ~np.asarray(results[SAFE_VARIABLE].values, dtype=bool), "not safe"
+    if UNSAFE_VARIABLE in results.data_vars:
+        return np.asarray(results[UNSAFE_VARIABLE].values, dtype=bool), UNSAFE_VARIABLE
+    raise ValueError(f"results hold neither {SAFE_VARIABLE!r} nor {UNSAFE_VARIABLE!r} to count "
+                     "unsafe runs")
 
 
 class AnalysisError(StudyError):
@@ -91,7 +105,7 @@ def analyze(design: Design, results: xr.Dataset, outputs: Sequence[str] | None =
                  "grid": grid_summary, "sea_state_grid": sea_state_statistics,
                  **{k: uncertainty_statistics for k in UNCERTAINTY_KINDS}}
     if design.kind not in functions:
-        raise ValueError(f"unknown design kind {design.kind!r}")
+        raise AnalysisError(f"unknown design kind {design.kind!r}")
     return functions[design.kind](design, results, outputs, **options)
 
 
@@ -104,29 +118,29 @@ def _select_outputs(results: xr.Dataset, outputs: Sequence[str] | None) -> list[
         chosen = [name for name, var in results.data_vars.items()
                   if var.dims == ("sample",) and np.issubdtype(var.dtype, np.floating)]
         if not chosen:
-            raise ValueError("results hold no float variable along 'sample' to analyse")
+            raise AnalysisError("results hold no float variable along 'sample' to analyse")
         return chosen
     if isinstance(outputs, str):
         outputs = [outputs]
     chosen = list(outputs)
     for name in chosen:
         if name not in results.data_vars:
-            raise ValueError(f"output {name!r} is not in the results; available: "
+            raise AnalysisError(f"output {name!r} is not in the results; available: "
                              f"{', '.join(map(str, results.data_vars))}")
         if results[name].dims != ("sample",):
-            raise ValueError(f"output {name!r} has dims {results[name].dims}, expected "
+            raise AnalysisError(f"output {name!r} has dims {results[name].dims}, expected "
                              "('sample',)")
     if not chosen:
-        raise ValueError("give at least one output")
+        raise AnalysisError("give at least one output")
     return chosen
 
 
 def _check_results(design: Design, results: xr.Dataset) -> None:
     if "sample" not in results.dims:
-        raise ValueError("results have no 'sample' dimension")
+        raise AnalysisError("results have no 'sample' dimension")
     n = results.sizes["sample"]
     if n != len(design.samples):
-        raise ValueError(f"results have {n} samples but the {design.kind} design has "
+        raise AnalysisError(f"results have {n} samples but the {design.kind} design has "
                          f"{len(design.samples)} runs")
     for name in design.samples.columns:
         if name in results.variables and results[name].dims == ("sample",):
@@ -135,17 +149,14 @@ def _check_results(design: Design, results: xr.Dataset) -> None:
             if not np.allclose(given, expected, rtol=1e-12, atol=0.0):
                 first = int(np.flatnonzero(~np.isclose(given, expected, rtol=1e-12,
                                                        atol=0.0))[0])
-                raise ValueError(f"results do not belong to this design: {name!r} of sample "
+                raise AnalysisError(f"results do not belong to this design: {name!r} of sample "
                                  f"{first} is {given[first]!r}, the design has "
                                  f"{expected[first]!r}")
 
 
 def failed_runs(results: xr.Dataset, outputs: Sequence[str]) -> np.ndarray:
     """Boolean mask over ``sample``: status not ``"ok"`` or a non-finite value in ``outputs``."""
-    n = results.sizes["sample"]
-    bad = np.zeros(n, dtype=bool)
-    if "status" in results.variables:
-        bad |= np.asarray(results["status"].values).astype(str) != "ok"
+    bad = ~succeeded(results)
     for name in outputs:
         bad |= ~np.isfinite(np.asarray(results[name].values, dtype=float))
     return bad
@@ -223,16 +234,16 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
         Seed of the bootstrap (the same for every output).
     """
     if design.kind != "sobol":
-        raise ValueError(f"sobol_indices needs a sobol design, got {design.kind!r}")
+        raise AnalysisError(f"sobol_indices needs a sobol design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     sampled = bool(design.settings["second_order"])
     calc = sampled if calc_second_order is None else bool(calc_second_order)
     if calc and not sampled:
-        raise ValueError("calc_second_order=True but the design has no second-order samples "
+        raise AnalysisError("calc_second_order=True but the design has no second-order samples "
                          "(build it with second_order=True)")
     if failed not in ("refuse", "drop_blocks"):
-        raise ValueError(f"failed = {failed!r}; allowed: refuse, drop_blocks")
+        raise AnalysisError(f"failed = {failed!r}; allowed: refuse, drop_blocks")
     groups = design.settings["groups"]
     step = 2 * len(groups) + 2 if sampled else len(groups) + 2
     n_blocks = len(design) // step
@@ -327,11 +338,11 @@ def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] |
         the factor values); at least 2 must remain. ``"refuse"`` raises.
     """
     if design.kind != "morris":
-        raise ValueError(f"morris_indices needs a morris design, got {design.kind!r}")
+        raise AnalysisError(f"morris_indices needs a morris design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     if failed not in ("drop_trajectories", "refuse"):
-        raise ValueError(f"failed = {failed!r}; allowed: drop_trajectories, refuse")
+        raise AnalysisError(f"failed = {failed!r}; allowed: drop_trajectories, refuse")
     size = len(design.settings["groups"]) + 1
     n_traj = len(design) // size
     bad = failed_runs(results, outputs)
@@ -394,7 +405,8 @@ def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] |
 
 def wilson_interval(successes: int, trials: int, conf_level: float = 0.95
                     ) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion [3]_.
+    """Wilson score interval of a binomial proportion [3]_, from
+    ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``.
 
     With z the two-sided normal quantile, p = k/n:
     centre = (p + z^2/(2n)) / (1 + z^2/n), half-width = z sqrt(p(1-p)/n + z^2/(4n^2)) /
@@ -402,21 +414,22 @@ def wilson_interval(successes: int, trials: int, conf_level: float = 0.95
     at k = 0 or k = n, which matters for rare collisions.
     """
     if trials < 1 or not 0 <= successes <= trials:
-        raise ValueError(f"need 0 <= successes <= trials and trials >= 1, got "
+        raise AnalysisError(f"need 0 <= successes <= trials and trials >= 1, got "
                          f"{successes}/{trials}")
     if not 0.0 < conf_level < 1.0:
-        raise ValueError(f"conf_level = {conf_level!r} must lie in (0, 1)")
-    low, high = wilson_score_interval(successes / trials, trials, conf_level)
-    return float(low), float(high)
+        raise AnalysisError(f"conf_level = {conf_level!r} must lie in (0, 1)")
+    interval = binomtest(int(successes), int(trials)).proportion_ci(
+        confidence_level=conf_level, method="wilson")
+    return float(interval.low), float(interval.high)
 
 
 def wilson_score_interval(proportion, trials, conf_level: float = 0.95):
     """Wilson score interval of Eq. (7.1) of seastate-spec for arrays of ``p̂`` and ``n``.
 
     ``p̂`` need not be k/n with an integer k: several disconnect instants per seed give
-    ``p̂ = k/(n·m)`` with n the number of seeds (seastate-spec §7.1). At p̂ = 0 (1) the
-    lower (upper) end is 0 (1) exactly. Equal to
-    ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")`` for integer k.
+    ``p̂ = k/(n·m)`` with n the number of seeds (seastate-spec §7.1), which
+    :func:`wilson_interval` cannot take. At p̂ = 0 (1) the lower (upper) end is 0 (1)
+    exactly; for integer k it equals :func:`wilson_interval` (tests/study/test_sea_state_grid.py).
     """
     p, n = np.asarray(proportion, dtype=float), np.asarray(trials, dtype=float)
     z = norm.ppf(0.5 + conf_level / 2.0)
@@ -452,15 +465,15 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
         Clearance below which a run counts as a collision [m].
     """
     if design.kind not in UNCERTAINTY_KINDS:
-        raise ValueError(f"uncertainty_statistics needs a {' or '.join(UNCERTAINTY_KINDS)} "
+        raise AnalysisError(f"uncertainty_statistics needs a {' or '.join(UNCERTAINTY_KINDS)} "
                          f"design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     if failed not in ("refuse", "drop"):
-        raise ValueError(f"failed = {failed!r}; allowed: refuse, drop")
+        raise AnalysisError(f"failed = {failed!r}; allowed: refuse, drop")
     q = np.asarray(quantiles, dtype=float)
     if q.ndim != 1 or q.size == 0 or np.any((q < 0) | (q > 1)):
-        raise ValueError(f"quantiles = {list(quantiles)!r} must be probabilities in [0, 1]")
+        raise AnalysisError(f"quantiles = {list(quantiles)!r} must be probabilities in [0, 1]")
     has_clearance = "min_clearance" in results.data_vars
     checked = list(outputs) + (["min_clearance"] if has_clearance and
                                "min_clearance" not in outputs else [])
@@ -469,7 +482,7 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
     if bad.any():
         described = _describe_failed(results, bad)
         if failed == "refuse":
-            raise ValueError(f"uncertainty statistics refuse failed runs: {described}. Fix them "
+            raise AnalysisError(f"uncertainty statistics refuse failed runs: {described}. Fix them "
                              "or set analysis failed = \"drop\" (statistics conditional on "
                              "success)")
         notes.append(f"{described}; statistics use the {int((~bad).sum())} successful runs "
@@ -478,7 +491,7 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
     ok = ~bad
     n = int(ok.sum())
     if n < 2:
-        raise ValueError(f"need at least 2 successful runs, got {n}")
+        raise AnalysisError(f"need at least 2 successful runs, got {n}")
     values = np.column_stack([np.asarray(results[name].values, dtype=float)[ok]
                               for name in outputs])
     z = norm.ppf(0.5 + conf_level / 2.0)
@@ -542,7 +555,7 @@ def sweep_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
     with the swept factor as dimension.
     """
     if design.kind != "sweep":
-        raise ValueError(f"sweep_summary needs a sweep design, got {design.kind!r}")
+        raise AnalysisError(f"sweep_summary needs a sweep design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     labels = design.labels
@@ -593,7 +606,7 @@ def grid_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | N
     ``sample_index`` gives the run of each grid cell.
     """
     if design.kind != "grid":
-        raise ValueError(f"grid_summary needs a grid design, got {design.kind!r}")
+        raise AnalysisError(f"grid_summary needs a grid design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     grid = design.settings["grid"]
@@ -628,7 +641,7 @@ def sea_state_statistics(design: Design, results: xr.Dataset,
     (seastate-spec §7.1).
 
     Dims ``(significant_wave_height, peak_period)``: ``n_runs``, ``n_failed``, ``n_unsafe``
-    (runs whose :data:`UNSAFE_VARIABLE` is true), ``unsafe_probability`` p̂ = k/(n·m),
+    (:func:`unsafe_runs`: not ``safe`` in the force balance, else ``collision``), ``unsafe_probability`` p̂ = k/(n·m),
     ``unsafe_probability_low/high`` (Eq. 7.1 with n the number of distinct seeds of the cell,
     conservative for m > 1 instants per seed, whose windows are correlated),
     ``operable`` (upper bound < P* = ``unsafe_probability_limit``), ``admissible`` (not
@@ -645,8 +658,6 @@ def sea_state_statistics(design: Design, results: xr.Dataset,
     outputs = _select_outputs(results, outputs)
     if failed not in ("refuse", "drop"):
         raise ValueError(f"failed = {failed!r}; allowed: refuse, drop")
-    if UNSAFE_VARIABLE not in results.data_vars:
-        raise ValueError(f"results hold no {UNSAFE_VARIABLE!r} flag to count unsafe runs")
     if not 0.0 < unsafe_probability_limit < 1.0:
         raise ValueError(f"unsafe_probability_limit = {unsafe_probability_limit!r} must lie in (0, 1)")
     q = np.asarray(quantiles, dtype=float)
@@ -664,7 +675,8 @@ def sea_state_statistics(design: Design, results: xr.Dataset,
     cell = (design.labels["height_index"].to_numpy() * shape[1]
             + design.labels["period_index"].to_numpy())
     ok = ~bad
-    unsafe = np.asarray(results[UNSAFE_VARIABLE].values, dtype=bool) & ok
+    unsafe, criterion = unsafe_runs(results)
+    unsafe &= ok
     count = lambda mask: np.bincount(cell[mask], minlength=admissible.size).reshape(shape)  # noqa: E731
     n_runs, n_used, n_unsafe = count(np.ones_like(ok)), count(ok), count(unsafe)
     seeds = np.zeros(admissible.size)          # distinct seeds with a successful run, per cell
@@ -696,8 +708,8 @@ def sea_state_statistics(design: Design, results: xr.Dataset,
     data = {
         "n_runs": _var(dims, n_runs, "1", "runs of the cell"),
         "n_failed": _var(dims, n_runs - n_used, "1", "failed runs of the cell (left out)"),
-        "n_unsafe": _var(dims, n_unsafe, "1", f"unsafe runs ({UNSAFE_VARIABLE})"),
-        "unsafe_probability": _var(dims, p_hat, "1", f"P(unsafe) = P({UNSAFE_VARIABLE})"),
+        "n_unsafe": _var(dims, n_unsafe, "1", f"unsafe runs ({criterion})"),
+        "unsafe_probability": _var(dims, p_hat, "1", f"P(unsafe) = P({criterion})"),
         "unsafe_probability_low": _var(dims, low, "1", f"lower end of the {level} Wilson "
                                        "score interval of P(unsafe)"),
         "unsafe_probability_high": _var(dims, high, "1", f"upper end of the {level} Wilson "
@@ -725,6 +737,6 @@ def sea_state_statistics(design: Design, results: xr.Dataset,
              "failed_samples": _index_list(bad), "failed_policy": failed,
              "conf_level": float(conf_level),
              "unsafe_probability_limit": float(unsafe_probability_limit),
-             "unsafe_criterion": UNSAFE_VARIABLE, "unsafe_interval": "Wilson score, n = seeds",
+             "unsafe_criterion": criterion, "unsafe_interval": "Wilson score, n = seeds",
              "realisations": int(settings["realisations"]), "disconnect_instants": instants}
     return xr.Dataset(data, coords=coords, attrs=attrs)
