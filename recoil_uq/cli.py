@@ -111,7 +111,7 @@ def _simulate(args: argparse.Namespace) -> int:
     print(f"status: {case.status.item()}")
     for name in (name for name in rq.FACTORS if name in case.coords):
         print(f"  {name:24s} {case[name].item():12.6g} {case[name].attrs['units']}")
-    for name in rq.METRICS:
+    for name in (name for name in rq.METRICS if name in case.variables):
         values = np.atleast_1d(case[name].values)
         text = ", ".join(str(bool(v)) if values.dtype == bool else f"{v:.6g}" for v in values)
         units = "" if values.dtype == bool else case[name].attrs.get("units", "")

@@ -16,11 +16,13 @@ from typing import Any, Sequence
 import numpy as np
 import xarray as xr
 
-from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
+from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import label_of, succeeded
+from recoil_uq.model.options import stored_options
 from recoil_uq.report import paper
 from recoil_uq.report.figures import (plot_cdf, plot_clearance_history,
                                       plot_collision_probability, plot_envelope, plot_histogram,
+                                      plot_operability,
                                       plot_morris, plot_sobol_indices, plot_sobol_s2,
                                       plot_sweep_clearance, plot_sweep_extremes)
 from recoil_uq.report.page import (MAX_TABLE_ROWS, Cell, FigureImage, Table, embed_figure,
@@ -55,7 +57,7 @@ def failed_table(results: xr.Dataset) -> "Table | None":
     if not failed:
         return None
     positions = np.flatnonzero(~succeeded(results))
-    factors = [name for name in FACTOR_NAMES if name in results.variables]
+    factors = [name for name in FACTORS if name in results.variables]
     rows = []
     for i in positions[:MAX_TABLE_ROWS]:
         rows.append((number_cell(int(results["sample"].values[i]), 6),
@@ -276,22 +278,70 @@ def uncertainty_section(results, indices, outputs, reruns) -> tuple[list, list]:
               number_cell(indices["collision_probability_high"].values, 4)),),
             f"{float(indices.attrs.get('conf_level', 0.95)):.0%} Wilson score interval",
             id="collision"))
-    varied = [name for name in FACTOR_NAMES if name in results.variables
+    varied = [name for name in FACTORS if name in results.variables
               and np.ptp(np.asarray(results[name].values, dtype=float)) > 0]
     tables.append(run_table(results, varied, outputs, "Runs", table_id="runs"))
     return figures, tables
 
 
+def sea_state_section(results, indices, outputs, reruns) -> tuple[list, list]:
+    """The operability table of a sea-state grid (seastate-spec §7.1): the cell map and the
+    Hs × Tp table of P(unsafe) with its Wilson interval, and the limiting Hs per Tp."""
+    limit = float(indices.attrs.get("unsafe_probability_limit", float("nan")))
+    level = float(indices.attrs.get("conf_level", 0.95))
+    criterion = indices.attrs.get("unsafe_criterion", "collision")
+    figures = [("Operability", [embed_figure(
+        f"P(unsafe) per sea state with its {level:.0%} Wilson interval; hatched cells are "
+        "steeper than the limit and not run; the black step is the limiting Hs",
+        lambda: plot_operability(indices), "operability")])]
+    grid = indices.sortby(["significant_wave_height", "peak_period"])
+    periods = [float(v) for v in grid["peak_period"].values]
+    rows, keys = [], []
+    for hs in grid["significant_wave_height"].values:
+        cell = grid.sel(significant_wave_height=hs)
+        row = [number_cell(float(hs), 4, strip=True)]
+        for tp in periods:
+            c = cell.sel(peak_period=tp)
+            if not bool(c["admissible"].values):
+                row.append(Cell("not run (too steep)", "", "na"))
+                continue
+            p = float(c["unsafe_probability"].values)
+            text = (f"{p:.3f} [{float(c['unsafe_probability_low'].values):.3f}, "
+                    f"{float(c['unsafe_probability_high'].values):.3f}]")
+            row.append(Cell(text, repr(p), "ok" if bool(c["operable"].values) else "bad"))
+        rows.append(tuple(row))
+        keys.append(f"hs-{float(hs):g}")
+    rows.append((text_cell("limiting Hs [m]"),
+                 *(number_cell(float(v), 4, strip=True)
+                   for v in grid["limiting_significant_wave_height"].values)))
+    keys.append("limiting")
+    n = int(np.nanmax(np.asarray(indices["n_runs"].values, dtype=float)))
+    table = Table(
+        "Sea-state table: P(unsafe) [Wilson interval] per significant wave height (rows) and "
+        "peak period (columns)",
+        ("Hs [m]", *(f"Tp {tp:g} s" for tp in periods)), tuple(rows),
+        f"Unsafe: {criterion}. Each cell is the share of its {n} wave realisations (the same "
+        f"seeds in every cell) in which the disconnection was unsafe, with the {level:.0%} "
+        f"Wilson score interval; a cell is operable (green) when the upper end is below "
+        f"P* = {limit:g}. The limiting Hs is the largest Hs up to which every cell at that Tp "
+        "is operable (0: none). The probabilities hold for this window, RAO and heading only.",
+        id="operability", keys=tuple(keys))
+    return figures, [table]
+
+
 #: The section function of each design kind.
 SECTIONS = {"sweep": sweep_section, "grid": grid_section, "morris": morris_section,
             "sobol": sobol_section, "monte_carlo": uncertainty_section,
-            "latin_hypercube": uncertainty_section}
+            "latin_hypercube": uncertainty_section, "sea_state_grid": sea_state_section}
 
 
 def reproduction_section(results: xr.Dataset) -> "dict[str, Any] | None":
     """The reproduction of Section 4.4 (tables of published numbers and claims beside ours,
     sweep figures with the published values) as the templates' context; None when the
-    results hold fewer than :data:`REPRODUCTION_MIN_SHARE` of the published runs."""
+    results hold fewer than :data:`REPRODUCTION_MIN_SHARE` of the published runs, or ran
+    irregular heave (the paper's runs are all regular)."""
+    if stored_options(results.attrs).get("heave", "regular") != "regular":
+        return None
     values = compare_values(results)
     found = float((values["verdict"] != NOT_IN_STUDY).mean())
     if found < REPRODUCTION_MIN_SHARE:
@@ -384,7 +434,7 @@ def base_case_figure(results: xr.Dataset, reruns: Reruns) -> "FigureImage | None
 def factor_summary(results: xr.Dataset) -> Table:
     """Smallest, largest and number of distinct values of each factor over the runs."""
     rows = []
-    for name in FACTOR_NAMES:
+    for name in FACTORS:
         if name not in results.variables:
             continue
         values = np.asarray(results[name].values, dtype=float)

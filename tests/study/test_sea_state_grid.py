@@ -20,7 +20,8 @@ import evaluators
 from evaluators import chunk_id, markers_per_chunk
 from recoil_uq.errors import StudyError
 from recoil_uq.study import pipeline
-from recoil_uq.study.analysis import UNSAFE_VARIABLE, analyze, sea_state_statistics
+from recoil_uq.study.analysis import (SAFE_VARIABLE, UNSAFE_VARIABLE, analyze,
+                                     sea_state_statistics)
 from recoil_uq.study.designs import sea_state_grid_design, wave_steepness
 from recoil_uq.study.plan import build_design
 from recoil_uq.study.study_file import load_study, parse_study
@@ -245,3 +246,11 @@ def test_bounded_box_errors():
         parse_study(BOX.replace("heave_frequency = {", "heave_frequency = { max_velocity = 1.0,"))
     with pytest.raises(StudyError, match="falls below low"):
         parse_study(BOX.replace("max_acceleration = 2.8", "max_acceleration = 0.2"))
+
+
+def test_unsafe_is_not_safe_when_the_acceptance_checks_ran():
+    design = sea_state_grid_design([2.0], [10.0], realisations=4, seed=1)
+    results = _results(design, np.zeros(4, dtype=bool))          # no collision ...
+    results[SAFE_VARIABLE] = ("sample", np.array([True, False, False, True]))   # ... 2 fail a check
+    ds = sea_state_statistics(design, results, ["min_clearance"])
+    assert ds.n_unsafe.item() == 2 and ds.attrs["unsafe_criterion"] == "not safe"
