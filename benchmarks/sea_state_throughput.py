@@ -14,7 +14,9 @@ the operability study (57 cells x 400 runs of 90 s) in <= 3 min on 2 cores. The 
 ``studies/operability.toml`` runs the force balance with the anti-recoil valve: its cost is
 printed too (``--force-balance``).
 
-Usage: ``python benchmarks/sea_state_throughput.py [--samples 256] [--repeats 3]``
+Usage (from the repository root, so that its package is imported):
+``PYTHONPATH=. python benchmarks/sea_state_throughput.py [--samples 256] [--repeats 3]
+[--force-balance]``
 """
 
 from __future__ import annotations

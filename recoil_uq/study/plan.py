@@ -12,7 +12,8 @@ from recoil_uq.model.factors import FACTORS, base_values, factor_names
 from recoil_uq.study.designs import (UNCERTAINTY_KINDS, KINDS, Design, FactorRange, grid_design,
                                      morris_design, sea_state_grid_design, sobol_design,
                                      study_wave_seeds, sweep_design, uncertainty_design)
-from recoil_uq.study.study_file import Study
+from recoil_uq.model.physics.waves import dnv_peak_enhancement
+from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
 
 __all__ = ["build_design"]
 
@@ -24,13 +25,27 @@ def build_design(study: Study) -> Design:
     Factors the study does not vary are at :func:`recoil_uq.factors.base_values` (phase 0)
     or at the study's ``[fixed]`` values. Random designs use ``study.seed``; with irregular
     heave a Monte Carlo or Latin hypercube run i gets ``wave_seed = seed·2²⁰ + i``
-    (seastate-spec §4.2) unless the study fixes it.
+    (seastate-spec §4.2) unless the study fixes it, and ``peak_enhancement = "dnv"`` in
+    [fixed] gives each run the DNV-RP-C205 γ of its Hs and Tp (Eq. 1.5).
     """
     names = factor_names(study.heave)
     base = base_values(heave=study.heave)
     base.update(dict(study.fixed))
     base = {name: base[name] for name in names}
     units = {name: FACTORS[name].unit for name in names}
+    dnv = base.get("peak_enhancement") == DNV_PEAK_ENHANCEMENT
+    if dnv:
+        base["peak_enhancement"] = FACTORS["peak_enhancement"].base()   # replaced per row below
+    design = _design(study, base, names, units)
+    if dnv:                      # seastate-spec Eq. 1.5 from each run's Hs and Tp
+        samples = design.samples
+        samples["peak_enhancement"] = dnv_peak_enhancement(
+            samples["significant_wave_height"].to_numpy(), samples["peak_period"].to_numpy())
+        design.settings["peak_enhancement"] = "dnv: DNV-RP-C205 rule from Hs and Tp per run"
+    return design
+
+
+def _design(study: Study, base: dict, names, units) -> Design:
     options = study.design_options
     if study.kind == "sea_state_grid":
         return sea_state_grid_design(

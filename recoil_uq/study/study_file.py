@@ -175,6 +175,8 @@ _ANALYSIS_KEYS = {
     "sea_state_grid": ("quantiles", "conf_level", "unsafe_probability_limit", "failed"),
 }
 _PAPER_VALUES = "section 4.4"
+#: ``peak_enhancement = "dnv"`` in [fixed]: the DNV-RP-C205 rule per run (seastate-spec §4.5).
+DNV_PEAK_ENHANCEMENT = "dnv"
 #: Bounds of the regular-heave amplitude box (seastate-spec §7.3) and their units.
 _BOUND_KEYS = {"max_velocity": "m/s", "max_acceleration": "m/s2"}
 _TAIL_LIMIT = 1e-3  # largest probability an unbounded distribution may put outside §7
@@ -452,11 +454,14 @@ class _Parser:
             raise self.fail(key, value, "values must be distinct")
         return values
 
-    def fixed_table(self, table: Mapping[str, Any], path: str) -> dict[str, float]:
+    def fixed_table(self, table: Mapping[str, Any], path: str) -> dict[str, Any]:
         self.unique_factors(table, path)
-        fixed = {}
+        fixed: dict[str, Any] = {}
         for key, value in table.items():
             name, scale, unit = FACTOR_KEYS[key]
+            if name == "peak_enhancement" and value == DNV_PEAK_ENHANCEMENT:
+                fixed[name] = value          # gamma of each run from its Hs and Tp (Eq. 1.5)
+                continue
             fixed[name] = self.factor_value(value, f"{path}.{key}", name, scale, unit)
         return fixed
 
@@ -490,6 +495,10 @@ class _Parser:
         heave = solver.get("heave", "regular")
         self.check_heave(kind, heave, seed, data)
         fixed = self.fixed_table(self.table(data, "fixed", "fixed"), "fixed")
+        if kind == "sweep" and fixed.get("peak_enhancement") == DNV_PEAK_ENHANCEMENT:
+            raise self.fail("fixed.peak_enhancement", DNV_PEAK_ENHANCEMENT, "the DNV rule needs "
+                            "a sea_state_grid, monte_carlo or latin_hypercube design; give a "
+                            "number for a sweep")
 
         sweeps: tuple[Sweep, ...] = ()
         grid: tuple[tuple[str, tuple[float, ...]], ...] = ()
@@ -704,6 +713,9 @@ class _Parser:
                 raise self.fail(f"{path}.name", label, "must not be empty")
             own = self.table(table, "fixed", f"{path}.fixed")
             own_fixed = self.fixed_table(own, f"{path}.fixed")
+            if own_fixed.get("peak_enhancement") == DNV_PEAK_ENHANCEMENT:
+                raise self.fail(f"{path}.fixed.peak_enhancement", DNV_PEAK_ENHANCEMENT,
+                                "the DNV rule is not for sweeps; give a number")
             if name_ in own_fixed:
                 raise self.fail(f"{path}.fixed", own, f"fixes the swept factor {name_!r}")
             if name_ in fixed:

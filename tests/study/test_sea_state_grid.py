@@ -254,3 +254,15 @@ def test_unsafe_is_not_safe_when_the_acceptance_checks_ran():
     results[SAFE_VARIABLE] = ("sample", np.array([True, False, False, True]))   # ... 2 fail a check
     ds = sea_state_statistics(design, results, ["min_clearance"])
     assert ds.n_unsafe.item() == 2 and ds.attrs["unsafe_criterion"] == "not safe"
+
+
+def test_peak_enhancement_dnv_is_resolved_per_run():
+    design = build_design(parse_study(STUDY.replace("peak_enhancement = 3.3",
+                                                    'peak_enhancement = "dnv"')))
+    s = design.samples
+    r = s.peak_period / np.sqrt(s.significant_wave_height)   # Eq. 1.5 with r = Tp/sqrt(Hs)
+    expected = np.where(r <= 3.6, 5.0, np.where(r >= 5.0, 1.0, np.exp(5.75 - 1.15 * r)))
+    np.testing.assert_allclose(s.peak_enhancement, expected, rtol=1e-14)
+    assert s.peak_enhancement.nunique() > 2
+    with pytest.raises(StudyError, match="fixed.peak_enhancement"):
+        parse_study(STUDY.replace("peak_enhancement = 3.3", 'peak_enhancement = "jonswap"'))
