@@ -220,3 +220,14 @@ def test_v9_probability_of_collision_per_window():
                              heave="irregular", rao="generic_drillship_beam")
     assert int(mud.collision.sum()) == 40
     assert float(np.median(mud.min_clearance)) == pytest.approx(-1.67, abs=0.005)
+
+
+def test_v6_disconnect_instant_equals_the_shifted_phases():
+    # seastate-spec V6: t_d = 40 s equals psi_k + 40 omega_k at t_d = 0 to 5e-8 m
+    seeded = recoil_uq.simulate({"wave_seed": [3, 4], "disconnect_time": [40.0, 40.0]},
+                                heave="irregular", duration=30.0, keep_heave_components=True)
+    w, c, psi = (seeded[name].values for name in COMPONENTS)
+    shifted = recoil_uq.simulate({"disconnect_time": [0.0, 0.0]}, duration=30.0,
+                                 heave_components=HeaveComponents(w, c, psi + 40.0 * w))
+    for name in CLEARANCE + ("heave_at_disconnect",):
+        np.testing.assert_allclose(shifted[name], seeded[name], rtol=0, atol=5e-8)
