@@ -231,3 +231,20 @@ def test_v6_disconnect_instant_equals_the_shifted_phases():
                                  heave_components=HeaveComponents(w, c, psi + 40.0 * w))
     for name in CLEARANCE + ("heave_at_disconnect",):
         np.testing.assert_allclose(shifted[name], seeded[name], rtol=0, atol=5e-8)
+
+
+@pytest.mark.parametrize("options", [dict(formulation="force_balance"),
+                                     dict(formulation="force_balance", anti_recoil=True,
+                                          dat_model="nonlinear")])
+def test_v7_holds_in_the_force_balance(options):
+    # The connected initial state takes x0(0), dx0(0) and the tensioner-force slope ddx0:
+    # one component must reproduce the regular force balance like the paper's model (V7).
+    case = dict(heave_amplitude=2.21, heave_frequency=np.pi / 5, phase_deg=250.0)
+    regular = recoil_uq.simulate({k: [v] for k, v in case.items()}, **options)
+    irregular = recoil_uq.simulate({}, heave_components=regular_components(
+        *_regular_case(case)), duration=30.0, **options)
+    for name in CLEARANCE:
+        assert abs(float(irregular[name][0]) - float(regular[name][0])) <= 1e-9, name
+    for name in ("max_tensioner_force", "min_effective_tension"):          # [N]
+        np.testing.assert_allclose(irregular[name], regular[name], rtol=1e-12, atol=0)
+    assert bool(irregular.safe[0]) == bool(regular.safe[0])
