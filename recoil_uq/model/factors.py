@@ -18,7 +18,7 @@ from recoil_uq.errors import ModelError
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.waves import sea_state_violations
 
-__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "REGULAR_HEAVE_FACTORS", "SEA_STATE_FACTORS",
+__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "PAPER_FACTORS", "REGULAR_HEAVE_FACTORS", "SEA_STATE_FACTORS",
            "SPECTRUM_FACTORS", "HEAVE_MODES", "RISER_GEOMETRY_GROUP", "factor_names",
            "base_values", "resolve_samples", "physical_violations", "FORCE_BALANCE_FACTORS",
            "ARS_FACTORS", "check_factor_scope"]
@@ -125,6 +125,10 @@ SEA_STATE_FACTORS: tuple[str, ...] = ("significant_wave_height", "peak_period",
                                       "peak_enhancement", "wave_seed", "disconnect_time")
 #: Sea-state factors that explicit ``heave_components`` replace (all but the instant).
 SPECTRUM_FACTORS: tuple[str, ...] = SEA_STATE_FACTORS[:4]
+#: The seven factors of the paper's model (model-spec §7, Section 4.4 of the paper).
+PAPER_FACTORS: tuple[str, ...] = ("phase_deg", "water_depth", "heave_amplitude",
+                                  "heave_frequency", "dat_stiffness_factor",
+                                  "riser_outer_diameter", "riser_wall_thickness")
 #: The factors of the default model (regular heave), in the column order of designs.
 FACTOR_NAMES: tuple[str, ...] = tuple(n for n in FACTORS if n not in SEA_STATE_FACTORS)
 HEAVE_MODES = ("regular", "irregular")

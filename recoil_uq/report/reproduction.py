@@ -23,7 +23,7 @@ import xarray as xr
 
 from recoil_uq.errors import ReportError
 from recoil_uq.model.metrics import label_of, succeeded
-from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, base_values
+from recoil_uq.model.factors import FACTORS, base_values
 from recoil_uq.report.paper import (CLAIMS, PUBLISHED_VALUES, REASONS, SIGNIFICANT_FRACTION,
                                     TOLERANCES, Check, Claim, PublishedValue)
 
@@ -42,20 +42,17 @@ _RTOL = 1e-9  # factor values are matched to this relative tolerance
 # --- finding runs -----------------------------------------------------------------------
 
 def _factor_table(results: xr.Dataset) -> pd.DataFrame:
-    missing = [name for name in FACTOR_NAMES if name not in results.variables]
-    if missing:
-        raise ReportError(f"results lack the factor coordinates {missing}: not a results.nc "
-                         "of recoil_uq")
+    """The factor coordinates the results carry (those of their formulation and heave mode)."""
     return pd.DataFrame({name: np.asarray(results[name].values, dtype=float)
-                         for name in FACTOR_NAMES})
+                         for name in FACTORS if name in results.variables})
 
 
 def _others_at_base(table: pd.DataFrame, factor: str) -> np.ndarray:
-    base = base_values()
     keep = np.ones(len(table), dtype=bool)
-    for name in FACTOR_NAMES:
+    for name in table.columns:
         if name != factor:
-            keep &= np.isclose(table[name].to_numpy(), base[name], rtol=_RTOL, atol=0.0)
+            keep &= np.isclose(table[name].to_numpy(), FACTORS[name].base(), rtol=_RTOL,
+                               atol=0.0)
     return keep
 
 
@@ -63,6 +60,8 @@ def find_run(results: xr.Dataset, factor: str, value: float) -> "int | None":
     """Position along ``sample`` of the successful run with ``factor`` = ``value`` and every
     other factor at the base case (the first such run), or None."""
     table = _factor_table(results)
+    if factor not in table:
+        return None
     match = (_others_at_base(table, factor) & succeeded(results)
              & np.isclose(table[factor].to_numpy(), value, rtol=_RTOL, atol=1e-12))
     hits = np.flatnonzero(match)

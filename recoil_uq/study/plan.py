@@ -9,14 +9,35 @@ from __future__ import annotations
 from typing import Sequence
 
 from recoil_uq.errors import StudyError
-from recoil_uq.model.factors import FACTORS, base_values, factor_names
+from recoil_uq.model.factors import (ARS_FACTORS, FACTORS, FORCE_BALANCE_FACTORS, base_values,
+                                     factor_names)
 from recoil_uq.study.designs import (UNCERTAINTY_KINDS, KINDS, Design, FactorRange, grid_design,
                                      morris_design, sea_state_grid_design, sobol_design,
                                      study_wave_seeds, sweep_design, uncertainty_design)
 from recoil_uq.model.physics.waves import dnv_peak_enhancement
 from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
 
-__all__ = ["build_design"]
+__all__ = ["build_design", "design_factors"]
+
+
+def design_factors(study: Study) -> tuple[str, ...]:
+    """The columns of a study's design, in FACTORS order: the factors of its heave mode
+    (:func:`~recoil_uq.model.factors.factor_names`) that its formulation uses, and any other
+    factor the study names.
+
+    The paper's formulation leaves out the force-balance factors and ``mud_density`` (a study
+    that names ``mud_density`` gets it): its designs, and so the result folders written before
+    those factors existed, keep their seven columns. The force balance leaves out the valve
+    factors unless ``anti_recoil`` is on.
+    """
+    options = study.solver_options
+    names = set(factor_names(study.heave))
+    if options.get("formulation", "wang_gao_2019") != "force_balance":
+        names -= {*FORCE_BALANCE_FACTORS, "mud_density"}
+    elif not options.get("anti_recoil"):
+        names -= set(ARS_FACTORS)
+    names |= set(study.varied_factors) | {name for name, _ in study.fixed}
+    return tuple(name for name in FACTORS if name in names)
 
 
 def build_design(study: Study, n: "int | None" = None) -> Design:
@@ -33,7 +54,7 @@ def build_design(study: Study, n: "int | None" = None) -> Design:
     """
     if n is not None and study.kind != "sobol":
         raise StudyError(f"n = {n!r}: only a sobol design can be built at another n")
-    names = factor_names(study.heave)
+    names = design_factors(study)
     base = base_values(heave=study.heave)
     base.update(dict(study.fixed))
     base = {name: base[name] for name in names}

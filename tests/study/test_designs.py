@@ -10,8 +10,8 @@ from scipy import stats
 from recoil_uq.study.designs import (Distribution, DistributionError, FactorRange, Sweep,
                                      as_generator, grid_design, morris_design, sobol_design,
                                      sweep_design, uncertainty_design)
-from recoil_uq.study.plan import build_design
-from recoil_uq.model.factors import factor_names, FACTOR_NAMES, FACTORS, base_values
+from recoil_uq.study.plan import build_design, design_factors
+from recoil_uq.model.factors import FACTOR_NAMES, FACTORS, PAPER_FACTORS, base_values, factor_names
 from recoil_uq.study.study_file import load_study, parse_study
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -185,9 +185,10 @@ def test_salib_does_not_mutate_our_problem():
 
 def test_section_4_4_design():
     design = build_design(load_study(ROOT / "studies" / "section_4_4.toml"))
-    assert list(design.samples.columns) == list(FACTOR_NAMES)
+    # the paper's seven factors only: its formulation takes no force-balance factor
+    assert list(design.samples.columns) == list(PAPER_FACTORS)
     assert len(design) == 12 + 6 + 4 + 6 + 4 + 3 + 3
-    base = base_values()
+    base = {name: base_values()[name] for name in PAPER_FACTORS}
     by_sweep = dict(list(design.samples.groupby(design.labels.sweep, sort=False)))
     assert list(by_sweep) == ["phase", "water depth", "heave amplitude", "heave frequency",
                               "DAT stiffness factor", "riser outer diameter",
@@ -215,7 +216,7 @@ def test_shipped_random_designs_sizes_and_ranges():
     morris = build_design(load_study(ROOT / "studies" / "morris.toml"))
     assert len(morris) == 20 * (6 + 1)
     for design in (sobol, morris):
-        for name in FACTOR_NAMES:
+        for name in PAPER_FACTORS:
             f = FACTORS[name]
             assert design.samples[name].between(f.accepted, f.high).all(), name
         # seastate-spec Eq. 7.2: heave velocity <= 4 m/s, acceleration <= 2.8 m/s2
@@ -235,7 +236,7 @@ def test_shipped_random_designs_sizes_and_ranges():
 def test_test_studies_build(path):
     study = load_study(path)
     design = build_design(study)
-    assert list(design.samples.columns) == list(factor_names(study.heave))
+    assert list(design.samples.columns) == list(design_factors(study))
     assert design.kind == study.kind
     assert np.isfinite(design.samples.to_numpy()).all()
 

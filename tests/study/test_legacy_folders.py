@@ -43,7 +43,9 @@ def test_resume_recomputes_nothing_and_keeps_the_results(folder, monkeypatch):
 def test_analyse_gives_the_stored_indices(folder):
     stored = _data(folder / "indices.nc")
     result = analyze_dir(folder)
-    xr.testing.assert_allclose(result.indices.drop_attrs(), stored.drop_attrs(), rtol=0, atol=0)
+    # 1e-14: the Wilson interval now comes from scipy's binomtest (last-bit differences)
+    xr.testing.assert_allclose(result.indices.drop_attrs(), stored.drop_attrs(), rtol=1e-14,
+                               atol=0)
 
 
 def test_report_is_written(folder):
