@@ -50,6 +50,12 @@ class Factor:
     accepted_low: float | None = None
     display_unit: str = ""
     display_scale: float = 1.0
+    short: str = ""
+
+    @property
+    def short_label(self) -> str:
+        """A few characters naming the factor in figure legends (``short``, else the name)."""
+        return self.short or self.name.replace("_", " ")
 
     @property
     def shown_unit(self) -> str:
@@ -79,44 +85,44 @@ class Factor:
 _PI = math.pi
 FACTORS: dict[str, Factor] = {f.name: f for f in (
     Factor("phase_deg", "deg", "heave phase at disconnection", 0.0, 360.0,
-           tuple(float(p) for p in range(0, 360, 30)), high_inclusive=False),
+           tuple(float(p) for p in range(0, 360, 30)), high_inclusive=False, short="phase"),
     Factor("water_depth", "m", "water depth (riser length)", 500.0, 3000.0,
-           (500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0)),
+           (500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0), short="depth"),
     # Accepted from 0.5 m: the physically bounded box of seastate-spec §7.3 starts there.
     Factor("heave_amplitude", "m", "heave amplitude", 2.21, 13.26, (2.21, 4.42, 8.84, 13.26),
-           accepted_low=0.5),
+           accepted_low=0.5, short="heave"),
     Factor("heave_frequency", "rad/s", "heave circular frequency", _PI / 20, _PI / 2,
-           (_PI / 20, _PI / 10, _PI / 5, _PI / 4, _PI / 3, _PI / 2)),
+           (_PI / 20, _PI / 10, _PI / 5, _PI / 4, _PI / 3, _PI / 2), short="ω"),
     Factor("dat_stiffness_factor", "1", "DAT stiffness factor (multiple of K)", 0.5, 4.0,
-           (0.5, 1.0, 2.0, 4.0)),
+           (0.5, 1.0, 2.0, 4.0), short="DAT ×"),
     Factor("riser_outer_diameter", "m", "riser outer diameter", 0.4826, 0.5842,
            (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP, display_unit="mm",
-           display_scale=1000.0),
+           display_scale=1000.0, short="OD"),
     Factor("riser_wall_thickness", "m", "riser wall thickness", 0.01905, 0.03175,
            (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP, display_unit="mm",
-           display_scale=1000.0),
+           display_scale=1000.0, short="wall"),
     # model-spec-engineering E9.1
     Factor("top_tension_ratio", "1", "tension setting / reference top tension", 0.75, 1.3,
-           (0.75, 0.9, 1.0, 1.1, 1.3)),
+           (0.75, 0.9, 1.0, 1.1, 1.3), short="T/Tref"),
     Factor("ars_delay", "s", "anti-recoil valve delay before closure", 0.0, 2.0,
-           (0.0, 0.5, 1.0, 2.0)),
-    Factor("ars_ramp_time", "s", "anti-recoil valve closing time", 0.2, 3.0, (0.2, 1.0, 2.0, 3.0)),
+           (0.0, 0.5, 1.0, 2.0), short="ARS delay"),
+    Factor("ars_ramp_time", "s", "anti-recoil valve closing time", 0.2, 3.0, (0.2, 1.0, 2.0, 3.0), short="ARS ramp"),
     Factor("ars_orifice_diameter", "m", "anti-recoil residual orifice diameter", 0.0381, 0.1524,
            (0.0381, 0.0508, 0.0762, 0.1016, 0.1524), display_unit="in",
-           display_scale=1.0 / 0.0254),
+           display_scale=1.0 / 0.0254, short="orifice"),
     Factor("mud_density", "kg/m3", "drilling mud density", 1200.0, 2000.0,
-           (1200.0, 1400.0, 1600.0, 1800.0, 2000.0)),
+           (1200.0, 1400.0, 1600.0, 1800.0, 2000.0), short="mud"),
     # Sea state of heave="irregular" (seastate-spec §4.2); ranges are the study ranges.
     Factor("significant_wave_height", "m", "significant wave height Hs", 0.5, 15.0,
-           (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0)),
+           (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0), short="Hs"),
     Factor("peak_period", "s", "spectral peak period Tp", 3.0, 25.0,
-           (6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0)),
+           (6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0), short="Tp"),
     Factor("peak_enhancement", "1", "JONSWAP peak enhancement factor gamma", 1.0, 7.0,
-           (1.0, 2.0, 3.3, 5.0, 7.0)),
+           (1.0, 2.0, 3.3, 5.0, 7.0), short="γ"),
     Factor("wave_seed", "1", "seed of the wave realisation (PCG64)", 0.0, 2.0**53,
-           (0.0,), high_inclusive=False),
+           (0.0,), high_inclusive=False, short="seed"),
     Factor("disconnect_time", "s", "disconnect instant in the wave realisation", 0.0, 3600.0,
-           (0.0, 90.0, 180.0, 270.0)),
+           (0.0, 90.0, 180.0, 270.0), short="t_d"),
 )}
 #: The regular-heave heave factors: the sinusoid A sin(ωt + φ) of model-spec §5.
 REGULAR_HEAVE_FACTORS: tuple[str, ...] = ("phase_deg", "heave_amplitude", "heave_frequency")

@@ -39,11 +39,7 @@ def _case_text(case: xr.Dataset) -> str:
     for name in FACTORS:
         if name in case.variables and case[name].ndim == 0:
             value = float(case[name].values)
-            short = {"phase_deg": "phase", "water_depth": "depth", "heave_amplitude": "heave",
-                     "heave_frequency": "ω", "dat_stiffness_factor": "DAT ×",
-                     "riser_outer_diameter": "OD", "riser_wall_thickness": "wall",
-                     "significant_wave_height": "Hs", "peak_period": "Tp",
-                     "wave_seed": "seed"}.get(name, name.replace("_", " "))
+            short = FACTORS[name].short_label
             if name == "dat_stiffness_factor":
                 parts.append(f"DAT {value:g}K")
             else:
