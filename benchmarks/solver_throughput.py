@@ -6,7 +6,10 @@ Measured side by side in one run on this machine:
 - the cost per sample of the independent per-sample reference (``tests/support/reference_model.py``:
   scalar Python + DOP853, rtol 1e-9, discharge time included), median over ``--reference``
   samples;
-- their ratio, and the accuracy of ``simulate`` against the reference on those samples.
+- their ratio, and the accuracy of ``simulate`` against the reference on those samples;
+- beside it, in the same run, the cost per sample of the engineering formulation
+  (``formulation="force_balance"``, anti-recoil valve on; model-spec-engineering) on a batch
+  with the same seven factors plus random E9.1 factors, and its ratio to the paper's.
 
 Usage: ``python benchmarks/solver_throughput.py [--samples 10000] [--repeats 3] [--reference 20]
 [--time-step H] [--profile]`` (default: the solver's default step; ``--profile`` only
@@ -34,9 +37,18 @@ METRICS = ("max_clearance", "min_clearance", "time_of_max_clearance", "time_of_m
            "discharge_time")
 
 
-def random_samples(n: int, seed: int) -> dict[str, np.ndarray]:
+#: The seven factors of model-spec §7 (the paper's formulation takes no others but mud_density).
+PAPER_FACTORS = ("phase_deg", "water_depth", "heave_amplitude", "heave_frequency",
+                 "dat_stiffness_factor", "riser_outer_diameter", "riser_wall_thickness")
+#: Force-balance factors drawn for the engineering batch (E9.1).
+ENGINEERING_FACTORS = ("top_tension_ratio", "ars_delay", "ars_ramp_time",
+                       "ars_orifice_diameter", "mud_density")
+
+
+def random_samples(n: int, seed: int, names=PAPER_FACTORS) -> dict[str, np.ndarray]:
     rng = np.random.default_rng(seed)
-    return {name: rng.uniform(f.low, f.high, n) for name, f in recoil_uq.FACTORS.items()}
+    return {name: rng.uniform(recoil_uq.FACTORS[name].low, recoil_uq.FACTORS[name].high, n)
+            for name in names}
 
 
 def profile(batch, options) -> int:
@@ -80,6 +92,17 @@ def main(argv=None) -> int:
         costs.append((time.perf_counter() - start) / args.samples)
     ours = statistics.median(costs)
 
+    engineering_batch = random_samples(args.samples, seed=1,
+                                       names=PAPER_FACTORS + ENGINEERING_FACTORS)
+    engineering_options = dict(options, formulation="force_balance", anti_recoil=True)
+    engineering_costs = []
+    for _ in range(args.repeats):
+        start = time.perf_counter()
+        engineering = recoil_uq.simulate(engineering_batch, **engineering_options)
+        engineering_costs.append((time.perf_counter() - start) / args.samples)
+    engineering_cost = statistics.median(engineering_costs)
+    unresolved = int(np.char.startswith(engineering.status.values.astype(str), "unresolved").sum())
+
     probe = random_samples(args.reference, seed=2)
     ds = recoil_uq.simulate(probe, **options)
     ref_costs, errors = [], {m: [] for m in METRICS}
@@ -97,6 +120,11 @@ def main(argv=None) -> int:
           f"time_step {ds.attrs['time_step']} s):")
     print(f"  per sample: median {ours * 1e3:.3f} ms over {args.repeats} runs "
           f"(runs: {', '.join(f'{c * 1e3:.3f}' for c in costs)} ms)")
+    print(f"simulate, force_balance + anti_recoil, same batch size (E9.1 factors random, "
+          f"{unresolved} unresolved):")
+    print(f"  per sample: median {engineering_cost * 1e3:.3f} ms over {args.repeats} runs "
+          f"(runs: {', '.join(f'{c * 1e3:.3f}' for c in engineering_costs)} ms)")
+    print(f"ratio force_balance+ARS / paper formulation: {engineering_cost / ours:.2f}x")
     print("per-sample solve_ivp reference (DOP853, rtol 1e-9, discharge included):")
     print(f"  per sample: median {reference * 1e3:.1f} ms over {args.reference} samples")
     print(f"ratio reference / simulate: {reference / ours:.0f}x")

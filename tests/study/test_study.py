@@ -23,11 +23,18 @@ TWO = "[factors]\nwater_depth = {}\nheave_amplitude = {}\n"
 
 
 def test_shipped_studies():
-    assert [p.stem for p in SHIPPED] == ["envelope", "morris", "section_4_4", "sobol",
-                                         "uncertainty"]
+    assert [p.stem for p in SHIPPED] == ["engineering_envelope", "engineering_sobol",
+                                         "engineering_uncertainty", "envelope", "morris",
+                                         "section_4_4", "sobol", "uncertainty"]
     kinds = {p.stem: load_study(p).kind for p in SHIPPED}
     assert kinds == {"envelope": "grid", "morris": "morris", "section_4_4": "sweep",
-                     "sobol": "sobol", "uncertainty": "latin_hypercube"}
+                     "sobol": "sobol", "uncertainty": "latin_hypercube",
+                     "engineering_envelope": "grid", "engineering_sobol": "sobol",
+                     "engineering_uncertainty": "latin_hypercube"}
+    for name in ("engineering_envelope", "engineering_sobol", "engineering_uncertainty"):
+        engineering = load_study(ROOT / "studies" / f"{name}.toml")
+        assert engineering.solver_options["formulation"] == "force_balance"
+        assert engineering.solver_options["anti_recoil"] is True
     sobol = load_study(ROOT / "studies" / "sobol.toml")
     assert sobol.design_options == {"n": 1024, "second_order": True}
     assert sobol.analysis_options["calc_second_order"] is True
