@@ -47,7 +47,8 @@ ENGINEERING_FACTORS = ("top_tension_ratio", "ars_delay", "ars_ramp_time",
 
 def random_samples(n: int, seed: int, names=PAPER_FACTORS) -> dict[str, np.ndarray]:
     rng = np.random.default_rng(seed)
-    return {name: rng.uniform(recoil_uq.FACTORS[name].low, recoil_uq.FACTORS[name].high, n)
+    return {name: rng.uniform(recoil_uq.ALL_FACTORS[name].low,
+                              recoil_uq.ALL_FACTORS[name].high, n)
             for name in names}
 
 

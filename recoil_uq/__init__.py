@@ -9,7 +9,7 @@ from here.
 
 from recoil_uq._version import __version__
 from recoil_uq.errors import ModelError, NightlyError, RecoilUQError, ReportError, StudyError
-from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
+from recoil_uq.model.factors import ALL_FACTORS, FACTOR_NAMES, FACTORS
 from recoil_uq.model.metrics import METRICS
 from recoil_uq.model.options import DEFAULT_DURATION, SolverOptions
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
@@ -21,6 +21,7 @@ from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE, analyze_dir, ru
 from recoil_uq.study.study_file import load_study
 
 __all__ = ["simulate", "RecoilParameters", "ParameterError", "wang_gao_2019", "FACTORS",
+           "ALL_FACTORS",
            "FACTOR_NAMES", "METRICS", "SolverOptions", "DEFAULT_DURATION", "load_study", "run_study", "analyze_dir", "write_report",
            "run_nightly", "RecoilUQError", "ModelError", "StudyError", "ReportError",
            "NightlyError", "plot_clearance_history", "save_figure", "RESULTS_FILE",

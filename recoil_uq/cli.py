@@ -69,7 +69,7 @@ Solve one emergency-disconnection case (by default the base case of Wang & Gao 2
 Factors not given stay at the base case. With --png, also write the clearance LMRP-BOP
 against time (the paper's Fig. 9) with its maximum and minimum marked.""")
     factors = parser.add_argument_group("factors (model-spec §7; SI units, phase in degrees)")
-    for name, factor in rq.FACTORS.items():
+    for name, factor in rq.ALL_FACTORS.items():
         factors.add_argument(f"--{name.replace('_', '-')}", type=float, metavar=factor.unit.upper(),
                              help=f"{factor.long_name} [{factor.unit}], "
                                   f"study range {factor.range_text()}, base {factor.base():g}")
@@ -88,26 +88,45 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""")
                         help="sign of the frontal mud force on the LMRP (default -1)")
     solver.add_argument("--collision-margin", type=float, default=0.0,
                         help="collision when the minimum clearance is below this [m] (default 0)")
+    solver.add_argument("--formulation", choices=("wang_gao_2019", "force_balance"),
+                        default="wang_gao_2019",
+                        help="the paper's model or the engineering force balance with its "
+                             "acceptance checks (docs/engineering.md; default wang_gao_2019)")
+    solver.add_argument("--inertia", choices=("submerged", "dry", "dry_contents"), default=None,
+                        help="block inertia (default: submerged for the paper, dry for force balance)")
+    solver.add_argument("--anti-recoil", action="store_true",
+                        help="force balance: model the anti-recoil valve")
+    solver.add_argument("--ars-direction", choices=("up", "both"), default=None,
+                        help="force balance: strokes the valve throttles (default up)")
     parser.add_argument("--png", metavar="PATH", help="write the clearance time series figure here")
     parser.set_defaults(handler=_simulate)
 
 
 def _simulate(args: argparse.Namespace) -> int:
 
-    samples = {name: [getattr(args, name)] for name in rq.FACTORS if getattr(args, name) is not None}
+    samples = {name: [getattr(args, name)] for name in rq.ALL_FACTORS
+               if getattr(args, name) is not None}
     ds = rq.simulate(samples or {"phase_deg": [0.0]}, duration=args.duration,
                   time_step=args.time_step, dat_model=args.dat_model, drag=not args.no_drag,
                   mud_friction=args.mud_friction, mud_friction_sign=args.mud_friction_sign,
                   frontal_force_sign=args.frontal_force_sign,
-                  collision_margin=args.collision_margin, keep_time_series=args.png is not None)
+                  collision_margin=args.collision_margin, keep_time_series=args.png is not None,
+                  formulation=args.formulation, inertia=args.inertia,
+                  anti_recoil=True if args.anti_recoil else None, ars_direction=args.ars_direction)
     case = ds.isel(sample=0)
     print(f"status: {case.status.item()}")
-    for name in rq.FACTORS:
-        print(f"  {name:24s} {case[name].item():12.6g} {case[name].attrs['units']}")
+    for name in rq.ALL_FACTORS:
+        if name in case:
+            print(f"  {name:24s} {case[name].item():12.6g} {case[name].attrs['units']}")
     for name in rq.METRICS:
+        if name not in case:          # an output of the other formulation
+            continue
         values = np.atleast_1d(case[name].values)
-        text = ", ".join(str(bool(v)) if values.dtype == bool else f"{v:.6g}" for v in values)
-        units = "" if values.dtype == bool else case[name].attrs.get("units", "")
+        if values.dtype == bool or values.dtype.kind in "UO":
+            text, units = ", ".join(str(v) if v != "" else "-" for v in values), ""
+        else:
+            text = ", ".join(f"{v:.6g}" for v in values)
+            units = case[name].attrs.get("units", "")
         print(f"{name:26s} {text} {units}  ({case[name].attrs['long_name']})")
     if args.png:
 
@@ -219,7 +238,7 @@ def _report(args: argparse.Namespace) -> int:
     path = rq.write_report(args.dir)
     print(f"{path}: report")
     if (path.parent / rq.REPRODUCTION_FILE).is_file():
-        print(f"{path.parent / REPRODUCTION_FILE}: Section 4.4 reproduction")
+        print(f"{path.parent / rq.REPRODUCTION_FILE}: Section 4.4 reproduction")
     return 0
 
 

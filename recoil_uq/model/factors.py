@@ -17,9 +17,10 @@ import pandas as pd
 from recoil_uq.errors import ModelError
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
 
-__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "RISER_GEOMETRY_GROUP", "base_values",
-           "resolve_samples", "physical_violations", "FORCE_BALANCE_FACTORS", "ARS_FACTORS",
-           "check_factor_scope"]
+__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "ENGINEERING_FACTORS", "ALL_FACTORS",
+           "ALL_FACTOR_NAMES", "RISER_GEOMETRY_GROUP", "base_values", "all_base_values",
+           "resolve_samples",
+           "physical_violations", "FORCE_BALANCE_FACTORS", "ARS_FACTORS", "check_factor_scope"]
 
 #: Group name of ``riser_outer_diameter`` and ``riser_wall_thickness`` in Morris/Sobol designs.
 RISER_GEOMETRY_GROUP = "riser geometry"
@@ -71,7 +72,15 @@ FACTORS: dict[str, Factor] = {f.name: f for f in (
            (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP),
     Factor("riser_wall_thickness", "m", "riser wall thickness", 0.01905, 0.03175,
            (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP),
-    # model-spec-engineering E9.1
+)}
+#: The seven factors of model-spec §7, in their fixed order (every results.nc carries them).
+FACTOR_NAMES: tuple[str, ...] = tuple(FACTORS)
+
+#: The factors of the engineering formulation, model-spec-engineering E9.1 (``mud_density``
+#: applies to both formulations, the others to the force balance). Kept apart from
+#: :data:`FACTORS` so that the seven paper factors, their order and the results and
+#: reports built on them stay as they were; studies and ``simulate`` take both.
+ENGINEERING_FACTORS: dict[str, Factor] = {f.name: f for f in (
     Factor("top_tension_ratio", "1", "tension setting / reference top tension", 0.75, 1.3,
            (0.75, 0.9, 1.0, 1.1, 1.3)),
     Factor("ars_delay", "s", "anti-recoil valve delay before closure", 0.0, 2.0,
@@ -82,7 +91,9 @@ FACTORS: dict[str, Factor] = {f.name: f for f in (
     Factor("mud_density", "kg/m3", "drilling mud density", 1200.0, 2000.0,
            (1200.0, 1400.0, 1600.0, 1800.0, 2000.0)),
 )}
-FACTOR_NAMES: tuple[str, ...] = tuple(FACTORS)
+#: Every factor ``simulate`` and study files take: the seven, then the engineering ones.
+ALL_FACTORS: dict[str, Factor] = {**FACTORS, **ENGINEERING_FACTORS}
+ALL_FACTOR_NAMES: tuple[str, ...] = tuple(ALL_FACTORS)
 
 _BASE = {
     "phase_deg": lambda p: 0.0,
@@ -114,7 +125,7 @@ def check_factor_scope(samples: "pd.DataFrame | Mapping[str, object]", force_bal
     ``ValueError``) naming the factor.
     """
     names = samples.columns if isinstance(samples, pd.DataFrame) else list(samples)
-    base = base_values(parameters)
+    base = all_base_values(parameters)
     for name in names:
         if name not in FORCE_BALANCE_FACTORS:
             continue
@@ -131,13 +142,18 @@ def check_factor_scope(samples: "pd.DataFrame | Mapping[str, object]", force_bal
 
 
 def base_values(parameters: RecoilParameters = wang_gao_2019) -> dict[str, float]:
-    """Base-case value of every factor for ``parameters``."""
+    """Base-case value of each of the seven factors (:data:`FACTORS`) for ``parameters``."""
     return {name: factor.base(parameters) for name, factor in FACTORS.items()}
+
+
+def all_base_values(parameters: RecoilParameters = wang_gao_2019) -> dict[str, float]:
+    """Base-case value of every factor, engineering ones included (:data:`ALL_FACTORS`)."""
+    return {name: factor.base(parameters) for name, factor in ALL_FACTORS.items()}
 
 
 def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
                     parameters: RecoilParameters = wang_gao_2019) -> dict[str, np.ndarray]:
-    """All seven factors as float arrays of one common length, missing ones at the base case.
+    """All factors (:data:`ALL_FACTORS`) as float arrays of one length, missing ones at the base case.
 
     Raises ``ValueError`` naming the offending factor for an unknown name, a non-numeric or
     non-finite value, or arrays of different lengths.
@@ -149,9 +165,9 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     else:
         raise TypeError("samples must be a pandas DataFrame or a mapping of factor names to "
                         f"arrays, got {type(samples).__name__}")
-    unknown = sorted(set(columns) - set(FACTOR_NAMES))
+    unknown = sorted(set(columns) - set(ALL_FACTOR_NAMES))
     if unknown:
-        raise ValueError(f"unknown factor(s) {unknown}; known factors: {list(FACTOR_NAMES)}")
+        raise ValueError(f"unknown factor(s) {unknown}; known factors: {list(ALL_FACTOR_NAMES)}")
     arrays: dict[str, np.ndarray] = {}
     for name, values in columns.items():
         array = _real_array(name, values)
@@ -161,7 +177,7 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
         bad = np.flatnonzero(~np.isfinite(array))
         if bad.size:
             raise ValueError(f"factor {name!r}: non-finite value {float(array[bad[0]])!r} at sample "
-                             f"{bad[0]}; allowed range {FACTORS[name].range_text()}")
+                             f"{bad[0]}; allowed range {ALL_FACTORS[name].range_text()}")
         arrays[name] = array
     lengths = {name: a.size for name, a in arrays.items() if a.size != 1}
     if len(set(lengths.values())) > 1:
@@ -169,9 +185,9 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     n = next(iter(lengths.values()), 1)
     if n == 0:
         raise ValueError("samples is empty: give at least one sample")
-    base = base_values(parameters)
+    base = all_base_values(parameters)
     return {name: np.broadcast_to(arrays.get(name, base[name]), (n,)).astype(float)
-            for name in FACTOR_NAMES}
+            for name in ALL_FACTOR_NAMES}
 
 
 def _real_array(name: str, values) -> np.ndarray:
@@ -187,7 +203,7 @@ def _real_array(name: str, values) -> np.ndarray:
         return array.astype(float)
     else:                            # bool, complex, strings
         bad = array.ravel()[0].item() if array.size else None
-    raise ValueError(f"factor {name!r}: values must be real numbers [{FACTORS[name].unit}], "
+    raise ValueError(f"factor {name!r}: values must be real numbers [{ALL_FACTORS[name].unit}], "
                      f"got {bad!r}")
 
 

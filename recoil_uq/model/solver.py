@@ -32,7 +32,8 @@ from typing import Mapping
 import numpy as np
 import xarray as xr
 
-from recoil_uq.model.factors import (FACTORS, FACTOR_NAMES, check_factor_scope,
+from recoil_uq.model.factors import (ALL_FACTORS, FACTOR_NAMES, FORCE_BALANCE_FACTORS,
+                                     ENGINEERING_FACTORS, check_factor_scope,
                                      physical_violations, resolve_samples)
 from recoil_uq.model.extrema import CrossingTracker, ExtremumTracker, hermite_zero_crossing
 from recoil_uq.model.metrics import CHECKS, METRICS, metrics_of
@@ -957,8 +958,11 @@ def _to_dataset(factors, valid, outputs, series, status, options: _Options,
                           f"{options.collision_margin:g} m (collision)"})
     data["status"] = ("sample", status.astype(str), {"long_name": "ok, or why the sample failed"})
     coords = {"sample": np.arange(n), "mode": [1, 2, 3]}
-    for name in FACTOR_NAMES:
-        factor = FACTORS[name]
+    # the seven factors, and the engineering ones the formulation uses (E9.1)
+    used = [name for name in ENGINEERING_FACTORS
+            if options.force_balance or name not in FORCE_BALANCE_FACTORS]
+    for name in FACTOR_NAMES + tuple(used):
+        factor = ALL_FACTORS[name]
         coords[name] = ("sample", factors[name], {"units": factor.unit, "long_name": factor.long_name})
     if series:
         time = np.arange(options.steps + 1) * options.time_step

@@ -45,7 +45,7 @@ from SALib.analyze import morris as _salib_morris
 from SALib.analyze import sobol as _salib_sobol
 
 from recoil_uq.study.designs import UNCERTAINTY_KINDS, Design, as_generator
-from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.factors import ALL_FACTORS as FACTORS
 from recoil_uq.errors import StudyError
 
 __all__ = ["analyze", "sobol_indices", "morris_indices", "uncertainty_statistics",

@@ -35,7 +35,7 @@ from recoil_uq.study import store
 from recoil_uq.study.analysis import analyze
 from recoil_uq.study.designs import Design
 from recoil_uq.study.plan import build_design
-from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.factors import ALL_FACTORS as FACTORS
 from recoil_uq.model.solver import simulate
 from recoil_uq.study.study_file import Study, load_study, parse_study
 from recoil_uq._version import __version__

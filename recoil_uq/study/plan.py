@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from recoil_uq.model.factors import FACTOR_NAMES, FACTORS, base_values
+from recoil_uq.model.factors import (ALL_FACTORS, ENGINEERING_FACTORS, FACTOR_NAMES,
+                                     all_base_values)
 from recoil_uq.study.designs import (UNCERTAINTY_KINDS, KINDS, Design, FactorRange, grid_design,
                                      morris_design, sobol_design, sweep_design,
                                      uncertainty_design)
@@ -18,21 +19,26 @@ __all__ = ["build_design"]
 
 
 def build_design(study: Study) -> Design:
-    """The design of a validated study: all seven factors as columns, SI, fixed order.
+    """The design of a validated study: the seven factors as columns, then the engineering
+    factors (model-spec-engineering E9.1) the study varies or fixes; SI, fixed order.
 
     Factors the study does not vary are at :func:`recoil_uq.factors.base_values` (phase 0)
     or at the study's ``[fixed]`` values. Random designs use ``study.seed``.
     """
-    base = base_values()
+    named = set(study.varied_factors) | {name for name, _ in study.fixed}
+    for sweep in study.sweeps if study.kind == "sweep" else ():
+        named |= {name for name, _ in sweep.fixed}
+    columns = FACTOR_NAMES + tuple(name for name in ENGINEERING_FACTORS if name in named)
+    base = all_base_values()
     base.update(dict(study.fixed))
-    base = {name: base[name] for name in FACTOR_NAMES}
-    units = {name: FACTORS[name].unit for name in FACTOR_NAMES}
+    base = {name: base[name] for name in columns}
+    units = {name: ALL_FACTORS[name].unit for name in columns}
     options = study.design_options
     if study.kind == "sweep":
         return sweep_design(study.sweeps, base, units=units)
     if study.kind == "grid":
         grid = dict(study.grid)
-        return grid_design({name: grid[name] for name in FACTOR_NAMES if name in grid}, base,
+        return grid_design({name: grid[name] for name in columns if name in grid}, base,
                            units=units)
     if study.kind == "sobol":
         return sobol_design(_ordered(study.ranges), options["n"],
@@ -45,13 +51,13 @@ def build_design(study: Study) -> Design:
                              seed=study.seed, base=base, units=units)
     if study.kind in UNCERTAINTY_KINDS:
         dists = dict(study.distributions)
-        return uncertainty_design({name: dists[name] for name in FACTOR_NAMES if name in dists},
+        return uncertainty_design({name: dists[name] for name in columns if name in dists},
                                   options["n"], method=study.kind, seed=study.seed, base=base,
                                   units=units)
     raise ValueError(f"unknown design kind {study.kind!r}; allowed: {', '.join(KINDS)}")
 
 
 def _ordered(ranges: Sequence[FactorRange]) -> list[FactorRange]:
-    """Ranges in FACTOR_NAMES order, so that reordering a study file keeps the design."""
+    """Ranges in factor order, so that reordering a study file keeps the design."""
     by_name = {r.name: r for r in ranges}
-    return [by_name[name] for name in FACTOR_NAMES if name in by_name]
+    return [by_name[name] for name in ALL_FACTORS if name in by_name]

@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from recoil_uq.model.factors import FACTOR_NAMES
+from recoil_uq.model.factors import ENGINEERING_FACTORS, FACTOR_NAMES
 from recoil_uq.model.metrics import METRICS
 from recoil_uq.model.solver import simulate
 
@@ -87,8 +87,8 @@ def rerun(results: xr.Dataset, samples: "Sequence[int] | np.ndarray | None" = No
         raise ValueError(f"results lack the factor coordinates {missing}; cannot solve the runs "
                          "again")
     chosen = results.isel(sample=positions)
-    frame = pd.DataFrame({name: np.asarray(chosen[name].values, dtype=float)
-                          for name in FACTOR_NAMES})
+    names = FACTOR_NAMES + tuple(n for n in ENGINEERING_FACTORS if n in results.variables)
+    frame = pd.DataFrame({name: np.asarray(chosen[name].values, dtype=float) for name in names})
     if solver_options is None:
         options = solver_options_of(results)
         # The step and duration the runs really had (simulate records them), so that a later

@@ -61,7 +61,7 @@ Schema (``docs/studies.md`` has the full reference with examples)::
 
     [analysis]                   # optional, kind-specific (see below)
 
-Factor keys are the names of :data:`recoil_uq.factors.FACTORS` (SI units; ``phase_deg`` in
+Factor keys are the names of :data:`recoil_uq.model.factors.ALL_FACTORS` (SI units; ``phase_deg`` in
 degrees) or a millimetre alias with the unit in the key (``riser_outer_diameter_mm``,
 ``riser_wall_thickness_mm``), converted to metres here and nowhere else. A value given in
 metres under a metre key that only makes sense in millimetres (``riser_outer_diameter =
@@ -97,7 +97,7 @@ from typing import Any, Mapping
 
 from recoil_uq.study.designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS, Distribution,
                       DistributionError, FactorRange, Sweep)
-from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
+from recoil_uq.model.factors import ALL_FACTOR_NAMES as FACTOR_NAMES, ALL_FACTORS as FACTORS
 from recoil_uq.model.metrics import ANALYSABLE_METRICS
 from recoil_uq.model.options import OPTION_RULES, OptionError, SolverOptions
 from recoil_uq.errors import StudyError

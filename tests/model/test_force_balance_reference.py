@@ -22,7 +22,8 @@ FLAG_TOLERANCE = {"clearance": 1e-3, "stroke_up": 1e-3, "stroke_down": 1e-3, "ma
 
 def random_case(seed, anti_recoil):
     rng = np.random.default_rng(seed)
-    case = {name: float(rng.uniform(recoil_uq.FACTORS[name].low, recoil_uq.FACTORS[name].high))
+    case = {name: float(rng.uniform(recoil_uq.ALL_FACTORS[name].low,
+                                         recoil_uq.ALL_FACTORS[name].high))
             for name in NAMES}
     case["heave_amplitude"] = min(case["heave_amplitude"], 6.0)
     case["heave_frequency"] = min(case["heave_frequency"], 0.6)

@@ -77,15 +77,9 @@ def test_mud_switch_error_at_the_default_step_is_far_below_a_millimetre():
         np.testing.assert_allclose(ds[name], fine[name], atol=2e-4)
 
 
-#: The seven factors of model-spec §7.
-PAPER_FACTORS = ("phase_deg", "water_depth", "heave_amplitude", "heave_frequency",
-                 "dat_stiffness_factor", "riser_outer_diameter", "riser_wall_thickness")
-
-
 def random_samples(n, seed):
     rng = np.random.default_rng(seed)
-    return {name: rng.uniform(recoil_uq.FACTORS[name].low, recoil_uq.FACTORS[name].high, n)
-            for name in PAPER_FACTORS}
+    return {name: rng.uniform(f.low, f.high, n) for name, f in recoil_uq.FACTORS.items()}
 
 
 @pytest.mark.parametrize("options", [{}, dict(dat_model="nonlinear", mud_friction="darcy")])

@@ -39,15 +39,10 @@ OPTION_SETS = [
 ]
 
 
-#: The seven factors of model-spec §7 (the reference model knows these).
-PAPER_FACTORS = ("phase_deg", "water_depth", "heave_amplitude", "heave_frequency",
-                 "dat_stiffness_factor", "riser_outer_diameter", "riser_wall_thickness")
-
-
 def random_cases(n, seed, max_amplitude=13.26):
     rng = np.random.default_rng(seed)
-    cases = [{name: float(rng.uniform(recoil_uq.FACTORS[name].low, recoil_uq.FACTORS[name].high))
-              for name in PAPER_FACTORS} for _ in range(n)]
+    cases = [{name: float(rng.uniform(f.low, f.high)) for name, f in recoil_uq.FACTORS.items()}
+             for _ in range(n)]
     for case in cases:
         case["heave_amplitude"] = min(case["heave_amplitude"], max_amplitude)
     return cases

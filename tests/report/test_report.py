@@ -32,27 +32,28 @@ SMALL = ("morris_small", "sobol_small", "uncertainty_small", "grid_small", "swee
 
 #: A study with a failed run (not in tests/support/studies/, whose studies all run cleanly).
 SWEEP_FAILED = """\
-# A sweep with one run that cannot be solved: the nonlinear DAT at phase 270 deg and a
-# 13.26 m heave starts with the piston beyond the rear-end stroke (xp = 13.26 m > 9.135 m).
+# A sweep with one run that cannot be solved: the anti-recoil valve's 1.5 in orifice is too
+# stiff for a 0.5 s step even refined 32x (lambda_v*h > 0.6, model-spec-engineering E11), so
+# that run is "unresolved". (The nonlinear DAT's "gas volume emptied" failure used here
+# before is now the stroke-out outcome of E4.4, status "ok".)
 [study]
 name = "sweep_failed"
-description = "Test: a phase sweep whose 270 deg run empties the rear-end gas volume"
+description = "Test: an orifice sweep whose 1.5 in run is unresolved at a 0.5 s step"
 outputs = ["max_clearance", "min_clearance"]
 chunk_size = 3
 
 [solver]
 duration = 3.0
-dat_model = "nonlinear"
+time_step = 0.5
+formulation = "force_balance"
+anti_recoil = true
 
 [design]
 kind = "sweep"
 
 [[sweeps]]
-name = "phase"
-phase_deg = [0, 90, 270]
-
-[fixed]
-heave_amplitude = 13.26
+name = "orifice"
+ars_orifice_diameter = [0.0381, 0.0762, 0.1524]
 """
 
 # model-spec §8, transcribed again here (independently of recoil_uq/paper.py).
@@ -211,7 +212,7 @@ def test_failed_runs_are_listed(small):
     results = store.load_dataset(small["sweep_failed"] / "results.nc")
     status = [str(s) for s in results["status"].values]
     failed = [s for s in status if s != "ok"]
-    assert len(failed) == 1 and "rear-end gas volume emptied" in failed[0]
+    assert len(failed) == 1 and failed[0].startswith("unresolved: the tensioner")
     assert 'id="table-failed"' in html and failed[0] in html
     assert 'id="table-failed"' not in (small["grid_small"] / REPORT_FILE).read_text()
 
