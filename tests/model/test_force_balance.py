@@ -15,6 +15,7 @@ import recoil_uq
 from recoil_uq.model.params import wang_gao_2019 as P
 from recoil_uq.model.physics.mud import MudColumn
 from recoil_uq.model.physics.riser import inertia_masses, riser_properties, stiffness_matrix
+from recoil_uq.model.physics.tension import GasSpring, rod_end_precharge
 
 FB = dict(formulation="force_balance")
 ARS = dict(FB, anti_recoil=True)
@@ -368,3 +369,24 @@ def test_physical_violations_of_the_new_factors_are_flagged_per_sample():
     assert d.status[0].item() == "invalid input: ars_ramp_time must be > 0 s"
     assert d.status[1].item() == "invalid input: mud_density must exceed seawater_density 1025 kg/m3"
     assert not d.safe.any() and (d.failed_checks == "").all()
+
+
+def test_nonlinear_continuation_is_c1_at_the_stroke_limit():
+    # E10.4.8: force jump < 0.6 N over 2e-7 m, stiffness 2951.160 / 2951.161 kN/m at +8 m.
+    setting = np.array([15.769599381751213e6])
+    spring = GasSpring(setting, np.array([727337.26]), np.array([1.0]),
+                       rod_end_precharge(setting, P), np.array([-8.0]), np.array([8.0]), True)
+    inside, k_inside = spring.force_and_stiffness(np.array([8.0 - 1e-7]), P)
+    outside, k_outside = spring.force_and_stiffness(np.array([8.0 + 1e-7]), P)
+    assert abs(inside[0] - outside[0]) < 0.6
+    assert k_inside[0] == pytest.approx(2951.160e3, abs=1.0)
+    assert k_outside[0] == pytest.approx(2951.161e3, abs=1.0)
+
+
+def test_legacy_planted_nonlinear_case_strokes_out_at_the_start():
+    # E10.4.8: A = 10.6 m, φ = 276° (paper formulation, nonlinear): time_of_stroke_out = 0
+    # instead of a step-dependent "gas volume emptied".
+    d = recoil_uq.simulate(base(heave_amplitude=10.6, phase_deg=276.0), duration=5.0,
+                           dat_model="nonlinear").isel(sample=0)
+    assert d.status.item() == "ok" and d.stroke_out.item()
+    assert float(d.time_of_stroke_out) == 0.0
