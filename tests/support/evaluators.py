@@ -74,7 +74,7 @@ def fake_simulate(samples: pd.DataFrame, *, marker_dir: str = "", delay: float =
     digits of the SHA-1 of the chunk's values, :func:`chunk_id`) tells which chunk was
     evaluated; ``delay`` sleeps that long per call.
     """
-    from recoil_uq.model.factors import FACTORS, resolve_samples
+    from recoil_uq.model.factors import FACTOR_NAMES, FACTORS, resolve_samples
 
     if marker_dir:
         Path(marker_dir, f"{chunk_id(samples)}.{os.getpid()}.{uuid.uuid4().hex}").touch()
@@ -99,7 +99,8 @@ def fake_simulate(samples: pd.DataFrame, *, marker_dir: str = "", delay: float =
     data["collision"] = ("sample", metrics["min_clearance"] < 0.0, {"units": "1"})
     data["status"] = ("sample", np.full(n, "ok", dtype=object), {})
     coords = {"sample": np.arange(n), "mode": [1, 2, 3]}
-    coords.update({name: ("sample", f[name], {"units": FACTORS[name].unit}) for name in f})
+    coords.update({name: ("sample", f[name], {"units": FACTORS[name].unit})
+                   for name in FACTOR_NAMES})
     return xr.Dataset(data, coords=coords, attrs={"model": "fake_simulate"})
 
 

@@ -22,7 +22,12 @@ import pytest
 
 import recoil_uq
 from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, MIN_ANNULUS_GAP
-from recoil_uq.model.metrics import SCALAR_METRICS as METRICS
+from recoil_uq.model.metrics import METRICS as ALL_METRICS, metrics_of
+
+#: The float outputs of the paper's formulation that every solved sample has (event times,
+#: NaN when the event does not happen, excepted).
+METRICS = tuple(name for name in metrics_of("wang_gao_2019")
+                if ALL_METRICS[name].kind == "scalar" and not ALL_METRICS[name].event)
 
 DURATION = 5.0
 #: No clearance of a successful sample is this large, even with the inputs beyond §7 of
@@ -200,14 +205,15 @@ def test_a_sample_does_not_depend_on_its_batch():
 
 def test_no_runtime_warning_escapes_for_a_stroked_out_sample():
     """Found by this fuzz: a NaN stiffness ratio of a stroked-out sample was cast to int
-    (numpy RuntimeWarning, an exception under python -W error)."""
+    (numpy RuntimeWarning, an exception under python -W error). The stroke-out is now an
+    outcome (model-spec-engineering E4.4): solved, flagged, no warning."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ds = recoil_uq.simulate({"phase_deg": [254.4387136106123],
                                  "heave_amplitude": [9.719725501536924],
                                  "dat_stiffness_factor": [17.594315195747342]},
                                 duration=5.0, time_step=0.05, dat_model="nonlinear")
-    assert ds["status"].values[0].startswith("nonlinear DAT: rear-end gas volume emptied")
+    assert ds["status"].values[0] == "ok" and ds["stroke_out"].values[0]
 
 
 _ANNULUS = (0.5334 - PIPE) / 2.0  # base riser: the wall that leaves no annulus
