@@ -69,7 +69,7 @@ Solve one emergency-disconnection case (by default the base case of Wang & Gao 2
 Factors not given stay at the base case. With --png, also write the clearance LMRP-BOP
 against time (the paper's Fig. 9) with its maximum and minimum marked.""")
     factors = parser.add_argument_group("factors (model-spec §7; SI units, phase in degrees)")
-    for name, factor in rq.ALL_FACTORS.items():
+    for name, factor in rq.FACTORS.items():
         factors.add_argument(f"--{name.replace('_', '-')}", type=float, metavar=factor.unit.upper(),
                              help=f"{factor.long_name} [{factor.unit}], "
                                   f"study range {factor.range_text()}, base {factor.base():g}")
@@ -104,7 +104,7 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""")
 
 def _simulate(args: argparse.Namespace) -> int:
 
-    samples = {name: [getattr(args, name)] for name in rq.ALL_FACTORS
+    samples = {name: [getattr(args, name)] for name in rq.FACTORS
                if getattr(args, name) is not None}
     ds = rq.simulate(samples or {"phase_deg": [0.0]}, duration=args.duration,
                   time_step=args.time_step, dat_model=args.dat_model, drag=not args.no_drag,
@@ -115,7 +115,7 @@ def _simulate(args: argparse.Namespace) -> int:
                   anti_recoil=True if args.anti_recoil else None, ars_direction=args.ars_direction)
     case = ds.isel(sample=0)
     print(f"status: {case.status.item()}")
-    for name in rq.ALL_FACTORS:
+    for name in rq.FACTORS:
         if name in case:
             print(f"  {name:24s} {case[name].item():12.6g} {case[name].attrs['units']}")
     for name in rq.METRICS:
@@ -191,8 +191,20 @@ def _run(args: argparse.Namespace) -> int:
     n = result.results.sizes["sample"]
     print(f"{result.results_path}: {n} runs "
           f"({int((result.results['status'] != 'ok').sum())} failed)")
-    print(f"{result.indices_path}: analysis")
+    _print_analysis(result)
     return 0
+
+
+def _print_analysis(result) -> None:
+    """The analysis files that run_study or analyze_dir wrote (``result``), and how an
+    automatic stop ended."""
+    print(f"{result.indices_path}: analysis")
+    if "stop_message" in result.indices.attrs:
+        print(f"  {result.indices.attrs['stop_message']}")
+    for name, data in ((rq.CONVERGENCE_FILE, result.convergence),
+                       (rq.REGIONAL_FILE, result.regional)):
+        if data is not None:
+            print(f"{result.out_dir / name}: {name.removesuffix('.nc')}")
 
 
 # --- analyze --------------------------------------------------------------------------------
@@ -211,7 +223,7 @@ is repeated.""")
 
 def _analyze(args: argparse.Namespace) -> int:
     result = rq.analyze_dir(args.dir)
-    print(f"{result.indices_path}: analysis")
+    _print_analysis(result)
     return 0
 
 

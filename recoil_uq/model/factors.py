@@ -17,10 +17,9 @@ import pandas as pd
 from recoil_uq.errors import ModelError
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
 
-__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "ENGINEERING_FACTORS", "ALL_FACTORS",
-           "ALL_FACTOR_NAMES", "RISER_GEOMETRY_GROUP", "base_values", "all_base_values",
-           "resolve_samples",
-           "physical_violations", "FORCE_BALANCE_FACTORS", "ARS_FACTORS", "check_factor_scope"]
+__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "RISER_GEOMETRY_GROUP", "base_values",
+           "resolve_samples", "physical_violations", "FORCE_BALANCE_FACTORS", "ARS_FACTORS",
+           "check_factor_scope", "ENGINEERING_FACTORS"]
 
 #: Group name of ``riser_outer_diameter`` and ``riser_wall_thickness`` in Morris/Sobol designs.
 RISER_GEOMETRY_GROUP = "riser geometry"
@@ -32,7 +31,9 @@ class Factor:
 
     ``low``/``high`` are the global range of model-spec §7 (``high`` excluded when
     ``high_inclusive`` is false, as for the phase). ``sweep_values`` are the Section 4.4
-    sweep values of the paper.
+    sweep values of the paper. ``display_unit`` and ``display_scale`` say how tables,
+    figures and study files show the factor to people (riser diameters in mm: value [m] ×
+    1000); the data stay SI.
     """
 
     name: str
@@ -43,6 +44,13 @@ class Factor:
     sweep_values: tuple[float, ...]
     high_inclusive: bool = True
     group: str | None = None
+    display_unit: str = ""
+    display_scale: float = 1.0
+
+    @property
+    def shown_unit(self) -> str:
+        """The unit people read the factor in (``display_unit``, else the SI unit)."""
+        return self.display_unit or self.unit
 
     def base(self, parameters: RecoilParameters = wang_gao_2019) -> float:
         """Base-case value of this factor for ``parameters`` [unit of the factor]."""
@@ -69,31 +77,24 @@ FACTORS: dict[str, Factor] = {f.name: f for f in (
     Factor("dat_stiffness_factor", "1", "DAT stiffness factor (multiple of K)", 0.5, 4.0,
            (0.5, 1.0, 2.0, 4.0)),
     Factor("riser_outer_diameter", "m", "riser outer diameter", 0.4826, 0.5842,
-           (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP),
+           (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP, display_unit="mm",
+           display_scale=1000.0),
     Factor("riser_wall_thickness", "m", "riser wall thickness", 0.01905, 0.03175,
-           (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP),
-)}
-#: The seven factors of model-spec §7, in their fixed order (every results.nc carries them).
-FACTOR_NAMES: tuple[str, ...] = tuple(FACTORS)
-
-#: The factors of the engineering formulation, model-spec-engineering E9.1 (``mud_density``
-#: applies to both formulations, the others to the force balance). Kept apart from
-#: :data:`FACTORS` so that the seven paper factors, their order and the results and
-#: reports built on them stay as they were; studies and ``simulate`` take both.
-ENGINEERING_FACTORS: dict[str, Factor] = {f.name: f for f in (
+           (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP, display_unit="mm",
+           display_scale=1000.0),
+    # model-spec-engineering E9.1
     Factor("top_tension_ratio", "1", "tension setting / reference top tension", 0.75, 1.3,
            (0.75, 0.9, 1.0, 1.1, 1.3)),
     Factor("ars_delay", "s", "anti-recoil valve delay before closure", 0.0, 2.0,
            (0.0, 0.5, 1.0, 2.0)),
     Factor("ars_ramp_time", "s", "anti-recoil valve closing time", 0.2, 3.0, (0.2, 1.0, 2.0, 3.0)),
     Factor("ars_orifice_diameter", "m", "anti-recoil residual orifice diameter", 0.0381, 0.1524,
-           (0.0381, 0.0508, 0.0762, 0.1016, 0.1524)),
+           (0.0381, 0.0508, 0.0762, 0.1016, 0.1524), display_unit="in",
+           display_scale=1.0 / 0.0254),
     Factor("mud_density", "kg/m3", "drilling mud density", 1200.0, 2000.0,
            (1200.0, 1400.0, 1600.0, 1800.0, 2000.0)),
 )}
-#: Every factor ``simulate`` and study files take: the seven, then the engineering ones.
-ALL_FACTORS: dict[str, Factor] = {**FACTORS, **ENGINEERING_FACTORS}
-ALL_FACTOR_NAMES: tuple[str, ...] = tuple(ALL_FACTORS)
+FACTOR_NAMES: tuple[str, ...] = tuple(FACTORS)
 
 _BASE = {
     "phase_deg": lambda p: 0.0,
@@ -114,6 +115,8 @@ _BASE = {
 FORCE_BALANCE_FACTORS = ("top_tension_ratio", "ars_delay", "ars_ramp_time",
                          "ars_orifice_diameter")
 ARS_FACTORS = ("ars_delay", "ars_ramp_time", "ars_orifice_diameter")
+#: The factors model-spec-engineering E9.1 added to the seven of model-spec §7.
+ENGINEERING_FACTORS = FORCE_BALANCE_FACTORS + ("mud_density",)
 
 
 def check_factor_scope(samples: "pd.DataFrame | Mapping[str, object]", force_balance: bool,
@@ -125,7 +128,7 @@ def check_factor_scope(samples: "pd.DataFrame | Mapping[str, object]", force_bal
     ``ValueError``) naming the factor.
     """
     names = samples.columns if isinstance(samples, pd.DataFrame) else list(samples)
-    base = all_base_values(parameters)
+    base = base_values(parameters)
     for name in names:
         if name not in FORCE_BALANCE_FACTORS:
             continue
@@ -142,18 +145,13 @@ def check_factor_scope(samples: "pd.DataFrame | Mapping[str, object]", force_bal
 
 
 def base_values(parameters: RecoilParameters = wang_gao_2019) -> dict[str, float]:
-    """Base-case value of each of the seven factors (:data:`FACTORS`) for ``parameters``."""
+    """Base-case value of every factor for ``parameters``."""
     return {name: factor.base(parameters) for name, factor in FACTORS.items()}
-
-
-def all_base_values(parameters: RecoilParameters = wang_gao_2019) -> dict[str, float]:
-    """Base-case value of every factor, engineering ones included (:data:`ALL_FACTORS`)."""
-    return {name: factor.base(parameters) for name, factor in ALL_FACTORS.items()}
 
 
 def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
                     parameters: RecoilParameters = wang_gao_2019) -> dict[str, np.ndarray]:
-    """All factors (:data:`ALL_FACTORS`) as float arrays of one length, missing ones at the base case.
+    """All seven factors as float arrays of one common length, missing ones at the base case.
 
     Raises ``ValueError`` naming the offending factor for an unknown name, a non-numeric or
     non-finite value, or arrays of different lengths.
@@ -163,31 +161,31 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     elif isinstance(samples, Mapping):
         columns = {str(k): v for k, v in samples.items()}
     else:
-        raise TypeError("samples must be a pandas DataFrame or a mapping of factor names to "
+        raise ModelError("samples must be a pandas DataFrame or a mapping of factor names to "
                         f"arrays, got {type(samples).__name__}")
-    unknown = sorted(set(columns) - set(ALL_FACTOR_NAMES))
+    unknown = sorted(set(columns) - set(FACTOR_NAMES))
     if unknown:
-        raise ValueError(f"unknown factor(s) {unknown}; known factors: {list(ALL_FACTOR_NAMES)}")
+        raise ModelError(f"unknown factor(s) {unknown}; known factors: {list(FACTOR_NAMES)}")
     arrays: dict[str, np.ndarray] = {}
     for name, values in columns.items():
         array = _real_array(name, values)
         if array.ndim != 1:
-            raise ValueError(f"factor {name!r}: expected a 1-D array over samples, "
+            raise ModelError(f"factor {name!r}: expected a 1-D array over samples, "
                              f"got shape {array.shape}")
         bad = np.flatnonzero(~np.isfinite(array))
         if bad.size:
-            raise ValueError(f"factor {name!r}: non-finite value {float(array[bad[0]])!r} at sample "
-                             f"{bad[0]}; allowed range {ALL_FACTORS[name].range_text()}")
+            raise ModelError(f"factor {name!r}: non-finite value {float(array[bad[0]])!r} at sample "
+                             f"{bad[0]}; allowed range {FACTORS[name].range_text()}")
         arrays[name] = array
     lengths = {name: a.size for name, a in arrays.items() if a.size != 1}
     if len(set(lengths.values())) > 1:
-        raise ValueError(f"factor arrays have different lengths: {lengths}")
+        raise ModelError(f"factor arrays have different lengths: {lengths}")
     n = next(iter(lengths.values()), 1)
     if n == 0:
-        raise ValueError("samples is empty: give at least one sample")
-    base = all_base_values(parameters)
+        raise ModelError("samples is empty: give at least one sample")
+    base = base_values(parameters)
     return {name: np.broadcast_to(arrays.get(name, base[name]), (n,)).astype(float)
-            for name in ALL_FACTOR_NAMES}
+            for name in FACTOR_NAMES}
 
 
 def _real_array(name: str, values) -> np.ndarray:
@@ -203,7 +201,7 @@ def _real_array(name: str, values) -> np.ndarray:
         return array.astype(float)
     else:                            # bool, complex, strings
         bad = array.ravel()[0].item() if array.size else None
-    raise ValueError(f"factor {name!r}: values must be real numbers [{ALL_FACTORS[name].unit}], "
+    raise ModelError(f"factor {name!r}: values must be real numbers [{FACTORS[name].unit}], "
                      f"got {bad!r}")
 
 

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from recoil_uq.model.factors import (ALL_FACTORS, ENGINEERING_FACTORS, FACTOR_NAMES,
-                                     all_base_values)
+from recoil_uq.model.factors import ENGINEERING_FACTORS, FACTOR_NAMES, FACTORS, base_values
 from recoil_uq.study.designs import (UNCERTAINTY_KINDS, KINDS, Design, FactorRange, grid_design,
                                      morris_design, sobol_design, sweep_design,
                                      uncertainty_design)
@@ -18,30 +17,37 @@ from recoil_uq.study.study_file import Study
 __all__ = ["build_design"]
 
 
-def build_design(study: Study) -> Design:
-    """The design of a validated study: the seven factors as columns, then the engineering
-    factors (model-spec-engineering E9.1) the study varies or fixes; SI, fixed order.
+def build_design(study: Study, n: "int | None" = None) -> Design:
+    """The design of a validated study: the seven factors of model-spec §7 as columns, then
+    the engineering factors (model-spec-engineering E9.1) the study varies or fixes; SI,
+    fixed order. (So a study of the paper's factors keeps its design, and its stored
+    chunks resume.)
 
     Factors the study does not vary are at :func:`recoil_uq.factors.base_values` (phase 0)
-    or at the study's ``[fixed]`` values. Random designs use ``study.seed``.
+    or at the study's ``[fixed]`` values. Random designs use ``study.seed``. ``n`` replaces
+    ``design.n`` of a Sobol' study (a later stage of ``design.stop``: the same sequence,
+    longer).
     """
+    if n is not None and study.kind != "sobol":
+        raise ValueError(f"n = {n!r}: only a sobol design can be built at another n")
     named = set(study.varied_factors) | {name for name, _ in study.fixed}
     for sweep in study.sweeps if study.kind == "sweep" else ():
         named |= {name for name, _ in sweep.fixed}
-    columns = FACTOR_NAMES + tuple(name for name in ENGINEERING_FACTORS if name in named)
-    base = all_base_values()
+    columns = tuple(name for name in FACTOR_NAMES
+                    if name not in ENGINEERING_FACTORS or name in named)
+    base = base_values()
     base.update(dict(study.fixed))
     base = {name: base[name] for name in columns}
-    units = {name: ALL_FACTORS[name].unit for name in columns}
+    units = {name: FACTORS[name].unit for name in columns}
     options = study.design_options
     if study.kind == "sweep":
         return sweep_design(study.sweeps, base, units=units)
     if study.kind == "grid":
         grid = dict(study.grid)
-        return grid_design({name: grid[name] for name in columns if name in grid}, base,
+        return grid_design({name: grid[name] for name in FACTOR_NAMES if name in grid}, base,
                            units=units)
     if study.kind == "sobol":
-        return sobol_design(_ordered(study.ranges), options["n"],
+        return sobol_design(_ordered(study.ranges), options["n"] if n is None else n,
                             second_order=options["second_order"], seed=study.seed, base=base,
                             units=units)
     if study.kind == "morris":
@@ -51,13 +57,13 @@ def build_design(study: Study) -> Design:
                              seed=study.seed, base=base, units=units)
     if study.kind in UNCERTAINTY_KINDS:
         dists = dict(study.distributions)
-        return uncertainty_design({name: dists[name] for name in columns if name in dists},
+        return uncertainty_design({name: dists[name] for name in FACTOR_NAMES if name in dists},
                                   options["n"], method=study.kind, seed=study.seed, base=base,
                                   units=units)
     raise ValueError(f"unknown design kind {study.kind!r}; allowed: {', '.join(KINDS)}")
 
 
 def _ordered(ranges: Sequence[FactorRange]) -> list[FactorRange]:
-    """Ranges in factor order, so that reordering a study file keeps the design."""
+    """Ranges in FACTOR_NAMES order, so that reordering a study file keeps the design."""
     by_name = {r.name: r for r in ranges}
-    return [by_name[name] for name in ALL_FACTORS if name in by_name]
+    return [by_name[name] for name in FACTOR_NAMES if name in by_name]

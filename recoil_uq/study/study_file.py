@@ -33,6 +33,8 @@ Schema (``docs/studies.md`` has the full reference with examples)::
     kind = "sobol"               # sweep | grid | morris | sobol | monte_carlo | latin_hypercube
     n = 1024                     # sobol: power of two; monte_carlo/latin_hypercube: >= 2
     second_order = true          # sobol only (default false)
+    stop = { ci_width = 0.05, max_n = 65536 }  # sobol only, optional: double n until every
+                                 # S1/ST interval is <= ci_width wide, or n = max_n
     trajectories = 40            # morris only, >= 2
     levels = 4                   # morris only, even >= 2 (default 4)
     optimal_trajectories = 10    # morris only, optional, 2 <= r < trajectories
@@ -61,7 +63,7 @@ Schema (``docs/studies.md`` has the full reference with examples)::
 
     [analysis]                   # optional, kind-specific (see below)
 
-Factor keys are the names of :data:`recoil_uq.model.factors.ALL_FACTORS` (SI units; ``phase_deg`` in
+Factor keys are the names of :data:`recoil_uq.factors.FACTORS` (SI units; ``phase_deg`` in
 degrees) or a millimetre alias with the unit in the key (``riser_outer_diameter_mm``,
 ``riser_wall_thickness_mm``), converted to metres here and nowhere else. A value given in
 metres under a metre key that only makes sense in millimetres (``riser_outer_diameter =
@@ -79,7 +81,11 @@ range of model-spec §7; range bounds (``low``, ``high``) may equal the ends of 
   or ``"refuse"``;
 - monte_carlo / latin_hypercube: ``quantiles`` (default [0.05, 0.25, 0.5, 0.75, 0.95]),
   ``conf_level`` (of the P(collision) interval, 0.95), ``failed`` = ``"refuse"`` (default) or
-  ``"drop"`` (statistics of the successful runs only);
+  ``"drop"`` (statistics of the successful runs only); ``rsa`` (false) with ``rsa_output``
+  (a metric, default ``"min_clearance"``), ``rsa_threshold`` (in its unit; default the
+  collision margin for min_clearance), ``rsa_unsafe`` (``"below"`` or ``"above"`` the
+  threshold), ``rsa_bins`` (10); ``delta`` (false) with ``delta_resamples`` (10): regional
+  and delta indices (``Study.regional_options``, ``OUT/regional.nc``);
 - sweep / grid: none.
 """
 
@@ -97,13 +103,13 @@ from typing import Any, Mapping
 
 from recoil_uq.study.designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS, Distribution,
                       DistributionError, FactorRange, Sweep)
-from recoil_uq.model.factors import ALL_FACTOR_NAMES as FACTOR_NAMES, ALL_FACTORS as FACTORS
-from recoil_uq.model.metrics import ANALYSABLE_METRICS
+from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
+from recoil_uq.model.metrics import ANALYSABLE_METRICS, METRICS as _METRIC_TABLE
 from recoil_uq.model.options import OPTION_RULES, OptionError, SolverOptions
 from recoil_uq.errors import StudyError
 
 __all__ = ["Study", "StudyError", "load_study", "parse_study", "METRICS", "DEFAULT_OUTPUTS",
-           "FACTOR_KEYS", "FAILED_POLICIES"]
+           "FACTOR_KEYS", "FAILED_POLICIES", "REGIONAL_KEYS"]
 
 
 #: Per-sample scalar metrics of :func:`recoil_uq.simulate` that a study may analyse.
@@ -116,8 +122,8 @@ DEFAULT_QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 #: the file).
 FACTOR_KEYS: dict[str, tuple[str, float, str]] = {
     **{name: (name, 1.0, f.unit) for name, f in FACTORS.items()},
-    "riser_outer_diameter_mm": ("riser_outer_diameter", 1000.0, "mm"),
-    "riser_wall_thickness_mm": ("riser_wall_thickness", 1000.0, "mm"),
+    **{f"{name}_{f.display_unit}": (name, f.display_scale, f.display_unit)
+       for name, f in FACTORS.items() if f.display_unit},
 }
 
 
@@ -146,13 +152,16 @@ FAILED_POLICIES: dict[str, tuple[str, ...]] = {
     "latin_hypercube": ("refuse", "drop"),
 }
 
+#: ``[analysis]`` keys of uncertainty designs that ask for regional (RSA) and delta indices.
+REGIONAL_KEYS = ("rsa", "rsa_output", "rsa_threshold", "rsa_unsafe", "rsa_bins", "delta",
+                 "delta_resamples")
 _TOP_KEYS = ("study", "solver", "design", "factors", "sweeps", "fixed", "analysis")
 _STUDY_KEYS = ("name", "description", "seed", "chunk_size", "outputs")
 _DESIGN_KEYS = {
     "sweep": ("kind",),
     "grid": ("kind",),
     "morris": ("kind", "trajectories", "levels", "optimal_trajectories"),
-    "sobol": ("kind", "n", "second_order"),
+    "sobol": ("kind", "n", "second_order", "stop"),
     "monte_carlo": ("kind", "n"),
     "latin_hypercube": ("kind", "n"),
 }
@@ -161,8 +170,8 @@ _ANALYSIS_KEYS = {
     "grid": (),
     "morris": ("conf_level", "num_resamples", "failed"),
     "sobol": ("calc_second_order", "conf_level", "num_resamples", "failed"),
-    "monte_carlo": ("quantiles", "conf_level", "failed"),
-    "latin_hypercube": ("quantiles", "conf_level", "failed"),
+    "monte_carlo": ("quantiles", "conf_level", "failed", *REGIONAL_KEYS),
+    "latin_hypercube": ("quantiles", "conf_level", "failed", *REGIONAL_KEYS),
 }
 _PAPER_VALUES = "section 4.4"
 _TAIL_LIMIT = 1e-3  # largest probability an unbounded distribution may put outside §7
@@ -224,6 +233,7 @@ class Study:
     distributions: tuple[tuple[str, Distribution], ...] = ()
     fixed: tuple[tuple[str, float], ...] = ()
     analysis: tuple[tuple[str, Any], ...] = ()
+    regional: tuple[tuple[str, Any], ...] = ()
     source: str = "<string>"
     text: str = field(default="", repr=False, compare=False)
 
@@ -241,6 +251,12 @@ class Study:
     def analysis_options(self) -> dict[str, Any]:
         """Keyword options for :func:`recoil_uq.analysis.analyze`, defaults filled in."""
         return _unpack(self.analysis)
+
+    @property
+    def regional_options(self) -> dict[str, Any]:
+        """Uncertainty designs: what ``[analysis]`` asks of regional (``rsa``) and delta
+        indices, defaults filled in (``rsa`` and ``delta`` False when not asked for)."""
+        return _unpack(self.regional)
 
     @property
     def varied_factors(self) -> tuple[str, ...]:
@@ -498,13 +514,16 @@ class _Parser:
             else:
                 distributions = self.distributions(factors)
 
-        analysis = self.analysis(self.table(data, "analysis", "analysis"), kind, design, seed,
-                                 solver)
+        analysis_table = self.table(data, "analysis", "analysis")
+        analysis = self.analysis(analysis_table, kind, design, seed, solver)
+        regional = (self.regional(analysis_table, solver, seed, outputs)
+                    if kind in UNCERTAINTY_KINDS else {})
         return Study(name=name, kind=kind, description=description, seed=seed,
                      chunk_size=chunk_size, outputs=outputs, solver=_pairs(solver),
                      design=_pairs(design), sweeps=sweeps, grid=grid, ranges=ranges,
                      distributions=distributions, fixed=tuple(fixed.items()),
-                     analysis=_pairs(analysis), source=self.source, text=text)
+                     analysis=_pairs(analysis), regional=_pairs(regional),
+                     source=self.source, text=text)
 
     def outputs(self, value: Any) -> tuple[str, ...]:
         key = "study.outputs"
@@ -531,6 +550,8 @@ class _Parser:
             options["n"] = n
             options["second_order"] = self.boolean(table.get("second_order", False),
                                                    "design.second_order")
+            if "stop" in table:
+                options.update(self.stop(table["stop"], n))
         elif kind == "morris":
             if "trajectories" not in table:
                 raise self.fail_missing("design.trajectories",
@@ -551,6 +572,25 @@ class _Parser:
                 raise self.fail_missing("design.n", "give the number of runs (>= 2)")
             options["n"] = self.integer(table["n"], "design.n", 2)
         return options
+
+    def stop(self, value: Any, n: int) -> dict[str, Any]:
+        """``design.stop`` -> design options ``stop_ci_width`` and ``stop_max_n``."""
+        key = "design.stop"
+        if not isinstance(value, dict):
+            raise self.fail(key, value, "expected a table { ci_width = 0.05, max_n = 65536 }")
+        self.check_keys(value, key, ("ci_width", "max_n"))
+        for name in ("ci_width", "max_n"):
+            if name not in value:
+                raise self.fail_missing(f"{key}.{name}", "give both ci_width (largest full "
+                                        "width of an S1/ST interval) and max_n (largest n)")
+        width = self.number(value["ci_width"], f"{key}.ci_width")
+        if not 0.0 < width < 2.0:
+            raise self.fail(f"{key}.ci_width", value["ci_width"], "the largest accepted full "
+                            "width of an S1/ST interval must lie in (0, 2)")
+        max_n = self.integer(value["max_n"], f"{key}.max_n")
+        if max_n < n or max_n & (max_n - 1):
+            raise self.fail(f"{key}.max_n", max_n, f"must be a power of two >= design.n = {n}")
+        return {"stop_ci_width": width, "stop_max_n": max_n}
 
     def solver(self, table: Mapping[str, Any]) -> dict[str, Any]:
         """The ``[solver]`` table: TOML types checked here, values by the solver's own rules
@@ -758,6 +798,43 @@ class _Parser:
             options["collision_margin"] = float(solver.get("collision_margin", 0.0))
         else:
             options["seed"] = seed
+        return options
+
+
+    def regional(self, table: Mapping[str, Any], solver: Mapping[str, Any], seed: int | None,
+                 outputs: tuple[str, ...]) -> dict[str, Any]:
+        """``rsa*`` and ``delta*`` keys of ``[analysis]`` (uncertainty designs)."""
+        options: dict[str, Any] = {
+            "rsa": self.boolean(table.get("rsa", False), "analysis.rsa"),
+            "delta": self.boolean(table.get("delta", False), "analysis.delta")}
+        rsa_keys = [k for k in table if k.startswith("rsa_")]
+        if rsa_keys and not options["rsa"]:
+            raise self.fail(f"analysis.{rsa_keys[0]}", table[rsa_keys[0]],
+                            "set analysis.rsa = true to ask for regional sensitivity")
+        if "delta_resamples" in table and not options["delta"]:
+            raise self.fail("analysis.delta_resamples", table["delta_resamples"],
+                            "set analysis.delta = true to ask for delta indices")
+        if options["rsa"]:
+            output = self.string(table.get("rsa_output", "min_clearance"),
+                                 "analysis.rsa_output", METRICS, "metric")
+            if "rsa_threshold" in table:
+                threshold = self.number(table["rsa_threshold"], "analysis.rsa_threshold",
+                                        _METRIC_TABLE[output].unit)
+            elif output == "min_clearance":  # unsafe: a collision, as the solver flags it
+                threshold = float(solver.get("collision_margin", 0.0))
+            else:
+                raise self.fail_missing("analysis.rsa_threshold", f"give the value of "
+                                        f"{output} [{_METRIC_TABLE[output].unit}] that separates "
+                                        "safe from unsafe runs")
+            options.update(
+                rsa_output=output, rsa_threshold=threshold,
+                rsa_unsafe=self.string(table.get("rsa_unsafe", "below"), "analysis.rsa_unsafe",
+                                       ("below", "above"), "side"),
+                rsa_bins=self.integer(table.get("rsa_bins", 10), "analysis.rsa_bins", 2))
+        if options["delta"]:
+            options["delta_resamples"] = self.integer(table.get("delta_resamples", 10),
+                                                      "analysis.delta_resamples", 2)
+        options["seed"] = seed
         return options
 
 

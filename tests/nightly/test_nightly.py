@@ -10,10 +10,12 @@ from pathlib import Path
 
 import pytest
 
-from headless_chromium import Browser, find_chromium
+from selenium_chromium import Browser, missing
 from recoil_uq.cli import main
-from recoil_uq.nightly.run import (DEFAULT_TOLERANCES, NightlyError, _drift, _toml,
-                               compare_figures, load_config, run_nightly)
+from recoil_uq.errors import NightlyError
+from recoil_uq.nightly.config import apply_overrides, load_config
+from recoil_uq.nightly.drift import DEFAULT_TOLERANCES, compare_figures, night_drift
+from recoil_uq.nightly.run import run_nightly
 from recoil_uq.study.study_file import parse_study
 
 REPO = Path(__file__).resolve().parents[2]
@@ -125,9 +127,9 @@ def test_rerun_of_a_night_replaces_it(nights, tmp_path):
 
 
 def test_index_in_chromium(nights, tmp_path):
-    if find_chromium() is None:
-        reason = ("CHROMIUM NOT FOUND: the index is not checked in a browser "
-                  "(apt-get install -y chromium)")
+    problem = missing()
+    if problem is not None:
+        reason = f"NO BROWSER: the index is not checked in a browser: {problem}"
         warnings.warn(reason)
         pytest.skip(reason)
     reports, _, _ = nights
@@ -162,13 +164,19 @@ def test_config_checks():
 
 
 def test_overridden_study_text_round_trips():
-    text = (STUDIES / "uncertainty_small.toml").read_text()
-    data = tomllib.loads(text)
-    assert tomllib.loads(_toml(data)) == data
-    sweep = tomllib.loads((STUDIES / "sweep_small.toml").read_text())
-    assert tomllib.loads(_toml(sweep)) == sweep
-    assert parse_study(_toml(sweep)).sweeps == parse_study(
-        (STUDIES / "sweep_small.toml").read_text()).sweeps
+    path = STUDIES / "uncertainty_small.toml"
+    data = tomllib.loads(path.read_text())
+    assert tomllib.loads(apply_overrides(path.read_text(), {}, path)) == data
+    path = STUDIES / "sweep_small.toml"
+    sweep = tomllib.loads(path.read_text())
+    written = apply_overrides(path.read_text(), {}, path)
+    assert tomllib.loads(written) == sweep
+    assert parse_study(written).sweeps == parse_study(path.read_text()).sweeps
+    merged = tomllib.loads(apply_overrides(path.read_text(), {"fixed": {"water_depth": 2000}},
+                                           path))
+    assert merged["fixed"]["water_depth"] == 2000
+    assert {k: v for k, v in merged.items() if k != "fixed"} == {
+        k: v for k, v in sweep.items() if k != "fixed"}
 
 
 def test_compare_figures_rules():
@@ -195,6 +203,41 @@ def test_a_study_that_does_not_finish_is_drift():
         "ok": {"status": "ok", "study_sha256": "a", "figures": {}},
         "broken": {"status": "failed: AnalysisError: refused", "study_sha256": "b",
                    "figures": {}}}}
-    flags, notes = _drift(None, entry, DEFAULT_TOLERANCES)
+    flags, notes = night_drift(None, entry, DEFAULT_TOLERANCES)
     assert [(f["study"], f["figure"]) for f in flags] == [("broken", "status")]
     assert "did not finish" in flags[0]["message"] and notes == []
+
+
+def test_sobol_indices_drift_only_where_their_intervals_say_the_change_is_real():
+    """docs/nightly.md: an index that moved by |d| > index drifts only if also
+    |d| > sqrt(c_before^2 + c_now^2); a change inside both intervals never drifts. A
+    changed ST ranking drifts only if a swapped pair is told apart by its intervals."""
+    tolerances = dict(DEFAULT_TOLERANCES, index=0.02, ranking=2)
+
+    def index(value, conf):
+        return {"label": "ST", "value": value, "unit": "", "tolerance": "index", "conf": conf}
+
+    def ranking(order, intervals):
+        return {"label": "r", "value": order, "unit": "", "tolerance": "ranking",
+                "intervals": intervals}
+
+    before = {"ST": index(0.50, 0.04)}
+    inside = {"ST": index(0.53, 0.04)}     # |d| = 0.03 <= both half-widths
+    between = {"ST": index(0.555, 0.04)}   # 0.04 < 0.055 <= hypot(0.04, 0.04) = 0.0566
+    beyond = {"ST": index(0.56, 0.04)}     # 0.06 > 0.0566
+    assert compare_figures(before, inside, tolerances) == []
+    assert compare_figures(before, between, tolerances) == []
+    flags = compare_figures(before, beyond, tolerances)
+    assert [f["figure"] for f in flags] == ["ST"] and "beyond the intervals" in flags[0][
+        "message"]
+    # without intervals (history of before the rule) the tolerance alone decides
+    assert len(compare_figures({"ST": index(0.50, None)}, inside, tolerances)) == 1
+
+    close = {"a": [0.40, 0.05], "b": [0.38, 0.05], "c": [0.10, 0.01]}
+    swapped_close = {"a": [0.38, 0.05], "b": [0.40, 0.05], "c": [0.10, 0.01]}
+    swapped_far = {"a": [0.30, 0.01], "b": [0.40, 0.01], "c": [0.10, 0.01]}
+    old = {"r": ranking(["a", "b", "c"], close)}
+    assert compare_figures(old, {"r": ranking(["b", "a", "c"], swapped_close)},
+                           tolerances) == []
+    assert [f["figure"] for f in compare_figures(
+        old, {"r": ranking(["b", "a", "c"], swapped_far)}, tolerances)] == ["r"]

@@ -11,7 +11,11 @@ from recoil_uq.study.designs import (Distribution, DistributionError, FactorRang
                                      as_generator, grid_design, morris_design, sobol_design,
                                      sweep_design, uncertainty_design)
 from recoil_uq.study.plan import build_design
-from recoil_uq.model.factors import FACTOR_NAMES, FACTORS, base_values
+from recoil_uq.model.factors import ENGINEERING_FACTORS, FACTOR_NAMES, FACTORS, base_values
+
+#: The columns of a design of the paper's factors: the seven of model-spec §7 (the
+#: engineering factors join only when a study names them).
+PAPER_COLUMNS = [name for name in FACTOR_NAMES if name not in ENGINEERING_FACTORS]
 from recoil_uq.study.study_file import load_study, parse_study
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -185,7 +189,7 @@ def test_salib_does_not_mutate_our_problem():
 
 def test_section_4_4_design():
     design = build_design(load_study(ROOT / "studies" / "section_4_4.toml"))
-    assert list(design.samples.columns) == list(FACTOR_NAMES)
+    assert list(design.samples.columns) == PAPER_COLUMNS
     assert len(design) == 12 + 6 + 4 + 6 + 4 + 3 + 3
     base = base_values()
     by_sweep = dict(list(design.samples.groupby(design.labels.sweep, sort=False)))
@@ -204,7 +208,8 @@ def test_section_4_4_design():
     assert (by_sweep["riser wall thickness"].riser_outer_diameter == 0.5334).all()
     # one base run per sweep; the wall sweep's 25.4 mm is 0.0254 m while the base wall is
     # 0.5 (Dro - Dri) = 0.025400000000000006 m: the same inner diameter, 0.4826 m, either way
-    same = np.isclose(design.samples, pd.Series(base), rtol=1e-15, atol=0).all(axis=1)
+    same = np.isclose(design.samples, pd.Series(base)[PAPER_COLUMNS], rtol=1e-15,
+                      atol=0).all(axis=1)
     assert same.sum() == 7
 
 
@@ -215,7 +220,7 @@ def test_shipped_random_designs_sizes_and_ranges():
     morris = build_design(load_study(ROOT / "studies" / "morris.toml"))
     assert len(morris) == 20 * (6 + 1)
     for design in (sobol, morris):
-        for name in FACTOR_NAMES:
+        for name in PAPER_COLUMNS:
             f = FACTORS[name]
             assert design.samples[name].between(f.low, f.high).all(), name
     unc = build_design(load_study(ROOT / "studies" / "uncertainty.toml"))
@@ -228,7 +233,7 @@ def test_shipped_random_designs_sizes_and_ranges():
 def test_test_studies_build(path):
     study = load_study(path)
     design = build_design(study)
-    assert list(design.samples.columns) == list(FACTOR_NAMES)
+    assert list(design.samples.columns) == PAPER_COLUMNS
     assert design.kind == study.kind
     assert np.isfinite(design.samples.to_numpy()).all()
 
@@ -255,3 +260,9 @@ water_depth = 1500
     assert (a.samples.water_depth == 1500.0).all()
     assert a.samples.riser_wall_thickness.between(0.020, 0.030).all()
     assert (a.samples.phase_deg == 0.0).all()
+
+
+def test_engineering_study_adds_only_the_factors_it_names():
+    design = build_design(load_study(ROOT / "studies" / "engineering_sobol.toml"))
+    named = ["top_tension_ratio", "ars_delay", "ars_orifice_diameter", "mud_density"]
+    assert list(design.samples.columns) == PAPER_COLUMNS + named

@@ -21,7 +21,7 @@ import pandas as pd
 import pytest
 
 import recoil_uq
-from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, MIN_ANNULUS_GAP
+from recoil_uq.model.factors import FACTORS as ALL_FACTORS, MIN_ANNULUS_GAP
 from recoil_uq.model.metrics import METRICS as ALL_METRICS, metrics_of
 
 #: The float outputs of the paper's formulation that every solved sample has (event times,
@@ -46,6 +46,10 @@ BEYOND = {
     "riser_outer_diameter": ((0.3, 0.4826), (0.5842, 0.8)),
     "riser_wall_thickness": ((0.005, 0.01905), (0.03175, 0.06)),
 }
+#: The seven factors of model-spec §7 fuzzed here (the engineering ones are the force
+#: balance's, tests/model/test_force_balance.py).
+FACTORS = {name: ALL_FACTORS[name] for name in BEYOND}
+FACTOR_NAMES = tuple(FACTORS)
 #: Values no riser can have (the phase has none).
 IMPOSSIBLE = {
     "water_depth": (0.0, -100.0, -1e-300),
