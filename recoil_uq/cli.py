@@ -94,27 +94,43 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""")
     solver.add_argument("--rao", default="sdof",
                         choices=("sdof", "unity", "generic_drillship_head", "generic_drillship_beam"),
                         help="heave RAO with --heave irregular (default sdof)")
+    solver.add_argument("--formulation", choices=("wang_gao_2019", "force_balance"),
+                        default="wang_gao_2019",
+                        help="the paper's model or the engineering force balance with its "
+                             "acceptance checks (docs/engineering.md; default wang_gao_2019)")
+    solver.add_argument("--inertia", choices=("submerged", "dry", "dry_contents"), default=None,
+                        help="block inertia (default: submerged for the paper, dry for force balance)")
+    solver.add_argument("--anti-recoil", action="store_true",
+                        help="force balance: model the anti-recoil valve")
+    solver.add_argument("--ars-direction", choices=("up", "both"), default=None,
+                        help="force balance: strokes the valve throttles (default up)")
     parser.add_argument("--png", metavar="PATH", help="write the clearance time series figure here")
     parser.set_defaults(handler=_simulate)
 
 
 def _simulate(args: argparse.Namespace) -> int:
 
-    samples = {name: [getattr(args, name)] for name in rq.FACTORS if getattr(args, name) is not None}
+    samples = {name: [getattr(args, name)] for name in rq.FACTORS
+               if getattr(args, name) is not None}
     ds = rq.simulate(samples, duration=args.duration,
                   time_step=args.time_step, dat_model=args.dat_model, drag=not args.no_drag,
                   mud_friction=args.mud_friction, mud_friction_sign=args.mud_friction_sign,
                   frontal_force_sign=args.frontal_force_sign,
                   collision_margin=args.collision_margin, keep_time_series=args.png is not None,
-                  heave=args.heave, rao=args.rao)
+                  heave=args.heave, rao=args.rao,
+                  formulation=args.formulation, inertia=args.inertia,
+                  anti_recoil=True if args.anti_recoil else None, ars_direction=args.ars_direction)
     case = ds.isel(sample=0)
     print(f"status: {case.status.item()}")
     for name in (name for name in rq.FACTORS if name in case.coords):
         print(f"  {name:24s} {case[name].item():12.6g} {case[name].attrs['units']}")
     for name in (name for name in rq.METRICS if name in case.variables):
         values = np.atleast_1d(case[name].values)
-        text = ", ".join(str(bool(v)) if values.dtype == bool else f"{v:.6g}" for v in values)
-        units = "" if values.dtype == bool else case[name].attrs.get("units", "")
+        if values.dtype == bool or values.dtype.kind in "UO":
+            text, units = ", ".join(str(v) if v != "" else "-" for v in values), ""
+        else:
+            text = ", ".join(f"{v:.6g}" for v in values)
+            units = case[name].attrs.get("units", "")
         print(f"{name:26s} {text} {units}  ({case[name].attrs['long_name']})")
     if args.png:
 

@@ -18,10 +18,10 @@ from recoil_uq.errors import ModelError
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.waves import sea_state_violations
 
-__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "PAPER_FACTORS", "REGULAR_HEAVE_FACTORS", "SEA_STATE_FACTORS",
-           "SPECTRUM_FACTORS", "HEAVE_MODES", "RISER_GEOMETRY_GROUP", "factor_names",
-           "base_values", "resolve_samples", "physical_violations", "FORCE_BALANCE_FACTORS",
-           "ARS_FACTORS", "check_factor_scope"]
+__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "PAPER_FACTORS", "REGULAR_HEAVE_FACTORS",
+           "SEA_STATE_FACTORS", "SPECTRUM_FACTORS", "HEAVE_MODES", "RISER_GEOMETRY_GROUP",
+           "factor_names", "base_values", "resolve_samples", "physical_violations",
+           "FORCE_BALANCE_FACTORS", "ARS_FACTORS", "ENGINEERING_FACTORS", "check_factor_scope"]
 
 #: Group name of ``riser_outer_diameter`` and ``riser_wall_thickness`` in Morris/Sobol designs.
 RISER_GEOMETRY_GROUP = "riser geometry"
@@ -175,6 +175,8 @@ _BASE = {
 FORCE_BALANCE_FACTORS = ("top_tension_ratio", "ars_delay", "ars_ramp_time",
                          "ars_orifice_diameter")
 ARS_FACTORS = ("ars_delay", "ars_ramp_time", "ars_orifice_diameter")
+#: The factors model-spec-engineering E9.1 added to the seven of model-spec §7.
+ENGINEERING_FACTORS = FORCE_BALANCE_FACTORS + ("mud_density",)
 
 
 def check_factor_scope(samples: "pd.DataFrame | Mapping[str, object]", force_balance: bool,

@@ -21,8 +21,13 @@ import pandas as pd
 import pytest
 
 import recoil_uq
-from recoil_uq.model.factors import FACTORS, FACTOR_NAMES, MIN_ANNULUS_GAP
-from recoil_uq.model.metrics import SCALAR_METRICS as METRICS
+from recoil_uq.model.factors import FACTORS as ALL_FACTORS, MIN_ANNULUS_GAP
+from recoil_uq.model.metrics import METRICS as ALL_METRICS, metrics_of
+
+#: The float outputs of the paper's formulation that every solved sample has (event times,
+#: NaN when the event does not happen, excepted).
+METRICS = tuple(name for name in metrics_of("wang_gao_2019")
+                if ALL_METRICS[name].kind == "scalar" and not ALL_METRICS[name].event)
 
 DURATION = 5.0
 #: No clearance of a successful sample is this large, even with the inputs beyond §7 of
@@ -41,6 +46,10 @@ BEYOND = {
     "riser_outer_diameter": ((0.3, 0.4826), (0.5842, 0.8)),
     "riser_wall_thickness": ((0.005, 0.01905), (0.03175, 0.06)),
 }
+#: The seven factors of model-spec §7 fuzzed here (the engineering ones are the force
+#: balance's, tests/model/test_force_balance.py).
+FACTORS = {name: ALL_FACTORS[name] for name in BEYOND}
+FACTOR_NAMES = tuple(FACTORS)
 #: Values no riser can have (the phase has none).
 IMPOSSIBLE = {
     "water_depth": (0.0, -100.0, -1e-300),
@@ -200,14 +209,15 @@ def test_a_sample_does_not_depend_on_its_batch():
 
 def test_no_runtime_warning_escapes_for_a_stroked_out_sample():
     """Found by this fuzz: a NaN stiffness ratio of a stroked-out sample was cast to int
-    (numpy RuntimeWarning, an exception under python -W error)."""
+    (numpy RuntimeWarning, an exception under python -W error). The stroke-out is now an
+    outcome (model-spec-engineering E4.4): solved, flagged, no warning."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ds = recoil_uq.simulate({"phase_deg": [254.4387136106123],
                                  "heave_amplitude": [9.719725501536924],
                                  "dat_stiffness_factor": [17.594315195747342]},
                                 duration=5.0, time_step=0.05, dat_model="nonlinear")
-    assert ds["status"].values[0].startswith("nonlinear DAT: rear-end gas volume emptied")
+    assert ds["status"].values[0] == "ok" and ds["stroke_out"].values[0]
 
 
 _ANNULUS = (0.5334 - PIPE) / 2.0  # base riser: the wall that leaves no annulus
