@@ -20,6 +20,7 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
+import recoil_uq
 from recoil_uq.study import runner
 
 from recoil_uq.study import store
@@ -253,10 +254,8 @@ def test_no_worker_is_a_clear_error(tmp_path):
 
 def test_workers_with_other_versions_are_refused(cluster, monkeypatch, tmp_path):
     """Bit-for-bit equality needs the same recoil_uq and numpy on the workers."""
-    import recoil_uq
-
     real = recoil_uq.__version__
-    monkeypatch.setattr(recoil_uq, "__version__", "9.9.9")  # this process only
+    monkeypatch.setattr("recoil_uq.study.runner.__version__", "9.9.9")  # this process only
     with pytest.raises(ValueError, match=rf"scheduler: .*worker tcp://\S+ runs recoil_uq "
                                          rf"{re.escape(real)}, numpy .*this process recoil_uq "
                                          r"9\.9\.9.*install the same versions"):
