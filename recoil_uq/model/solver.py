@@ -3,6 +3,11 @@
 One call advances every sample of a batch together: each state variable is a numpy array
 over samples and the time loop is the only Python loop.
 
+The batch and its forcing are assembled in :mod:`recoil_uq.model.equations`; the ETDRK4 step
+(exact modal flow, φ-functions, mud column) is :mod:`recoil_uq.model.integrator`. Here: the
+options, the time loop with its monitors (extremes and crossings between steps), the
+refinement of stiff samples and the dataset.
+
 Integrator
 ----------
 The stiff part of the model is linear: the riser springs ``Kr`` and the tensioner spring.
@@ -25,37 +30,26 @@ References
 from __future__ import annotations
 
 import dataclasses
-import math
-from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
 import xarray as xr
 
 from recoil_uq.model.factors import FACTORS, check_factor_scope, physical_violations
-from recoil_uq.model.extrema import CrossingTracker, ExtremumTracker, hermite_zero_crossing
+from recoil_uq.model.extrema import CrossingTracker, ExtremumTracker
 from recoil_uq.model.metrics import CHECKS, METRICS, metrics_of
-from recoil_uq.model.heave import GENERATOR, build_heave, resolve_heave_samples
-from recoil_uq.model.options import DEFAULT_TIME_STEP, OptionError, SolverOptions, rao_label
+from recoil_uq.model.heave import GENERATOR, resolve_heave_samples
+from recoil_uq.model.options import DEFAULT_TIME_STEP, SolverOptions, rao_label
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.acceptance import acceptance
-from recoil_uq.model.physics.anti_recoil import (closure, delivered_force, valve_coefficient,
-                                                 valve_force)
-from recoil_uq.model.physics.hydrodynamics import block_drag_coefficient, drag_force
 from recoil_uq.model.physics.mud import MudColumn
-from recoil_uq.model.physics.riser import inertia_masses, riser_properties, stiffness_matrix
-from recoil_uq.model.physics.tension import (GasSpring, bore_area, connected_state,
-                                             equilibrium_piston, gas_stiffness,
-                                             reference_top_tension, rod_end_precharge, weights)
-from recoil_uq.model.physics.tensioner import dat_force, dat_stiffness, linear_dat_stiffness
 from recoil_uq._version import __version__
+from recoil_uq.model.equations import Batch, Forcing, RunOptions, subset_batch
+from recoil_uq.model.integrator import (MAX_DISCHARGE_TIME, Propagator, drain_tail,
+                                       empty_columns, sum3, to_modal, to_physical)
 
 __all__ = ["simulate", "DEFAULT_TIME_STEP"]
 
-#: Step of the mud column after the riser window, until it is empty [s].
-MUD_TAIL_STEP = 1.0
-#: A column still not empty by then is reported as a failed sample [s].
-MAX_DISCHARGE_TIME = 1.0e5
 
 #: Largest ω·h allowed for the part of the nonlinear gas spring that the explicit stages
 #: carry (ω = sqrt(|k·K_DAT(xp) − Kt| / m1)), and the largest λ_v·h of the anti-recoil
@@ -89,62 +83,8 @@ _COMPONENTS: dict[str, tuple[str, str]] = {
     "component_phase": ("rad", "heave component phase psi_k at realisation time 0"),
 }
 
-#: The E4.4 default stroke limits of the paper's nonlinear law, as fractions of the gas
-#: volumes that may be used: each volume keeps at least 10 % of its initial value.
-PAPER_STROKE_FRACTION = 0.9
 #: Depths of the two riser springs as fractions of L (E7.2).
 SPRING_DEPTHS = (1.0 / 3.0, 2.0 / 3.0)
-
-
-@dataclass(frozen=True)
-class _Options:
-    """The run settings the integrator reads, resolved from :class:`SolverOptions`."""
-
-    duration: float
-    time_step: float
-    steps: int
-    nonlinear_dat: bool
-    drag: bool
-    mud_friction: str
-    friction_sign: float
-    frontal_sign: float
-    collision_margin: float
-    keep_time_series: bool
-    force_balance: bool
-    anti_recoil: bool
-    both_ways: bool
-    stroke_limits: tuple[float, float] | None
-    given: SolverOptions
-
-    @classmethod
-    def of(cls, given: SolverOptions, parameters: RecoilParameters) -> "_Options":
-        return cls(given.duration, given.step, given.steps, given.dat_model == "nonlinear",
-                   given.drag, given.mud_friction, given.mud_friction_sign,
-                   given.frontal_force_sign, given.collision_margin, given.keep_time_series,
-                   given.force_balance, given.anti_recoil_on, given.ars_direction == "both",
-                   _stroke_limits(given, parameters), given)
-
-
-def _stroke_limits(given: SolverOptions, parameters: RecoilParameters):
-    """The stroke limits (s_down, s_up) of E4.4 [m], or None (no stroke-out watched).
-
-    Raises OptionError where a nonlinear law's limits leave a gas volume <= 0 (E3.2).
-    """
-    p = parameters
-    limits = given.stroke_limits
-    if limits is None:
-        if given.force_balance:
-            limits = (-8.0, 8.0)
-        elif given.dat_model == "nonlinear":
-            limits = (-PAPER_STROKE_FRACTION * p.rod_end_volume / p.rod_end_area,
-                      PAPER_STROKE_FRACTION * p.rear_end_volume / p.rear_end_area)
-    if limits is not None and given.dat_model == "nonlinear" and not (
-            p.rod_end_volume + p.rod_end_area * limits[0] > 0.0
-            and p.rear_end_volume - p.rear_end_area * limits[1] > 0.0):
-        raise OptionError("stroke_limits", given.stroke_limits,
-                          f"limits inside the gas volumes, ({-p.rod_end_volume / p.rod_end_area:.4g}, "
-                          f"{p.rear_end_volume / p.rear_end_area:.4g}) m exclusive")
-    return limits
 
 
 def simulate(samples, *, duration: float | None = None, time_step: float | None = None,
@@ -278,13 +218,13 @@ def simulate(samples, *, duration: float | None = None, time_step: float | None 
                           wave_components=wave_components, frequency_band=frequency_band,
                           component_amplitudes=component_amplitudes,
                           keep_heave_components=keep_heave_components)
-    options = _Options.of(given, parameters)
+    options = RunOptions.of(given, parameters)
     factors = resolve_heave_samples(samples, parameters, given, heave_components)
     check_factor_scope(samples, options.force_balance, options.anti_recoil, parameters)
     status = physical_violations(factors, parameters)
     valid = np.flatnonzero(status == "")
     explicit = None if heave_components is None else heave_components.subset(valid)
-    batch = _Batch.build({k: v[valid] for k, v in factors.items()}, parameters, options,
+    batch = Batch.build({k: v[valid] for k, v in factors.items()}, parameters, options,
                          explicit)
     outputs, series = _integrate(batch, parameters, options)
     _refine_stiff_samples(batch, outputs, series, parameters, options)
@@ -311,276 +251,6 @@ def _resolve_parameters(parameters) -> RecoilParameters:
                          f"None, got {type(parameters).__name__}")
 
 
-@dataclass(frozen=True)
-class _Batch:
-    """Per-sample constants of the integration, arrays over the valid samples.
-
-    Force-balance fields (E2-E6) hold zeros in the paper's formulation.
-    """
-
-    size: int
-    elongation: np.ndarray        # clearance offset: ΔL (paper), −u_BOP (force balance) [m]
-    masses: np.ndarray            # (3, n) [kg]
-    top_stiffness: np.ndarray     # Kt or k·K0, the tensioner spring of the modes [N/m]
-    dat_factor: np.ndarray        # k_factor [-]
-    frequencies: np.ndarray       # ω_k of the modes, (3, n) ascending [rad/s]
-    modes: np.ndarray             # Φ[i, k, n]: u_i = Σ_k Φ_ik q_k, Φᵀ M Φ = I
-    heave: object                 # RegularHeave or IrregularHeave (recoil_uq.model.heave)
-    drag_coefficient: np.ndarray  # c of Eq. (8) per block [N s²/m²]
-    mud: MudColumn                # one column per distinct (depth, inner diameter, density)
-    mud_index: np.ndarray         # the column of each sample
-    initial_displacement: np.ndarray  # u(0), (3, n) [m]
-    initial_velocity: np.ndarray      # u̇(0), (3, n) [m/s]
-    initial_piston: np.ndarray    # xp(0) [m]
-    stroke_low: np.ndarray        # s_down [m] (−inf: none)
-    stroke_high: np.ndarray       # s_up [m] (+inf: none)
-    weights: np.ndarray           # (W1, W2, W3), (3, n) [N]
-    setting: np.ndarray           # T_set [N]
-    precharge: np.ndarray         # p_h0 [Pa]
-    riser_stiffness: np.ndarray   # Kr [N/m]
-    bore_share: np.ndarray        # A_i / (Aa + Ain): contents force on the wall per A·Δp [-]
-    valve: np.ndarray             # c_res [N s²/m²]
-    valve_delay: np.ndarray       # t_d [s]
-    valve_ramp: np.ndarray        # t_r [s]
-    water_depth: np.ndarray       # L [m]
-    fixed: dict                   # per-sample outputs known before integration (E2, E5, E7.4)
-
-    @classmethod
-    def build(cls, factors: dict[str, np.ndarray], parameters: RecoilParameters,
-              options: _Options, components=None) -> "_Batch":
-        p = parameters
-        depth = factors["water_depth"]
-        outer = factors["riser_outer_diameter"]
-        inner = outer - 2.0 * factors["riser_wall_thickness"]
-        density = factors["mud_density"]
-        riser = riser_properties(depth, outer, inner, parameters)
-        masses = inertia_masses(riser, depth, outer, inner, density, parameters,
-                                options.given.resolved_inertia())
-        dat_factor = factors["dat_stiffness_factor"]
-        vessel = build_heave(factors, options.given, components)
-        start = vessel.summary()
-        heave, heave_rate = start["heave_at_disconnect"], start["heave_velocity_at_disconnect"]
-        zeros = np.zeros_like(depth)
-        low, high = options.stroke_limits or (-np.inf, np.inf)
-        low, high = np.full_like(depth, low), np.full_like(depth, high)
-        kr = riser.spring_stiffness
-        if options.force_balance:
-            engineering = _force_balance_constants(factors, riser, masses, inner, kr, heave,
-                                                   heave_rate, low, high, parameters, options)
-            top, elongation, initial_u, initial_v, initial_xp, weight, setting, precharge, \
-                fixed = engineering
-        else:
-            base_stiffness = (dat_stiffness(0.0, parameters) if options.nonlinear_dat
-                              else linear_dat_stiffness(parameters))
-            top = dat_factor * float(base_stiffness)
-            elongation = riser.static_elongation
-            initial_u = np.stack([zeros, -0.5 * elongation, -elongation])     # Eq. (18)
-            initial_v = np.zeros_like(initial_u)
-            initial_xp, weight, setting, precharge, fixed = -heave, np.zeros_like(initial_u), \
-                zeros, zeros, {}
-        frequencies, modes = _modes(stiffness_matrix(top, kr), masses)
-        drag = (block_drag_coefficient(depth, outer, p.seawater_density,
-                                       p.tangential_drag_coefficient)
-                if options.drag else np.zeros_like(depth))
-        # Sweeps, grids and Morris designs share few mud columns: drain each one once.
-        key = np.stack([depth, inner, density])
-        columns, mud_index = np.unique(key, axis=1, return_inverse=True)
-        if columns.shape[1] == depth.size:               # nothing shared: keep sample order
-            columns, mud_index = key, np.arange(depth.size)
-        mud_index = mud_index.ravel()
-        mud = MudColumn.build(columns[0], columns[1], parameters, options.mud_friction,
-                              mud_density=columns[2])
-        anti = options.force_balance and options.anti_recoil
-        valve = valve_coefficient(factors["ars_orifice_diameter"], p) if anti else zeros
-        return cls(depth.size, elongation, masses, top, dat_factor, frequencies, modes,
-                   vessel, drag, mud, mud_index, initial_u, initial_v,
-                   initial_xp, low, high, weight, setting, precharge, kr,
-                   bore_area(inner) / mud.area[mud_index], valve, factors["ars_delay"],
-                   factors["ars_ramp_time"], depth, fixed)
-
-    def spring(self, nonlinear: bool) -> GasSpring:
-        """The force-balance tensioner spring of these samples (E3.2)."""
-        return GasSpring(self.setting, self.top_stiffness, self.dat_factor, self.precharge,
-                         self.stroke_low, self.stroke_high, nonlinear)
-
-
-def _force_balance_constants(factors, riser, masses, inner, kr, heave, heave_rate, low, high,
-                             parameters: RecoilParameters, options: _Options):
-    """Setting, tensioner, connected initial state and the outputs known before integration."""
-    p, given = parameters, options.given
-    depth, density = factors["water_depth"], factors["mud_density"]
-    weight = weights(riser.line_mass, p)
-    reference = reference_top_tension(given.tension_basis or "rp16q", weight, density, inner,
-                                      depth, riser.top_tension, p)
-    setting = factors["top_tension_ratio"] * reference
-    precharge = rod_end_precharge(setting, p)
-    if given.tensioner_stiffness is not None:
-        base = np.full_like(setting, given.tensioner_stiffness)
-    else:
-        base = gas_stiffness(0.0, precharge, p)
-    top = factors["dat_stiffness_factor"] * base
-    spring = GasSpring(setting, top, factors["dat_stiffness_factor"], precharge, low, high,
-                       options.nonlinear_dat)
-    state = connected_state(spring, weight, kr, heave, heave_rate, p)
-    overpull = setting - weight.total
-    equilibrium = equilibrium_piston(spring, weight, p)
-    mud_term = (density - p.seawater_density) * p.gravity * bore_area(inner) * depth
-    limit = given.dynamic_tension_limit
-    fixed = {
-        "top_tension": setting, "reference_top_tension": reference,
-        "dynamic_tension_limit": reference / 0.9 if limit is None else np.full_like(setting, limit),
-        "overpull": overpull, "release_force": state.tensioner_force - weight.total,
-        "equilibrium_piston_displacement": equilibrium,
-        "equilibrium_clearance": equilibrium + 2.0 * overpull / kr,
-        "connected_effective_tension": state.tensioner_force - weight.line - mud_term,
-    }
-    return (top, -state.bop, state.displacement, state.velocity, state.piston, weight.blocks,
-            setting, precharge, fixed)
-
-
-def _subset(batch: _Batch, index) -> _Batch:
-    """The constants of the samples ``index`` only."""
-    fields = {name: value[..., index] for name, value in batch.__dict__.items()
-              if isinstance(value, np.ndarray) and name != "mud_index"}
-    columns, mud_index = np.unique(batch.mud_index[index], return_inverse=True)
-    if columns.size == len(index):
-        columns, mud_index = batch.mud_index[index], np.arange(len(index))
-    fixed = {name: value[index] for name, value in batch.fixed.items()}
-    return _Batch(size=len(index), mud=batch.mud.subset(columns), mud_index=mud_index,
-                  heave=batch.heave.subset(index), fixed=fixed, **fields)
-
-
-def _modes(stiffness: np.ndarray, masses: np.ndarray):
-    """Natural frequencies (3, n) and mass-normalised mode shapes Φ (3, 3, n) of (K, M).
-
-    With ``D = M^(-1/2)``, ``D K D = Q Λ Qᵀ`` (batched symmetric eigensolver) and ``Φ = D Q``.
-    """
-    scale = 1.0 / np.sqrt(masses.T)                                 # (n, 3)
-    symmetric = stiffness * scale[:, :, None] * scale[:, None, :]
-    eigenvalues, vectors = np.linalg.eigh(symmetric)               # ascending
-    modes = vectors * scale[:, :, None]
-    return np.sqrt(eigenvalues).T, np.ascontiguousarray(modes.transpose(1, 2, 0))
-
-
-class _Tensioner:
-    """The force-balance tensioner at one stage: gas spring, valve and floor (E3, E6).
-
-    Attributes are per-sample arrays: ``rate`` ẋp, ``gas`` F_gas, ``stiffness`` −dF_gas/dxp,
-    ``raw`` F_gas + F_v (before the floor), ``delivered`` F_T, and for the valve
-    ``coefficient`` c_v(t), ``coefficient_rate`` ċ_v, ``unit_force``/``unit_slope`` F_v and
-    dF_v/dẋp per unit c_v.
-    """
-
-    def __init__(self, batch: _Batch, spring: GasSpring, parameters, both_ways: bool, t,
-                 u1, v1, x0, dx0):
-        xp = u1 - x0
-        self.rate = v1 - dx0
-        self.gas, self.stiffness = spring.force_and_stiffness(xp, parameters)
-        if batch.valve.any():
-            schedule, schedule_rate = closure(t, batch.valve_delay, batch.valve_ramp)
-            self.coefficient = batch.valve * schedule
-            self.coefficient_rate = batch.valve * schedule_rate
-            self.unit_force, self.unit_slope = valve_force(self.rate, 1.0, both_ways)
-            self.raw = self.gas + self.coefficient * self.unit_force
-        else:
-            self.coefficient = None
-            self.raw = self.gas
-        self.delivered = delivered_force(self.raw)
-
-    def rate_of_raw(self, acceleration_xp):
-        """d(F_gas + F_v)/dt from ẍp [N/s] (E11)."""
-        slope = -self.stiffness * self.rate
-        if self.coefficient is not None:
-            slope = slope + self.coefficient_rate * self.unit_force \
-                + self.coefficient * self.unit_slope * acceleration_xp
-        return slope
-
-    def stiffness_rate(self, batch: _Batch):
-        """max(ω of the gas spring beyond the modal one, λ_v of the valve) [1/s] (E11)."""
-        floored = self.raw <= 0.0
-        excess = np.where(floored, batch.top_stiffness, np.abs(self.stiffness - batch.top_stiffness))
-        rate = np.sqrt(excess / batch.masses[0])
-        if self.coefficient is not None:
-            valve = np.abs(self.coefficient * self.unit_slope) / batch.masses[0]
-            rate = np.maximum(rate, np.where(floored, 0.0, valve))
-        return rate
-
-
-class _Forcing:
-    """Modal forcing g = Φᵀ f(t, u, u̇) of everything that is not the linear spring chain."""
-
-    def __init__(self, batch: _Batch, parameters: RecoilParameters, options: _Options):
-        self.batch = batch
-        self.parameters = parameters
-        modes = batch.modes
-        self.on_top = modes[0]                                        # Φᵀ e1, (3, n)
-        self.on_friction = options.friction_sign / 3.0 * (modes[0] + modes[1] + modes[2])
-        self.on_frontal = options.frontal_sign * modes[2]
-        self.drag = options.drag
-        self.nonlinear = options.nonlinear_dat
-        self.force_balance = options.force_balance
-        self.both_ways = options.both_ways
-        self.gravity = -_project(modes, batch.weights)                # −Φᵀ W
-        self.spring = batch.spring(options.nonlinear_dat) if options.force_balance else None
-        self.preload = float(dat_force(0.0, parameters))
-        self.stiffness_ratio = np.zeros(batch.size)   # max rate of the explicit stiff terms [1/s]
-
-    def tensioner(self, t: float, q, p, x0, dx0) -> _Tensioner:
-        """The force-balance tensioner in modal state (q, p) at time t."""
-        return _Tensioner(self.batch, self.spring, self.parameters, self.both_ways, t,
-                          _dot(self.on_top, q), _dot(self.on_top, p), x0, dx0)
-
-    def top_force(self, t: float, q, p, x0, dx0):
-        """Tensioner force on block 1 beyond the linear spring ``−Kt·u1`` of the chain [N].
-
-        Records how stiff the part of the tensioner left to the explicit stages is (see
-        :func:`_refine_stiff_samples`).
-        """
-        b = self.batch
-        if self.force_balance:
-            tensioner = self.tensioner(t, q, p, x0, dx0)
-            np.maximum(self.stiffness_ratio, tensioner.stiffness_rate(b), out=self.stiffness_ratio)
-            return tensioner.delivered + b.top_stiffness * _dot(self.on_top, q)
-        if not self.nonlinear:
-            return b.top_stiffness * x0                       # F_top = −Kt (u1 − x0)
-        u1 = _dot(self.on_top, q)
-        xp = u1 - x0
-        # Beyond the stroke limits the gas law is continued by its tangent (E4.4).
-        edge = np.clip(xp, b.stroke_low, b.stroke_high)
-        stiffness = dat_stiffness(edge, self.parameters)
-        force = dat_force(edge, self.parameters) - stiffness * (xp - edge)
-        excess = np.abs(b.dat_factor * stiffness - b.top_stiffness)
-        np.maximum(self.stiffness_ratio, np.sqrt(excess / b.masses[0]), out=self.stiffness_ratio)
-        return b.dat_factor * (force - self.preload) + b.top_stiffness * u1
-
-    def __call__(self, t: float, q, p, friction, frontal, x0, dx0):
-        g = self.on_top * self.top_force(t, q, p, x0, dx0) + self.on_friction * friction \
-            + self.on_frontal * frontal
-        if self.force_balance:
-            g += self.gravity
-        if self.drag:
-            velocity = _apply(self.batch.modes, p)
-            g += _project(self.batch.modes, drag_force(velocity, self.batch.drag_coefficient))
-        return g
-
-
-# Sums over the three blocks or modes written out, so that each sample's arithmetic is the
-# same whatever the batch around it (numpy's einsum may regroup terms by array length).
-def _dot(a, b):
-    """Σ_k a_k·b_k over the leading axis of two (3, n) arrays."""
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _apply(modes, q):
-    """Physical from modal coordinates: u_i = Σ_k Φ_ik q_k, (3, n)."""
-    return modes[:, 0] * q[0] + modes[:, 1] * q[1] + modes[:, 2] * q[2]
-
-
-def _project(modes, f):
-    """Modal from physical forces: g_k = Σ_i Φ_ik f_i, (3, n)."""
-    return modes[0] * f[0] + modes[1] * f[1] + modes[2] * f[2]
-
-
 class _Monitor:
     """Everything observed along the trajectory at each half step (step ends and mid-steps).
 
@@ -589,7 +259,7 @@ class _Monitor:
     energy the valve and floor take out (Simpson's rule over each step).
     """
 
-    def __init__(self, batch: _Batch, forcing: _Forcing, options: _Options):
+    def __init__(self, batch: Batch, forcing: Forcing, options: RunOptions):
         n, self.half = batch.size, 0.5 * options.time_step
         self.batch, self.forcing, self.options = batch, forcing, options
         half = self.half
@@ -615,12 +285,12 @@ class _Monitor:
         b = self.batch
         lmrp, top = b.modes[2], b.modes[0]
         t = self.index * self.half
-        clearance = b.elongation + _dot(lmrp, q)
+        clearance = b.elongation + sum3(lmrp, q)
         # at t = 0 the LMRP is at rest exactly (E5), not to the round-off of the modes
-        velocity = b.initial_velocity[2] if self.index == 0 else _dot(lmrp, p)
-        acceleration = _dot(lmrp, g - b.frequencies * b.frequencies * q)
+        velocity = b.initial_velocity[2] if self.index == 0 else sum3(lmrp, p)
+        acceleration = sum3(lmrp, g - b.frequencies * b.frequencies * q)
         self.clearance.add(clearance, velocity)
-        xp, rate = _dot(top, q) - x0, _dot(top, p) - dx0
+        xp, rate = sum3(top, q) - x0, sum3(top, p) - dx0
         self.piston.add(xp, rate)
         self.speed.add(velocity, acceleration)
         self.vessel.add(x0, dx0)
@@ -638,10 +308,10 @@ class _Monitor:
     def _observe_forces(self, t, q, p, g, x0, dx0, ddx0, end: bool):
         b = self.batch
         tensioner = self.forcing.tensioner(t, q, p, x0, dx0)
-        top_acceleration = _dot(b.modes[0], g - b.frequencies * b.frequencies * q)
+        top_acceleration = sum3(b.modes[0], g - b.frequencies * b.frequencies * q)
         acceleration_xp = top_acceleration - ddx0                          # ẍp = ü1 − ẍ0
         self.force.add(tensioner.raw, tensioner.rate_of_raw(acceleration_xp))
-        u, v = _apply(b.modes, q), _apply(b.modes, p)
+        u, v = to_physical(b.modes, q), to_physical(b.modes, p)
         tensions = []
         for j in range(2):
             # the contents term is held over the half step (it changes slowly, E11)
@@ -712,17 +382,17 @@ class _Monitor:
         return out
 
 
-def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
+def _integrate(batch: Batch, parameters: RecoilParameters, options: RunOptions):
     """Advance all samples over the duration; return per-sample outputs and time series."""
     n, h, half = batch.size, options.time_step, 0.5 * options.time_step
     w = batch.frequencies
-    full, mid = _Propagator(w, h), _Propagator(w, half)
-    forcing = _Forcing(batch, parameters, options)
+    full, mid = Propagator(w, h), Propagator(w, half)
+    forcing = Forcing(batch, parameters, options)
     monitor = _Monitor(batch, forcing, options)
     top = batch.modes[0]
 
-    q = _project(batch.modes, batch.masses * batch.initial_displacement)
-    p = (_project(batch.modes, batch.masses * batch.initial_velocity) if options.force_balance
+    q = to_modal(batch.modes, batch.masses * batch.initial_displacement)
+    p = (to_modal(batch.modes, batch.masses * batch.initial_velocity) if options.force_balance
          else np.zeros_like(q))
     mud_length, mud_velocity = batch.mud.length.copy(), np.zeros(batch.mud.length.size)
     discharge = np.full(batch.mud.length.size, np.nan)
@@ -742,10 +412,10 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
     def record(q, p, g, x0, dx0, ddx0, friction):
         clearance = monitor.observe(q, p, g, x0, dx0, ddx0, end=True)
         if options.keep_time_series:
-            values = {"clearance": clearance, "piston_displacement": _dot(top, q) - x0,
+            values = {"clearance": clearance, "piston_displacement": sum3(top, q) - x0,
                       "mud_length": mud_length[column], "mud_velocity": mud_velocity[column],
-                      "wall_friction": friction, "block_displacement": _apply(batch.modes, q),
-                      "block_velocity": _apply(batch.modes, p), "heave": x0}
+                      "wall_friction": friction, "block_displacement": to_physical(batch.modes, q),
+                      "block_velocity": to_physical(batch.modes, p), "heave": x0}
             if options.force_balance:
                 values["tensioner_force"], values["effective_tension"] = monitor.last
             for key in kept:
@@ -784,7 +454,7 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
             q = q_full + full.step_p[0] * g1 + full.step_p[1] * g23 + full.step_p[2] * g4
             p = p_full + full.step_v[0] * g1 + full.step_v[1] * g23 + full.step_v[2] * g4
 
-            mud_length, mud_velocity = _empty_columns(mud_step, mud_length, mud_velocity,
+            mud_length, mud_velocity = empty_columns(mud_step, mud_length, mud_velocity,
                                                       discharge, t, h)
             monitor.update_contents(batch.mud, mud_length, mud_velocity, column)
             mud_step = mud_advance(mud_length, mud_velocity)
@@ -793,7 +463,7 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
         # A sample that diverged (it is flagged in its status) must not warn here either.
         outputs = monitor.finish()
 
-    _drain_tail(batch.mud, mud_length, mud_velocity, discharge, options.duration)
+    drain_tail(batch.mud, mud_length, mud_velocity, discharge, options.duration)
     outputs.update({
         "final_clearance": clearance,
         "static_elongation": batch.elongation,
@@ -806,7 +476,7 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
     return outputs, {k: np.stack(v, axis=-1) for k, v in series.items() if v}
 
 
-def _checks(outputs, options: _Options) -> dict:
+def _checks(outputs, options: RunOptions) -> dict:
     """The acceptance checks of E8 from the outputs of the force balance."""
     given = options.given
     s_down, s_up = options.stroke_limits
@@ -822,7 +492,7 @@ def _checks(outputs, options: _Options) -> dict:
     return acceptance({name: outputs[name] for name in CHECKS.values()}, limits)
 
 
-def _flag_non_finite(outputs, options: _Options) -> None:
+def _flag_non_finite(outputs, options: RunOptions) -> None:
     """Last guard: an "ok" sample whose metrics are not all finite is reported, not returned."""
     for name in metrics_of(options.given.formulation):
         metric = METRICS[name]
@@ -834,7 +504,7 @@ def _flag_non_finite(outputs, options: _Options) -> None:
                                     "sample is beyond what the model can integrate)")
 
 
-def _refine_stiff_samples(batch, outputs, series, parameters, options: _Options) -> None:
+def _refine_stiff_samples(batch, outputs, series, parameters, options: RunOptions) -> None:
     """Solve again, with smaller steps, the samples whose stiff explicit terms outran the step.
 
     The rate of the part of the tensioner left to the explicit stages (the nonlinear gas
@@ -853,7 +523,7 @@ def _refine_stiff_samples(batch, outputs, series, parameters, options: _Options)
         factor = 2**int(level)
         fine = dataclasses.replace(options, time_step=options.time_step / factor,
                                    steps=options.steps * factor)
-        redo, redo_series = _integrate(_subset(batch, pending), parameters, fine)
+        redo, redo_series = _integrate(subset_batch(batch, pending), parameters, fine)
         for name, values in redo.items():
             outputs[name][pending] = values
         for name, values in redo_series.items():
@@ -867,88 +537,6 @@ def _refine_stiff_samples(batch, outputs, series, parameters, options: _Options)
                 f"{fine.time_step:.3g} s; solve this sample with a smaller time_step")
 
 
-class _Propagator:
-    """Exact flow of the modal oscillators q̈ + ω²q = g over a time τ, for the ETDRK4 step.
-
-    ``E(τ)`` (:meth:`__call__`) is the free flow. The forcing enters through
-    ``τ·φ_j(iωτ)``, the response at τ of an oscillator at rest to the forcing
-    ``(s/τ)^(j-1)/(j-1)!``: its position part ``Im(τ·φ_j)/ω`` and velocity part ``Re(τ·φ_j)``.
-    ``p1, v1`` are those of j = 1 (constant forcing, the stages). With the forcing over a
-    step of length 2τ (or τ) taken as the quadratic through the stage forces
-    ``g1`` (start), ``(g2 + g3)/2`` (middle) and ``g4`` (end), ``dense_p/v`` weigh
-    ``(g1, g2 + g3, g4)`` for the state at τ in a step of 2τ, and ``step_p/v`` for the state at
-    the end of a step of τ (the ETDRK4 update).
-    """
-
-    def __init__(self, frequencies, tau: float):
-        angle = frequencies * tau
-        self.cos, sin = np.cos(angle), np.sin(angle)
-        self.sin_over_w, self.w_sin = sin / frequencies, frequencies * sin
-        responses = [tau * phi for phi in _phi_functions(angle)]
-        (self.p1, p2, p3), (self.v1, v2, v3) = ([r.imag / frequencies for r in responses],
-                                                [r.real for r in responses])
-        # Quadratic g(θ) = g1 + (2(g2+g3) − 3g1 − g4)·θ + 2(g1 − (g2+g3) + g4)·θ², θ = s/step;
-        # its exact response is τ·Σ_j (j−1)!·θ^(j−1)·φ_j times the j-th coefficient.
-        self.dense_p = (self.p1 - 1.5 * p2 + p3, p2 - p3, p3 - 0.5 * p2)
-        self.dense_v = (self.v1 - 1.5 * v2 + v3, v2 - v3, v3 - 0.5 * v2)
-        self.step_p = (self.p1 - 3.0 * p2 + 4.0 * p3, 2.0 * p2 - 4.0 * p3, 4.0 * p3 - p2)
-        self.step_v = (self.v1 - 3.0 * v2 + 4.0 * v3, 2.0 * v2 - 4.0 * v3, 4.0 * v3 - v2)
-
-    def __call__(self, q, p):
-        return self.cos * q + self.sin_over_w * p, self.cos * p - self.w_sin * q
-
-
-def _phi_functions(x, series_terms: int = 24):
-    """``φ_j(i·x)`` for j = 1, 2, 3 (complex), with ``φ_j(z) = Σ_k z^k/(k+j)!``.
-
-    The recurrence ``φ_j = (φ_(j-1) − 1/(j−1)!)/z`` from ``φ_0 = e^z`` cancels for small
-    |z|, so there (|x| < 1) the series is summed instead.
-    """
-    z = 1j * np.asarray(x, dtype=float)
-    small = np.abs(z) < 1.0
-    z_small, z_large = np.where(small, z, 0.0), np.where(small, 1.0, z)
-    recurrence, out = np.exp(z_large), []
-    for j in range(1, 4):
-        recurrence = (recurrence - 1.0 / math.factorial(j - 1)) / z_large
-        series = sum(z_small**k / math.factorial(k + j) for k in range(series_terms))
-        out.append(np.where(small, series, recurrence))
-    return out
-
-
-def _empty_columns(mud_step, old_length, old_velocity, discharge, t, h):
-    """Take the mud step; where a column empties within it, stop it and record the time."""
-    length, velocity = mud_step[0], mud_step[1]
-    crossed = np.flatnonzero((length <= 0.0) & (old_length > 0.0))
-    if crossed.size:
-        discharge[crossed] = t + h * hermite_zero_crossing(old_length[crossed], -old_velocity[crossed],
-                                                    length[crossed], -velocity[crossed], h)
-    emptied = length <= 0.0
-    return np.where(emptied, 0.0, length), np.where(emptied, 0.0, velocity)
-
-
-def _drain_tail(mud: MudColumn, length, velocity, discharge, start: float) -> None:
-    """Continue the columns that outlast the riser window until they are empty.
-
-    The column does not depend on the riser, so this loop carries only the mud and drops
-    emptied samples as it goes. Fills ``discharge`` in place.
-    """
-    length, velocity = length.copy(), velocity.copy()
-    active = np.flatnonzero(np.isnan(discharge) & (length > 0.0))
-    t = start
-    while active.size and t < MAX_DISCHARGE_TIME:
-        column = mud.subset(active)
-        lm, v, done = length[active], velocity[active], discharge[active]
-        for _ in range(64):
-            step = column.rk4_step(lm, v, MUD_TAIL_STEP)
-            lm, v = _empty_columns(step, lm, v, done, t, MUD_TAIL_STEP)
-            t += MUD_TAIL_STEP
-            if not np.isnan(done).any():
-                break
-        discharge[active] = done
-        length[active], velocity[active] = lm, v
-        active = active[np.isnan(done)]
-
-
 def _status(discharge) -> np.ndarray:
     status = np.full(discharge.size, "ok", dtype=object)
     for i in np.flatnonzero(np.isnan(discharge)):
@@ -956,7 +544,7 @@ def _status(discharge) -> np.ndarray:
     return status
 
 
-def _to_dataset(factors, valid, outputs, series, status, options: _Options,
+def _to_dataset(factors, valid, outputs, series, status, options: RunOptions,
                 parameters: RecoilParameters) -> xr.Dataset:
 
     n = status.size

@@ -1,5 +1,5 @@
 """Pieces of the time integration checked on their own: the oscillator responses of the
-ETDRK4 step (solver._Propagator), and the extremum search between steps (metrics).
+ETDRK4 step (integrator.Propagator), and the extremum search between steps (extrema).
 
 Independent references: scipy quadrature and solve_ivp at tight tolerance, closed forms.
 """
@@ -12,13 +12,13 @@ from scipy.integrate import quad, solve_ivp
 
 import recoil_uq
 from recoil_uq.model.extrema import ExtremumTracker
-from recoil_uq.model.solver import _phi_functions, _Propagator
+from recoil_uq.model.integrator import Propagator, phi_functions
 
 
 @pytest.mark.parametrize("x", [1e-7, 0.3, 0.999, 1.0, 1.001, 2.7, 40.0])
 def test_phi_functions_against_quadrature(x):
     # φ_j(z) = ∫_0^1 e^{(1−θ)z} θ^{j−1}/(j−1)! dθ, z = i·x; the series/recurrence switch is at 1.
-    for j, phi in enumerate(_phi_functions(np.array([x])), start=1):
+    for j, phi in enumerate(phi_functions(np.array([x])), start=1):
         def part(theta, f):
             return f((1 - theta) * x) * theta ** (j - 1) / math.factorial(j - 1)
         real = quad(part, 0, 1, args=(math.cos,), epsabs=1e-14, epsrel=1e-12, limit=200)[0]
@@ -38,7 +38,7 @@ def test_step_and_dense_weights_solve_quadratic_forcing_exactly(omega, step):
                       method="DOP853", rtol=1e-13, atol=1e-15, dense_output=True)
     w = np.array([omega])
     stages = (g(0.0), 2.0 * g(0.5 * step), g(step))
-    full, mid = _Propagator(w, step), _Propagator(w, 0.5 * step)
+    full, mid = Propagator(w, step), Propagator(w, 0.5 * step)
     for prop, weights_p, weights_v, at in ((full, full.step_p, full.step_v, step),
                                            (mid, mid.dense_p, mid.dense_v, 0.5 * step)):
         q, p = prop(q0, p0)
