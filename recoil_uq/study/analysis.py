@@ -12,7 +12,8 @@ returns a labelled ``xarray.Dataset`` (what the runner stores as ``OUT/indices.n
 - Monte Carlo / Latin hypercube designs: ``mean, mean_conf, std, minimum, maximum``
   (``output``), ``quantiles`` (``quantile`` x ``output``) and, when the results hold
   ``min_clearance``, the probability of collision P(min_clearance < margin) with its Wilson
-  score interval.
+  score interval; when they hold ``safe`` (force balance), P(unsafe) and P(fail) per
+  acceptance check (dim ``check``) with their Wilson intervals (:func:`acceptance_probabilities`).
 - Sweeps and grids: the outputs re-labelled by sweep / laid out on the grid, for plotting.
 
 A run has *failed* when its ``status`` is not ``"ok"`` or one of the analysed metrics is not
@@ -50,13 +51,13 @@ from SALib.analyze import sobol as _salib_sobol
 
 from recoil_uq.study.designs import UNCERTAINTY_KINDS, Design, as_generator
 from recoil_uq.model.factors import FACTORS
-from recoil_uq.model.metrics import succeeded
+from recoil_uq.model.metrics import CHECKS, succeeded
 from recoil_uq.errors import StudyError
 
 __all__ = ["analyze", "sobol_indices", "morris_indices", "uncertainty_statistics",
            "regional_sensitivity", "delta_indices", "ECDF_POINTS",
            "sweep_summary", "grid_summary", "sweep_tables", "failed_runs", "wilson_interval",
-           "wilson_score_interval", "sea_state_statistics", "unsafe_runs", "SAFE_VARIABLE",
+           "wilson_score_interval", "sea_state_statistics", "acceptance_probabilities", "unsafe_runs", "SAFE_VARIABLE",
            "UNSAFE_VARIABLE",
            "DEFAULT_QUANTILES", "AnalysisError"]
 
@@ -473,7 +474,8 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
     Latin hypercube, whose mean has no larger variance). ``quantiles`` uses linear
     interpolation of the empirical distribution. P(collision) = k / n with
     k = #(min_clearance < ``collision_margin``) and its Wilson score interval
-    (:func:`wilson_interval`).
+    (:func:`wilson_interval`). Results of the force balance (with ``safe``) also get
+    P(unsafe) and P(fail) per check, :func:`acceptance_probabilities`.
 
     Parameters
     ----------
@@ -552,7 +554,56 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
                 attrs["notes"] = "; ".join(notes)
         attrs["collision_margin"] = float(collision_margin)
         attrs["collision_interval"] = "Wilson score"
+    if SAFE_VARIABLE in results.data_vars:
+        check_data, check_coords = acceptance_probabilities(results, ok, conf_level)
+        data.update(check_data)
+        coords.update(check_coords)
+        attrs["unsafe_criterion"] = "not safe (an acceptance check fails)"
+        attrs["unsafe_interval"] = "Wilson score"
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def acceptance_probabilities(results: xr.Dataset, used: np.ndarray, conf_level: float = 0.95
+                             ) -> tuple[dict[str, xr.Variable], dict[str, Any]]:
+    """P(unsafe) and P(fail) per acceptance check of force-balance results
+    (model-spec-engineering E8), each with its Wilson score interval (:func:`wilson_interval`).
+
+    Over the ``used`` runs (boolean mask over ``sample``): ``n_unsafe``,
+    ``unsafe_probability`` = #(not ``safe``)/n (:func:`unsafe_runs`) with
+    ``unsafe_probability_low/high``; on dim ``check`` (the checks of
+    :data:`~recoil_uq.model.metrics.CHECKS` whose ``pass_<k>`` the results hold, in table
+    order) ``n_fail``, ``fail_probability`` = #(not ``pass_<k>``)/n with
+    ``fail_probability_low/high``. Returns the variables and the ``check`` coordinate.
+    """
+    used = np.asarray(used, dtype=bool)
+    n = int(used.sum())
+    level = f"{conf_level:.0%}"
+    unsafe, criterion = unsafe_runs(results)
+    k = int(unsafe[used].sum())
+    low, high = wilson_interval(k, n, conf_level)
+    data = {
+        "n_unsafe": _var((), k, "1", f"number of unsafe runs ({criterion})"),
+        "unsafe_probability": _var((), k / n, "1", f"P(unsafe) = P({criterion})"),
+        "unsafe_probability_low": _var((), low, "1", f"lower end of the {level} Wilson score "
+                                       "interval of P(unsafe)"),
+        "unsafe_probability_high": _var((), high, "1", f"upper end of the {level} Wilson "
+                                        "score interval of P(unsafe)"),
+    }
+    checks = [c for c in CHECKS if f"pass_{c}" in results.data_vars]
+    fails = [int((~np.asarray(results[f"pass_{c}"].values, dtype=bool))[used].sum())
+             for c in checks]
+    intervals = np.array([wilson_interval(f, n, conf_level) for f in fails]).reshape(-1, 2)
+    data.update({
+        "n_fail": _var(("check",), fails, "1", "number of runs failing the check"),
+        "fail_probability": _var(("check",), np.asarray(fails, dtype=float) / n, "1",
+                                 "P(fail) of the acceptance check"),
+        "fail_probability_low": _var(("check",), intervals[:, 0], "1", f"lower end of the "
+                                     f"{level} Wilson score interval of P(fail)"),
+        "fail_probability_high": _var(("check",), intervals[:, 1], "1", f"upper end of the "
+                                      f"{level} Wilson score interval of P(fail)"),
+    })
+    coords = {"check": ("check", checks, {"long_name": "acceptance check (E8)"})}
+    return data, coords
 
 
 # --------------------------------------------------------------------------------------------
@@ -734,7 +785,8 @@ def delta_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
 
 
 def _kept_variables(results: xr.Dataset, outputs: Sequence[str]) -> list[str]:
-    extra = [name for name in ("status", "collision") if name in results.data_vars
+    # safe and failed_checks: the first failing check of each cell (force balance, E8)
+    extra = [name for name in ("status", "collision", SAFE_VARIABLE, "failed_checks") if name in results.data_vars
              and results[name].dims == ("sample",) and name not in outputs]
     return list(outputs) + extra
 
