@@ -32,8 +32,8 @@ from recoil_uq.errors import ReportError
 from recoil_uq.model.metrics import ANALYSABLE_METRICS, label_of
 from recoil_uq.report.page import environment
 from recoil_uq.report.sections import (SECTIONS, Reruns, base_case_figure, factor_summary,
-                                       failed_table, reproduction_section, status_counts,
-                                       summary_findings)
+                                       failed_table, formulation_statement,
+                                       reproduction_section, status_counts, summary_findings)
 from recoil_uq.study import store
 from recoil_uq.study.pipeline import (CONVERGENCE_FILE, INDICES_FILE, REGIONAL_FILE,
                                       RESULTS_FILE)
@@ -188,6 +188,9 @@ def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.P
         "figures": figures, "tables": tables, "failed": failed_table(results),
         "notes": notes, "findings": summary_findings(kind, extra), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
         "factor_summary": factor_summary(results),
+        "formulation": formulation_statement(results),
+        "n_unsafe": (int((~np.asarray(results["safe"].values, dtype=bool)).sum())
+                     if "safe" in results else None),
     }
     env = environment()
     html = env.get_template("report.html.j2").render(**context)

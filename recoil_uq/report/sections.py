@@ -13,17 +13,19 @@ study), when they exist. Figures are drawn by :mod:`recoil_uq.report.figures` fr
 
 from __future__ import annotations
 
+import itertools
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 import xarray as xr
 
 from recoil_uq.model.factors import FACTORS
-from recoil_uq.model.metrics import label_of, succeeded
+from recoil_uq.model.metrics import CHECKS, METRICS, label_of, succeeded
 from recoil_uq.model.options import stored_options
 from recoil_uq.report import paper
 from recoil_uq.report.figures import (plot_cdf, plot_clearance_history,
-                                      plot_collision_probability, plot_envelope, plot_histogram,
+                                      plot_collision_probability, plot_envelope,
+                                      plot_failing_check, plot_histogram,
                                       plot_morris, plot_operability, plot_rsa_cdfs,
                                       plot_sobol_convergence, plot_sobol_indices, plot_sobol_s2,
                                       plot_sweep_clearance, plot_sweep_extremes)
@@ -40,7 +42,8 @@ from recoil_uq.study.rerun import rerun, sweep_samples
 __all__ = ["SECTIONS", "REPRODUCTION_MIN_SHARE", "Reruns", "sweep_section", "grid_section",
            "morris_section", "sobol_section", "uncertainty_section", "reproduction_section",
            "base_case_figure", "failed_table", "run_table", "factor_summary", "status_counts",
-           "ranking_sentences", "summary_findings", "SETTLED_SHARE"]
+           "ranking_sentences", "summary_findings", "SETTLED_SHARE", "formulation_statement",
+           "acceptance_tables", "MAX_CHECK_PANELS"]
 
 #: A reproduction section is added when the results hold at least this share of the runs of
 #: the published numbers (all of them for studies/section_4_4.toml).
@@ -49,6 +52,9 @@ REPRODUCTION_MIN_SHARE = 0.5
 #: keeps its top order.
 SETTLED_SHARE = 0.95
 Extra = Mapping[str, xr.Dataset]
+#: A grid of more than two factors gets one first-failing-check figure per combination of
+#: the other factors' values, up to this many.
+MAX_CHECK_PANELS = 12
 
 
 def status_counts(results: xr.Dataset) -> tuple[int, int, np.ndarray]:
@@ -160,7 +166,9 @@ def sweep_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list
 
 
 def grid_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list, list]:
-    """A full-factorial grid: the operability envelopes (two-factor grids) and the runs."""
+    """A full-factorial grid: the operability envelopes (two-factor grids), for the force
+    balance the cells coloured by their first failing check (one figure per value of the
+    other factors when the grid has more than two), and the runs."""
     dims = [d for d in indices["sample_index"].dims] if "sample_index" in indices else []
     group: list[FigureImage] = []
     figures = [("Operability envelope", group)] if len(dims) == 2 else []
@@ -173,8 +181,37 @@ def grid_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list,
                     " (each cell one run; the black line bounds the runs without collision)",
                     lambda output=output: plot_envelope(indices, output),
                     f"envelope-{output}"))
+    if "failed_checks" in indices and len(dims) >= 2:
+        figures.append(_failing_check_figures(indices, dims))
     tables = [run_table(results, dims, outputs, "Runs of the grid", table_id="grid")]
     return figures, tables
+
+
+def _failing_check_figures(indices: xr.Dataset, dims: Sequence[str]) -> tuple[str, list]:
+    """The heading and the :func:`plot_failing_check` figures over two grid factors (the
+    tension ratio on x when it is one), one per combination of the other factors' values
+    (the first :data:`MAX_CHECK_PANELS`)."""
+    x = "top_tension_ratio" if "top_tension_ratio" in dims else dims[0]
+    y = next(d for d in dims if d != x)
+    others = [d for d in dims if d not in (x, y)]
+    combos = [dict(zip(others, values))
+              for values in itertools.product(*(indices[d].values for d in others))]
+    images = []
+    for where in combos[:MAX_CHECK_PANELS]:
+        fixed = ", ".join(f"{factor_name(d)} = {factor_text(d, float(v))}"
+                          for d, v in where.items())
+        part = indices.sel(where)
+        images.append(embed_figure(
+            f"First failing acceptance check of each run over {factor_name(x)} × "
+            f"{factor_name(y)}{' at ' + fixed if fixed else ''} (checks in the order of "
+            "model-spec-engineering E8; green: every check passes)",
+            lambda part=part: plot_failing_check(part, x=x, y=y),
+            "failing-check" + "".join(f"-{d}-{float(v):g}" for d, v in where.items())))
+    heading = "Which acceptance check bounds the safe region"
+    if len(combos) > MAX_CHECK_PANELS:
+        heading += f" (the first {MAX_CHECK_PANELS} of {len(combos)} combinations of " \
+                   f"{', '.join(factor_name(d) for d in others)})"
+    return heading, images
 
 
 def _indices_table(indices, measure_columns, caption, output, table_id) -> Table:
@@ -296,6 +333,7 @@ def uncertainty_section(results, indices, outputs, reruns, extra: Extra) -> tupl
               number_cell(indices["collision_probability_high"].values, 4)),),
             f"{float(indices.attrs.get('conf_level', 0.95)):.0%} Wilson score interval",
             id="collision"))
+    tables.extend(acceptance_tables(indices))
     regional = extra.get("regional")
     if regional is not None:
         _regional_parts(regional, figures, tables)
@@ -538,3 +576,95 @@ def factor_summary(results: xr.Dataset) -> Table:
                                            "smallest", "largest", "distinct values"),
                  tuple(rows), "riser diameter and wall in mm, phase in degrees, the rest SI",
                  id="factors")
+
+
+def acceptance_tables(indices: xr.Dataset) -> list[Table]:
+    """P(unsafe) and P(fail) per acceptance check with their Wilson intervals (the
+    ``indices.nc`` of an uncertainty study of the force balance); none otherwise."""
+    if "unsafe_probability" not in indices:
+        return []
+    level = float(indices.attrs.get("conf_level", 0.95))
+    n = indices.attrs.get("n_used", float("nan"))
+    rows = [(text_cell("unsafe (any check fails)"), number_cell(int(indices["n_unsafe"]), 6),
+             number_cell(n, 6), number_cell(indices["unsafe_probability"].values, 4),
+             number_cell(indices["unsafe_probability_low"].values, 4),
+             number_cell(indices["unsafe_probability_high"].values, 4))]
+    for check in (str(c) for c in indices["check"].values):
+        part = indices.sel(check=check)
+        rows.append((text_cell(f"fails {check}"), number_cell(int(part["n_fail"]), 6),
+                     number_cell(n, 6), number_cell(part["fail_probability"].values, 4),
+                     number_cell(part["fail_probability_low"].values, 4),
+                     number_cell(part["fail_probability_high"].values, 4)))
+    return [Table("Probability of an unsafe disconnect and of failing each acceptance check",
+                  ("event", "runs with it", "runs", "probability", "Wilson low",
+                   "Wilson high"), tuple(rows),
+                  f"{level:.0%} Wilson score intervals; a run can fail several checks, so the "
+                  "P(fail) do not add up to P(unsafe). The limits of the checks are listed at "
+                  "the top of the report.", id="acceptance", keys=("unsafe", *(
+                      str(c) for c in indices["check"].values)))]
+
+
+def _limit_cell(values: np.ndarray, unit: str) -> Cell:
+    """The limit of a check over the runs (a range when it varies), forces in kN."""
+    scale, shown = (1e-3, "kN") if unit == "N" else (1.0, "" if unit == "1" else unit)
+    low, high = float(np.nanmin(values)) * scale, float(np.nanmax(values)) * scale
+    if low == high:
+        return number_cell(low, 5, shown, strip=True)
+    return Cell(f"{low:.5g} – {high:.5g} {shown}".strip(), sort=repr(low), cls="num")
+
+
+def formulation_statement(results: xr.Dataset) -> dict[str, Any]:
+    """Which formulation the study ran and, in plain words, what it can and cannot say
+    (issue 10; model-spec-engineering): ``{"name", "title", "can", "cannot", "limits"}`` with
+    ``limits`` the table of the acceptance checks and the limits the runs used (force
+    balance; None for the paper's formulation, whose one check is the collision margin)."""
+    options = stored_options(results.attrs)
+    formulation = str(options.get("formulation", "wang_gao_2019"))
+    margin = float(results.attrs.get("collision_margin", options.get("collision_margin", 0.0)))
+    if formulation != "force_balance":
+        return {
+            "name": formulation,
+            "title": "Formulation: the paper's (Wang & Gao 2019)",
+            "can": ("It reproduces the paper's model: clearance histories, their extremes and "
+                    "how they depend on the factors, to compare with the published numbers."),
+            "cannot": ("It cannot say whether a disconnect is safe. The tensioner preload "
+                       "cancels by construction (no overpull lifts the riser), there is no "
+                       "anti-recoil system, raising the tension setting changes only the "
+                       "spring stiffness, and the one check is downward clearance (minimum "
+                       f"clearance below {margin:g} m). A \"collision\" in this report, even "
+                       "in every run, is an artefact of the formulation, not a finding about "
+                       "the riser: run formulation = \"force_balance\" for that."),
+            "limits": None}
+    ars = bool(options.get("anti_recoil", False))
+    rows, keys = [], []
+    for check, value in CHECKS.items():
+        if f"limit_{check}" not in results:
+            continue
+        unit = METRICS[value].unit
+        passes = np.asarray(results[f"pass_{check}"].values, dtype=bool)
+        rows.append((text_cell(check), text_cell(METRICS[value].long_name), text_cell(value),
+                     _limit_cell(np.asarray(results[f"limit_{check}"].values, dtype=float),
+                                 unit),
+                     number_cell(int((~passes & succeeded(results)).sum()), 6)))
+        keys.append(check)
+    limits = Table("Acceptance checks (model-spec-engineering E8) and the limits these runs "
+                   "used", ("check", "quantity", "output", "limit", "runs failing"),
+                   tuple(rows), "A run is safe when every check passes; margins ≥ 0 pass. "
+                   "The limits are the solver's defaults unless the study's [solver] table "
+                   "sets them; docs/engineering.md says which are guesses to replace with "
+                   "project data.", id="limits", keys=tuple(keys))
+    return {
+        "name": formulation,
+        "title": "Formulation: force balance (model-spec-engineering)",
+        "can": ("The tensioner is given by its tension setting (overpull, stroke limits, "
+                "the gas law at the setting)" + (", with the anti-recoil valve closing after "
+                "the disconnect" if ars else ", without an anti-recoil system") +
+                f"; every run is judged by the {len(rows)} acceptance checks below, so the "
+                "report can say which disconnects are safe under these limits and which "
+                "check fails first."),
+        "cannot": ("Its verdicts are only as good as the limits and the rig data: the "
+                   "defaults are generic (RP 16Q practice and guesses, see "
+                   "docs/engineering.md), not a particular rig's tensioners, valve or riser. "
+                   "It has no BOP contact model: after a re-contact the motion is not "
+                   "physical, only the re-contact time and speed are."),
+        "limits": limits}

@@ -169,8 +169,8 @@ def grid_from_results(results: xr.Dataset, dims: Sequence[str] = ("phase_deg", "
                       outputs: "Sequence[str] | None" = None) -> xr.Dataset:
     """A grid study's ``results.nc`` laid out on its grid, one dimension per name in ``dims``.
 
-    Keeps ``outputs`` (default every float metric along ``sample``), ``status`` and
-    ``collision``, with their attributes; the dims become coordinates with the factors'
+    Keeps ``outputs`` (default every float metric along ``sample``), ``status``,
+    ``collision`` and (force balance) ``safe`` and ``failed_checks``, with their attributes; the dims become coordinates with the factors'
     units and long names. The same layout as the grid study's ``indices.nc``.
     """
     dims = list(dims)
@@ -180,7 +180,7 @@ def grid_from_results(results: xr.Dataset, dims: Sequence[str] = ("phase_deg", "
     if outputs is None:
         outputs = [name for name, var in results.data_vars.items()
                    if var.dims == ("sample",) and np.issubdtype(var.dtype, np.floating)]
-    keep = list(outputs) + [name for name in ("status", "collision")
+    keep = list(outputs) + [name for name in ("status", "collision", "safe", "failed_checks")
                             if name in results.data_vars and name not in outputs]
     keys = pd.MultiIndex.from_arrays([np.asarray(results[name].values) for name in dims])
     if keys.has_duplicates:

@@ -33,8 +33,9 @@ Modules, their functions, the data they draw and the paper's figure:
 - ``uncertainty``: :func:`plot_histogram`, :func:`plot_cdf` (``results.nc``, optionally with
   ``indices.nc``), :func:`plot_collision_probability` (``indices.nc`` of uncertainty studies),
   :func:`plot_rsa_cdfs` (``regional.nc``: safe and unsafe runs of one factor).
-- ``envelope``: :func:`plot_envelope`, from the ``indices.nc`` of a grid study (or
-  :func:`recoil_uq.study.rerun.grid_from_results`).
+- ``envelope``: :func:`plot_envelope` and, for the force balance,
+  :func:`plot_failing_check` (cells coloured by the first failing acceptance check), from
+  the ``indices.nc`` of a grid study (or :func:`recoil_uq.study.rerun.grid_from_results`).
 - ``operability``: :func:`plot_operability`, from the ``indices.nc`` of a sea_state_grid
   study (seastate-spec §7.1).
 - ``common``: display units and labels shared by the families; :func:`figure_to_png_bytes`,
@@ -45,7 +46,7 @@ from recoil_uq.report.figures.clearance import (figure_mud_discharge, plot_clear
                                                 plot_time_series)
 from recoil_uq.report.figures.common import FIGSIZE, PNG_DPI, figure_to_png_bytes, save_figure
 from recoil_uq.report.figures.dat import figure_dat_curves, plot_dat_force, plot_dat_stiffness
-from recoil_uq.report.figures.envelope import plot_envelope
+from recoil_uq.report.figures.envelope import plot_envelope, plot_failing_check
 from recoil_uq.report.figures.operability import plot_operability
 from recoil_uq.report.figures.sensitivity import (plot_morris, plot_sobol_convergence,
                                                   plot_sobol_indices, plot_sobol_s2)
@@ -57,5 +58,5 @@ __all__ = ["plot_clearance_history", "plot_time_series", "figure_mud_discharge",
            "save_figure", "plot_dat_force", "plot_dat_stiffness", "figure_dat_curves",
            "plot_sweep_clearance", "plot_sweep_extremes", "plot_morris", "plot_sobol_indices",
            "plot_sobol_s2", "plot_sobol_convergence", "plot_rsa_cdfs", "plot_histogram",
-           "plot_cdf", "plot_collision_probability", "plot_envelope", "plot_operability",
+           "plot_cdf", "plot_collision_probability", "plot_envelope", "plot_failing_check", "plot_operability",
            "figure_to_png_bytes", "FIGSIZE", "PNG_DPI"]

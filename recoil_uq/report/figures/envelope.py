@@ -1,4 +1,5 @@
-"""The operability envelope: an output over a two-factor grid, the safe region outlined."""
+"""The operability envelope: an output over a two-factor grid, the safe region outlined; and,
+for the force balance, the first failing acceptance check of each cell."""
 
 from __future__ import annotations
 
@@ -8,12 +9,24 @@ from matplotlib import colors as mcolors
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 from recoil_uq.errors import ReportError
+from recoil_uq.model.metrics import CHECKS
 from recoil_uq.report.figures.common import (
     new_axes, display_unit, axis_label, degree_ticks, collision_margin)
 
-__all__ = ["plot_envelope", "cell_edges", "region_outline"]
+__all__ = ["plot_envelope", "plot_failing_check", "cell_edges", "region_outline",
+           "CHECK_COLOURS"]
+
+#: The colour of each cell category of :func:`plot_failing_check`: "safe", then one per
+#: acceptance check of :data:`~recoil_uq.model.metrics.CHECKS` (categorical, tab10 without
+#: its green, which is the safe cells').
+CHECK_COLOURS: dict[str, str] = {
+    "safe": "tab:green", "clearance": "tab:red", "stroke_up": "tab:blue",
+    "stroke_down": "tab:cyan", "max_tension": "tab:purple", "min_tension": "tab:pink",
+    "effective_tension": "tab:brown", "connected_tension": "tab:gray",
+    "lmrp_velocity": "tab:orange"}
 
 
 def cell_edges(centres: np.ndarray) -> np.ndarray:
@@ -129,4 +142,68 @@ def plot_envelope(grid: xr.Dataset, output: str = "min_clearance", *,
                   frameon=False, ncols=len(handles))
     ax.set_title(f"Operability envelope: {var.attrs.get('long_name', output)}", fontsize=9,
                  pad=22 if handles else None)
+    return ax
+
+
+def plot_failing_check(grid: xr.Dataset, *, ax: "Axes | None" = None,
+                       x: "str | None" = None, y: "str | None" = None) -> Axes:
+    """The grid cells coloured by their first failing acceptance check (force balance,
+    model-spec-engineering E8), the safe cells in their own colour (:data:`CHECK_COLOURS`).
+
+    Parameters
+    ----------
+    grid : xarray.Dataset
+        The ``indices.nc`` of a grid study on the force-balance formulation (or
+        :func:`recoil_uq.study.rerun.grid_from_results`): ``failed_checks`` (the failed
+        checks of each run joined by ``","`` in table order, ``""`` when safe) on exactly two
+        grid dimensions; ``status``, when present, marks failed runs (blank, x).
+    x, y : str, optional
+        Grid dimensions on the horizontal and vertical axes; default the first and second.
+
+    The first name of ``failed_checks`` is the check that bounds the cell; the legend lists
+    the categories that occur, with their numbers of cells.
+    """
+    if "failed_checks" not in grid.data_vars:
+        raise ReportError("the grid holds no 'failed_checks': the first failing check needs "
+                          "results of formulation = \"force_balance\"")
+    var = grid["failed_checks"]
+    if var.ndim != 2:
+        raise ReportError(f"'failed_checks' has dims {var.dims}: the figure needs exactly two "
+                          "grid factors (select the others first, e.g. grid.sel(phase_deg=0))")
+    x = x or var.dims[0]
+    y = y or next(d for d in var.dims if d != x)
+    grid = grid.sortby([x, y])
+    names = np.asarray(grid["failed_checks"].transpose(y, x).values).astype(str)
+    ok = (np.asarray(grid["status"].transpose(y, x).values).astype(str) == "ok"
+          if "status" in grid.data_vars else np.ones(names.shape, dtype=bool))
+    categories = list(CHECK_COLOURS)
+    first = np.array([categories.index(n.split(",")[0] if n else "safe")
+                      for n in names.ravel()]).reshape(names.shape)
+    ax = new_axes(ax)
+    xscale, xunit = display_unit(x, grid[x].attrs)
+    yscale, yunit = display_unit(y, grid[y].attrs)
+    xs = np.asarray(grid[x].values, dtype=float) * xscale
+    ys = np.asarray(grid[y].values, dtype=float) * yscale
+    x_edges, y_edges = cell_edges(xs), cell_edges(ys)
+    cmap = mcolors.ListedColormap([CHECK_COLOURS[c] for c in categories])
+    ax.pcolormesh(x_edges, y_edges, np.ma.masked_where(~ok, first), cmap=cmap,
+                  norm=mcolors.BoundaryNorm(np.arange(len(categories) + 1) - 0.5, cmap.N),
+                  edgecolors="white", linewidth=0.5)
+    handles = [Patch(color=CHECK_COLOURS[c], label=f"{c.replace('_', ' ')} ({count})")
+               for j, c in enumerate(categories)
+               if (count := int(np.sum(ok & (first == j)))) or c == "safe"]
+    if not ok.all():
+        fx, fy = np.meshgrid(xs, ys)
+        ax.plot(fx[~ok], fy[~ok], "kx", markersize=6, linestyle="none")
+        handles.append(Line2D([], [], color="black", marker="x", linestyle="none",
+                              label=f"failed run ({int((~ok).sum())})"))
+    ax.set_xlim(x_edges[0], x_edges[-1])
+    ax.set_ylim(y_edges[0], y_edges[-1])
+    ax.set_xlabel(axis_label(x, grid[x].attrs, xunit))
+    ax.set_ylabel(axis_label(y, grid[y].attrs, yunit))
+    degree_ticks(ax.xaxis, xunit)
+    degree_ticks(ax.yaxis, yunit)
+    ax.legend(handles=handles, title="first failing check (cells)", fontsize=8,
+              title_fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    ax.set_title("Acceptance: first failing check of each run", fontsize=9)
     return ax
