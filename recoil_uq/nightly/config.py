@@ -23,7 +23,8 @@ the drift tolerances::
     file = "sobol.toml"          # relative to the configuration file
     [studies.design]             # optional overrides of the study file's tables:
     n = 256                      # study (seed, chunk_size, outputs), solver, design,
-                                 # fixed, analysis
+                                 # fixed, factors (a factor's whole entry, e.g. a
+                                 # coarser grid), analysis
 
 A study with overrides is run from the study text with the overrides merged in and written
 back as TOML by ``tomli_w`` (comments are lost); the text that ran is the ``study.toml`` of
@@ -53,7 +54,8 @@ __all__ = ["load_config", "apply_overrides", "NightlyConfig", "NightlyStudy"]
 #: The tables of a study file that a nightly entry may override, with the keys allowed
 #: (None: any key).
 _OVERRIDABLE = {"study": ("seed", "chunk_size", "outputs", "description"),
-                "solver": None, "design": None, "fixed": None, "analysis": None}
+                "solver": None, "design": None, "fixed": None, "factors": None,
+                "analysis": None}
 
 
 @dataclass(frozen=True)

@@ -120,6 +120,11 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
             share = float(np.mean(np.asarray(results["collision"].values, dtype=bool)[ok]))
             figures["collision_share"] = _figure("share of runs that collide", share, "",
                                                  "probability")
+        if "safe" in results.data_vars:  # force balance: the acceptance checks (E8)
+            share = float(np.mean(~np.asarray(results["safe"].values, dtype=bool)[ok]))
+            figures["unsafe_share"] = _figure("share of runs failing an acceptance check",
+                                              share, "", "probability",
+                                              headline=kind == "grid")
 
     outputs = [str(o) for o in indices["output"].values] if "output" in indices.coords else []
     headline = _headline_output(outputs)
@@ -157,7 +162,15 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
         if "collision_probability" in indices:
             figures["collision_probability"] = _figure(
                 "P(collision)", indices["collision_probability"].values, "", "probability",
+                headline="unsafe_probability" not in indices)
+        if "unsafe_probability" in indices:  # force balance: P(unsafe), P(fail) per check
+            figures["unsafe_probability"] = _figure(
+                "P(unsafe)", indices["unsafe_probability"].values, "", "probability",
                 headline=True)
+            for check in (str(c) for c in indices["check"].values):
+                figures[f"fail_probability.{check}"] = _figure(
+                    f"P(fail {check})", indices["fail_probability"].sel(check=check).values,
+                    "", "probability")
         quantiles = indices["quantile"].values if "quantile" in indices.coords else []
         for output in outputs:
             unit = str(results[output].attrs.get("units", "")) if output in results else ""

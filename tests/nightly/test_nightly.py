@@ -16,6 +16,7 @@ from recoil_uq.errors import NightlyError
 from recoil_uq.nightly.config import apply_overrides, load_config
 from recoil_uq.nightly.drift import DEFAULT_TOLERANCES, compare_figures, night_drift
 from recoil_uq.nightly.run import run_nightly
+from recoil_uq.study.plan import build_design
 from recoil_uq.study.study_file import parse_study
 
 REPO = Path(__file__).resolve().parents[2]
@@ -157,10 +158,26 @@ def test_input_errors_exit_2_before_any_work(tmp_path, capsys):
 def test_config_checks():
     config = load_config(REPO / "studies" / "nightly.toml")
     assert [s.name for s in config.studies] == ["section_4_4", "envelope", "morris", "sobol",
-                                                "uncertainty"]
+                                                "uncertainty", "engineering_envelope",
+                                                "engineering_sobol", "engineering_uncertainty"]
     sobol = next(s for s in config.studies if s.name == "sobol")
     assert parse_study(sobol.text).design_options["n"] == 256
     assert config.tolerances["ranking"] == 3
+
+
+def test_nightly_engineering_studies_are_small():
+    """The force-balance studies of the nightly set (issue 10): the engineering formulation,
+    at most 300 runs together (about 0.3 s per run per core with the valve)."""
+    config = load_config(REPO / "studies" / "nightly.toml")
+    sizes = {}
+    for entry in config.studies:
+        study = parse_study(entry.text)
+        if study.solver_options.get("formulation") == "force_balance":
+            sizes[entry.name] = len(build_design(study))
+    # 8 x 3 x 2 grid (the [studies.factors] override), Sobol' N = 8 x (7 + 2), LHS 128
+    assert sizes == {"engineering_envelope": 48, "engineering_sobol": 72,
+                     "engineering_uncertainty": 128}
+    assert sum(sizes.values()) <= 300
 
 
 def test_overridden_study_text_round_trips():
