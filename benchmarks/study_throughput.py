@@ -37,7 +37,7 @@ _CHILD = r"""
 import json, resource, sys, time
 from recoil_uq.study.plan import build_design
 from recoil_uq.study.pipeline import analyze_dir, run_study
-from recoil_uq.study.study_file import load_study
+from recoil_uq.study.parser import load_study
 
 study_path, out, n_jobs = sys.argv[1], sys.argv[2], int(sys.argv[3])
 start = time.perf_counter()

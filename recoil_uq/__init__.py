@@ -20,7 +20,7 @@ from recoil_uq.report.html import REPORT_FILE, REPRODUCTION_FILE, write_report
 from recoil_uq.report.figures import plot_clearance_history, plot_operability, save_figure
 from recoil_uq.study.pipeline import (CONVERGENCE_FILE, INDICES_FILE, REGIONAL_FILE,
                                       RESULTS_FILE, analyze_dir, run_study)
-from recoil_uq.study.study_file import load_study
+from recoil_uq.study.parser import load_study
 
 __all__ = ["simulate", "RecoilParameters", "ParameterError", "wang_gao_2019", "FACTORS",
            "FACTOR_NAMES", "METRICS", "SolverOptions", "DEFAULT_DURATION", "load_study", "run_study", "analyze_dir", "write_report",

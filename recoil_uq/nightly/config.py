@@ -47,7 +47,8 @@ import tomli_w
 from recoil_uq.errors import NightlyError
 from recoil_uq.nightly.drift import DEFAULT_TOLERANCES
 from recoil_uq.study import store
-from recoil_uq.study.study_file import StudyError, parse_study
+from recoil_uq.study.study_file import StudyError
+from recoil_uq.study.parser import parse_study
 
 __all__ = ["load_config", "apply_overrides", "NightlyConfig", "NightlyStudy"]
 

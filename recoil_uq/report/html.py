@@ -39,7 +39,7 @@ from recoil_uq.study.pipeline import (CONVERGENCE_FILE, INDICES_FILE, REGIONAL_F
                                       RESULTS_FILE)
 from recoil_uq.model.options import stored_options
 from recoil_uq.model.params import stored_parameters
-from recoil_uq.study.study_file import parse_study
+from recoil_uq.study.parser import parse_study
 
 __all__ = ["write_report", "render_report", "ReportError", "REPORT_FILE", "REPRODUCTION_FILE"]
 

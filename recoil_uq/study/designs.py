@@ -44,7 +44,6 @@ from scipy.stats import qmc
 from SALib.sample import morris as _salib_morris
 from SALib.sample import sobol as _salib_sobol
 
-from recoil_uq.model.factors import FACTOR_NAMES, FACTORS, base_values
 from recoil_uq.errors import StudyError
 
 __all__ = ["KINDS", "SENSITIVITY_KINDS", "UNCERTAINTY_KINDS", "DISTRIBUTIONS", "Design",

@@ -43,7 +43,8 @@ from recoil_uq.study.designs import Design
 from recoil_uq.study.plan import build_design
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.solver import simulate
-from recoil_uq.study.study_file import Study, load_study, parse_study
+from recoil_uq.study.study_file import Study
+from recoil_uq.study.parser import load_study, parse_study
 from recoil_uq._version import __version__
 from recoil_uq.errors import StudyError
 

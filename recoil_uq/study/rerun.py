@@ -23,6 +23,7 @@ import xarray as xr
 from recoil_uq.model.factors import FACTOR_NAMES
 from recoil_uq.model.metrics import METRICS, succeeded
 from recoil_uq.model.options import stored_options
+from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.solver import simulate
 
 __all__ = ["rerun", "sweep_samples", "sweep_time_series", "grid_from_results"]

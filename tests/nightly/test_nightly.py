@@ -17,7 +17,7 @@ from recoil_uq.nightly.config import apply_overrides, load_config
 from recoil_uq.nightly.drift import DEFAULT_TOLERANCES, compare_figures, night_drift
 from recoil_uq.nightly.run import run_nightly
 from recoil_uq.study.plan import build_design
-from recoil_uq.study.study_file import parse_study
+from recoil_uq.study.parser import parse_study
 
 REPO = Path(__file__).resolve().parents[2]
 STUDIES = REPO / "tests" / "support" / "studies"

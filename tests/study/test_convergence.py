@@ -17,7 +17,7 @@ from recoil_uq.study.convergence import (prefix_sizes, sobol_convergence, sobol_
 from recoil_uq.study.designs import FactorRange, sobol_design
 from recoil_uq.study.pipeline import CONVERGENCE_FILE, analyze_dir, run_study
 from recoil_uq.study.runner import run_samples, scan_chunks
-from recoil_uq.study.study_file import parse_study
+from recoil_uq.study.parser import parse_study
 from recoil_uq.errors import StudyError
 
 import evaluators

@@ -12,7 +12,7 @@ from recoil_uq.study.designs import (Distribution, DistributionError, FactorRang
                                      sweep_design, uncertainty_design)
 from recoil_uq.study.plan import build_design, design_factors
 from recoil_uq.model.factors import FACTOR_NAMES, FACTORS, PAPER_FACTORS, base_values, factor_names
-from recoil_uq.study.study_file import load_study, parse_study
+from recoil_uq.study.parser import load_study, parse_study
 
 ROOT = Path(__file__).resolve().parents[2]
 TEST_STUDIES = Path(__file__).resolve().parents[1] / "support" / "studies"

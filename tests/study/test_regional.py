@@ -16,7 +16,7 @@ from recoil_uq.study import pipeline, store
 from recoil_uq.study.analysis import regional_sensitivity
 from recoil_uq.study.designs import Distribution, uncertainty_design
 from recoil_uq.study.pipeline import REGIONAL_FILE, run_study
-from recoil_uq.study.study_file import parse_study
+from recoil_uq.study.parser import parse_study
 
 import evaluators
 

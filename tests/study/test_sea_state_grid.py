@@ -24,7 +24,7 @@ from recoil_uq.study.analysis import (SAFE_VARIABLE, UNSAFE_VARIABLE, analyze,
                                      sea_state_statistics)
 from recoil_uq.study.designs import sea_state_grid_design, wave_steepness
 from recoil_uq.study.plan import build_design
-from recoil_uq.study.study_file import load_study, parse_study
+from recoil_uq.study.parser import load_study, parse_study
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from recoil_uq.model.factors import FACTORS
-from recoil_uq.study.study_file import (DEFAULT_OUTPUTS, METRICS, Study, StudyError, load_study,
-                             parse_study)
+from recoil_uq.study.study_file import DEFAULT_OUTPUTS, METRICS, Study, StudyError
+from recoil_uq.study.parser import load_study, parse_study
 
 ROOT = Path(__file__).resolve().parents[2]
 # studies/nightly.toml is the configuration of recoil-uq nightly, not a study file

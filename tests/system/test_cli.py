@@ -25,7 +25,7 @@ from cli_checks import assert_refused, snapshot
 from recoil_uq.study.plan import build_design
 from recoil_uq.model.factors import FACTOR_NAMES
 from recoil_uq.study.pipeline import RunError, analyze_dir, run_study
-from recoil_uq.study.study_file import load_study
+from recoil_uq.study.parser import load_study
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -27,7 +27,7 @@ from recoil_uq.study import store
 from recoil_uq.study.plan import build_design
 from recoil_uq.study.pipeline import run_study
 from recoil_uq.study.runner import chunk_bounds, chunk_path, scan_chunks
-from recoil_uq.study.study_file import load_study
+from recoil_uq.study.parser import load_study
 
 import evaluators
 from evaluators import chunk_id, markers_per_chunk

@@ -12,7 +12,6 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from recoil_uq.errors import ReportError
-from recoil_uq.model.metrics import CHECKS
 from recoil_uq.report.figures.common import (
     new_axes, display_unit, axis_label, degree_ticks, collision_margin)
 
