@@ -34,7 +34,7 @@ from recoil_uq.report.page import environment
 from recoil_uq.report.sections import (SECTIONS, Reruns, base_case_figure, factor_summary,
                                        failed_table, reproduction_section, status_counts)
 from recoil_uq.study import store
-from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE
+from recoil_uq.study.pipeline import RESULTS_FILE, analysis_file
 from recoil_uq.model.options import stored_options
 from recoil_uq.model.params import stored_parameters
 from recoil_uq.study.study_file import parse_study
@@ -50,22 +50,24 @@ _KIND_TITLES = {"sweep": "one-at-a-time sweeps", "grid": "full-factorial grid",
                 "latin_hypercube": "Latin hypercube uncertainty propagation"}
 
 
+def _read(path: Path, out_dir: Path) -> xr.Dataset:
+    if not path.is_file():
+        raise ReportError(f"{path}: missing; run the study first "
+                          f"(recoil-uq run STUDY.toml --out {out_dir})")
+    try:
+        return store.load_dataset(path)
+    except (OSError, ValueError) as error:
+        raise ReportError(f"{path}: cannot read it ({error})") from None
+
+
 def _load(out_dir: Path) -> tuple[xr.Dataset, xr.Dataset]:
-    datasets = []
-    for name in (RESULTS_FILE, INDICES_FILE):
-        path = out_dir / name
-        if not path.is_file():
-            raise ReportError(f"{path}: missing; run the study first "
-                              f"(recoil-uq run STUDY.toml --out {out_dir})")
-        try:
-            datasets.append(store.load_dataset(path))
-        except (OSError, ValueError) as error:
-            raise ReportError(f"{path}: cannot read it ({error})") from None
-    results, indices = datasets
+    """``results.nc`` and the analysis file of its design kind (:func:`analysis_file`)."""
+    results = _read(out_dir / RESULTS_FILE, out_dir)
     if "study_text" not in results.attrs:
         raise ReportError(f"{out_dir / RESULTS_FILE}: study_text: missing: not a results "
                           "file of recoil-uq run")
-    return results, indices
+    kind = str(results.attrs.get("design_kind", ""))
+    return results, _read(out_dir / analysis_file(kind), out_dir)
 
 
 def _collision_margin(results: xr.Dataset) -> float:

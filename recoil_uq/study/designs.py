@@ -53,7 +53,7 @@ __all__ = ["KINDS", "SENSITIVITY_KINDS", "UNCERTAINTY_KINDS", "DISTRIBUTIONS", "
            "uncertainty_design"]
 
 #: Design kinds, in the order the docs present them.
-KINDS = ("sweep", "grid", "morris", "sobol", "monte_carlo", "latin_hypercube")
+KINDS = ("sweep", "grid", "morris", "sobol", "monte_carlo", "latin_hypercube", "settings")
 SENSITIVITY_KINDS = ("morris", "sobol")
 UNCERTAINTY_KINDS = ("monte_carlo", "latin_hypercube")
 

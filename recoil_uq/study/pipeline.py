@@ -7,6 +7,7 @@ Layout of an output directory ``OUT``::
                                      provenance attributes (study text, seed, versions, ...)
     OUT/indices.nc                   the analysis (recoil_uq.analysis.analyze): sensitivity
                                      indices, statistics, or the sweep / grid tables
+                                     (OUT/settings.nc for a settings study, analysis_file)
     OUT/study.toml                   a copy of the study file
 
 Everything that can be checked is checked before anything is written: the study file, the
@@ -35,19 +36,25 @@ from recoil_uq.study import store
 from recoil_uq.study.analysis import analyze
 from recoil_uq.study.designs import Design
 from recoil_uq.study.plan import build_design
+from recoil_uq.study.settings import SETTINGS_FILE, SETTINGS_KIND, settings_analysis
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.solver import simulate
 from recoil_uq.study.study_file import Study, load_study, parse_study
 from recoil_uq._version import __version__
 from recoil_uq.errors import StudyError
 
-__all__ = ["run_study", "analyze_dir", "RunResult", "RunError", "RESULTS_FILE",
-           "INDICES_FILE", "STUDY_FILE", "CHUNK_DIR"]
+__all__ = ["run_study", "analyze_dir", "analysis_file", "RunResult", "RunError",
+           "RESULTS_FILE", "INDICES_FILE", "STUDY_FILE", "CHUNK_DIR"]
 
 RESULTS_FILE = "results.nc"
 INDICES_FILE = "indices.nc"
 STUDY_FILE = "study.toml"
 CHUNK_DIR = "chunks"
+
+
+def analysis_file(kind: str) -> str:
+    """Name of the analysis file of a study of design ``kind`` in its output directory."""
+    return SETTINGS_FILE if kind == SETTINGS_KIND else INDICES_FILE
 
 
 class RunError(StudyError):
@@ -192,7 +199,8 @@ def _remove_temporaries(out_dir: Path) -> None:
     """Delete the temporaries that a killed run left beside results.nc, indices.nc and
     study.toml (the chunks' own are the runner's). The files they were to replace are
     intact: writes are atomic."""
-    ours = tuple(f".{name}." for name in (RESULTS_FILE, INDICES_FILE, STUDY_FILE))
+    ours = tuple(f".{name}." for name in (RESULTS_FILE, INDICES_FILE, SETTINGS_FILE,
+                                          STUDY_FILE))
     store.remove_files(path for path in store.list_files(out_dir, ".*")
                        if store.is_temporary(path) and path.name.startswith(ours))
 
@@ -258,12 +266,13 @@ def _with_design(results: xr.Dataset, design: Design, study: Study) -> xr.Datase
 
 def _analyse(design: Design, results: xr.Dataset, study: Study, out_dir: Path
              ) -> tuple[xr.Dataset, Path]:
-    indices = analyze(design, results, outputs=study.outputs, **study.analysis_options)
+    analyse = settings_analysis if design.kind == SETTINGS_KIND else analyze
+    indices = analyse(design, results, outputs=study.outputs, **study.analysis_options)
     indices = indices.assign_attrs(
         {name: results.attrs[name] for name in _INDICES_PROVENANCE if name in results.attrs},
         results_created=results.attrs.get("created", ""),
         created=store.utc_timestamp())
-    return indices, store.save_dataset(indices, out_dir / INDICES_FILE)
+    return indices, store.save_dataset(indices, out_dir / analysis_file(design.kind))
 
 
 _INDICES_PROVENANCE = ("recoil_uq_version", "study_name", "study_text", "study_sha256", "seed",

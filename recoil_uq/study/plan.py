@@ -12,6 +12,7 @@ from recoil_uq.model.factors import FACTOR_NAMES, FACTORS, base_values
 from recoil_uq.study.designs import (UNCERTAINTY_KINDS, KINDS, Design, FactorRange, grid_design,
                                      morris_design, sobol_design, sweep_design,
                                      uncertainty_design)
+from recoil_uq.study.settings import interval_trials, settings_design, uncertainty_grid
 from recoil_uq.study.study_file import Study
 
 __all__ = ["build_design"]
@@ -30,6 +31,10 @@ def build_design(study: Study) -> Design:
     options = study.design_options
     if study.kind == "sweep":
         return sweep_design(study.sweeps, base, units=units)
+    if study.kind == "settings":
+        return settings_design(dict(options["conditions"]), dict(options["settings"]),
+                               uncertainty_grid(options, study.seed), base=base, units=units,
+                               interval_trials=interval_trials(options))
     if study.kind == "grid":
         grid = dict(study.grid)
         return grid_design({name: grid[name] for name in FACTOR_NAMES if name in grid}, base,

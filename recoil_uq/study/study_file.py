@@ -95,6 +95,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from recoil_uq.study import settings as settings_kind
 from recoil_uq.study.designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS, Distribution,
                       DistributionError, FactorRange, Sweep)
 from recoil_uq.model.factors import FACTOR_NAMES, FACTORS
@@ -144,6 +145,7 @@ FAILED_POLICIES: dict[str, tuple[str, ...]] = {
     "morris": ("drop_trajectories", "refuse"),
     "monte_carlo": ("refuse", "drop"),
     "latin_hypercube": ("refuse", "drop"),
+    "settings": settings_kind.FAILED_POLICIES,
 }
 
 _TOP_KEYS = ("study", "solver", "design", "factors", "sweeps", "fixed", "analysis")
@@ -155,6 +157,7 @@ _DESIGN_KEYS = {
     "sobol": ("kind", "n", "second_order"),
     "monte_carlo": ("kind", "n"),
     "latin_hypercube": ("kind", "n"),
+    "settings": settings_kind.DESIGN_KEYS,
 }
 _ANALYSIS_KEYS = {
     "sweep": (),
@@ -163,6 +166,7 @@ _ANALYSIS_KEYS = {
     "sobol": ("calc_second_order", "conf_level", "num_resamples", "failed"),
     "monte_carlo": ("quantiles", "conf_level", "failed"),
     "latin_hypercube": ("quantiles", "conf_level", "failed"),
+    "settings": settings_kind.ANALYSIS_KEYS,
 }
 _PAPER_VALUES = "section 4.4"
 _TAIL_LIMIT = 1e-3  # largest probability an unbounded distribution may put outside §7
@@ -249,6 +253,10 @@ class Study:
             swept = {s.factor for s in self.sweeps}
         elif self.kind == "grid":
             swept = {name for name, _ in self.grid}
+        elif self.kind == "settings":
+            options = self.design_options
+            swept = {name for part in ("conditions", "settings") for name, _ in options[part]}
+            swept |= set(settings_kind.uncertainty_grid(options, self.seed))
         elif self.kind in SENSITIVITY_KINDS:
             swept = {r.name for r in self.ranges}
         else:
@@ -463,7 +471,7 @@ class _Parser:
         if "kind" not in design_table:
             raise self.fail_missing("design.kind", f"allowed kinds: {', '.join(KINDS)}")
         kind = self.string(design_table["kind"], "design.kind", KINDS, "design kind")
-        if kind not in ("sweep", "grid") and seed is None:
+        if kind not in ("sweep", "grid", "settings") and seed is None:
             raise self.fail_missing("study.seed", f"a {kind} design is random; give an integer "
                                     ">= 0 so that it can be reproduced")
         design = self.design(design_table, kind)
@@ -474,7 +482,14 @@ class _Parser:
         grid: tuple[tuple[str, tuple[float, ...]], ...] = ()
         ranges: tuple[FactorRange, ...] = ()
         distributions: tuple[tuple[str, Distribution], ...] = ()
-        if kind == "sweep":
+        if kind == "settings":
+            for key in ("factors", "sweeps"):
+                if key in data:
+                    raise self.fail(key, data[key], "a settings design takes its grids in "
+                                    "[design.conditions], [design.settings] and "
+                                    "[design.uncertainty]")
+            design = settings_kind.parse_design(self, design_table, solver, fixed, seed)
+        elif kind == "sweep":
             if "factors" in data:
                 raise self.fail("factors", data["factors"], "a sweep design takes [[sweeps]] "
                                 "tables, not [factors]")
@@ -719,6 +734,8 @@ class _Parser:
 
     def analysis(self, table: Mapping[str, Any], kind: str, design: Mapping[str, Any],
                  seed: int | None, solver: Mapping[str, Any]) -> dict[str, Any]:
+        if kind == "settings":
+            return settings_kind.parse_analysis(self, table, design)
         self.check_keys(table, "analysis", _ANALYSIS_KEYS[kind], f" for a {kind} design")
         options: dict[str, Any] = {}
         if kind in ("sweep", "grid"):

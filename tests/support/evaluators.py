@@ -118,3 +118,59 @@ def markers_per_chunk(marker_dir: "str | os.PathLike[str]") -> dict[str, int]:
         key = path.name.split(".", 1)[0]
         counts[key] = counts.get(key, 0) + 1
     return counts
+
+
+#: Limits of the acceptance checks of :func:`fake_checks` (in the unit of each margin).
+FAKE_CHECK_LIMITS = {"clearance": 1.0, "stroke_up": 8.0, "max_tension": 17.5e6,
+                     "min_tension": 0.0, "lmrp_velocity": 5.0}
+FAKE_CHECK_UNITS = {"clearance": "m", "stroke_up": "m", "max_tension": "N",
+                    "min_tension": "N", "lmrp_velocity": "m/s"}
+
+
+def fake_check_margins(t, d, depth, amplitude, phase_deg) -> dict[str, np.ndarray]:
+    """Margins of the synthetic acceptance checks of :func:`fake_checks`, closed form.
+
+    ``t`` tension ratio, ``d`` orifice diameter [m], ``depth`` [m], ``amplitude`` [m],
+    ``phase_deg`` [deg]. Over a phase grid holding 90° and 180° the worst margins are
+    clearance 10 (t - 1) + 0.5 - A, stroke_up 8 - 20 (t - 1) - 40 d - A,
+    max_tension 17.5e6 - 13.5e6 t 1.01, min_tension 5e6 - 2e6 (t - 1) - 1e5 A,
+    lmrp_velocity 3 - 30 d - depth / 3000 (phase-free).
+    """
+    phase = np.deg2rad(phase_deg)
+    return {
+        "clearance": 10.0 * (t - 1.0) + 0.5 - 0.5 * amplitude * (1.0 - np.cos(phase)),
+        "stroke_up": 8.0 - (20.0 * (t - 1.0) + 40.0 * d + 0.5 * amplitude * (1.0 + np.sin(phase))),
+        "max_tension": 17.5e6 - 13.5e6 * t * (1.0 + 0.01 * np.sin(phase)),
+        "min_tension": 5e6 - 2e6 * (t - 1.0) - 1e5 * amplitude * (1.0 + np.sin(phase)) / 2.0,
+        "lmrp_velocity": 5.0 - (2.0 + 30.0 * d + depth / 3000.0),
+    }
+
+
+def fake_checks(samples: pd.DataFrame, *, tension: str = "top_tension_ratio",
+                orifice: str = "ars_orifice_diameter", marker_dir: str = "",
+                delay: float = 0.0, **options) -> xr.Dataset:
+    """:func:`fake_simulate` plus acceptance checks (``limit_<k>``, ``margin_<k>``,
+    ``pass_<k>``, ``safe``, ``failed_checks``) that are known functions of the settings
+    (:func:`fake_check_margins`): a stand-in for the force-balance model in tests of the
+    settings study. ``tension`` and ``orifice`` name the columns read as the tension ratio
+    and the orifice diameter (base 1.0 and 0.0762 m when absent)."""
+    from recoil_uq.model.factors import FACTORS
+
+    ds = fake_simulate(samples[[c for c in samples.columns if c in FACTORS]],
+                       marker_dir=marker_dir, delay=delay, **options)
+    n = len(samples)
+    column = lambda name, base: (samples[name].to_numpy(dtype=float) if name in samples  # noqa: E731
+                                 else np.full(n, base))
+    margins = fake_check_margins(column(tension, 1.0), column(orifice, 0.0762),
+                                 ds["water_depth"].values, ds["heave_amplitude"].values,
+                                 ds["phase_deg"].values)
+    passes = {k: m >= 0.0 for k, m in margins.items()}
+    for k, m in margins.items():
+        unit = FAKE_CHECK_UNITS[k]
+        ds[f"limit_{k}"] = ("sample", np.full(n, FAKE_CHECK_LIMITS[k]), {"units": unit})
+        ds[f"margin_{k}"] = ("sample", m, {"units": unit, "long_name": f"{k} margin"})
+        ds[f"pass_{k}"] = ("sample", passes[k], {"units": "1"})
+    ds["safe"] = ("sample", np.all(list(passes.values()), axis=0), {"units": "1"})
+    ds["failed_checks"] = ("sample", np.array([",".join(k for k in margins if not passes[k][i])
+                                                for i in range(n)], dtype=object), {})
+    return ds
