@@ -47,7 +47,8 @@ REPRODUCTION_FILE = "reproduction.html"
 _KIND_TITLES = {"sweep": "one-at-a-time sweeps", "grid": "full-factorial grid",
                 "morris": "Morris screening", "sobol": "Sobol' variance-based sensitivity",
                 "monte_carlo": "Monte Carlo uncertainty propagation",
-                "latin_hypercube": "Latin hypercube uncertainty propagation"}
+                "latin_hypercube": "Latin hypercube uncertainty propagation",
+                "settings": "recoil settings: conditions × settings × uncertainty"}
 
 
 def _read(path: Path, out_dir: Path) -> xr.Dataset:

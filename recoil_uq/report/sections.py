@@ -29,6 +29,7 @@ from recoil_uq.report.page import (MAX_TABLE_ROWS, Cell, FigureImage, Table, emb
 from recoil_uq.report.reproduction import (NOT_IN_STUDY, compare_values, evaluate_claims,
                                            find_run, paper_sweep_reference,
                                            significance_threshold, summary_counts, sweep_table)
+from recoil_uq.report.settings import settings_section
 from recoil_uq.study.analysis import sweep_tables
 from recoil_uq.study.rerun import rerun, sweep_samples
 
@@ -285,7 +286,7 @@ def uncertainty_section(results, indices, outputs, reruns) -> tuple[list, list]:
 #: The section function of each design kind.
 SECTIONS = {"sweep": sweep_section, "grid": grid_section, "morris": morris_section,
             "sobol": sobol_section, "monte_carlo": uncertainty_section,
-            "latin_hypercube": uncertainty_section}
+            "latin_hypercube": uncertainty_section, "settings": settings_section}
 
 
 def reproduction_section(results: xr.Dataset) -> "dict[str, Any] | None":

@@ -13,7 +13,7 @@ import pytest
 from scipy.stats import binomtest
 
 from recoil_uq.errors import StudyError
-from recoil_uq.model.factors import FACTORS, base_values
+from recoil_uq.model.factors import base_values
 from recoil_uq.study import pipeline
 from recoil_uq.study.plan import build_design
 from recoil_uq.study.settings import (SETTINGS_FILE, recommend, settings_analysis,
@@ -159,12 +159,8 @@ def test_recommend_breaks_ties_on_the_next_smallest_margin():
 
 # ---- study files ---------------------------------------------------------------------------
 
-# Until the engineering factors exist on this branch the same machinery runs on two stand-in
-# columns (the stub reads whichever columns it is told are the tension and the orifice).
-TENSION, ORIFICE = (("top_tension_ratio", "ars_orifice_diameter") if "top_tension_ratio" in
-                    FACTORS else ("dat_stiffness_factor", "riser_wall_thickness"))
-_VALUES = {"top_tension_ratio": "[1.0, 1.1, 1.2]", "ars_orifice_diameter": "[0.0381, 0.0508]",
-           "dat_stiffness_factor": "[1.0, 1.1, 1.2]", "riser_wall_thickness": "[0.0254, 0.0286]"}
+TENSION, ORIFICE = "top_tension_ratio", "ars_orifice_diameter"
+_VALUES = {TENSION: "[1.0, 1.1, 1.2]", ORIFICE: "[0.0381, 0.0508]"}
 STUDY = f"""
 [study]
 name = "settings"
@@ -222,8 +218,7 @@ def test_probability_limit_that_no_setting_can_meet_is_refused():
 def test_pipeline_writes_settings_nc(tmp_path, monkeypatch):
     study = tmp_path / "settings.toml"
     study.write_text(STUDY)
-    monkeypatch.setattr(pipeline, "simulate", lambda samples, **options: fake_checks(
-        samples, tension=TENSION, orifice=ORIFICE, **options))
+    monkeypatch.setattr(pipeline, "simulate", fake_checks)
     result = pipeline.run_study(study, tmp_path / "out", progress=False)
     assert result.indices_path == tmp_path / "out" / SETTINGS_FILE
     assert not (tmp_path / "out" / "indices.nc").exists()

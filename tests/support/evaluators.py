@@ -146,22 +146,16 @@ def fake_check_margins(t, d, depth, amplitude, phase_deg) -> dict[str, np.ndarra
     }
 
 
-def fake_checks(samples: pd.DataFrame, *, tension: str = "top_tension_ratio",
-                orifice: str = "ars_orifice_diameter", marker_dir: str = "",
-                delay: float = 0.0, **options) -> xr.Dataset:
+def fake_checks(samples: pd.DataFrame, *, marker_dir: str = "", delay: float = 0.0,
+                **options) -> xr.Dataset:
     """:func:`fake_simulate` plus acceptance checks (``limit_<k>``, ``margin_<k>``,
     ``pass_<k>``, ``safe``, ``failed_checks``) that are known functions of the settings
-    (:func:`fake_check_margins`): a stand-in for the force-balance model in tests of the
-    settings study. ``tension`` and ``orifice`` name the columns read as the tension ratio
-    and the orifice diameter (base 1.0 and 0.0762 m when absent)."""
-    from recoil_uq.model.factors import FACTORS
-
-    ds = fake_simulate(samples[[c for c in samples.columns if c in FACTORS]],
-                       marker_dir=marker_dir, delay=delay, **options)
+    ``top_tension_ratio`` and ``ars_orifice_diameter`` (:func:`fake_check_margins`): a
+    stand-in for the force-balance model in tests of the settings study."""
+    ds = fake_simulate(samples, marker_dir=marker_dir, delay=delay, **options)
     n = len(samples)
-    column = lambda name, base: (samples[name].to_numpy(dtype=float) if name in samples  # noqa: E731
-                                 else np.full(n, base))
-    margins = fake_check_margins(column(tension, 1.0), column(orifice, 0.0762),
+    margins = fake_check_margins(samples["top_tension_ratio"].to_numpy(dtype=float),
+                                 samples["ars_orifice_diameter"].to_numpy(dtype=float),
                                  ds["water_depth"].values, ds["heave_amplitude"].values,
                                  ds["phase_deg"].values)
     passes = {k: m >= 0.0 for k, m in margins.items()}

@@ -33,6 +33,7 @@ Modules, their functions, the data they draw and the paper's figure:
   ``indices.nc``), :func:`plot_collision_probability` (``indices.nc`` of uncertainty studies).
 - ``envelope``: :func:`plot_envelope`, from the ``indices.nc`` of a grid study (or
   :func:`recoil_uq.study.rerun.grid_from_results`).
+- ``settings``: :func:`plot_settings_plane`, from the ``settings.nc`` of a settings study.
 - ``common``: display units and labels shared by the families; :func:`figure_to_png_bytes`,
   :func:`save_figure`.
 """
@@ -42,6 +43,7 @@ from recoil_uq.report.figures.clearance import (figure_mud_discharge, plot_clear
 from recoil_uq.report.figures.common import FIGSIZE, PNG_DPI, figure_to_png_bytes, save_figure
 from recoil_uq.report.figures.dat import figure_dat_curves, plot_dat_force, plot_dat_stiffness
 from recoil_uq.report.figures.envelope import plot_envelope
+from recoil_uq.report.figures.settings import plot_settings_plane
 from recoil_uq.report.figures.sensitivity import plot_morris, plot_sobol_indices, plot_sobol_s2
 from recoil_uq.report.figures.sweeps import plot_sweep_clearance, plot_sweep_extremes
 from recoil_uq.report.figures.uncertainty import (plot_cdf, plot_collision_probability,
@@ -51,4 +53,4 @@ __all__ = ["plot_clearance_history", "plot_time_series", "figure_mud_discharge",
            "save_figure", "plot_dat_force", "plot_dat_stiffness", "figure_dat_curves",
            "plot_sweep_clearance", "plot_sweep_extremes", "plot_morris", "plot_sobol_indices",
            "plot_sobol_s2", "plot_histogram", "plot_cdf", "plot_collision_probability",
-           "plot_envelope", "figure_to_png_bytes", "FIGSIZE", "PNG_DPI"]
+           "plot_envelope", "plot_settings_plane", "figure_to_png_bytes", "FIGSIZE", "PNG_DPI"]
