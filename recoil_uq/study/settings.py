@@ -33,7 +33,8 @@ import pandas as pd
 import xarray as xr
 from scipy.stats import binomtest
 
-from recoil_uq.model.factors import FACTORS
+from recoil_uq.errors import ModelError
+from recoil_uq.model.factors import FACTORS, check_factor_scope
 from recoil_uq.study.analysis import AnalysisError, failed_runs
 from recoil_uq.study.designs import Design
 
@@ -98,6 +99,20 @@ def parse_design(parser: Any, table: Mapping[str, Any], solver: Mapping[str, Any
                                   f"factor {name!r} is already a condition")
             grid[name] = parser.values_list(value, f"{path}.{key}", name, scale, unit)
         grids[part] = grid
+    for part, grid in grids.items():
+        try:  # the engineering factors need the force balance (and the valve), E1 / E9.1
+            check_factor_scope(grid, solver.get("formulation") == "force_balance",
+                               bool(solver.get("anti_recoil")))
+        except ModelError as error:
+            name = str(error).split("'")[1]
+            key = next(k for k in table[part] if parser.factor_key(k, "", None)[0] == name)
+            raise parser.fail(f"design.{part}.{key}", table[part][key],
+                              f"{error}; set [solver] formulation = \"force_balance\" "
+                              "(and anti_recoil = true for the ars_* factors)") from None
+    if solver.get("formulation") != "force_balance":
+        raise parser.fail("solver.formulation", solver.get("formulation", "wang_gao_2019"),
+                          "a settings study needs the acceptance checks of formulation = "
+                          "\"force_balance\"")
     heave = solver.get("heave", "regular")
     uncertainty = parser.table(table, "uncertainty", "design.uncertainty")
     options: dict[str, Any] = {"conditions": tuple(grids["conditions"].items()),

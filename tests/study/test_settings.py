@@ -167,6 +167,10 @@ name = "settings"
 chunk_size = 50
 outputs = ["min_clearance"]
 
+[solver]
+formulation = "force_balance"
+anti_recoil = true
+
 [design]
 kind = "settings"
 [design.conditions]
@@ -197,14 +201,26 @@ def test_study_file_gives_the_product_design():
     ("kind = \"settings\"", "design.wobble"),
     ("[design.settings]", "design.settings.water_depth = [1000]: factor 'water_depth' is "
                           "already a condition"),
+    ("anti_recoil = true", "design.settings.ars_orifice_diameter = [0.0381, 0.0508]: factor "
+                           "'ars_orifice_diameter': needs anti_recoil=True"),
 ])
 def test_bad_settings_files_name_the_key(change, message):
     replacement = {"phases = 8": "phases = 0",
                    "[design.uncertainty]": "phase_deg = [0, 90]\n[design.uncertainty]",
                    "kind = \"settings\"": "kind = \"settings\"\nwobble = 1",
-                   "[design.settings]": "[design.settings]\nwater_depth = [1000]"}[change]
+                   "[design.settings]": "[design.settings]\nwater_depth = [1000]",
+                   "anti_recoil = true": "anti_recoil = false"}[change]
     with pytest.raises(StudyError, match=re.escape(message)):
         parse_study(STUDY.replace(change, replacement, 1))
+
+
+def test_settings_study_needs_the_force_balance():
+    text = ("[study]\nname = \"s\"\n[design]\nkind = \"settings\"\n[design.settings]\n"
+            "dat_stiffness_factor = [1, 2]\n")
+    with pytest.raises(StudyError, match=re.escape(
+            'solver.formulation = "wang_gao_2019": a settings study needs the acceptance '
+            'checks of formulation = "force_balance"')):
+        parse_study(text)
 
 
 def test_probability_limit_that_no_setting_can_meet_is_refused():
