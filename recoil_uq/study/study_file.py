@@ -31,6 +31,8 @@ Schema (``docs/studies.md`` has the full reference with examples)::
 
     [design]                     # required
     kind = "sobol"               # sweep | grid | morris | sobol | monte_carlo | latin_hypercube
+                                 # | settings ([design.conditions], [design.settings],
+                                 # [design.uncertainty]: recoil_uq.study.settings)
     n = 1024                     # sobol: power of two; monte_carlo/latin_hypercube: >= 2
     second_order = true          # sobol only (default false)
     trajectories = 40            # morris only, >= 2
@@ -80,6 +82,8 @@ range of model-spec §7; range bounds (``low``, ``high``) may equal the ends of 
 - monte_carlo / latin_hypercube: ``quantiles`` (default [0.05, 0.25, 0.5, 0.75, 0.95]),
   ``conf_level`` (of the P(collision) interval, 0.95), ``failed`` = ``"refuse"`` (default) or
   ``"drop"`` (statistics of the successful runs only);
+- settings: ``criterion``, ``unsafe_probability_limit``, ``conf_level``, ``failed``,
+  ``margin_scale`` (:func:`recoil_uq.study.settings.parse_analysis`);
 - sweep / grid: none.
 """
 
