@@ -274,3 +274,69 @@ def test_killed_inside_an_atomic_write(reference, tmp_path, target, nth, how):
     _assert_bitwise_equal(store.load_dataset(out / "results.nc"), result.results)
     assert store.load_dataset(out / "indices.nc").drop_attrs().identical(
         result.indices.drop_attrs())
+
+
+# A settings study (issue 12) on the synthetic acceptance checks: 4 conditions x 6 settings x
+# 8 phases = 192 runs in 12 chunks of 16.
+SETTINGS_STUDY = """\
+[study]
+name = "settings_faults"
+chunk_size = 16
+
+[solver]
+formulation = "force_balance"
+anti_recoil = true
+
+[design]
+kind = "settings"
+[design.conditions]
+water_depth = [1500, 3000]
+heave_amplitude = [2.21, 4.42]
+[design.settings]
+top_tension_ratio = [1.0, 1.1, 1.2]
+ars_orifice_diameter = [0.0381, 0.0508]
+[design.uncertainty]
+phases = 8
+"""
+_SETTINGS_DRIVER = _DRIVER.replace("fake_simulate", "fake_checks")
+
+
+def test_settings_study_killed_mid_run_resumes_identically(tmp_path):
+    """SIGKILL after a few chunks: the rerun recomputes no finished chunk and ends with the
+    results.nc and settings.nc of an uninterrupted run."""
+    study = tmp_path / "settings.toml"
+    study.write_text(SETTINGS_STUDY)
+    patch = pytest.MonkeyPatch()
+    patch.setattr(pipeline, "simulate", evaluators.fake_checks)
+    try:
+        reference = run_study(study, tmp_path / "reference", progress=False)
+    finally:
+        patch.undo()
+    design = build_design(load_study(study))
+    ids = [chunk_id(design.samples.iloc[start:start + 16].reset_index(drop=True))
+           for start in range(0, len(design), 16)]
+    assert len(set(ids)) == 12
+
+    out, markers = tmp_path / "out", tmp_path / "markers"
+    markers.mkdir()
+    chunk_dir = out / "chunks"
+    command = [sys.executable, "-c", _SETTINGS_DRIVER, str(study), str(out), str(markers), "1",
+               str(DELAY)]
+    process = subprocess.Popen(command, env=_env(), start_new_session=True,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    _wait(lambda: len(list(chunk_dir.glob("chunk_*.nc"))) >= 4, process)
+    assert _kill(process)
+    finished = _chunk_files(chunk_dir)
+    assert 4 <= len(finished) < 12
+    before = markers_per_chunk(markers)
+
+    final = subprocess.run(command[:6] + ["2", str(DELAY)], env=_env(), capture_output=True,
+                           text=True, timeout=120)
+    assert final.returncode == 0, final.stderr
+    counts = markers_per_chunk(markers)
+    assert [name for name in finished if counts[ids[int(name[6:12])]]
+            != before[ids[int(name[6:12])]]] == []  # 0 finished chunks recomputed
+    assert set(counts) == set(ids)
+    _assert_bitwise_equal(store.load_dataset(out / "results.nc"), reference.results)
+    assert store.load_dataset(out / "settings.nc").drop_attrs().identical(
+        reference.indices.drop_attrs())
