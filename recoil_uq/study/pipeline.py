@@ -8,6 +8,11 @@ Layout of an output directory ``OUT``::
     OUT/indices.nc                   the analysis (recoil_uq.analysis.analyze): sensitivity
                                      indices, statistics, or the sweep / grid tables
                                      (OUT/settings.nc for a settings study, analysis_file)
+    OUT/convergence.nc               Sobol' studies: S1, ST and their intervals on every
+                                     power-of-two prefix N of the design
+                                     (recoil_uq.study.convergence.sobol_convergence)
+    OUT/regional.nc                  uncertainty studies with analysis.rsa or .delta:
+                                     regional sensitivity of pass/fail and delta indices
     OUT/study.toml                   a copy of the study file
 
 Everything that can be checked is checked before anything is written: the study file, the
@@ -33,7 +38,8 @@ import xarray as xr
 from recoil_uq.study import runner
 
 from recoil_uq.study import store
-from recoil_uq.study.analysis import analyze
+from recoil_uq.study.analysis import analyze, delta_indices, regional_sensitivity
+from recoil_uq.study.convergence import StopRule, sobol_convergence
 from recoil_uq.study.designs import Design
 from recoil_uq.study.plan import build_design
 from recoil_uq.study.settings import SETTINGS_FILE, SETTINGS_KIND, settings_analysis
@@ -43,11 +49,13 @@ from recoil_uq.study.study_file import Study, load_study, parse_study
 from recoil_uq._version import __version__
 from recoil_uq.errors import StudyError
 
-__all__ = ["run_study", "analyze_dir", "analysis_file", "RunResult", "RunError",
-           "RESULTS_FILE", "INDICES_FILE", "STUDY_FILE", "CHUNK_DIR"]
+__all__ = ["run_study", "analyze_dir", "analysis_file", "RunResult", "RunError", "RESULTS_FILE",
+           "INDICES_FILE", "CONVERGENCE_FILE", "REGIONAL_FILE", "STUDY_FILE", "CHUNK_DIR"]
 
 RESULTS_FILE = "results.nc"
 INDICES_FILE = "indices.nc"
+CONVERGENCE_FILE = "convergence.nc"
+REGIONAL_FILE = "regional.nc"
 STUDY_FILE = "study.toml"
 CHUNK_DIR = "chunks"
 
@@ -71,6 +79,8 @@ class RunResult:
     results: xr.Dataset
     indices: xr.Dataset
     chunk_size: "int | None" = None  # None for analyze_dir
+    convergence: "xr.Dataset | None" = None  # Sobol' studies only
+    regional: "xr.Dataset | None" = None  # uncertainty studies asking for rsa or delta
 
 
 def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[str]", *,
@@ -148,14 +158,15 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
         if fresh:
             store.remove_files(info.path for info in chunks)
         evaluate = functools.partial(simulate, **options)
-        results = runner.run_samples(design.samples, evaluate, chunk_dir=chunk_dir,
-                                     chunk_size=chunk_size, n_jobs=n_jobs, progress=progress,
-                                     backend=opened, key=key)
-    results = _with_design(results, design, study)
+        run = functools.partial(runner.run_samples, evaluate=evaluate, chunk_dir=chunk_dir,
+                                chunk_size=chunk_size, n_jobs=n_jobs, progress=progress,
+                                backend=opened, key=key, fingerprint=fingerprint)
+        design, results = _run_stages(study, design, run)
     results_path = store.save_dataset(results, out_dir / RESULTS_FILE)
     store.save_text(study.text, out_dir / STUDY_FILE)
-    indices, indices_path = _analyse(design, results, study, out_dir)
-    return RunResult(out_dir, results_path, indices_path, results, indices, chunk_size)
+    indices, indices_path, extra = _analyse(design, results, study, out_dir)
+    return RunResult(out_dir, results_path, indices_path, results, indices, chunk_size,
+                     **extra)
 
 
 def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
@@ -174,7 +185,11 @@ def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
         raise RunError(f"{results_path}: study_text: missing: not a results file of "
                        "recoil-uq run")
     study = parse_study(results.attrs["study_text"], source=f"{results_path}:study_text")
-    design = build_design(study)
+    n = None
+    if study.kind == "sobol":  # the n the run reached (design.stop may have doubled it)
+        n = int(json.loads(results.attrs.get("design_settings", "{}")).get(
+            "n", study.design_options["n"]))
+    design = build_design(study, n=n)
     if results.sizes.get(runner.SAMPLE_DIM) != len(design) or not all(
             name in results.coords
             and np.array_equal(results[name].values, design.samples[name].to_numpy())
@@ -182,8 +197,8 @@ def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
         raise RunError(f"{results_path}: the stored runs differ from the design that the "
                        "stored study gives now (another recoil_uq or SALib version?); rerun "
                        "the study with --fresh")
-    indices, indices_path = _analyse(design, results, study, out_dir)
-    return RunResult(out_dir, results_path, indices_path, results, indices)
+    indices, indices_path, extra = _analyse(design, results, study, out_dir)
+    return RunResult(out_dir, results_path, indices_path, results, indices, **extra)
 
 
 # --------------------------------------------------------------------------------------------
@@ -199,7 +214,8 @@ def _remove_temporaries(out_dir: Path) -> None:
     """Delete the temporaries that a killed run left beside results.nc, indices.nc and
     study.toml (the chunks' own are the runner's). The files they were to replace are
     intact: writes are atomic."""
-    ours = tuple(f".{name}." for name in (RESULTS_FILE, INDICES_FILE, SETTINGS_FILE,
+    ours = tuple(f".{name}." for name in (RESULTS_FILE, INDICES_FILE, CONVERGENCE_FILE,
+                                          REGIONAL_FILE, SETTINGS_FILE,
                                           STUDY_FILE))
     store.remove_files(path for path in store.list_files(out_dir, ".*")
                        if store.is_temporary(path) and path.name.startswith(ours))
@@ -264,16 +280,86 @@ def _with_design(results: xr.Dataset, design: Design, study: Study) -> xr.Datase
     return results
 
 
+def _stop_rule(study: Study) -> "StopRule | None":
+    options = study.design_options
+    if "stop_ci_width" not in options:
+        return None
+    return StopRule(options["stop_ci_width"], options["stop_max_n"])
+
+
+def _run_stages(study: Study, design: Design, run: Any) -> tuple[Design, xr.Dataset]:
+    """Run the design (``run(samples, breaks=...)``: :func:`runner.run_samples` with its
+    options) and, under ``design.stop``, double N until the stop rule holds.
+
+    Each stage extends the same scrambled Sobol' sequence: its first rows are the previous
+    stage's design (checked here, bit for bit), and the chunks never straddle the end of a
+    stage, so every finished chunk stays valid and is reused. The decisions depend only on
+    the results, so an interrupted study, run again, takes the same stages.
+    """
+    rule = _stop_rule(study)
+    if rule is None:
+        return design, _with_design(run(design.samples), design, study)
+    stages = [int(design.settings["n"])]
+    first_rows = len(design)
+    while True:
+        breaks = [first_rows * 2 ** k for k in range(len(stages))]
+        results = _with_design(run(design.samples, breaks=breaks), design, study)
+        indices = analyze(design, results, outputs=study.outputs, **study.analysis_options)
+        reason = rule.reason(indices, stages[-1])
+        if reason is not None:
+            results.attrs.update(rule.attrs(indices, stages[-1], reason, stages))
+            return design, results
+        longer = build_design(study, n=2 * stages[-1])
+        if not longer.samples.iloc[:len(design)].equals(design.samples):
+            raise RunError(f"{study.source}: design.stop: the design at n = {2 * stages[-1]} "
+                           f"does not extend the one at n = {stages[-1]} (another SALib or "
+                           "scipy?); automatic stopping needs nested Sobol' designs")
+        design = longer
+        stages.append(2 * stages[-1])
+
+
 def _analyse(design: Design, results: xr.Dataset, study: Study, out_dir: Path
-             ) -> tuple[xr.Dataset, Path]:
+             ) -> tuple[xr.Dataset, Path, dict[str, xr.Dataset]]:
+    """indices.nc and, after it, convergence.nc (Sobol') or regional.nc (uncertainty
+    studies asking for rsa or delta); returns the extra datasets by RunResult field."""
     analyse = settings_analysis if design.kind == SETTINGS_KIND else analyze
     indices = analyse(design, results, outputs=study.outputs, **study.analysis_options)
-    indices = indices.assign_attrs(
-        {name: results.attrs[name] for name in _INDICES_PROVENANCE if name in results.attrs},
-        results_created=results.attrs.get("created", ""),
-        created=store.utc_timestamp())
-    return indices, store.save_dataset(indices, out_dir / analysis_file(design.kind))
+    provenance = {name: value for name, value in results.attrs.items()
+                  if name in _INDICES_PROVENANCE or name.startswith("stop_")}
+    stamp = {"results_created": results.attrs.get("created", ""),
+             "created": store.utc_timestamp()}
+    indices = indices.assign_attrs(provenance, **stamp)
+    indices_path = store.save_dataset(indices, out_dir / analysis_file(design.kind))
+    extra = {}
+    if design.kind == "sobol":
+        extra["convergence"] = sobol_convergence(design, results, study.outputs,
+                                                 **study.analysis_options)
+    regional = study.regional_options
+    if regional.get("rsa") or regional.get("delta"):
+        extra["regional"] = _regional(design, results, study)
+    for name, ds in extra.items():
+        extra[name] = ds.assign_attrs(provenance, **stamp)
+        store.save_dataset(extra[name], out_dir / _EXTRA_FILES[name])
+    return indices, indices_path, extra
 
 
+def _regional(design: Design, results: xr.Dataset, study: Study) -> xr.Dataset:
+    """RSA of the pass/fail outcome and delta indices of the outputs, one dataset."""
+    options, analysis = study.regional_options, study.analysis_options
+    parts = []
+    if options["rsa"]:
+        parts.append(regional_sensitivity(
+            design, results, options["rsa_output"], threshold=options["rsa_threshold"],
+            unsafe=options["rsa_unsafe"], bins=options["rsa_bins"],
+            failed=analysis["failed"]))
+    if options["delta"]:
+        parts.append(delta_indices(design, results, study.outputs,
+                                   num_resamples=options["delta_resamples"],
+                                   conf_level=analysis["conf_level"],
+                                   failed=analysis["failed"], seed=options["seed"]))
+    return xr.merge(parts, compat="equals", join="exact", combine_attrs="no_conflicts")
+
+
+_EXTRA_FILES = {"convergence": CONVERGENCE_FILE, "regional": REGIONAL_FILE}
 _INDICES_PROVENANCE = ("recoil_uq_version", "study_name", "study_text", "study_sha256", "seed",
                        "design_kind", "design_fingerprint", "solver_options", "factor_units")

@@ -23,11 +23,11 @@ TWO = "[factors]\nwater_depth = {}\nheave_amplitude = {}\n"
 
 
 def test_shipped_studies():
-    assert [p.stem for p in SHIPPED] == ["envelope", "morris", "section_4_4", "sobol",
-                                         "uncertainty"]
+    assert [p.stem for p in SHIPPED] == ["envelope", "morris", "recoil_settings", "section_4_4",
+                                         "sobol", "uncertainty"]
     kinds = {p.stem: load_study(p).kind for p in SHIPPED}
-    assert kinds == {"envelope": "grid", "morris": "morris", "section_4_4": "sweep",
-                     "sobol": "sobol", "uncertainty": "latin_hypercube"}
+    assert kinds == {"envelope": "grid", "morris": "morris", "recoil_settings": "settings",
+                     "section_4_4": "sweep", "sobol": "sobol", "uncertainty": "latin_hypercube"}
     sobol = load_study(ROOT / "studies" / "sobol.toml")
     assert sobol.design_options == {"n": 1024, "second_order": True}
     assert sobol.analysis_options["calc_second_order"] is True
