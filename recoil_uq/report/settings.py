@@ -120,7 +120,7 @@ def _all_settings_table(ds: xr.Dataset) -> Table:
                  id="all-settings")
 
 
-def settings_section(results, indices, outputs, reruns) -> tuple[list, list]:
+def settings_section(results, indices, outputs, reruns, extra) -> tuple[list, list]:
     """A recoil-settings study: the table of recommended settings, the settings plane of each
     condition and every setting's P(unsafe) and margins."""
     group = []
