@@ -303,7 +303,8 @@ def wilson_bounds(k: int, n: int, conf_level: float = 0.95) -> tuple[float, floa
     return float(interval.low), float(interval.high)
 
 
-def _scales(results: xr.Dataset, checks: Sequence[str], override: Mapping[str, float]) -> np.ndarray:
+def _scales(results: xr.Dataset, checks: Sequence[str], override: Mapping[str, float]
+            ) -> np.ndarray:
     """Normalisation scale of each check in each run, (sample, check), see the module doc."""
     n = results.sizes["sample"]
     units = [str(results[f"margin_{k}"].attrs.get("units", "")) for k in checks]
@@ -389,9 +390,8 @@ def settings_analysis(design: Design, results: xr.Dataset,
     n_c, n_s = (int(np.prod(info["shape"][p])) for p in ("conditions", "settings"))
     n_t = int(np.prod(info["shape"]["uncertainty"]))
     n_k = len(checks)
-    order = np.lexsort((design.labels["trial"], design.labels["setting"],
-                        design.labels["condition"]))
-    cube = lambda a: a[order].reshape((n_c, n_s, n_t) + a.shape[1:])  # noqa: E731
+    # rows are in C order over (condition, setting, trial): settings_design
+    cube = lambda a: a.reshape((n_c, n_s, n_t) + a.shape[1:])  # noqa: E731
     fails_c, unsafe_c = cube(fails), cube(unsafe)
     worst = cube(margins).min(axis=2)                         # (c, s, k)
     worst_normalised = cube(normalised).min(axis=2)
@@ -407,7 +407,7 @@ def settings_analysis(design: Design, results: xr.Dataset,
                 np.vectorize(lambda v: bounds[int(v)][1], otypes=[float])(k))
 
     low, high = interval(n_unsafe)
-    fail_low, fail_high = interval(n_fail)
+    fail_high = interval(n_fail)[1]
     if criterion == "all_pass":
         feasible, check_ok = n_unsafe == 0, n_fail == 0
     else:
