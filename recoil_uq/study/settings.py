@@ -389,7 +389,6 @@ def settings_analysis(design: Design, results: xr.Dataset,
     info = design.settings
     n_c, n_s = (int(np.prod(info["shape"][p])) for p in ("conditions", "settings"))
     n_t = int(np.prod(info["shape"]["uncertainty"]))
-    n_k = len(checks)
     # rows are in C order over (condition, setting, trial): settings_design
     cube = lambda a: a.reshape((n_c, n_s, n_t) + a.shape[1:])  # noqa: E731
     fails_c, unsafe_c = cube(fails), cube(unsafe)
