@@ -153,6 +153,8 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
                     figures[f"S1.{output}.{factor}"] = _figure(
                         f"S1 of {output}: {factor}", value, "", "index",
                         conf=_number(confs["S1"][j]))
+    if kind == "settings":
+        figures.update(_recommendations(indices))
     if kind in ("monte_carlo", "latin_hypercube"):
         if "collision_probability" in indices:
             figures["collision_probability"] = _figure(
@@ -173,6 +175,27 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
                         f"{float(q):.0%} quantile of {output}",
                         indices["quantiles"].sel(output=output, quantile=q).values,
                         unit, tolerance)
+    return figures
+
+
+def _recommendations(ds: xr.Dataset) -> dict[str, dict[str, Any]]:
+    """A settings study's recommendation per condition, as text: any change is drift."""
+    conditions = [n.strip() for n in str(ds.attrs.get("condition_factors", "")).split(",")
+                  if n.strip()]
+    settings = [n.strip() for n in str(ds.attrs.get("setting_factors", "")).split(",")]
+    figures = {}
+    for c in range(ds.sizes["condition"]):
+        where = ", ".join(f"{n}={float(ds[n].values[c]):g}" for n in conditions) or "base"
+        if int(ds["recommended_setting"].values[c]) >= 0:
+            value = ", ".join(f"{n}={float(ds[f'recommended_{n}'].values[c]):g}"
+                              for n in settings)
+        else:
+            value = f"none feasible ({ds['blocking_check'].values[c]})"
+        figures[f"recommendation.{where}"] = _figure(f"recommended setting at {where}", value,
+                                                     "", "recommendation")
+    figures["feasible_conditions"] = _figure(
+        "conditions with a feasible setting", int((ds["n_feasible"].values > 0).sum()), "",
+        "recommendation", headline=True)
     return figures
 
 
@@ -201,6 +224,9 @@ def compare_figures(previous: Mapping[str, Mapping[str, Any]],
         elif kind == "runs":
             if old != new:
                 message = f"{old} → {new} runs"
+        elif kind == "recommendation":  # a settings study: any change of a recommendation
+            if old != new:
+                message = f"{_show(old)} → {_show(new)}"
         elif kind == "failed":
             allowed = tolerances.get("failed", 0)
             if (new or 0) - (old or 0) > allowed:

@@ -157,9 +157,12 @@ def test_input_errors_exit_2_before_any_work(tmp_path, capsys):
 def test_config_checks():
     config = load_config(REPO / "studies" / "nightly.toml")
     assert [s.name for s in config.studies] == ["section_4_4", "envelope", "morris", "sobol",
-                                                "uncertainty"]
+                                                "uncertainty", "recoil_settings"]
     sobol = next(s for s in config.studies if s.name == "sobol")
     assert parse_study(sobol.text).design_options["n"] == 256
+    settings = parse_study(next(s for s in config.studies if s.name == "recoil_settings").text)
+    assert settings.design_options["phase_deg"] == [60.0 * j for j in range(6)]
+    assert settings.chunk_size == 720
     assert config.tolerances["ranking"] == 3
 
 
@@ -196,6 +199,13 @@ def test_compare_figures_rules():
                                                                                   "n_failed"}
     undefined = {**before, "a": figure(None, "clearance")}
     assert [f["figure"] for f in compare_figures(before, undefined, tolerances)] == ["a"]
+    # a settings study: any change of a recommendation is drift, however small
+    rec = {"r.1": figure("top_tension_ratio=0.85", "recommendation"),
+           "r.2": figure("none feasible (clearance)", "recommendation")}
+    assert compare_figures(rec, rec, tolerances) == []
+    changed = {**rec, "r.1": figure("top_tension_ratio=0.9", "recommendation")}
+    assert [f["message"] for f in compare_figures(rec, changed, tolerances)] == [
+        "top_tension_ratio=0.85 → top_tension_ratio=0.9"]
 
 
 def test_a_study_that_does_not_finish_is_drift():
@@ -241,3 +251,21 @@ def test_sobol_indices_drift_only_where_their_intervals_say_the_change_is_real()
                            tolerances) == []
     assert [f["figure"] for f in compare_figures(
         old, {"r": ranking(["b", "a", "c"], swapped_far)}, tolerances)] == ["r"]
+
+
+def test_settings_study_key_figures_are_its_recommendations():
+    from evaluators import fake_checks
+    from recoil_uq.model.factors import base_values
+    from recoil_uq.nightly.drift import key_figures
+    from recoil_uq.study.settings import settings_analysis, settings_design
+
+    design = settings_design({"heave_amplitude": (1.0, 6.0)},
+                             {"top_tension_ratio": (1.0, 1.1), "ars_orifice_diameter": (0.0381,)},
+                             {"phase_deg": (0.0, 90.0, 180.0, 270.0)}, base=base_values())
+    results = fake_checks(design.samples)
+    figures = key_figures(results, settings_analysis(design, results))
+    # evaluators.fake_check_margins: clearance needs t >= 1.05 at A = 1 m, t >= 1.55 at 6 m
+    assert figures["recommendation.heave_amplitude=1"]["value"] == \
+        "top_tension_ratio=1.1, ars_orifice_diameter=0.0381"
+    assert figures["recommendation.heave_amplitude=6"]["value"] == "none feasible (clearance)"
+    assert figures["feasible_conditions"]["value"] == 1
