@@ -28,7 +28,7 @@ def study():
 
 def test_recommended_setting_passes_on_a_finer_phase_grid(study):
     rec = int(study["recommended_setting"].values[0])
-    assert rec >= 0, "the study must recommend a setting here (measured: 0.9, 4 in)"
+    assert rec >= 0, "the study must recommend a setting here (measured: ratio 0.85, 4 in)"
     setting = study.isel(condition=0, setting=rec)
     # 24 phases 15 deg apart, offset by 7.5 deg: none of them is a phase of the study
     phases = 7.5 + 15.0 * np.arange(24)
