@@ -131,6 +131,8 @@ Writes into DIR:
                               seed, solver options, recoil_uq version, creation time)
   DIR/indices.nc              the analysis: Sobol' or Morris indices, uncertainty
                               statistics, or the sweep / grid tables
+  DIR/settings.nc             instead, for a settings study: P(unsafe) and margins per
+                              condition and setting, the recommended settings
   DIR/study.toml              a copy of the study file
 
 Resume: run the same command again after an interruption (Ctrl-C, a crash, a killed job).
@@ -195,7 +197,8 @@ def _add_analyze(subparsers) -> None:
         "analyze", help="analyse the results of a finished run again",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=f"""\
-Analyse DIR/{rq.RESULTS_FILE} of a finished 'recoil-uq run' again and rewrite DIR/{rq.INDICES_FILE}.
+Analyse DIR/{rq.RESULTS_FILE} of a finished 'recoil-uq run' again and rewrite DIR/{rq.INDICES_FILE}
+(DIR/settings.nc for a settings study).
 The study (design and analysis options) is the one stored in DIR/{rq.RESULTS_FILE}; no model run
 is repeated.""")
     parser.add_argument("dir", metavar="DIR", help="output directory of 'recoil-uq run'")

@@ -24,7 +24,7 @@ from recoil_uq.cli import main
 from cli_checks import assert_refused, snapshot
 from recoil_uq.study.plan import build_design
 from recoil_uq.model.factors import FACTOR_NAMES
-from recoil_uq.study.pipeline import RunError, analyze_dir, run_study
+from recoil_uq.study.pipeline import RunError, analysis_file, analyze_dir, run_study
 from recoil_uq.study.study_file import load_study
 
 REPO = Path(__file__).resolve().parents[2]
@@ -309,7 +309,7 @@ def test_every_small_study_runs_end_to_end(study, tmp_path):
     for name in design.samples.columns:
         np.testing.assert_array_equal(results[name].values, design.samples[name].to_numpy())
     assert (results["status"] == "ok").all()
-    indices = store.load_dataset(out / "indices.nc")
+    indices = store.load_dataset(out / analysis_file(design.kind))
     assert indices.attrs["design_kind"] == design.kind
     assert analyze_dir(out).indices.drop_attrs().identical(indices.drop_attrs())
 
