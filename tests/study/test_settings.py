@@ -241,3 +241,24 @@ def test_pipeline_writes_settings_nc(tmp_path, monkeypatch):
     again = pipeline.analyze_dir(tmp_path / "out")
     assert again.indices.drop_attrs().identical(result.indices.drop_attrs())
     assert result.indices.sizes == {"condition": 4, "setting": 6, "check": 5}
+
+
+def test_failed_runs_are_refused_or_counted_as_unsafe():
+    from recoil_uq.study.analysis import AnalysisError
+
+    base = {**base_values(), "heave_amplitude": 1.0, "ars_orifice_diameter": 0.0381}
+    design = settings_design({}, {"top_tension_ratio": (1.1, 1.2)},
+                             {"phase_deg": (0.0, 90.0, 180.0)}, base=base)
+    results = fake_checks(design.samples)
+    assert results["safe"].values.all()  # every run passes: only the failed one is unsafe
+    status = results["status"].values.astype(object)
+    status[4] = "unresolved: the tensioner is too stiff"
+    results["status"] = ("sample", status)
+    with pytest.raises(AnalysisError, match="refuses failed runs .1 of 6, e.g. sample 4"):
+        settings_analysis(design, results)
+    ds = settings_analysis(design, results, failed="unsafe")
+    assert ds["n_unsafe"].values.tolist() == [[0, 1]]
+    assert ds["feasible"].values.tolist() == [[True, False]]
+    assert ds["first_failing_check"].values.tolist() == [["", "failed run"]]
+    assert np.all(ds["n_fail"].values[0, 1] == 1)  # a failed run fails every check
+    assert np.isneginf(ds["worst_margin"].values[0, 1]).all()
