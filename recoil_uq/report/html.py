@@ -189,7 +189,7 @@ def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.P
         "margin": _collision_margin(results),
         "outputs": [(label_of(o), o) for o in outputs],
         "figures": figures, "tables": tables, "failed": failed_table(results),
-        "notes": notes, "findings": summary_findings(kind, extra), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
+        "notes": notes, "findings": summary_findings(kind, extra, indices), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
         "factor_summary": factor_summary(results),
     }
     env = environment()

@@ -33,7 +33,7 @@ from recoil_uq.report.page import (MAX_TABLE_ROWS, Cell, FigureImage, Table, emb
 from recoil_uq.report.reproduction import (NOT_IN_STUDY, compare_values, evaluate_claims,
                                            find_run, paper_sweep_reference,
                                            significance_threshold, summary_counts, sweep_table)
-from recoil_uq.report.settings import settings_section
+from recoil_uq.report.settings import settings_findings, settings_section
 from recoil_uq.study.analysis import sweep_tables
 from recoil_uq.study.rerun import rerun, sweep_samples
 
@@ -365,9 +365,12 @@ def ranking_sentences(convergence: xr.Dataset) -> dict[str, str]:
     return sentences
 
 
-def summary_findings(kind: str, extra: Extra) -> list[str]:
+def summary_findings(kind: str, extra: Extra, indices: "xr.Dataset | None" = None
+                     ) -> list[str]:
     """Sentences for the summary: how an automatically stopped Sobol' study stopped, and
-    whether each output's ranking is settled."""
+    whether each output's ranking is settled; what a settings study found."""
+    if kind == "settings" and indices is not None:
+        return settings_findings(indices)
     convergence = extra.get("convergence")
     if kind != "sobol" or convergence is None:
         return []

@@ -10,7 +10,7 @@ from recoil_uq.report.figures.settings import condition_text, plot_settings_plan
 from recoil_uq.report.page import (Cell, Table, embed_figure, factor_cell, factor_header,
                                    number_cell, text_cell)
 
-__all__ = ["settings_section", "limit_text"]
+__all__ = ["settings_section", "settings_findings", "limit_text"]
 
 
 def _names(ds: xr.Dataset, key: str) -> list[str]:
@@ -39,7 +39,9 @@ def limit_text(ds: xr.Dataset, condition: int) -> str:
     if int(part["recommended_setting"].values) >= 0:
         check = str(part["recommended_limiting_check"].values)
         share = float(part["recommended_normalised_margin"].values)
-        return f"{check}: {share:.1%} of its limit left"
+        scale = (str(ds["check_scale"].sel(check=check).values) if "check_scale" in ds.coords
+                 else "its limit")
+        return f"{check} is the closest to failing: {share:.1%} of {scale} left"
     check = str(part["blocking_check"].values)
     blocked = int(part["blocked_settings"].values)
     if check == "combined":
@@ -49,6 +51,25 @@ def limit_text(ds: xr.Dataset, condition: int) -> str:
         return f"none feasible: {check} fails at every setting"
     return (f"none feasible: {check} rules out {blocked} of {n_settings} settings, other "
             "checks the rest")
+
+
+def settings_findings(ds: xr.Dataset) -> list[str]:
+    """Sentences for the report's summary: how many conditions have a feasible setting, the
+    tightest recommendation, and every condition where none is feasible, with the reason."""
+    n = ds.sizes["condition"]
+    rec = np.asarray(ds["recommended_setting"].values)
+    runs = int(ds.attrs.get("runs_per_setting", 0))
+    lines = [f"{int((rec >= 0).sum())} of {n} conditions have a feasible setting "
+             f"({_criterion_text(ds)}, over {runs} runs per setting)."]
+    if (rec >= 0).any():
+        margins = np.where(rec >= 0, np.asarray(ds["recommended_normalised_margin"].values),
+                           np.inf)
+        c = int(np.argmin(margins))
+        lines.append(f"The tightest recommendation is at {condition_text(ds, c)}: "
+                     f"{limit_text(ds, c)}.")
+    for c in np.flatnonzero(rec < 0):
+        lines.append(f"At {condition_text(ds, int(c))}: {limit_text(ds, int(c))}.")
+    return lines
 
 
 def _recommendation_table(ds: xr.Dataset) -> Table:

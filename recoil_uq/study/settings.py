@@ -304,23 +304,32 @@ def wilson_bounds(k: int, n: int, conf_level: float = 0.95) -> tuple[float, floa
 
 
 def _scales(results: xr.Dataset, checks: Sequence[str], override: Mapping[str, float]
-            ) -> np.ndarray:
-    """Normalisation scale of each check in each run, (sample, check), see the module doc."""
+            ) -> tuple[np.ndarray, list[str]]:
+    """Normalisation scale of each check in each run, (sample, check), and what it is, in
+    words, per check (see the module doc)."""
     n = results.sizes["sample"]
     units = [str(results[f"margin_{k}"].attrs.get("units", "")) for k in checks]
     limits = np.column_stack([np.abs(np.asarray(results[f"limit_{k}"].values, dtype=float))
                               if f"limit_{k}" in results else np.zeros(n) for k in checks])
     limits = np.where(np.isfinite(limits), limits, 0.0)
-    scales = limits.copy()
+    scales, words = limits.copy(), []
     for j, k in enumerate(checks):
         if k in override:
             scales[:, j] = override[k]
+            words.append(f"{override[k]:g} {units[j]}".strip())
             continue
         same = [i for i, u in enumerate(units) if u == units[j]]
-        fallback = limits[:, same].max(axis=1)
+        largest = np.asarray(same)[np.argmax(limits[:, same], axis=1)]
+        fallback = limits[np.arange(n), largest]
         scales[:, j] = np.where(limits[:, j] > 0, limits[:, j],
                                 np.where(fallback > 0, fallback, 1.0))
-    return scales
+        if n == 0 or limits[0, j] > 0:
+            words.append("its limit")
+        elif fallback[0] > 0:
+            words.append(f"the {checks[int(largest[0])]} limit")
+        else:
+            words.append(f"1 {units[j]}".strip())
+    return scales, words
 
 
 def settings_analysis(design: Design, results: xr.Dataset,
@@ -382,8 +391,8 @@ def settings_analysis(design: Design, results: xr.Dataset,
                              for k in checks]) | bad[:, None]
     unsafe = (~np.asarray(results["safe"].values, dtype=bool) if "safe" in results
               else fails.any(axis=1)) | bad
-    normalised = np.where(bad[:, None], -np.inf,
-                          margins / _scales(results, checks, dict(margin_scale)))
+    scales, scale_words = _scales(results, checks, dict(margin_scale))
+    normalised = np.where(bad[:, None], -np.inf, margins / scales)
     margins = np.where(bad[:, None], -np.inf, margins)
 
     info = design.settings
@@ -419,6 +428,8 @@ def settings_analysis(design: Design, results: xr.Dataset,
     blocking, blocked = _blocking(check_ok, feasible, checks)
 
     coords = _coords(design, results, checks)
+    coords["check_scale"] = ("check", scale_words, {"long_name": "what the margin of the check "
+                                                    "is divided by (normalised margin)"})
     dims_cs, dims_csk = ("condition", "setting"), ("condition", "setting", "check")
     level = f"{conf_level:.0%}"
     none = rec < 0
