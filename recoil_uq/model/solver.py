@@ -32,11 +32,11 @@ from typing import Mapping
 import numpy as np
 import xarray as xr
 
-from recoil_uq.model.factors import (FACTORS, FACTOR_NAMES, check_factor_scope,
-                                     physical_violations, resolve_samples)
+from recoil_uq.model.factors import FACTORS, check_factor_scope, physical_violations
 from recoil_uq.model.extrema import CrossingTracker, ExtremumTracker, hermite_zero_crossing
 from recoil_uq.model.metrics import CHECKS, METRICS, metrics_of
-from recoil_uq.model.options import DEFAULT_TIME_STEP, OptionError, SolverOptions
+from recoil_uq.model.heave import GENERATOR, build_heave, resolve_heave_samples
+from recoil_uq.model.options import DEFAULT_TIME_STEP, OptionError, SolverOptions, rao_label
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.acceptance import acceptance
 from recoil_uq.model.physics.anti_recoil import (closure, delivered_force, valve_coefficient,
@@ -80,6 +80,13 @@ _SERIES: dict[str, tuple[tuple[str, ...], str, str, str]] = {
                         "force_balance"),
     "effective_tension": (("sample", "spring", "time"), "N", "effective tension T_eff of each "
                           "riser spring", "force_balance"),
+    "heave": (("sample", "time"), "m", "vessel heave at the tensioner x0", "both"),
+}
+#: Heave components kept with ``keep_heave_components=True`` (realisation time, §3.6).
+_COMPONENTS: dict[str, tuple[str, str]] = {
+    "component_frequency": ("rad/s", "heave component frequency omega_k"),
+    "component_amplitude": ("m", "heave component amplitude c_k (after the RAO)"),
+    "component_phase": ("rad", "heave component phase psi_k at realisation time 0"),
 }
 
 #: The E4.4 default stroke limits of the paper's nonlinear law, as fractions of the gas
@@ -153,7 +160,11 @@ def simulate(samples, *, duration: float | None = None, time_step: float | None 
              ars_direction: str | None = None, clearance_margin: float | None = None,
              tensioner_force_limit: float | None = None,
              effective_tension_limit: float | None = None,
-             lmrp_velocity_limit: float | None = None) -> xr.Dataset:
+             lmrp_velocity_limit: float | None = None,
+             heave: str | None = None, wave_spectrum="jonswap",
+             spectrum_normalisation: str = "dnv", rao="sdof", wave_components: int = 256,
+             frequency_band=(0.5, 4.0), component_amplitudes: str = "rayleigh",
+             heave_components=None, keep_heave_components: bool = False) -> xr.Dataset:
     """Recoil response of a batch of samples after an emergency disconnection.
 
     Parameters
@@ -209,6 +220,32 @@ def simulate(samples, *, duration: float | None = None, time_step: float | None 
         Strokes the valve throttles (E6.3); None: "up".
     clearance_margin, tensioner_force_limit, effective_tension_limit, lmrp_velocity_limit : float, optional
         Limits of the acceptance checks (E8) [m, N, N, m/s]; None: 1 m, 0 N, 0 N, 5 m/s.
+    heave : {"regular", "irregular"}, optional
+        ``"regular"`` (default): ``A sin(ωt + φ)`` from ``heave_amplitude``,
+        ``heave_frequency``, ``phase_deg``. ``"irregular"``: a sea state (seastate-spec
+        §3), from the factors ``significant_wave_height`` [m], ``peak_period`` [s],
+        ``peak_enhancement``, ``wave_seed`` and ``disconnect_time`` [s]; every sample its own
+        sea state, seed and instant. The default duration is then 90 s.
+    wave_spectrum : "jonswap" or SpectrumTable
+        JONSWAP (DNV-RP-C205 form, §1.1) or a table (§1.2; no ``peak_period`` or
+        ``peak_enhancement`` then, ``significant_wave_height`` scales it when given).
+    spectrum_normalisation : {"dnv", "exact"}
+        JONSWAP ``A_γ = 1 − 0.287 ln γ``, or the exact ``m0 = Hs²/16``.
+    rao : str, HeaveRAO, SdofRAO or mapping
+        Heave RAO at the moonpool (§2): "sdof" (Tn 10 s, ζ 0.5), "unity",
+        "generic_drillship_head", "generic_drillship_beam", a table or an SdofRAO.
+    wave_components : int
+        N components, in [1, 4096].
+    frequency_band : (float, float)
+        Band ``(b_lo, b_hi)`` as multiples of the peak frequency.
+    component_amplitudes : {"rayleigh", "deterministic"}
+        Rayleigh-distributed amplitudes (Eq. 3.4) or ``c_k = c̄_k``.
+    heave_components : HeaveComponents, optional
+        Explicit realisation-time components, (K,) shared or (n_samples, K) (§3.6); imply
+        ``heave="irregular"`` and replace the spectrum factors (not ``disconnect_time``).
+    keep_heave_components : bool
+        Also return ``component_frequency`` [rad/s], ``component_amplitude`` [m] and
+        ``component_phase`` [rad] (sample, component), in realisation time.
 
     Returns
     -------
@@ -222,6 +259,8 @@ def simulate(samples, *, duration: float | None = None, time_step: float | None 
         never does). A stroke-out is an outcome, not a failure (E4.4).
     """
     parameters = _resolve_parameters(parameters)
+    if heave is None:
+        heave = "regular" if heave_components is None else "irregular"
     given = SolverOptions(duration=duration, time_step=time_step, dat_model=dat_model,
                           drag=drag, mud_friction=mud_friction,
                           mud_friction_sign=mud_friction_sign,
@@ -233,16 +272,28 @@ def simulate(samples, *, duration: float | None = None, time_step: float | None 
                           ars_direction=ars_direction, clearance_margin=clearance_margin,
                           tensioner_force_limit=tensioner_force_limit,
                           effective_tension_limit=effective_tension_limit,
-                          lmrp_velocity_limit=lmrp_velocity_limit)
+                          lmrp_velocity_limit=lmrp_velocity_limit, heave=heave,
+                          wave_spectrum=wave_spectrum,
+                          spectrum_normalisation=spectrum_normalisation, rao=rao,
+                          wave_components=wave_components, frequency_band=frequency_band,
+                          component_amplitudes=component_amplitudes,
+                          keep_heave_components=keep_heave_components)
     options = _Options.of(given, parameters)
-    factors = resolve_samples(samples, parameters)
+    factors = resolve_heave_samples(samples, parameters, given, heave_components)
     check_factor_scope(samples, options.force_balance, options.anti_recoil, parameters)
     status = physical_violations(factors, parameters)
     valid = np.flatnonzero(status == "")
-    batch = _Batch.build({k: v[valid] for k, v in factors.items()}, parameters, options)
+    explicit = None if heave_components is None else heave_components.subset(valid)
+    batch = _Batch.build({k: v[valid] for k, v in factors.items()}, parameters, options,
+                         explicit)
     outputs, series = _integrate(batch, parameters, options)
     _refine_stiff_samples(batch, outputs, series, parameters, options)
     _flag_non_finite(outputs, options)
+    outputs.update(batch.heave.summary())      # properties of the input: not flagged above
+    if options.given.keep_heave_components:
+        components = batch.heave.components()
+        series.update(component_frequency=components.frequency,
+                      component_amplitude=components.amplitude, component_phase=components.phase)
     if options.force_balance:
         outputs.update(_checks(outputs, options))
     status[valid] = outputs.pop("status")
@@ -274,9 +325,7 @@ class _Batch:
     dat_factor: np.ndarray        # k_factor [-]
     frequencies: np.ndarray       # ω_k of the modes, (3, n) ascending [rad/s]
     modes: np.ndarray             # Φ[i, k, n]: u_i = Σ_k Φ_ik q_k, Φᵀ M Φ = I
-    amplitude: np.ndarray         # heave amplitude [m]
-    heave_frequency: np.ndarray   # [rad/s]
-    phase: np.ndarray             # [rad]
+    heave: object                 # RegularHeave or IrregularHeave (recoil_uq.model.heave)
     drag_coefficient: np.ndarray  # c of Eq. (8) per block [N s²/m²]
     mud: MudColumn                # one column per distinct (depth, inner diameter, density)
     mud_index: np.ndarray         # the column of each sample
@@ -298,7 +347,7 @@ class _Batch:
 
     @classmethod
     def build(cls, factors: dict[str, np.ndarray], parameters: RecoilParameters,
-              options: _Options) -> "_Batch":
+              options: _Options, components=None) -> "_Batch":
         p = parameters
         depth = factors["water_depth"]
         outer = factors["riser_outer_diameter"]
@@ -308,9 +357,9 @@ class _Batch:
         masses = inertia_masses(riser, depth, outer, inner, density, parameters,
                                 options.given.resolved_inertia())
         dat_factor = factors["dat_stiffness_factor"]
-        amplitude, omega = factors["heave_amplitude"], factors["heave_frequency"]
-        phase = np.deg2rad(factors["phase_deg"])
-        heave, heave_rate = amplitude * np.sin(phase), amplitude * omega * np.cos(phase)
+        vessel = build_heave(factors, options.given, components)
+        start = vessel.summary()
+        heave, heave_rate = start["heave_at_disconnect"], start["heave_velocity_at_disconnect"]
         zeros = np.zeros_like(depth)
         low, high = options.stroke_limits or (-np.inf, np.inf)
         low, high = np.full_like(depth, low), np.full_like(depth, high)
@@ -344,7 +393,7 @@ class _Batch:
         anti = options.force_balance and options.anti_recoil
         valve = valve_coefficient(factors["ars_orifice_diameter"], p) if anti else zeros
         return cls(depth.size, elongation, masses, top, dat_factor, frequencies, modes,
-                   amplitude, omega, phase, drag, mud, mud_index, initial_u, initial_v,
+                   vessel, drag, mud, mud_index, initial_u, initial_v,
                    initial_xp, low, high, weight, setting, precharge, kr,
                    bore_area(inner) / mud.area[mud_index], valve, factors["ars_delay"],
                    factors["ars_ramp_time"], depth, fixed)
@@ -398,7 +447,7 @@ def _subset(batch: _Batch, index) -> _Batch:
         columns, mud_index = batch.mud_index[index], np.arange(len(index))
     fixed = {name: value[index] for name, value in batch.fixed.items()}
     return _Batch(size=len(index), mud=batch.mud.subset(columns), mud_index=mud_index,
-                  fixed=fixed, **fields)
+                  heave=batch.heave.subset(index), fixed=fixed, **fields)
 
 
 def _modes(stiffness: np.ndarray, masses: np.ndarray):
@@ -476,21 +525,6 @@ class _Forcing:
         self.preload = float(dat_force(0.0, parameters))
         self.stiffness_ratio = np.zeros(batch.size)   # max rate of the explicit stiff terms [1/s]
 
-    def heave_steps(self, half_step: float):
-        """Piston heave x0 = A sin(ωt + φ) and its rate [m, m/s] at t = 0, h/2, h, 3h/2, ...
-
-        A generator: each value follows from the previous by the angle-addition rotation
-        through ω·h/2, which is exact but for round-off (~1e-13 after 10⁴ steps) and far
-        cheaper than a sine and cosine per stage.
-        """
-        b = self.batch
-        sin, cos = np.sin(b.phase), np.cos(b.phase)
-        sin_step, cos_step = np.sin(b.heave_frequency * half_step), np.cos(b.heave_frequency * half_step)
-        rate = b.amplitude * b.heave_frequency
-        while True:
-            yield b.amplitude * sin, rate * cos
-            sin, cos = sin * cos_step + cos * sin_step, cos * cos_step - sin * sin_step
-
     def tensioner(self, t: float, q, p, x0, dx0) -> _Tensioner:
         """The force-balance tensioner in modal state (q, p) at time t."""
         return _Tensioner(self.batch, self.spring, self.parameters, self.both_ways, t,
@@ -562,6 +596,7 @@ class _Monitor:
         self.clearance = ExtremumTracker(n, half, min_after_first_peak=True)
         self.piston = ExtremumTracker(n, half)
         self.speed = ExtremumTracker(n, half)
+        self.vessel = ExtremumTracker(n, half)           # the heave x0
         self.fall = CrossingTracker(n, half, strict=False, check_start=False)
         self.recontact = CrossingTracker(n, half)
         self.watch_stroke = options.stroke_limits is not None
@@ -575,7 +610,7 @@ class _Monitor:
         self.index = 0
         self.last = None      # the force-balance series values of the latest point
 
-    def observe(self, q, p, g, x0, dx0, end: bool):
+    def observe(self, q, p, g, x0, dx0, ddx0, end: bool):
         """Feed the state at the next half step; returns the clearance there [m]."""
         b = self.batch
         lmrp, top = b.modes[2], b.modes[0]
@@ -588,6 +623,7 @@ class _Monitor:
         xp, rate = _dot(top, q) - x0, _dot(top, p) - dx0
         self.piston.add(xp, rate)
         self.speed.add(velocity, acceleration)
+        self.vessel.add(x0, dx0)
         self.fall.add(velocity, acceleration)
         fallen = ~np.isnan(self.fall.time)
         self.recontact.add(clearance, velocity, armed=fallen, start_time=self.fall.time)
@@ -595,15 +631,15 @@ class _Monitor:
             self.stroke[0].add(b.stroke_high - xp, -rate)
             self.stroke[1].add(xp - b.stroke_low, rate)
         if self.force_balance:
-            self._observe_forces(t, q, p, g, x0, dx0, end)
+            self._observe_forces(t, q, p, g, x0, dx0, ddx0, end)
         self.index += 1
         return clearance
 
-    def _observe_forces(self, t, q, p, g, x0, dx0, end: bool):
+    def _observe_forces(self, t, q, p, g, x0, dx0, ddx0, end: bool):
         b = self.batch
         tensioner = self.forcing.tensioner(t, q, p, x0, dx0)
         top_acceleration = _dot(b.modes[0], g - b.frequencies * b.frequencies * q)
-        acceleration_xp = top_acceleration + b.heave_frequency**2 * x0      # ẍp = ü1 − ẍ0
+        acceleration_xp = top_acceleration - ddx0                          # ẍp = ü1 − ẍ0
         self.force.add(tensioner.raw, tensioner.rate_of_raw(acceleration_xp))
         u, v = _apply(b.modes, q), _apply(b.modes, p)
         tensions = []
@@ -628,11 +664,13 @@ class _Monitor:
         """The observed outputs (E9.4)."""
         b, n = self.batch, self.batch.size
         clear, piston, speed = self.clearance.finish(), self.piston.finish(), self.speed.finish()
+        vessel = self.vessel.finish()
         out = {
             "max_clearance": clear.max_value, "time_of_max_clearance": clear.max_time,
             "min_clearance": clear.min_value, "time_of_min_clearance": clear.min_time,
             "max_piston_displacement": np.maximum(piston.max_value, -piston.min_value),
             "max_lmrp_velocity": np.maximum(speed.max_value, -speed.min_value),
+            "max_heave": np.maximum(vessel.max_value, -vessel.min_value),
             "highest_piston_displacement": piston.max_value,
             "time_of_highest_piston_displacement": piston.max_time,
             "lowest_piston_displacement": piston.min_value,
@@ -701,13 +739,13 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
     kept = [k for k, v in _SERIES.items() if v[3] == "both" or options.force_balance]
     series: dict[str, list] = {k: [] for k in kept}
 
-    def record(q, p, g, x0, dx0, friction):
-        clearance = monitor.observe(q, p, g, x0, dx0, end=True)
+    def record(q, p, g, x0, dx0, ddx0, friction):
+        clearance = monitor.observe(q, p, g, x0, dx0, ddx0, end=True)
         if options.keep_time_series:
             values = {"clearance": clearance, "piston_displacement": _dot(top, q) - x0,
                       "mud_length": mud_length[column], "mud_velocity": mud_velocity[column],
                       "wall_friction": friction, "block_displacement": _apply(batch.modes, q),
-                      "block_velocity": _apply(batch.modes, p)}
+                      "block_velocity": _apply(batch.modes, p), "heave": x0}
             if options.force_balance:
                 values["tensioner_force"], values["effective_tension"] = monitor.last
             for key in kept:
@@ -715,10 +753,11 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
         return clearance
 
     mud_step = mud_advance(mud_length, mud_velocity)
-    heave = forcing.heave_steps(half)
-    x0, dx0 = next(heave)
+    # the heave and its rate at every half step (its acceleration only for the force balance)
+    heave = batch.heave.steps(half, acceleration=options.force_balance)
+    x0, dx0, ddx0 = next(heave)
     g1 = forcing(0.0, q, p, mud_step[2][0], mud_step[3][0], x0, dx0)
-    record(q, p, g1, x0, dx0, mud_step[2][0])
+    record(q, p, g1, x0, dx0, ddx0, mud_step[2][0])
     with np.errstate(over="ignore", invalid="ignore"):
         for step in range(options.steps):
             t = step * h
@@ -726,21 +765,21 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
             # ETDRK4 stages (Cox & Matthews): E(τ) rotates each mode exactly and the forcing
             # enters through the exact response of the oscillator to it, (P1, V1)·g.
             q_half, p_half = mid(q, p)                               # E(h/2) y_n
-            x0_mid, dx0_mid = next(heave)
+            x0_mid, dx0_mid, ddx0_mid = next(heave)
             q_a, p_a = q_half + mid.p1 * g1, p_half + mid.v1 * g1
             g2 = forcing(t + half, q_a, p_a, friction[1], frontal[1], x0_mid, dx0_mid)
             g3 = forcing(t + half, q_half + mid.p1 * g2, p_half + mid.v1 * g2, friction[2],
                          frontal[2], x0_mid, dx0_mid)
             q_c, p_c = mid(q_a, p_a)
             kick = 2.0 * g3 - g1
-            x0, dx0 = next(heave)
+            x0, dx0, ddx0 = next(heave)
             g4 = forcing(t + h, q_c + mid.p1 * kick, p_c + mid.v1 * kick, friction[3],
                          frontal[3], x0, dx0)
             g23 = g2 + g3
             # Dense output at mid-step: the same quadrature of the forcing up to h/2.
             monitor.observe(q_half + mid.dense_p[0] * g1 + mid.dense_p[1] * g23 + mid.dense_p[2] * g4,
                             p_half + mid.dense_v[0] * g1 + mid.dense_v[1] * g23 + mid.dense_v[2] * g4,
-                            0.5 * g23, x0_mid, dx0_mid, end=False)
+                            0.5 * g23, x0_mid, dx0_mid, ddx0_mid, end=False)
             q_full, p_full = full(q, p)                              # E(h) y_n
             q = q_full + full.step_p[0] * g1 + full.step_p[1] * g23 + full.step_p[2] * g4
             p = p_full + full.step_v[0] * g1 + full.step_v[1] * g23 + full.step_v[2] * g4
@@ -750,7 +789,7 @@ def _integrate(batch: _Batch, parameters: RecoilParameters, options: _Options):
             monitor.update_contents(batch.mud, mud_length, mud_velocity, column)
             mud_step = mud_advance(mud_length, mud_velocity)
             g1 = forcing(t + h, q, p, mud_step[2][0], mud_step[3][0], x0, dx0)
-            clearance = record(q, p, g1, x0, dx0, mud_step[2][0])
+            clearance = record(q, p, g1, x0, dx0, ddx0, mud_step[2][0])
         # A sample that diverged (it is flagged in its status) must not warn here either.
         outputs = monitor.finish()
 
@@ -957,9 +996,15 @@ def _to_dataset(factors, valid, outputs, series, status, options: _Options,
                           f"{options.collision_margin:g} m (collision)"})
     data["status"] = ("sample", status.astype(str), {"long_name": "ok, or why the sample failed"})
     coords = {"sample": np.arange(n), "mode": [1, 2, 3]}
-    for name in FACTOR_NAMES:
+    for name in factors:
         factor = FACTORS[name]
         coords[name] = ("sample", factors[name], {"units": factor.unit, "long_name": factor.long_name})
+    for name, (units, long_name) in _COMPONENTS.items():
+        if name in series:
+            values = series.pop(name)
+            arr = np.full((n, values.shape[1]), np.nan)
+            arr[valid[keep]] = values[keep]
+            data[name] = (("sample", "component"), arr, {"units": units, "long_name": long_name})
     if series:
         time = np.arange(options.steps + 1) * options.time_step
         coords["time"] = ("time", time, {"units": "s", "long_name": "time after disconnection"})
@@ -982,7 +1027,7 @@ def _to_dataset(factors, valid, outputs, series, status, options: _Options,
              "drag": int(options.drag), "mud_friction": options.mud_friction,
              "mud_friction_sign": options.friction_sign, "frontal_force_sign": options.frontal_sign,
              "collision_margin": options.collision_margin,
-             "inertia": given.resolved_inertia(),
+             "inertia": given.resolved_inertia(), **_heave_attrs(given),
              "parameters": parameters.to_json()}
     if options.stroke_limits is not None:
         attrs["stroke_limits"] = list(options.stroke_limits)
@@ -991,3 +1036,14 @@ def _to_dataset(factors, valid, outputs, series, status, options: _Options,
                       "anti_recoil": int(options.anti_recoil),
                       "ars_direction": given.ars_direction or "up"})
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _heave_attrs(given: SolverOptions) -> dict:
+    """The heave attributes of a dataset (seastate-spec §4.1)."""
+    spectrum = given.wave_spectrum
+    return {"heave": given.heave,
+            "wave_spectrum": spectrum if isinstance(spectrum, str) else "table",
+            "spectrum_normalisation": given.spectrum_normalisation, "rao": rao_label(given.rao),
+            "wave_components": given.wave_components,
+            "frequency_band": list(given.frequency_band),
+            "component_amplitudes": given.component_amplitudes, "generator": GENERATOR}

@@ -8,31 +8,58 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from recoil_uq.model.factors import FACTOR_NAMES, FACTORS, base_values
+from recoil_uq.errors import StudyError
+from recoil_uq.model.factors import FACTORS, base_values, factor_names
 from recoil_uq.study.designs import (UNCERTAINTY_KINDS, KINDS, Design, FactorRange, grid_design,
-                                     morris_design, sobol_design, sweep_design,
-                                     uncertainty_design)
+                                     morris_design, sea_state_grid_design, sobol_design,
+                                     study_wave_seeds, sweep_design, uncertainty_design)
+from recoil_uq.model.physics.waves import dnv_peak_enhancement
+from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
 from recoil_uq.study.settings import interval_trials, settings_design, uncertainty_grid
-from recoil_uq.study.study_file import Study
 
 __all__ = ["build_design"]
 
 
 def build_design(study: Study, n: "int | None" = None) -> Design:
-    """The design of a validated study: all seven factors as columns, SI, fixed order.
+    """The design of a validated study: the factors of its heave mode as columns
+    (:func:`recoil_uq.model.factors.factor_names`), SI, fixed order.
 
     Factors the study does not vary are at :func:`recoil_uq.factors.base_values` (phase 0)
-    or at the study's ``[fixed]`` values. Random designs use ``study.seed``. ``n`` replaces
+    or at the study's ``[fixed]`` values. Random designs use ``study.seed``; with irregular
+    heave a Monte Carlo or Latin hypercube run i gets ``wave_seed = seed·2²⁰ + i``
+    (seastate-spec §4.2) unless the study fixes it, and ``peak_enhancement = "dnv"`` in
+    [fixed] gives each run the DNV-RP-C205 γ of its Hs and Tp (Eq. 1.5). ``n`` replaces
     ``design.n`` of a Sobol' study (a later stage of ``design.stop``: the same sequence,
     longer).
     """
     if n is not None and study.kind != "sobol":
-        raise ValueError(f"n = {n!r}: only a sobol design can be built at another n")
-    base = base_values()
+        raise StudyError(f"n = {n!r}: only a sobol design can be built at another n")
+    names = factor_names(study.heave)
+    base = base_values(heave=study.heave)
     base.update(dict(study.fixed))
-    base = {name: base[name] for name in FACTOR_NAMES}
-    units = {name: FACTORS[name].unit for name in FACTOR_NAMES}
+    base = {name: base[name] for name in names}
+    units = {name: FACTORS[name].unit for name in names}
+    dnv = base.get("peak_enhancement") == DNV_PEAK_ENHANCEMENT
+    if dnv:
+        base["peak_enhancement"] = FACTORS["peak_enhancement"].base()   # replaced per row below
+    design = _design(study, base, names, units, n)
+    if dnv:                      # seastate-spec Eq. 1.5 from each run's Hs and Tp
+        samples = design.samples
+        samples["peak_enhancement"] = dnv_peak_enhancement(
+            samples["significant_wave_height"].to_numpy(), samples["peak_period"].to_numpy())
+        design.settings["peak_enhancement"] = "dnv: DNV-RP-C205 rule from Hs and Tp per run"
+    return design
+
+
+def _design(study: Study, base: dict, names, units, n: "int | None") -> Design:
     options = study.design_options
+    if study.kind == "sea_state_grid":
+        return sea_state_grid_design(
+            options["significant_wave_height"], options["peak_period"],
+            realisations=options["realisations"],
+            disconnect_instants=options["disconnect_instants"],
+            instant_spacing=options["instant_spacing"], max_steepness=options["max_steepness"],
+            seed=study.seed, base=base, units=units)
     if study.kind == "sweep":
         return sweep_design(study.sweeps, base, units=units)
     if study.kind == "settings":
@@ -41,7 +68,7 @@ def build_design(study: Study, n: "int | None" = None) -> Design:
                                interval_trials=interval_trials(options))
     if study.kind == "grid":
         grid = dict(study.grid)
-        return grid_design({name: grid[name] for name in FACTOR_NAMES if name in grid}, base,
+        return grid_design({name: grid[name] for name in names if name in grid}, base,
                            units=units)
     if study.kind == "sobol":
         return sobol_design(_ordered(study.ranges), options["n"] if n is None else n,
@@ -54,7 +81,10 @@ def build_design(study: Study, n: "int | None" = None) -> Design:
                              seed=study.seed, base=base, units=units)
     if study.kind in UNCERTAINTY_KINDS:
         dists = dict(study.distributions)
-        return uncertainty_design({name: dists[name] for name in FACTOR_NAMES if name in dists},
+        if study.heave == "irregular" and "wave_seed" not in dists \
+                and "wave_seed" not in dict(study.fixed):
+            base["wave_seed"] = study_wave_seeds(study.seed, options["n"])
+        return uncertainty_design({name: dists[name] for name in names if name in dists},
                                   options["n"], method=study.kind, seed=study.seed, base=base,
                                   units=units)
     raise ValueError(f"unknown design kind {study.kind!r}; allowed: {', '.join(KINDS)}")
@@ -63,4 +93,4 @@ def build_design(study: Study, n: "int | None" = None) -> Design:
 def _ordered(ranges: Sequence[FactorRange]) -> list[FactorRange]:
     """Ranges in FACTOR_NAMES order, so that reordering a study file keeps the design."""
     by_name = {r.name: r for r in ranges}
-    return [by_name[name] for name in FACTOR_NAMES if name in by_name]
+    return [by_name[name] for name in FACTORS if name in by_name]

@@ -34,9 +34,9 @@ import xarray as xr
 from scipy.stats import binomtest
 
 from recoil_uq.errors import ModelError
-from recoil_uq.model.factors import FACTORS, check_factor_scope
+from recoil_uq.model.factors import FACTORS, check_factor_scope, factor_names
 from recoil_uq.study.analysis import AnalysisError, failed_runs
-from recoil_uq.study.designs import Design
+from recoil_uq.study.designs import Design, study_wave_seeds
 
 __all__ = ["SETTINGS_KIND", "CRITERIA", "FAILED_POLICIES", "UNCERTAINTY_FACTORS",
            "DEFAULT_PHASES", "settings_design", "settings_analysis", "recommend",
@@ -78,6 +78,7 @@ def parse_design(parser: Any, table: Mapping[str, Any], solver: Mapping[str, Any
     ``parser`` is the study-file parser (its key, value and factor checks and error style).
     """
     parser.check_keys(table, "design", DESIGN_KEYS, " for a settings design")
+    heave = solver.get("heave", "regular")
     grids = {}
     for part, required in (("conditions", False), ("settings", True)):
         path = f"design.{part}"
@@ -92,28 +93,27 @@ def parse_design(parser: Any, table: Mapping[str, Any], solver: Mapping[str, Any
             if name in UNCERTAINTY_FACTORS:
                 raise parser.fail(f"{path}.{key}", value, "this factor is the uncertainty "
                                   "every setting must survive; set it in [design.uncertainty]")
+            if name not in factor_names(heave):
+                raise parser.fail(f"{path}.{key}", value, f"heave = {heave!r} does not use this "
+                                  f"factor; its factors: {', '.join(factor_names(heave))}")
             if name in fixed:
                 raise parser.fail(f"{path}.{key}", value, f"factor {name!r} is also in [fixed]")
             if part == "settings" and name in grids["conditions"]:
                 raise parser.fail(f"{path}.{key}", value,
                                   f"factor {name!r} is already a condition")
             grid[name] = parser.values_list(value, f"{path}.{key}", name, scale, unit)
+            try:  # the engineering factors need the force balance (and the valve), E1 / E9.1
+                check_factor_scope({name: grid[name]}, solver.get("formulation") ==
+                                   "force_balance", bool(solver.get("anti_recoil")))
+            except ModelError as error:
+                raise parser.fail(f"{path}.{key}", value, f"{error}; set [solver] formulation "
+                                  "= \"force_balance\" (and anti_recoil = true for the ars_* "
+                                  "factors)") from None
         grids[part] = grid
-    for part, grid in grids.items():
-        try:  # the engineering factors need the force balance (and the valve), E1 / E9.1
-            check_factor_scope(grid, solver.get("formulation") == "force_balance",
-                               bool(solver.get("anti_recoil")))
-        except ModelError as error:
-            name = str(error).split("'")[1]
-            key = next(k for k in table[part] if parser.factor_key(k, "", None)[0] == name)
-            raise parser.fail(f"design.{part}.{key}", table[part][key],
-                              f"{error}; set [solver] formulation = \"force_balance\" "
-                              "(and anti_recoil = true for the ars_* factors)") from None
     if solver.get("formulation") != "force_balance":
         raise parser.fail("solver.formulation", solver.get("formulation", "wang_gao_2019"),
                           "a settings study needs the acceptance checks of formulation = "
                           "\"force_balance\"")
-    heave = solver.get("heave", "regular")
     uncertainty = parser.table(table, "uncertainty", "design.uncertainty")
     options: dict[str, Any] = {"conditions": tuple(grids["conditions"].items()),
                                "settings": tuple(grids["settings"].items()), "heave": heave}
@@ -213,8 +213,6 @@ def uncertainty_grid(options: Mapping[str, Any], seed: "int | None") -> dict[str
     """
     if options.get("heave", "regular") != "irregular":
         return {"phase_deg": np.asarray(options["phase_deg"], dtype=float)}
-    from recoil_uq.study.designs import study_wave_seeds
-
     return {"wave_seed": study_wave_seeds(seed, int(options["realisations"])),
             "disconnect_time": np.arange(int(options["disconnect_instants"]))
             * float(options["instant_spacing"])}
