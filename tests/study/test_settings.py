@@ -262,3 +262,67 @@ def test_failed_runs_are_refused_or_counted_as_unsafe():
     assert ds["first_failing_check"].values.tolist() == [["", "failed run"]]
     assert np.all(ds["n_fail"].values[0, 1] == 1)  # a failed run fails every check
     assert np.isneginf(ds["worst_margin"].values[0, 1]).all()
+
+
+SEA_STUDY = """
+[study]
+name = "sea"
+seed = 7
+
+[solver]
+formulation = "force_balance"
+anti_recoil = true
+heave = "irregular"
+
+[design]
+kind = "settings"
+[design.conditions]
+significant_wave_height = [2.0, 4.0]
+peak_period = [10.0]
+[design.settings]
+top_tension_ratio = [0.85, 0.9]
+[design.uncertainty]
+realisations = 3
+disconnect_instants = 2
+"""
+
+
+def test_sea_state_settings_study_uses_common_wave_seeds_and_instants():
+    design = build_design(parse_study(SEA_STUDY))
+    assert len(design) == 2 * 2 * 3 * 2
+    assert "heave_amplitude" not in design.samples and "phase_deg" not in design.samples
+    seeds = 7 * 2**20 + np.arange(3)          # seastate-spec §7.1: seed * 2**20 + i
+    for s in range(4):                        # the same seeds and instants for every cell
+        part = design.samples.iloc[6 * s:6 * s + 6]
+        assert part["wave_seed"].tolist() == np.repeat(seeds, 2).tolist()
+        assert part["disconnect_time"].tolist() == [0.0, 90.0] * 3
+    assert design.settings["interval_trials"] == 3
+
+
+@pytest.mark.parametrize("change, replacement, message", [
+    ("seed = 7", "", "study.seed = None: a settings study on sea states derives the wave seeds"),
+    ("peak_period = [10.0]", "peak_period = [10.0]\nheave_amplitude = [2.21]",
+     "design.conditions.heave_amplitude = [2.21]: heave = 'irregular' does not use this factor"),
+    ("realisations = 3", "phases = 12", "design.uncertainty.phases = 12: unknown key with "
+                                        "irregular heave"),
+])
+def test_bad_sea_state_settings_files(change, replacement, message):
+    with pytest.raises(StudyError, match=re.escape(message)):
+        parse_study(SEA_STUDY.replace(change, replacement, 1))
+
+
+def test_instants_of_one_seed_count_as_one_trial_in_the_interval():
+    # 3 seeds x 2 instants: 2 unsafe windows of one seed are ceil(2/2) = 1 unsafe seed of 3
+    design = settings_design({}, {"top_tension_ratio": (1.1,)},
+                             {"wave_seed": (0.0, 1.0, 2.0), "disconnect_time": (0.0, 90.0)},
+                             base={**base_values(), "heave_amplitude": 1.0},
+                             interval_trials=3)
+    results = fake_checks(design.samples.drop(columns=["wave_seed", "disconnect_time"]))
+    unsafe = np.array([True, True, False, False, False, False])
+    results["safe"] = ("sample", ~unsafe)
+    results["pass_clearance"] = ("sample", ~unsafe)
+    ds = settings_analysis(design, results)
+    interval = binomtest(1, 3).proportion_ci(0.95, method="wilson")
+    assert float(ds["unsafe_probability"].values[0, 0]) == 2 / 6
+    assert float(ds["unsafe_probability_high"].values[0, 0]) == pytest.approx(interval.high,
+                                                                               rel=1e-12)
