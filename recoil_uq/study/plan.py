@@ -9,8 +9,7 @@ from __future__ import annotations
 from typing import Sequence
 
 from recoil_uq.errors import StudyError
-from recoil_uq.model.factors import (ARS_FACTORS, FACTORS, FORCE_BALANCE_FACTORS, base_values,
-                                     factor_names)
+from recoil_uq.model.factors import ENGINEERING_FACTORS, FACTORS, base_values, factor_names
 from recoil_uq.study.designs import (UNCERTAINTY_KINDS, KINDS, Design, FactorRange, grid_design,
                                      morris_design, sea_state_grid_design, sobol_design,
                                      study_wave_seeds, sweep_design, uncertainty_design)
@@ -23,27 +22,22 @@ __all__ = ["build_design", "design_factors"]
 
 def design_factors(study: Study) -> tuple[str, ...]:
     """The columns of a study's design, in FACTORS order: the factors of its heave mode
-    (:func:`~recoil_uq.model.factors.factor_names`) that its formulation uses, and any other
-    factor the study names.
+    (:func:`~recoil_uq.model.factors.factor_names`), the engineering factors
+    (model-spec-engineering E9.1) only where the study varies or fixes them.
 
-    The paper's formulation leaves out the force-balance factors and ``mud_density`` (a study
-    that names ``mud_density`` gets it): its designs, and so the result folders written before
-    those factors existed, keep their seven columns. The force balance leaves out the valve
-    factors unless ``anti_recoil`` is on.
+    So a study of the paper's factors keeps its seven-column design, and the result folders
+    written before the engineering factors existed still resume.
     """
-    options = study.solver_options
-    names = set(factor_names(study.heave))
-    if options.get("formulation", "wang_gao_2019") != "force_balance":
-        names -= {*FORCE_BALANCE_FACTORS, "mud_density"}
-    elif not options.get("anti_recoil"):
-        names -= set(ARS_FACTORS)
-    names |= set(study.varied_factors) | {name for name, _ in study.fixed}
-    return tuple(name for name in FACTORS if name in names)
+    named = set(study.varied_factors) | {name for name, _ in study.fixed}
+    for sweep in study.sweeps if study.kind == "sweep" else ():
+        named |= {name for name, _ in sweep.fixed}
+    return tuple(name for name in factor_names(study.heave)
+                 if name not in ENGINEERING_FACTORS or name in named)
 
 
 def build_design(study: Study, n: "int | None" = None) -> Design:
-    """The design of a validated study: the factors of its heave mode as columns
-    (:func:`recoil_uq.model.factors.factor_names`), SI, fixed order.
+    """The design of a validated study: the columns of :func:`design_factors`, SI, fixed
+    order.
 
     Factors the study does not vary are at :func:`recoil_uq.factors.base_values` (phase 0)
     or at the study's ``[fixed]`` values. Random designs use ``study.seed``; with irregular

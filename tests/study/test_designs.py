@@ -205,7 +205,8 @@ def test_section_4_4_design():
     assert (by_sweep["riser wall thickness"].riser_outer_diameter == 0.5334).all()
     # one base run per sweep; the wall sweep's 25.4 mm is 0.0254 m while the base wall is
     # 0.5 (Dro - Dri) = 0.025400000000000006 m: the same inner diameter, 0.4826 m, either way
-    same = np.isclose(design.samples, pd.Series(base), rtol=1e-15, atol=0).all(axis=1)
+    same = np.isclose(design.samples, pd.Series(base)[list(PAPER_FACTORS)], rtol=1e-15,
+                      atol=0).all(axis=1)
     assert same.sum() == 7
 
 
@@ -263,3 +264,9 @@ water_depth = 1500
     assert (a.samples.water_depth == 1500.0).all()
     assert a.samples.riser_wall_thickness.between(0.020, 0.030).all()
     assert (a.samples.phase_deg == 0.0).all()
+
+
+def test_engineering_study_adds_only_the_factors_it_names():
+    design = build_design(load_study(ROOT / "studies" / "engineering_sobol.toml"))
+    named = ["top_tension_ratio", "ars_delay", "ars_orifice_diameter", "mud_density"]
+    assert list(design.samples.columns) == list(PAPER_FACTORS) + named
