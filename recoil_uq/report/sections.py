@@ -436,8 +436,12 @@ def reproduction_section(results: xr.Dataset) -> "dict[str, Any] | None":
     """The reproduction of Section 4.4 (tables of published numbers and claims beside ours,
     sweep figures with the published values) as the templates' context; None when the
     results hold fewer than :data:`REPRODUCTION_MIN_SHARE` of the published runs, or ran
-    irregular heave (the paper's runs are all regular)."""
-    if stored_options(results.attrs).get("heave", "regular") != "regular":
+    irregular heave or another formulation than the paper's (the paper's runs are all regular
+    heave on its own formulation: a force-balance study of the same factors is not a
+    reproduction)."""
+    options = stored_options(results.attrs)
+    if (options.get("heave", "regular") != "regular"
+            or options.get("formulation", "wang_gao_2019") != "wang_gao_2019"):
         return None
     values = compare_values(results)
     found = float((values["verdict"] != NOT_IN_STUDY).mean())

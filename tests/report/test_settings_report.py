@@ -48,6 +48,9 @@ def test_one_row_per_condition_with_the_recommendation(report):
         if int(ds["recommended_setting"][c]) >= 0:
             assert row[2] == f"{float(ds['recommended_top_tension_ratio'][c]):g}"
     assert len(_rows(html, "all-settings")) == 12
+    # the phases 0..270 deg at the base case are Section 4.4 runs, but of the force balance:
+    # the report offers no reproduction of the paper's numbers
+    assert "published numbers" not in html and "reproduction" not in html.lower()
 
 
 def test_a_settings_plane_per_condition_without_errors(report):
