@@ -31,16 +31,15 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import pandas as pd
 import xarray as xr
-from scipy.stats import binomtest
 
 from recoil_uq.errors import ModelError
 from recoil_uq.model.factors import FACTORS, check_factor_scope, factor_names
-from recoil_uq.study.analysis import AnalysisError, failed_runs
+from recoil_uq.study.analysis import AnalysisError, failed_runs, wilson_interval
 from recoil_uq.study.designs import Design, study_wave_seeds
 
 __all__ = ["SETTINGS_KIND", "CRITERIA", "FAILED_POLICIES", "UNCERTAINTY_FACTORS",
            "DEFAULT_PHASES", "settings_design", "settings_analysis", "recommend",
-           "check_names", "wilson_bounds", "parse_design", "parse_analysis",
+           "check_names", "parse_design", "parse_analysis",
            "uncertainty_grid", "interval_trials", "SETTINGS_FILE", "DESIGN_KEYS", "ANALYSIS_KEYS"]
 
 SETTINGS_KIND = "settings"
@@ -64,7 +63,6 @@ ANALYSIS_KEYS = ("criterion", "unsafe_probability_limit", "conf_level", "failed"
                  "margin_scale")
 _REGULAR_KEYS = ("phases", "phase_deg")
 _IRREGULAR_KEYS = ("realisations", "disconnect_instants", "instant_spacing")
-_DIMS = ("condition", "setting", "check")
 
 
 # --------------------------------------------------------------------------------------------
@@ -172,7 +170,7 @@ def parse_analysis(parser: Any, table: Mapping[str, Any], design: Mapping[str, A
                                 "analysis.unsafe_probability_limit",
                                 "the limit of P(unsafe)")
         trials = interval_trials(design)
-        best = wilson_bounds(0, trials, conf_level)[1]
+        best = wilson_interval(0, trials, conf_level)[1]
         if best >= limit:
             raise parser.fail("analysis.unsafe_probability_limit", limit,
                               f"with {trials} independent runs per setting even 0 unsafe runs "
@@ -295,12 +293,6 @@ def check_names(results: xr.Dataset) -> list[str]:
             and f"pass_{str(name)[len('margin_'):]}" in results.data_vars]
 
 
-def wilson_bounds(k: int, n: int, conf_level: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of k unsafe runs in n (``scipy.stats.binomtest``)."""
-    interval = binomtest(int(k), int(n)).proportion_ci(conf_level, method="wilson")
-    return float(interval.low), float(interval.high)
-
-
 def _scales(results: xr.Dataset, checks: Sequence[str], override: Mapping[str, float]
             ) -> tuple[np.ndarray, list[str]]:
     """Normalisation scale of each check in each run, (sample, check), and what it is, in
@@ -407,7 +399,7 @@ def settings_analysis(design: Design, results: xr.Dataset,
     share = n_t // trials                                     # runs per independent trial
 
     def interval(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        bounds = {int(v): wilson_bounds(int(np.ceil(v / share)), trials, conf_level)
+        bounds = {int(v): wilson_interval(int(np.ceil(v / share)), trials, conf_level)
                   for v in np.unique(k)}
         return (np.vectorize(lambda v: bounds[int(v)][0], otypes=[float])(k),
                 np.vectorize(lambda v: bounds[int(v)][1], otypes=[float])(k))
