@@ -35,8 +35,8 @@ from recoil_uq.report.sections import (SECTIONS, Reruns, base_case_figure, facto
                                        failed_table, formulation_statement,
                                        reproduction_section, status_counts, summary_findings)
 from recoil_uq.study import store
-from recoil_uq.study.pipeline import (CONVERGENCE_FILE, INDICES_FILE, REGIONAL_FILE,
-                                      RESULTS_FILE)
+from recoil_uq.study.pipeline import (CONVERGENCE_FILE, REGIONAL_FILE, RESULTS_FILE,
+                                      analysis_file)
 from recoil_uq.model.options import stored_options
 from recoil_uq.model.params import stored_parameters
 from recoil_uq.study.parser import parse_study
@@ -49,25 +49,28 @@ REPRODUCTION_FILE = "reproduction.html"
 _KIND_TITLES = {"sweep": "one-at-a-time sweeps", "grid": "full-factorial grid",
                 "morris": "Morris screening", "sobol": "Sobol' variance-based sensitivity",
                 "monte_carlo": "Monte Carlo uncertainty propagation",
-                "latin_hypercube": "Latin hypercube uncertainty propagation"}
+                "latin_hypercube": "Latin hypercube uncertainty propagation",
+                "settings": "recoil settings: conditions × settings × uncertainty"}
+
+
+def _read(path: Path, out_dir: Path) -> xr.Dataset:
+    if not path.is_file():
+        raise ReportError(f"{path}: missing; run the study first "
+                          f"(recoil-uq run STUDY.toml --out {out_dir})")
+    try:
+        return store.load_dataset(path)
+    except (OSError, ValueError) as error:
+        raise ReportError(f"{path}: cannot read it ({error})") from None
 
 
 def _load(out_dir: Path) -> tuple[xr.Dataset, xr.Dataset]:
-    datasets = []
-    for name in (RESULTS_FILE, INDICES_FILE):
-        path = out_dir / name
-        if not path.is_file():
-            raise ReportError(f"{path}: missing; run the study first "
-                              f"(recoil-uq run STUDY.toml --out {out_dir})")
-        try:
-            datasets.append(store.load_dataset(path))
-        except (OSError, ValueError) as error:
-            raise ReportError(f"{path}: cannot read it ({error})") from None
-    results, indices = datasets
+    """``results.nc`` and the analysis file of its design kind (:func:`analysis_file`)."""
+    results = _read(out_dir / RESULTS_FILE, out_dir)
     if "study_text" not in results.attrs:
         raise ReportError(f"{out_dir / RESULTS_FILE}: study_text: missing: not a results "
                           "file of recoil-uq run")
-    return results, indices
+    kind = str(results.attrs.get("design_kind", ""))
+    return results, _read(out_dir / analysis_file(kind), out_dir)
 
 
 def _load_extra(out_dir: Path) -> dict[str, xr.Dataset]:
@@ -186,7 +189,7 @@ def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.P
         "margin": _collision_margin(results),
         "outputs": [(label_of(o), o) for o in outputs],
         "figures": figures, "tables": tables, "failed": failed_table(results),
-        "notes": notes, "findings": summary_findings(kind, extra), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
+        "notes": notes, "findings": summary_findings(kind, extra, indices), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
         "factor_summary": factor_summary(results),
         "formulation": formulation_statement(results),
         "n_unsafe": (int((~np.asarray(results["safe"].values, dtype=bool)).sum())

@@ -36,6 +36,7 @@ from recoil_uq.report.page import (MAX_TABLE_ROWS, Cell, FigureImage, Table, emb
 from recoil_uq.report.reproduction import (NOT_IN_STUDY, compare_values, evaluate_claims,
                                            find_run, paper_sweep_reference,
                                            significance_threshold, summary_counts, sweep_table)
+from recoil_uq.report.settings import settings_findings, settings_section
 from recoil_uq.study.analysis import sweep_tables
 from recoil_uq.study.rerun import rerun, sweep_samples
 
@@ -404,9 +405,12 @@ def ranking_sentences(convergence: xr.Dataset) -> dict[str, str]:
     return sentences
 
 
-def summary_findings(kind: str, extra: Extra) -> list[str]:
+def summary_findings(kind: str, extra: Extra, indices: "xr.Dataset | None" = None
+                     ) -> list[str]:
     """Sentences for the summary: how an automatically stopped Sobol' study stopped, and
-    whether each output's ranking is settled."""
+    whether each output's ranking is settled; what a settings study found."""
+    if kind == "settings" and indices is not None:
+        return settings_findings(indices)
     convergence = extra.get("convergence")
     if kind != "sobol" or convergence is None:
         return []
@@ -463,15 +467,20 @@ def sea_state_section(results, indices, outputs, reruns) -> tuple[list, list]:
 #: The section function of each design kind.
 SECTIONS = {"sweep": sweep_section, "grid": grid_section, "morris": morris_section,
             "sobol": sobol_section, "monte_carlo": uncertainty_section,
-            "latin_hypercube": uncertainty_section, "sea_state_grid": sea_state_section}
+            "latin_hypercube": uncertainty_section, "sea_state_grid": sea_state_section,
+            "settings": settings_section}
 
 
 def reproduction_section(results: xr.Dataset) -> "dict[str, Any] | None":
     """The reproduction of Section 4.4 (tables of published numbers and claims beside ours,
     sweep figures with the published values) as the templates' context; None when the
     results hold fewer than :data:`REPRODUCTION_MIN_SHARE` of the published runs, or ran
-    irregular heave (the paper's runs are all regular)."""
-    if stored_options(results.attrs).get("heave", "regular") != "regular":
+    irregular heave or another formulation than the paper's (the paper's runs are all regular
+    heave on its own formulation: a force-balance study of the same factors is not a
+    reproduction)."""
+    options = stored_options(results.attrs)
+    if (options.get("heave", "regular") != "regular"
+            or options.get("formulation", "wang_gao_2019") != "wang_gao_2019"):
         return None
     values = compare_values(results)
     found = float((values["verdict"] != NOT_IN_STUDY).mean())

@@ -53,7 +53,8 @@ __all__ = ["KINDS", "SENSITIVITY_KINDS", "UNCERTAINTY_KINDS", "DISTRIBUTIONS", "
            "wave_steepness", "SEED_STRIDE"]
 
 #: Design kinds, in the order the docs present them.
-KINDS = ("sweep", "grid", "morris", "sobol", "monte_carlo", "latin_hypercube", "sea_state_grid")
+KINDS = ("sweep", "grid", "morris", "sobol", "monte_carlo", "latin_hypercube", "sea_state_grid",
+         "settings")
 #: Wave seeds of a study: ``study.seed·SEED_STRIDE + i`` for realisation i (seastate-spec §7.1).
 SEED_STRIDE = 2**20
 #: Gravity of the steepness filter [m/s²] (seastate-spec §1.3).

@@ -27,6 +27,7 @@ from recoil_uq.model.physics.waves import read_rao_csv
 from recoil_uq.model.factors import factor_names
 from recoil_uq.errors import ModelError, StudyError
 
+from recoil_uq.study import settings as settings_kind
 from recoil_uq.study.study_file import (DEFAULT_CHUNK_SIZE, DEFAULT_OUTPUTS, DEFAULT_QUANTILES,
                                         DEFAULT_UNSAFE_PROBABILITY_LIMIT, DNV_PEAK_ENHANCEMENT,
                                         FACTOR_KEYS, FAILED_POLICIES, METRICS, REGIONAL_KEYS,
@@ -68,6 +69,7 @@ _DESIGN_KEYS = {
     "latin_hypercube": ("kind", "n"),
     "sea_state_grid": ("kind", "significant_wave_height", "peak_period", "realisations",
                        "disconnect_instants", "instant_spacing", "max_steepness"),
+    "settings": settings_kind.DESIGN_KEYS,
 }
 
 
@@ -79,6 +81,7 @@ _ANALYSIS_KEYS = {
     "monte_carlo": ("quantiles", "conf_level", "failed", *REGIONAL_KEYS),
     "latin_hypercube": ("quantiles", "conf_level", "failed", *REGIONAL_KEYS),
     "sea_state_grid": ("quantiles", "conf_level", "unsafe_probability_limit", "failed"),
+    "settings": settings_kind.ANALYSIS_KEYS,
 }
 
 
@@ -303,7 +306,7 @@ class _Parser:
         if "kind" not in design_table:
             raise self.fail_missing("design.kind", f"allowed kinds: {', '.join(KINDS)}")
         kind = self.string(design_table["kind"], "design.kind", KINDS, "design kind")
-        if kind not in ("sweep", "grid") and seed is None:
+        if kind not in ("sweep", "grid", "settings") and seed is None:
             raise self.fail_missing("study.seed", f"a {kind} design is random; give an integer "
                                     ">= 0 so that it can be reproduced")
         design = self.design(design_table, kind)
@@ -331,7 +334,14 @@ class _Parser:
                                     "design sets this factor per run")
         ranges: tuple[FactorRange, ...] = ()
         distributions: tuple[tuple[str, Distribution], ...] = ()
-        if kind == "sweep":
+        if kind == "settings":
+            for key in ("factors", "sweeps"):
+                if key in data:
+                    raise self.fail(key, data[key], "a settings design takes its grids in "
+                                    "[design.conditions], [design.settings] and "
+                                    "[design.uncertainty]")
+            design = settings_kind.parse_design(self, design_table, solver, fixed, seed)
+        elif kind == "sweep":
             if "factors" in data:
                 raise self.fail("factors", data["factors"], "a sweep design takes [[sweeps]] "
                                 "tables, not [factors]")
@@ -690,6 +700,8 @@ class _Parser:
 
     def analysis(self, table: Mapping[str, Any], kind: str, design: Mapping[str, Any],
                  seed: int | None, solver: Mapping[str, Any]) -> dict[str, Any]:
+        if kind == "settings":
+            return settings_kind.parse_analysis(self, table, design)
         self.check_keys(table, "analysis", _ANALYSIS_KEYS[kind], f" for a {kind} design")
         options: dict[str, Any] = {}
         if kind in ("sweep", "grid"):

@@ -7,6 +7,7 @@ Layout of an output directory ``OUT``::
                                      provenance attributes (study text, seed, versions, ...)
     OUT/indices.nc                   the analysis (recoil_uq.analysis.analyze): sensitivity
                                      indices, statistics, or the sweep / grid tables
+                                     (OUT/settings.nc for a settings study, analysis_file)
     OUT/convergence.nc               Sobol' studies: S1, ST and their intervals on every
                                      power-of-two prefix N of the design
                                      (recoil_uq.study.convergence.sobol_convergence)
@@ -41,6 +42,7 @@ from recoil_uq.study.analysis import analyze, delta_indices, regional_sensitivit
 from recoil_uq.study.convergence import StopRule, sobol_convergence
 from recoil_uq.study.designs import Design
 from recoil_uq.study.plan import build_design
+from recoil_uq.study.settings import SETTINGS_FILE, SETTINGS_KIND, settings_analysis
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.solver import simulate
 from recoil_uq.study.study_file import Study
@@ -48,7 +50,7 @@ from recoil_uq.study.parser import load_study, parse_study
 from recoil_uq._version import __version__
 from recoil_uq.errors import StudyError
 
-__all__ = ["run_study", "analyze_dir", "RunResult", "RunError", "RESULTS_FILE",
+__all__ = ["run_study", "analyze_dir", "analysis_file", "RunResult", "RunError", "RESULTS_FILE",
            "INDICES_FILE", "CONVERGENCE_FILE", "REGIONAL_FILE", "STUDY_FILE", "CHUNK_DIR"]
 
 RESULTS_FILE = "results.nc"
@@ -57,6 +59,11 @@ CONVERGENCE_FILE = "convergence.nc"
 REGIONAL_FILE = "regional.nc"
 STUDY_FILE = "study.toml"
 CHUNK_DIR = "chunks"
+
+
+def analysis_file(kind: str) -> str:
+    """Name of the analysis file of a study of design ``kind`` in its output directory."""
+    return SETTINGS_FILE if kind == SETTINGS_KIND else INDICES_FILE
 
 
 class RunError(StudyError):
@@ -209,7 +216,8 @@ def _remove_temporaries(out_dir: Path) -> None:
     study.toml (the chunks' own are the runner's). The files they were to replace are
     intact: writes are atomic."""
     ours = tuple(f".{name}." for name in (RESULTS_FILE, INDICES_FILE, CONVERGENCE_FILE,
-                                          REGIONAL_FILE, STUDY_FILE))
+                                          REGIONAL_FILE, SETTINGS_FILE,
+                                          STUDY_FILE))
     store.remove_files(path for path in store.list_files(out_dir, ".*")
                        if store.is_temporary(path) and path.name.startswith(ours))
 
@@ -315,13 +323,14 @@ def _analyse(design: Design, results: xr.Dataset, study: Study, out_dir: Path
              ) -> tuple[xr.Dataset, Path, dict[str, xr.Dataset]]:
     """indices.nc and, after it, convergence.nc (Sobol') or regional.nc (uncertainty
     studies asking for rsa or delta); returns the extra datasets by RunResult field."""
-    indices = analyze(design, results, outputs=study.outputs, **study.analysis_options)
+    analyse = settings_analysis if design.kind == SETTINGS_KIND else analyze
+    indices = analyse(design, results, outputs=study.outputs, **study.analysis_options)
     provenance = {name: value for name, value in results.attrs.items()
                   if name in _INDICES_PROVENANCE or name.startswith("stop_")}
     stamp = {"results_created": results.attrs.get("created", ""),
              "created": store.utc_timestamp()}
     indices = indices.assign_attrs(provenance, **stamp)
-    indices_path = store.save_dataset(indices, out_dir / INDICES_FILE)
+    indices_path = store.save_dataset(indices, out_dir / analysis_file(design.kind))
     extra = {}
     if design.kind == "sobol":
         extra["convergence"] = sobol_convergence(design, results, study.outputs,

@@ -15,6 +15,7 @@ from recoil_uq.study.designs import (UNCERTAINTY_KINDS, KINDS, Design, FactorRan
                                      study_wave_seeds, sweep_design, uncertainty_design)
 from recoil_uq.model.physics.waves import dnv_peak_enhancement
 from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
+from recoil_uq.study.settings import interval_trials, settings_design, uncertainty_grid
 
 __all__ = ["build_design", "design_factors"]
 
@@ -76,6 +77,10 @@ def _design(study: Study, base: dict, names, units, n: "int | None") -> Design:
             seed=study.seed, base=base, units=units)
     if study.kind == "sweep":
         return sweep_design(study.sweeps, base, units=units)
+    if study.kind == "settings":
+        return settings_design(dict(options["conditions"]), dict(options["settings"]),
+                               uncertainty_grid(options, study.seed), base=base, units=units,
+                               interval_trials=interval_trials(options))
     if study.kind == "grid":
         grid = dict(study.grid)
         return grid_design({name: grid[name] for name in names if name in grid}, base,

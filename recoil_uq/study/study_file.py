@@ -31,6 +31,8 @@ Schema (``docs/studies.md`` has the full reference with examples)::
 
     [design]                     # required
     kind = "sobol"               # sweep | grid | morris | sobol | monte_carlo | latin_hypercube
+                                 # | settings ([design.conditions], [design.settings],
+                                 # [design.uncertainty]: recoil_uq.study.settings)
     n = 1024                     # sobol: power of two; monte_carlo/latin_hypercube: >= 2
     second_order = true          # sobol only (default false)
     stop = { ci_width = 0.05, max_n = 65536 }  # sobol only, optional: double n until every
@@ -86,6 +88,8 @@ range of model-spec §7; range bounds (``low``, ``high``) may equal the ends of 
   collision margin for min_clearance), ``rsa_unsafe`` (``"below"`` or ``"above"`` the
   threshold), ``rsa_bins`` (10); ``delta`` (false) with ``delta_resamples`` (10): regional
   and delta indices (``Study.regional_options``, ``OUT/regional.nc``);
+- settings: ``criterion``, ``unsafe_probability_limit``, ``conf_level``, ``failed``,
+  ``margin_scale`` (:func:`recoil_uq.study.settings.parse_analysis`);
 - sweep / grid: none.
 """
 
@@ -95,6 +99,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 
+from recoil_uq.study import settings as settings_kind
 from recoil_uq.study.designs import (SENSITIVITY_KINDS, Distribution,
                       FactorRange, Sweep)
 from recoil_uq.model.factors import FACTORS
@@ -127,6 +132,7 @@ FAILED_POLICIES: dict[str, tuple[str, ...]] = {
     "monte_carlo": ("refuse", "drop"),
     "latin_hypercube": ("refuse", "drop"),
     "sea_state_grid": ("refuse", "drop"),
+    "settings": settings_kind.FAILED_POLICIES,
 }
 #: Default P* of a sea-state grid: a cell is operable when the upper Wilson bound is below it.
 DEFAULT_UNSAFE_PROBABILITY_LIMIT = 0.01
@@ -229,6 +235,10 @@ class Study:
             swept = {s.factor for s in self.sweeps}
         elif self.kind == "grid":
             swept = {name for name, _ in self.grid}
+        elif self.kind == "settings":
+            options = self.design_options
+            swept = {name for part in ("conditions", "settings") for name, _ in options[part]}
+            swept |= set(settings_kind.uncertainty_grid(options, self.seed))
         elif self.kind in SENSITIVITY_KINDS:
             swept = {r.name for r in self.ranges}
         else:

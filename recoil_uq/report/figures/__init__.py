@@ -36,6 +36,7 @@ Modules, their functions, the data they draw and the paper's figure:
 - ``envelope``: :func:`plot_envelope` and, for the force balance,
   :func:`plot_failing_check` (cells coloured by the first failing acceptance check), from
   the ``indices.nc`` of a grid study (or :func:`recoil_uq.study.rerun.grid_from_results`).
+- ``settings``: :func:`plot_settings_plane`, from the ``settings.nc`` of a settings study.
 - ``operability``: :func:`plot_operability`, from the ``indices.nc`` of a sea_state_grid
   study (seastate-spec §7.1).
 - ``common``: display units and labels shared by the families; :func:`figure_to_png_bytes`,
@@ -48,6 +49,7 @@ from recoil_uq.report.figures.common import FIGSIZE, PNG_DPI, figure_to_png_byte
 from recoil_uq.report.figures.dat import figure_dat_curves, plot_dat_force, plot_dat_stiffness
 from recoil_uq.report.figures.envelope import plot_envelope, plot_failing_check
 from recoil_uq.report.figures.operability import plot_operability
+from recoil_uq.report.figures.settings import plot_settings_plane
 from recoil_uq.report.figures.sensitivity import (plot_morris, plot_sobol_convergence,
                                                   plot_sobol_indices, plot_sobol_s2)
 from recoil_uq.report.figures.sweeps import plot_sweep_clearance, plot_sweep_extremes
@@ -58,5 +60,6 @@ __all__ = ["plot_clearance_history", "plot_time_series", "figure_mud_discharge",
            "save_figure", "plot_dat_force", "plot_dat_stiffness", "figure_dat_curves",
            "plot_sweep_clearance", "plot_sweep_extremes", "plot_morris", "plot_sobol_indices",
            "plot_sobol_s2", "plot_sobol_convergence", "plot_rsa_cdfs", "plot_histogram",
-           "plot_cdf", "plot_collision_probability", "plot_envelope", "plot_failing_check", "plot_operability",
+           "plot_cdf", "plot_collision_probability", "plot_envelope", "plot_failing_check",
+           "plot_operability", "plot_settings_plane",
            "figure_to_png_bytes", "FIGSIZE", "PNG_DPI"]
