@@ -189,8 +189,8 @@ def grid_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list,
 
 def _failing_check_figures(indices: xr.Dataset, dims: Sequence[str]) -> tuple[str, list]:
     """The heading and the :func:`plot_failing_check` figures over two grid factors (the
-    tension ratio on x and the heave amplitude on y when they are ones), one per combination of the other factors' values
-    (the first :data:`MAX_CHECK_PANELS`)."""
+    tension ratio on x and the heave amplitude on y when the grid has them), one per
+    combination of the other factors' values (the first :data:`MAX_CHECK_PANELS`)."""
     x = "top_tension_ratio" if "top_tension_ratio" in dims else dims[0]
     y = ("heave_amplitude" if "heave_amplitude" in dims and x != "heave_amplitude"
          else next(d for d in dims if d != x))

@@ -57,8 +57,8 @@ from recoil_uq.errors import StudyError
 __all__ = ["analyze", "sobol_indices", "morris_indices", "uncertainty_statistics",
            "regional_sensitivity", "delta_indices", "ECDF_POINTS",
            "sweep_summary", "grid_summary", "sweep_tables", "failed_runs", "wilson_interval",
-           "wilson_score_interval", "sea_state_statistics", "acceptance_probabilities", "unsafe_runs", "SAFE_VARIABLE",
-           "UNSAFE_VARIABLE",
+           "wilson_score_interval", "sea_state_statistics", "acceptance_probabilities",
+           "unsafe_runs", "SAFE_VARIABLE", "UNSAFE_VARIABLE",
            "DEFAULT_QUANTILES", "AnalysisError"]
 
 #: The per-run flags that decide whether a run of a sea-state grid is "unsafe" (seastate-spec
