@@ -170,18 +170,21 @@ def test_config_checks():
 
 
 def test_nightly_engineering_studies_are_small():
-    """The force-balance studies of the nightly set (issue 10): the engineering formulation,
-    at most 300 runs together (about 0.3 s per run per core with the valve)."""
+    """The force-balance studies of the nightly set (issues 10 and 12): the three engineering
+    studies at most 300 runs together (about 0.3 s per run per core with the valve), and the
+    settings table at 6 phases (1440 runs, about 3 min on 2 cores)."""
     config = load_config(REPO / "studies" / "nightly.toml")
     sizes = {}
     for entry in config.studies:
         study = parse_study(entry.text)
         if study.solver_options.get("formulation") == "force_balance":
             sizes[entry.name] = len(build_design(study))
-    # 8 x 3 x 2 grid (the [studies.factors] override), Sobol' N = 8 x (7 + 2), LHS 128
+    # 8 x 3 x 2 grid (the [studies.factors] override), Sobol' N = 8 x (7 + 2), LHS 128;
+    # 8 conditions x 30 settings x 6 phases
     assert sizes == {"engineering_envelope": 48, "engineering_sobol": 72,
-                     "engineering_uncertainty": 128}
-    assert sum(sizes.values()) <= 300
+                     "engineering_uncertainty": 128, "recoil_settings": 1440}
+    assert sizes["engineering_envelope"] + sizes["engineering_sobol"] \
+        + sizes["engineering_uncertainty"] <= 300
 
 
 def test_overridden_study_text_round_trips():
