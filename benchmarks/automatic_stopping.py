@@ -23,17 +23,15 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import re
-import subprocess
 import sys
 import tempfile
 import tomllib
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from study_throughput import REPO, with_base_samples  # noqa: E402
+from study_throughput import REPO, run_once, with_base_samples  # noqa: E402
 
 _CHILD = r"""
 import json, sys, time
@@ -72,16 +70,6 @@ def first_order_only(text: str) -> str:
     return text
 
 
-def run_once(study: Path, out: Path, n_jobs: int) -> dict:
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        p for p in (str(REPO), os.environ.get("PYTHONPATH", "")) if p)}
-    done = subprocess.run([sys.executable, "-c", _CHILD, str(study), str(out), str(n_jobs)],
-                          env=env, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise SystemExit(f"run failed ({study}):\n{done.stderr}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
-
-
 def main(argv: "list[str] | None" = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--study", type=Path, default=REPO / "studies" / "sobol.toml")
@@ -113,7 +101,7 @@ def main(argv: "list[str] | None" = None) -> int:
         for name, variant in variants.items():
             study = Path(tmp, f"{name}.toml")
             study.write_text(variant, encoding="utf-8")
-            row = run_once(study, Path(tmp, f"out_{name}"), args.jobs)
+            row = run_once(study, Path(tmp, f"out_{name}"), args.jobs, child=_CHILD)
             print(f"{name:>6} {row['n']:>6} {row['runs']:>7} {row['wall']:>8.1f} "
                   f"{row['runs'] / row['wall']:>7.0f} {row['widest']:>7.3f}  "
                   f"{row['reason']:<12} {row['stages']}", flush=True)

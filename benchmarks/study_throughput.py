@@ -84,10 +84,11 @@ def with_base_samples(text: str, n: int) -> str:
     return new
 
 
-def run_once(study: Path, out: Path, n_jobs: int) -> dict:
+def run_once(study: Path, out: Path, n_jobs: int, child: str = _CHILD) -> dict:
+    """Run the ``child`` script on ``study`` in a fresh process; its last stdout line (JSON)."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(
         p for p in (str(REPO), os.environ.get("PYTHONPATH", "")) if p)}
-    done = subprocess.run([sys.executable, "-c", _CHILD, str(study), str(out), str(n_jobs)],
+    done = subprocess.run([sys.executable, "-c", child, str(study), str(out), str(n_jobs)],
                           env=env, capture_output=True, text=True)
     if done.returncode != 0:
         raise SystemExit(f"run failed (n_jobs={n_jobs}, {study}):\n{done.stderr}")
