@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 
 from recoil_uq.model.metrics import succeeded
-from recoil_uq.model.factors import FACTOR_NAMES, base_values
+from recoil_uq.report.reproduction import find_run
 
 __all__ = ["key_figures", "compare_figures", "night_drift", "DEFAULT_TOLERANCES"]
 
@@ -57,18 +57,6 @@ def _figure(label: str, value: Any, unit: str, tolerance: str, *, headline: bool
             "headline": headline, **extra}
 
 
-def _base_run(results: xr.Dataset) -> "int | None":
-    base = base_values()
-    keep = succeeded(results)
-    for name in FACTOR_NAMES:
-        if name not in results.variables:
-            return None
-        keep &= np.isclose(np.asarray(results[name].values, dtype=float), base[name],
-                           rtol=1e-9, atol=1e-12)
-    hits = np.flatnonzero(keep)
-    return int(hits[0]) if hits.size else None
-
-
 def _ranking(values: np.ndarray, factors: list[str]) -> list[str]:
     order = sorted(range(len(factors)),
                    key=lambda i: (-values[i] if np.isfinite(values[i]) else math.inf, i))
@@ -97,7 +85,7 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
     figures["n_failed"] = _figure("failed runs", int((~ok).sum()), "", "failed")
     kind = str(indices.attrs.get("kind", results.attrs.get("design_kind", "")))
 
-    base = _base_run(results)
+    base = find_run(results, "phase_deg", 0.0)   # the base case: every factor at its base
     if base is not None:
         for name, label in (("max_clearance", "base case: max clearance"),
                             ("time_of_max_clearance", "base case: time of max clearance"),

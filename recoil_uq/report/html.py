@@ -30,6 +30,7 @@ import xarray as xr
 from recoil_uq._version import __version__
 from recoil_uq.errors import ReportError
 from recoil_uq.model.metrics import ANALYSABLE_METRICS, label_of
+from recoil_uq.report.figures.common import collision_margin
 from recoil_uq.report.page import environment
 from recoil_uq.report.sections import (SECTIONS, Reruns, base_case_figure, factor_summary,
                                        failed_table, formulation_statement,
@@ -84,12 +85,6 @@ def _load_extra(out_dir: Path) -> dict[str, xr.Dataset]:
             except (OSError, ValueError) as error:
                 raise ReportError(f"{path}: cannot read it ({error})") from None
     return extra
-
-
-def _collision_margin(results: xr.Dataset) -> float:
-    if "collision_margin" in results.attrs:
-        return float(results.attrs["collision_margin"])
-    return float(stored_options(results.attrs).get("collision_margin", 0.0))
 
 
 def _provenance(results: xr.Dataset, indices: xr.Dataset, out_dir: Path) -> dict[str, Any]:
@@ -186,7 +181,7 @@ def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.P
         "p": provenance, "kind": kind, "kind_title": _KIND_TITLES.get(kind, kind),
         "description": _study_description(results),
         "n_runs": n, "n_failed": failed, "n_collisions": _collisions(results),
-        "margin": _collision_margin(results),
+        "margin": collision_margin(results),
         "outputs": [(label_of(o), o) for o in outputs],
         "figures": figures, "tables": tables, "failed": failed_table(results),
         "notes": notes, "findings": summary_findings(kind, extra, indices), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,

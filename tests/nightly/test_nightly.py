@@ -8,13 +8,15 @@ import tomllib
 import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
+import xarray as xr
 
 from selenium_chromium import Browser, missing
 from recoil_uq.cli import main
 from recoil_uq.errors import NightlyError
 from recoil_uq.nightly.config import apply_overrides, load_config
-from recoil_uq.nightly.drift import DEFAULT_TOLERANCES, compare_figures, night_drift
+from recoil_uq.nightly.drift import DEFAULT_TOLERANCES, compare_figures, key_figures, night_drift
 from recoil_uq.nightly.run import run_nightly
 from recoil_uq.study.plan import build_design
 from recoil_uq.study.parser import parse_study
@@ -290,3 +292,15 @@ def test_settings_study_key_figures_are_its_recommendations():
         "top_tension_ratio=1.1, ars_orifice_diameter=0.0381"
     assert figures["recommendation.heave_amplitude=6"]["value"] == "none feasible (clearance)"
     assert figures["feasible_conditions"]["value"] == 1
+
+
+def test_base_case_figures_of_a_paper_study_with_seven_factor_columns():
+    """A paper-formulation study stores only the seven paper factors (no engineering
+    columns): its base run is still found and its base-case clearances tracked."""
+    folder = REPO / "tests" / "support" / "legacy" / "sweep_small"
+    with xr.open_dataset(folder / "results.nc") as results, \
+            xr.open_dataset(folder / "indices.nc") as indices:
+        figures = key_figures(results.load(), indices.load())
+        expected = float(results["max_clearance"].values[
+            int(np.flatnonzero(results["phase_deg"].values == 0.0)[0])])
+    assert figures["base.max_clearance"]["value"] == pytest.approx(expected, rel=0, abs=0)
