@@ -87,6 +87,12 @@ def _load_extra(out_dir: Path) -> dict[str, xr.Dataset]:
     return extra
 
 
+def _design_settings(results: xr.Dataset) -> dict[str, Any]:
+    """The design's settings as the run stored them (JSON), {} when absent."""
+    text = results.attrs.get("design_settings", "")
+    return json.loads(text) if isinstance(text, str) and text else {}
+
+
 def _provenance(results: xr.Dataset, indices: xr.Dataset, out_dir: Path) -> dict[str, Any]:
     attrs = results.attrs
     options = stored_options(results.attrs)
@@ -95,7 +101,7 @@ def _provenance(results: xr.Dataset, indices: xr.Dataset, out_dir: Path) -> dict
                                                 "frontal_force_sign", "collision_margin")
                  if key in attrs]
     parameters = [(name, str(value)) for name, value in stored_parameters(attrs).items()]
-    design_settings = attrs.get("design_settings", "")
+    design_settings = _design_settings(results)
     return {
         "study_name": str(attrs.get("study_name", out_dir.name)),
         "study_source": str(attrs.get("study_source", "")),
@@ -114,8 +120,8 @@ def _provenance(results: xr.Dataset, indices: xr.Dataset, out_dir: Path) -> dict
         "option_rows": [(k, _option_text(k, options[k]) if k in options else "(default)",
                          _option_text(k, _plain(v))) for k, v in effective],
         "parameters": parameters,
-        "design_settings": (json.dumps(json.loads(design_settings), indent=1, sort_keys=True)
-                            if isinstance(design_settings, str) and design_settings else ""),
+        "design_settings": (json.dumps(design_settings, indent=1, sort_keys=True)
+                            if design_settings else ""),
         "out_dir": str(out_dir),
     }
 
@@ -184,7 +190,7 @@ def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.P
         "margin": collision_margin(results),
         "outputs": [(label_of(o), o) for o in outputs],
         "figures": figures, "tables": tables, "failed": failed_table(results),
-        "notes": notes, "findings": summary_findings(kind, extra, indices), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
+        "notes": notes, "findings": summary_findings(kind, extra, indices, _design_settings(results)), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
         "factor_summary": factor_summary(results),
         "formulation": formulation_statement(results),
         "n_unsafe": (int((~np.asarray(results["safe"].values, dtype=bool)).sum())

@@ -405,15 +405,32 @@ def ranking_sentences(convergence: xr.Dataset) -> dict[str, str]:
     return sentences
 
 
-def summary_findings(kind: str, extra: Extra, indices: "xr.Dataset | None" = None
-                     ) -> list[str]:
-    """Sentences for the summary: how an automatically stopped Sobol' study stopped, and
-    whether each output's ranking is settled; what a settings study found."""
+def skipped_findings(design_settings: Mapping[str, Any]) -> list[str]:
+    """A sentence on the grid or sweep points a heave bound skipped (seastate-spec §7.3)."""
+    skipped = design_settings.get("skipped")
+    if not skipped:
+        return []
+    rule = design_settings.get("heave_bound") or next(
+        (s["heave_bound"] for s in design_settings.get("sweeps", []) if "heave_bound" in s), "")
+    points = "; ".join(f"A {p['heave_amplitude']:g} m at ω {p['heave_frequency']:g} rad/s "
+                       f"(A_max {p['heave_amplitude_limit']:.3g} m)" for p in skipped[:8])
+    more = f" and {len(skipped) - 8} more" if len(skipped) > 8 else ""
+    return [f"{len(skipped)} point{'s' if len(skipped) > 1 else ''} of the design lie outside "
+            f"the physically bounded heave ({rule}) and {'were' if len(skipped) > 1 else 'was'}"
+            f" not run: {points}{more}."]
+
+
+def summary_findings(kind: str, extra: Extra, indices: "xr.Dataset | None" = None,
+                     design_settings: "Mapping[str, Any] | None" = None) -> list[str]:
+    """Sentences for the summary: the points a heave bound skipped; how an automatically
+    stopped Sobol' study stopped, and whether each output's ranking is settled; what a
+    settings study found."""
+    skipped = skipped_findings(design_settings or {})
     if kind == "settings" and indices is not None:
         return settings_findings(indices)
     convergence = extra.get("convergence")
     if kind != "sobol" or convergence is None:
-        return []
+        return skipped
     stop = convergence.attrs.get("stop_message")
     return ([f"The study {stop}."] if stop else []) + list(
         ranking_sentences(convergence).values())

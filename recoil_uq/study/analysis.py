@@ -49,7 +49,7 @@ from SALib.analyze import morris as _salib_morris
 from SALib.analyze import rsa as _salib_rsa
 from SALib.analyze import sobol as _salib_sobol
 
-from recoil_uq.study.designs import UNCERTAINTY_KINDS, Design, as_generator
+from recoil_uq.study.designs import DNV_LEVEL, UNCERTAINTY_KINDS, Design, as_generator
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import CHECKS, succeeded
 from recoil_uq.errors import StudyError
@@ -58,13 +58,15 @@ __all__ = ["analyze", "sobol_indices", "morris_indices", "uncertainty_statistics
            "regional_sensitivity", "delta_indices", "ECDF_POINTS",
            "sweep_summary", "grid_summary", "sweep_tables", "failed_runs", "wilson_interval",
            "wilson_score_interval", "sea_state_statistics", "acceptance_probabilities",
-           "unsafe_runs", "SAFE_VARIABLE", "UNSAFE_VARIABLE",
+           "unsafe_runs", "SAFE_VARIABLE", "UNSAFE_VARIABLE", "SKIPPED_STATUS",
            "DEFAULT_QUANTILES", "AnalysisError"]
 
 #: The per-run flags that decide whether a run of a sea-state grid is "unsafe" (seastate-spec
 #: §6, issue 13): a run that fails an acceptance check of the force balance (``safe`` false),
 #: else, in the paper's formulation (no checks), a ``collision``.
 SAFE_VARIABLE = "safe"
+#: ``status`` of a grid cell a heave bound skipped (seastate-spec §7.3): no run was made.
+SKIPPED_STATUS = "outside heave bound"
 UNSAFE_VARIABLE = "collision"
 
 
@@ -848,7 +850,9 @@ def grid_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | N
                  ) -> xr.Dataset:
     """The outputs of a grid design laid out on the grid (one dimension per grid factor).
 
-    ``sample_index`` gives the run of each grid cell.
+    ``sample_index`` gives the run of each grid cell. Cells a heave bound skipped
+    (``design.settings["skipped_cell_index"]``, seastate-spec §7.3) have ``sample_index``
+    −1, ``status`` :data:`SKIPPED_STATUS`, NaN outputs, False flags and no failed checks.
     """
     if design.kind != "grid":
         raise AnalysisError(f"grid_summary needs a grid design, got {design.kind!r}")
@@ -857,20 +861,48 @@ def grid_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | N
     grid = design.settings["grid"]
     dims = tuple(grid)
     shape = tuple(len(v) for v in grid.values())
+    run = np.ones(int(np.prod(shape)), dtype=bool)
+    run[design.settings.get("skipped_cell_index", [])] = False
     data = {}
     for name in _kept_variables(results, outputs):
         var = results[name]
-        data[name] = xr.Variable(dims, np.asarray(var.values).reshape(shape), dict(var.attrs))
-    data["sample_index"] = xr.Variable(dims, np.arange(len(design)).reshape(shape),
-                                       {"units": "1", "long_name": "run of each grid cell"})
+        data[name] = xr.Variable(dims, _on_cells(np.asarray(var.values), run, name).reshape(shape),
+                                 dict(var.attrs))
+    data["sample_index"] = xr.Variable(dims, _on_cells(np.arange(len(design)), run,
+                                                       "sample_index").reshape(shape),
+                                       {"units": "1", "long_name": "run of each grid cell "
+                                                                   "(-1: outside the heave bound)"})
     coords = {name: (name, np.asarray(values, dtype=float),
                      {"units": design.units.get(name, ""),
                       "long_name": FACTORS[name].long_name if name in FACTORS else name})
               for name, values in grid.items()}
+    if "peak_enhancement" in grid and DNV_LEVEL in grid["peak_enhancement"]:
+        coords["peak_enhancement"][2].update(flag_values=DNV_LEVEL, flag_meanings="dnv_rule")
     bad = failed_runs(results, outputs)
     attrs = {"kind": "grid", "n_runs": len(design), "n_failed": int(bad.sum()),
-             "failed_samples": _index_list(bad)}
+             "failed_samples": _index_list(bad), "n_skipped": int((~run).sum())}
+    if "heave_bound" in design.settings:
+        attrs["heave_bound"] = design.settings["heave_bound"]
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _on_cells(values: np.ndarray, run: np.ndarray, name: str) -> np.ndarray:
+    """Per-run ``values`` spread over the grid cells, the cells not run (``~run``) filled by
+    dtype: NaN, −1, False, or for strings :data:`SKIPPED_STATUS` (``status``) and ''."""
+    if run.all():
+        return values
+    if values.dtype.kind == "f":
+        fill: Any = np.nan
+    elif values.dtype.kind in "iu":
+        fill = -1
+    elif values.dtype.kind == "b":
+        fill = False
+    else:
+        fill = SKIPPED_STATUS if name == "status" else ""
+        values = values.astype(object)
+    cells = np.full(run.size, fill, dtype=values.dtype)
+    cells[run] = values
+    return cells.astype(str) if values.dtype == object else cells
 
 
 # --------------------------------------------------------------------------------------------

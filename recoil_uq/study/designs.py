@@ -47,10 +47,10 @@ from SALib.sample import sobol as _salib_sobol
 from recoil_uq.errors import StudyError
 
 __all__ = ["KINDS", "SENSITIVITY_KINDS", "UNCERTAINTY_KINDS", "DISTRIBUTIONS", "Design",
-           "FactorRange", "Distribution", "DistributionError", "Sweep", "as_generator",
+           "FactorRange", "HeaveBound", "Distribution", "DistributionError", "Sweep", "as_generator",
            "sweep_design", "grid_design", "morris_design", "sobol_design",
            "uncertainty_design", "sea_state_grid_design", "study_wave_seeds",
-           "wave_steepness", "SEED_STRIDE"]
+           "wave_steepness", "SEED_STRIDE", "DNV_LEVEL"]
 
 #: Design kinds, in the order the docs present them.
 KINDS = ("sweep", "grid", "morris", "sobol", "monte_carlo", "latin_hypercube", "sea_state_grid",
@@ -59,6 +59,10 @@ KINDS = ("sweep", "grid", "morris", "sobol", "monte_carlo", "latin_hypercube", "
 SEED_STRIDE = 2**20
 #: Gravity of the steepness filter [m/s²] (seastate-spec §1.3).
 GRAVITY = 9.81
+#: The grid level (and the design's placeholder value) that stands for ``peak_enhancement =
+#: "dnv"``: a γ below the factor's range, so it cannot be mistaken for a number; the runs
+#: get the DNV-RP-C205 γ of their Hs and Tp (seastate-spec §4.5, Eq. 1.5).
+DNV_LEVEL = 0.0
 SENSITIVITY_KINDS = ("morris", "sobol")
 UNCERTAINTY_KINDS = ("monte_carlo", "latin_hypercube")
 
@@ -101,6 +105,69 @@ def as_generator(seed: "int | np.random.SeedSequence | None") -> np.random.Gener
 
 
 @dataclass(frozen=True)
+class HeaveBound:
+    """The physically bounded regular heave of seastate-spec §7.3, Eq. 7.2.
+
+    A harmonic heave of amplitude A [m] at frequency ω [rad/s] is kept when
+    ``A <= A_max(ω) = min(max_amplitude, max_velocity/ω, max_acceleration/ω²)``; the bounds
+    that are ``None`` do not apply. ``amplitude`` and ``frequency`` name the design columns
+    (the recoil factors by default).
+
+    >>> bound = HeaveBound(max_velocity=4.0, max_acceleration=2.8, max_amplitude=7.0)
+    >>> [round(float(a), 2) for a in bound.limit(np.pi / np.array([4.0, 5.0, 10.0]))]
+    [4.54, 6.37, 7.0]
+    """
+
+    max_velocity: float | None = None
+    max_acceleration: float | None = None
+    max_amplitude: float = math.inf
+    amplitude: str = "heave_amplitude"
+    frequency: str = "heave_frequency"
+
+    def __post_init__(self) -> None:
+        for name in ("max_velocity", "max_acceleration", "max_amplitude"):
+            value = getattr(self, name)
+            if value is not None and not float(value) > 0.0:
+                raise ValueError(f"{name} = {value!r} must be > 0")
+        if self.max_velocity is None and self.max_acceleration is None:
+            raise ValueError("a heave bound needs max_velocity [m/s] or max_acceleration "
+                             "[m/s2]")
+
+    def limit(self, frequency: np.ndarray) -> np.ndarray:
+        """``A_max(ω)`` of Eq. 7.2 [unit of the amplitude] at ``frequency`` [rad/s]."""
+        frequency = np.asarray(frequency, dtype=float)
+        bound = np.full(frequency.shape, float(self.max_amplitude))
+        if self.max_velocity is not None:
+            bound = np.minimum(bound, self.max_velocity / frequency)
+        if self.max_acceleration is not None:
+            bound = np.minimum(bound, self.max_acceleration / frequency**2)
+        return bound
+
+    def inside(self, samples: pd.DataFrame) -> np.ndarray:
+        """Rows of ``samples`` whose amplitude is at most ``A_max`` of their frequency; the
+        relative 1e-12 forgives the rounding of a value written as its limit (4.54 m)."""
+        for column in (self.amplitude, self.frequency):
+            if column not in samples.columns:
+                raise ValueError(f"the heave bound needs the column {column!r}")
+        limit = self.limit(samples[self.frequency].to_numpy())
+        return samples[self.amplitude].to_numpy() <= limit * (1.0 + 1e-12)
+
+    def formula(self) -> str:
+        """``A_max`` in words: ``"min(4/w, 2.8/w^2), w = heave_frequency"``."""
+        terms = [f"{self.max_amplitude:g}"] if math.isfinite(self.max_amplitude) else []
+        if self.max_velocity is not None:
+            terms.append(f"{self.max_velocity:g}/w")
+        if self.max_acceleration is not None:
+            terms.append(f"{self.max_acceleration:g}/w^2")
+        rule = terms[0] if len(terms) == 1 else f"min({', '.join(terms)})"
+        return f"{rule}, w = {self.frequency}"
+
+    def describe(self) -> str:
+        """The rule in words, for ``design.settings``."""
+        return f"{self.amplitude} <= {self.formula()} (seastate-spec Eq. 7.2)"
+
+
+@dataclass(frozen=True)
 class FactorRange:
     """A factor varied uniformly over ``[low, high]`` in a Morris or Sobol' design.
 
@@ -109,9 +176,9 @@ class FactorRange:
 
     ``max_velocity`` [unit/s] and ``max_acceleration`` [unit/s²] make the factor the amplitude
     A of a harmonic motion at the frequency column ``frequency`` [rad/s], bounded by
-    ``A_max(ω) = min(high, max_velocity/ω, max_acceleration/ω²)`` (seastate-spec Eq. 7.2): the
-    design samples ``u`` uniform on [0, 1] and sets ``A = low + u·(A_max(ω) − low)``. The
-    indices are then those of u ("bounded").
+    ``A_max(ω) = min(high, max_velocity/ω, max_acceleration/ω²)`` (seastate-spec Eq. 7.2,
+    :class:`HeaveBound`): the design samples ``u`` uniform on [0, 1] and sets
+    ``A = low + u·(A_max(ω) − low)``. The indices are then those of u ("bounded").
     """
 
     name: str
@@ -126,14 +193,17 @@ class FactorRange:
     def bounded(self) -> bool:
         return self.max_velocity is not None or self.max_acceleration is not None
 
+    @property
+    def heave_bound(self) -> HeaveBound:
+        """The bound of a bounded factor, capped at ``high``."""
+        return HeaveBound(self.max_velocity, self.max_acceleration, self.high, self.name,
+                          self.frequency)
+
     def limit(self, frequency: np.ndarray) -> np.ndarray:
         """``A_max(ω)`` of Eq. 7.2 [unit of the factor]."""
-        bound = np.full(np.shape(frequency), self.high)
-        if self.max_velocity is not None:
-            bound = np.minimum(bound, self.max_velocity / frequency)
-        if self.max_acceleration is not None:
-            bound = np.minimum(bound, self.max_acceleration / frequency**2)
-        return bound
+        if not self.bounded:
+            return np.full(np.shape(frequency), self.high)
+        return self.heave_bound.limit(frequency)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
@@ -247,12 +317,15 @@ class Sweep:
     """One-at-a-time sweep: ``factor`` takes ``values`` in turn, the rest stay at the base.
 
     ``fixed`` (pairs of factor name and value) overrides the base for this sweep only.
+    ``heave_bound`` skips the values whose heave lies outside the physically bounded box
+    (seastate-spec §7.3); :func:`sweep_design` lists them in ``settings["skipped"]``.
     """
 
     name: str
     factor: str
     values: tuple[float, ...]
     fixed: tuple[tuple[str, float], ...] = ()
+    heave_bound: HeaveBound | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "values", tuple(float(v) for v in self.values))
@@ -351,29 +424,43 @@ def sweep_design(sweeps: Sequence[Sweep], base: Mapping[str, float], *,
         raise ValueError(f"sweep names must be unique, got {names}")
     base = dict(base)
     rows, sweep_col, factor_col, value_col = [], [], [], []
+    skipped: list[dict[str, Any]] = []
     for s in sweeps:
         for key in (s.factor, *dict(s.fixed)):
             if key not in base:
                 raise ValueError(f"sweep {s.name!r}: {key!r} is not a column of base "
                                  f"({list(base)})")
-        for value in s.values:
-            row = {**base, **dict(s.fixed), s.factor: value}
-            rows.append([row[c] for c in base])
+        own = pd.DataFrame([{**base, **dict(s.fixed), s.factor: value} for value in s.values])
+        inside = np.ones(len(own), dtype=bool)
+        if s.heave_bound is not None:
+            inside = s.heave_bound.inside(own)
+            skipped += [{"sweep": s.name, **point}
+                        for point in _outside_points(own[~inside], s.heave_bound)]
+            if not inside.any():
+                raise ValueError(f"sweep {s.name!r}: every value lies outside the heave bound "
+                                 f"{s.heave_bound.describe()}")
+        for value, row in zip(np.asarray(s.values)[inside], own[inside].itertuples(index=False)):
+            rows.append(list(row))
             sweep_col.append(s.name)
             factor_col.append(s.factor)
-            value_col.append(value)
+            value_col.append(float(value))
     n = len(rows)
     array = np.array(rows, dtype=float)
     samples = _frame({c: array[:, j] for j, c in enumerate(base)}, n)
     labels = _labels(n, sweep=sweep_col, factor=factor_col, value=np.array(value_col))
     varied = tuple(dict.fromkeys(s.factor for s in sweeps))
     settings = {"sweeps": [{"name": s.name, "factor": s.factor, "values": list(s.values),
-                            "fixed": dict(s.fixed)} for s in sweeps]}
+                            "fixed": dict(s.fixed)}
+                           | ({"heave_bound": s.heave_bound.describe()} if s.heave_bound else {})
+                           for s in sweeps]}
+    if any(s.heave_bound for s in sweeps):
+        settings["skipped"] = skipped
     return Design("sweep", samples, varied, None, labels, settings, _units(samples, units))
 
 
 def grid_design(values: Mapping[str, Sequence[float]], base: Mapping[str, float] | None = None,
-                *, units: Mapping[str, str] | None = None) -> Design:
+                *, units: Mapping[str, str] | None = None,
+                heave_bound: HeaveBound | None = None) -> Design:
     """Full factorial grid over ``values`` (C order: the last factor varies fastest).
 
     Parameters
@@ -382,6 +469,11 @@ def grid_design(values: Mapping[str, Sequence[float]], base: Mapping[str, float]
         Factor name -> its distinct levels [unit of the factor].
     base : mapping, optional
         Values of the columns not on the grid.
+    heave_bound : HeaveBound, optional
+        Cells whose heave lies outside the physically bounded box (seastate-spec §7.3) are
+        not run: ``settings["skipped"]`` lists them (their grid values and A_max) and
+        ``settings["skipped_cell_index"]`` gives their flat C-order positions, so that
+        :func:`~recoil_uq.study.analysis.grid_summary` lays the runs out on the full grid.
     """
     if not values:
         raise ValueError("give at least one grid factor")
@@ -395,12 +487,33 @@ def grid_design(values: Mapping[str, Sequence[float]], base: Mapping[str, float]
                              f"{array.tolist()}")
         levels[name] = array
     cells = np.array(list(itertools.product(*levels.values())), dtype=float)
-    n = len(cells)
-    samples = _with_base({name: cells[:, j] for j, name in enumerate(levels)}, base, n)
+    samples = _with_base({name: cells[:, j] for j, name in enumerate(levels)}, base,
+                         len(cells))
     settings = {"grid": {name: a.tolist() for name, a in levels.items()},
                 "shape": [a.size for a in levels.values()]}
+    if heave_bound is not None:
+        inside = heave_bound.inside(samples)
+        if not inside.any():
+            raise ValueError(f"every grid cell lies outside the heave bound "
+                             f"{heave_bound.describe()}")
+        settings.update(heave_bound=heave_bound.describe(),
+                        skipped=_outside_points(samples[~inside], heave_bound, tuple(levels)),
+                        skipped_cell_index=np.flatnonzero(~inside).tolist())
+        samples = samples[inside].reset_index(drop=True)
+        samples.index = pd.RangeIndex(len(samples), name="sample")
+    n = len(samples)
     return Design("grid", samples, tuple(levels), None, _labels(n), settings,
                   _units(samples, units))
+
+
+def _outside_points(rows: pd.DataFrame, bound: HeaveBound, factors: Sequence[str] = ()
+                    ) -> list[dict[str, float]]:
+    """The rows a heave bound skips, for ``design.settings``: their ``factors``, amplitude,
+    frequency and A_max."""
+    columns = list(dict.fromkeys([*factors, bound.amplitude, bound.frequency]))
+    limit = bound.limit(rows[bound.frequency].to_numpy())
+    return [{**{c: float(row[c]) for c in columns}, f"{bound.amplitude}_limit": float(a)}
+            for (_, row), a in zip(rows.iterrows(), limit)]
 
 
 def _problem(factors: Sequence[FactorRange]) -> tuple[dict, list[str]]:
@@ -438,30 +551,37 @@ def _clipped(factors: Sequence[FactorRange], scaled: np.ndarray) -> dict[str, np
 
 def _bounded(factors: Sequence[FactorRange], samples: pd.DataFrame, labels: pd.DataFrame
              ) -> dict[str, str]:
-    """Map each bounded factor's column from [low, high] to ``low + u·(A_max(ω) − low)``.
+    """Map each bounded factor's column from [low, high] into its bound
+    (:func:`_into_bound`); returns the ``bounded`` design setting: name -> the rule."""
+    return {f.name: _into_bound(samples, labels, f.heave_bound, f.low, f.high)
+            for f in factors if f.bounded}
 
-    The unbounded column (``low + u·(high − low)``, what SALib sampled) moves to
-    ``labels["<name> (unbounded)"]``, the coordinate of the elementary effects. Returns the
-    ``bounded`` design setting: name -> the rule, in words.
+
+def _into_bound(samples: pd.DataFrame, labels: pd.DataFrame, bound: HeaveBound, low: float,
+                high: float) -> str:
+    """Map the amplitude column x from [low, high] to ``low + u·(A_max(ω) − low)`` with
+    ``u = (x − low)/(high − low)`` and A_max capped at ``high`` (seastate-spec §7.3).
+
+    The unmapped column (what the sampler drew) moves to ``labels["<name> (unbounded)"]``,
+    the coordinate of the elementary effects and of the regional analysis. Returns the rule,
+    in words.
     """
-    rules = {}
-    for f in factors:
-        if not f.bounded:
-            continue
-        if f.frequency not in samples.columns:
-            raise ValueError(f"factor {f.name!r}: its bound needs the column {f.frequency!r}")
-        sampled = samples[f.name].to_numpy()
-        u = (sampled - f.low) / (f.high - f.low)
-        limit = f.limit(samples[f.frequency].to_numpy())
-        if np.any(limit < f.low):
-            raise ValueError(f"factor {f.name!r}: A_max(omega) falls below low = {f.low:g} "
-                             f"for {f.frequency} up to {samples[f.frequency].max():g}")
-        labels[f"{f.name} (unbounded)"] = sampled
-        samples[f.name] = f.low + u * (limit - f.low)
-        rules[f.name] = (f"u on [0, 1]; {f.name} = {f.low:g} + u (A_max - {f.low:g}), A_max = "
-                         f"min({f.high:g}, {f.max_velocity}/w, {f.max_acceleration}/w^2), "
-                         f"w = {f.frequency}")
-    return rules
+    name = bound.amplitude
+    if name not in samples.columns or bound.frequency not in samples.columns:
+        raise ValueError(f"factor {name!r}: its bound needs the columns {name!r} and "
+                         f"{bound.frequency!r}")
+    capped = HeaveBound(bound.max_velocity, bound.max_acceleration,
+                        min(float(bound.max_amplitude), float(high)), name, bound.frequency)
+    sampled = samples[name].to_numpy()
+    limit = capped.limit(samples[bound.frequency].to_numpy())
+    if np.any(limit < low):
+        raise ValueError(f"factor {name!r}: A_max(omega) falls below low = {low:g} for "
+                         f"{bound.frequency} up to {samples[bound.frequency].max():g}")
+    labels[f"{name} (unbounded)"] = sampled
+    samples[name] = low + (sampled - low) / (high - low) * (limit - low)
+    return (f"u = (x - {low:g})/({high:g} - {low:g}) on [0, 1], x as sampled; "
+            f"{name} = {low:g} + u (A_max - {low:g}), A_max = {capped.formula()} "
+            "(seastate-spec Eq. 7.2)")
 
 
 def _members(factors: Sequence[FactorRange]) -> dict[str, list[str]]:
@@ -579,7 +699,8 @@ def uncertainty_design(distributions: Mapping[str, Any], n: int, *,
                        method: str = "latin_hypercube",
                        seed: "int | np.random.SeedSequence | None" = None,
                        base: Mapping[str, float] | None = None,
-                       units: Mapping[str, str] | None = None) -> Design:
+                       units: Mapping[str, str] | None = None,
+                       heave_bound: HeaveBound | None = None) -> Design:
     """Independent random factors by inverse-transform sampling of a unit hypercube.
 
     ``method="monte_carlo"`` draws the unit points i.i.d. uniform; ``"latin_hypercube"`` uses
@@ -596,6 +717,12 @@ def uncertainty_design(distributions: Mapping[str, Any], n: int, *,
         Number of runs, >= 2.
     method : {"latin_hypercube", "monte_carlo"}
     seed : int, SeedSequence or None
+    heave_bound : HeaveBound, optional
+        Samples the amplitude in the physically bounded box (seastate-spec §7.3): its
+        distribution must have a finite support [low, high]; a value x drawn from it becomes
+        ``low + (x − low)/(high − low)·(A_max(ω) − low)`` with A_max capped at ``high`` (for a
+        uniform x, A is uniform on [low, A_max(ω)]). x is kept in
+        ``labels["<amplitude> (unbounded)"]``, the rule in ``settings["bounded"]``.
     """
     if method not in UNCERTAINTY_KINDS:
         raise ValueError(f"method = {method!r}; allowed: {', '.join(UNCERTAINTY_KINDS)}")
@@ -624,10 +751,21 @@ def uncertainty_design(distributions: Mapping[str, Any], n: int, *,
             raise ValueError(f"factor {name!r}: its distribution gave non-finite values")
         varied[name] = values
     samples = _with_base(varied, base, int(n))
+    labels = _labels(int(n))
     settings = {"n": int(n), "method": method,
                 "distributions": {name: (dist.describe() if isinstance(dist, Distribution)
                                          else repr(dist)) for name, dist in distributions.items()}}
-    return Design(method, samples, tuple(names), None, _labels(int(n)), settings,
+    if heave_bound is not None:
+        name = heave_bound.amplitude
+        if name not in distributions:
+            raise ValueError(f"the heave bound needs a distribution of {name!r}")
+        low, high = (float(distributions[name].ppf(q)) for q in (0.0, 1.0))
+        if not (math.isfinite(low) and math.isfinite(high)):
+            raise ValueError(f"factor {name!r}: a bounded amplitude needs a distribution with "
+                             f"finite low and high (uniform, triangular, truncnormal), got "
+                             f"support [{low:g}, {high:g}]")
+        settings["bounded"] = {name: _into_bound(samples, labels, heave_bound, low, high)}
+    return Design(method, samples, tuple(names), None, labels, settings,
                   _units(samples, units))
 
 

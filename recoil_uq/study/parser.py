@@ -7,6 +7,7 @@ documented in :mod:`recoil_uq.study.study_file` and docs/studies.md.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import json
 import math
@@ -18,8 +19,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from recoil_uq.study.designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS, Distribution,
-                      DistributionError, FactorRange, Sweep)
+from recoil_uq.study.designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS,
+                                     Distribution, DistributionError, FactorRange, HeaveBound,
+                                     Sweep)
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import METRICS as _METRIC_TABLE
 from recoil_uq.model.options import OPTION_RULES, OptionError, SolverOptions
@@ -29,8 +31,8 @@ from recoil_uq.errors import ModelError, StudyError
 
 from recoil_uq.study import settings as settings_kind
 from recoil_uq.study.study_file import (DEFAULT_CHUNK_SIZE, DEFAULT_OUTPUTS, DEFAULT_QUANTILES,
-                                        DEFAULT_UNSAFE_PROBABILITY_LIMIT, DNV_PEAK_ENHANCEMENT,
-                                        FACTOR_KEYS, FAILED_POLICIES, METRICS, REGIONAL_KEYS,
+                                        DEFAULT_UNSAFE_PROBABILITY_LIMIT, DNV_LEVEL,
+                                        DNV_PEAK_ENHANCEMENT, FACTOR_KEYS, FAILED_POLICIES, METRICS, REGIONAL_KEYS,
                                         Study)
 
 __all__ = ["load_study", "parse_study"]
@@ -90,6 +92,10 @@ _PAPER_VALUES = "section 4.4"
 
 #: Bounds of the regular-heave amplitude box (seastate-spec §7.3) and their units.
 _BOUND_KEYS = {"max_velocity": "m/s", "max_acceleration": "m/s2"}
+#: The grid and sweep lists that may carry the bound: it tests each run's (A, omega) pair.
+_BOUNDED_LISTS = ("heave_amplitude", "heave_frequency")
+_BOUND_TABLE = ("only heave_amplitude or heave_frequency takes a table { values = [...], "
+                "max_velocity = ..., max_acceleration = ... } (the bounded heave)")
 
 
 _TAIL_LIMIT = 1e-3  # largest probability an unbounded distribution may put outside §7
@@ -260,14 +266,21 @@ class _Parser:
         return (f"outside the §7 range [{low:g}, {high:g}{']' if factor.high_inclusive else ')'}"
                 f" {unit}")
 
-    def values_list(self, value: Any, key: str, name: str, scale: float, unit: str
-                    ) -> tuple[float, ...]:
+    def values_list(self, value: Any, key: str, name: str, scale: float, unit: str,
+                    dnv: bool = False) -> tuple[float, ...]:
+        """A list of values of factor ``name`` (SI), or the paper's sweep values. ``dnv``: a
+        grid list, where ``peak_enhancement`` may hold "dnv" (the DNV-RP-C205 rule,
+        seastate-spec §4.5), stored as the level :data:`DNV_LEVEL`."""
         if value == _PAPER_VALUES:
             return FACTORS[name].sweep_values
         if not isinstance(value, list) or not value:
             raise self.fail(key, value, f"expected a non-empty array of numbers [{unit}] or "
                                         f"{_PAPER_VALUES!r} for the paper's values")
-        values = tuple(self.factor_value(v, f"{key}[{i}]", name, scale, unit)
+        if name == "peak_enhancement" and DNV_PEAK_ENHANCEMENT in value and not dnv:
+            raise self.fail(key, value, f"{DNV_PEAK_ENHANCEMENT!r} (the DNV rule) is allowed "
+                            "in [fixed] and in grid lists, not in a sweep; give numbers")
+        values = tuple(DNV_LEVEL if name == "peak_enhancement" and v == DNV_PEAK_ENHANCEMENT
+                       else self.factor_value(v, f"{key}[{i}]", name, scale, unit)
                        for i, v in enumerate(value))
         if len(set(values)) != len(values):
             raise self.fail(key, value, "values must be distinct")
@@ -283,6 +296,47 @@ class _Parser:
                 continue
             fixed[name] = self.factor_value(value, f"{path}.{key}", name, scale, unit)
         return fixed
+
+    def heave_bound(self, table: Mapping[str, Any], path: str, name: str,
+                    carriers: tuple[str, ...] = ("heave_amplitude",)) -> HeaveBound | None:
+        """The ``max_velocity`` / ``max_acceleration`` keys of a factor table
+        (seastate-spec §7.3), or None when it has neither. ``carriers``: the factors that may
+        carry them."""
+        given = {key: table[key] for key in _BOUND_KEYS if key in table}
+        if not given:
+            return None
+        if name not in carriers:
+            key = next(iter(given))
+            raise self.fail(f"{path}.{key}", given[key], f"only {' or '.join(carriers)} takes "
+                            "a velocity or acceleration bound")
+        bounds = {}
+        for key, value in given.items():
+            bounds[key] = self.number(value, f"{path}.{key}", _BOUND_KEYS[key])
+            if bounds[key] <= 0:
+                raise self.fail(f"{path}.{key}", value, "must be > 0")
+        return HeaveBound(**bounds)
+
+    def bounded_values(self, value: Any, path: str, name: str, scale: float, unit: str,
+                       dnv: bool = False) -> tuple[tuple[float, ...], HeaveBound | None]:
+        """A grid or sweep list, plain or as ``{ values = [...], max_velocity = ...,
+        max_acceleration = ... }`` on the heave amplitude or frequency: the heaves outside
+        Eq. 7.2 are skipped (seastate-spec §7.3)."""
+        if not isinstance(value, dict):
+            return self.values_list(value, path, name, scale, unit, dnv), None
+        self.check_keys(value, path, ("values", *_BOUND_KEYS, "max_amplitude"))
+        if "values" not in value:
+            raise self.fail_missing(f"{path}.values", f"give the values [{unit}] beside the "
+                                    "bound")
+        bound = self.heave_bound(value, path, name, _BOUNDED_LISTS)
+        if bound is None:
+            raise self.fail(path, value, "a table here bounds the heave: give max_velocity "
+                            "[m/s] and/or max_acceleration [m/s2], or write the plain list")
+        if "max_amplitude" in value:   # the 7 m cap of Eq. 7.2
+            cap = self.factor_value(value["max_amplitude"], f"{path}.max_amplitude",
+                                    "heave_amplitude", 1.0, "m")
+            bound = dataclasses.replace(bound, max_amplitude=cap)
+        return self.values_list(value["values"], f"{path}.values", name, scale, unit,
+                                dnv), bound
 
     # ---- sections ----------------------------------------------------------------------
     def study(self, data: dict[str, Any], text: str) -> Study:
@@ -334,6 +388,7 @@ class _Parser:
                                     "design sets this factor per run")
         ranges: tuple[FactorRange, ...] = ()
         distributions: tuple[tuple[str, Distribution], ...] = ()
+        heave_bound: HeaveBound | None = None
         if kind == "settings":
             for key in ("factors", "sweeps"):
                 if key in data:
@@ -359,11 +414,11 @@ class _Parser:
                     raise self.fail(f"factors.{key}", factors[key],
                                     f"factor {FACTOR_KEYS[key][0]!r} is also in [fixed]")
             if kind == "grid":
-                grid = self.grid(factors)
+                grid, heave_bound = self.grid(factors)
             elif kind in SENSITIVITY_KINDS:
                 ranges = self.ranges(factors)
             else:
-                distributions = self.distributions(factors)
+                distributions, heave_bound = self.distributions(factors, fixed)
 
         analysis_table = self.table(data, "analysis", "analysis")
         analysis = self.analysis(analysis_table, kind, design, seed, solver)
@@ -372,7 +427,7 @@ class _Parser:
         return Study(name=name, kind=kind, description=description, seed=seed,
                      chunk_size=chunk_size, outputs=outputs, solver=_pairs(solver),
                      design=_pairs(design), sweeps=sweeps, grid=grid, ranges=ranges,
-                     distributions=distributions, fixed=tuple(fixed.items()),
+                     distributions=distributions, heave_bound=heave_bound, fixed=tuple(fixed.items()),
                      analysis=_pairs(analysis), regional=_pairs(regional),
                      source=self.source, text=text)
 
@@ -557,7 +612,10 @@ class _Parser:
                                 f"{', '.join(FACTOR_KEYS)}")
             key = factor_keys[0]
             name_, scale, unit = self.factor_key(key, f"{path}.{key}", table[key])
-            values = self.values_list(table[key], f"{path}.{key}", name_, scale, unit)
+            if isinstance(table[key], dict) and name_ not in _BOUNDED_LISTS:
+                raise self.fail(f"{path}.{key}", table[key], f"expected an array of values "
+                                f"[{unit}] (or {_PAPER_VALUES!r}); {_BOUND_TABLE}")
+            values, bound = self.bounded_values(table[key], f"{path}.{key}", name_, scale, unit)
             label = self.string(table.get("name", key), f"{path}.name")
             if not label.strip():
                 raise self.fail(f"{path}.name", label, "must not be empty")
@@ -571,7 +629,8 @@ class _Parser:
             if name_ in fixed:
                 raise self.fail(f"{path}.{key}", table[key],
                                 f"factor {name_!r} is also in [fixed]")
-            sweeps.append(Sweep(label, name_, values, tuple({**fixed, **own_fixed}.items())))
+            sweeps.append(Sweep(label, name_, values, tuple({**fixed, **own_fixed}.items()),
+                                bound))
         names = [s.name for s in sweeps]
         for i, label in enumerate(names, start=1):
             if names.index(label) != i - 1:
@@ -579,15 +638,24 @@ class _Parser:
                                 "(give each sweep its own name = ...)")
         return tuple(sweeps)
 
-    def grid(self, factors: Mapping[str, Any]) -> tuple[tuple[str, tuple[float, ...]], ...]:
+    def grid(self, factors: Mapping[str, Any]
+             ) -> tuple[tuple[tuple[str, tuple[float, ...]], ...], HeaveBound | None]:
+        """The grid levels (FACTORS order) and the heave bound one of them carries."""
         grid = {}
+        bound, carrier = None, ""
         for key, value in factors.items():
             name, scale, unit = FACTOR_KEYS[key]
-            if isinstance(value, dict):
-                raise self.fail(f"factors.{key}", value, "a grid design takes an array of "
-                                f"values [{unit}] (or {_PAPER_VALUES!r}) per factor")
-            grid[name] = self.values_list(value, f"factors.{key}", name, scale, unit)
-        return tuple((name, grid[name]) for name in FACTORS if name in grid)
+            path = f"factors.{key}"
+            if isinstance(value, dict) and name not in _BOUNDED_LISTS:
+                raise self.fail(path, value, "a grid design takes an array of values "
+                                f"[{unit}] (or {_PAPER_VALUES!r}) per factor; {_BOUND_TABLE}")
+            grid[name], own = self.bounded_values(value, path, name, scale, unit, dnv=True)
+            if own is not None and bound is not None:
+                raise self.fail(path, value, f"the heave bound is already given on {carrier}; "
+                                "give it once")
+            if own is not None:
+                bound, carrier = own, path
+        return tuple((name, grid[name]) for name in FACTORS if name in grid), bound
 
     def ranges(self, factors: Mapping[str, Any]) -> tuple[FactorRange, ...]:
         ranges = {}
@@ -615,21 +683,14 @@ class _Parser:
                 if not group.strip():
                     raise self.fail(f"{path}.group", group, "must not be empty")
                 groups[name] = group
-            bounds = {}
-            for key in _BOUND_KEYS:
-                if key in value:
-                    if name != "heave_amplitude":
-                        raise self.fail(f"{path}.{key}", value[key], "only heave_amplitude "
-                                        "takes a velocity or acceleration bound")
-                    bounds[key] = self.number(value[key], f"{path}.{key}", _BOUND_KEYS[key])
-                    if bounds[key] <= 0:
-                        raise self.fail(f"{path}.{key}", value[key], "must be > 0")
-            if bounds and "heave_frequency" in factors and isinstance(factors["heave_frequency"], dict):
-                top = factors["heave_frequency"].get("high", FACTORS["heave_frequency"].high)
-                probe = FactorRange(name, low, high, None, **bounds)
-                if float(probe.limit(np.array(float(top)))) < low:
-                    raise self.fail(path, value, f"the bound A_max(omega) falls below low = "
-                                    f"{low:g} m at heave_frequency {top:g} rad/s")
+            bound = self.heave_bound(value, path, name)
+            bounds = ({} if bound is None else {"max_velocity": bound.max_velocity,
+                                                "max_acceleration": bound.max_acceleration})
+            if bound is not None and "heave_frequency" in factors \
+                    and isinstance(factors["heave_frequency"], dict):
+                top = float(factors["heave_frequency"].get("high",
+                                                           FACTORS["heave_frequency"].high))
+                self.check_bound_reach(path, value, bound, low, top)
             ranges[name] = FactorRange(name, low, high, group, **bounds)
         for name, group in groups.items():
             if group in ranges and group != name:
@@ -642,9 +703,19 @@ class _Parser:
                             f"or groups, got {len(units)} ({', '.join(sorted(units))})")
         return tuple(ranges[name] for name in FACTORS if name in ranges)
 
-    def distributions(self, factors: Mapping[str, Any]
-                      ) -> tuple[tuple[str, Distribution], ...]:
+    def check_bound_reach(self, path: str, value: Any, bound: HeaveBound, low: float,
+                          top: float) -> None:
+        """A_max(ω) of the bound stays at or above the amplitude's ``low`` up to the highest
+        heave frequency ``top`` [rad/s] of the design."""
+        if float(bound.limit(np.array(top))) < low:
+            raise self.fail(path, value, f"the bound A_max(omega) falls below low = {low:g} m "
+                            f"at heave_frequency {top:g} rad/s")
+
+    def distributions(self, factors: Mapping[str, Any], fixed: Mapping[str, Any]
+                      ) -> tuple[tuple[tuple[str, Distribution], ...], HeaveBound | None]:
+        """The distributions (FACTORS order) and the heave bound of the amplitude's."""
         result = {}
+        bound = None
         for key, value in factors.items():
             path = f"factors.{key}"
             name, scale, unit = FACTOR_KEYS[key]
@@ -657,8 +728,13 @@ class _Parser:
             kind = self.string(value["distribution"], f"{path}.distribution",
                                tuple(DISTRIBUTIONS), "distribution")
             parameters = DISTRIBUTIONS[kind]
-            self.check_keys(value, path, ("distribution", *parameters),
+            self.check_keys(value, path, ("distribution", *parameters, *_BOUND_KEYS),
                             f" for a {kind} distribution")
+            own = self.heave_bound(value, path, name)
+            if own is not None and "high" not in parameters:
+                raise self.fail(f"{path}.distribution", kind, "a bounded heave amplitude needs "
+                                "a distribution with low and high (uniform, triangular, "
+                                "truncnormal)")
             for p in parameters:
                 if p not in value:
                     raise self.fail_missing(f"{path}.{p}", f"a {kind} distribution takes "
@@ -691,7 +767,15 @@ class _Parser:
                                     f"{self.range_text(name, scale, unit)} (at most "
                                     f"{_TAIL_LIMIT:.1%} allowed); narrow it or use truncnormal")
             result[name] = dist
-        return tuple((name, result[name]) for name in FACTORS if name in result)
+            if own is not None:
+                bound, bound_path, bound_value = own, path, value
+        if bound is not None:   # the highest heave frequency of the design
+            top = (float(result["heave_frequency"].ppf(1.0)) if "heave_frequency" in result
+                   else float(fixed.get("heave_frequency", FACTORS["heave_frequency"].base())))
+            if math.isfinite(top):   # else the design finds it from the samples
+                self.check_bound_reach(bound_path, bound_value, bound,
+                                       result["heave_amplitude"].parameters["low"], top)
+        return tuple((name, result[name]) for name in FACTORS if name in result), bound
 
     def range_text(self, name: str, scale: float, unit: str) -> str:
         factor = FACTORS[name]

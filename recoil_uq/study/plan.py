@@ -14,7 +14,7 @@ from recoil_uq.study.designs import (UNCERTAINTY_KINDS, KINDS, Design, FactorRan
                                      morris_design, sea_state_grid_design, sobol_design,
                                      study_wave_seeds, sweep_design, uncertainty_design)
 from recoil_uq.model.physics.waves import dnv_peak_enhancement
-from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
+from recoil_uq.study.study_file import DNV_LEVEL, DNV_PEAK_ENHANCEMENT, Study
 from recoil_uq.study.settings import interval_trials, settings_design, uncertainty_grid
 
 __all__ = ["build_design", "design_factors"]
@@ -43,7 +43,10 @@ def build_design(study: Study, n: "int | None" = None) -> Design:
     or at the study's ``[fixed]`` values. Random designs use ``study.seed``; with irregular
     heave a Monte Carlo or Latin hypercube run i gets ``wave_seed = seed·2²⁰ + i``
     (seastate-spec §4.2) unless the study fixes it, and ``peak_enhancement = "dnv"`` in
-    [fixed] gives each run the DNV-RP-C205 γ of its Hs and Tp (Eq. 1.5). ``n`` replaces
+    [fixed] or as a grid level gives those runs the DNV-RP-C205 γ of their Hs and Tp
+    (Eq. 1.5). A grid's or uncertainty design's ``study.heave_bound`` skips the grid cells
+    outside the bounded heave box or maps the sampled amplitude into it (seastate-spec §7.3).
+    ``n`` replaces
     ``design.n`` of a Sobol' study (a later stage of ``design.stop``: the same sequence,
     longer).
     """
@@ -54,15 +57,19 @@ def build_design(study: Study, n: "int | None" = None) -> Design:
     base.update(dict(study.fixed))
     base = {name: base[name] for name in names}
     units = {name: FACTORS[name].unit for name in names}
-    dnv = base.get("peak_enhancement") == DNV_PEAK_ENHANCEMENT
-    if dnv:
-        base["peak_enhancement"] = FACTORS["peak_enhancement"].base()   # replaced per row below
+    if base.get("peak_enhancement") == DNV_PEAK_ENHANCEMENT:
+        base["peak_enhancement"] = DNV_LEVEL                # replaced per row below
     design = _design(study, base, names, units, n)
-    if dnv:                      # seastate-spec Eq. 1.5 from each run's Hs and Tp
-        samples = design.samples
-        samples["peak_enhancement"] = dnv_peak_enhancement(
-            samples["significant_wave_height"].to_numpy(), samples["peak_period"].to_numpy())
-        design.settings["peak_enhancement"] = "dnv: DNV-RP-C205 rule from Hs and Tp per run"
+    samples = design.samples
+    if "peak_enhancement" in samples and (rule := samples["peak_enhancement"] == DNV_LEVEL).any():
+        # seastate-spec Eq. 1.5 from each run's Hs and Tp ([fixed] or a grid level "dnv")
+        samples.loc[rule, "peak_enhancement"] = dnv_peak_enhancement(
+            samples.loc[rule, "significant_wave_height"].to_numpy(),
+            samples.loc[rule, "peak_period"].to_numpy())
+        design.settings["peak_enhancement"] = (
+            "dnv: DNV-RP-C205 rule from Hs and Tp per run" if rule.all() else
+            f"dnv: level {DNV_LEVEL:g} of the grid stands for the DNV-RP-C205 rule from Hs "
+            "and Tp per run")
     return design
 
 
@@ -84,7 +91,7 @@ def _design(study: Study, base: dict, names, units, n: "int | None") -> Design:
     if study.kind == "grid":
         grid = dict(study.grid)
         return grid_design({name: grid[name] for name in names if name in grid}, base,
-                           units=units)
+                           units=units, heave_bound=study.heave_bound)
     if study.kind == "sobol":
         return sobol_design(_ordered(study.ranges), options["n"] if n is None else n,
                             second_order=options["second_order"], seed=study.seed, base=base,
@@ -101,7 +108,7 @@ def _design(study: Study, base: dict, names, units, n: "int | None") -> Design:
             base["wave_seed"] = study_wave_seeds(study.seed, options["n"])
         return uncertainty_design({name: dists[name] for name in names if name in dists},
                                   options["n"], method=study.kind, seed=study.seed, base=base,
-                                  units=units)
+                                  units=units, heave_bound=study.heave_bound)
     raise ValueError(f"unknown design kind {study.kind!r}; allowed: {', '.join(KINDS)}")
 
 

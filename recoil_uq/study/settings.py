@@ -99,7 +99,8 @@ def parse_design(parser: Any, table: Mapping[str, Any], solver: Mapping[str, Any
             if part == "settings" and name in grids["conditions"]:
                 raise parser.fail(f"{path}.{key}", value,
                                   f"factor {name!r} is already a condition")
-            grid[name] = parser.values_list(value, f"{path}.{key}", name, scale, unit)
+            grid[name] = parser.values_list(value, f"{path}.{key}", name, scale, unit,
+                                            dnv=True)
             try:  # the engineering factors need the force balance (and the valve), E1 / E9.1
                 check_factor_scope({name: grid[name]}, solver.get("formulation") ==
                                    "force_balance", bool(solver.get("anti_recoil")))

@@ -48,6 +48,12 @@ Schema (``docs/studies.md`` has the full reference with examples)::
 
     [factors]                    # every other kind: the varied factors
     phase_deg = [0, 90, 180]     # grid: a list of distinct values, or "section 4.4"
+    heave_amplitude = { values = [0.5, 3.0, 7.0], max_velocity = 4.0, max_acceleration = 2.8 }
+                                 # grid or sweep list on heave_amplitude or heave_frequency:
+                                 # skip the runs above A_max(w) (seastate-spec Eq. 7.2;
+                                 # optional max_amplitude [m], the 7 m cap)
+    peak_enhancement = [1.0, 3.3, "dnv"]   # grid list (irregular heave): "dnv" is the
+                                 # DNV-RP-C205 rule per run, also allowed in [fixed]
     [factors.water_depth]        # morris/sobol: uniform range, default the §7 range
     low = 1000
     high = 3000
@@ -59,6 +65,10 @@ Schema (``docs/studies.md`` has the full reference with examples)::
     std = 1.0
     low = 2.21
     high = 8.84
+    max_velocity = 4.0           # heave_amplitude of morris/sobol (uniform range) and of
+    max_acceleration = 2.8       # monte_carlo/latin_hypercube (a distribution with low and
+                                 # high): the physically bounded box, A = low + u (A_max(w) -
+                                 # low) with u the sampled fraction (seastate-spec §7.3)
 
     [fixed]                      # optional: factors held at a non-base value in every run
     water_depth = 1500
@@ -100,8 +110,8 @@ from typing import Any
 
 
 from recoil_uq.study import settings as settings_kind
-from recoil_uq.study.designs import (SENSITIVITY_KINDS, Distribution,
-                      FactorRange, Sweep)
+from recoil_uq.study.designs import (DNV_LEVEL, SENSITIVITY_KINDS, Distribution,
+                                     FactorRange, HeaveBound, Sweep)
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import ANALYSABLE_METRICS
 from recoil_uq.errors import StudyError
@@ -140,7 +150,8 @@ DEFAULT_UNSAFE_PROBABILITY_LIMIT = 0.01
 #: ``[analysis]`` keys of uncertainty designs that ask for regional (RSA) and delta indices.
 REGIONAL_KEYS = ("rsa", "rsa_output", "rsa_threshold", "rsa_unsafe", "rsa_bins", "delta",
                  "delta_resamples")
-#: ``peak_enhancement = "dnv"`` in [fixed]: the DNV-RP-C205 rule per run (seastate-spec §4.5).
+#: ``peak_enhancement = "dnv"`` in [fixed] or in a grid list: the DNV-RP-C205 rule per run
+#: (seastate-spec §4.5, Eq. 1.5).
 DNV_PEAK_ENHANCEMENT = "dnv"
 
 
@@ -174,6 +185,10 @@ class Study:
         Morris / Sobol' designs only, in FACTOR_NAMES order.
     distributions : tuple of (factor, Distribution)
         Uncertainty designs only, in FACTOR_NAMES order.
+    heave_bound : HeaveBound or None
+        Grid and uncertainty designs: the physically bounded heave (seastate-spec §7.3) that
+        skips grid cells or maps the sampled amplitude. Sweeps carry their own, Morris and
+        Sobol' ranges theirs.
     fixed : tuple of (factor, value)
         Factors held at a non-base value in every run.
     source : str
@@ -194,6 +209,7 @@ class Study:
     grid: tuple[tuple[str, tuple[float, ...]], ...] = ()
     ranges: tuple[FactorRange, ...] = ()
     distributions: tuple[tuple[str, Distribution], ...] = ()
+    heave_bound: HeaveBound | None = None
     fixed: tuple[tuple[str, float], ...] = ()
     analysis: tuple[tuple[str, Any], ...] = ()
     regional: tuple[tuple[str, Any], ...] = ()

@@ -9,14 +9,15 @@ from matplotlib import colors as mcolors
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 from matplotlib.lines import Line2D
-from matplotlib.patches import Patch
+from matplotlib.patches import Patch, Rectangle
 
 from recoil_uq.errors import ReportError
+from recoil_uq.study.analysis import SKIPPED_STATUS
 from recoil_uq.report.figures.common import (
     new_axes, display_unit, axis_label, degree_ticks, collision_margin)
 
 __all__ = ["plot_envelope", "plot_failing_check", "cell_edges", "region_outline",
-           "CHECK_COLOURS"]
+           "hatch_cells", "skipped_cells", "CHECK_COLOURS"]
 
 #: The colour of each cell category of :func:`plot_failing_check`: "safe", then one per
 #: acceptance check of :data:`~recoil_uq.model.metrics.CHECKS` (categorical, tab10 without
@@ -35,6 +36,27 @@ def cell_edges(centres: np.ndarray) -> np.ndarray:
         return np.array([centres[0] - 0.5, centres[0] + 0.5])
     mid = 0.5 * (centres[1:] + centres[:-1])
     return np.concatenate([[2 * centres[0] - mid[0]], mid, [2 * centres[-1] - mid[-1]]])
+
+
+def hatch_cells(ax: Axes, cells: np.ndarray, x_edges: np.ndarray, y_edges: np.ndarray,
+                label: str) -> Patch:
+    """Hatch the cells not run (``cells`` is (ny, nx)); returns their legend handle."""
+    for j, i in zip(*np.nonzero(cells)):
+        ax.add_patch(Rectangle((x_edges[i], y_edges[j]), x_edges[i + 1] - x_edges[i],
+                               y_edges[j + 1] - y_edges[j], fill=False, hatch="///",
+                               edgecolor="0.6", linewidth=0.0))
+    return Patch(facecolor="white", edgecolor="0.6", hatch="///", label=label)
+
+
+def skipped_cells(grid: xr.Dataset, y: str, x: str) -> np.ndarray:
+    """The (ny, nx) cells a heave bound skipped (``status`` :data:`SKIPPED_STATUS`)."""
+    if "status" not in grid.data_vars:
+        return np.zeros((grid.sizes[y], grid.sizes[x]), dtype=bool)
+    return np.asarray(grid["status"].transpose(y, x).values).astype(str) == SKIPPED_STATUS
+
+
+def _skipped_label(count: int) -> str:
+    return f"heave above A_max(ω), Eq. 7.2: not run ({count})"
 
 
 def region_outline(inside: np.ndarray, x_edges: np.ndarray, y_edges: np.ndarray) -> list:
@@ -123,8 +145,13 @@ def plot_envelope(grid: xr.Dataset, output: str = "min_clearance", *,
                                              capstyle="projecting"))
         handles.append(Line2D([], [], color="black", linewidth=2.2,
                               label=f"safe: min clearance ≥ {margin:g} m "
-                                    f"({int(safe.sum())} of {safe.size} runs)"))
-    failed = ~np.isfinite(z)
+                                    f"({int(safe.sum())} of "
+                                    f"{safe.size - int(skipped_cells(grid, y, x).sum())} runs)"))
+    skipped = skipped_cells(grid, y, x)
+    if skipped.any():
+        handles.append(hatch_cells(ax, skipped, x_edges, y_edges,
+                                   _skipped_label(int(skipped.sum()))))
+    failed = ~np.isfinite(z) & ~skipped
     if failed.any():
         fx, fy = np.meshgrid(xs, ys)
         ax.plot(fx[failed], fy[failed], "kx", markersize=6, linestyle="none")
@@ -175,6 +202,7 @@ def plot_failing_check(grid: xr.Dataset, *, ax: "Axes | None" = None,
     names = np.asarray(grid["failed_checks"].transpose(y, x).values).astype(str)
     ok = (np.asarray(grid["status"].transpose(y, x).values).astype(str) == "ok"
           if "status" in grid.data_vars else np.ones(names.shape, dtype=bool))
+    skipped = skipped_cells(grid, y, x)
     categories = list(CHECK_COLOURS)
     first = np.array([categories.index(n.split(",")[0] if n else "safe")
                       for n in names.ravel()]).reshape(names.shape)
@@ -191,11 +219,15 @@ def plot_failing_check(grid: xr.Dataset, *, ax: "Axes | None" = None,
     handles = [Patch(color=CHECK_COLOURS[c], label=f"{c.replace('_', ' ')} ({count})")
                for j, c in enumerate(categories)
                if (count := int(np.sum(ok & (first == j)))) or c == "safe"]
-    if not ok.all():
+    if skipped.any():
+        handles.append(hatch_cells(ax, skipped, x_edges, y_edges,
+                                   _skipped_label(int(skipped.sum()))))
+    failed = ~ok & ~skipped
+    if failed.any():
         fx, fy = np.meshgrid(xs, ys)
-        ax.plot(fx[~ok], fy[~ok], "kx", markersize=6, linestyle="none")
+        ax.plot(fx[failed], fy[failed], "kx", markersize=6, linestyle="none")
         handles.append(Line2D([], [], color="black", marker="x", linestyle="none",
-                              label=f"failed run ({int((~ok).sum())})"))
+                              label=f"failed run ({int(failed.sum())})"))
     ax.set_xlim(x_edges[0], x_edges[-1])
     ax.set_ylim(y_edges[0], y_edges[-1])
     ax.set_xlabel(axis_label(x, grid[x].attrs, xunit))

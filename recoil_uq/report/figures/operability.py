@@ -6,12 +6,11 @@ import numpy as np
 import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
-from matplotlib.patches import Patch, Rectangle
 
 from recoil_uq.errors import ReportError
 from recoil_uq.model.options import stored_options
 from recoil_uq.report.figures.common import new_axes
-from recoil_uq.report.figures.envelope import cell_edges
+from recoil_uq.report.figures.envelope import cell_edges, hatch_cells
 
 __all__ = ["plot_operability"]
 
@@ -58,11 +57,7 @@ def plot_operability(ds: xr.Dataset, ax: "Axes | None" = None) -> Axes:
     size = 7 if periods.size <= 8 else 5
     for a, hs in enumerate(heights):
         for b, tp in enumerate(periods):
-            if not admissible[a, b]:
-                ax.add_patch(Rectangle((x_edges[b], y_edges[a]), x_edges[b + 1] - x_edges[b],
-                                       y_edges[a + 1] - y_edges[a], fill=False, hatch="///",
-                                       edgecolor="0.6", linewidth=0.0))
-            elif np.isfinite(p[a, b]):
+            if admissible[a, b] and np.isfinite(p[a, b]):
                 ax.text(tp, hs, f"{p[a, b]:.2f}\n[{low[a, b]:.2f}, {high[a, b]:.2f}]",
                         ha="center", va="center", fontsize=size,
                         color="white" if p[a, b] < 0.15 or p[a, b] > 0.8 else "black")
@@ -80,8 +75,8 @@ def plot_operability(ds: xr.Dataset, ax: "Axes | None" = None) -> Axes:
     ax.set_yticks(heights)
     handles = [Line2D([], [], color="black", linewidth=2.2,
                       label=f"limiting Hs (upper bound < P* = {limit:g})"),
-               Patch(facecolor="white", edgecolor="0.6", hatch="///",
-                     label="steeper than the limit: not run")]
+               hatch_cells(ax, ~admissible, x_edges, y_edges,
+                           "steeper than the limit: not run")]
     ax.legend(handles=handles, fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.0),
               frameon=False, ncols=2)
     options = stored_options(ds.attrs)
