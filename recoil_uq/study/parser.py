@@ -19,7 +19,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from recoil_uq.study.designs import (DISTRIBUTIONS, KINDS, SENSITIVITY_KINDS, UNCERTAINTY_KINDS,
+from recoil_uq.study.designs import (DISTRIBUTIONS, DNV_LEVEL, KINDS, SENSITIVITY_KINDS,
+                                     UNCERTAINTY_KINDS,
                                      Distribution, DistributionError, FactorRange, HeaveBound,
                                      Sweep)
 from recoil_uq.model.factors import FACTORS
@@ -31,7 +32,7 @@ from recoil_uq.errors import ModelError, StudyError
 
 from recoil_uq.study import settings as settings_kind
 from recoil_uq.study.study_file import (DEFAULT_CHUNK_SIZE, DEFAULT_OUTPUTS, DEFAULT_QUANTILES,
-                                        DEFAULT_UNSAFE_PROBABILITY_LIMIT, DNV_LEVEL,
+                                        DEFAULT_UNSAFE_PROBABILITY_LIMIT,
                                         DNV_PEAK_ENHANCEMENT, FACTOR_KEYS, FAILED_POLICIES, METRICS, REGIONAL_KEYS,
                                         Study)
 

@@ -10,11 +10,11 @@ from typing import Sequence
 
 from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import ENGINEERING_FACTORS, FACTORS, base_values, factor_names
-from recoil_uq.study.designs import (UNCERTAINTY_KINDS, KINDS, Design, FactorRange, grid_design,
+from recoil_uq.study.designs import (DNV_LEVEL, UNCERTAINTY_KINDS, KINDS, Design, FactorRange, grid_design,
                                      morris_design, sea_state_grid_design, sobol_design,
                                      study_wave_seeds, sweep_design, uncertainty_design)
 from recoil_uq.model.physics.waves import dnv_peak_enhancement
-from recoil_uq.study.study_file import DNV_LEVEL, DNV_PEAK_ENHANCEMENT, Study
+from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
 from recoil_uq.study.settings import interval_trials, settings_design, uncertainty_grid
 
 __all__ = ["build_design", "design_factors"]

@@ -110,8 +110,8 @@ from typing import Any
 
 
 from recoil_uq.study import settings as settings_kind
-from recoil_uq.study.designs import (DNV_LEVEL, SENSITIVITY_KINDS, Distribution,
-                                     FactorRange, HeaveBound, Sweep)
+from recoil_uq.study.designs import (SENSITIVITY_KINDS, Distribution, FactorRange,
+                                     HeaveBound, Sweep)
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import ANALYSABLE_METRICS
 from recoil_uq.errors import StudyError

@@ -6,10 +6,7 @@ comment says they are this oracle's own measured values (regression pins).
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import pathlib
-import sys
 
 import numpy as np
 import pytest

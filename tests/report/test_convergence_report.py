@@ -121,7 +121,7 @@ def test_sobol_report_says_where_it_stopped_and_whether_the_ranking_is_settled(s
     assert findings[0] == f"The study {result.indices.attrs['stop_message']}."
     verdict = "settled" if share >= 0.95 else "not settled yet"
     assert findings[1].startswith(
-        f"Max clearance: the top-3 order by ST (heave phase at disconnection > ")
+        "Max clearance: the top-3 order by ST (heave phase at disconnection > ")
     assert (f"holds in {100 * share:.0f} % of the 100 bootstrap resamples at N = {n}: "
             f"{verdict}") in findings[1]
     assert 'id="figure-sobol-convergence-max_clearance"' in html

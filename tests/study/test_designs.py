@@ -11,7 +11,7 @@ from recoil_uq.study.designs import (Distribution, DistributionError, FactorRang
                                      as_generator, grid_design, morris_design, sobol_design,
                                      sweep_design, uncertainty_design)
 from recoil_uq.study.plan import build_design, design_factors
-from recoil_uq.model.factors import FACTOR_NAMES, FACTORS, PAPER_FACTORS, base_values, factor_names
+from recoil_uq.model.factors import FACTORS, PAPER_FACTORS, base_values
 from recoil_uq.study.parser import load_study, parse_study
 
 ROOT = Path(__file__).resolve().parents[2]

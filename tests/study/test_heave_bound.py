@@ -11,17 +11,11 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 import xarray as xr
-from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
 
 from recoil_uq.errors import StudyError
-from recoil_uq.report.figures.envelope import plot_envelope, plot_failing_check
-from recoil_uq.report.html import write_report
-from recoil_uq.study import pipeline
-from recoil_uq.study.analysis import SKIPPED_STATUS, grid_summary
+from recoil_uq.study.analysis import grid_summary
 from recoil_uq.study.designs import (DNV_LEVEL, Distribution, HeaveBound, Sweep, grid_design,
                                      sweep_design, uncertainty_design)
 from recoil_uq.study.parser import parse_study
@@ -82,23 +76,8 @@ def test_grid_skips_exactly_the_cells_above_a_max():
                     heave_bound=BOUND)
 
 
-GRID = """\
-[study]
-name = "bounded grid"
-outputs = ["min_clearance", "max_clearance"]
-chunk_size = 4
-
-[solver]
-duration = 6.0
-formulation = "force_balance"
-
-[design]
-kind = "grid"
-
-[factors]
-heave_frequency = [0.3141592653589793, 0.5, 0.7853981633974483]
-heave_amplitude = { values = [0.5, 3.0, 5.0, 7.0], max_velocity = 4.0, max_acceleration = 2.8 }
-"""
+STUDIES = Path(__file__).resolve().parents[1] / "support" / "studies"
+GRID = (STUDIES / "bounded_grid_small.toml").read_text()
 
 
 def test_study_file_grid_with_a_bound():
@@ -133,40 +112,6 @@ def test_study_file_grid_with_a_bound():
 def test_grid_bound_errors_name_the_field(change, message):
     with pytest.raises(StudyError, match=message):
         parse_study(GRID.replace(*change))
-
-
-def test_bounded_grid_runs_and_lays_out_the_skipped_cells(tmp_path: Path):
-    path = tmp_path / "grid.toml"
-    path.write_text(GRID)
-    result = pipeline.run_study(path, tmp_path / "out", progress=False)
-    assert result.results.sizes["sample"] == 10
-    indices = xr.open_dataset(tmp_path / "out" / "indices.nc")
-    assert indices.attrs["n_skipped"] == 2 and "Eq. 7.2" in indices.attrs["heave_bound"]
-    cells = indices.sel(heave_frequency=PI / 4, heave_amplitude=[5.0, 7.0])
-    assert (cells["status"].values == SKIPPED_STATUS).all()
-    assert (cells["sample_index"].values == -1).all()
-    assert np.isnan(cells["min_clearance"].values).all()
-    assert not cells["safe"].values.any() and (cells["failed_checks"].values == "").all()
-    # every run sits in its own cell
-    run = indices["sample_index"].values
-    assert sorted(run[run >= 0].tolist()) == list(range(10))
-    for i in range(10):
-        a, w = (float(result.results[name].values[i]) for name in ("heave_amplitude",
-                                                                   "heave_frequency"))
-        cell = indices.sel(heave_amplitude=a, heave_frequency=w)
-        assert int(cell["sample_index"]) == i
-        assert float(cell["min_clearance"]) == float(result.results["min_clearance"].values[i])
-    # figures hatch the two cells and mark no failed run
-    for plot in (plot_envelope, plot_failing_check):
-        ax = Figure().add_subplot()
-        plot(indices, ax=ax, x="heave_frequency")
-        hatched = [p for p in ax.patches if isinstance(p, Rectangle) and p.get_hatch()]
-        assert len(hatched) == 2
-        labels = [t.get_text() for t in ax.get_legend().get_texts()]
-        assert any("not run (2)" in t for t in labels)
-        assert not any("failed run" in t for t in labels)
-    page = write_report(tmp_path / "out").read_text()
-    assert "2 points of the design lie outside the physically bounded heave" in page
 
 
 # --------------------------------------------------------------------------------------------

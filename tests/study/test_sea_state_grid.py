@@ -20,8 +20,7 @@ import evaluators
 from evaluators import chunk_id, markers_per_chunk
 from recoil_uq.errors import StudyError
 from recoil_uq.study import pipeline
-from recoil_uq.study.analysis import (SAFE_VARIABLE, UNSAFE_VARIABLE, analyze,
-                                     sea_state_statistics)
+from recoil_uq.study.analysis import (SAFE_VARIABLE, UNSAFE_VARIABLE, sea_state_statistics)
 from recoil_uq.study.designs import sea_state_grid_design, wave_steepness
 from recoil_uq.study.plan import build_design
 from recoil_uq.study.parser import load_study, parse_study

@@ -20,7 +20,6 @@ from recoil_uq.study.settings import (SETTINGS_FILE, recommend, settings_analysi
                                       settings_design)
 from recoil_uq.study.parser import parse_study
 
-import evaluators
 from evaluators import FAKE_CHECK_LIMITS, fake_check_margins, fake_checks
 
 DEPTHS = (1500.0, 3000.0)
