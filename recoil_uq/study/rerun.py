@@ -25,6 +25,7 @@ from recoil_uq.model.metrics import METRICS, succeeded
 from recoil_uq.model.options import stored_options
 from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.solver import simulate
+from recoil_uq.study.analysis import SKIPPED_STATUS
 
 __all__ = ["rerun", "sweep_samples", "sweep_time_series", "grid_from_results"]
 
@@ -171,8 +172,11 @@ def grid_from_results(results: xr.Dataset, dims: Sequence[str] = ("phase_deg", "
     """A grid study's ``results.nc`` laid out on its grid, one dimension per name in ``dims``.
 
     Keeps ``outputs`` (default every float metric along ``sample``), ``status``,
-    ``collision`` and (force balance) ``safe`` and ``failed_checks``, with their attributes; the dims become coordinates with the factors'
-    units and long names. The same layout as the grid study's ``indices.nc``.
+    ``collision`` and (force balance) ``safe`` and ``failed_checks``, with their attributes;
+    the dims become coordinates with the factors' units and long names. The same layout as
+    the grid study's ``indices.nc``: a combination no run has (a cell a heave bound skipped)
+    gets NaN outputs, False flags, no failed checks and ``status``
+    :data:`~recoil_uq.study.analysis.SKIPPED_STATUS`.
     """
     dims = list(dims)
     for name in dims:
@@ -188,7 +192,14 @@ def grid_from_results(results: xr.Dataset, dims: Sequence[str] = ("phase_deg", "
         raise ValueError(f"runs repeat a combination of {dims}: not a grid over them alone")
     flat = results[keep].reset_coords(drop=True).assign_coords(
         {name: ("sample", np.asarray(results[name].values)) for name in dims})
-    grid = flat.set_index(sample=dims).unstack("sample")
+    fill = {name: False for name in ("collision", "safe") if name in keep}
+    fill.update({name: text for name, text in (("status", SKIPPED_STATUS), ("failed_checks", ""))
+                 if name in keep})
+    text = [name for name in ("status", "failed_checks") if name in keep]
+    flat = flat.assign({name: flat[name].astype(object) for name in text})   # room for the fill
+    grid = flat.set_index(sample=dims).unstack("sample", fill_value={**fill, **{
+        name: np.nan for name in keep if name not in fill}})
+    grid = grid.assign({name: grid[name].astype(str) for name in text})
     for name in dims:
         grid[name].attrs = dict(results[name].attrs)
     for name in keep:

@@ -14,6 +14,7 @@ from recoil_uq.report.figures.envelope import plot_envelope, plot_failing_check
 from recoil_uq.report.html import write_report
 from recoil_uq.study import pipeline
 from recoil_uq.study.analysis import SKIPPED_STATUS
+from recoil_uq.study.rerun import grid_from_results
 
 STUDY = Path(__file__).resolve().parents[1] / "support" / "studies" / "bounded_grid_small.toml"
 PI = math.pi
@@ -38,10 +39,15 @@ def test_bounded_grid_runs_and_lays_out_the_skipped_cells(tmp_path: Path):
         cell = indices.sel(heave_amplitude=a, heave_frequency=w)
         assert int(cell["sample_index"]) == i
         assert float(cell["min_clearance"]) == float(result.results["min_clearance"].values[i])
+    # the flat results laid out again give the same grid, skipped cells included
+    again = grid_from_results(result.results, ("heave_amplitude", "heave_frequency"))
+    for name in ("status", "failed_checks", "safe", "collision", "min_clearance"):
+        np.testing.assert_array_equal(again[name].values, indices[name].values, err_msg=name)
     # figures hatch the two cells and mark no failed run
-    for plot in (plot_envelope, plot_failing_check):
+    for plot, grid in ((plot_envelope, indices), (plot_failing_check, indices),
+                       (plot_failing_check, again)):
         ax = Figure().add_subplot()
-        plot(indices, ax=ax, x="heave_frequency")
+        plot(grid, ax=ax, x="heave_frequency")
         hatched = [p for p in ax.patches if isinstance(p, Rectangle) and p.get_hatch()]
         assert len(hatched) == 2
         labels = [t.get_text() for t in ax.get_legend().get_texts()]
