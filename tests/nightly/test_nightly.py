@@ -1,5 +1,5 @@
 """Nightly runs (recoil_uq.nightly, recoil-uq nightly): dated nights, the history and index,
-and drift flags. Tiny studies of tests/support/studies/ keep each night to a few seconds."""
+and drift flags. Tiny studies of tests/studies/ keep each night to a few seconds."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from recoil_uq.study.plan import build_design
 from recoil_uq.study.parser import parse_study
 
 REPO = Path(__file__).resolve().parents[2]
-STUDIES = REPO / "tests" / "support" / "studies"
+STUDIES = REPO / "tests" / "studies"
 
 CONFIG = """\
 [nightly]

@@ -1,6 +1,6 @@
 """A grid whose heave list carries the bound of seastate-spec Eq. 7.2, run, analysed and
 reported: the skipped cells on the full grid of ``indices.nc``, hatched in the figures and
-listed in the report's summary (tests/support/studies/bounded_grid_small.toml, 10 runs)."""
+listed in the report's summary (tests/studies/bounded_grid_small.toml, 10 runs)."""
 
 import math
 from pathlib import Path
@@ -16,7 +16,7 @@ from recoil_uq.study import pipeline
 from recoil_uq.study.analysis import SKIPPED_STATUS
 from recoil_uq.study.rerun import grid_from_results
 
-STUDY = Path(__file__).resolve().parents[1] / "support" / "studies" / "bounded_grid_small.toml"
+STUDY = Path(__file__).resolve().parents[1] / "studies" / "bounded_grid_small.toml"
 PI = math.pi
 
 

@@ -1,7 +1,7 @@
 """Reports of force-balance studies (issue 10 item 5; model-spec-engineering E8): the
 formulation statement with the limits the runs used, P(unsafe) and P(fail) per check, and the
 grid cells coloured by their first failing check (:func:`plot_failing_check`). Tiny studies
-of tests/support/studies (8 and 12 runs, a few seconds each)."""
+of tests/studies (8 and 12 runs, a few seconds each)."""
 
 import re
 from html import unescape
@@ -19,7 +19,7 @@ from recoil_uq.study import store
 from recoil_uq.study.pipeline import run_study
 from recoil_uq.study.rerun import grid_from_results
 
-STUDIES = Path(__file__).resolve().parents[1] / "support" / "studies"
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 datasets.
 
 Every plot function is drawn from what the engine really produces: short ``simulate`` runs
-and the tiny studies of ``tests/support/studies`` run through ``recoil_uq.pipeline.run_study``
+and the tiny studies of ``tests/studies`` run through ``recoil_uq.pipeline.run_study``
 into a temporary directory and read back from its ``results.nc`` / ``indices.nc``. Each
 figure is written to PNG and checked not to be blank; axis labels must carry the units.
 """
@@ -29,7 +29,7 @@ from recoil_uq.study.analysis import sweep_tables
 from recoil_uq.cli import main
 from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE, run_study
 
-STUDIES = Path(__file__).resolve().parents[1] / "support" / "studies"
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
 PACKAGE = Path(recoil_uq.__file__).parent
 
 
@@ -45,7 +45,7 @@ def base_case():
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
-    """Run a study of tests/support/studies once per module; return (results, indices) read back."""
+    """Run a study of tests/studies once per module; return (results, indices) read back."""
     done = {}
 
     def run(name):

@@ -3,7 +3,7 @@ headless Chromium (Selenium and chromedriver: tests/support/selenium_chromium.py
 against the stored datasets.
 
 The reproduction page is built from the full studies/section_4_4.toml (38 runs, a few
-seconds); the other design kinds use the tiny studies of tests/support/studies/.
+seconds); the other design kinds use the tiny studies of tests/studies/.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from recoil_uq.report.reproduction import evaluate_claims
 REPO = Path(__file__).resolve().parents[2]
 SMALL = ("morris_small", "sobol_small", "uncertainty_small", "grid_small", "sweep_failed")
 
-#: A study with a failed run (not in tests/support/studies/, whose studies all run cleanly).
+#: A study with a failed run (not in tests/studies/, whose studies all run cleanly).
 SWEEP_FAILED = """\
 # A sweep with one run that cannot be solved: the anti-recoil valve's 1.5 in orifice is too
 # stiff for a 0.5 s step even refined 32x (lambda_v*h > 0.6, model-spec-engineering E11), so
@@ -106,7 +106,7 @@ def small(tmp_path_factory) -> dict[str, Path]:
     dirs = {}
     for name in SMALL:
         out = tmp_path_factory.mktemp(name)
-        study = REPO / "tests" / "support" / "studies" / f"{name}.toml"
+        study = REPO / "tests" / "studies" / f"{name}.toml"
         if name == "sweep_failed":
             study = out.parent / "sweep_failed.toml"
             study.write_text(SWEEP_FAILED)

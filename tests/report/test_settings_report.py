@@ -1,4 +1,4 @@
-"""The report of a recoil-settings study (tests/support/studies/settings_small.toml, 48 runs
+"""The report of a recoil-settings study (tests/studies/settings_small.toml, 48 runs
 of the engineering model): one table row per condition that says the recommended setting,
 its margins and what limits it (or why none is feasible), as settings.nc has them, and one
 settings-plane figure per condition."""
@@ -23,7 +23,7 @@ REPO = Path(__file__).resolve().parents[2]
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("settings_small")
-    result = run_study(REPO / "tests" / "support" / "studies" / "settings_small.toml", out,
+    result = run_study(REPO / "tests" / "studies" / "settings_small.toml", out,
                        progress=False)
     return result.indices, write_report(out).read_text()
 

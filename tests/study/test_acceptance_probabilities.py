@@ -67,7 +67,7 @@ def test_paper_results_have_no_acceptance_probabilities():
 def test_real_force_balance_study(tmp_path):
     """12 Latin hypercube runs of the force balance with the ARS (about 2 s)."""
     out = tmp_path / "eng"
-    run_study(REPO / "tests" / "support" / "studies" / "engineering_uncertainty_small.toml",
+    run_study(REPO / "tests" / "studies" / "engineering_uncertainty_small.toml",
               out, progress=False)
     results = store.load_dataset(out / "results.nc")
     indices = store.load_dataset(out / "indices.nc")

@@ -15,7 +15,7 @@ from recoil_uq.model.factors import FACTORS, PAPER_FACTORS, base_values
 from recoil_uq.study.parser import load_study, parse_study
 
 ROOT = Path(__file__).resolve().parents[2]
-TEST_STUDIES = Path(__file__).resolve().parents[1] / "support" / "studies"
+TEST_STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
 RANGES = [FactorRange("x1", 0.0, 1.0), FactorRange("x2", -5.0, 5.0),
           FactorRange("x3", 10.0, 20.0)]

@@ -76,7 +76,7 @@ def test_grid_skips_exactly_the_cells_above_a_max():
                     heave_bound=BOUND)
 
 
-STUDIES = Path(__file__).resolve().parents[1] / "support" / "studies"
+STUDIES = Path(__file__).resolve().parents[1] / "studies"
 GRID = (STUDIES / "bounded_grid_small.toml").read_text()
 
 

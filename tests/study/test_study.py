@@ -13,7 +13,7 @@ from recoil_uq.study.parser import load_study, parse_study
 ROOT = Path(__file__).resolve().parents[2]
 # studies/nightly.toml is the configuration of recoil-uq nightly, not a study file
 SHIPPED = sorted(p for p in (ROOT / "studies").glob("*.toml") if p.stem != "nightly")
-TEST_STUDIES = sorted((Path(__file__).resolve().parents[1] / "support" / "studies").glob("*.toml"))
+TEST_STUDIES = sorted((Path(__file__).resolve().parents[1] / "studies").glob("*.toml"))
 
 HEAD = '[study]\nname = "t"\nseed = 1\n'
 SOBOL = HEAD + '[design]\nkind = "sobol"\nn = 8\n'
@@ -63,7 +63,7 @@ def test_section_4_4_sweeps_and_units():
     for sweep in sweeps.values():
         assert sweep.values == FACTORS[sweep.factor].sweep_values  # exactly, mm included
     assert all(s.fixed == () for s in sweeps.values())  # base runs bitwise identical
-    small = {s.name: s for s in load_study(ROOT / "tests" / "support" / "studies" / "sweep_small.toml").sweeps}
+    small = {s.name: s for s in load_study(ROOT / "tests" / "studies" / "sweep_small.toml").sweeps}
     assert dict(small["riser outer diameter"].fixed) == {"riser_wall_thickness": 0.0254}
     assert study.solver_options == {"duration": 30.0, "dat_model": "linear", "drag": True,
                                     "mud_friction": "printed"}

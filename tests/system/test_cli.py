@@ -295,7 +295,7 @@ def test_killed_cli_run_resumes(tmp_path):
     assert analyze_dir(out).indices.sizes["sample"] == 12
 
 
-STUDIES = sorted((REPO / "tests" / "support" / "studies").glob("*.toml"))
+STUDIES = sorted((REPO / "tests" / "studies").glob("*.toml"))
 
 
 @pytest.mark.parametrize("study", STUDIES, ids=[p.stem for p in STUDIES])
@@ -334,7 +334,7 @@ def test_failed_runs_refused_by_the_uncertainty_analysis_give_one_line(tmp_path,
         return ds.assign(status=("sample", status.astype(str)))
 
     monkeypatch.setattr("recoil_uq.study.pipeline.simulate", one_failure)
-    study = REPO / "tests" / "support" / "studies" / "monte_carlo_small.toml"
+    study = REPO / "tests" / "studies" / "monte_carlo_small.toml"
     assert main(["run", str(study), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("recoil-uq: error: ") and err.count("\n") == 1, err

@@ -38,7 +38,7 @@ except ImportError as error:  # pragma: no cover - depends on the installation
                 "install it with pip install -e '.[test,dask]'", allow_module_level=True)
 
 REPO = Path(__file__).resolve().parents[2]
-STUDY = REPO / "tests" / "support" / "studies" / "sobol_chunks.toml"  # 64 runs in 16 chunks
+STUDY = REPO / "tests" / "studies" / "sobol_chunks.toml"  # 64 runs in 16 chunks
 
 #: Attributes that differ between two runs of the same study by design.
 _PER_RUN_ATTRS = ("created", "study_source")
