@@ -868,10 +868,9 @@ def grid_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | N
         var = results[name]
         data[name] = xr.Variable(dims, _on_cells(np.asarray(var.values), run, name).reshape(shape),
                                  dict(var.attrs))
-    data["sample_index"] = xr.Variable(dims, _on_cells(np.arange(len(design)), run,
-                                                       "sample_index").reshape(shape),
-                                       {"units": "1", "long_name": "run of each grid cell "
-                                                                   "(-1: outside the heave bound)"})
+    cell_runs = _on_cells(np.arange(len(design)), run, "sample_index").reshape(shape)
+    data["sample_index"] = xr.Variable(dims, cell_runs, {
+        "units": "1", "long_name": "run of each grid cell (-1: outside the heave bound)"})
     coords = {name: (name, np.asarray(values, dtype=float),
                      {"units": design.units.get(name, ""),
                       "long_name": FACTORS[name].long_name if name in FACTORS else name})

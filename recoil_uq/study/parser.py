@@ -20,9 +20,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from recoil_uq.study.designs import (DISTRIBUTIONS, DNV_LEVEL, KINDS, SENSITIVITY_KINDS,
-                                     UNCERTAINTY_KINDS,
-                                     Distribution, DistributionError, FactorRange, HeaveBound,
-                                     Sweep)
+                                     UNCERTAINTY_KINDS, Distribution, DistributionError,
+                                     FactorRange, HeaveBound, Sweep)
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import METRICS as _METRIC_TABLE
 from recoil_uq.model.options import OPTION_RULES, OptionError, SolverOptions
@@ -32,8 +31,8 @@ from recoil_uq.errors import ModelError, StudyError
 
 from recoil_uq.study import settings as settings_kind
 from recoil_uq.study.study_file import (DEFAULT_CHUNK_SIZE, DEFAULT_OUTPUTS, DEFAULT_QUANTILES,
-                                        DEFAULT_UNSAFE_PROBABILITY_LIMIT,
-                                        DNV_PEAK_ENHANCEMENT, FACTOR_KEYS, FAILED_POLICIES, METRICS, REGIONAL_KEYS,
+                                        DEFAULT_UNSAFE_PROBABILITY_LIMIT, DNV_PEAK_ENHANCEMENT,
+                                        FACTOR_KEYS, FAILED_POLICIES, METRICS, REGIONAL_KEYS,
                                         Study)
 
 __all__ = ["load_study", "parse_study"]
@@ -428,7 +427,8 @@ class _Parser:
         return Study(name=name, kind=kind, description=description, seed=seed,
                      chunk_size=chunk_size, outputs=outputs, solver=_pairs(solver),
                      design=_pairs(design), sweeps=sweeps, grid=grid, ranges=ranges,
-                     distributions=distributions, heave_bound=heave_bound, fixed=tuple(fixed.items()),
+                     distributions=distributions, heave_bound=heave_bound,
+                     fixed=tuple(fixed.items()),
                      analysis=_pairs(analysis), regional=_pairs(regional),
                      source=self.source, text=text)
 

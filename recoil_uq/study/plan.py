@@ -10,9 +10,10 @@ from typing import Sequence
 
 from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import ENGINEERING_FACTORS, FACTORS, base_values, factor_names
-from recoil_uq.study.designs import (DNV_LEVEL, UNCERTAINTY_KINDS, KINDS, Design, FactorRange, grid_design,
-                                     morris_design, sea_state_grid_design, sobol_design,
-                                     study_wave_seeds, sweep_design, uncertainty_design)
+from recoil_uq.study.designs import (DNV_LEVEL, KINDS, UNCERTAINTY_KINDS, Design, FactorRange,
+                                     grid_design, morris_design, sea_state_grid_design,
+                                     sobol_design, study_wave_seeds, sweep_design,
+                                     uncertainty_design)
 from recoil_uq.model.physics.waves import dnv_peak_enhancement
 from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
 from recoil_uq.study.settings import interval_trials, settings_design, uncertainty_grid
@@ -60,17 +61,25 @@ def build_design(study: Study, n: "int | None" = None) -> Design:
     if base.get("peak_enhancement") == DNV_PEAK_ENHANCEMENT:
         base["peak_enhancement"] = DNV_LEVEL                # replaced per row below
     design = _design(study, base, names, units, n)
-    samples = design.samples
-    if "peak_enhancement" in samples and (rule := samples["peak_enhancement"] == DNV_LEVEL).any():
-        # seastate-spec Eq. 1.5 from each run's Hs and Tp ([fixed] or a grid level "dnv")
-        samples.loc[rule, "peak_enhancement"] = dnv_peak_enhancement(
-            samples.loc[rule, "significant_wave_height"].to_numpy(),
-            samples.loc[rule, "peak_period"].to_numpy())
-        design.settings["peak_enhancement"] = (
-            "dnv: DNV-RP-C205 rule from Hs and Tp per run" if rule.all() else
-            f"dnv: level {DNV_LEVEL:g} of the grid stands for the DNV-RP-C205 rule from Hs "
-            "and Tp per run")
+    if "peak_enhancement" in design.samples:
+        _apply_dnv_rule(design)
     return design
+
+
+def _apply_dnv_rule(design: Design) -> None:
+    """The runs at ``DNV_LEVEL`` ([fixed] "dnv" or that grid level) get the DNV-RP-C205 γ of
+    their Hs and Tp (seastate-spec Eq. 1.5)."""
+    samples = design.samples
+    rule = samples["peak_enhancement"] == DNV_LEVEL
+    if not rule.any():
+        return
+    samples.loc[rule, "peak_enhancement"] = dnv_peak_enhancement(
+        samples.loc[rule, "significant_wave_height"].to_numpy(),
+        samples.loc[rule, "peak_period"].to_numpy())
+    design.settings["peak_enhancement"] = (
+        "dnv: DNV-RP-C205 rule from Hs and Tp per run" if rule.all() else
+        f"dnv: level {DNV_LEVEL:g} of the grid stands for the DNV-RP-C205 rule from Hs and Tp "
+        "per run")
 
 
 def _design(study: Study, base: dict, names, units, n: "int | None") -> Design:
