@@ -436,7 +436,7 @@ def summary_findings(kind: str, extra: Extra, indices: "xr.Dataset | None" = Non
         ranking_sentences(convergence).values())
 
 
-def sea_state_section(results, indices, outputs, reruns) -> tuple[list, list]:
+def sea_state_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list, list]:
     """The operability table of a sea-state grid (seastate-spec §7.1): the cell map and the
     Hs × Tp table of P(unsafe) with its Wilson interval, and the limiting Hs per Tp."""
     limit = float(indices.attrs.get("unsafe_probability_limit", float("nan")))

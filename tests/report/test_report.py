@@ -8,6 +8,7 @@ seconds); the other design kinds use the tiny studies of tests/studies/.
 
 from __future__ import annotations
 
+import inspect
 import os
 import re
 import shutil
@@ -27,9 +28,11 @@ from recoil_uq.model.factors import base_values
 from recoil_uq.study.pipeline import run_study
 from recoil_uq.report.html import REPORT_FILE, REPRODUCTION_FILE, ReportError, write_report
 from recoil_uq.report.reproduction import evaluate_claims
+from recoil_uq.report.sections import SECTIONS
 
 REPO = Path(__file__).resolve().parents[2]
-SMALL = ("morris_small", "sobol_small", "uncertainty_small", "grid_small", "sweep_failed")
+SMALL = ("morris_small", "sobol_small", "uncertainty_small", "grid_small", "operability_small",
+         "sweep_failed")
 
 #: A study with a failed run (not in tests/studies/, whose studies all run cleanly).
 SWEEP_FAILED = """\
@@ -163,6 +166,19 @@ def test_section_report_in_chromium(section, browser, tmp_path):
     page.evaluate("document.getElementById('table-claims').scrollIntoView()")
     page.screenshot(shots / "report_section_4_4_claims.png")
     _check_page(browser, section / REPRODUCTION_FILE, shots / "reproduction_section_4_4.png")
+
+
+def test_every_section_takes_the_arguments_render_report_passes():
+    # the sea-state section once lagged behind a new argument: its report raised TypeError
+    expected = ["results", "indices", "outputs", "reruns", "extra"]
+    for kind, section in SECTIONS.items():
+        assert list(inspect.signature(section).parameters) == expected, kind
+
+
+def test_operability_report_shows_the_sea_state_table(small):
+    page = (small["operability_small"] / REPORT_FILE).read_text(encoding="utf-8")
+    assert 'id="table-operability"' in page and "limiting Hs [m]" in page
+    assert "P(unsafe) per sea state" in page
 
 
 @pytest.mark.parametrize("name", SMALL)
