@@ -3,6 +3,8 @@ for the force balance, the first failing acceptance check of each cell."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import xarray as xr
 from matplotlib import colors as mcolors
@@ -59,6 +61,56 @@ def _skipped_label(count: int) -> str:
     return f"heave above A_max(ω), Eq. 7.2: not run ({count})"
 
 
+@dataclass(frozen=True)
+class _CellPlane:
+    """The two grid factors of a cell figure: sorted, in display units, with their cell edges
+    and the cells a heave bound skipped, (ny, nx)."""
+
+    grid: xr.Dataset
+    x: str
+    y: str
+    xs: np.ndarray
+    ys: np.ndarray
+    x_unit: str
+    y_unit: str
+    x_edges: np.ndarray
+    y_edges: np.ndarray
+    skipped: np.ndarray
+
+    @classmethod
+    def of(cls, grid: xr.Dataset, var: xr.DataArray, x: "str | None", y: "str | None"
+           ) -> "_CellPlane":
+        x = x or var.dims[0]
+        y = y or next(d for d in var.dims if d != x)
+        grid = grid.sortby([x, y])
+        (x_scale, x_unit), (y_scale, y_unit) = (display_unit(d, grid[d].attrs) for d in (x, y))
+        xs = np.asarray(grid[x].values, dtype=float) * x_scale
+        ys = np.asarray(grid[y].values, dtype=float) * y_scale
+        return cls(grid, x, y, xs, ys, x_unit, y_unit, cell_edges(xs), cell_edges(ys),
+                   skipped_cells(grid, y, x))
+
+    def mark(self, ax: Axes, failed: np.ndarray, failed_label: str) -> list:
+        """Hatch the skipped cells, cross the failed ones (not skipped), frame the axes;
+        returns the legend handles of what it drew."""
+        handles = []
+        if self.skipped.any():
+            handles.append(hatch_cells(ax, self.skipped, self.x_edges, self.y_edges,
+                                       _skipped_label(int(self.skipped.sum()))))
+        failed = failed & ~self.skipped
+        if failed.any():
+            fx, fy = np.meshgrid(self.xs, self.ys)
+            ax.plot(fx[failed], fy[failed], "kx", markersize=6, linestyle="none")
+            handles.append(Line2D([], [], color="black", marker="x", linestyle="none",
+                                  label=failed_label))
+        ax.set_xlim(self.x_edges[0], self.x_edges[-1])
+        ax.set_ylim(self.y_edges[0], self.y_edges[-1])
+        ax.set_xlabel(axis_label(self.x, self.grid[self.x].attrs, self.x_unit))
+        ax.set_ylabel(axis_label(self.y, self.grid[self.y].attrs, self.y_unit))
+        degree_ticks(ax.xaxis, self.x_unit)
+        degree_ticks(ax.yaxis, self.y_unit)
+        return handles
+
+
 def region_outline(inside: np.ndarray, x_edges: np.ndarray, y_edges: np.ndarray) -> list:
     """Segments of the cell edges between cells inside and outside a region (``inside`` is
     (ny, nx)), and of the outer border where the region touches it."""
@@ -107,16 +159,11 @@ def plot_envelope(grid: xr.Dataset, output: str = "min_clearance", *,
     if var.ndim != 2:
         raise ReportError(f"{output!r} has dims {var.dims}: the envelope needs exactly two grid "
                          "factors (select the others first, e.g. grid.sel(water_depth=3000))")
-    x = x or var.dims[0]
-    y = y or next(d for d in var.dims if d != x)
-    grid = grid.sortby([x, y])
+    plane = _CellPlane.of(grid, var, x, y)
+    grid, x, y = plane.grid, plane.x, plane.y
     var = grid[output]
     margin = collision_margin(grid) if margin is None else float(margin)
     ax = new_axes(ax)
-    xscale, xunit = display_unit(x, grid[x].attrs)
-    yscale, yunit = display_unit(y, grid[y].attrs)
-    xs = np.asarray(grid[x].values, dtype=float) * xscale
-    ys = np.asarray(grid[y].values, dtype=float) * yscale
     z = np.asarray(var.transpose(y, x).values, dtype=float)
     finite = z[np.isfinite(z)]
     norm = None
@@ -131,38 +178,22 @@ def plot_envelope(grid: xr.Dataset, output: str = "min_clearance", *,
             elif margin - low > 0.05 * spread:      # nothing clearly above the margin
                 cmap = "YlOrRd_r"
                 norm = mcolors.Normalize(vmin=low, vmax=max(high, margin))
-    x_edges, y_edges = cell_edges(xs), cell_edges(ys)
-    mesh = ax.pcolormesh(x_edges, y_edges, np.ma.masked_invalid(z), cmap=cmap, norm=norm,
-                         edgecolors="face", linewidth=0.0)
+    mesh = ax.pcolormesh(plane.x_edges, plane.y_edges, np.ma.masked_invalid(z), cmap=cmap,
+                         norm=norm, edgecolors="face", linewidth=0.0)
     ax.figure.colorbar(mesh, ax=ax, label=axis_label(output, var.attrs, width=34))
     handles = []
     if "min_clearance" in grid.data_vars:
         clearance = np.asarray(grid["min_clearance"].transpose(y, x).values, dtype=float)
         safe = np.isfinite(clearance) & (clearance >= margin)
-        segments = region_outline(safe, x_edges, y_edges)
+        segments = region_outline(safe, plane.x_edges, plane.y_edges)
         if segments:
             ax.add_collection(LineCollection(segments, colors="black", linewidths=2.2,
                                              capstyle="projecting"))
         handles.append(Line2D([], [], color="black", linewidth=2.2,
                               label=f"safe: min clearance ≥ {margin:g} m "
                                     f"({int(safe.sum())} of "
-                                    f"{safe.size - int(skipped_cells(grid, y, x).sum())} runs)"))
-    skipped = skipped_cells(grid, y, x)
-    if skipped.any():
-        handles.append(hatch_cells(ax, skipped, x_edges, y_edges,
-                                   _skipped_label(int(skipped.sum()))))
-    failed = ~np.isfinite(z) & ~skipped
-    if failed.any():
-        fx, fy = np.meshgrid(xs, ys)
-        ax.plot(fx[failed], fy[failed], "kx", markersize=6, linestyle="none")
-        handles.append(Line2D([], [], color="black", marker="x", linestyle="none",
-                              label="failed run"))
-    ax.set_xlim(x_edges[0], x_edges[-1])
-    ax.set_ylim(y_edges[0], y_edges[-1])
-    ax.set_xlabel(axis_label(x, grid[x].attrs, xunit))
-    ax.set_ylabel(axis_label(y, grid[y].attrs, yunit))
-    degree_ticks(ax.xaxis, xunit)
-    degree_ticks(ax.yaxis, yunit)
+                                    f"{safe.size - int(plane.skipped.sum())} runs)"))
+    handles += plane.mark(ax, ~np.isfinite(z), "failed run")
     if handles:
         ax.legend(handles=handles, fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.0),
                   frameon=False, ncols=len(handles))
@@ -196,44 +227,24 @@ def plot_failing_check(grid: xr.Dataset, *, ax: "Axes | None" = None,
     if var.ndim != 2:
         raise ReportError(f"'failed_checks' has dims {var.dims}: the figure needs exactly two "
                           "grid factors (select the others first, e.g. grid.sel(phase_deg=0))")
-    x = x or var.dims[0]
-    y = y or next(d for d in var.dims if d != x)
-    grid = grid.sortby([x, y])
+    plane = _CellPlane.of(grid, var, x, y)
+    grid, x, y = plane.grid, plane.x, plane.y
     names = np.asarray(grid["failed_checks"].transpose(y, x).values).astype(str)
     ok = (np.asarray(grid["status"].transpose(y, x).values).astype(str) == "ok"
           if "status" in grid.data_vars else np.ones(names.shape, dtype=bool))
-    skipped = skipped_cells(grid, y, x)
     categories = list(CHECK_COLOURS)
     first = np.array([categories.index(n.split(",")[0] if n else "safe")
                       for n in names.ravel()]).reshape(names.shape)
     ax = new_axes(ax)
-    xscale, xunit = display_unit(x, grid[x].attrs)
-    yscale, yunit = display_unit(y, grid[y].attrs)
-    xs = np.asarray(grid[x].values, dtype=float) * xscale
-    ys = np.asarray(grid[y].values, dtype=float) * yscale
-    x_edges, y_edges = cell_edges(xs), cell_edges(ys)
     cmap = mcolors.ListedColormap([CHECK_COLOURS[c] for c in categories])
-    ax.pcolormesh(x_edges, y_edges, np.ma.masked_where(~ok, first), cmap=cmap,
+    ax.pcolormesh(plane.x_edges, plane.y_edges, np.ma.masked_where(~ok, first), cmap=cmap,
                   norm=mcolors.BoundaryNorm(np.arange(len(categories) + 1) - 0.5, cmap.N),
                   edgecolors="white", linewidth=0.5)
     handles = [Patch(color=CHECK_COLOURS[c], label=f"{c.replace('_', ' ')} ({count})")
                for j, c in enumerate(categories)
                if (count := int(np.sum(ok & (first == j)))) or c == "safe"]
-    if skipped.any():
-        handles.append(hatch_cells(ax, skipped, x_edges, y_edges,
-                                   _skipped_label(int(skipped.sum()))))
-    failed = ~ok & ~skipped
-    if failed.any():
-        fx, fy = np.meshgrid(xs, ys)
-        ax.plot(fx[failed], fy[failed], "kx", markersize=6, linestyle="none")
-        handles.append(Line2D([], [], color="black", marker="x", linestyle="none",
-                              label=f"failed run ({int(failed.sum())})"))
-    ax.set_xlim(x_edges[0], x_edges[-1])
-    ax.set_ylim(y_edges[0], y_edges[-1])
-    ax.set_xlabel(axis_label(x, grid[x].attrs, xunit))
-    ax.set_ylabel(axis_label(y, grid[y].attrs, yunit))
-    degree_ticks(ax.xaxis, xunit)
-    degree_ticks(ax.yaxis, yunit)
+    failed = ~ok & ~plane.skipped
+    handles += plane.mark(ax, failed, f"failed run ({int(failed.sum())})")
     ax.legend(handles=handles, title="first failing check (cells)", fontsize=8,
               title_fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     ax.set_title("Acceptance: first failing check of each run", fontsize=9)
