@@ -135,13 +135,14 @@ class OptionRule:
                     and all(_is_number(v) and math.isfinite(v) for v in value)
                     and 0.0 < value[0] < value[1]):
                 return (float(value[0]), float(value[1]))
-        elif self.kind == "rao":
-            return _rao(name, value, self.allowed())
-        elif self.kind == "spectrum":
-            if value == "jonswap" or isinstance(value, SpectrumTable):
-                return value
-            if isinstance(value, Mapping) and set(value) == {"frequency", "density"}:
-                return SpectrumTable(value["frequency"], value["density"])
+        elif self.kind in ("rao", "spectrum"):
+            try:                # a table or an SDOF built from the value may refuse it
+                return _rao(name, value, self.allowed()) if self.kind == "rao" \
+                    else _spectrum(name, value, self.allowed())
+            except OptionError:
+                raise
+            except (TypeError, ValueError) as error:
+                raise OptionError(name, value, f"{self.allowed()} ({error})") from None
         elif _is_number(value):    # "number" and the numeric form of "basis"
             number = float(value)
             above = number > self.low if self.low_open else number >= self.low
@@ -164,6 +165,15 @@ def _rao(name: str, value: Any, allowed: str):
         return SdofRAO(**dict(value["sdof"]))
     if isinstance(value, Mapping) and value:
         return rao_from_columns(value)
+    raise OptionError(name, value, allowed)
+
+
+def _spectrum(name: str, value: Any, allowed: str):
+    """The option ``wave_spectrum``: "jonswap" or a :class:`SpectrumTable` (seastate-spec §1.2)."""
+    if (isinstance(value, str) and value == "jonswap") or isinstance(value, SpectrumTable):
+        return value
+    if isinstance(value, Mapping) and set(value) == {"frequency", "density"}:
+        return SpectrumTable(value["frequency"], value["density"])
     raise OptionError(name, value, allowed)
 
 

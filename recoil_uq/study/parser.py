@@ -569,11 +569,7 @@ class _Parser:
                 options[key] = value
         try:
             checked = SolverOptions.from_mapping(options)
-        except (OptionError, ModelError) as error:
-            option = getattr(error, "option", None)
-            if option is None:          # a table the waves module refused: it names itself
-                option = next(k for k in ("rao", "wave_spectrum") if k in options)
-                raise self.fail(f"solver.{option}", table[option], str(error)) from None
+        except OptionError as error:
             raise self.fail(f"solver.{error.option}", table[error.option],
                             f"allowed: {error.allowed}") from None
         # tables stay as the file gives them (JSON-able provenance); simulate reads them
