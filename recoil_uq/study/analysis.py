@@ -209,7 +209,9 @@ def _factor_coords(design: Design) -> dict[str, Any]:
                                {"long_name": "factors of each group"})}
 
 
-def _var(dims: tuple[str, ...], data: Any, units: str, long_name: str) -> xr.Variable:
+def labelled_variable(dims: tuple[str, ...], data: Any, units: str, long_name: str
+                      ) -> xr.Variable:
+    """An ``xarray.Variable`` with its ``units`` and ``long_name``."""
     return xr.Variable(dims, np.asarray(data), {"units": units, "long_name": long_name})
 
 
@@ -306,24 +308,24 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
 
     level = f"{conf_level:.0%}"
     data = {
-        "S1": _var(("factor", "output"), s1, "1", "first-order Sobol' index"),
-        "S1_conf": _var(("factor", "output"), s1c, "1",
+        "S1": labelled_variable(("factor", "output"), s1, "1", "first-order Sobol' index"),
+        "S1_conf": labelled_variable(("factor", "output"), s1c, "1",
                         f"half-width of the {level} bootstrap confidence interval of S1"),
-        "ST": _var(("factor", "output"), st, "1", "total-order Sobol' index"),
-        "ST_conf": _var(("factor", "output"), stc, "1",
+        "ST": labelled_variable(("factor", "output"), st, "1", "total-order Sobol' index"),
+        "ST_conf": labelled_variable(("factor", "output"), stc, "1",
                         f"half-width of the {level} bootstrap confidence interval of ST"),
     }
     coords = {**_factor_coords(design), **_output_coords(results, outputs)}
     if calc:
-        data["S2"] = _var(("factor", "factor_j", "output"), s2, "1",
+        data["S2"] = labelled_variable(("factor", "factor_j", "output"), s2, "1",
                           "second-order Sobol' index (symmetric)")
-        data["S2_conf"] = _var(("factor", "factor_j", "output"), s2c, "1",
+        data["S2_conf"] = labelled_variable(("factor", "factor_j", "output"), s2c, "1",
                                f"half-width of the {level} bootstrap confidence interval of S2")
         coords["factor_j"] = ("factor_j", list(groups),
                               {"long_name": "second factor or group of a pair"})
     if keep_resamples:
         for key, values in (("S1", s1r), ("ST", str_)):
-            data[f"{key}_resamples"] = _var(("resample", "factor", "output"), values, "1",
+            data[f"{key}_resamples"] = labelled_variable(("resample", "factor", "output"), values, "1",
                                             f"{key} on each bootstrap resample")
     attrs = {"kind": "sobol", "method": "Saltelli 2010 / Jansen estimators (SALib.analyze.sobol)",
              "n_runs": len(design), "n_base_samples": int(design.settings["n"]),
@@ -400,13 +402,13 @@ def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] |
     unit = _output_unit(results, outputs)
     level = f"{conf_level:.0%}"
     data = {
-        "mu": _var(("factor", "output"), mu, unit, "mean elementary effect"),
-        "mu_star": _var(("factor", "output"), mu_star, unit,
+        "mu": labelled_variable(("factor", "output"), mu, unit, "mean elementary effect"),
+        "mu_star": labelled_variable(("factor", "output"), mu_star, unit,
                         "mean absolute elementary effect"),
-        "mu_star_conf": _var(("factor", "output"), mu_star_conf, unit,
+        "mu_star_conf": labelled_variable(("factor", "output"), mu_star_conf, unit,
                              f"half-width of the {level} bootstrap confidence interval of "
                              "mu_star"),
-        "sigma": _var(("factor", "output"), sigma, unit,
+        "sigma": labelled_variable(("factor", "output"), sigma, unit,
                       "standard deviation of the elementary effects"),
     }
     attrs = {"kind": "morris", "method": "Morris elementary effects, Campolongo mu_star "
@@ -522,13 +524,13 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
     unit = _output_unit(results, outputs)
     level = f"{conf_level:.0%}"
     data = {
-        "mean": _var(("output",), values.mean(axis=0), unit, "mean"),
-        "mean_conf": _var(("output",), z * std / np.sqrt(n), unit,
+        "mean": labelled_variable(("output",), values.mean(axis=0), unit, "mean"),
+        "mean_conf": labelled_variable(("output",), z * std / np.sqrt(n), unit,
                           f"half-width of the {level} confidence interval of the mean"),
-        "std": _var(("output",), std, unit, "standard deviation (ddof = 1)"),
-        "minimum": _var(("output",), values.min(axis=0), unit, "smallest value"),
-        "maximum": _var(("output",), values.max(axis=0), unit, "largest value"),
-        "quantiles": _var(("quantile", "output"), np.quantile(values, q, axis=0), unit,
+        "std": labelled_variable(("output",), std, unit, "standard deviation (ddof = 1)"),
+        "minimum": labelled_variable(("output",), values.min(axis=0), unit, "smallest value"),
+        "maximum": labelled_variable(("output",), values.max(axis=0), unit, "largest value"),
+        "quantiles": labelled_variable(("quantile", "output"), np.quantile(values, q, axis=0), unit,
                           "empirical quantiles (linear interpolation)"),
     }
     coords = {"quantile": ("quantile", q, {"units": "1", "long_name": "probability level"}),
@@ -542,12 +544,12 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
         k = int(np.sum(clearance < collision_margin))
         low, high = wilson_interval(k, n, conf_level)
         what = f"P(min_clearance < {collision_margin:g} m)"
-        data["collision_probability"] = _var((), k / n, "1", f"probability of collision {what}")
-        data["collision_probability_low"] = _var((), low, "1", f"lower end of the {level} "
+        data["collision_probability"] = labelled_variable((), k / n, "1", f"probability of collision {what}")
+        data["collision_probability_low"] = labelled_variable((), low, "1", f"lower end of the {level} "
                                                  "Wilson score interval of P(collision)")
-        data["collision_probability_high"] = _var((), high, "1", f"upper end of the {level} "
+        data["collision_probability_high"] = labelled_variable((), high, "1", f"upper end of the {level} "
                                                   "Wilson score interval of P(collision)")
-        data["n_collisions"] = _var((), k, "1", f"number of runs with {what}")
+        data["n_collisions"] = labelled_variable((), k, "1", f"number of runs with {what}")
         if "collision" in results.data_vars and results["collision"].dims == ("sample",):
             flagged = int(np.sum(np.asarray(results["collision"].values, dtype=bool)[ok]))
             if flagged != k:  # the solver ran with another margin than the one given here
@@ -584,11 +586,11 @@ def acceptance_probabilities(results: xr.Dataset, used: np.ndarray, conf_level: 
     k = int(unsafe[used].sum())
     low, high = wilson_interval(k, n, conf_level)
     data = {
-        "n_unsafe": _var((), k, "1", f"number of unsafe runs ({criterion})"),
-        "unsafe_probability": _var((), k / n, "1", f"P(unsafe) = P({criterion})"),
-        "unsafe_probability_low": _var((), low, "1", f"lower end of the {level} Wilson score "
+        "n_unsafe": labelled_variable((), k, "1", f"number of unsafe runs ({criterion})"),
+        "unsafe_probability": labelled_variable((), k / n, "1", f"P(unsafe) = P({criterion})"),
+        "unsafe_probability_low": labelled_variable((), low, "1", f"lower end of the {level} Wilson score "
                                        "interval of P(unsafe)"),
-        "unsafe_probability_high": _var((), high, "1", f"upper end of the {level} Wilson "
+        "unsafe_probability_high": labelled_variable((), high, "1", f"upper end of the {level} Wilson "
                                         "score interval of P(unsafe)"),
     }
     checks = [c for c in CHECKS if f"pass_{c}" in results.data_vars]
@@ -596,12 +598,12 @@ def acceptance_probabilities(results: xr.Dataset, used: np.ndarray, conf_level: 
              for c in checks]
     intervals = np.array([wilson_interval(f, n, conf_level) for f in fails]).reshape(-1, 2)
     data.update({
-        "n_fail": _var(("check",), fails, "1", "number of runs failing the check"),
-        "fail_probability": _var(("check",), np.asarray(fails, dtype=float) / n, "1",
+        "n_fail": labelled_variable(("check",), fails, "1", "number of runs failing the check"),
+        "fail_probability": labelled_variable(("check",), np.asarray(fails, dtype=float) / n, "1",
                                  "P(fail) of the acceptance check"),
-        "fail_probability_low": _var(("check",), intervals[:, 0], "1", f"lower end of the "
+        "fail_probability_low": labelled_variable(("check",), intervals[:, 0], "1", f"lower end of the "
                                      f"{level} Wilson score interval of P(fail)"),
-        "fail_probability_high": _var(("check",), intervals[:, 1], "1", f"upper end of the "
+        "fail_probability_high": labelled_variable(("check",), intervals[:, 1], "1", f"upper end of the "
                                       f"{level} Wilson score interval of P(fail)"),
     })
     coords = {"check": ("check", checks, {"long_name": "acceptance check (E8)"})}
@@ -694,18 +696,18 @@ def regional_sensitivity(design: Design, results: xr.Dataset, output: str, *,
     rule = f"{output} {'<' if unsafe == 'below' else '>'} {threshold:g}" + (
         f" {unit}" if unit not in ("", "1") else "")
     data = {
-        "rsa": _var(("rsa_bin", "factor"), np.column_stack([si[f] for f in design.factors]),
+        "rsa": labelled_variable(("rsa_bin", "factor"), np.column_stack([si[f] for f in design.factors]),
                     "1", f"Cramér-von Mises statistic of the factor's values for a quantile "
                     f"bin of {output} against the other runs (SALib.analyze.rsa)"),
-        "ks_statistic": _var(("factor",), ks, "1", "Smirnov distance between the factor's "
+        "ks_statistic": labelled_variable(("factor",), ks, "1", "Smirnov distance between the factor's "
                              f"empirical CDFs of safe and unsafe runs (unsafe: {rule})"),
-        "ks_pvalue": _var(("factor",), pvalue, "1", "p-value of the two-sample Smirnov test "
+        "ks_pvalue": labelled_variable(("factor",), pvalue, "1", "p-value of the two-sample Smirnov test "
                           "(scipy.stats.ks_2samp)"),
-        "ecdf_value": _var(("ecdf_level", "factor"), grid, "see factor_units",
+        "ecdf_value": labelled_variable(("ecdf_level", "factor"), grid, "see factor_units",
                            "factor value: quantile of all used runs at ecdf_level"),
-        "ecdf_safe": _var(("ecdf_level", "factor"), ecdf["safe"], "1",
+        "ecdf_safe": labelled_variable(("ecdf_level", "factor"), ecdf["safe"], "1",
                           f"empirical CDF of the factor over the safe runs (not {rule})"),
-        "ecdf_unsafe": _var(("ecdf_level", "factor"), ecdf["unsafe"], "1",
+        "ecdf_unsafe": labelled_variable(("ecdf_level", "factor"), ecdf["unsafe"], "1",
                             f"empirical CDF of the factor over the unsafe runs ({rule})"),
     }
     edges = np.quantile(y, np.append(si["bins"], 1.0))
@@ -771,9 +773,9 @@ def delta_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
         notes.extend(f"{name}, {f}: {note}" for f, note in zip(design.factors, si["notes"])
                      if note)
     level = f"{conf_level:.0%}"
-    data = {"delta": _var(("factor", "output"), value, "1",
+    data = {"delta": labelled_variable(("factor", "output"), value, "1",
                           "Borgonovo's moment-independent delta index"),
-            "delta_conf": _var(("factor", "output"), conf, "1", f"half-width of the {level} "
+            "delta_conf": labelled_variable(("factor", "output"), conf, "1", f"half-width of the {level} "
                                "bootstrap confidence interval of delta")}
     attrs = {"delta_method": "SALib.analyze.delta (delta_raw, Plischke et al. 2013)",
              "delta_num_resamples": int(num_resamples), "delta_conf_level": float(conf_level),
@@ -982,21 +984,21 @@ def sea_state_statistics(design: Design, results: xr.Dataset,
     level = f"{conf_level:.0%}"
     dims = ("significant_wave_height", "peak_period")
     data = {
-        "n_runs": _var(dims, n_runs, "1", "runs of the cell"),
-        "n_failed": _var(dims, n_runs - n_used, "1", "failed runs of the cell (left out)"),
-        "n_unsafe": _var(dims, n_unsafe, "1", f"unsafe runs ({criterion})"),
-        "unsafe_probability": _var(dims, p_hat, "1", f"P(unsafe) = P({criterion})"),
-        "unsafe_probability_low": _var(dims, low, "1", f"lower end of the {level} Wilson "
+        "n_runs": labelled_variable(dims, n_runs, "1", "runs of the cell"),
+        "n_failed": labelled_variable(dims, n_runs - n_used, "1", "failed runs of the cell (left out)"),
+        "n_unsafe": labelled_variable(dims, n_unsafe, "1", f"unsafe runs ({criterion})"),
+        "unsafe_probability": labelled_variable(dims, p_hat, "1", f"P(unsafe) = P({criterion})"),
+        "unsafe_probability_low": labelled_variable(dims, low, "1", f"lower end of the {level} Wilson "
                                        "score interval of P(unsafe)"),
-        "unsafe_probability_high": _var(dims, high, "1", f"upper end of the {level} Wilson "
+        "unsafe_probability_high": labelled_variable(dims, high, "1", f"upper end of the {level} Wilson "
                                         "score interval of P(unsafe)"),
-        "operable": _var(dims, operable, "1", f"upper bound of P(unsafe) below "
+        "operable": labelled_variable(dims, operable, "1", f"upper bound of P(unsafe) below "
                          f"{unsafe_probability_limit:g}"),
-        "admissible": _var(dims, admissible, "1", "sea state not steeper than "
+        "admissible": labelled_variable(dims, admissible, "1", "sea state not steeper than "
                            f"{settings['max_steepness']:g} (run)"),
-        "quantiles": _var(("quantile", "output") + dims, table, _output_unit(results, outputs),
+        "quantiles": labelled_variable(("quantile", "output") + dims, table, _output_unit(results, outputs),
                           "empirical quantiles per cell (linear interpolation)"),
-        "limiting_significant_wave_height": _var(
+        "limiting_significant_wave_height": labelled_variable(
             ("peak_period",), limiting, "m", "largest Hs up to which every admissible cell "
             "is operable (0: none)"),
     }

@@ -416,7 +416,7 @@ class _Parser:
             if kind == "grid":
                 grid, heave_bound = self.grid(factors)
             elif kind in SENSITIVITY_KINDS:
-                ranges = self.ranges(factors)
+                ranges = self.ranges(factors, fixed)
             else:
                 distributions, heave_bound = self.distributions(factors, fixed)
 
@@ -654,7 +654,8 @@ class _Parser:
                 bound, carrier = own, path
         return tuple((name, grid[name]) for name in FACTORS if name in grid), bound
 
-    def ranges(self, factors: Mapping[str, Any]) -> tuple[FactorRange, ...]:
+    def ranges(self, factors: Mapping[str, Any], fixed: Mapping[str, Any]
+               ) -> tuple[FactorRange, ...]:
         ranges = {}
         groups: dict[str, str] = {}
         for key, value in factors.items():
@@ -683,17 +684,18 @@ class _Parser:
             bound = self.heave_bound(value, path, name)
             bounds = ({} if bound is None else {"max_velocity": bound.max_velocity,
                                                 "max_acceleration": bound.max_acceleration})
-            if bound is not None and "heave_frequency" in factors \
-                    and isinstance(factors["heave_frequency"], dict):
-                top = float(factors["heave_frequency"].get("high",
-                                                           FACTORS["heave_frequency"].high))
-                self.check_bound_reach(path, value, bound, low, top)
             ranges[name] = FactorRange(name, low, high, group, **bounds)
         for name, group in groups.items():
             if group in ranges and group != name:
                 key = next(k for k in factors if FACTOR_KEYS[k][0] == name)
                 raise self.fail(f"factors.{key}.group", group, "a group may not be named after "
                                 "another varied factor")
+        amplitude = ranges.get("heave_amplitude")
+        if amplitude is not None and amplitude.bounded:
+            key = next(k for k in factors if FACTOR_KEYS[k][0] == "heave_amplitude")
+            varied = ranges.get("heave_frequency")
+            self.check_bound_reach(f"factors.{key}", factors[key], amplitude.heave_bound,
+                                   amplitude.low, fixed, None if varied is None else varied.high)
         units = {r.group if r.group is not None else r.name for r in ranges.values()}
         if len(units) < 2:
             raise self.fail("factors", factors, "a sensitivity design needs at least 2 factors "
@@ -701,10 +703,14 @@ class _Parser:
         return tuple(ranges[name] for name in FACTORS if name in ranges)
 
     def check_bound_reach(self, path: str, value: Any, bound: HeaveBound, low: float,
-                          top: float) -> None:
+                          fixed: Mapping[str, Any], top: "float | None") -> None:
         """A_max(ω) of the bound stays at or above the amplitude's ``low`` up to the highest
-        heave frequency ``top`` [rad/s] of the design."""
-        if float(bound.limit(np.array(top))) < low:
+        heave frequency of the design: ``top`` [rad/s] when the frequency is varied, else its
+        [fixed] or base value. An unbounded ``top`` (a normal distribution) is left to the
+        design, which checks the sampled frequencies."""
+        if top is None:
+            top = float(fixed.get("heave_frequency", FACTORS["heave_frequency"].base()))
+        if math.isfinite(top) and float(bound.limit(np.array(top))) < low:
             raise self.fail(path, value, f"the bound A_max(omega) falls below low = {low:g} m "
                             f"at heave_frequency {top:g} rad/s")
 
@@ -766,12 +772,11 @@ class _Parser:
             result[name] = dist
             if own is not None:
                 bound, bound_path, bound_value = own, path, value
-        if bound is not None:   # the highest heave frequency of the design
-            top = (float(result["heave_frequency"].ppf(1.0)) if "heave_frequency" in result
-                   else float(fixed.get("heave_frequency", FACTORS["heave_frequency"].base())))
-            if math.isfinite(top):   # else the design finds it from the samples
-                self.check_bound_reach(bound_path, bound_value, bound,
-                                       result["heave_amplitude"].parameters["low"], top)
+        if bound is not None:
+            varied = result.get("heave_frequency")
+            self.check_bound_reach(bound_path, bound_value, bound,
+                                   result["heave_amplitude"].parameters["low"], fixed,
+                                   None if varied is None else float(varied.ppf(1.0)))
         return tuple((name, result[name]) for name in FACTORS if name in result), bound
 
     def range_text(self, name: str, scale: float, unit: str) -> str:

@@ -60,7 +60,12 @@ def build_design(study: Study, n: "int | None" = None) -> Design:
     units = {name: FACTORS[name].unit for name in names}
     if base.get("peak_enhancement") == DNV_PEAK_ENHANCEMENT:
         base["peak_enhancement"] = DNV_LEVEL                # replaced per row below
-    design = _design(study, base, names, units, n)
+    try:
+        design = _design(study, base, names, units, n)
+    except StudyError:
+        raise
+    except ValueError as error:       # what only the drawn samples show (designs.py)
+        raise StudyError(f"{study.source}: {error}") from None
     if "peak_enhancement" in design.samples:
         _apply_dnv_rule(design)
     return design

@@ -34,7 +34,9 @@ import xarray as xr
 
 from recoil_uq.errors import ModelError
 from recoil_uq.model.factors import FACTORS, check_factor_scope, factor_names
-from recoil_uq.study.analysis import AnalysisError, failed_runs, wilson_interval
+from recoil_uq.model.metrics import CHECKS
+from recoil_uq.study.analysis import (AnalysisError, failed_runs, labelled_variable,
+                                     wilson_interval, wilson_score_interval)
 from recoil_uq.study.designs import Design, study_wave_seeds
 
 __all__ = ["SETTINGS_KIND", "CRITERIA", "FAILED_POLICIES", "UNCERTAINTY_FACTORS",
@@ -183,6 +185,7 @@ def parse_analysis(parser: Any, table: Mapping[str, Any], design: Mapping[str, A
                                       "analysis.failed", FAILED_POLICIES,
                                       "failed-run policy for a settings design")
     scales = parser.table(table, "margin_scale", "analysis.margin_scale")
+    parser.check_keys(scales, "analysis.margin_scale", tuple(CHECKS), " (acceptance checks)")
     for key, value in scales.items():
         if not parser.number(value, f"analysis.margin_scale.{key}") > 0:
             raise parser.fail(f"analysis.margin_scale.{key}", value, "must be > 0 (in the "
@@ -288,10 +291,9 @@ def settings_design(conditions: Mapping[str, Sequence[float]],
 
 
 def check_names(results: xr.Dataset) -> list[str]:
-    """The acceptance checks in ``results`` (``margin_<k>`` and ``pass_<k>``), in their order."""
-    return [str(name)[len("margin_"):] for name in results.data_vars
-            if str(name).startswith("margin_")
-            and f"pass_{str(name)[len('margin_'):]}" in results.data_vars]
+    """The acceptance checks in ``results`` (``margin_<k>`` and ``pass_<k>``), in CHECKS order."""
+    return [c for c in CHECKS if f"margin_{c}" in results.data_vars
+            and f"pass_{c}" in results.data_vars]
 
 
 def _scales(results: xr.Dataset, checks: Sequence[str], override: Mapping[str, float]
@@ -400,10 +402,8 @@ def settings_analysis(design: Design, results: xr.Dataset,
     share = n_t // trials                                     # runs per independent trial
 
     def interval(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        bounds = {int(v): wilson_interval(int(np.ceil(v / share)), trials, conf_level)
-                  for v in np.unique(k)}
-        return (np.vectorize(lambda v: bounds[int(v)][0], otypes=[float])(k),
-                np.vectorize(lambda v: bounds[int(v)][1], otypes=[float])(k))
+        # the unsafe trials: a trial is unsafe when any of its runs is (conservative)
+        return wilson_score_interval(np.ceil(k / share) / trials, trials, conf_level)
 
     low, high = interval(n_unsafe)
     fail_high = interval(n_fail)[1]
@@ -426,53 +426,53 @@ def settings_analysis(design: Design, results: xr.Dataset,
     none = rec < 0
     pick = np.where(none, 0, rec)
     data = {
-        "n_runs": _v(dims_cs, np.full((n_c, n_s), n_t), "1", "runs per condition and setting"),
-        "n_unsafe": _v(dims_cs, n_unsafe, "1", "runs failing at least one check"),
-        "unsafe_probability": _v(dims_cs, n_unsafe / n_t, "1", "P(unsafe): share of the runs "
+        "n_runs": labelled_variable(dims_cs, np.full((n_c, n_s), n_t), "1", "runs per condition and setting"),
+        "n_unsafe": labelled_variable(dims_cs, n_unsafe, "1", "runs failing at least one check"),
+        "unsafe_probability": labelled_variable(dims_cs, n_unsafe / n_t, "1", "P(unsafe): share of the runs "
                                  "failing at least one check"),
-        "unsafe_probability_low": _v(dims_cs, low, "1", f"lower end of the {level} Wilson "
+        "unsafe_probability_low": labelled_variable(dims_cs, low, "1", f"lower end of the {level} Wilson "
                                      "interval of P(unsafe)"),
-        "unsafe_probability_high": _v(dims_cs, high, "1", f"upper end of the {level} Wilson "
+        "unsafe_probability_high": labelled_variable(dims_cs, high, "1", f"upper end of the {level} Wilson "
                                       "interval of P(unsafe)"),
-        "n_fail": _v(dims_csk, n_fail, "1", "runs failing the check"),
-        "fail_probability": _v(dims_csk, n_fail / n_t, "1", "P(fail) of the check"),
-        "fail_probability_high": _v(dims_csk, fail_high, "1", f"upper end of the {level} "
+        "n_fail": labelled_variable(dims_csk, n_fail, "1", "runs failing the check"),
+        "fail_probability": labelled_variable(dims_csk, n_fail / n_t, "1", "P(fail) of the check"),
+        "fail_probability_high": labelled_variable(dims_csk, fail_high, "1", f"upper end of the {level} "
                                     "Wilson interval of P(fail)"),
-        "worst_margin": _v(dims_csk, worst, "see check_units", "smallest margin of the check "
+        "worst_margin": labelled_variable(dims_csk, worst, "see check_units", "smallest margin of the check "
                            "over the uncertainty (>= 0 passes)"),
-        "worst_normalised_margin": _v(dims_csk, worst_normalised, "1", "smallest margin of "
+        "worst_normalised_margin": labelled_variable(dims_csk, worst_normalised, "1", "smallest margin of "
                                       "the check over the uncertainty / its scale"),
-        "smallest_normalised_margin": _v(dims_cs, smallest, "1", "smallest normalised "
+        "smallest_normalised_margin": labelled_variable(dims_cs, smallest, "1", "smallest normalised "
                                          "margin over the checks"),
-        "limiting_check": _v(dims_cs, limiting, "", "check with the smallest normalised "
+        "limiting_check": labelled_variable(dims_cs, limiting, "", "check with the smallest normalised "
                              "margin"),
-        "first_failing_check": _v(dims_cs, first, "", "check that most often fails first "
+        "first_failing_check": labelled_variable(dims_cs, first, "", "check that most often fails first "
                                   "(table order) in the unsafe runs; '' when none is unsafe"),
-        "check_feasible": _v(dims_csk, check_ok, "1", f"the check alone meets the criterion "
+        "check_feasible": labelled_variable(dims_csk, check_ok, "1", f"the check alone meets the criterion "
                              f"({criterion})"),
-        "feasible": _v(dims_cs, feasible, "1", f"the setting meets the criterion ({criterion})"),
-        "n_feasible": _v(("condition",), feasible.sum(axis=1), "1", "feasible settings"),
-        "recommended_setting": _v(("condition",), rec, "1", "index of the recommended setting "
+        "feasible": labelled_variable(dims_cs, feasible, "1", f"the setting meets the criterion ({criterion})"),
+        "n_feasible": labelled_variable(("condition",), feasible.sum(axis=1), "1", "feasible settings"),
+        "recommended_setting": labelled_variable(("condition",), rec, "1", "index of the recommended setting "
                                   "(largest smallest normalised margin among the feasible "
                                   "ones); -1: none feasible"),
-        "recommended_limiting_check": _v(("condition",), np.where(
+        "recommended_limiting_check": labelled_variable(("condition",), np.where(
             none, "", limiting[np.arange(n_c), pick]).astype(object), "", "check with the "
             "smallest normalised margin at the recommended setting"),
-        "recommended_worst_margin": _v(("condition", "check"), np.where(
+        "recommended_worst_margin": labelled_variable(("condition", "check"), np.where(
             none[:, None], np.nan, worst[np.arange(n_c), pick]), "see check_units",
             "worst margin of each check at the recommended setting"),
-        "recommended_normalised_margin": _v(("condition",), np.where(
+        "recommended_normalised_margin": labelled_variable(("condition",), np.where(
             none, np.nan, smallest[np.arange(n_c), pick]), "1",
             "smallest normalised margin of the recommended setting"),
-        "blocking_check": _v(("condition",), blocking, "", "when none is feasible: the check "
+        "blocking_check": labelled_variable(("condition",), blocking, "", "when none is feasible: the check "
                              "that alone rules out the most settings ('combined': no single "
                              "check rules any out); '' otherwise"),
-        "blocked_settings": _v(("condition",), blocked, "1", "settings that the blocking "
+        "blocked_settings": labelled_variable(("condition",), blocked, "1", "settings that the blocking "
                                "check alone rules out"),
     }
     for name in info["settings"]:
         values = np.asarray(coords[name][1], dtype=float)
-        data[f"recommended_{name}"] = _v(("condition",), np.where(none, np.nan, values[pick]),
+        data[f"recommended_{name}"] = labelled_variable(("condition",), np.where(none, np.nan, values[pick]),
                                          design.units.get(name, ""),
                                          f"recommended {_long_name(name)}")
     attrs = {"kind": SETTINGS_KIND, "criterion": criterion,
@@ -557,7 +557,3 @@ def _cells(grid: Mapping[str, Sequence[float]]) -> np.ndarray:
 
 def _long_name(name: str) -> str:
     return FACTORS[name].long_name if name in FACTORS else name
-
-
-def _v(dims: tuple[str, ...], data: Any, units: str, long_name: str) -> xr.Variable:
-    return xr.Variable(dims, np.asarray(data), {"units": units, "long_name": long_name})
