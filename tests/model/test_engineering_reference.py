@@ -264,7 +264,7 @@ def test_oracle1_statics(law):
     m = er.ForceBalanceModel(dat_model=law, heave_amplitude=0.0, **NO_MUD)
     if law == "linear":
         assert m.xp_eq == pytest.approx(m.R / m.K, abs=1e-9)
-    assert m.f_gas(m.xp_eq)[0] == pytest.approx(m.W_tot, abs=1e-6)
+    assert m.f_gas(m.xp_eq)[0] == pytest.approx(m.W_tot, abs=1e-8)
     assert m.c_eq == pytest.approx(m.xp_eq + 2.0 * m.R / m.Kr, abs=1e-9)
     W1, W2, W3 = m.W
     u1 = m.xp_eq

@@ -44,7 +44,7 @@ def test_derived_values_of_the_base_case():
     paper = recoil_uq.simulate(base(), duration=1.0, tension_basis="wang_gao_2019", **FB).isel(sample=0)
     assert float(paper.top_tension) == pytest.approx(11.243385e6, abs=1.0)
     assert float(paper.overpull) == pytest.approx(1.902020e6, abs=1.0)
-    assert float(paper.tensioner_stiffness) == pytest.approx(526.494e3, abs=1.0)
+    assert float(paper.tensioner_stiffness) == pytest.approx(526.494e3, abs=0.5)
     assert float(paper.equilibrium_piston_displacement) == pytest.approx(3.612615, abs=1e-6)
     assert float(paper.equilibrium_clearance) == pytest.approx(4.213598, abs=1e-6)
     nonlinear = recoil_uq.simulate(base(), duration=1.0, dat_model="nonlinear", **FB).isel(sample=0)
@@ -201,7 +201,7 @@ def test_undamped_linear_force_balance_against_the_exact_modal_solution():
         dq0 = phi.T @ (m * v0) - dq_p0
         q = q0[:, None] * np.cos(wk[:, None] * t) + (dq0 / wk)[:, None] * np.sin(wk[:, None] * t) + q_p
         u3 = u_eq[2] + phi[2] @ q
-        np.testing.assert_allclose(d.clearance.values, u3 - u0[2], atol=1e-6, rtol=0)
+        np.testing.assert_allclose(d.clearance.values, u3 - u0[2], atol=1e-8, rtol=0)
 
 
 def test_rigid_riser_one_degree_of_freedom_limit():
@@ -246,7 +246,7 @@ def test_energy_balance_with_valve_floor_and_drag():
     drag_power = c * np.sum(np.abs(v) ** 3, axis=0)
     trapezoid = lambda y: np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * h)])  # noqa: E731
     lost = energy[0] - energy
-    assert float(d.ars_energy) == pytest.approx(trapezoid(valve_power)[-1], rel=5e-3)
+    assert float(d.ars_energy) == pytest.approx(trapezoid(valve_power)[-1], rel=1e-4)
     np.testing.assert_allclose(lost, trapezoid(valve_power) + trapezoid(drag_power),
                                atol=2e-4 * float(d.ars_energy))
 
@@ -263,11 +263,12 @@ def test_ars_terminal_velocity_with_constant_tensioner_force():
 
 
 def test_vanishing_valve_recovers_the_case_without_it():
-    # E10.4.7: a 10 m orifice differs from no ARS by ~4.5e-7 m, linear in c_v.
+    # E10.4.7: a 10 m orifice differs from no ARS by ~4.5e-7 m, linear in c_v (c_v ∝ d^-4:
+    # a 1 m orifice, 1e4 times the coefficient, differs by ~4.5e-3 m).
     no_valve = recoil_uq.simulate(base(), **FB)
     wide = recoil_uq.simulate(base(ars_orifice_diameter=10.0), **ARS)
-    assert abs(wide.max_clearance.item() - no_valve.max_clearance.item()) < 1e-5
-    assert abs(wide.min_clearance.item() - no_valve.min_clearance.item()) < 1e-5
+    assert abs(wide.max_clearance.item() - no_valve.max_clearance.item()) < 1e-6
+    assert abs(wide.min_clearance.item() - no_valve.min_clearance.item()) < 1e-6
 
 
 def test_cavitation_floor():

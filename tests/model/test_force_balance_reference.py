@@ -2,8 +2,8 @@
 (tests/support/engineering_reference.py, DOP853 rtol 1e-9; model-spec-engineering E11).
 
 Random samples across the E9.1 ranges, linear and nonlinear law, valve on and off: clearance
-and piston extremes within 1 mm, their times within 0.05 s, forces within 0.1 % of the
-setting, pass flags equal where the reference margin is beyond the check's flag tolerance.
+and piston extremes within 1 mm, their times within 0.05 s, forces within the E11 target
+max(5 kN, 5e-4 of the setting), pass flags equal where the reference margin is beyond the check's flag tolerance.
 """
 
 import numpy as np
@@ -43,7 +43,7 @@ def test_random_samples_against_the_reference(seed, dat_model, anti_recoil):
                            **options).isel(sample=0)
     ref = reference_force_balance(**case, **options)
     assert d.status.item() == "ok"
-    force = 1e-3 * ref["top_tension"]
+    force = max(5e3, 5e-4 * ref["top_tension"])       # E11
     for name in ("max_clearance", "min_clearance", "highest_piston_displacement",
                  "lowest_piston_displacement", "final_clearance"):
         assert float(d[name]) == pytest.approx(ref[name], abs=1e-3), (name, case)

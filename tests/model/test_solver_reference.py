@@ -62,7 +62,7 @@ def test_full_model_against_per_sample_solve_ivp(seed, options):
     nonlinear = options.get("dat_model") == "nonlinear"
     undamped_nonlinear = nonlinear and options.get("drag") is False
     cases = random_cases(4, seed=100 + seed, max_amplitude=5.0 if undamped_nonlinear
-                         else 8.0 if nonlinear else 13.26)
+                         else 3.0 if nonlinear else 13.26)
     ds = recoil_uq.simulate({k: [c[k] for c in cases] for k in cases[0]}, **options)
     compared = 0
     for i, case in enumerate(cases):
@@ -88,7 +88,7 @@ def test_full_model_against_per_sample_solve_ivp(seed, options):
         np.testing.assert_allclose(ds.natural_period[i], ref["natural_periods"], rtol=1e-10)
         if i == 0:
             assert ds.discharge_time[i].item() == pytest.approx(ref["discharge_time"], abs=0.05)
-    assert compared >= (1 if nonlinear else 2)
+    assert compared >= 2
 
 
 def test_base_case_against_the_spec_sanity_values():

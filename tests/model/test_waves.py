@@ -285,11 +285,12 @@ def test_ensemble_moments_match_the_band_integral():
 def test_ensemble_moments_reproduce_the_reference_figures():
     # seastate-spec §8 V2 table: m0 means 2.32654 (rayleigh) and 2.32346 m² (deterministic) over
     # 2000 seeds, CV per realisation 0.174 / 0.005. Same seeds, same pinned draw: the means
-    # agree to the printed digits; the CV to its last digit (ddof not stated).
+    # agree to the printed digits; the CV within one unit of its last digit (measured 0.1733
+    # for rayleigh, with ddof 0 or 1, against the printed 0.174).
     for mode, mean, cv in (("rayleigh", 2.32654, 0.174), ("deterministic", 2.32346, 0.005)):
         m0 = spectral_moment(sea(2000, mode), 0)
         assert m0.mean() == pytest.approx(mean, abs=5e-6)
-        assert m0.std() / m0.mean() == pytest.approx(cv, abs=1.5e-3 if mode == "rayleigh" else 5e-4)
+        assert m0.std() / m0.mean() == pytest.approx(cv, abs=1e-3 if mode == "rayleigh" else 5e-4)
 
 
 def test_deterministic_amplitudes_fix_m0_of_one_seed():

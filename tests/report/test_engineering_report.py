@@ -85,13 +85,13 @@ def test_uncertainty_report_has_the_acceptance_probabilities(runs):
     assert list(rows) == ["unsafe", *CHECKS]
     assert rows["unsafe"][1] == str(int(indices.n_unsafe))
     # the table prints 4 significant digits
-    assert float(rows["unsafe"][3]) == pytest.approx(float(indices.unsafe_probability), abs=5e-4)
+    assert float(rows["unsafe"][3]) == pytest.approx(float(indices.unsafe_probability), rel=5e-4)
     for check in CHECKS:
         part = indices.sel(check=check)
         assert rows[check][1] == str(int(part.n_fail))
         for column, name in ((3, "fail_probability"), (4, "fail_probability_low"),
                              (5, "fail_probability_high")):
-            assert float(rows[check][column]) == pytest.approx(float(part[name]), abs=5e-4)
+            assert float(rows[check][column]) == pytest.approx(float(part[name]), rel=5e-4)
 
 
 def test_grid_report_has_the_failing_check_figure(runs):

@@ -101,8 +101,8 @@ def test_interval_width_shrinks_like_one_over_root_n(ishigami_run):
 
 def test_top_order_probability_from_the_bootstrap_resamples(ishigami_run):
     """Ishigami's total indices order x1 (0.5576) > x2 (0.4424) > x3 (0.2437): at
-    N = 4096 every one of 100 resamples keeps that order; at N = 16 the order is far from
-    settled. The same seed gives the same probabilities."""
+    N = 4096 every one of 100 resamples keeps that order; at N = 16 it is not settled (about 0.8
+    of the resamples keep it, against the 0.95 that settles a ranking). The same seed gives the same probabilities."""
     design, results = ishigami_run
     convergence = sobol_convergence(design, results, ["y"], seed=3)
     probability = convergence["top_order_probability"].sel(output="y")
