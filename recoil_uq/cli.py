@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
@@ -109,7 +110,8 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""")
 
 
 def _simulate(args: argparse.Namespace) -> int:
-
+    if args.png and not Path(args.png).resolve().parent.is_dir():   # before the solve
+        raise rq.RecoilUQError(f"--png {args.png}: its folder does not exist")
     samples = {name: [getattr(args, name)] for name in rq.FACTORS
                if getattr(args, name) is not None}
     ds = rq.simulate(samples, duration=args.duration,
@@ -133,7 +135,6 @@ def _simulate(args: argparse.Namespace) -> int:
             units = case[name].attrs.get("units", "")
         print(f"{name:26s} {text} {units}  ({case[name].attrs['long_name']})")
     if args.png:
-
         rq.save_figure(rq.plot_clearance_history(ds, sample=0), args.png)
         print(f"{args.png}: clearance LMRP-BOP against time")
     return 0 if case.status.item() == "ok" else 1

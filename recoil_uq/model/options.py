@@ -32,7 +32,7 @@ from recoil_uq.model.physics.waves import (MAX_COMPONENTS, RAO_NAMES, HeaveRAO, 
 
 __all__ = ["SolverOptions", "OptionError", "stored_options", "OptionRule", "OPTION_RULES",
            "DEFAULT_DURATION", "DEFAULT_IRREGULAR_DURATION", "DEFAULT_TIME_STEP",
-           "MAX_DURATION", "MAX_COLLISION_MARGIN", "FORMULATIONS", "FORCE_BALANCE_OPTIONS",
+           "MAX_DURATION", "MAX_COLLISION_MARGIN", "FORCE_BALANCE_OPTIONS", "SEA_STATE_OPTIONS",
            "rao_label"]
 
 #: Simulated time after disconnection when ``duration`` is not given [s].
@@ -267,12 +267,14 @@ OPTION_RULES: dict[str, OptionRule] = {
 }
 
 #: The formulations of model-spec-engineering E1 (the first is the default).
-FORMULATIONS = OPTION_RULES["formulation"].choices
 #: Options that only the force balance takes (E1); with the paper's formulation they must be None.
 FORCE_BALANCE_OPTIONS = ("tension_basis", "tensioner_stiffness", "dynamic_tension_limit",
                          "anti_recoil", "ars_direction", "clearance_margin",
                          "tensioner_force_limit", "effective_tension_limit",
                          "lmrp_velocity_limit")
+#: Options that only irregular heave uses (seastate-spec §4.1).
+SEA_STATE_OPTIONS = ("wave_spectrum", "spectrum_normalisation", "rao", "wave_components",
+                     "frequency_band", "component_amplitudes")
 
 
 @dataclass(frozen=True)

@@ -171,6 +171,9 @@ def load_config(path: "str | os.PathLike[str]") -> NightlyConfig:
             base_text = store.read_text(study_path)
         except OSError:
             raise fail(f"{where}.file", file, f"no such study file ({study_path})") from None
+        except UnicodeDecodeError as error:
+            raise fail(f"{where}.file", file, f"not a UTF-8 text file ({study_path}: "
+                       f"{error.reason})") from None
         study_text = apply_overrides(base_text, overrides, study_path) if overrides \
             else base_text
         source = f"{study_path}" + (f" (with the overrides of {path}: {where})"

@@ -108,6 +108,8 @@ def run_nightly(config: "str | os.PathLike[str] | NightlyConfig",
         config = load_config(config)
     night = _night(date)
     out_root = Path(out_root)
+    if out_root.exists() and not out_root.is_dir():
+        raise NightlyError(f"{out_root}: --out exists and is not a directory")
     history = load_history(out_root)  # checked before any work
     jobs = config.n_jobs if n_jobs is None else n_jobs
     night_dir = store.ensure_directory(out_root / night)

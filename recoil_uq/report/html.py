@@ -38,7 +38,7 @@ from recoil_uq.report.sections import (SECTIONS, Reruns, base_case_figure, facto
 from recoil_uq.study import store
 from recoil_uq.study.pipeline import (CONVERGENCE_FILE, REGIONAL_FILE, RESULTS_FILE,
                                       analysis_file)
-from recoil_uq.model.options import stored_options
+from recoil_uq.model.options import OPTION_RULES, SEA_STATE_OPTIONS, stored_options
 from recoil_uq.model.params import stored_parameters
 from recoil_uq.study.parser import parse_study
 
@@ -96,10 +96,10 @@ def _design_settings(results: xr.Dataset) -> dict[str, Any]:
 def _provenance(results: xr.Dataset, indices: xr.Dataset, out_dir: Path) -> dict[str, Any]:
     attrs = results.attrs
     options = stored_options(results.attrs)
-    effective = [(key, attrs[key]) for key in ("duration", "time_step", "dat_model", "drag",
-                                                "mud_friction", "mud_friction_sign",
-                                                "frontal_force_sign", "collision_margin")
-                 if key in attrs]
+    # what the solver used, as its dataset records it (the sea-state options with irregular
+    # heave only: a regular run records their unused defaults)
+    skip = SEA_STATE_OPTIONS if attrs.get("heave", "regular") == "regular" else ()
+    effective = [(key, attrs[key]) for key in OPTION_RULES if key in attrs and key not in skip]
     parameters = [(name, str(value)) for name, value in stored_parameters(attrs).items()]
     design_settings = _design_settings(results)
     return {
@@ -128,14 +128,14 @@ def _provenance(results: xr.Dataset, indices: xr.Dataset, out_dir: Path) -> dict
 
 def _option_text(name: str, value: Any) -> Any:
     """A solver option as the study file writes it (netCDF stores booleans as integers)."""
-    if isinstance(value, bool) or (name in ("drag", "keep_time_series") and value in (0, 1)):
+    if isinstance(value, bool) or (OPTION_RULES[name].kind == "bool" and value in (0, 1)):
         return "true" if value else "false"
     return value
 
 
 def _plain(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
     return value
 
 

@@ -14,6 +14,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
 from recoil_uq.errors import ReportError
+from recoil_uq.model.metrics import CHECKS
 from recoil_uq.study.analysis import SKIPPED_STATUS
 from recoil_uq.report.figures.common import (
     new_axes, display_unit, axis_label, degree_ticks, collision_margin)
@@ -21,14 +22,14 @@ from recoil_uq.report.figures.common import (
 __all__ = ["plot_envelope", "plot_failing_check", "cell_edges", "region_outline",
            "hatch_cells", "skipped_cells", "CHECK_COLOURS"]
 
-#: The colour of each cell category of :func:`plot_failing_check`: "safe", then one per
+#: The colour of each cell category of :func:`plot_failing_check` and of the settings plane:
+#: "safe", then one per
 #: acceptance check of :data:`~recoil_uq.model.metrics.CHECKS` (categorical, tab10 without
 #: its green, which is the safe cells').
-CHECK_COLOURS: dict[str, str] = {
-    "safe": "tab:green", "clearance": "tab:red", "stroke_up": "tab:blue",
-    "stroke_down": "tab:cyan", "max_tension": "tab:purple", "min_tension": "tab:pink",
-    "effective_tension": "tab:brown", "connected_tension": "tab:gray",
-    "lmrp_velocity": "tab:orange"}
+CHECK_COLOURS: dict[str, str] = dict(zip(
+    ("safe", *CHECKS),
+    ("tab:green", "tab:red", "tab:blue", "tab:cyan", "tab:purple", "tab:pink", "tab:brown",
+     "tab:gray", "tab:orange"), strict=True))
 
 
 def cell_edges(centres: np.ndarray) -> np.ndarray:

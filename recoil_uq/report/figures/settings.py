@@ -13,16 +13,13 @@ from matplotlib.patches import Patch
 
 from recoil_uq.errors import ReportError
 from recoil_uq.report.figures.common import axis_label, display_unit, new_axes, value_text
-from recoil_uq.report.figures.envelope import cell_edges, region_outline
+from recoil_uq.report.figures.envelope import CHECK_COLOURS, cell_edges, region_outline
 
 __all__ = ["plot_settings_plane", "condition_text", "PASSES", "FAILED_RUN"]
 
 #: Category of a setting none of whose runs fails a check.
 PASSES = "passes every check"
 FAILED_RUN = "failed run"
-_PASS_COLOUR = "#d9f0d3"
-_CHECK_COLOURS = ("tab:red", "tab:orange", "tab:purple", "tab:brown", "tab:pink", "tab:olive",
-                  "tab:cyan", "tab:blue", "tab:gray")
 
 
 def condition_text(ds: xr.Dataset, condition: int) -> str:
@@ -92,8 +89,7 @@ def plot_settings_plane(ds: xr.Dataset, condition: int = 0, *, ax: "Axes | None"
     part = ds.isel(condition=condition)
     checks = [str(k) for k in ds["check"].values]
     categories = [PASSES, *checks, FAILED_RUN]
-    colours = [_PASS_COLOUR, *(_CHECK_COLOURS[i % len(_CHECK_COLOURS)]
-                               for i in range(len(checks))), "0.6"]
+    colours = [CHECK_COLOURS["safe"], *(CHECK_COLOURS[c] for c in checks), "0.6"]
     first = np.asarray(part["first_failing_check"].values).astype(str)
     code = np.array([categories.index(f) if f else 0 for f in first])[plane]
     ax = new_axes(ax)
