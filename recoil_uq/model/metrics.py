@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Metric", "METRICS", "SCALAR_METRICS", "ANALYSABLE_METRICS", "CHECKS", "label_of",
+__all__ = ["Metric", "METRICS", "ANALYSABLE_METRICS", "CHECKS", "label_of",
            "metrics_of", "succeeded"]
 
 
@@ -164,8 +164,6 @@ METRICS["failed_checks"] = Metric("", "the failed acceptance checks, in table or
                                   "failed checks", kind="text", analysable=False,
                                   scope="force_balance")
 
-#: The float-per-sample outputs, in table order.
-SCALAR_METRICS = tuple(name for name, m in METRICS.items() if m.kind == "scalar")
 #: The outputs a study may analyse, in table order.
 ANALYSABLE_METRICS = tuple(name for name, m in METRICS.items() if m.analysable)
 

@@ -10,8 +10,9 @@ three doors used to disagree on, now one rule each:
 - ``time_step == duration`` is allowed: one step is a valid (coarse) solution.
 
 Invalid values raise :class:`OptionError` before any work, naming the option, the value and
-the allowed values. Options are stored with results as one JSON attribute
-(:meth:`SolverOptions.to_json`) and read back by :meth:`SolverOptions.from_json`.
+the allowed values. A study's options are stored with its results as one JSON attribute,
+``solver_options`` (the study file's ``[solver]`` table), read back by
+:func:`stored_options`.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import hashlib
 import numpy as np
 
 from recoil_uq.errors import ModelError
+from recoil_uq.model.physics.riser import INERTIAS
 from recoil_uq.model.physics.waves import (MAX_COMPONENTS, RAO_NAMES, HeaveRAO, SdofRAO,
                                            SpectrumTable, UnityRAO, rao_from_columns)
 
@@ -190,21 +192,6 @@ def rao_label(rao: Any) -> str:
     return "table:" + hashlib.sha1(np.ascontiguousarray(rows).tobytes()).hexdigest()
 
 
-def _jsonable(value: Any) -> Any:
-    """An option value as JSON data that :meth:`SolverOptions.from_mapping` reads back."""
-    if isinstance(value, HeaveRAO):
-        return {"frequency_rad_s": value.frequency.tolist(), "amplitude": value.amplitude.tolist(),
-                "phase_rad": value.phase.tolist()}
-    if isinstance(value, SdofRAO):
-        return {"sdof": {"natural_period": value.natural_period,
-                         "damping_ratio": value.damping_ratio}}
-    if isinstance(value, UnityRAO):
-        return "unity"
-    if isinstance(value, SpectrumTable):
-        return {"frequency": value.frequency.tolist(), "density": value.density.tolist()}
-    return value
-
-
 def _is_number(value: Any) -> bool:
     return not isinstance(value, (bool, np.bool_)) and isinstance(
         value, (int, float, np.integer, np.floating))
@@ -229,7 +216,7 @@ OPTION_RULES: dict[str, OptionRule] = {
     # The engineering formulation, model-spec-engineering E1-E9.
     "formulation": OptionRule("choice", choices=("wang_gao_2019", "force_balance"),
                               help="the paper's displacement model or the force balance (E1)"),
-    "inertia": OptionRule("choice", choices=("submerged", "dry", "dry_contents"), optional=True,
+    "inertia": OptionRule("choice", choices=INERTIAS, optional=True,
                           help="block inertia (E4.3); None: submerged (paper), dry (force balance)"),
     "stroke_limits": OptionRule("limits", "m", optional=True,
                                 help="piston stroke limits (s_down, s_up) from mid-stroke (E4.4)"),
@@ -374,29 +361,6 @@ class SolverOptions:
     def step(self) -> float:
         """The step actually taken [s]: ``duration / steps``."""
         return self.duration / self.steps
-
-    def given(self) -> dict[str, Any]:
-        """The options that differ from the defaults (what a study file sets); the duration
-        is compared with the default of the heave mode."""
-        default = dataclasses.replace(SolverOptions(), duration=SolverOptions(heave=self.heave).duration)
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
-                if _jsonable(getattr(self, f.name)) != _jsonable(getattr(default, f.name))}
-
-    def to_json(self) -> str:
-        """All options as one JSON object (the ``solver_options`` attribute of a dataset)."""
-        return json.dumps({f.name: _jsonable(getattr(self, f.name))
-                           for f in dataclasses.fields(self)}, sort_keys=True)
-
-    def as_keywords(self) -> dict[str, Any]:
-        """The options as :func:`recoil_uq.simulate` keywords."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-
-    @classmethod
-    def from_json(cls, text: "str | Mapping[str, Any] | None") -> "SolverOptions":
-        """Read back :meth:`to_json` (or a mapping, or an empty attribute: the defaults)."""
-        if not text:
-            return cls()
-        return cls.from_mapping(json.loads(text) if isinstance(text, str) else dict(text))
 
 
 def stored_options(attrs: Mapping[str, Any]) -> dict[str, Any]:

@@ -59,7 +59,7 @@ __all__ = ["analyze", "sobol_indices", "morris_indices", "uncertainty_statistics
            "sweep_summary", "grid_summary", "sweep_tables", "failed_runs", "wilson_interval",
            "wilson_score_interval", "sea_state_statistics", "acceptance_probabilities",
            "unsafe_runs", "SAFE_VARIABLE", "UNSAFE_VARIABLE", "SKIPPED_STATUS",
-           "DEFAULT_QUANTILES", "AnalysisError"]
+           "DEFAULT_QUANTILES", "DEFAULT_UNSAFE_PROBABILITY_LIMIT", "FAILED_POLICIES", "AnalysisError"]
 
 #: The per-run flags that decide whether a run of a sea-state grid is "unsafe" (seastate-spec
 #: §6, issue 13): a run that fails an acceptance check of the force balance (``safe`` false),
@@ -76,7 +76,7 @@ def unsafe_runs(results: xr.Dataset) -> tuple[np.ndarray, str]:
         return ~np.asarray(results[SAFE_VARIABLE].values, dtype=bool), "not safe"
     if UNSAFE_VARIABLE in results.data_vars:
         return np.asarray(results[UNSAFE_VARIABLE].values, dtype=bool), UNSAFE_VARIABLE
-    raise ValueError(f"results hold neither {SAFE_VARIABLE!r} nor {UNSAFE_VARIABLE!r} to count "
+    raise AnalysisError(f"results hold neither {SAFE_VARIABLE!r} nor {UNSAFE_VARIABLE!r} to count "
                      "unsafe runs")
 
 
@@ -87,6 +87,16 @@ class AnalysisError(StudyError):
 logger = logging.getLogger(__name__)
 
 DEFAULT_QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
+#: Failed-run policies of each analysis; the first one is the default.
+FAILED_POLICIES: dict[str, tuple[str, ...]] = {
+    "sobol": ("refuse", "drop_blocks"),
+    "morris": ("drop_trajectories", "refuse"),
+    "monte_carlo": ("refuse", "drop"),
+    "latin_hypercube": ("refuse", "drop"),
+    "sea_state_grid": ("refuse", "drop"),
+}
+#: Default P* of a sea-state grid: a cell is operable when the upper Wilson bound is below it.
+DEFAULT_UNSAFE_PROBABILITY_LIMIT = 0.01
 _MAX_LISTED = 20
 
 
@@ -209,6 +219,11 @@ def _factor_coords(design: Design) -> dict[str, Any]:
                                {"long_name": "factors of each group"})}
 
 
+def _check_policy(failed: str, kind: str) -> None:
+    if failed not in FAILED_POLICIES[kind]:
+        raise AnalysisError(f"failed = {failed!r}; allowed: {', '.join(FAILED_POLICIES[kind])}")
+
+
 def labelled_variable(dims: tuple[str, ...], data: Any, units: str, long_name: str
                       ) -> xr.Variable:
     """An ``xarray.Variable`` with its ``units`` and ``long_name``."""
@@ -258,8 +273,7 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
     if calc and not sampled:
         raise AnalysisError("calc_second_order=True but the design has no second-order samples "
                          "(build it with second_order=True)")
-    if failed not in ("refuse", "drop_blocks"):
-        raise AnalysisError(f"failed = {failed!r}; allowed: refuse, drop_blocks")
+    _check_policy(failed, "sobol")
     groups = design.settings["groups"]
     step = 2 * len(groups) + 2 if sampled else len(groups) + 2
     n_blocks = len(design) // step
@@ -365,8 +379,7 @@ def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] |
         raise AnalysisError(f"morris_indices needs a morris design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
-    if failed not in ("drop_trajectories", "refuse"):
-        raise AnalysisError(f"failed = {failed!r}; allowed: drop_trajectories, refuse")
+    _check_policy(failed, "morris")
     size = len(design.settings["groups"]) + 1
     n_traj = len(design) // size
     bad = failed_runs(results, outputs)
@@ -494,8 +507,7 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
                          f"design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
-    if failed not in ("refuse", "drop"):
-        raise AnalysisError(f"failed = {failed!r}; allowed: refuse, drop")
+    _check_policy(failed, "latin_hypercube")
     q = np.asarray(quantiles, dtype=float)
     if q.ndim != 1 or q.size == 0 or np.any((q < 0) | (q > 1)):
         raise AnalysisError(f"quantiles = {list(quantiles)!r} must be probabilities in [0, 1]")
@@ -621,11 +633,10 @@ def _uncertainty_inputs(design: Design, results: xr.Dataset, outputs: Sequence[s
                         failed: str) -> tuple[dict, np.ndarray, np.ndarray, list[str]]:
     """SALib problem, factor matrix and mask of the runs used (``failed`` policy), notes."""
     if design.kind not in UNCERTAINTY_KINDS:
-        raise ValueError(f"needs a {' or '.join(UNCERTAINTY_KINDS)} design, got "
+        raise AnalysisError(f"needs a {' or '.join(UNCERTAINTY_KINDS)} design, got "
                          f"{design.kind!r}")
     _check_results(design, results)
-    if failed not in ("refuse", "drop"):
-        raise ValueError(f"failed = {failed!r}; allowed: refuse, drop")
+    _check_policy(failed, "latin_hypercube")
     bad = failed_runs(results, outputs)
     notes = []
     if bad.any():
@@ -665,9 +676,9 @@ def regional_sensitivity(design: Design, results: xr.Dataset, output: str, *,
       empirical CDFs of the safe and of the unsafe runs at those values (for the figure).
     """
     if unsafe not in ("below", "above"):
-        raise ValueError(f"unsafe = {unsafe!r}; allowed: below, above")
+        raise AnalysisError(f"unsafe = {unsafe!r}; allowed: below, above")
     if isinstance(bins, bool) or not isinstance(bins, (int, np.integer)) or bins < 2:
-        raise ValueError(f"bins = {bins!r} must be an integer >= 2")
+        raise AnalysisError(f"bins = {bins!r} must be an integer >= 2")
     outputs = _select_outputs(results, [output])
     problem, x, ok, notes = _uncertainty_inputs(design, results, outputs, failed)
     x = x[ok]
@@ -913,7 +924,8 @@ def _on_cells(values: np.ndarray, run: np.ndarray, name: str) -> np.ndarray:
 def sea_state_statistics(design: Design, results: xr.Dataset,
                          outputs: Sequence[str] | None = None, *,
                          quantiles: Sequence[float] = DEFAULT_QUANTILES,
-                         conf_level: float = 0.95, unsafe_probability_limit: float = 0.01,
+                         conf_level: float = 0.95,
+                         unsafe_probability_limit: float = DEFAULT_UNSAFE_PROBABILITY_LIMIT,
                          failed: str = "refuse") -> xr.Dataset:
     """P(unsafe) per sea state with its Wilson interval, operability and the limiting Hs
     (seastate-spec §7.1).
@@ -931,13 +943,12 @@ def sea_state_statistics(design: Design, results: xr.Dataset,
     ``failed="refuse"`` raises on any failed run; ``"drop"`` leaves them out of n.
     """
     if design.kind != "sea_state_grid":
-        raise ValueError(f"sea_state_statistics needs a sea_state_grid design, got {design.kind!r}")
+        raise AnalysisError(f"sea_state_statistics needs a sea_state_grid design, got {design.kind!r}")
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
-    if failed not in ("refuse", "drop"):
-        raise ValueError(f"failed = {failed!r}; allowed: refuse, drop")
+    _check_policy(failed, "sea_state_grid")
     if not 0.0 < unsafe_probability_limit < 1.0:
-        raise ValueError(f"unsafe_probability_limit = {unsafe_probability_limit!r} must lie in (0, 1)")
+        raise AnalysisError(f"unsafe_probability_limit = {unsafe_probability_limit!r} must lie in (0, 1)")
     q = np.asarray(quantiles, dtype=float)
     bad = failed_runs(results, outputs)
     if bad.any() and failed == "refuse":

@@ -199,12 +199,6 @@ class FactorRange:
         return HeaveBound(self.max_velocity, self.max_acceleration, self.high, self.name,
                           self.frequency)
 
-    def limit(self, frequency: np.ndarray) -> np.ndarray:
-        """``A_max(ω)`` of Eq. 7.2 [unit of the factor]."""
-        if not self.bounded:
-            return np.full(np.shape(frequency), self.high)
-        return self.heave_bound.limit(frequency)
-
     def __post_init__(self) -> None:
         if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
             raise ValueError(f"factor {self.name!r}: range [{self.low!r}, {self.high!r}] must "

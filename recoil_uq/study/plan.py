@@ -6,14 +6,11 @@ arguments; :func:`build_design` reads the one and calls the other.
 
 from __future__ import annotations
 
-from typing import Sequence
-
 from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import ENGINEERING_FACTORS, FACTORS, base_values, factor_names
-from recoil_uq.study.designs import (DNV_LEVEL, KINDS, UNCERTAINTY_KINDS, Design, FactorRange,
-                                     grid_design, morris_design, sea_state_grid_design,
-                                     sobol_design, study_wave_seeds, sweep_design,
-                                     uncertainty_design)
+from recoil_uq.study.designs import (DNV_LEVEL, KINDS, UNCERTAINTY_KINDS, Design, grid_design,
+                                     morris_design, sea_state_grid_design, sobol_design,
+                                     study_wave_seeds, sweep_design, uncertainty_design)
 from recoil_uq.model.physics.waves import dnv_peak_enhancement
 from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
 from recoil_uq.study.settings import interval_trials, settings_design, uncertainty_grid
@@ -107,11 +104,11 @@ def _design(study: Study, base: dict, names, units, n: "int | None") -> Design:
         return grid_design({name: grid[name] for name in names if name in grid}, base,
                            units=units, heave_bound=study.heave_bound)
     if study.kind == "sobol":
-        return sobol_design(_ordered(study.ranges), options["n"] if n is None else n,
+        return sobol_design(study.ranges, options["n"] if n is None else n,
                             second_order=options["second_order"], seed=study.seed, base=base,
                             units=units)
     if study.kind == "morris":
-        return morris_design(_ordered(study.ranges), options["trajectories"],
+        return morris_design(study.ranges, options["trajectories"],
                              levels=options["levels"],
                              optimal_trajectories=options.get("optimal_trajectories"),
                              seed=study.seed, base=base, units=units)
@@ -124,9 +121,3 @@ def _design(study: Study, base: dict, names, units, n: "int | None") -> Design:
                                   options["n"], method=study.kind, seed=study.seed, base=base,
                                   units=units, heave_bound=study.heave_bound)
     raise ValueError(f"unknown design kind {study.kind!r}; allowed: {', '.join(KINDS)}")
-
-
-def _ordered(ranges: Sequence[FactorRange]) -> list[FactorRange]:
-    """Ranges in FACTOR_NAMES order, so that reordering a study file keeps the design."""
-    by_name = {r.name: r for r in ranges}
-    return [by_name[name] for name in FACTORS if name in by_name]

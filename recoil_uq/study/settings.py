@@ -57,7 +57,7 @@ FAILED_POLICIES = ("refuse", "unsafe")
 UNCERTAINTY_FACTORS = ("phase_deg", "wave_seed", "disconnect_time")
 #: Heave phases of a regular-heave study when ``[design.uncertainty]`` gives none.
 DEFAULT_PHASES = 12
-DEFAULT_UNSAFE_PROBABILITY_LIMIT = 0.05
+DEFAULT_SETTING_UNSAFE_LIMIT = 0.05
 
 #: Keys of ``[design]`` and ``[analysis]`` of a settings study.
 DESIGN_KEYS = ("kind", "conditions", "settings", "uncertainty")
@@ -169,7 +169,7 @@ def parse_analysis(parser: Any, table: Mapping[str, Any], design: Mapping[str, A
                           "\"probability\" takes a limit; set criterion = \"probability\"")
     if criterion == "probability":
         limit = parser.fraction(table.get("unsafe_probability_limit",
-                                          DEFAULT_UNSAFE_PROBABILITY_LIMIT),
+                                          DEFAULT_SETTING_UNSAFE_LIMIT),
                                 "analysis.unsafe_probability_limit",
                                 "the limit of P(unsafe)")
         trials = interval_trials(design)
@@ -327,7 +327,7 @@ def _scales(results: xr.Dataset, checks: Sequence[str], override: Mapping[str, f
 
 def settings_analysis(design: Design, results: xr.Dataset,
                       outputs: Sequence[str] | None = None, *, criterion: str = "all_pass",
-                      unsafe_probability_limit: float = DEFAULT_UNSAFE_PROBABILITY_LIMIT,
+                      unsafe_probability_limit: float = DEFAULT_SETTING_UNSAFE_LIMIT,
                       conf_level: float = 0.95, failed: str = "refuse",
                       margin_scale: Any = ()) -> xr.Dataset:
     """Per condition and setting: P(unsafe), P(fail) and worst margin of each check; per

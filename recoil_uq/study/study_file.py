@@ -115,8 +115,11 @@ from recoil_uq.study.designs import (SENSITIVITY_KINDS, Distribution, FactorRang
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import ANALYSABLE_METRICS
 from recoil_uq.errors import StudyError
+from recoil_uq.study.analysis import DEFAULT_QUANTILES, DEFAULT_UNSAFE_PROBABILITY_LIMIT
+from recoil_uq.study.analysis import FAILED_POLICIES as ANALYSIS_POLICIES
 
-__all__ = ["Study", "StudyError", "METRICS", "DEFAULT_OUTPUTS",
+__all__ = ["Study", "StudyError", "METRICS", "DEFAULT_OUTPUTS", "DEFAULT_QUANTILES",
+           "DEFAULT_UNSAFE_PROBABILITY_LIMIT",
            "FACTOR_KEYS", "FAILED_POLICIES", "REGIONAL_KEYS"]
 
 
@@ -124,7 +127,6 @@ __all__ = ["Study", "StudyError", "METRICS", "DEFAULT_OUTPUTS",
 METRICS = ANALYSABLE_METRICS
 DEFAULT_OUTPUTS = ("max_clearance", "min_clearance", "time_of_min_clearance")
 DEFAULT_CHUNK_SIZE = 512
-DEFAULT_QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 
 #: Keys that name a factor in a study file -> (factor name, file units per SI unit, unit in
 #: the file).
@@ -136,16 +138,8 @@ FACTOR_KEYS: dict[str, tuple[str, float, str]] = {
 
 
 #: Failed-run policies per design kind; the first one is the default.
-FAILED_POLICIES: dict[str, tuple[str, ...]] = {
-    "sobol": ("refuse", "drop_blocks"),
-    "morris": ("drop_trajectories", "refuse"),
-    "monte_carlo": ("refuse", "drop"),
-    "latin_hypercube": ("refuse", "drop"),
-    "sea_state_grid": ("refuse", "drop"),
-    "settings": settings_kind.FAILED_POLICIES,
-}
-#: Default P* of a sea-state grid: a cell is operable when the upper Wilson bound is below it.
-DEFAULT_UNSAFE_PROBABILITY_LIMIT = 0.01
+FAILED_POLICIES: dict[str, tuple[str, ...]] = {**ANALYSIS_POLICIES,
+                                               "settings": settings_kind.FAILED_POLICIES}
 
 #: ``[analysis]`` keys of uncertainty designs that ask for regional (RSA) and delta indices.
 REGIONAL_KEYS = ("rsa", "rsa_output", "rsa_threshold", "rsa_unsafe", "rsa_bins", "delta",
