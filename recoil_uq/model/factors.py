@@ -16,7 +16,8 @@ import pandas as pd
 
 from recoil_uq.errors import ModelError
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
-from recoil_uq.model.physics.waves import sea_state_violations
+from recoil_uq.model.physics.waves import (MAX_DISCONNECT_TIME, SEED_LIMIT,
+                                           sea_state_violations)
 
 __all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "PAPER_FACTORS", "REGULAR_HEAVE_FACTORS",
            "SEA_STATE_FACTORS", "SPECTRUM_FACTORS", "HEAVE_MODES", "RISER_GEOMETRY_GROUP",
@@ -119,9 +120,10 @@ FACTORS: dict[str, Factor] = {f.name: f for f in (
            (6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0), short="Tp"),
     Factor("peak_enhancement", "1", "JONSWAP peak enhancement factor gamma", 1.0, 7.0,
            (1.0, 2.0, 3.3, 5.0, 7.0), short="γ"),
-    Factor("wave_seed", "1", "seed of the wave realisation (PCG64)", 0.0, 2.0**53,
+    Factor("wave_seed", "1", "seed of the wave realisation (PCG64)", 0.0, float(SEED_LIMIT),
            (0.0,), high_inclusive=False, short="seed"),
-    Factor("disconnect_time", "s", "disconnect instant in the wave realisation", 0.0, 3600.0,
+    Factor("disconnect_time", "s", "disconnect instant in the wave realisation", 0.0,
+           MAX_DISCONNECT_TIME,
            (0.0, 90.0, 180.0, 270.0), short="t_d"),
 )}
 #: The regular-heave heave factors: the sinusoid A sin(ωt + φ) of model-spec §5.

@@ -539,8 +539,7 @@ def _refine_stiff_samples(batch, outputs, series, parameters, options: RunOption
 
 def _status(discharge) -> np.ndarray:
     status = np.full(discharge.size, "ok", dtype=object)
-    for i in np.flatnonzero(np.isnan(discharge)):
-        status[i] = f"mud column not empty after {MAX_DISCHARGE_TIME:g} s"
+    status[np.isnan(discharge)] = f"mud column not empty after {MAX_DISCHARGE_TIME:g} s"
     return status
 
 

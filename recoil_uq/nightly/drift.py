@@ -24,7 +24,7 @@ from typing import Any, Mapping
 import numpy as np
 import xarray as xr
 
-from recoil_uq.model.metrics import succeeded
+from recoil_uq.model.metrics import METRICS, succeeded
 from recoil_uq.report.reproduction import find_run
 
 __all__ = ["key_figures", "compare_figures", "night_drift", "DEFAULT_TOLERANCES"]
@@ -93,7 +93,7 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
                             ("time_of_min_clearance", "base case: time of min clearance")):
             if name in results.data_vars:
                 figures[f"base.{name}"] = _figure(
-                    label, results[name].values[base], "s" if "time" in name else "m",
+                    label, results[name].values[base], METRICS[name].unit,
                     "time" if "time" in name else "clearance",
                     headline=kind == "sweep" and name in ("max_clearance", "min_clearance"))
     if kind in ("sweep", "grid") and ok.any():

@@ -51,6 +51,7 @@ _KIND_TITLES = {"sweep": "one-at-a-time sweeps", "grid": "full-factorial grid",
                 "morris": "Morris screening", "sobol": "Sobol' variance-based sensitivity",
                 "monte_carlo": "Monte Carlo uncertainty propagation",
                 "latin_hypercube": "Latin hypercube uncertainty propagation",
+                "sea_state_grid": "sea-state operability: P(unsafe) per Hs × Tp",
                 "settings": "recoil settings: conditions × settings × uncertainty"}
 
 

@@ -23,6 +23,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from recoil_uq.model.metrics import METRICS
+
 __all__ = ["REFERENCE", "PublishedValue", "Check", "Claim", "PUBLISHED_VALUES", "CLAIMS",
            "REASONS", "TOLERANCES", "SIGNIFICANT_FRACTION"]
 
@@ -168,7 +170,7 @@ def _values() -> tuple[PublishedValue, ...]:
     values: list[PublishedValue] = []
 
     def add(key, source, output, factor, factor_value, value, reason, note=""):
-        unit = "s" if output.startswith("time") or output == "discharge_time" else "m"
+        unit = METRICS[output].unit
         tolerance = ("discharge" if output == "discharge_time"
                      else "time" if output.startswith("time") else "clearance")
         values.append(PublishedValue(key, source, output, factor, float(factor_value),

@@ -22,7 +22,7 @@ import pandas as pd
 import xarray as xr
 
 from recoil_uq.errors import ReportError
-from recoil_uq.model.metrics import label_of, succeeded
+from recoil_uq.model.metrics import METRICS, label_of, succeeded
 from recoil_uq.model.factors import FACTORS, base_values
 from recoil_uq.report.paper import (CLAIMS, PUBLISHED_VALUES, REASONS, SIGNIFICANT_FRACTION,
                                     TOLERANCES, Check, Claim, PublishedValue)
@@ -451,7 +451,7 @@ def paper_sweep_reference(factor: str, outputs: Sequence[str],
         for (name, x), value in chosen.items():
             if name == output:
                 column[points.index(x)] = value.value
-        data[output] = (factor, column, {"units": "s" if "time" in output else "m"})
+        data[output] = (factor, column, {"units": METRICS[output].unit})
     sources = sorted({v.source for v in chosen.values()}, key=lambda s: (s.startswith("Fig"), s))
     coord = (factor, np.asarray(points, dtype=float),
              {"units": FACTORS[factor].unit, "long_name": FACTORS[factor].long_name})
