@@ -799,10 +799,12 @@ def delta_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
 # sweeps and grids
 
 
-def _kept_variables(results: xr.Dataset, outputs: Sequence[str]) -> list[str]:
-    # safe and failed_checks: the first failing check of each cell (force balance, E8)
-    extra = [name for name in ("status", "collision", SAFE_VARIABLE, "failed_checks") if name in results.data_vars
-             and results[name].dims == ("sample",) and name not in outputs]
+def kept_variables(results: xr.Dataset, outputs: Sequence[str]) -> list[str]:
+    """``outputs`` and the per-run flags a grid lays out beside them: status, collision and
+    (force balance, E8) safe and failed_checks, the first failing check of each cell."""
+    extra = [name for name in ("status", "collision", SAFE_VARIABLE, "failed_checks")
+             if name in results.data_vars and results[name].dims == ("sample",)
+             and name not in outputs]
     return list(outputs) + extra
 
 
@@ -822,7 +824,7 @@ def sweep_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
     factor = labels["factor"].astype(str).to_numpy()
     units = [design.units.get(f, "") for f in factor]
     data = {name: results[name].reset_coords(drop=True).variable
-            for name in _kept_variables(results, outputs)}
+            for name in kept_variables(results, outputs)}
     coords = {
         "sample": ("sample", np.arange(len(design))),
         "sweep": ("sample", labels["sweep"].astype(str).to_numpy(), {"long_name": "sweep"}),
@@ -877,7 +879,7 @@ def grid_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | N
     run = np.ones(int(np.prod(shape)), dtype=bool)
     run[design.settings.get("skipped_cell_index", [])] = False
     data = {}
-    for name in _kept_variables(results, outputs):
+    for name in kept_variables(results, outputs):
         var = results[name]
         data[name] = xr.Variable(dims, _on_cells(np.asarray(var.values), run, name).reshape(shape),
                                  dict(var.attrs))
@@ -898,23 +900,28 @@ def grid_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | N
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
+def not_run_fill(name: str, dtype: np.dtype) -> Any:
+    """What a grid cell that no run has holds for the variable ``name`` of ``dtype``: NaN,
+    −1, False, or for text :data:`SKIPPED_STATUS` (``status``) and ''."""
+    if dtype.kind == "f":
+        return np.nan
+    if dtype.kind in "iu":
+        return -1
+    if dtype.kind == "b":
+        return False
+    return SKIPPED_STATUS if name == "status" else ""
+
+
 def _on_cells(values: np.ndarray, run: np.ndarray, name: str) -> np.ndarray:
-    """Per-run ``values`` spread over the grid cells, the cells not run (``~run``) filled by
-    dtype: NaN, −1, False, or for strings :data:`SKIPPED_STATUS` (``status``) and ''."""
+    """Per-run ``values`` spread over the grid cells, the cells not run (``~run``) filled
+    with :func:`not_run_fill`."""
     if run.all():
         return values
-    if values.dtype.kind == "f":
-        fill: Any = np.nan
-    elif values.dtype.kind in "iu":
-        fill = -1
-    elif values.dtype.kind == "b":
-        fill = False
-    else:
-        fill = SKIPPED_STATUS if name == "status" else ""
-        values = values.astype(object)
-    cells = np.full(run.size, fill, dtype=values.dtype)
+    text = values.dtype.kind in "UO"
+    cells = np.full(run.size, not_run_fill(name, values.dtype),
+                    dtype=object if text else values.dtype)
     cells[run] = values
-    return cells.astype(str) if values.dtype == object else cells
+    return cells.astype(str) if text else cells
 
 
 # --------------------------------------------------------------------------------------------

@@ -25,7 +25,7 @@ from recoil_uq.model.metrics import METRICS, succeeded
 from recoil_uq.model.options import stored_options
 from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.solver import simulate
-from recoil_uq.study.analysis import SKIPPED_STATUS
+from recoil_uq.study.analysis import kept_variables, not_run_fill
 
 __all__ = ["rerun", "sweep_samples", "sweep_time_series", "grid_from_results"]
 
@@ -175,8 +175,7 @@ def grid_from_results(results: xr.Dataset, dims: Sequence[str] = ("phase_deg", "
     ``collision`` and (force balance) ``safe`` and ``failed_checks``, with their attributes;
     the dims become coordinates with the factors' units and long names. The same layout as
     the grid study's ``indices.nc``: a combination no run has (a cell a heave bound skipped)
-    gets NaN outputs, False flags, no failed checks and ``status``
-    :data:`~recoil_uq.study.analysis.SKIPPED_STATUS`.
+    gets what :func:`~recoil_uq.study.analysis.not_run_fill` gives, as in ``indices.nc``.
     """
     dims = list(dims)
     for name in dims:
@@ -185,20 +184,16 @@ def grid_from_results(results: xr.Dataset, dims: Sequence[str] = ("phase_deg", "
     if outputs is None:
         outputs = [name for name, var in results.data_vars.items()
                    if var.dims == ("sample",) and np.issubdtype(var.dtype, np.floating)]
-    keep = list(outputs) + [name for name in ("status", "collision", "safe", "failed_checks")
-                            if name in results.data_vars and name not in outputs]
+    keep = kept_variables(results, outputs)
     keys = pd.MultiIndex.from_arrays([np.asarray(results[name].values) for name in dims])
     if keys.has_duplicates:
         raise ValueError(f"runs repeat a combination of {dims}: not a grid over them alone")
     flat = results[keep].reset_coords(drop=True).assign_coords(
         {name: ("sample", np.asarray(results[name].values)) for name in dims})
-    fill = {name: False for name in ("collision", "safe") if name in keep}
-    fill.update({name: text for name, text in (("status", SKIPPED_STATUS), ("failed_checks", ""))
-                 if name in keep})
-    text = [name for name in ("status", "failed_checks") if name in keep]
+    text = [name for name in keep if flat[name].dtype.kind in "UO"]
+    fill = {name: not_run_fill(name, flat[name].dtype) for name in keep}
     flat = flat.assign({name: flat[name].astype(object) for name in text})   # room for the fill
-    grid = flat.set_index(sample=dims).unstack("sample", fill_value={**fill, **{
-        name: np.nan for name in keep if name not in fill}})
+    grid = flat.set_index(sample=dims).unstack("sample", fill_value=fill)
     grid = grid.assign({name: grid[name].astype(str) for name in text})
     for name in dims:
         grid[name].attrs = dict(results[name].attrs)
