@@ -19,6 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from recoil_uq.model.params import RecoilParameters
+from recoil_uq.model.physics.tensioner import gas_law_force, gas_law_stiffness
 
 __all__ = ["Weights", "weights", "bore_area", "reference_top_tension", "rod_end_precharge",
            "gas_force", "gas_stiffness", "GasSpring", "connected_state", "equilibrium_piston",
@@ -270,15 +271,7 @@ def gas_force(xp, precharge, parameters: RecoilParameters):
     >>> round(float(gas_force(0.0, precharge, p)) / 1e6, 6)
     15.769599
     """
-    p = parameters
-    rod = p.rod_end_volume + p.rod_end_area * xp
-    rear = p.rear_end_volume - p.rear_end_area * xp
-    with np.errstate(invalid="ignore", divide="ignore"):
-        force = p.tensioner_units * (
-            precharge * (p.rod_end_volume / rod) ** p.polytropic_exponent * p.rod_end_area
-            - p.rear_end_pressure * (p.rear_end_volume / rear) ** p.polytropic_exponent
-            * p.rear_end_area)
-    return np.where((rod > 0) & (rear > 0), force, np.nan)
+    return gas_law_force(xp, parameters.tensioner_units, precharge, parameters)
 
 
 def gas_stiffness(xp, precharge, parameters: RecoilParameters):
@@ -326,15 +319,7 @@ def gas_stiffness(xp, precharge, parameters: RecoilParameters):
     >>> round(float(gas_stiffness(0.0, precharge, p)) / 1e3, 4)
     727.3373
     """
-    p = parameters
-    n = p.polytropic_exponent
-    rod = p.rod_end_volume + p.rod_end_area * xp
-    rear = p.rear_end_volume - p.rear_end_area * xp
-    with np.errstate(invalid="ignore", divide="ignore"):
-        stiffness = p.tensioner_units * n * (
-            precharge * p.rod_end_area**2 * p.rod_end_volume**n / rod ** (n + 1)
-            + p.rear_end_pressure * p.rear_end_area**2 * p.rear_end_volume**n / rear ** (n + 1))
-    return np.where((rod > 0) & (rear > 0), stiffness, np.nan)
+    return gas_law_stiffness(xp, parameters.tensioner_units, precharge, parameters)
 
 
 class GasSpring(NamedTuple):

@@ -15,7 +15,8 @@ import numpy as np
 from recoil_uq.model.params import RecoilParameters
 from recoil_uq.errors import ModelError
 
-__all__ = ["gas_volumes", "dat_force", "dat_stiffness", "linear_dat_stiffness"]
+__all__ = ["gas_volumes", "dat_force", "dat_stiffness", "gas_law_force", "gas_law_stiffness",
+           "linear_dat_stiffness"]
 
 
 def gas_volumes(piston_displacement, parameters: RecoilParameters):
@@ -107,12 +108,20 @@ def dat_force(piston_displacement, parameters: RecoilParameters):
     >>> round(float(dat_force(0.0, wang_gao_2019)) / 1e6, 5)
     6.80739
     """
+    return gas_law_force(piston_displacement, parameters.tensioner_count,
+                         parameters.rod_end_pressure, parameters)
+
+
+def gas_law_force(piston_displacement, units, rod_end_pressure, parameters: RecoilParameters):
+    """Eq. (3) for ``units`` tensioners whose rod-end gas is at ``rod_end_pressure`` [Pa] at
+    xp = 0: :func:`dat_force` with the paper's N and p_hi, the force balance's gas law
+    (:func:`~recoil_uq.model.physics.tension.gas_force`) with N_u and the precharge [N]."""
     p = parameters
     rod, rear = gas_volumes(piston_displacement, p)
     with np.errstate(invalid="ignore", divide="ignore"):
-        rod_term = p.rod_end_pressure * (p.rod_end_volume / rod) ** p.polytropic_exponent
+        rod_term = rod_end_pressure * (p.rod_end_volume / rod) ** p.polytropic_exponent
         rear_term = p.rear_end_pressure * (p.rear_end_volume / rear) ** p.polytropic_exponent
-    force = p.tensioner_count * (rod_term * p.rod_end_area - rear_term * p.rear_end_area)
+    force = units * (rod_term * p.rod_end_area - rear_term * p.rear_end_area)
     return np.where((rod > 0) & (rear > 0), force, np.nan)
 
 
@@ -156,13 +165,20 @@ def dat_stiffness(piston_displacement, parameters: RecoilParameters):
     >>> round(float(dat_stiffness(0.0, wang_gao_2019)) / 1e3, 3)
     315.86
     """
+    return gas_law_stiffness(piston_displacement, parameters.tensioner_count,
+                             parameters.rod_end_pressure, parameters)
+
+
+def gas_law_stiffness(piston_displacement, units, rod_end_pressure,
+                      parameters: RecoilParameters):
+    """Eq. (4), −d/dxp of :func:`gas_law_force`, for ``units`` tensioners [N/m]."""
     p = parameters
     n = p.polytropic_exponent
     rod, rear = gas_volumes(piston_displacement, p)
     with np.errstate(invalid="ignore", divide="ignore"):
-        rod_term = p.rod_end_pressure * p.rod_end_area**2 * p.rod_end_volume**n / rod ** (n + 1)
+        rod_term = rod_end_pressure * p.rod_end_area**2 * p.rod_end_volume**n / rod ** (n + 1)
         rear_term = p.rear_end_pressure * p.rear_end_area**2 * p.rear_end_volume**n / rear ** (n + 1)
-    stiffness = p.tensioner_count * n * (rod_term + rear_term)
+    stiffness = units * n * (rod_term + rear_term)
     return np.where((rod > 0) & (rear > 0), stiffness, np.nan)
 
 
