@@ -24,7 +24,8 @@ from recoil_uq.model.physics.riser import inertia_masses, riser_properties, stif
 from recoil_uq.model.physics.tension import (GasSpring, bore_area, connected_state,
                                              equilibrium_piston, gas_stiffness,
                                              reference_top_tension, rod_end_precharge, weights)
-from recoil_uq.model.physics.tensioner import dat_force, dat_stiffness, linear_dat_stiffness
+from recoil_uq.model.physics.tensioner import (continued_gas_law, dat_force, dat_stiffness,
+                                               linear_dat_stiffness)
 from recoil_uq.model.integrator import sum3, to_modal, to_physical
 
 __all__ = ["RunOptions", "Batch", "Forcing", "Tensioner", "subset_batch", "normal_modes",
@@ -321,9 +322,9 @@ class Forcing:
         u1 = sum3(self.on_top, q)
         xp = u1 - x0
         # Beyond the stroke limits the gas law is continued by its tangent (E4.4).
-        edge = np.clip(xp, b.stroke_low, b.stroke_high)
-        stiffness = dat_stiffness(edge, self.parameters)
-        force = dat_force(edge, self.parameters) - stiffness * (xp - edge)
+        force, stiffness = continued_gas_law(xp, b.stroke_low, b.stroke_high,
+                                             self.parameters.tensioner_count,
+                                             self.parameters.rod_end_pressure, self.parameters)
         excess = np.abs(b.dat_factor * stiffness - b.top_stiffness)
         np.maximum(self.stiffness_ratio, np.sqrt(excess / b.masses[0]), out=self.stiffness_ratio)
         return b.dat_factor * (force - self.preload) + b.top_stiffness * u1

@@ -19,7 +19,8 @@ from typing import NamedTuple
 import numpy as np
 
 from recoil_uq.model.params import RecoilParameters
-from recoil_uq.model.physics.tensioner import gas_law_force, gas_law_stiffness
+from recoil_uq.model.physics.tensioner import (continued_gas_law, gas_law_force,
+                                               gas_law_stiffness)
 
 __all__ = ["Weights", "weights", "bore_area", "reference_top_tension", "rod_end_precharge",
            "gas_force", "gas_stiffness", "GasSpring", "connected_state", "equilibrium_piston",
@@ -415,9 +416,8 @@ class GasSpring(NamedTuple):
         """
         if not self.nonlinear:
             return self.setting - self.stiffness * xp, self.stiffness
-        edge = np.clip(xp, self.low, self.high)           # xp inside, the limit beyond it
-        stiffness = gas_stiffness(edge, self.precharge, parameters)
-        law = gas_force(edge, self.precharge, parameters) - stiffness * (xp - edge)
+        law, stiffness = continued_gas_law(xp, self.low, self.high, parameters.tensioner_units,
+                                           self.precharge, parameters)
         return (self.setting + self.factor * (law - self.setting), self.factor * stiffness)
 
     def force(self, xp, parameters: RecoilParameters):

@@ -16,6 +16,7 @@ from recoil_uq.model.params import RecoilParameters
 from recoil_uq.errors import ModelError
 
 __all__ = ["gas_volumes", "dat_force", "dat_stiffness", "gas_law_force", "gas_law_stiffness",
+           "continued_gas_law",
            "linear_dat_stiffness"]
 
 
@@ -180,6 +181,18 @@ def gas_law_stiffness(piston_displacement, units, rod_end_pressure,
         rear_term = p.rear_end_pressure * p.rear_end_area**2 * p.rear_end_volume**n / rear ** (n + 1)
     stiffness = units * n * (rod_term + rear_term)
     return np.where((rod > 0) & (rear > 0), stiffness, np.nan)
+
+
+def continued_gas_law(piston_displacement, low, high, units, rod_end_pressure,
+                      parameters: RecoilParameters):
+    """Force [N] and stiffness [N/m] of :func:`gas_law_force` inside the stroke limits
+    ``[low, high]`` [m], continued beyond them by its tangent at the limit (C¹;
+    model-spec-engineering E4.4)."""
+    xp = np.asarray(piston_displacement, dtype=float)
+    edge = np.clip(xp, low, high)
+    stiffness = gas_law_stiffness(edge, units, rod_end_pressure, parameters)
+    return gas_law_force(edge, units, rod_end_pressure, parameters) - stiffness * (xp - edge), \
+        stiffness
 
 
 def linear_dat_stiffness(parameters: RecoilParameters) -> float:
