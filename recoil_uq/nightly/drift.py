@@ -26,6 +26,7 @@ import xarray as xr
 
 from recoil_uq.model.metrics import METRICS, succeeded
 from recoil_uq.report.reproduction import find_run
+from recoil_uq.study.settings import factor_names_of
 
 __all__ = ["key_figures", "compare_figures", "night_drift", "DEFAULT_TOLERANCES"]
 
@@ -181,9 +182,7 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
 
 def _recommendations(ds: xr.Dataset) -> dict[str, dict[str, Any]]:
     """A settings study's recommendation per condition, as text: any change is drift."""
-    conditions = [n.strip() for n in str(ds.attrs.get("condition_factors", "")).split(",")
-                  if n.strip()]
-    settings = [n.strip() for n in str(ds.attrs.get("setting_factors", "")).split(",")]
+    conditions, settings = factor_names_of(ds, "condition"), factor_names_of(ds, "setting")
     figures = {}
     for c in range(ds.sizes["condition"]):
         where = ", ".join(f"{n}={float(ds[n].values[c]):g}" for n in conditions) or "base"

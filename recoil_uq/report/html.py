@@ -36,8 +36,8 @@ from recoil_uq.report.sections import (SECTIONS, Reruns, base_case_figure, facto
                                        failed_table, formulation_statement,
                                        reproduction_section, status_counts, summary_findings)
 from recoil_uq.study import store
-from recoil_uq.study.pipeline import (CONVERGENCE_FILE, REGIONAL_FILE, RESULTS_FILE,
-                                      analysis_file)
+from recoil_uq.study.pipeline import (CONVERGENCE_FILE, REGIONAL_FILE, analysis_file,
+                                      load_results, stored_design_settings)
 from recoil_uq.model.options import OPTION_RULES, SEA_STATE_OPTIONS, stored_options
 from recoil_uq.model.params import stored_parameters
 from recoil_uq.study.parser import parse_study
@@ -67,10 +67,7 @@ def _read(path: Path, out_dir: Path) -> xr.Dataset:
 
 def _load(out_dir: Path) -> tuple[xr.Dataset, xr.Dataset]:
     """``results.nc`` and the analysis file of its design kind (:func:`analysis_file`)."""
-    results = _read(out_dir / RESULTS_FILE, out_dir)
-    if "study_text" not in results.attrs:
-        raise ReportError(f"{out_dir / RESULTS_FILE}: study_text: missing: not a results "
-                          "file of recoil-uq run")
+    results = load_results(out_dir)
     kind = str(results.attrs.get("design_kind", ""))
     return results, _read(out_dir / analysis_file(kind), out_dir)
 
@@ -88,12 +85,6 @@ def _load_extra(out_dir: Path) -> dict[str, xr.Dataset]:
     return extra
 
 
-def _design_settings(results: xr.Dataset) -> dict[str, Any]:
-    """The design's settings as the run stored them (JSON), {} when absent."""
-    text = results.attrs.get("design_settings", "")
-    return json.loads(text) if isinstance(text, str) and text else {}
-
-
 def _provenance(results: xr.Dataset, indices: xr.Dataset, out_dir: Path) -> dict[str, Any]:
     attrs = results.attrs
     options = stored_options(results.attrs)
@@ -102,7 +93,7 @@ def _provenance(results: xr.Dataset, indices: xr.Dataset, out_dir: Path) -> dict
     skip = SEA_STATE_OPTIONS if attrs.get("heave", "regular") == "regular" else ()
     effective = [(key, attrs[key]) for key in OPTION_RULES if key in attrs and key not in skip]
     parameters = [(name, str(value)) for name, value in stored_parameters(attrs).items()]
-    design_settings = _design_settings(results)
+    design_settings = stored_design_settings(results.attrs)
     return {
         "study_name": str(attrs.get("study_name", out_dir.name)),
         "study_source": str(attrs.get("study_source", "")),
@@ -191,7 +182,7 @@ def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.P
         "margin": collision_margin(results),
         "outputs": [(label_of(o), o) for o in outputs],
         "figures": figures, "tables": tables, "failed": failed_table(results),
-        "notes": notes, "findings": summary_findings(kind, extra, indices, _design_settings(results)), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
+        "notes": notes, "findings": summary_findings(kind, extra, indices, stored_design_settings(results.attrs)), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
         "factor_summary": factor_summary(results),
         "formulation": formulation_statement(results),
         "n_unsafe": (int((~np.asarray(results["safe"].values, dtype=bool)).sum())

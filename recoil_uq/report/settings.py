@@ -6,15 +6,12 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from recoil_uq.study.settings import factor_names_of
 from recoil_uq.report.figures.settings import condition_text, plot_settings_plane
 from recoil_uq.report.page import (Cell, Table, embed_figure, factor_cell, factor_header,
                                    number_cell, text_cell)
 
 __all__ = ["settings_section", "settings_findings", "limit_text"]
-
-
-def _names(ds: xr.Dataset, key: str) -> list[str]:
-    return [n.strip() for n in str(ds.attrs.get(key, "")).split(",") if n.strip()]
 
 
 def _margin_cell(value: float, unit: str) -> Cell:
@@ -73,7 +70,7 @@ def settings_findings(ds: xr.Dataset) -> list[str]:
 
 
 def _recommendation_table(ds: xr.Dataset) -> Table:
-    conditions, settings = _names(ds, "condition_factors"), _names(ds, "setting_factors")
+    conditions, settings = factor_names_of(ds, "condition"), factor_names_of(ds, "setting")
     checks = [str(k) for k in ds["check"].values]
     units = [str(u) for u in ds["check_units"].values]
     rows = []
@@ -116,7 +113,7 @@ def _recommendation_table(ds: xr.Dataset) -> Table:
 
 
 def _all_settings_table(ds: xr.Dataset) -> Table:
-    conditions, settings = _names(ds, "condition_factors"), _names(ds, "setting_factors")
+    conditions, settings = factor_names_of(ds, "condition"), factor_names_of(ds, "setting")
     rows = []
     for c in range(ds.sizes["condition"]):
         part = ds.isel(condition=c)

@@ -30,7 +30,7 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 import xarray as xr
@@ -50,8 +50,8 @@ from recoil_uq.study.parser import load_study, parse_study
 from recoil_uq._version import __version__
 from recoil_uq.errors import StudyError
 
-__all__ = ["run_study", "analyze_dir", "analysis_file", "RunResult", "RunError", "RESULTS_FILE",
-           "INDICES_FILE", "CONVERGENCE_FILE", "REGIONAL_FILE", "STUDY_FILE", "CHUNK_DIR"]
+__all__ = ["run_study", "analyze_dir", "analysis_file", "load_results", "stored_design_settings",
+           "RunResult", "RunError", "RESULTS_FILE", "INDICES_FILE", "CONVERGENCE_FILE", "REGIONAL_FILE", "STUDY_FILE", "CHUNK_DIR"]
 
 RESULTS_FILE = "results.nc"
 INDICES_FILE = "indices.nc"
@@ -170,26 +170,38 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
                      **extra)
 
 
+def load_results(out_dir: "str | os.PathLike[str]") -> xr.Dataset:
+    """``out_dir/results.nc`` of a ``recoil-uq run``; a one-line :class:`RunError` when it
+    is missing, unreadable or not a run's results (no ``study_text``)."""
+    path = Path(out_dir) / RESULTS_FILE
+    if not path.is_file():
+        raise RunError(f"{path}: no results file; run the study first "
+                       f"(recoil-uq run STUDY.toml --out {out_dir})")
+    try:
+        results = store.load_dataset(path)
+    except (OSError, ValueError) as error:
+        raise RunError(f"{path}: cannot read the results file ({error})") from None
+    if "study_text" not in results.attrs:
+        raise RunError(f"{path}: study_text: missing: not a results file of recoil-uq run")
+    return results
+
+
+def stored_design_settings(attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``design_settings`` JSON attribute of a results file, decoded ({} when absent)."""
+    text = attrs.get("design_settings", "")
+    return json.loads(text) if isinstance(text, str) and text else {}
+
+
 def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
     """Analyse ``out_dir/results.nc`` again (for example after a change of the analysis code)
     and write ``out_dir/indices.nc``. The study is the one stored in the results file."""
     out_dir = Path(out_dir)
     results_path = out_dir / RESULTS_FILE
-    if not results_path.is_file():
-        raise RunError(f"{results_path}: no results file; run the study first "
-                       "(recoil-uq run STUDY.toml --out DIR)")
-    try:
-        results = store.load_dataset(results_path)
-    except (OSError, ValueError) as error:
-        raise RunError(f"{results_path}: cannot read the results file ({error})") from None
-    if "study_text" not in results.attrs:
-        raise RunError(f"{results_path}: study_text: missing: not a results file of "
-                       "recoil-uq run")
+    results = load_results(out_dir)
     study = parse_study(results.attrs["study_text"], source=f"{results_path}:study_text")
     n = None
     if study.kind == "sobol":  # the n the run reached (design.stop may have doubled it)
-        n = int(json.loads(results.attrs.get("design_settings", "{}")).get(
-            "n", study.design_options["n"]))
+        n = int(stored_design_settings(results.attrs).get("n", study.design_options["n"]))
     design = build_design(study, n=n)
     if results.sizes.get(runner.SAMPLE_DIM) != len(design) or not all(
             name in results.coords

@@ -41,7 +41,7 @@ from recoil_uq.study.designs import Design, study_wave_seeds
 
 __all__ = ["SETTINGS_KIND", "CRITERIA", "FAILED_POLICIES", "UNCERTAINTY_FACTORS",
            "DEFAULT_PHASES", "settings_design", "settings_analysis", "recommend",
-           "check_names", "parse_design", "parse_analysis",
+           "check_names", "factor_names_of", "parse_design", "parse_analysis",
            "uncertainty_grid", "interval_trials", "SETTINGS_FILE", "DESIGN_KEYS", "ANALYSIS_KEYS"]
 
 SETTINGS_KIND = "settings"
@@ -288,6 +288,13 @@ def settings_design(conditions: Mapping[str, Sequence[float]],
 
 # --------------------------------------------------------------------------------------------
 # analysis
+
+
+def factor_names_of(ds: xr.Dataset, part: str) -> list[str]:
+    """The factors of ``part`` ("condition", "setting" or "uncertainty") of a settings.nc,
+    as :func:`settings_analysis` records them in ``<part>_factors``."""
+    return [n.strip() for n in str(ds.attrs.get(f"{part}_factors", "")).split(",")
+            if n.strip()]
 
 
 def check_names(results: xr.Dataset) -> list[str]:

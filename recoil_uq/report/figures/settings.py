@@ -14,6 +14,7 @@ from matplotlib.patches import Patch
 from recoil_uq.errors import ReportError
 from recoil_uq.report.figures.common import axis_label, display_unit, new_axes, value_text
 from recoil_uq.report.figures.envelope import CHECK_COLOURS, cell_edges, region_outline
+from recoil_uq.study.settings import factor_names_of
 
 __all__ = ["plot_settings_plane", "condition_text", "PASSES", "FAILED_RUN"]
 
@@ -24,8 +25,7 @@ FAILED_RUN = "failed run"
 
 def condition_text(ds: xr.Dataset, condition: int) -> str:
     """``"water depth 3000 m, heave amplitude 2.21 m"``: the condition in words."""
-    names = [n.strip() for n in str(ds.attrs.get("condition_factors", "")).split(",")
-             if n.strip()]
+    names = factor_names_of(ds, "condition")
     if not names:
         return "the one condition"
     part = ds.isel(condition=condition)
@@ -36,7 +36,7 @@ def condition_text(ds: xr.Dataset, condition: int) -> str:
 def _plane(ds: xr.Dataset, x: str, y: "str | None", condition: int
            ) -> tuple[np.ndarray, dict[str, float]]:
     """Setting indices on the (y, x) plane at the recommendation's other setting values."""
-    names = [n.strip() for n in str(ds.attrs["setting_factors"]).split(",")]
+    names = factor_names_of(ds, "setting")
     shape = [int(v) for v in np.atleast_1d(ds.attrs["settings_shape"])]
     index = np.arange(ds.sizes["setting"]).reshape(shape)
     rec = int(ds["recommended_setting"].values[condition])
@@ -80,7 +80,7 @@ def plot_settings_plane(ds: xr.Dataset, condition: int = 0, *, ax: "Axes | None"
     """
     if "feasible" not in ds or "setting_factors" not in ds.attrs:
         raise ReportError("plot_settings_plane needs the settings.nc of a settings study")
-    names = [n.strip() for n in str(ds.attrs["setting_factors"]).split(",")]
+    names = factor_names_of(ds, "setting")
     if x not in names:
         x = names[0]
     if y not in names or y == x:
