@@ -76,12 +76,13 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""")
                                   f"study range {factor.range_text()}, base {factor.base():g}")
     solver = parser.add_argument_group("solver options")
     solver.add_argument("--duration", type=float, default=None,
-                        help=f"simulated time [s] (default {rq.DEFAULT_DURATION:g})")
+                        help=f"simulated time [s] (default {rq.DEFAULT_DURATION:g}, "
+                             f"{rq.DEFAULT_IRREGULAR_DURATION:g} with --heave irregular)")
     solver.add_argument("--time-step", type=float, default=None, help="integration step [s] (default: automatic)")
-    solver.add_argument("--dat-model", choices=("linear", "nonlinear"), default="linear",
+    solver.add_argument("--dat-model", choices=_choices("dat_model"), default="linear",
                         help="tensioner as the linear spring Kt or the gas-spring law (default linear)")
     solver.add_argument("--no-drag", action="store_true", help="switch hydrodynamic drag off")
-    solver.add_argument("--mud-friction", choices=("printed", "darcy"), default="printed",
+    solver.add_argument("--mud-friction", choices=_choices("mud_friction"), default="printed",
                         help="annulus pressure drop as printed (A-2) or textbook Darcy (default printed)")
     solver.add_argument("--mud-friction-sign", type=float, choices=(-1.0, 0.0, 1.0), default=-1.0,
                         help="sign of the riser-wall mud friction (-1 down, 0 off, 1 up; default -1)")
@@ -89,24 +90,28 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""")
                         help="sign of the frontal mud force on the LMRP (default -1)")
     solver.add_argument("--collision-margin", type=float, default=0.0,
                         help="collision when the minimum clearance is below this [m] (default 0)")
-    solver.add_argument("--heave", choices=("regular", "irregular"), default="regular",
+    solver.add_argument("--heave", choices=_choices("heave"), default="regular",
                         help="heave A sin(wt + phi), or a sea state from the sea-state factors "
                              "(docs/sea_states.md; default regular)")
-    solver.add_argument("--rao", default="sdof",
-                        choices=("sdof", "unity", "generic_drillship_head", "generic_drillship_beam"),
+    solver.add_argument("--rao", default="sdof", choices=tuple(rq.RAO_NAMES),
                         help="heave RAO with --heave irregular (default sdof)")
-    solver.add_argument("--formulation", choices=("wang_gao_2019", "force_balance"),
+    solver.add_argument("--formulation", choices=_choices("formulation"),
                         default="wang_gao_2019",
                         help="the paper's model or the engineering force balance with its "
                              "acceptance checks (docs/engineering.md; default wang_gao_2019)")
-    solver.add_argument("--inertia", choices=("submerged", "dry", "dry_contents"), default=None,
+    solver.add_argument("--inertia", choices=_choices("inertia"), default=None,
                         help="block inertia (default: submerged for the paper, dry for force balance)")
     solver.add_argument("--anti-recoil", action="store_true",
                         help="force balance: model the anti-recoil valve")
-    solver.add_argument("--ars-direction", choices=("up", "both"), default=None,
+    solver.add_argument("--ars-direction", choices=_choices("ars_direction"), default=None,
                         help="force balance: strokes the valve throttles (default up)")
     parser.add_argument("--png", metavar="PATH", help="write the clearance time series figure here")
     parser.set_defaults(handler=_simulate)
+
+
+def _choices(option: str) -> tuple[str, ...]:
+    """The values a choice option takes, from its one rule."""
+    return rq.OPTION_RULES[option].choices
 
 
 def _simulate(args: argparse.Namespace) -> int:

@@ -8,7 +8,7 @@ from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 
 from recoil_uq.errors import ReportError
-from recoil_uq.model.options import stored_options
+from recoil_uq.model.options import DEFAULT_IRREGULAR_DURATION, stored_options
 from recoil_uq.report.figures.common import new_axes
 from recoil_uq.report.figures.envelope import cell_edges, hatch_cells
 
@@ -85,7 +85,7 @@ def plot_operability(ds: xr.Dataset, ax: "Axes | None" = None) -> Axes:
     rao = options.get("rao", "sdof")
     ax.set_title(f"P(unsafe: {criterion}) per sea state\nRAO "
                  f"{rao if isinstance(rao, str) else 'table'}, "
-                 f"{float(options.get('duration', 90.0)):g} s window, margin "
+                 f"{float(options.get('duration', DEFAULT_IRREGULAR_DURATION)):g} s window, margin "
                  f"{float(options.get('collision_margin', 0.0)):g} m, n = {n} per cell, "
                  f"P* = {limit:g}", fontsize=9, pad=24)
     return ax
