@@ -162,10 +162,10 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
         run = functools.partial(runner.run_samples, evaluate=evaluate, chunk_dir=chunk_dir,
                                 chunk_size=chunk_size, n_jobs=n_jobs, progress=progress,
                                 backend=opened, key=key, fingerprint=fingerprint)
-        design, results = _run_stages(study, design, run)
+        design, results, indices = _run_stages(study, design, run)
     results_path = store.save_dataset(results, out_dir / RESULTS_FILE)
     store.save_text(study.text, out_dir / STUDY_FILE)
-    indices, indices_path, extra = _analyse(design, results, study, out_dir)
+    indices, indices_path, extra = _analyse(design, results, study, out_dir, indices)
     return RunResult(out_dir, results_path, indices_path, results, indices, chunk_size,
                      **extra)
 
@@ -300,9 +300,11 @@ def _stop_rule(study: Study) -> "StopRule | None":
     return StopRule(options["stop_ci_width"], options["stop_max_n"])
 
 
-def _run_stages(study: Study, design: Design, run: Any) -> tuple[Design, xr.Dataset]:
+def _run_stages(study: Study, design: Design, run: Any
+                ) -> tuple[Design, xr.Dataset, "xr.Dataset | None"]:
     """Run the design (``run(samples, breaks=...)``: :func:`runner.run_samples` with its
-    options) and, under ``design.stop``, double N until the stop rule holds.
+    options) and, under ``design.stop``, double N until the stop rule holds; returns the
+    final design, its results and, under ``design.stop``, the indices the rule read.
 
     Each stage extends the same scrambled Sobol' sequence: its first rows are the previous
     stage's design (checked here, bit for bit), and the chunks never straddle the end of a
@@ -311,7 +313,7 @@ def _run_stages(study: Study, design: Design, run: Any) -> tuple[Design, xr.Data
     """
     rule = _stop_rule(study)
     if rule is None:
-        return design, _with_design(run(design.samples), design, study)
+        return design, _with_design(run(design.samples), design, study), None
     stages = [int(design.settings["n"])]
     first_rows = len(design)
     while True:
@@ -321,7 +323,7 @@ def _run_stages(study: Study, design: Design, run: Any) -> tuple[Design, xr.Data
         reason = rule.reason(indices, stages[-1])
         if reason is not None:
             results.attrs.update(rule.attrs(indices, stages[-1], reason, stages))
-            return design, results
+            return design, results, indices
         longer = build_design(study, n=2 * stages[-1])
         if not longer.samples.iloc[:len(design)].equals(design.samples):
             raise RunError(f"{study.source}: design.stop: the design at n = {2 * stages[-1]} "
@@ -331,12 +333,15 @@ def _run_stages(study: Study, design: Design, run: Any) -> tuple[Design, xr.Data
         stages.append(2 * stages[-1])
 
 
-def _analyse(design: Design, results: xr.Dataset, study: Study, out_dir: Path
+def _analyse(design: Design, results: xr.Dataset, study: Study, out_dir: Path,
+             indices: "xr.Dataset | None" = None
              ) -> tuple[xr.Dataset, Path, dict[str, xr.Dataset]]:
-    """indices.nc and, after it, convergence.nc (Sobol') or regional.nc (uncertainty
-    studies asking for rsa or delta); returns the extra datasets by RunResult field."""
-    analyse = settings_analysis if design.kind == SETTINGS_KIND else analyze
-    indices = analyse(design, results, outputs=study.outputs, **study.analysis_options)
+    """indices.nc (``indices`` when the stop rule already computed them) and, after it,
+    convergence.nc (Sobol') or regional.nc (uncertainty studies asking for rsa or delta);
+    returns the extra datasets by RunResult field."""
+    if indices is None:
+        analyse = settings_analysis if design.kind == SETTINGS_KIND else analyze
+        indices = analyse(design, results, outputs=study.outputs, **study.analysis_options)
     provenance = {name: value for name, value in results.attrs.items()
                   if name in _INDICES_PROVENANCE or name.startswith("stop_")}
     stamp = {"results_created": results.attrs.get("created", ""),
