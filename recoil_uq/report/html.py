@@ -36,8 +36,8 @@ from recoil_uq.report.sections import (SECTIONS, Reruns, base_case_figure, facto
                                        failed_table, formulation_statement,
                                        reproduction_section, status_counts, summary_findings)
 from recoil_uq.study import store
-from recoil_uq.study.pipeline import (CONVERGENCE_FILE, REGIONAL_FILE, analysis_file,
-                                      load_results, stored_design_settings)
+from recoil_uq.study.pipeline import (CONVERGENCE_FILE, REGIONAL_FILE, RunError,
+                                      analysis_file, load_results, stored_design_settings)
 from recoil_uq.model.options import OPTION_RULES, SEA_STATE_OPTIONS, stored_options
 from recoil_uq.model.params import stored_parameters
 from recoil_uq.study.parser import parse_study
@@ -67,7 +67,10 @@ def _read(path: Path, out_dir: Path) -> xr.Dataset:
 
 def _load(out_dir: Path) -> tuple[xr.Dataset, xr.Dataset]:
     """``results.nc`` and the analysis file of its design kind (:func:`analysis_file`)."""
-    results = load_results(out_dir)
+    try:
+        results = load_results(out_dir)
+    except RunError as error:            # a report function raises ReportError
+        raise ReportError(str(error)) from None
     kind = str(results.attrs.get("design_kind", ""))
     return results, _read(out_dir / analysis_file(kind), out_dir)
 

@@ -356,7 +356,7 @@ def test_report_command(section, tmp_path, capsys):
     assert (copy / REPORT_FILE).is_file() and (copy / REPRODUCTION_FILE).is_file()
     assert "report" in capsys.readouterr().out
     assert main(["report", str(tmp_path / "missing")]) == 2
-    assert "results.nc: missing" in capsys.readouterr().err
+    assert "results.nc: no results file" in capsys.readouterr().err
     with pytest.raises(ReportError):
         write_report(tmp_path / "missing")
 
