@@ -52,9 +52,13 @@ print(json.dumps({"n": int(attrs["n_base_samples"]), "runs": result.results.size
 
 def with_stop(text: str, ci_width: float, max_n: int) -> str:
     """The study text with ``stop = {...}`` added at the top of its ``[design]`` table."""
-    new, count = re.subn(r"^(\s*\[design\]\s*\n)",
-                         rf"\g<1>stop = {{ ci_width = {ci_width!r}, max_n = {max_n} }}\n",
-                         text, count=1, flags=re.MULTILINE)
+    new, count = re.subn(
+        r"^(\s*\[design\]\s*\n)",
+        rf"\g<1>stop = {{ ci_width = {ci_width!r}, max_n = {max_n} }}\n",
+        text,
+        count=1,
+        flags=re.MULTILINE,
+    )
     if count != 1 or tomllib.loads(new)["design"]["stop"]["max_n"] != max_n:
         raise SystemExit("could not add design.stop")
     return new
@@ -62,39 +66,52 @@ def with_stop(text: str, ci_width: float, max_n: int) -> str:
 
 def first_order_only(text: str) -> str:
     """The study text with second-order sampling and analysis switched off."""
-    text = re.sub(r"^(\s*(?:calc_)?second_order\s*=\s*)true", r"\g<1>false", text,
-                  flags=re.MULTILINE)
+    text = re.sub(
+        r"^(\s*(?:calc_)?second_order\s*=\s*)true", r"\g<1>false", text, flags=re.MULTILINE
+    )
     data = tomllib.loads(text)
     if data["design"].get("second_order") or data.get("analysis", {}).get("calc_second_order"):
         raise SystemExit("could not switch off second order")
     return text
 
 
-def main(argv: "list[str] | None" = None) -> int:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--study", type=Path, default=REPO / "studies" / "sobol.toml")
-    parser.add_argument("--n", type=int, default=None,
-                        help="design.n of the fixed run (default: the study's)")
-    parser.add_argument("--start-n", type=int, default=None,
-                        help="design.n the automatic run starts from (default: --n)")
+    parser.add_argument(
+        "--n", type=int, default=None, help="design.n of the fixed run (default: the study's)"
+    )
+    parser.add_argument(
+        "--start-n",
+        type=int,
+        default=None,
+        help="design.n the automatic run starts from (default: --n)",
+    )
     parser.add_argument("--ci-width", type=float, default=0.05)
     parser.add_argument("--max-n", type=int, default=65536)
     parser.add_argument("--jobs", type=int, default=2, help="n_jobs of both runs")
-    parser.add_argument("--first-order", action="store_true",
-                        help="no second-order sampling (a quicker variant)")
+    parser.add_argument(
+        "--first-order", action="store_true", help="no second-order sampling (a quicker variant)"
+    )
     args = parser.parse_args(argv)
     text = args.study.read_text(encoding="utf-8")
     if args.first_order:
         text = first_order_only(text)
     n = args.n or tomllib.loads(text)["design"]["n"]
     start = args.start_n or n
-    variants = {"fixed": with_base_samples(text, n),
-                "stop": with_stop(with_base_samples(text, start), args.ci_width, args.max_n)}
-    print(f"{args.study.name}{' (first order only)' if args.first_order else ''}: "
-          f"{os.cpu_count()} cores, n_jobs = {args.jobs}; stop = {{ ci_width = "
-          f"{args.ci_width:g}, max_n = {args.max_n} }} from N = {start}")
-    header = (f"{'run':>6} {'N':>6} {'runs':>7} {'wall s':>8} {'runs/s':>7} "
-              f"{'widest':>7}  {'stop reason':<12} stages")
+    variants = {
+        "fixed": with_base_samples(text, n),
+        "stop": with_stop(with_base_samples(text, start), args.ci_width, args.max_n),
+    }
+    print(
+        f"{args.study.name}{' (first order only)' if args.first_order else ''}: "
+        f"{os.cpu_count()} cores, n_jobs = {args.jobs}; stop = {{ ci_width = "
+        f"{args.ci_width:g}, max_n = {args.max_n} }} from N = {start}"
+    )
+    header = (
+        f"{'run':>6} {'N':>6} {'runs':>7} {'wall s':>8} {'runs/s':>7} "
+        f"{'widest':>7}  {'stop reason':<12} stages"
+    )
     print(header)
     print("-" * len(header))
     with tempfile.TemporaryDirectory(prefix="recoil_uq_stop_") as tmp:
@@ -102,9 +119,12 @@ def main(argv: "list[str] | None" = None) -> int:
             study = Path(tmp, f"{name}.toml")
             study.write_text(variant, encoding="utf-8")
             row = run_once(study, Path(tmp, f"out_{name}"), args.jobs, child=_CHILD)
-            print(f"{name:>6} {row['n']:>6} {row['runs']:>7} {row['wall']:>8.1f} "
-                  f"{row['runs'] / row['wall']:>7.0f} {row['widest']:>7.3f}  "
-                  f"{row['reason']:<12} {row['stages']}", flush=True)
+            print(
+                f"{name:>6} {row['n']:>6} {row['runs']:>7} {row['wall']:>8.1f} "
+                f"{row['runs'] / row['wall']:>7.0f} {row['widest']:>7.3f}  "
+                f"{row['reason']:<12} {row['stages']}",
+                flush=True,
+            )
     return 0
 
 

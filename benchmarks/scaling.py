@@ -75,38 +75,66 @@ if __name__ == "__main__":
 """
 
 
-def run_once(n: int, backend: str, workers: int, chunk_size: int, chunk_dir: Path,
-             options: dict) -> dict:
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        p for p in (str(REPO), os.environ.get("PYTHONPATH", "")) if p)}
+def run_once(
+    n: int, backend: str, workers: int, chunk_size: int, chunk_dir: Path, options: dict
+) -> dict:
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(
+            p for p in (str(REPO), os.environ.get("PYTHONPATH", "")) if p
+        ),
+    }
     script = chunk_dir.parent / "child.py"  # a file: dask's spawned workers re-import __main__
     script.write_text(_CHILD, encoding="utf-8")
-    done = subprocess.run([sys.executable, str(script), str(n), backend, str(workers),
-                           str(chunk_size), str(chunk_dir), json.dumps(options)],
-                          env=env, capture_output=True, text=True)
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(script),
+            str(n),
+            backend,
+            str(workers),
+            str(chunk_size),
+            str(chunk_dir),
+            json.dumps(options),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     if done.returncode != 0:
         raise SystemExit(f"run failed ({backend}, {n} samples):\n{done.stderr}")
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def main(argv: "list[str] | None" = None) -> int:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--samples", type=int, nargs="+", default=[1000, 8000, 64000])
-    parser.add_argument("--backends", nargs="+", default=["loky", "dask"],
-                        choices=["loky", "dask"])
-    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                        help="worker processes (default: all cores)")
+    parser.add_argument("--backends", nargs="+", default=["loky", "dask"], choices=["loky", "dask"])
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="worker processes (default: all cores)",
+    )
     parser.add_argument("--chunk-size", type=int, default=1024)
-    parser.add_argument("--duration", type=float, default=None,
-                        help="simulated time [s] (default: the solver's, 30 s)")
+    parser.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="simulated time [s] (default: the solver's, 30 s)",
+    )
     args = parser.parse_args(argv)
     options = {} if args.duration is None else {"duration": args.duration}
-    mib = 1024.0 ** 2
-    print(f"{os.cpu_count()} cores, {args.workers} workers, chunks of {args.chunk_size}, "
-          f"solver options {options or 'default'}")
-    header = (f"{'backend':>7} {'samples':>8} {'chunks':>6} {'wall s':>8} {'samples/s':>9} "
-              f"{'ms/sample':>9} {'marginal':>8} {'driver MiB':>10} {'worker MiB':>10} "
-              f"{'result MiB':>10} {'failed':>6}")
+    mib = 1024.0**2
+    print(
+        f"{os.cpu_count()} cores, {args.workers} workers, chunks of {args.chunk_size}, "
+        f"solver options {options or 'default'}"
+    )
+    header = (
+        f"{'backend':>7} {'samples':>8} {'chunks':>6} {'wall s':>8} {'samples/s':>9} "
+        f"{'ms/sample':>9} {'marginal':>8} {'driver MiB':>10} {'worker MiB':>10} "
+        f"{'result MiB':>10} {'failed':>6}"
+    )
     print(header)
     print("-" * len(header))
     with tempfile.TemporaryDirectory(prefix="recoil_uq_scaling_") as tmp:
@@ -115,16 +143,21 @@ def main(argv: "list[str] | None" = None) -> int:
             for n in sorted(args.samples):
                 work = Path(tmp, f"{backend}_{n}")
                 work.mkdir()
-                row = run_once(n, backend, args.workers, args.chunk_size, work / "chunks",
-                               options)
+                row = run_once(n, backend, args.workers, args.chunk_size, work / "chunks", options)
                 cost = row["wall"] * args.workers / n * 1e3
-                marginal = ("" if previous is None else
-                            f"{(row['wall'] - previous['wall']) * args.workers / (n - previous['samples']) * 1e3:.3f}")
+                marginal = (
+                    ""
+                    if previous is None
+                    else f"{(row['wall'] - previous['wall']) * args.workers / (n - previous['samples']) * 1e3:.3f}"  # noqa: E501
+                )
                 chunks = -(-n // args.chunk_size)
-                print(f"{backend:>7} {n:>8} {chunks:>6} {row['wall']:>8.1f} "
-                      f"{n / row['wall']:>9.0f} {cost:>9.3f} {marginal:>8} "
-                      f"{row['driver_rss'] / mib:>10.0f} {row['worker_rss'] / mib:>10.0f} "
-                      f"{row['result_bytes'] / mib:>10.1f} {row['failed']:>6}", flush=True)
+                print(
+                    f"{backend:>7} {n:>8} {chunks:>6} {row['wall']:>8.1f} "
+                    f"{n / row['wall']:>9.0f} {cost:>9.3f} {marginal:>8} "
+                    f"{row['driver_rss'] / mib:>10.0f} {row['worker_rss'] / mib:>10.0f} "
+                    f"{row['result_bytes'] / mib:>10.1f} {row['failed']:>6}",
+                    flush=True,
+                )
                 previous = row
     return 0
 

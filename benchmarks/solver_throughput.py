@@ -33,23 +33,41 @@ import recoil_uq
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "support"))
 from reference_model import reference_solve  # noqa: E402
 
-METRICS = ("max_clearance", "min_clearance", "time_of_max_clearance", "time_of_min_clearance",
-           "discharge_time")
+METRICS = (
+    "max_clearance",
+    "min_clearance",
+    "time_of_max_clearance",
+    "time_of_min_clearance",
+    "discharge_time",
+)
 
 
 #: The seven factors of model-spec §7 (the paper's formulation takes no others but mud_density).
-PAPER_FACTORS = ("phase_deg", "water_depth", "heave_amplitude", "heave_frequency",
-                 "dat_stiffness_factor", "riser_outer_diameter", "riser_wall_thickness")
+PAPER_FACTORS = (
+    "phase_deg",
+    "water_depth",
+    "heave_amplitude",
+    "heave_frequency",
+    "dat_stiffness_factor",
+    "riser_outer_diameter",
+    "riser_wall_thickness",
+)
 #: Force-balance factors drawn for the engineering batch (E9.1).
-ENGINEERING_FACTORS = ("top_tension_ratio", "ars_delay", "ars_ramp_time",
-                       "ars_orifice_diameter", "mud_density")
+ENGINEERING_FACTORS = (
+    "top_tension_ratio",
+    "ars_delay",
+    "ars_ramp_time",
+    "ars_orifice_diameter",
+    "mud_density",
+)
 
 
 def random_samples(n: int, seed: int, names=PAPER_FACTORS) -> dict[str, np.ndarray]:
     rng = np.random.default_rng(seed)
-    return {name: rng.uniform(recoil_uq.FACTORS[name].low,
-                              recoil_uq.FACTORS[name].high, n)
-            for name in names}
+    return {
+        name: rng.uniform(recoil_uq.FACTORS[name].low, recoil_uq.FACTORS[name].high, n)
+        for name in names
+    }
 
 
 def profile(batch, options) -> int:
@@ -59,12 +77,19 @@ def profile(batch, options) -> int:
     profiler.runcall(recoil_uq.simulate, batch, **options)
     stats = pstats.Stats(profiler)
     total = stats.total_tt
-    cumulative = {f"{Path(f).name}:{name}": spent
-                  for (f, _, name), (_, _, _, spent, _) in stats.stats.items()}
-    print(f"one simulate call of {len(next(iter(batch.values())))} samples: {total:.2f} s "
-          "(under cProfile)")
-    for key in ("mud.py:rates", "mud.py:_wall_coefficients", "solver.py:_drain_tail",
-                "metrics.py:add"):
+    cumulative = {
+        f"{Path(f).name}:{name}": spent for (f, _, name), (_, _, _, spent, _) in stats.stats.items()
+    }
+    print(
+        f"one simulate call of {len(next(iter(batch.values())))} samples: {total:.2f} s "
+        "(under cProfile)"
+    )
+    for key in (
+        "mud.py:rates",
+        "mud.py:_wall_coefficients",
+        "solver.py:_drain_tail",
+        "metrics.py:add",
+    ):
         print(f"  {key:26s} cumulative {cumulative[key] / total:5.1%}")
     stats.sort_stats("tottime").print_stats(12)
     return 0
@@ -76,10 +101,17 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3, help="timed simulate calls")
     parser.add_argument("--reference", type=int, default=20, help="samples solved by the reference")
     parser.add_argument("--dat-model", default="linear", choices=("linear", "nonlinear"))
-    parser.add_argument("--time-step", type=float, default=None,
-                        help="integration step of simulate [s] (default: the solver's default)")
-    parser.add_argument("--profile", action="store_true",
-                        help="only profile one simulate call of the batch (cProfile, top functions)")
+    parser.add_argument(
+        "--time-step",
+        type=float,
+        default=None,
+        help="integration step of simulate [s] (default: the solver's default)",
+    )
+    parser.add_argument(
+        "--profile",
+        action="store_true",
+        help="only profile one simulate call of the batch (cProfile, top functions)",
+    )
     args = parser.parse_args(argv)
     options = dict(dat_model=args.dat_model, time_step=args.time_step)
     if args.profile:
@@ -93,8 +125,9 @@ def main(argv=None) -> int:
         costs.append((time.perf_counter() - start) / args.samples)
     ours = statistics.median(costs)
 
-    engineering_batch = random_samples(args.samples, seed=1,
-                                       names=PAPER_FACTORS + ENGINEERING_FACTORS)
+    engineering_batch = random_samples(
+        args.samples, seed=1, names=PAPER_FACTORS + ENGINEERING_FACTORS
+    )
     engineering_options = dict(options, formulation="force_balance", anti_recoil=True)
     engineering_costs = []
     for _ in range(args.repeats):
@@ -117,14 +150,22 @@ def main(argv=None) -> int:
                 errors[m].append(abs(ds[m][i].item() - ref[m]))
     reference = statistics.median(ref_costs)
 
-    print(f"simulate, batch of {args.samples} ({args.dat_model} DAT, other options default, "
-          f"time_step {ds.attrs['time_step']} s):")
-    print(f"  per sample: median {ours * 1e3:.3f} ms over {args.repeats} runs "
-          f"(runs: {', '.join(f'{c * 1e3:.3f}' for c in costs)} ms)")
-    print(f"simulate, force_balance + anti_recoil, same batch size (E9.1 factors random, "
-          f"{unresolved} unresolved):")
-    print(f"  per sample: median {engineering_cost * 1e3:.3f} ms over {args.repeats} runs "
-          f"(runs: {', '.join(f'{c * 1e3:.3f}' for c in engineering_costs)} ms)")
+    print(
+        f"simulate, batch of {args.samples} ({args.dat_model} DAT, other options default, "
+        f"time_step {ds.attrs['time_step']} s):"
+    )
+    print(
+        f"  per sample: median {ours * 1e3:.3f} ms over {args.repeats} runs "
+        f"(runs: {', '.join(f'{c * 1e3:.3f}' for c in costs)} ms)"
+    )
+    print(
+        f"simulate, force_balance + anti_recoil, same batch size (E9.1 factors random, "
+        f"{unresolved} unresolved):"
+    )
+    print(
+        f"  per sample: median {engineering_cost * 1e3:.3f} ms over {args.repeats} runs "
+        f"(runs: {', '.join(f'{c * 1e3:.3f}' for c in engineering_costs)} ms)"
+    )
     print(f"ratio force_balance+ARS / paper formulation: {engineering_cost / ours:.2f}x")
     print("per-sample solve_ivp reference (DOP853, rtol 1e-9, discharge included):")
     print(f"  per sample: median {reference * 1e3:.1f} ms over {args.reference} samples")

@@ -86,28 +86,43 @@ def with_base_samples(text: str, n: int) -> str:
 
 def run_once(study: Path, out: Path, n_jobs: int, child: str = _CHILD) -> dict:
     """Run the ``child`` script on ``study`` in a fresh process; its last stdout line (JSON)."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        p for p in (str(REPO), os.environ.get("PYTHONPATH", "")) if p)}
-    done = subprocess.run([sys.executable, "-c", child, str(study), str(out), str(n_jobs)],
-                          env=env, capture_output=True, text=True)
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(
+            p for p in (str(REPO), os.environ.get("PYTHONPATH", "")) if p
+        ),
+    }
+    done = subprocess.run(
+        [sys.executable, "-c", child, str(study), str(out), str(n_jobs)],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
     if done.returncode != 0:
         raise SystemExit(f"run failed (n_jobs={n_jobs}, {study}):\n{done.stderr}")
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def main(argv: "list[str] | None" = None) -> int:
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--study", type=Path, default=REPO / "studies" / "sobol.toml")
-    parser.add_argument("--n", type=int, nargs="+", default=[256, 1024],
-                        help="values of design.n (Sobol': powers of two)")
+    parser.add_argument(
+        "--n",
+        type=int,
+        nargs="+",
+        default=[256, 1024],
+        help="values of design.n (Sobol': powers of two)",
+    )
     parser.add_argument("--jobs", type=int, nargs="+", default=[1, 2], help="n_jobs values")
     args = parser.parse_args(argv)
     text = args.study.read_text(encoding="utf-8")
-    mib = 1024.0 ** 2
+    mib = 1024.0**2
     print(f"{args.study.name}: {os.cpu_count()} cores")
-    header = (f"{'n':>6} {'runs':>7} {'jobs':>4} {'wall s':>8} {'runs/s':>8} {'design s':>8} "
-              f"{'analysis s':>10} {'driver MiB':>10} {'worker MiB':>10} {'results MiB':>11} "
-              f"{'failed':>6}")
+    header = (
+        f"{'n':>6} {'runs':>7} {'jobs':>4} {'wall s':>8} {'runs/s':>8} {'design s':>8} "
+        f"{'analysis s':>10} {'driver MiB':>10} {'worker MiB':>10} {'results MiB':>11} "
+        f"{'failed':>6}"
+    )
     print(header)
     print("-" * len(header))
     with tempfile.TemporaryDirectory(prefix="recoil_uq_bench_") as tmp:
@@ -116,11 +131,14 @@ def main(argv: "list[str] | None" = None) -> int:
             study.write_text(with_base_samples(text, n), encoding="utf-8")
             for jobs in args.jobs:
                 row = run_once(study, Path(tmp, f"out_n{n}_j{jobs}"), jobs)
-                print(f"{n:>6} {row['runs']:>7} {jobs:>4} {row['wall']:>8.1f} "
-                      f"{row['runs'] / row['wall']:>8.0f} {row['design']:>8.2f} "
-                      f"{row['analysis']:>10.2f} {row['driver_rss'] / mib:>10.0f} "
-                      f"{row['worker_rss'] / mib:>10.0f} {row['results_bytes'] / mib:>11.2f} "
-                      f"{row['failed']:>6}", flush=True)
+                print(
+                    f"{n:>6} {row['runs']:>7} {jobs:>4} {row['wall']:>8.1f} "
+                    f"{row['runs'] / row['wall']:>8.0f} {row['design']:>8.2f} "
+                    f"{row['analysis']:>10.2f} {row['driver_rss'] / mib:>10.0f} "
+                    f"{row['worker_rss'] / mib:>10.0f} {row['results_bytes'] / mib:>11.2f} "
+                    f"{row['failed']:>6}",
+                    flush=True,
+                )
     return 0
 
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Sequence
 
 import numpy as np
 
@@ -53,58 +53,114 @@ def _jobs(text: str) -> int:
     except ValueError:
         value = 0
     if value == 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: allowed: a non-zero integer "
-                                         "(1: serial, -1: all cores, -2: all but one)")
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: allowed: a non-zero integer (1: serial, -1: all cores, -2: all but one)"
+        )
     return value
 
 
 # --- simulate -------------------------------------------------------------------------------
 
+
 def _add_simulate(subparsers) -> None:
     parser = subparsers.add_parser(
-        "simulate", help="solve one disconnection case and print its metrics",
+        "simulate",
+        help="solve one disconnection case and print its metrics",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="""\
 Solve one emergency-disconnection case (by default the base case of Wang & Gao 2019: 3000 m,
 21 in riser, heave 4.42 m at pi/10 rad/s, phase 0) and print its clearance metrics.
 Factors not given stay at the base case. With --png, also write the clearance LMRP-BOP
-against time (the paper's Fig. 9) with its maximum and minimum marked.""")
+against time (the paper's Fig. 9) with its maximum and minimum marked.""",
+    )
     factors = parser.add_argument_group("factors (model-spec §7; SI units, phase in degrees)")
     for name, factor in rq.FACTORS.items():
-        factors.add_argument(f"--{name.replace('_', '-')}", type=float, metavar=factor.unit.upper(),
-                             help=f"{factor.long_name} [{factor.unit}], "
-                                  f"study range {factor.range_text()}, base {factor.base():g}")
+        factors.add_argument(
+            f"--{name.replace('_', '-')}",
+            type=float,
+            metavar=factor.unit.upper(),
+            help=f"{factor.long_name} [{factor.unit}], "
+            f"study range {factor.range_text()}, base {factor.base():g}",
+        )
     solver = parser.add_argument_group("solver options")
-    solver.add_argument("--duration", type=float, default=None,
-                        help=f"simulated time [s] (default {rq.DEFAULT_DURATION:g}, "
-                             f"{rq.DEFAULT_IRREGULAR_DURATION:g} with --heave irregular)")
-    solver.add_argument("--time-step", type=float, default=None, help="integration step [s] (default: automatic)")
-    solver.add_argument("--dat-model", choices=_choices("dat_model"), default="linear",
-                        help="tensioner as the linear spring Kt or the gas-spring law (default linear)")
+    solver.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help=f"simulated time [s] (default {rq.DEFAULT_DURATION:g}, "
+        f"{rq.DEFAULT_IRREGULAR_DURATION:g} with --heave irregular)",
+    )
+    solver.add_argument(
+        "--time-step", type=float, default=None, help="integration step [s] (default: automatic)"
+    )
+    solver.add_argument(
+        "--dat-model",
+        choices=_choices("dat_model"),
+        default="linear",
+        help="tensioner as the linear spring Kt or the gas-spring law (default linear)",
+    )
     solver.add_argument("--no-drag", action="store_true", help="switch hydrodynamic drag off")
-    solver.add_argument("--mud-friction", choices=_choices("mud_friction"), default="printed",
-                        help="annulus pressure drop as printed (A-2) or textbook Darcy (default printed)")
-    solver.add_argument("--mud-friction-sign", type=float, choices=(-1.0, 0.0, 1.0), default=-1.0,
-                        help="sign of the riser-wall mud friction (-1 down, 0 off, 1 up; default -1)")
-    solver.add_argument("--frontal-force-sign", type=float, choices=(-1.0, 0.0, 1.0), default=-1.0,
-                        help="sign of the frontal mud force on the LMRP (default -1)")
-    solver.add_argument("--collision-margin", type=float, default=0.0,
-                        help="collision when the minimum clearance is below this [m] (default 0)")
-    solver.add_argument("--heave", choices=_choices("heave"), default="regular",
-                        help="heave A sin(wt + phi), or a sea state from the sea-state factors "
-                             "(docs/sea_states.md; default regular)")
-    solver.add_argument("--rao", default="sdof", choices=tuple(rq.RAO_NAMES),
-                        help="heave RAO with --heave irregular (default sdof)")
-    solver.add_argument("--formulation", choices=_choices("formulation"),
-                        default="wang_gao_2019",
-                        help="the paper's model or the engineering force balance with its "
-                             "acceptance checks (docs/engineering.md; default wang_gao_2019)")
-    solver.add_argument("--inertia", choices=_choices("inertia"), default=None,
-                        help="block inertia (default: submerged for the paper, dry for force balance)")
-    solver.add_argument("--anti-recoil", action="store_true",
-                        help="force balance: model the anti-recoil valve")
-    solver.add_argument("--ars-direction", choices=_choices("ars_direction"), default=None,
-                        help="force balance: strokes the valve throttles (default up)")
+    solver.add_argument(
+        "--mud-friction",
+        choices=_choices("mud_friction"),
+        default="printed",
+        help="annulus pressure drop as printed (A-2) or textbook Darcy (default printed)",
+    )
+    solver.add_argument(
+        "--mud-friction-sign",
+        type=float,
+        choices=(-1.0, 0.0, 1.0),
+        default=-1.0,
+        help="sign of the riser-wall mud friction (-1 down, 0 off, 1 up; default -1)",
+    )
+    solver.add_argument(
+        "--frontal-force-sign",
+        type=float,
+        choices=(-1.0, 0.0, 1.0),
+        default=-1.0,
+        help="sign of the frontal mud force on the LMRP (default -1)",
+    )
+    solver.add_argument(
+        "--collision-margin",
+        type=float,
+        default=0.0,
+        help="collision when the minimum clearance is below this [m] (default 0)",
+    )
+    solver.add_argument(
+        "--heave",
+        choices=_choices("heave"),
+        default="regular",
+        help="heave A sin(wt + phi), or a sea state from the sea-state factors "
+        "(docs/sea_states.md; default regular)",
+    )
+    solver.add_argument(
+        "--rao",
+        default="sdof",
+        choices=tuple(rq.RAO_NAMES),
+        help="heave RAO with --heave irregular (default sdof)",
+    )
+    solver.add_argument(
+        "--formulation",
+        choices=_choices("formulation"),
+        default="wang_gao_2019",
+        help="the paper's model or the engineering force balance with its "
+        "acceptance checks (docs/engineering.md; default wang_gao_2019)",
+    )
+    solver.add_argument(
+        "--inertia",
+        choices=_choices("inertia"),
+        default=None,
+        help="block inertia (default: submerged for the paper, dry for force balance)",
+    )
+    solver.add_argument(
+        "--anti-recoil", action="store_true", help="force balance: model the anti-recoil valve"
+    )
+    solver.add_argument(
+        "--ars-direction",
+        choices=_choices("ars_direction"),
+        default=None,
+        help="force balance: strokes the valve throttles (default up)",
+    )
     parser.add_argument("--png", metavar="PATH", help="write the clearance time series figure here")
     parser.set_defaults(handler=_simulate)
 
@@ -115,18 +171,29 @@ def _choices(option: str) -> tuple[str, ...]:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    if args.png and not Path(args.png).resolve().parent.is_dir():   # before the solve
+    if args.png and not Path(args.png).resolve().parent.is_dir():  # before the solve
         raise rq.RecoilUQError(f"--png {args.png}: its folder does not exist")
-    samples = {name: [getattr(args, name)] for name in rq.FACTORS
-               if getattr(args, name) is not None}
-    ds = rq.simulate(samples, duration=args.duration,
-                  time_step=args.time_step, dat_model=args.dat_model, drag=not args.no_drag,
-                  mud_friction=args.mud_friction, mud_friction_sign=args.mud_friction_sign,
-                  frontal_force_sign=args.frontal_force_sign,
-                  collision_margin=args.collision_margin, keep_time_series=args.png is not None,
-                  heave=args.heave, rao=args.rao,
-                  formulation=args.formulation, inertia=args.inertia,
-                  anti_recoil=True if args.anti_recoil else None, ars_direction=args.ars_direction)
+    samples = {
+        name: [getattr(args, name)] for name in rq.FACTORS if getattr(args, name) is not None
+    }
+    ds = rq.simulate(
+        samples,
+        duration=args.duration,
+        time_step=args.time_step,
+        dat_model=args.dat_model,
+        drag=not args.no_drag,
+        mud_friction=args.mud_friction,
+        mud_friction_sign=args.mud_friction_sign,
+        frontal_force_sign=args.frontal_force_sign,
+        collision_margin=args.collision_margin,
+        keep_time_series=args.png is not None,
+        heave=args.heave,
+        rao=args.rao,
+        formulation=args.formulation,
+        inertia=args.inertia,
+        anti_recoil=True if args.anti_recoil else None,
+        ars_direction=args.ars_direction,
+    )
     case = ds.isel(sample=0)
     print(f"status: {case.status.item()}")
     for name in (name for name in rq.FACTORS if name in case.coords):
@@ -147,9 +214,11 @@ def _simulate(args: argparse.Namespace) -> int:
 
 # --- run ------------------------------------------------------------------------------------
 
+
 def _add_run(subparsers) -> None:
     parser = subparsers.add_parser(
-        "run", help="run (or resume) a study and analyse it",
+        "run",
+        help="run (or resume) a study and analyse it",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="""\
 Run every model run of the study file STUDY.toml, then analyse the results.
@@ -170,39 +239,72 @@ as that of an uninterrupted run. Unreadable chunks are recomputed. A DIR holding
 results of a different study, design, solver options or recoil_uq version is refused
 unless --fresh is given.
 
-Everything is checked before any work starts; bad input leaves DIR untouched.""")
+Everything is checked before any work starts; bad input leaves DIR untouched.""",
+    )
     parser.add_argument("study", metavar="STUDY.toml", help="study file (see docs/studies.md)")
-    parser.add_argument("--out", metavar="DIR", required=True,
-                        help="output directory (created when missing)")
-    parser.add_argument("--n-jobs", metavar="N", type=_jobs, default=1,
-                        help="worker processes as in joblib: 1 serial (default), -1 all cores, "
-                             "-2 all but one")
-    parser.add_argument("--chunk-size", metavar="N", type=_positive_int, default=None,
-                        help="model runs per chunk (one solver call each); default: the "
-                             "study's chunk_size, or that of the chunks already in DIR")
-    parser.add_argument("--fresh", action="store_true",
-                        help="discard the chunks already in DIR and start over (after the "
-                             "study file and options were checked)")
-    parser.add_argument("--no-progress", action="store_true",
-                        help="no progress bar (it is shown only when stderr is a terminal)")
-    parser.add_argument("--backend", choices=("loky", "dask"), default="loky",
-                        help="where the chunks run: loky, processes on this machine (default); "
-                             "dask, a dask.distributed cluster (pip install 'recoil_uq[dask]'; "
-                             "see docs/distributed.md). The results are the same bit for bit")
-    parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                        help="with --backend dask: the address (tcp://host:8786) or scheduler "
-                             "file of a running dask scheduler; without it a local cluster of "
-                             "--n-jobs single-threaded worker processes is started for the run")
+    parser.add_argument(
+        "--out", metavar="DIR", required=True, help="output directory (created when missing)"
+    )
+    parser.add_argument(
+        "--n-jobs",
+        metavar="N",
+        type=_jobs,
+        default=1,
+        help="worker processes as in joblib: 1 serial (default), -1 all cores, -2 all but one",
+    )
+    parser.add_argument(
+        "--chunk-size",
+        metavar="N",
+        type=_positive_int,
+        default=None,
+        help="model runs per chunk (one solver call each); default: the "
+        "study's chunk_size, or that of the chunks already in DIR",
+    )
+    parser.add_argument(
+        "--fresh",
+        action="store_true",
+        help="discard the chunks already in DIR and start over (after the "
+        "study file and options were checked)",
+    )
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar (it is shown only when stderr is a terminal)",
+    )
+    parser.add_argument(
+        "--backend",
+        choices=("loky", "dask"),
+        default="loky",
+        help="where the chunks run: loky, processes on this machine (default); "
+        "dask, a dask.distributed cluster (pip install 'recoil_uq[dask]'; "
+        "see docs/distributed.md). The results are the same bit for bit",
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="with --backend dask: the address (tcp://host:8786) or scheduler "
+        "file of a running dask scheduler; without it a local cluster of "
+        "--n-jobs single-threaded worker processes is started for the run",
+    )
     parser.set_defaults(handler=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    result = rq.run_study(args.study, args.out, n_jobs=args.n_jobs, chunk_size=args.chunk_size,
-                       fresh=args.fresh, progress=not args.no_progress, backend=args.backend,
-                       scheduler=args.scheduler)
+    result = rq.run_study(
+        args.study,
+        args.out,
+        n_jobs=args.n_jobs,
+        chunk_size=args.chunk_size,
+        fresh=args.fresh,
+        progress=not args.no_progress,
+        backend=args.backend,
+        scheduler=args.scheduler,
+    )
     n = result.results.sizes["sample"]
-    print(f"{result.results_path}: {n} runs "
-          f"({int((result.results['status'] != 'ok').sum())} failed)")
+    print(
+        f"{result.results_path}: {n} runs ({int((result.results['status'] != 'ok').sum())} failed)"
+    )
     _print_analysis(result)
     return 0
 
@@ -213,23 +315,28 @@ def _print_analysis(result) -> None:
     print(f"{result.indices_path}: analysis")
     if "stop_message" in result.indices.attrs:
         print(f"  {result.indices.attrs['stop_message']}")
-    for name, data in ((rq.CONVERGENCE_FILE, result.convergence),
-                       (rq.REGIONAL_FILE, result.regional)):
+    for name, data in (
+        (rq.CONVERGENCE_FILE, result.convergence),
+        (rq.REGIONAL_FILE, result.regional),
+    ):
         if data is not None:
             print(f"{result.out_dir / name}: {name.removesuffix('.nc')}")
 
 
 # --- analyze --------------------------------------------------------------------------------
 
+
 def _add_analyze(subparsers) -> None:
     parser = subparsers.add_parser(
-        "analyze", help="analyse the results of a finished run again",
+        "analyze",
+        help="analyse the results of a finished run again",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=f"""\
 Analyse DIR/{rq.RESULTS_FILE} of a finished 'recoil-uq run' again and rewrite DIR/{rq.INDICES_FILE}
 (DIR/settings.nc for a settings study).
 The study (design and analysis options) is the one stored in DIR/{rq.RESULTS_FILE}; no model run
-is repeated.""")
+is repeated.""",
+    )
     parser.add_argument("dir", metavar="DIR", help="output directory of 'recoil-uq run'")
     parser.set_defaults(handler=_analyze)
 
@@ -242,9 +349,11 @@ def _analyze(args: argparse.Namespace) -> int:
 
 # --- report ---------------------------------------------------------------------------------
 
+
 def _add_report(subparsers) -> None:
     parser = subparsers.add_parser(
-        "report", help="write the HTML report of a finished run",
+        "report",
+        help="write the HTML report of a finished run",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=f"""\
 Write DIR/report.html for the study stored in DIR ({rq.RESULTS_FILE} and {rq.INDICES_FILE} of
@@ -253,7 +362,8 @@ the study's summary and provenance, its figures and sortable tables, and the fai
 
 For a study holding the runs of Section 4.4 of Wang & Gao (2019) (studies/section_4_4.toml)
 the report also compares every published number and claim with ours, and the comparison is
-written on its own as DIR/reproduction.html.""")
+written on its own as DIR/reproduction.html.""",
+    )
     parser.add_argument("dir", metavar="DIR", help="output directory of 'recoil-uq run'")
     parser.set_defaults(handler=_report)
 
@@ -274,7 +384,8 @@ EXIT_DRIFT = 1
 
 def _add_nightly(subparsers) -> None:
     parser = subparsers.add_parser(
-        "nightly", help="run the nightly studies, their reports and the drift check",
+        "nightly",
+        help="run the nightly studies, their reports and the drift check",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="""\
 Run every study of the nightly configuration into OUT/YYYY-MM-DD/<study>/ (results,
@@ -284,18 +395,34 @@ sensitivity rankings) and the drift flags against the previous night.
 
 Exit code: 0 no drift, 1 drift (a key figure moved beyond its tolerance, a ranking changed,
 more runs failed, or a study did not finish), 2 bad input (configuration, study file,
-history file), before any study runs. See docs/nightly.md for scheduling.""")
-    parser.add_argument("--config", metavar="FILE", default="studies/nightly.toml",
-                        help="nightly configuration (default: studies/nightly.toml)")
-    parser.add_argument("--out", metavar="DIR", default="reports",
-                        help="where the nights, history.json and index.html go "
-                             "(default: reports)")
-    parser.add_argument("--date", metavar="YYYY-MM-DD", default=None,
-                        help="the night to record (default: today, UTC); an existing night "
-                             "of that date is replaced")
-    parser.add_argument("--n-jobs", metavar="N", type=_jobs, default=None,
-                        help="worker processes per study (default: the configuration's "
-                             "n_jobs)")
+history file), before any study runs. See docs/nightly.md for scheduling.""",
+    )
+    parser.add_argument(
+        "--config",
+        metavar="FILE",
+        default="studies/nightly.toml",
+        help="nightly configuration (default: studies/nightly.toml)",
+    )
+    parser.add_argument(
+        "--out",
+        metavar="DIR",
+        default="reports",
+        help="where the nights, history.json and index.html go (default: reports)",
+    )
+    parser.add_argument(
+        "--date",
+        metavar="YYYY-MM-DD",
+        default=None,
+        help="the night to record (default: today, UTC); an existing night "
+        "of that date is replaced",
+    )
+    parser.add_argument(
+        "--n-jobs",
+        metavar="N",
+        type=_jobs,
+        default=None,
+        help="worker processes per study (default: the configuration's n_jobs)",
+    )
     parser.set_defaults(handler=_nightly)
 
 
@@ -306,8 +433,11 @@ def _nightly(args: argparse.Namespace) -> int:
         print(f"{name}: {record['status']} ({record['elapsed_s']} s)")
     print(f"{result.index_path}: index of {result.date}")
     if result.drift:
-        print(f"{PROG}: drift: {len(result.drift)} flag(s) against "
-              f"{result.entry.get('compared_with') or 'nothing'}:", file=sys.stderr)
+        print(
+            f"{PROG}: drift: {len(result.drift)} flag(s) against "
+            f"{result.entry.get('compared_with') or 'nothing'}:",
+            file=sys.stderr,
+        )
         for flag in result.drift:
             print(f"  {flag['study']}: {flag['label']}: {flag['message']}", file=sys.stderr)
         return EXIT_DRIFT
@@ -317,14 +447,15 @@ def _nightly(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------------------------
 
 #: One adder per command, in the order of ``recoil-uq --help``.
-_COMMANDS: tuple[Callable, ...] = (_add_simulate, _add_run, _add_analyze, _add_report,
-                                   _add_nightly)
+_COMMANDS: tuple[Callable, ...] = (_add_simulate, _add_run, _add_analyze, _add_report, _add_nightly)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _ArgumentParser(
-        prog=PROG, description="Sensitivity and uncertainty studies of drilling-riser recoil "
-                               "after an emergency disconnection (Wang & Gao 2019 model).")
+        prog=PROG,
+        description="Sensitivity and uncertainty studies of drilling-riser recoil "
+        "after an emergency disconnection (Wang & Gao 2019 model).",
+    )
     parser.add_argument("--version", action="version", version=f"%(prog)s {rq.__version__}")
     subparsers = parser.add_subparsers(title="commands", dest="command", metavar="COMMAND")
     for add in _COMMANDS:
@@ -336,7 +467,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"{PROG}: warning: {message}", file=sys.stderr if file is None else file)
 
 
-def main(argv: "Sequence[str] | None" = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code."""
     parser = build_parser()
     try:
@@ -357,8 +488,7 @@ def main(argv: "Sequence[str] | None" = None) -> int:
             print(f"{PROG}: error: {error}", file=sys.stderr)
             return EXIT_USAGE
         except KeyboardInterrupt:
-            print(f"{PROG}: interrupted; run the same command again to resume",
-                  file=sys.stderr)
+            print(f"{PROG}: interrupted; run the same command again to resume", file=sys.stderr)
             return EXIT_INTERRUPTED
 
 

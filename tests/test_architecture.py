@@ -15,9 +15,16 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "recoil_uq"
 
 #: Rank of each layer: a module may import modules of its own rank or below.
-RANKS = {"recoil_uq.errors": 0, "recoil_uq._version": 0, "recoil_uq.model": 1,
-         "recoil_uq.study": 2, "recoil_uq.report": 3, "recoil_uq.nightly": 4,
-         "recoil_uq.cli": 5, "recoil_uq": 5}
+RANKS = {
+    "recoil_uq.errors": 0,
+    "recoil_uq._version": 0,
+    "recoil_uq.model": 1,
+    "recoil_uq.study": 2,
+    "recoil_uq.report": 3,
+    "recoil_uq.nightly": 4,
+    "recoil_uq.cli": 5,
+    "recoil_uq": 5,
+}
 
 
 def module_name(path: Path) -> str:
@@ -113,8 +120,11 @@ def test_no_import_cycle():
 
 
 def test_a_planted_cycle_and_an_upward_import_are_caught(monkeypatch):
-    monkeypatch.setitem(GRAPH, "recoil_uq.model.params",
-                        GRAPH["recoil_uq.model.params"] | {"recoil_uq.model.solver"})
+    monkeypatch.setitem(
+        GRAPH,
+        "recoil_uq.model.params",
+        GRAPH["recoil_uq.model.params"] | {"recoil_uq.model.solver"},
+    )
     with pytest.raises(AssertionError):
         test_no_import_cycle()
     monkeypatch.setitem(GRAPH, "recoil_uq.model.factors", {"recoil_uq.study.store"})

@@ -14,22 +14,46 @@ from dataclasses import dataclass
 import numpy as np
 
 from recoil_uq.model.heave import build_heave
+from recoil_uq.model.integrator import sum3, to_modal, to_physical
 from recoil_uq.model.options import OptionError, SolverOptions
 from recoil_uq.model.params import RecoilParameters
-from recoil_uq.model.physics.anti_recoil import (closure, delivered_force, valve_coefficient,
-                                                 valve_force)
+from recoil_uq.model.physics.anti_recoil import (
+    closure,
+    delivered_force,
+    valve_coefficient,
+    valve_force,
+)
 from recoil_uq.model.physics.hydrodynamics import block_drag_coefficient, drag_force
 from recoil_uq.model.physics.mud import MudColumn
 from recoil_uq.model.physics.riser import inertia_masses, riser_properties, stiffness_matrix
-from recoil_uq.model.physics.tension import (GasSpring, bore_area, connected_state,
-                                             equilibrium_piston, gas_stiffness,
-                                             reference_top_tension, rod_end_precharge, weights)
-from recoil_uq.model.physics.tensioner import (continued_gas_law, dat_force, dat_stiffness,
-                                               linear_dat_stiffness)
-from recoil_uq.model.integrator import sum3, to_modal, to_physical
+from recoil_uq.model.physics.tension import (
+    GasSpring,
+    bore_area,
+    connected_state,
+    equilibrium_piston,
+    gas_stiffness,
+    reference_top_tension,
+    rod_end_precharge,
+    weights,
+)
+from recoil_uq.model.physics.tensioner import (
+    continued_gas_law,
+    dat_force,
+    dat_stiffness,
+    linear_dat_stiffness,
+)
 
-__all__ = ["RunOptions", "Batch", "Forcing", "Tensioner", "subset_batch", "normal_modes",
-           "stroke_limits_of", "force_balance_constants", "PAPER_STROKE_FRACTION"]
+__all__ = [
+    "RunOptions",
+    "Batch",
+    "Forcing",
+    "Tensioner",
+    "subset_batch",
+    "normal_modes",
+    "stroke_limits_of",
+    "force_balance_constants",
+    "PAPER_STROKE_FRACTION",
+]
 
 #: The E4.4 default stroke limits of the paper's nonlinear law, as fractions of the gas
 #: volumes that may be used: each volume keeps at least 10 % of its initial value.
@@ -57,12 +81,24 @@ class RunOptions:
     given: SolverOptions
 
     @classmethod
-    def of(cls, given: SolverOptions, parameters: RecoilParameters) -> "RunOptions":
-        return cls(given.duration, given.step, given.steps, given.dat_model == "nonlinear",
-                   given.drag, given.mud_friction, given.mud_friction_sign,
-                   given.frontal_force_sign, given.collision_margin, given.keep_time_series,
-                   given.force_balance, given.anti_recoil_on, given.ars_direction == "both",
-                   stroke_limits_of(given, parameters), given)
+    def of(cls, given: SolverOptions, parameters: RecoilParameters) -> RunOptions:
+        return cls(
+            given.duration,
+            given.step,
+            given.steps,
+            given.dat_model == "nonlinear",
+            given.drag,
+            given.mud_friction,
+            given.mud_friction_sign,
+            given.frontal_force_sign,
+            given.collision_margin,
+            given.keep_time_series,
+            given.force_balance,
+            given.anti_recoil_on,
+            given.ars_direction == "both",
+            stroke_limits_of(given, parameters),
+            given,
+        )
 
 
 def stroke_limits_of(given: SolverOptions, parameters: RecoilParameters):
@@ -76,14 +112,24 @@ def stroke_limits_of(given: SolverOptions, parameters: RecoilParameters):
         if given.force_balance:
             limits = (-8.0, 8.0)
         elif given.dat_model == "nonlinear":
-            limits = (-PAPER_STROKE_FRACTION * p.rod_end_volume / p.rod_end_area,
-                      PAPER_STROKE_FRACTION * p.rear_end_volume / p.rear_end_area)
-    if limits is not None and given.dat_model == "nonlinear" and not (
+            limits = (
+                -PAPER_STROKE_FRACTION * p.rod_end_volume / p.rod_end_area,
+                PAPER_STROKE_FRACTION * p.rear_end_volume / p.rear_end_area,
+            )
+    if (
+        limits is not None
+        and given.dat_model == "nonlinear"
+        and not (
             p.rod_end_volume + p.rod_end_area * limits[0] > 0.0
-            and p.rear_end_volume - p.rear_end_area * limits[1] > 0.0):
-        raise OptionError("stroke_limits", given.stroke_limits,
-                          f"limits inside the gas volumes, ({-p.rod_end_volume / p.rod_end_area:.4g}, "
-                          f"{p.rear_end_volume / p.rear_end_area:.4g}) m exclusive")
+            and p.rear_end_volume - p.rear_end_area * limits[1] > 0.0
+        )
+    ):
+        raise OptionError(
+            "stroke_limits",
+            given.stroke_limits,
+            f"limits inside the gas volumes, ({-p.rod_end_volume / p.rod_end_area:.4g}, "
+            f"{p.rear_end_volume / p.rear_end_area:.4g}) m exclusive",
+        )
     return limits
 
 
@@ -95,43 +141,49 @@ class Batch:
     """
 
     size: int
-    elongation: np.ndarray        # clearance offset: ΔL (paper), −u_BOP (force balance) [m]
-    masses: np.ndarray            # (3, n) [kg]
-    top_stiffness: np.ndarray     # Kt or k·K0, the tensioner spring of the modes [N/m]
-    dat_factor: np.ndarray        # k_factor [-]
-    frequencies: np.ndarray       # ω_k of the modes, (3, n) ascending [rad/s]
-    modes: np.ndarray             # Φ[i, k, n]: u_i = Σ_k Φ_ik q_k, Φᵀ M Φ = I
-    heave: object                 # RegularHeave or IrregularHeave (recoil_uq.model.heave)
+    elongation: np.ndarray  # clearance offset: ΔL (paper), −u_BOP (force balance) [m]
+    masses: np.ndarray  # (3, n) [kg]
+    top_stiffness: np.ndarray  # Kt or k·K0, the tensioner spring of the modes [N/m]
+    dat_factor: np.ndarray  # k_factor [-]
+    frequencies: np.ndarray  # ω_k of the modes, (3, n) ascending [rad/s]
+    modes: np.ndarray  # Φ[i, k, n]: u_i = Σ_k Φ_ik q_k, Φᵀ M Φ = I
+    heave: object  # RegularHeave or IrregularHeave (recoil_uq.model.heave)
     drag_coefficient: np.ndarray  # c of Eq. (8) per block [N s²/m²]
-    mud: MudColumn                # one column per distinct (depth, inner diameter, density)
-    mud_index: np.ndarray         # the column of each sample
+    mud: MudColumn  # one column per distinct (depth, inner diameter, density)
+    mud_index: np.ndarray  # the column of each sample
     initial_displacement: np.ndarray  # u(0), (3, n) [m]
-    initial_velocity: np.ndarray      # u̇(0), (3, n) [m/s]
-    initial_piston: np.ndarray    # xp(0) [m]
-    stroke_low: np.ndarray        # s_down [m] (−inf: none)
-    stroke_high: np.ndarray       # s_up [m] (+inf: none)
-    weights: np.ndarray           # (W1, W2, W3), (3, n) [N]
-    setting: np.ndarray           # T_set [N]
-    precharge: np.ndarray         # p_h0 [Pa]
-    riser_stiffness: np.ndarray   # Kr [N/m]
-    bore_share: np.ndarray        # A_i / (Aa + Ain): contents force on the wall per A·Δp [-]
-    valve: np.ndarray             # c_res [N s²/m²]
-    valve_delay: np.ndarray       # t_d [s]
-    valve_ramp: np.ndarray        # t_r [s]
-    water_depth: np.ndarray       # L [m]
-    fixed: dict                   # per-sample outputs known before integration (E2, E5, E7.4)
+    initial_velocity: np.ndarray  # u̇(0), (3, n) [m/s]
+    initial_piston: np.ndarray  # xp(0) [m]
+    stroke_low: np.ndarray  # s_down [m] (−inf: none)
+    stroke_high: np.ndarray  # s_up [m] (+inf: none)
+    weights: np.ndarray  # (W1, W2, W3), (3, n) [N]
+    setting: np.ndarray  # T_set [N]
+    precharge: np.ndarray  # p_h0 [Pa]
+    riser_stiffness: np.ndarray  # Kr [N/m]
+    bore_share: np.ndarray  # A_i / (Aa + Ain): contents force on the wall per A·Δp [-]
+    valve: np.ndarray  # c_res [N s²/m²]
+    valve_delay: np.ndarray  # t_d [s]
+    valve_ramp: np.ndarray  # t_r [s]
+    water_depth: np.ndarray  # L [m]
+    fixed: dict  # per-sample outputs known before integration (E2, E5, E7.4)
 
     @classmethod
-    def build(cls, factors: dict[str, np.ndarray], parameters: RecoilParameters,
-              options: RunOptions, components=None) -> "Batch":
+    def build(
+        cls,
+        factors: dict[str, np.ndarray],
+        parameters: RecoilParameters,
+        options: RunOptions,
+        components=None,
+    ) -> Batch:
         p = parameters
         depth = factors["water_depth"]
         outer = factors["riser_outer_diameter"]
         inner = outer - 2.0 * factors["riser_wall_thickness"]
         density = factors["mud_density"]
         riser = riser_properties(depth, outer, inner, parameters)
-        masses = inertia_masses(riser, depth, outer, inner, density, parameters,
-                                options.given.resolved_inertia())
+        masses = inertia_masses(
+            riser, depth, outer, inner, density, parameters, options.given.resolved_inertia()
+        )
         dat_factor = factors["dat_stiffness_factor"]
         vessel = build_heave(factors, options.given, components)
         start = vessel.summary()
@@ -141,53 +193,108 @@ class Batch:
         low, high = np.full_like(depth, low), np.full_like(depth, high)
         kr = riser.spring_stiffness
         if options.force_balance:
-            engineering = force_balance_constants(factors, riser, masses, inner, kr, heave,
-                                                   heave_rate, low, high, parameters, options)
-            top, elongation, initial_u, initial_v, initial_xp, weight, setting, precharge, \
-                fixed = engineering
+            engineering = force_balance_constants(
+                factors, riser, masses, inner, kr, heave, heave_rate, low, high, parameters, options
+            )
+            top, elongation, initial_u, initial_v, initial_xp, weight, setting, precharge, fixed = (
+                engineering
+            )
         else:
-            base_stiffness = (dat_stiffness(0.0, parameters) if options.nonlinear_dat
-                              else linear_dat_stiffness(parameters))
+            base_stiffness = (
+                dat_stiffness(0.0, parameters)
+                if options.nonlinear_dat
+                else linear_dat_stiffness(parameters)
+            )
             top = dat_factor * float(base_stiffness)
             elongation = riser.static_elongation
-            initial_u = np.stack([zeros, -0.5 * elongation, -elongation])     # Eq. (18)
+            initial_u = np.stack([zeros, -0.5 * elongation, -elongation])  # Eq. (18)
             initial_v = np.zeros_like(initial_u)
-            initial_xp, weight, setting, precharge, fixed = -heave, np.zeros_like(initial_u), \
-                zeros, zeros, {}
+            initial_xp, weight, setting, precharge, fixed = (
+                -heave,
+                np.zeros_like(initial_u),
+                zeros,
+                zeros,
+                {},
+            )
         frequencies, modes = normal_modes(stiffness_matrix(top, kr), masses)
-        drag = (block_drag_coefficient(depth, outer, p.seawater_density,
-                                       p.tangential_drag_coefficient)
-                if options.drag else np.zeros_like(depth))
+        drag = (
+            block_drag_coefficient(depth, outer, p.seawater_density, p.tangential_drag_coefficient)
+            if options.drag
+            else np.zeros_like(depth)
+        )
         # Sweeps, grids and Morris designs share few mud columns: drain each one once.
         key = np.stack([depth, inner, density])
         columns, mud_index = np.unique(key, axis=1, return_inverse=True)
-        if columns.shape[1] == depth.size:               # nothing shared: keep sample order
+        if columns.shape[1] == depth.size:  # nothing shared: keep sample order
             columns, mud_index = key, np.arange(depth.size)
         mud_index = mud_index.ravel()
-        mud = MudColumn.build(columns[0], columns[1], parameters, options.mud_friction,
-                              mud_density=columns[2])
+        mud = MudColumn.build(
+            columns[0], columns[1], parameters, options.mud_friction, mud_density=columns[2]
+        )
         anti = options.force_balance and options.anti_recoil
         valve = valve_coefficient(factors["ars_orifice_diameter"], p) if anti else zeros
-        return cls(depth.size, elongation, masses, top, dat_factor, frequencies, modes,
-                   vessel, drag, mud, mud_index, initial_u, initial_v,
-                   initial_xp, low, high, weight, setting, precharge, kr,
-                   bore_area(inner) / mud.area[mud_index], valve, factors["ars_delay"],
-                   factors["ars_ramp_time"], depth, fixed)
+        return cls(
+            depth.size,
+            elongation,
+            masses,
+            top,
+            dat_factor,
+            frequencies,
+            modes,
+            vessel,
+            drag,
+            mud,
+            mud_index,
+            initial_u,
+            initial_v,
+            initial_xp,
+            low,
+            high,
+            weight,
+            setting,
+            precharge,
+            kr,
+            bore_area(inner) / mud.area[mud_index],
+            valve,
+            factors["ars_delay"],
+            factors["ars_ramp_time"],
+            depth,
+            fixed,
+        )
 
     def spring(self, nonlinear: bool) -> GasSpring:
         """The force-balance tensioner spring of these samples (E3.2)."""
-        return GasSpring(self.setting, self.top_stiffness, self.dat_factor, self.precharge,
-                         self.stroke_low, self.stroke_high, nonlinear)
+        return GasSpring(
+            self.setting,
+            self.top_stiffness,
+            self.dat_factor,
+            self.precharge,
+            self.stroke_low,
+            self.stroke_high,
+            nonlinear,
+        )
 
 
-def force_balance_constants(factors, riser, masses, inner, kr, heave, heave_rate, low, high,
-                             parameters: RecoilParameters, options: RunOptions):
+def force_balance_constants(
+    factors,
+    riser,
+    masses,
+    inner,
+    kr,
+    heave,
+    heave_rate,
+    low,
+    high,
+    parameters: RecoilParameters,
+    options: RunOptions,
+):
     """Setting, tensioner, connected initial state and the outputs known before integration."""
     p, given = parameters, options.given
     depth, density = factors["water_depth"], factors["mud_density"]
     weight = weights(riser.line_mass, p)
-    reference = reference_top_tension(given.tension_basis or "rp16q", weight, density, inner,
-                                      depth, riser.top_tension, p)
+    reference = reference_top_tension(
+        given.tension_basis or "rp16q", weight, density, inner, depth, riser.top_tension, p
+    )
     setting = factors["top_tension_ratio"] * reference
     precharge = rod_end_precharge(setting, p)
     if given.tensioner_stiffness is not None:
@@ -195,35 +302,56 @@ def force_balance_constants(factors, riser, masses, inner, kr, heave, heave_rate
     else:
         base = gas_stiffness(0.0, precharge, p)
     top = factors["dat_stiffness_factor"] * base
-    spring = GasSpring(setting, top, factors["dat_stiffness_factor"], precharge, low, high,
-                       options.nonlinear_dat)
+    spring = GasSpring(
+        setting, top, factors["dat_stiffness_factor"], precharge, low, high, options.nonlinear_dat
+    )
     state = connected_state(spring, weight, kr, heave, heave_rate, p)
     overpull = setting - weight.total
     equilibrium = equilibrium_piston(spring, weight, p)
     mud_term = (density - p.seawater_density) * p.gravity * bore_area(inner) * depth
     limit = given.dynamic_tension_limit
     fixed = {
-        "top_tension": setting, "reference_top_tension": reference,
+        "top_tension": setting,
+        "reference_top_tension": reference,
         "dynamic_tension_limit": reference / 0.9 if limit is None else np.full_like(setting, limit),
-        "overpull": overpull, "release_force": state.tensioner_force - weight.total,
+        "overpull": overpull,
+        "release_force": state.tensioner_force - weight.total,
         "equilibrium_piston_displacement": equilibrium,
         "equilibrium_clearance": equilibrium + 2.0 * overpull / kr,
         "connected_effective_tension": state.tensioner_force - weight.line - mud_term,
     }
-    return (top, -state.bop, state.displacement, state.velocity, state.piston, weight.blocks,
-            setting, precharge, fixed)
+    return (
+        top,
+        -state.bop,
+        state.displacement,
+        state.velocity,
+        state.piston,
+        weight.blocks,
+        setting,
+        precharge,
+        fixed,
+    )
 
 
 def subset_batch(batch: Batch, index) -> Batch:
     """The constants of the samples ``index`` only."""
-    fields = {name: value[..., index] for name, value in batch.__dict__.items()
-              if isinstance(value, np.ndarray) and name != "mud_index"}
+    fields = {
+        name: value[..., index]
+        for name, value in batch.__dict__.items()
+        if isinstance(value, np.ndarray) and name != "mud_index"
+    }
     columns, mud_index = np.unique(batch.mud_index[index], return_inverse=True)
     if columns.size == len(index):
         columns, mud_index = batch.mud_index[index], np.arange(len(index))
     fixed = {name: value[index] for name, value in batch.fixed.items()}
-    return Batch(size=len(index), mud=batch.mud.subset(columns), mud_index=mud_index,
-                  heave=batch.heave.subset(index), fixed=fixed, **fields)
+    return Batch(
+        size=len(index),
+        mud=batch.mud.subset(columns),
+        mud_index=mud_index,
+        heave=batch.heave.subset(index),
+        fixed=fixed,
+        **fields,
+    )
 
 
 def normal_modes(stiffness: np.ndarray, masses: np.ndarray):
@@ -231,9 +359,9 @@ def normal_modes(stiffness: np.ndarray, masses: np.ndarray):
 
     With ``D = M^(-1/2)``, ``D K D = Q Λ Qᵀ`` (batched symmetric eigensolver) and ``Φ = D Q``.
     """
-    scale = 1.0 / np.sqrt(masses.T)                                 # (n, 3)
+    scale = 1.0 / np.sqrt(masses.T)  # (n, 3)
     symmetric = stiffness * scale[:, :, None] * scale[:, None, :]
-    eigenvalues, vectors = np.linalg.eigh(symmetric)               # ascending
+    eigenvalues, vectors = np.linalg.eigh(symmetric)  # ascending
     modes = vectors * scale[:, :, None]
     return np.sqrt(eigenvalues).T, np.ascontiguousarray(modes.transpose(1, 2, 0))
 
@@ -247,8 +375,9 @@ class Tensioner:
     dF_v/dẋp per unit c_v.
     """
 
-    def __init__(self, batch: Batch, spring: GasSpring, parameters, both_ways: bool, t,
-                 u1, v1, x0, dx0):
+    def __init__(
+        self, batch: Batch, spring: GasSpring, parameters, both_ways: bool, t, u1, v1, x0, dx0
+    ):
         xp = u1 - x0
         self.rate = v1 - dx0
         self.gas, self.stiffness = spring.force_and_stiffness(xp, parameters)
@@ -267,14 +396,19 @@ class Tensioner:
         """d(F_gas + F_v)/dt from ẍp [N/s] (E11)."""
         slope = -self.stiffness * self.rate
         if self.coefficient is not None:
-            slope = slope + self.coefficient_rate * self.unit_force \
+            slope = (
+                slope
+                + self.coefficient_rate * self.unit_force
                 + self.coefficient * self.unit_slope * acceleration_xp
+            )
         return slope
 
     def stiffness_rate(self, batch: Batch):
         """max(ω of the gas spring beyond the modal one, λ_v of the valve) [1/s] (E11)."""
         floored = self.raw <= 0.0
-        excess = np.where(floored, batch.top_stiffness, np.abs(self.stiffness - batch.top_stiffness))
+        excess = np.where(
+            floored, batch.top_stiffness, np.abs(self.stiffness - batch.top_stiffness)
+        )
         rate = np.sqrt(excess / batch.masses[0])
         if self.coefficient is not None:
             valve = np.abs(self.coefficient * self.unit_slope) / batch.masses[0]
@@ -289,22 +423,31 @@ class Forcing:
         self.batch = batch
         self.parameters = parameters
         modes = batch.modes
-        self.on_top = modes[0]                                        # Φᵀ e1, (3, n)
+        self.on_top = modes[0]  # Φᵀ e1, (3, n)
         self.on_friction = options.friction_sign / 3.0 * (modes[0] + modes[1] + modes[2])
         self.on_frontal = options.frontal_sign * modes[2]
         self.drag = options.drag
         self.nonlinear = options.nonlinear_dat
         self.force_balance = options.force_balance
         self.both_ways = options.both_ways
-        self.gravity = -to_modal(modes, batch.weights)                # −Φᵀ W
+        self.gravity = -to_modal(modes, batch.weights)  # −Φᵀ W
         self.spring = batch.spring(options.nonlinear_dat) if options.force_balance else None
         self.preload = float(dat_force(0.0, parameters))
-        self.stiffness_ratio = np.zeros(batch.size)   # max rate of the explicit stiff terms [1/s]
+        self.stiffness_ratio = np.zeros(batch.size)  # max rate of the explicit stiff terms [1/s]
 
     def tensioner(self, t: float, q, p, x0, dx0) -> Tensioner:
         """The force-balance tensioner in modal state (q, p) at time t."""
-        return Tensioner(self.batch, self.spring, self.parameters, self.both_ways, t,
-                          sum3(self.on_top, q), sum3(self.on_top, p), x0, dx0)
+        return Tensioner(
+            self.batch,
+            self.spring,
+            self.parameters,
+            self.both_ways,
+            t,
+            sum3(self.on_top, q),
+            sum3(self.on_top, p),
+            x0,
+            dx0,
+        )
 
     def top_force(self, t: float, q, p, x0, dx0):
         """Tensioner force on block 1 beyond the linear spring ``−Kt·u1`` of the chain [N].
@@ -318,20 +461,28 @@ class Forcing:
             np.maximum(self.stiffness_ratio, tensioner.stiffness_rate(b), out=self.stiffness_ratio)
             return tensioner.delivered + b.top_stiffness * sum3(self.on_top, q)
         if not self.nonlinear:
-            return b.top_stiffness * x0                       # F_top = −Kt (u1 − x0)
+            return b.top_stiffness * x0  # F_top = −Kt (u1 − x0)
         u1 = sum3(self.on_top, q)
         xp = u1 - x0
         # Beyond the stroke limits the gas law is continued by its tangent (E4.4).
-        force, stiffness = continued_gas_law(xp, b.stroke_low, b.stroke_high,
-                                             self.parameters.tensioner_count,
-                                             self.parameters.rod_end_pressure, self.parameters)
+        force, stiffness = continued_gas_law(
+            xp,
+            b.stroke_low,
+            b.stroke_high,
+            self.parameters.tensioner_count,
+            self.parameters.rod_end_pressure,
+            self.parameters,
+        )
         excess = np.abs(b.dat_factor * stiffness - b.top_stiffness)
         np.maximum(self.stiffness_ratio, np.sqrt(excess / b.masses[0]), out=self.stiffness_ratio)
         return b.dat_factor * (force - self.preload) + b.top_stiffness * u1
 
     def __call__(self, t: float, q, p, friction, frontal, x0, dx0):
-        g = self.on_top * self.top_force(t, q, p, x0, dx0) + self.on_friction * friction \
+        g = (
+            self.on_top * self.top_force(t, q, p, x0, dx0)
+            + self.on_friction * friction
             + self.on_frontal * frontal
+        )
         if self.force_balance:
             g += self.gravity
         if self.drag:

@@ -10,22 +10,35 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["hermite_value", "hermite_slope", "hermite_extrema", "hermite_zero_crossing",
-           "ExtremumTracker", "CrossingTracker"]
+__all__ = [
+    "hermite_value",
+    "hermite_slope",
+    "hermite_extrema",
+    "hermite_zero_crossing",
+    "ExtremumTracker",
+    "CrossingTracker",
+]
 
 
 def hermite_value(y0, m0, y1, m1, step, s):
     """Cubic Hermite interpolant at fraction ``s`` ∈ [0, 1] of a step of length ``step``."""
     s2 = s * s
     s3 = s2 * s
-    return ((2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * step * m0
-            + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * step * m1)
+    return (
+        (2 * s3 - 3 * s2 + 1) * y0
+        + (s3 - 2 * s2 + s) * step * m0
+        + (-2 * s3 + 3 * s2) * y1
+        + (s3 - s2) * step * m1
+    )
 
 
 def hermite_slope(y0, m0, y1, m1, step, s):
     """Time derivative of the cubic Hermite interpolant at fraction ``s`` of the step."""
-    return ((6 * s * s - 6 * s) * (y0 - y1) / step + (3 * s * s - 4 * s + 1) * m0
-            + (3 * s * s - 2 * s) * m1)
+    return (
+        (6 * s * s - 6 * s) * (y0 - y1) / step
+        + (3 * s * s - 4 * s + 1) * m0
+        + (3 * s * s - 2 * s) * m1
+    )
 
 
 def hermite_zero_crossing(y0, m0, y1, m1, h, iterations: int = 8):
@@ -37,8 +50,11 @@ def hermite_zero_crossing(y0, m0, y1, m1, h, iterations: int = 8):
     s = np.clip(y0 / (y0 - y1), 0.0, 1.0)
     for _ in range(iterations):
         value = hermite_value(y0, m0, y1, m1, h, s)
-        slope = ((6 * s * s - 6 * s) * (y0 - y1) + (3 * s * s - 4 * s + 1) * h * m0
-                 + (3 * s * s - 2 * s) * h * m1)
+        slope = (
+            (6 * s * s - 6 * s) * (y0 - y1)
+            + (3 * s * s - 4 * s + 1) * h * m0
+            + (3 * s * s - 2 * s) * h * m1
+        )
         s = np.clip(s - value / np.where(slope < 0.0, slope, -1e-300), 0.0, 1.0)
     return s
 
@@ -59,13 +75,19 @@ def hermite_extrema(y0, m0, y1, m1, step):
         q = -0.5 * (b + np.copysign(disc, b))
         roots = np.stack([q / a, c / q, -c / b])
     roots = np.where(np.isfinite(roots) & (roots > 0.0) & (roots < 1.0), roots, 0.0)
-    candidates = np.concatenate([np.zeros((1,) + np.shape(y0)), np.ones((1,) + np.shape(y0)), roots])
+    candidates = np.concatenate(
+        [np.zeros((1,) + np.shape(y0)), np.ones((1,) + np.shape(y0)), roots]
+    )
     values = hermite_value(y0, m0, y1, m1, step, candidates)
     imax = np.argmax(values, axis=0)[None]
     imin = np.argmin(values, axis=0)[None]
     take = np.take_along_axis
-    return (take(values, imax, 0)[0], take(candidates, imax, 0)[0],
-            take(values, imin, 0)[0], take(candidates, imin, 0)[0])
+    return (
+        take(values, imax, 0)[0],
+        take(candidates, imax, 0)[0],
+        take(values, imin, 0)[0],
+        take(candidates, imin, 0)[0],
+    )
 
 
 class ExtremumTracker:
@@ -76,8 +98,9 @@ class ExtremumTracker:
     the grid extreme of each sample are refined, so the cost per step is two row copies.
     """
 
-    def __init__(self, n_samples: int, step: float, block: int = 128,
-                 min_after_first_peak: bool = False):
+    def __init__(
+        self, n_samples: int, step: float, block: int = 128, min_after_first_peak: bool = False
+    ):
         self.step = step
         self._values = np.empty((block + 2, n_samples))
         self._slopes = np.empty((block + 2, n_samples))
@@ -85,8 +108,8 @@ class ExtremumTracker:
         # turned down: the clearance starts at 0 and rises, and that start is no fall-back.
         self._falling_since = np.ones((block + 2, n_samples), dtype=bool)
         self._has_fallen = np.zeros(n_samples, dtype=bool) if min_after_first_peak else None
-        self._fill = 1            # row 0 is the (absent) left neighbour of t = 0
-        self._first_index = -1    # grid index of row 0
+        self._fill = 1  # row 0 is the (absent) left neighbour of t = 0
+        self._first_index = -1  # grid index of row 0
         self.max_value = np.full(n_samples, -np.inf)
         self.max_time = np.full(n_samples, np.nan)
         self.min_value = np.full(n_samples, np.inf)
@@ -108,7 +131,7 @@ class ExtremumTracker:
             self._first_index += self._fill - 2
             self._fill = 2
 
-    def finish(self) -> "ExtremumTracker":
+    def finish(self) -> ExtremumTracker:
         """Scan what is still buffered, including the last point. Returns self.
 
         With ``min_after_first_peak``, a signal that never turned down has its last value as
@@ -132,7 +155,7 @@ class ExtremumTracker:
                 grid = np.where(self._falling_since[rows], self._values[rows], np.inf)
                 row = np.argmin(grid, axis=0) + 1
             best, best_time = self._refine(row, sign, stop)
-            if sign < 0:       # a block with no fall-back point has no minimum to offer
+            if sign < 0:  # a block with no fall-back point has no minimum to offer
                 best = np.where(self._falling_since[rows].any(axis=0), best, -np.inf)
             if sign > 0:
                 better = best > self.max_value
@@ -154,11 +177,15 @@ class ExtremumTracker:
             right = left + 1
             exists = (self._first_index + left >= 0) & (right < stop)
             left_c, right_c = np.clip(left, 0, stop - 1), np.clip(right, 0, stop - 1)
-            if sign < 0:       # the fall-back minimum: only intervals after the first turn
+            if sign < 0:  # the fall-back minimum: only intervals after the first turn
                 exists &= take(self._falling_since, left_c)
             hi, s_hi, _, _ = hermite_extrema(
-                sign * take(self._values, left_c), sign * take(self._slopes, left_c),
-                sign * take(self._values, right_c), sign * take(self._slopes, right_c), self.step)
+                sign * take(self._values, left_c),
+                sign * take(self._slopes, left_c),
+                sign * take(self._values, right_c),
+                sign * take(self._slopes, right_c),
+                self.step,
+            )
             better = exists & (hi > best)
             best = np.where(better, hi, best)
             best_time = np.where(better, (self._first_index + left + s_hi) * self.step, best_time)
@@ -175,8 +202,7 @@ class CrossingTracker:
     ``time`` and ``slope`` (the derivative there) are NaN until a crossing.
     """
 
-    def __init__(self, n_samples: int, step: float, strict: bool = True,
-                 check_start: bool = True):
+    def __init__(self, n_samples: int, step: float, strict: bool = True, check_start: bool = True):
         self.step, self.strict, self.check_start = step, strict, check_start
         self.time = np.full(n_samples, np.nan)
         self.slope = np.full(n_samples, np.nan)

@@ -8,21 +8,35 @@ whose unit is in its name (degrees are what engineers quote for the heave phase)
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
 
 from recoil_uq.errors import ModelError
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
-from recoil_uq.model.physics.waves import (MAX_DISCONNECT_TIME, SEED_LIMIT,
-                                           sea_state_violations)
+from recoil_uq.model.physics.waves import MAX_DISCONNECT_TIME, SEED_LIMIT, sea_state_violations
 
-__all__ = ["Factor", "FACTORS", "FACTOR_NAMES", "PAPER_FACTORS", "REGULAR_HEAVE_FACTORS",
-           "SEA_STATE_FACTORS", "SPECTRUM_FACTORS", "HEAVE_MODES", "RISER_GEOMETRY_GROUP",
-           "factor_names", "base_values", "resolve_samples", "physical_violations",
-           "FORCE_BALANCE_FACTORS", "ARS_FACTORS", "ENGINEERING_FACTORS", "check_factor_scope"]
+__all__ = [
+    "Factor",
+    "FACTORS",
+    "FACTOR_NAMES",
+    "PAPER_FACTORS",
+    "REGULAR_HEAVE_FACTORS",
+    "SEA_STATE_FACTORS",
+    "SPECTRUM_FACTORS",
+    "HEAVE_MODES",
+    "RISER_GEOMETRY_GROUP",
+    "factor_names",
+    "base_values",
+    "resolve_samples",
+    "physical_violations",
+    "FORCE_BALANCE_FACTORS",
+    "ARS_FACTORS",
+    "ENGINEERING_FACTORS",
+    "check_factor_scope",
+]
 
 #: Group name of ``riser_outer_diameter`` and ``riser_wall_thickness`` in Morris/Sobol designs.
 RISER_GEOMETRY_GROUP = "riser geometry"
@@ -75,68 +89,209 @@ class Factor:
     def contains(self, value: float, bound: bool = False) -> bool:
         """True when ``value`` lies in the accepted range (``bound``: the excluded high end
         too, as a range bound)."""
-        return self.accepted <= value and (value <= self.high if self.high_inclusive or bound
-                                           else value < self.high)
+        return self.accepted <= value and (
+            value <= self.high if self.high_inclusive or bound else value < self.high
+        )
 
     def range_text(self) -> str:
-        return (f"[{self.accepted:g}, {self.high:g}{']' if self.high_inclusive else ')'} "
-                f"{self.unit}")
+        return f"[{self.accepted:g}, {self.high:g}{']' if self.high_inclusive else ')'} {self.unit}"
 
 
 _PI = math.pi
-FACTORS: dict[str, Factor] = {f.name: f for f in (
-    Factor("phase_deg", "deg", "heave phase at disconnection", 0.0, 360.0,
-           tuple(float(p) for p in range(0, 360, 30)), high_inclusive=False, short="phase"),
-    Factor("water_depth", "m", "water depth (riser length)", 500.0, 3000.0,
-           (500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0), short="depth"),
-    # Accepted from 0.5 m: the physically bounded box of seastate-spec §7.3 starts there.
-    Factor("heave_amplitude", "m", "heave amplitude", 2.21, 13.26, (2.21, 4.42, 8.84, 13.26),
-           accepted_low=0.5, short="heave"),
-    Factor("heave_frequency", "rad/s", "heave circular frequency", _PI / 20, _PI / 2,
-           (_PI / 20, _PI / 10, _PI / 5, _PI / 4, _PI / 3, _PI / 2), short="ω"),
-    Factor("dat_stiffness_factor", "1", "DAT stiffness factor (multiple of K)", 0.5, 4.0,
-           (0.5, 1.0, 2.0, 4.0), short="DAT ×"),
-    Factor("riser_outer_diameter", "m", "riser outer diameter", 0.4826, 0.5842,
-           (0.4826, 0.5334, 0.5842), group=RISER_GEOMETRY_GROUP, display_unit="mm",
-           display_scale=1000.0, short="OD"),
-    Factor("riser_wall_thickness", "m", "riser wall thickness", 0.01905, 0.03175,
-           (0.01905, 0.0254, 0.03175), group=RISER_GEOMETRY_GROUP, display_unit="mm",
-           display_scale=1000.0, short="wall"),
-    # model-spec-engineering E9.1
-    Factor("top_tension_ratio", "1", "tension setting / reference top tension", 0.75, 1.3,
-           (0.75, 0.9, 1.0, 1.1, 1.3), short="T/Tref"),
-    Factor("ars_delay", "s", "anti-recoil valve delay before closure", 0.0, 2.0,
-           (0.0, 0.5, 1.0, 2.0), short="ARS delay"),
-    Factor("ars_ramp_time", "s", "anti-recoil valve closing time", 0.2, 3.0, (0.2, 1.0, 2.0, 3.0), short="ARS ramp"),
-    Factor("ars_orifice_diameter", "m", "anti-recoil residual orifice diameter", 0.0381, 0.1524,
-           (0.0381, 0.0508, 0.0762, 0.1016, 0.1524), display_unit="in",
-           display_scale=1.0 / 0.0254, short="orifice"),
-    Factor("mud_density", "kg/m3", "drilling mud density", 1200.0, 2000.0,
-           (1200.0, 1400.0, 1600.0, 1800.0, 2000.0), short="mud"),
-    # Sea state of heave="irregular" (seastate-spec §4.2); ranges are the study ranges.
-    Factor("significant_wave_height", "m", "significant wave height Hs", 0.5, 15.0,
-           (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0), short="Hs"),
-    Factor("peak_period", "s", "spectral peak period Tp", 3.0, 25.0,
-           (6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0), short="Tp"),
-    Factor("peak_enhancement", "1", "JONSWAP peak enhancement factor gamma", 1.0, 7.0,
-           (1.0, 2.0, 3.3, 5.0, 7.0), short="γ"),
-    Factor("wave_seed", "1", "seed of the wave realisation (PCG64)", 0.0, float(SEED_LIMIT),
-           (0.0,), high_inclusive=False, short="seed"),
-    Factor("disconnect_time", "s", "disconnect instant in the wave realisation", 0.0,
-           MAX_DISCONNECT_TIME,
-           (0.0, 90.0, 180.0, 270.0), short="t_d"),
-)}
+FACTORS: dict[str, Factor] = {
+    f.name: f
+    for f in (
+        Factor(
+            "phase_deg",
+            "deg",
+            "heave phase at disconnection",
+            0.0,
+            360.0,
+            tuple(float(p) for p in range(0, 360, 30)),
+            high_inclusive=False,
+            short="phase",
+        ),
+        Factor(
+            "water_depth",
+            "m",
+            "water depth (riser length)",
+            500.0,
+            3000.0,
+            (500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0),
+            short="depth",
+        ),
+        # Accepted from 0.5 m: the physically bounded box of seastate-spec §7.3 starts there.
+        Factor(
+            "heave_amplitude",
+            "m",
+            "heave amplitude",
+            2.21,
+            13.26,
+            (2.21, 4.42, 8.84, 13.26),
+            accepted_low=0.5,
+            short="heave",
+        ),
+        Factor(
+            "heave_frequency",
+            "rad/s",
+            "heave circular frequency",
+            _PI / 20,
+            _PI / 2,
+            (_PI / 20, _PI / 10, _PI / 5, _PI / 4, _PI / 3, _PI / 2),
+            short="ω",
+        ),
+        Factor(
+            "dat_stiffness_factor",
+            "1",
+            "DAT stiffness factor (multiple of K)",
+            0.5,
+            4.0,
+            (0.5, 1.0, 2.0, 4.0),
+            short="DAT ×",
+        ),
+        Factor(
+            "riser_outer_diameter",
+            "m",
+            "riser outer diameter",
+            0.4826,
+            0.5842,
+            (0.4826, 0.5334, 0.5842),
+            group=RISER_GEOMETRY_GROUP,
+            display_unit="mm",
+            display_scale=1000.0,
+            short="OD",
+        ),
+        Factor(
+            "riser_wall_thickness",
+            "m",
+            "riser wall thickness",
+            0.01905,
+            0.03175,
+            (0.01905, 0.0254, 0.03175),
+            group=RISER_GEOMETRY_GROUP,
+            display_unit="mm",
+            display_scale=1000.0,
+            short="wall",
+        ),
+        # model-spec-engineering E9.1
+        Factor(
+            "top_tension_ratio",
+            "1",
+            "tension setting / reference top tension",
+            0.75,
+            1.3,
+            (0.75, 0.9, 1.0, 1.1, 1.3),
+            short="T/Tref",
+        ),
+        Factor(
+            "ars_delay",
+            "s",
+            "anti-recoil valve delay before closure",
+            0.0,
+            2.0,
+            (0.0, 0.5, 1.0, 2.0),
+            short="ARS delay",
+        ),
+        Factor(
+            "ars_ramp_time",
+            "s",
+            "anti-recoil valve closing time",
+            0.2,
+            3.0,
+            (0.2, 1.0, 2.0, 3.0),
+            short="ARS ramp",
+        ),
+        Factor(
+            "ars_orifice_diameter",
+            "m",
+            "anti-recoil residual orifice diameter",
+            0.0381,
+            0.1524,
+            (0.0381, 0.0508, 0.0762, 0.1016, 0.1524),
+            display_unit="in",
+            display_scale=1.0 / 0.0254,
+            short="orifice",
+        ),
+        Factor(
+            "mud_density",
+            "kg/m3",
+            "drilling mud density",
+            1200.0,
+            2000.0,
+            (1200.0, 1400.0, 1600.0, 1800.0, 2000.0),
+            short="mud",
+        ),
+        # Sea state of heave="irregular" (seastate-spec §4.2); ranges are the study ranges.
+        Factor(
+            "significant_wave_height",
+            "m",
+            "significant wave height Hs",
+            0.5,
+            15.0,
+            (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0),
+            short="Hs",
+        ),
+        Factor(
+            "peak_period",
+            "s",
+            "spectral peak period Tp",
+            3.0,
+            25.0,
+            (6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0),
+            short="Tp",
+        ),
+        Factor(
+            "peak_enhancement",
+            "1",
+            "JONSWAP peak enhancement factor gamma",
+            1.0,
+            7.0,
+            (1.0, 2.0, 3.3, 5.0, 7.0),
+            short="γ",
+        ),
+        Factor(
+            "wave_seed",
+            "1",
+            "seed of the wave realisation (PCG64)",
+            0.0,
+            float(SEED_LIMIT),
+            (0.0,),
+            high_inclusive=False,
+            short="seed",
+        ),
+        Factor(
+            "disconnect_time",
+            "s",
+            "disconnect instant in the wave realisation",
+            0.0,
+            MAX_DISCONNECT_TIME,
+            (0.0, 90.0, 180.0, 270.0),
+            short="t_d",
+        ),
+    )
+}
 #: The regular-heave heave factors: the sinusoid A sin(ωt + φ) of model-spec §5.
 REGULAR_HEAVE_FACTORS: tuple[str, ...] = ("phase_deg", "heave_amplitude", "heave_frequency")
 #: The sea-state factors of heave="irregular" (seastate-spec §4.2).
-SEA_STATE_FACTORS: tuple[str, ...] = ("significant_wave_height", "peak_period",
-                                      "peak_enhancement", "wave_seed", "disconnect_time")
+SEA_STATE_FACTORS: tuple[str, ...] = (
+    "significant_wave_height",
+    "peak_period",
+    "peak_enhancement",
+    "wave_seed",
+    "disconnect_time",
+)
 #: Sea-state factors that explicit ``heave_components`` replace (all but the instant).
 SPECTRUM_FACTORS: tuple[str, ...] = SEA_STATE_FACTORS[:4]
 #: The seven factors of the paper's model (model-spec §7, Section 4.4 of the paper).
-PAPER_FACTORS: tuple[str, ...] = ("phase_deg", "water_depth", "heave_amplitude",
-                                  "heave_frequency", "dat_stiffness_factor",
-                                  "riser_outer_diameter", "riser_wall_thickness")
+PAPER_FACTORS: tuple[str, ...] = (
+    "phase_deg",
+    "water_depth",
+    "heave_amplitude",
+    "heave_frequency",
+    "dat_stiffness_factor",
+    "riser_outer_diameter",
+    "riser_wall_thickness",
+)
 #: The factors of the default model (regular heave), in the column order of designs.
 FACTOR_NAMES: tuple[str, ...] = tuple(n for n in FACTORS if n not in SEA_STATE_FACTORS)
 HEAVE_MODES = ("regular", "irregular")
@@ -153,6 +308,7 @@ def factor_names(heave: str = "regular") -> tuple[str, ...]:
         return tuple(n for n in FACTOR_NAMES if n not in REGULAR_HEAVE_FACTORS) + SEA_STATE_FACTORS
     raise ValueError(f"heave = {heave!r}; allowed: {', '.join(map(repr, HEAVE_MODES))}")
 
+
 _BASE = {
     "phase_deg": lambda p: 0.0,
     "water_depth": lambda p: p.water_depth,
@@ -161,9 +317,9 @@ _BASE = {
     "dat_stiffness_factor": lambda p: 1.0,
     "riser_outer_diameter": lambda p: p.riser_outer_diameter,
     "riser_wall_thickness": lambda p: 0.5 * (p.riser_outer_diameter - p.riser_inner_diameter),
-    "significant_wave_height": lambda p: 6.0,     # [G] seastate-spec §4.2
-    "peak_period": lambda p: 12.0,                # [G]
-    "peak_enhancement": lambda p: 3.3,            # [L] DNV-RP-C205
+    "significant_wave_height": lambda p: 6.0,  # [G] seastate-spec §4.2
+    "peak_period": lambda p: 12.0,  # [G]
+    "peak_enhancement": lambda p: 3.3,  # [L] DNV-RP-C205
     "wave_seed": lambda p: 0.0,
     "disconnect_time": lambda p: 0.0,
     "top_tension_ratio": lambda p: 1.0,
@@ -174,15 +330,18 @@ _BASE = {
 }
 
 #: Factors only the force balance takes (E1); the ``ars_*`` ones also need the valve.
-FORCE_BALANCE_FACTORS = ("top_tension_ratio", "ars_delay", "ars_ramp_time",
-                         "ars_orifice_diameter")
+FORCE_BALANCE_FACTORS = ("top_tension_ratio", "ars_delay", "ars_ramp_time", "ars_orifice_diameter")
 ARS_FACTORS = ("ars_delay", "ars_ramp_time", "ars_orifice_diameter")
 #: The factors model-spec-engineering E9.1 added to the seven of model-spec §7.
 ENGINEERING_FACTORS = FORCE_BALANCE_FACTORS + ("mud_density",)
 
 
-def check_factor_scope(samples: "pd.DataFrame | Mapping[str, object]", force_balance: bool,
-                       anti_recoil: bool, parameters: RecoilParameters = wang_gao_2019) -> None:
+def check_factor_scope(
+    samples: pd.DataFrame | Mapping[str, object],
+    force_balance: bool,
+    anti_recoil: bool,
+    parameters: RecoilParameters = wang_gao_2019,
+) -> None:
     """Refuse force-balance factors where the run cannot use them (E1, E9.1).
 
     A column that holds only the factor's base value is accepted anywhere (study designs carry
@@ -198,25 +357,34 @@ def check_factor_scope(samples: "pd.DataFrame | Mapping[str, object]", force_bal
         if np.all(values == base[name]):
             continue
         if not force_balance:
-            raise ModelError(f"factor {name!r}: only formulation='force_balance' takes it; "
-                             "allowed with 'wang_gao_2019': absent or its base value "
-                             f"{base[name]:g}")
+            raise ModelError(
+                f"factor {name!r}: only formulation='force_balance' takes it; "
+                "allowed with 'wang_gao_2019': absent or its base value "
+                f"{base[name]:g}"
+            )
         if name in ARS_FACTORS and not anti_recoil:
-            raise ModelError(f"factor {name!r}: needs anti_recoil=True; allowed without the "
-                             f"valve: absent or its base value {base[name]:g}")
+            raise ModelError(
+                f"factor {name!r}: needs anti_recoil=True; allowed without the "
+                f"valve: absent or its base value {base[name]:g}"
+            )
 
 
-def base_values(parameters: RecoilParameters = wang_gao_2019, heave: str = "regular"
-                ) -> dict[str, float]:
+def base_values(
+    parameters: RecoilParameters = wang_gao_2019, heave: str = "regular"
+) -> dict[str, float]:
     """Base-case value of every factor of the ``heave`` mode (:func:`factor_names`)."""
     return {name: FACTORS[name].base(parameters) for name in factor_names(heave)}
 
 
-def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
-                    parameters: RecoilParameters = wang_gao_2019, *, heave: str = "regular",
-                    unused: Mapping[str, Sequence[str]] | None = None,
-                    optional: Sequence[str] = (), size: int | None = None
-                    ) -> dict[str, np.ndarray]:
+def resolve_samples(
+    samples: pd.DataFrame | Mapping[str, object],
+    parameters: RecoilParameters = wang_gao_2019,
+    *,
+    heave: str = "regular",
+    unused: Mapping[str, Sequence[str]] | None = None,
+    optional: Sequence[str] = (),
+    size: int | None = None,
+) -> dict[str, np.ndarray]:
     """The factors of :func:`factor_names` ``(heave)`` as float arrays of one common length,
     missing ones at the base case.
 
@@ -240,8 +408,10 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     elif isinstance(samples, Mapping):
         columns = {str(k): v for k, v in samples.items()}
     else:
-        raise ModelError("samples must be a pandas DataFrame or a mapping of factor names to "
-                        f"arrays, got {type(samples).__name__}")
+        raise ModelError(
+            "samples must be a pandas DataFrame or a mapping of factor names to "
+            f"arrays, got {type(samples).__name__}"
+        )
     unknown = sorted(set(columns) - set(FACTORS))
     if unknown:
         raise ModelError(f"unknown factor(s) {unknown}; known factors: {list(FACTORS)}")
@@ -259,12 +429,15 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     for name, values in columns.items():
         array = _real_array(name, values)
         if array.ndim != 1:
-            raise ModelError(f"factor {name!r}: expected a 1-D array over samples, "
-                             f"got shape {array.shape}")
+            raise ModelError(
+                f"factor {name!r}: expected a 1-D array over samples, got shape {array.shape}"
+            )
         bad = np.flatnonzero(~np.isfinite(array))
         if bad.size:
-            raise ModelError(f"factor {name!r}: non-finite value {float(array[bad[0]])!r} at sample "
-                             f"{bad[0]}; allowed range {FACTORS[name].range_text()}")
+            raise ModelError(
+                f"factor {name!r}: non-finite value {float(array[bad[0]])!r} at sample "
+                f"{bad[0]}; allowed range {FACTORS[name].range_text()}"
+            )
         arrays[name] = array
     lengths = {name: a.size for name, a in arrays.items() if a.size != 1}
     if len(set(lengths.values())) > 1:
@@ -275,25 +448,30 @@ def resolve_samples(samples: "pd.DataFrame | Mapping[str, object]",
     if size is not None and n != size:
         raise ModelError(f"factor arrays have {n} samples, heave_components {size}")
     base = base_values(parameters, heave)
-    return {name: np.broadcast_to(arrays.get(name, base[name]), (n,)).astype(float)
-            for name in names}
+    return {
+        name: np.broadcast_to(arrays.get(name, base[name]), (n,)).astype(float) for name in names
+    }
 
 
 def _real_array(name: str, values) -> np.ndarray:
     """``values`` as a float array; booleans, strings and complex numbers are refused."""
     array = np.atleast_1d(np.asarray(values))
-    if array.dtype.kind == "O":      # mixed Python objects: the only case inspected one by one
-        odd = [v for v in array.ravel()
-               if isinstance(v, (bool, np.bool_, str, bytes, complex)) or not _is_real(v)]
+    if array.dtype.kind == "O":  # mixed Python objects: the only case inspected one by one
+        odd = [
+            v
+            for v in array.ravel()
+            if isinstance(v, (bool, np.bool_, str, bytes, complex)) or not _is_real(v)
+        ]
         if not odd:
             return array.astype(float)
         bad = odd[0]
     elif array.dtype.kind in "iuf":
         return array.astype(float)
-    else:                            # bool, complex, strings
+    else:  # bool, complex, strings
         bad = array.ravel()[0].item() if array.size else None
-    raise ModelError(f"factor {name!r}: values must be real numbers [{FACTORS[name].unit}], "
-                     f"got {bad!r}")
+    raise ModelError(
+        f"factor {name!r}: values must be real numbers [{FACTORS[name].unit}], got {bad!r}"
+    )
 
 
 def _is_real(value) -> bool:
@@ -309,8 +487,9 @@ def _is_real(value) -> bool:
 MIN_ANNULUS_GAP = 0.005
 
 
-def physical_violations(factors: Mapping[str, np.ndarray],
-                        parameters: RecoilParameters = wang_gao_2019) -> np.ndarray:
+def physical_violations(
+    factors: Mapping[str, np.ndarray], parameters: RecoilParameters = wang_gao_2019
+) -> np.ndarray:
     """Per-sample reason ('' when fine) for factor values no riser or sea state can have.
 
     These are flagged per sample by the solver, not raised: a study at the edge of its ranges
@@ -323,7 +502,7 @@ def physical_violations(factors: Mapping[str, np.ndarray],
     pipe = parameters.drill_pipe_outer_diameter
     never = np.zeros(depth.shape, dtype=bool)
 
-    def check(name, bad):          # only the factors of the sample's heave mode are there
+    def check(name, bad):  # only the factors of the sample's heave mode are there
         return bad(factors[name]) if name in factors else never
 
     checks = [
@@ -333,17 +512,24 @@ def physical_violations(factors: Mapping[str, np.ndarray],
         (factors["dat_stiffness_factor"] <= 0.0, "dat_stiffness_factor must be > 0"),
         (outer <= 0.0, "riser_outer_diameter must be > 0 m"),
         (wall <= 0.0, "riser_wall_thickness must be > 0 m"),
-        (inner <= pipe, f"riser inner diameter (outer - 2 wall) must exceed the drill pipe "
-                        f"outer diameter {pipe} m"),
-        (inner - pipe < 2 * MIN_ANNULUS_GAP,
-         f"the annulus between riser bore and drill pipe must be at least "
-         f"{MIN_ANNULUS_GAP * 1e3:g} mm wide"),
+        (
+            inner <= pipe,
+            f"riser inner diameter (outer - 2 wall) must exceed the drill pipe "
+            f"outer diameter {pipe} m",
+        ),
+        (
+            inner - pipe < 2 * MIN_ANNULUS_GAP,
+            f"the annulus between riser bore and drill pipe must be at least "
+            f"{MIN_ANNULUS_GAP * 1e3:g} mm wide",
+        ),
         (factors["top_tension_ratio"] <= 0.0, "top_tension_ratio must be > 0"),
         (factors["ars_delay"] < 0.0, "ars_delay must be >= 0 s"),
         (factors["ars_ramp_time"] <= 0.0, "ars_ramp_time must be > 0 s"),
         (factors["ars_orifice_diameter"] <= 0.0, "ars_orifice_diameter must be > 0 m"),
-        (factors["mud_density"] <= parameters.seawater_density,
-         f"mud_density must exceed seawater_density {parameters.seawater_density:g} kg/m3"),
+        (
+            factors["mud_density"] <= parameters.seawater_density,
+            f"mud_density must exceed seawater_density {parameters.seawater_density:g} kg/m3",
+        ),
     ]
     reasons = np.full(depth.shape, "", dtype=object)
     for violated, text in checks:

@@ -15,7 +15,7 @@ ETDRK4 stage times),
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -23,12 +23,23 @@ from recoil_uq.errors import ModelError
 from recoil_uq.model.factors import SPECTRUM_FACTORS, resolve_samples
 from recoil_uq.model.options import SolverOptions
 from recoil_uq.model.params import RecoilParameters
-from recoil_uq.model.physics.waves import (HeaveComponents, heave_at_disconnect,
-                                           heave_components, heave_zero_crossing_period,
-                                           regular_components, significant_heave)
+from recoil_uq.model.physics.waves import (
+    HeaveComponents,
+    heave_at_disconnect,
+    heave_components,
+    heave_zero_crossing_period,
+    regular_components,
+    significant_heave,
+)
 
-__all__ = ["RegularHeave", "IrregularHeave", "build_heave", "resolve_heave_samples",
-           "REANCHOR_HALF_STEPS", "GENERATOR"]
+__all__ = [
+    "RegularHeave",
+    "IrregularHeave",
+    "build_heave",
+    "resolve_heave_samples",
+    "REANCHOR_HALF_STEPS",
+    "GENERATOR",
+]
 
 #: The irregular rotation is recomputed from its argument every so many half steps, which
 #: keeps its round-off below 1e-12 m (seastate-spec §3.10).
@@ -60,16 +71,18 @@ class RegularHeave:
             yield x0, rate * cos, -(self.frequency**2 * x0) if acceleration else None
             sin, cos = sin * cos_step + cos * sin_step, cos * cos_step - sin * sin_step
 
-    def subset(self, index) -> "RegularHeave":
+    def subset(self, index) -> RegularHeave:
         return RegularHeave(self.amplitude[index], self.frequency[index], self.phase[index])
 
     def summary(self) -> dict[str, np.ndarray]:
         """Heave outputs of seastate-spec §4.3, regular column (all but ``max_heave``)."""
         a, w, phi = self.amplitude, self.frequency, self.phase
-        return {"significant_heave": 2.0 * np.sqrt(2.0) * a,
-                "heave_zero_crossing_period": 2.0 * np.pi / w,
-                "heave_at_disconnect": a * np.sin(phi),
-                "heave_velocity_at_disconnect": a * w * np.cos(phi)}
+        return {
+            "significant_heave": 2.0 * np.sqrt(2.0) * a,
+            "heave_zero_crossing_period": 2.0 * np.pi / w,
+            "heave_at_disconnect": a * np.sin(phi),
+            "heave_velocity_at_disconnect": a * w * np.cos(phi),
+        }
 
     def components(self) -> HeaveComponents:
         """The sinusoid as one realisation component per sample (seastate-spec §3.9)."""
@@ -90,7 +103,7 @@ class IrregularHeave:
     def __init__(self, components: HeaveComponents, disconnect_time):
         self.realisation = components
         self.disconnect_time = np.asarray(disconnect_time, dtype=float)
-        shifted = components.at_disconnect(self.disconnect_time)     # ψ_k + ω_k t_d, (n, K)
+        shifted = components.at_disconnect(self.disconnect_time)  # ψ_k + ω_k t_d, (n, K)
         self.frequency = np.ascontiguousarray(shifted.frequency)
         self.amplitude = np.ascontiguousarray(shifted.amplitude)
         self.phase = np.ascontiguousarray(shifted.phase)
@@ -116,32 +129,44 @@ class IrregularHeave:
                 z = np.exp(1j * (omega * (index * half_step) + psi))
             else:
                 z *= turn
-            yield (np.einsum("ij,ij->i", c, z.imag), np.einsum("ij,ij->i", rate, z.real),
-                   -np.einsum("ij,ij->i", curvature, z.imag) if acceleration else None)
+            yield (
+                np.einsum("ij,ij->i", c, z.imag),
+                np.einsum("ij,ij->i", rate, z.real),
+                -np.einsum("ij,ij->i", curvature, z.imag) if acceleration else None,
+            )
             index += 1
 
-    def subset(self, index) -> "IrregularHeave":
+    def subset(self, index) -> IrregularHeave:
         return IrregularHeave(self.realisation.subset(index), self.disconnect_time[index])
 
     def summary(self) -> dict[str, np.ndarray]:
         """Heave outputs of seastate-spec §4.3, irregular column (all but ``max_heave``)."""
         x0, rate = heave_at_disconnect(self.realisation, self.disconnect_time)
         n = self.disconnect_time.shape
-        return {"significant_heave": np.broadcast_to(significant_heave(self.realisation), n),
-                "heave_zero_crossing_period":
-                    np.broadcast_to(heave_zero_crossing_period(self.realisation), n),
-                "heave_at_disconnect": np.broadcast_to(x0, n),
-                "heave_velocity_at_disconnect": np.broadcast_to(rate, n)}
+        return {
+            "significant_heave": np.broadcast_to(significant_heave(self.realisation), n),
+            "heave_zero_crossing_period": np.broadcast_to(
+                heave_zero_crossing_period(self.realisation), n
+            ),
+            "heave_at_disconnect": np.broadcast_to(x0, n),
+            "heave_velocity_at_disconnect": np.broadcast_to(rate, n),
+        }
 
     def components(self) -> HeaveComponents:
         """The realisation-time components, (n, K)."""
         n = self.disconnect_time.shape + self.realisation.frequency.shape[-1:]
         c = self.realisation
-        return HeaveComponents(*(np.broadcast_to(a, n) for a in (c.frequency, c.amplitude, c.phase)))
+        return HeaveComponents(
+            *(np.broadcast_to(a, n) for a in (c.frequency, c.amplitude, c.phase))
+        )
 
 
-def resolve_heave_samples(samples, parameters: RecoilParameters, options: SolverOptions,
-                          components: HeaveComponents | None = None) -> dict[str, np.ndarray]:
+def resolve_heave_samples(
+    samples,
+    parameters: RecoilParameters,
+    options: SolverOptions,
+    components: HeaveComponents | None = None,
+) -> dict[str, np.ndarray]:
     """The factors of the samples for the heave mode of ``options`` (seastate-spec §4.2).
 
     Explicit ``components`` replace the spectrum factors (they must not be given), a
@@ -152,19 +177,24 @@ def resolve_heave_samples(samples, parameters: RecoilParameters, options: Solver
     unused, optional, size = {}, (), None
     if components is not None:
         if options.heave != "irregular":
-            raise ModelError("heave_components imply heave='irregular', got "
-                             f"heave={options.heave!r}")
+            raise ModelError(
+                f"heave_components imply heave='irregular', got heave={options.heave!r}"
+            )
         unused["heave_components"] = SPECTRUM_FACTORS
         size = components.frequency.shape[0] if components.frequency.ndim == 2 else None
     elif options.heave == "irregular" and options.wave_spectrum != "jonswap":
         unused["wave_spectrum=SpectrumTable"] = ("peak_period", "peak_enhancement")
         optional = ("significant_wave_height",)
-    return resolve_samples(samples, parameters, heave=options.heave, unused=unused,
-                           optional=optional, size=size)
+    return resolve_samples(
+        samples, parameters, heave=options.heave, unused=unused, optional=optional, size=size
+    )
 
 
-def build_heave(factors: Mapping[str, np.ndarray], options: SolverOptions,
-                components: HeaveComponents | None = None):
+def build_heave(
+    factors: Mapping[str, np.ndarray],
+    options: SolverOptions,
+    components: HeaveComponents | None = None,
+):
     """The heave of the samples ``factors`` (valid ones only, seastate-spec §4.2).
 
     ``heave="regular"``: from ``heave_amplitude``, ``heave_frequency``, ``phase_deg``.
@@ -173,8 +203,9 @@ def build_heave(factors: Mapping[str, np.ndarray], options: SolverOptions,
     the discretisation options), both at ``disconnect_time``.
     """
     if options.heave == "regular":
-        return RegularHeave(factors["heave_amplitude"], factors["heave_frequency"],
-                            np.deg2rad(factors["phase_deg"]))
+        return RegularHeave(
+            factors["heave_amplitude"], factors["heave_frequency"], np.deg2rad(factors["phase_deg"])
+        )
     if components is None:
         table = options.wave_spectrum != "jonswap"
         components = heave_components(
@@ -183,7 +214,10 @@ def build_heave(factors: Mapping[str, np.ndarray], options: SolverOptions,
             peak_period=None if table else factors["peak_period"],
             peak_enhancement=None if table else factors["peak_enhancement"],
             wave_spectrum=options.wave_spectrum,
-            spectrum_normalisation=options.spectrum_normalisation, rao=options.rao,
-            wave_components=options.wave_components, frequency_band=options.frequency_band,
-            component_amplitudes=options.component_amplitudes)
+            spectrum_normalisation=options.spectrum_normalisation,
+            rao=options.rao,
+            wave_components=options.wave_components,
+            frequency_band=options.frequency_band,
+            component_amplitudes=options.component_amplitudes,
+        )
     return IrregularHeave(components, factors["disconnect_time"])

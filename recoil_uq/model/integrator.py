@@ -24,9 +24,17 @@ import numpy as np
 from recoil_uq.model.extrema import hermite_zero_crossing
 from recoil_uq.model.physics.mud import MudColumn
 
-
-__all__ = ["Propagator", "phi_functions", "sum3", "to_physical", "to_modal", "empty_columns",
-           "drain_tail", "MUD_TAIL_STEP", "MAX_DISCHARGE_TIME"]
+__all__ = [
+    "Propagator",
+    "phi_functions",
+    "sum3",
+    "to_physical",
+    "to_modal",
+    "empty_columns",
+    "drain_tail",
+    "MUD_TAIL_STEP",
+    "MAX_DISCHARGE_TIME",
+]
 
 #: Step of the mud column after the riser window, until it is empty [s].
 MUD_TAIL_STEP = 1.0
@@ -71,8 +79,10 @@ class Propagator:
         self.cos, sin = np.cos(angle), np.sin(angle)
         self.sin_over_w, self.w_sin = sin / frequencies, frequencies * sin
         responses = [tau * phi for phi in phi_functions(angle)]
-        (self.p1, p2, p3), (self.v1, v2, v3) = ([r.imag / frequencies for r in responses],
-                                                [r.real for r in responses])
+        (self.p1, p2, p3), (self.v1, v2, v3) = (
+            [r.imag / frequencies for r in responses],
+            [r.real for r in responses],
+        )
         # Quadratic g(θ) = g1 + (2(g2+g3) − 3g1 − g4)·θ + 2(g1 − (g2+g3) + g4)·θ², θ = s/step;
         # its exact response is τ·Σ_j (j−1)!·θ^(j−1)·φ_j times the j-th coefficient.
         self.dense_p = (self.p1 - 1.5 * p2 + p3, p2 - p3, p3 - 0.5 * p2)
@@ -106,8 +116,9 @@ def empty_columns(mud_step, old_length, old_velocity, discharge, t, h):
     length, velocity = mud_step[0], mud_step[1]
     crossed = np.flatnonzero((length <= 0.0) & (old_length > 0.0))
     if crossed.size:
-        discharge[crossed] = t + h * hermite_zero_crossing(old_length[crossed], -old_velocity[crossed],
-                                                    length[crossed], -velocity[crossed], h)
+        discharge[crossed] = t + h * hermite_zero_crossing(
+            old_length[crossed], -old_velocity[crossed], length[crossed], -velocity[crossed], h
+        )
     emptied = length <= 0.0
     return np.where(emptied, 0.0, length), np.where(emptied, 0.0, velocity)
 

@@ -18,24 +18,42 @@ the allowed values. A study's options are stored with its results as one JSON at
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
-
-import hashlib
+from typing import Any
 
 import numpy as np
 
 from recoil_uq.errors import ModelError
 from recoil_uq.model.physics.riser import INERTIAS
-from recoil_uq.model.physics.waves import (MAX_COMPONENTS, RAO_NAMES, HeaveRAO, SdofRAO,
-                                           SpectrumTable, UnityRAO, rao_from_columns)
+from recoil_uq.model.physics.waves import (
+    MAX_COMPONENTS,
+    RAO_NAMES,
+    HeaveRAO,
+    SdofRAO,
+    SpectrumTable,
+    UnityRAO,
+    rao_from_columns,
+)
 
-__all__ = ["SolverOptions", "OptionError", "stored_options", "OptionRule", "OPTION_RULES",
-           "DEFAULT_DURATION", "DEFAULT_IRREGULAR_DURATION", "DEFAULT_TIME_STEP",
-           "MAX_DURATION", "MAX_COLLISION_MARGIN", "FORCE_BALANCE_OPTIONS", "SEA_STATE_OPTIONS",
-           "rao_label"]
+__all__ = [
+    "SolverOptions",
+    "OptionError",
+    "stored_options",
+    "OptionRule",
+    "OPTION_RULES",
+    "DEFAULT_DURATION",
+    "DEFAULT_IRREGULAR_DURATION",
+    "DEFAULT_TIME_STEP",
+    "MAX_DURATION",
+    "MAX_COLLISION_MARGIN",
+    "FORCE_BALANCE_OPTIONS",
+    "SEA_STATE_OPTIONS",
+    "rao_label",
+]
 
 #: Simulated time after disconnection when ``duration`` is not given [s].
 DEFAULT_DURATION = 30.0
@@ -85,8 +103,10 @@ class OptionRule:
         if self.kind == "limits":
             return f"a pair (s_down, s_up) of numbers with s_down < 0 < s_up [{self.unit}]"
         if self.kind == "basis":
-            return (", ".join(repr(c) for c in self.choices)
-                    + f" or a number > {self.low:g} {self.unit}")
+            return (
+                ", ".join(repr(c) for c in self.choices)
+                + f" or a number > {self.low:g} {self.unit}"
+            )
         if self.kind == "choice":
             return ", ".join(repr(c) for c in self.choices)
         if self.kind == "bool":
@@ -98,8 +118,10 @@ class OptionRule:
         if self.kind == "band":
             return "(low, high) with 0 < low < high, multiples of the peak frequency"
         if self.kind == "rao":
-            return (", ".join(map(repr, RAO_NAMES)) + ", a HeaveRAO, an SdofRAO or a table "
-                    "{frequency_rad_s | period_s, amplitude, phase_rad | phase_deg}")
+            return (
+                ", ".join(map(repr, RAO_NAMES)) + ", a HeaveRAO, an SdofRAO or a table "
+                "{frequency_rad_s | period_s, amplitude, phase_rad | phase_deg}"
+            )
         if self.kind == "spectrum":
             return "'jonswap' or a SpectrumTable (or {frequency = [...], density = [...]})"
         left = "(" if self.low_open else "["
@@ -111,9 +133,12 @@ class OptionRule:
         if value is None and self.optional:
             return None
         if self.kind == "limits":
-            if (isinstance(value, (tuple, list, np.ndarray)) and len(value) == 2
-                    and all(_is_number(v) and math.isfinite(float(v)) for v in value)
-                    and float(value[0]) < 0.0 < float(value[1])):
+            if (
+                isinstance(value, (tuple, list, np.ndarray))
+                and len(value) == 2
+                and all(_is_number(v) and math.isfinite(float(v)) for v in value)
+                and float(value[0]) < 0.0 < float(value[1])
+            ):
                 return (float(value[0]), float(value[1]))
             raise OptionError(name, value, self.allowed())
         if self.kind == "basis" and isinstance(value, str):
@@ -133,19 +158,25 @@ class OptionRule:
             if _is_number(value) and float(value).is_integer() and self.low <= value <= self.high:
                 return int(value)
         elif self.kind == "band":
-            if (isinstance(value, (tuple, list)) and len(value) == 2
-                    and all(_is_number(v) and math.isfinite(v) for v in value)
-                    and 0.0 < value[0] < value[1]):
+            if (
+                isinstance(value, (tuple, list))
+                and len(value) == 2
+                and all(_is_number(v) and math.isfinite(v) for v in value)
+                and 0.0 < value[0] < value[1]
+            ):
                 return (float(value[0]), float(value[1]))
         elif self.kind in ("rao", "spectrum"):
-            try:                # a table or an SDOF built from the value may refuse it
-                return _rao(name, value, self.allowed()) if self.kind == "rao" \
+            try:  # a table or an SDOF built from the value may refuse it
+                return (
+                    _rao(name, value, self.allowed())
+                    if self.kind == "rao"
                     else _spectrum(name, value, self.allowed())
+                )
             except OptionError:
                 raise
             except (TypeError, ValueError) as error:
                 raise OptionError(name, value, f"{self.allowed()} ({error})") from None
-        elif _is_number(value):    # "number" and the numeric form of "basis"
+        elif _is_number(value):  # "number" and the numeric form of "basis"
             number = float(value)
             above = number > self.low if self.low_open else number >= self.low
             if math.isfinite(number) and above and number <= self.high:
@@ -194,74 +225,177 @@ def rao_label(rao: Any) -> str:
 
 def _is_number(value: Any) -> bool:
     return not isinstance(value, (bool, np.bool_)) and isinstance(
-        value, (int, float, np.integer, np.floating))
+        value, (int, float, np.integer, np.floating)
+    )
 
 
 #: The rule of every option; ``time_step`` is further bounded by the duration.
 OPTION_RULES: dict[str, OptionRule] = {
-    "duration": OptionRule("number", "s", 0.0, MAX_DURATION, low_open=True,
-                           help="simulated time after disconnection"),
-    "time_step": OptionRule("number", "s", 0.0, MAX_DURATION, low_open=True,
-                            help="integration step (rounded down to divide the duration)"),
-    "dat_model": OptionRule("choice", choices=("linear", "nonlinear"),
-                            help="tensioner as the linear spring Kt or the gas law Eq. (3)"),
+    "duration": OptionRule(
+        "number", "s", 0.0, MAX_DURATION, low_open=True, help="simulated time after disconnection"
+    ),
+    "time_step": OptionRule(
+        "number",
+        "s",
+        0.0,
+        MAX_DURATION,
+        low_open=True,
+        help="integration step (rounded down to divide the duration)",
+    ),
+    "dat_model": OptionRule(
+        "choice",
+        choices=("linear", "nonlinear"),
+        help="tensioner as the linear spring Kt or the gas law Eq. (3)",
+    ),
     "drag": OptionRule("bool", help="hydrodynamic drag on the blocks, Eq. (8)"),
-    "mud_friction": OptionRule("choice", choices=("printed", "darcy"),
-                               help="annulus pressure drop as printed (A-2) or Darcy-Weisbach"),
+    "mud_friction": OptionRule(
+        "choice",
+        choices=("printed", "darcy"),
+        help="annulus pressure drop as printed (A-2) or Darcy-Weisbach",
+    ),
     "mud_friction_sign": OptionRule("sign", help="sign of the riser-wall friction Ff/3"),
     "frontal_force_sign": OptionRule("sign", help="sign of the frontal force Fend on the LMRP"),
-    "collision_margin": OptionRule("number", "m", -MAX_COLLISION_MARGIN, MAX_COLLISION_MARGIN,
-                                   help="collision: minimum clearance below this"),
+    "collision_margin": OptionRule(
+        "number",
+        "m",
+        -MAX_COLLISION_MARGIN,
+        MAX_COLLISION_MARGIN,
+        help="collision: minimum clearance below this",
+    ),
     "keep_time_series": OptionRule("bool", help="also return the time series"),
     # The engineering formulation, model-spec-engineering E1-E9.
-    "formulation": OptionRule("choice", choices=("wang_gao_2019", "force_balance"),
-                              help="the paper's displacement model or the force balance (E1)"),
-    "inertia": OptionRule("choice", choices=INERTIAS, optional=True,
-                          help="block inertia (E4.3); None: submerged (paper), dry (force balance)"),
-    "stroke_limits": OptionRule("limits", "m", optional=True,
-                                help="piston stroke limits (s_down, s_up) from mid-stroke (E4.4)"),
-    "tension_basis": OptionRule("basis", "N", 0.0, math.inf, low_open=True, optional=True,
-                                choices=("rp16q", "wang_gao_2019"),
-                                help="reference top tension T_ref (E2.2); None: rp16q"),
-    "tensioner_stiffness": OptionRule("number", "N/m", 0.0, math.inf, low_open=True, optional=True,
-                                      help="linear tensioner stiffness K0 (E3.2); None: K_G(0)"),
-    "dynamic_tension_limit": OptionRule("number", "N", 0.0, math.inf, low_open=True, optional=True,
-                                        help="dynamic tension limit DTL (E2.4); None: T_ref/0.9"),
+    "formulation": OptionRule(
+        "choice",
+        choices=("wang_gao_2019", "force_balance"),
+        help="the paper's displacement model or the force balance (E1)",
+    ),
+    "inertia": OptionRule(
+        "choice",
+        choices=INERTIAS,
+        optional=True,
+        help="block inertia (E4.3); None: submerged (paper), dry (force balance)",
+    ),
+    "stroke_limits": OptionRule(
+        "limits",
+        "m",
+        optional=True,
+        help="piston stroke limits (s_down, s_up) from mid-stroke (E4.4)",
+    ),
+    "tension_basis": OptionRule(
+        "basis",
+        "N",
+        0.0,
+        math.inf,
+        low_open=True,
+        optional=True,
+        choices=("rp16q", "wang_gao_2019"),
+        help="reference top tension T_ref (E2.2); None: rp16q",
+    ),
+    "tensioner_stiffness": OptionRule(
+        "number",
+        "N/m",
+        0.0,
+        math.inf,
+        low_open=True,
+        optional=True,
+        help="linear tensioner stiffness K0 (E3.2); None: K_G(0)",
+    ),
+    "dynamic_tension_limit": OptionRule(
+        "number",
+        "N",
+        0.0,
+        math.inf,
+        low_open=True,
+        optional=True,
+        help="dynamic tension limit DTL (E2.4); None: T_ref/0.9",
+    ),
     "anti_recoil": OptionRule("bool", optional=True, help="anti-recoil valve (E6); None: off"),
-    "ars_direction": OptionRule("choice", choices=("up", "both"), optional=True,
-                                help="strokes the valve throttles (E6.3); None: up"),
-    "clearance_margin": OptionRule("number", "m", -MAX_COLLISION_MARGIN, MAX_COLLISION_MARGIN,
-                                   optional=True, help="clearance check limit (E8); None: 1 m"),
-    "tensioner_force_limit": OptionRule("number", "N", -math.inf, math.inf, optional=True,
-                                        help="min_tension check limit (E8); None: 0 N"),
-    "effective_tension_limit": OptionRule("number", "N", -math.inf, math.inf, optional=True,
-                                          help="effective tension check limits (E8); None: 0 N"),
-    "lmrp_velocity_limit": OptionRule("number", "m/s", 0.0, math.inf, low_open=True, optional=True,
-                                      help="LMRP up-velocity check limit (E8); None: 5 m/s"),
+    "ars_direction": OptionRule(
+        "choice",
+        choices=("up", "both"),
+        optional=True,
+        help="strokes the valve throttles (E6.3); None: up",
+    ),
+    "clearance_margin": OptionRule(
+        "number",
+        "m",
+        -MAX_COLLISION_MARGIN,
+        MAX_COLLISION_MARGIN,
+        optional=True,
+        help="clearance check limit (E8); None: 1 m",
+    ),
+    "tensioner_force_limit": OptionRule(
+        "number",
+        "N",
+        -math.inf,
+        math.inf,
+        optional=True,
+        help="min_tension check limit (E8); None: 0 N",
+    ),
+    "effective_tension_limit": OptionRule(
+        "number",
+        "N",
+        -math.inf,
+        math.inf,
+        optional=True,
+        help="effective tension check limits (E8); None: 0 N",
+    ),
+    "lmrp_velocity_limit": OptionRule(
+        "number",
+        "m/s",
+        0.0,
+        math.inf,
+        low_open=True,
+        optional=True,
+        help="LMRP up-velocity check limit (E8); None: 5 m/s",
+    ),
     # Irregular heave (seastate-spec §4.1)
-    "heave": OptionRule("choice", choices=("regular", "irregular"),
-                        help="heave A sin(wt + phi), or a sea state (JONSWAP x RAO)"),
+    "heave": OptionRule(
+        "choice",
+        choices=("regular", "irregular"),
+        help="heave A sin(wt + phi), or a sea state (JONSWAP x RAO)",
+    ),
     "wave_spectrum": OptionRule("spectrum", help="wave spectrum: JONSWAP or a table"),
-    "spectrum_normalisation": OptionRule("choice", choices=("dnv", "exact"),
-                                         help="JONSWAP A_gamma: 1 - 0.287 ln(gamma), or m0 = Hs^2/16"),
+    "spectrum_normalisation": OptionRule(
+        "choice",
+        choices=("dnv", "exact"),
+        help="JONSWAP A_gamma: 1 - 0.287 ln(gamma), or m0 = Hs^2/16",
+    ),
     "rao": OptionRule("rao", help="heave RAO at the moonpool"),
-    "wave_components": OptionRule("integer", "", 1, MAX_COMPONENTS,
-                                  help="number N of wave components"),
+    "wave_components": OptionRule(
+        "integer", "", 1, MAX_COMPONENTS, help="number N of wave components"
+    ),
     "frequency_band": OptionRule("band", help="realisation band (b_lo, b_hi) x peak frequency"),
-    "component_amplitudes": OptionRule("choice", choices=("rayleigh", "deterministic"),
-                                       help="Rayleigh-distributed or deterministic amplitudes"),
+    "component_amplitudes": OptionRule(
+        "choice",
+        choices=("rayleigh", "deterministic"),
+        help="Rayleigh-distributed or deterministic amplitudes",
+    ),
     "keep_heave_components": OptionRule("bool", help="also return the heave components"),
 }
 
 #: The formulations of model-spec-engineering E1 (the first is the default).
 #: Options that only the force balance takes (E1); with the paper's formulation they must be None.
-FORCE_BALANCE_OPTIONS = ("tension_basis", "tensioner_stiffness", "dynamic_tension_limit",
-                         "anti_recoil", "ars_direction", "clearance_margin",
-                         "tensioner_force_limit", "effective_tension_limit",
-                         "lmrp_velocity_limit")
+FORCE_BALANCE_OPTIONS = (
+    "tension_basis",
+    "tensioner_stiffness",
+    "dynamic_tension_limit",
+    "anti_recoil",
+    "ars_direction",
+    "clearance_margin",
+    "tensioner_force_limit",
+    "effective_tension_limit",
+    "lmrp_velocity_limit",
+)
 #: Options that only irregular heave uses (seastate-spec §4.1).
-SEA_STATE_OPTIONS = ("wave_spectrum", "spectrum_normalisation", "rao", "wave_components",
-                     "frequency_band", "component_amplitudes")
+SEA_STATE_OPTIONS = (
+    "wave_spectrum",
+    "spectrum_normalisation",
+    "rao",
+    "wave_components",
+    "frequency_band",
+    "component_amplitudes",
+)
 
 
 @dataclass(frozen=True)
@@ -315,16 +449,25 @@ class SolverOptions:
                 continue
             object.__setattr__(self, field.name, OPTION_RULES[field.name].check(field.name, value))
         if self.time_step is not None and self.time_step > self.duration:
-            raise OptionError("time_step", self.time_step,
-                              f"a number in (0, {self.duration:g}] s (at most the duration)")
+            raise OptionError(
+                "time_step",
+                self.time_step,
+                f"a number in (0, {self.duration:g}] s (at most the duration)",
+            )
         if self.formulation != "force_balance":
             for name in FORCE_BALANCE_OPTIONS:
                 if getattr(self, name) is not None:
-                    raise OptionError(name, getattr(self, name),
-                                      "None (only formulation='force_balance' takes it)")
+                    raise OptionError(
+                        name,
+                        getattr(self, name),
+                        "None (only formulation='force_balance' takes it)",
+                    )
         if self.tensioner_stiffness is not None and self.dat_model == "nonlinear":
-            raise OptionError("tensioner_stiffness", self.tensioner_stiffness,
-                              "None with dat_model='nonlinear' (the gas law sets the stiffness)")
+            raise OptionError(
+                "tensioner_stiffness",
+                self.tensioner_stiffness,
+                "None with dat_model='nonlinear' (the gas law sets the stiffness)",
+            )
 
     @property
     def force_balance(self) -> bool:
@@ -343,12 +486,13 @@ class SolverOptions:
         return "dry" if self.force_balance else "submerged"
 
     @classmethod
-    def from_mapping(cls, options: Mapping[str, Any]) -> "SolverOptions":
+    def from_mapping(cls, options: Mapping[str, Any]) -> SolverOptions:
         """From keyword options; an unknown name raises OptionError listing the known ones."""
         unknown = sorted(set(options) - set(OPTION_RULES))
         if unknown:
-            raise OptionError(unknown[0], options[unknown[0]],
-                              f"one of the options {', '.join(OPTION_RULES)}")
+            raise OptionError(
+                unknown[0], options[unknown[0]], f"one of the options {', '.join(OPTION_RULES)}"
+            )
         return cls(**dict(options))
 
     @property

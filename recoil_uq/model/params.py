@@ -14,22 +14,37 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
+
 from recoil_uq.errors import ModelError
 
-__all__ = ["RecoilParameters", "ParameterError", "wang_gao_2019", "parameter_table",
-           "stored_parameters"]
+__all__ = [
+    "RecoilParameters",
+    "ParameterError",
+    "wang_gao_2019",
+    "parameter_table",
+    "stored_parameters",
+]
 
 
 class ParameterError(ModelError):
     """An input value outside its allowed range (the message names field, value and range)."""
 
 
-def _field(unit: str, meaning: str, low: float = 0.0, high: float = math.inf,
-           low_inclusive: bool = False) -> Any:
-    return field(metadata={"unit": unit, "meaning": meaning, "low": low, "high": high,
-                           "low_inclusive": low_inclusive})
+def _field(
+    unit: str, meaning: str, low: float = 0.0, high: float = math.inf, low_inclusive: bool = False
+) -> Any:
+    return field(
+        metadata={
+            "unit": unit,
+            "meaning": meaning,
+            "low": low,
+            "high": high,
+            "low_inclusive": low_inclusive,
+        }
+    )
 
 
 @dataclass(frozen=True)
@@ -45,91 +60,164 @@ class RecoilParameters:
     riser_inner_diameter: float = _field("m", "riser inner diameter Dri")
     drill_pipe_outer_diameter: float = _field("m", "drill pipe outer diameter Dso")
     drill_pipe_inner_diameter: float = _field("m", "drill pipe inner diameter Dsi")
-    riser_inner_roughness: float = _field("-", "relative roughness of the riser inner wall, eps1", 0.0, 0.05, True)
-    drill_pipe_outer_roughness: float = _field("-", "relative roughness of the drill-pipe outer wall, eps2", 0.0, 0.05, True)
-    drill_pipe_inner_roughness: float = _field("-", "relative roughness of the drill-pipe inner wall, eps3", 0.0, 0.05, True)
-    rod_end_pressure: float = _field("Pa", "initial gas pressure of the rod (high-pressure) end, phi")
-    rear_end_pressure: float = _field("Pa", "initial gas pressure of the rear (low-pressure) end, pli", 0.0, math.inf, True)
+    riser_inner_roughness: float = _field(
+        "-", "relative roughness of the riser inner wall, eps1", 0.0, 0.05, True
+    )
+    drill_pipe_outer_roughness: float = _field(
+        "-", "relative roughness of the drill-pipe outer wall, eps2", 0.0, 0.05, True
+    )
+    drill_pipe_inner_roughness: float = _field(
+        "-", "relative roughness of the drill-pipe inner wall, eps3", 0.0, 0.05, True
+    )
+    rod_end_pressure: float = _field(
+        "Pa", "initial gas pressure of the rod (high-pressure) end, phi"
+    )
+    rear_end_pressure: float = _field(
+        "Pa", "initial gas pressure of the rear (low-pressure) end, pli", 0.0, math.inf, True
+    )
     rod_end_volume: float = _field("m3", "initial gas volume of the rod end, Vhi")
     rear_end_volume: float = _field("m3", "initial gas volume of the rear end, Vli")
     tensioner_count: float = _field("-", "number of tensioners N")
     rod_end_area: float = _field("m2", "rod-end (annular) piston area Ar")
     rear_end_area: float = _field("m2", "rear-end piston area Ap")
     polytropic_exponent: float = _field("-", "polytropic exponent n of the gas", 1.0, 1.67, True)
-    over_tension_coefficient: float = _field("-", "over-tension coefficient gamma: F0 = (1+gamma) wet weight", 0.0, 5.0)
-    tensioner_mass: float = _field("kg", "moving mass of all tensioner rods and pistons", 0.0, math.inf, True)
+    over_tension_coefficient: float = _field(
+        "-", "over-tension coefficient gamma: F0 = (1+gamma) wet weight", 0.0, 5.0
+    )
+    tensioner_mass: float = _field(
+        "kg", "moving mass of all tensioner rods and pistons", 0.0, math.inf, True
+    )
     lmrp_mass: float = _field("kg", "LMRP mass in seawater", 0.0, math.inf, True)
     buoyancy_length: float = _field("m", "buoyancy section length Lb", 0.0, math.inf, True)
-    buoyancy_mass_per_length: float = _field("kg/m", "buoyancy section mass per length in seawater mb", 0.0, math.inf, True)
+    buoyancy_mass_per_length: float = _field(
+        "kg/m", "buoyancy section mass per length in seawater mb", 0.0, math.inf, True
+    )
     steel_density: float = _field("kg/m3", "steel density rho_s")
     seawater_density: float = _field("kg/m3", "seawater density rho_w")
     mud_density: float = _field("kg/m3", "drilling mud density rho_m")
     steel_modulus: float = _field("Pa", "Young's modulus of steel E")
     mud_viscosity: float = _field("m2/s", "kinematic viscosity of the mud nu_m")
     seawater_viscosity: float = _field("m2/s", "kinematic viscosity of seawater nu_w")
-    heave_amplitude: float = _field("m", "heave amplitude of the piston, base case Sp", 0.0, math.inf, True)
+    heave_amplitude: float = _field(
+        "m", "heave amplitude of the piston, base case Sp", 0.0, math.inf, True
+    )
     heave_frequency: float = _field("rad/s", "heave circular frequency omega_t")
-    stiffness_piston_range: float = _field("m", "piston range |xp| <= Sp over which the linear DAT stiffness Kt is the maximum")
-    tangential_drag_coefficient: float = _field("-", "tangential drag coefficient Ct (Eq. 8)", 0.0, math.inf, True)
+    stiffness_piston_range: float = _field(
+        "m", "piston range |xp| <= Sp over which the linear DAT stiffness Kt is the maximum"
+    )
+    tangential_drag_coefficient: float = _field(
+        "-", "tangential drag coefficient Ct (Eq. 8)", 0.0, math.inf, True
+    )
     gravity: float = _field("m/s2", "gravitational acceleration g")
     # The engineering formulation (model-spec-engineering E9.3); the paper's ignores them.
-    tensioner_units: float = field(default=6.0, metadata={
-        "unit": "-", "meaning": "number of tensioner units N_u of the force balance (RP 16Q)",
-        "low": 1.0, "high": math.inf, "low_inclusive": True})
-    tensioners_out_of_service: float = field(default=1.0, metadata={
-        "unit": "-", "meaning": "tensioner units subject to sudden failure n (RP 16Q)",
-        "low": 0.0, "high": math.inf, "low_inclusive": True})
-    ring_reduction_factor: float = field(default=0.90, metadata={
-        "unit": "-", "meaning": "ring/setting reduction factor R_f (RP 16Q)",
-        "low": 0.0, "high": 1.0, "low_inclusive": False})
-    weight_tolerance_factor: float = field(default=1.05, metadata={
-        "unit": "-", "meaning": "weight tolerance factor f_wt (RP 16Q)",
-        "low": 1.0, "high": 2.0, "low_inclusive": True})
-    oil_density: float = field(default=870.0, metadata={
-        "unit": "kg/m3", "meaning": "hydraulic oil density of the anti-recoil valve",
-        "low": 0.0, "high": math.inf, "low_inclusive": False})
-    orifice_discharge_coefficient: float = field(default=0.61, metadata={
-        "unit": "-", "meaning": "discharge coefficient Cd of the anti-recoil orifice",
-        "low": 0.0, "high": 1.0, "low_inclusive": False})
+    tensioner_units: float = field(
+        default=6.0,
+        metadata={
+            "unit": "-",
+            "meaning": "number of tensioner units N_u of the force balance (RP 16Q)",
+            "low": 1.0,
+            "high": math.inf,
+            "low_inclusive": True,
+        },
+    )
+    tensioners_out_of_service: float = field(
+        default=1.0,
+        metadata={
+            "unit": "-",
+            "meaning": "tensioner units subject to sudden failure n (RP 16Q)",
+            "low": 0.0,
+            "high": math.inf,
+            "low_inclusive": True,
+        },
+    )
+    ring_reduction_factor: float = field(
+        default=0.90,
+        metadata={
+            "unit": "-",
+            "meaning": "ring/setting reduction factor R_f (RP 16Q)",
+            "low": 0.0,
+            "high": 1.0,
+            "low_inclusive": False,
+        },
+    )
+    weight_tolerance_factor: float = field(
+        default=1.05,
+        metadata={
+            "unit": "-",
+            "meaning": "weight tolerance factor f_wt (RP 16Q)",
+            "low": 1.0,
+            "high": 2.0,
+            "low_inclusive": True,
+        },
+    )
+    oil_density: float = field(
+        default=870.0,
+        metadata={
+            "unit": "kg/m3",
+            "meaning": "hydraulic oil density of the anti-recoil valve",
+            "low": 0.0,
+            "high": math.inf,
+            "low_inclusive": False,
+        },
+    )
+    orifice_discharge_coefficient: float = field(
+        default=0.61,
+        metadata={
+            "unit": "-",
+            "meaning": "discharge coefficient Cd of the anti-recoil orifice",
+            "low": 0.0,
+            "high": 1.0,
+            "low_inclusive": False,
+        },
+    )
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ParameterError(f"parameter {f.name!r}: expected a real number "
-                                     f"[{f.metadata['unit']}], got {value!r}")
+                raise ParameterError(
+                    f"parameter {f.name!r}: expected a real number "
+                    f"[{f.metadata['unit']}], got {value!r}"
+                )
             _check_range(f.name, float(value), f.metadata)
         if not self.riser_inner_diameter < self.riser_outer_diameter:
             raise ParameterError(
                 f"parameter 'riser_inner_diameter' = {self.riser_inner_diameter} m must be smaller "
-                f"than riser_outer_diameter = {self.riser_outer_diameter} m")
+                f"than riser_outer_diameter = {self.riser_outer_diameter} m"
+            )
         if not self.drill_pipe_inner_diameter < self.drill_pipe_outer_diameter:
             raise ParameterError(
                 f"parameter 'drill_pipe_inner_diameter' = {self.drill_pipe_inner_diameter} m must "
-                f"be smaller than drill_pipe_outer_diameter = {self.drill_pipe_outer_diameter} m")
+                f"be smaller than drill_pipe_outer_diameter = {self.drill_pipe_outer_diameter} m"
+            )
         if not self.drill_pipe_outer_diameter < self.riser_inner_diameter:
             raise ParameterError(
                 f"parameter 'drill_pipe_outer_diameter' = {self.drill_pipe_outer_diameter} m must "
                 f"be smaller than riser_inner_diameter = {self.riser_inner_diameter} m "
-                "(the annulus must be open)")
+                "(the annulus must be open)"
+            )
         if not self.seawater_density < self.mud_density:
             raise ParameterError(
                 f"parameter 'mud_density' = {self.mud_density} kg/m3 must exceed seawater_density "
-                f"= {self.seawater_density} kg/m3 (the mud column must drain)")
+                f"= {self.seawater_density} kg/m3 (the mud column must drain)"
+            )
         for name in ("tensioner_units", "tensioners_out_of_service"):
             if float(getattr(self, name)) != round(float(getattr(self, name))):
-                raise ParameterError(f"parameter {name!r} = {getattr(self, name)!r} must be "
-                                     "integer-valued")
+                raise ParameterError(
+                    f"parameter {name!r} = {getattr(self, name)!r} must be integer-valued"
+                )
         if not self.tensioners_out_of_service < self.tensioner_units:
             raise ParameterError(
                 f"parameter 'tensioner_units' = {self.tensioner_units} must exceed "
-                f"tensioners_out_of_service = {self.tensioners_out_of_service}")
+                f"tensioners_out_of_service = {self.tensioners_out_of_service}"
+            )
         if not self.seawater_density < self.steel_density:
             raise ParameterError(
                 f"parameter 'steel_density' = {self.steel_density} kg/m3 must exceed "
-                f"seawater_density = {self.seawater_density} kg/m3")
+                f"seawater_density = {self.seawater_density} kg/m3"
+            )
 
-    def replace(self, **changes: float) -> "RecoilParameters":
+    def replace(self, **changes: float) -> RecoilParameters:
         """A validated copy with ``changes`` applied; unknown names raise ParameterError."""
         unknown = sorted(set(changes) - set(field_names()))
         if unknown:
@@ -141,8 +229,9 @@ class RecoilParameters:
         return json.dumps(dataclasses.asdict(self))
 
     @classmethod
-    def from_mapping(cls, values: Mapping[str, float], base: "RecoilParameters | None" = None
-                     ) -> "RecoilParameters":
+    def from_mapping(
+        cls, values: Mapping[str, float], base: RecoilParameters | None = None
+    ) -> RecoilParameters:
         """Parameters from a mapping of field names to values, missing fields from ``base``."""
         return (base or wang_gao_2019).replace(**dict(values))
 
@@ -152,19 +241,28 @@ def _check_range(name: str, value: float, meta: Mapping[str, Any]) -> None:
     low_ok = value >= low if meta["low_inclusive"] else value > low
     if not (math.isfinite(value) and low_ok and value <= high):
         bracket = "[" if meta["low_inclusive"] else "("
-        raise ParameterError(f"parameter {name!r} = {value!r} {meta['unit']} is outside the "
-                             f"allowed range {bracket}{low}, {high}]")
+        raise ParameterError(
+            f"parameter {name!r} = {value!r} {meta['unit']} is outside the "
+            f"allowed range {bracket}{low}, {high}]"
+        )
 
 
 def field_names() -> tuple[str, ...]:
     return tuple(f.name for f in dataclasses.fields(RecoilParameters))
 
 
-def parameter_table(parameters: "RecoilParameters | None" = None) -> list[dict[str, Any]]:
+def parameter_table(parameters: RecoilParameters | None = None) -> list[dict[str, Any]]:
     """Rows ``{name, value, unit, meaning}`` for docs and reports."""
     parameters = parameters or wang_gao_2019
-    return [{"name": f.name, "value": getattr(parameters, f.name), "unit": f.metadata["unit"],
-             "meaning": f.metadata["meaning"]} for f in dataclasses.fields(parameters)]
+    return [
+        {
+            "name": f.name,
+            "value": getattr(parameters, f.name),
+            "unit": f.metadata["unit"],
+            "meaning": f.metadata["meaning"],
+        }
+        for f in dataclasses.fields(parameters)
+    ]
 
 
 #: Table 1 of Wang & Gao (2019), reconstructed (model-spec §1). SI units.

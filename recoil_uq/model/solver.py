@@ -30,31 +30,38 @@ References
 from __future__ import annotations
 
 import dataclasses
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 import xarray as xr
 
-from recoil_uq.model.factors import FACTORS, check_factor_scope, physical_violations
+from recoil_uq._version import __version__
+from recoil_uq.model.equations import Batch, Forcing, RunOptions, subset_batch
 from recoil_uq.model.extrema import CrossingTracker, ExtremumTracker
-from recoil_uq.model.metrics import CHECKS, METRICS, metrics_of
+from recoil_uq.model.factors import FACTORS, check_factor_scope, physical_violations
 from recoil_uq.model.heave import GENERATOR, resolve_heave_samples
+from recoil_uq.model.integrator import (
+    MAX_DISCHARGE_TIME,
+    Propagator,
+    drain_tail,
+    empty_columns,
+    sum3,
+    to_modal,
+    to_physical,
+)
+from recoil_uq.model.metrics import CHECKS, METRICS, metrics_of
 from recoil_uq.model.options import DEFAULT_TIME_STEP, SolverOptions, rao_label
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.acceptance import acceptance
 from recoil_uq.model.physics.mud import MudColumn
-from recoil_uq._version import __version__
-from recoil_uq.model.equations import Batch, Forcing, RunOptions, subset_batch
-from recoil_uq.model.integrator import (MAX_DISCHARGE_TIME, Propagator, drain_tail,
-                                       empty_columns, sum3, to_modal, to_physical)
 
 __all__ = ["simulate", "DEFAULT_TIME_STEP"]
 
 
 #: Largest ω·h allowed for the part of the nonlinear gas spring that the explicit stages
 #: carry (ω = sqrt(|k·K_DAT(xp) − Kt| / m1)), and the largest λ_v·h of the anti-recoil
-#: valve (λ_v = 2·c_v·|ẋp|/m1, model-spec-engineering E11); a sample beyond it is solved again with the
-#: step divided by the power of two that brings it under, at most 2**MAX_REFINEMENTS (32,
+#: valve (λ_v = 2·c_v·|ẋp|/m1, model-spec-engineering E11); a sample beyond it is solved again
+#: with the step divided by the power of two that brings it under, at most 2**MAX_REFINEMENTS (32,
 #: 1.6 ms at the default step). Near stroke-out that stiffness grows without bound, so only
 #: such samples pay for the small steps.
 STIFFNESS_STEP_LIMIT = 0.3
@@ -66,14 +73,21 @@ _SERIES: dict[str, tuple[tuple[str, ...], str, str, str]] = {
     "piston_displacement": (("sample", "time"), "m", "tensioner piston displacement xp", "both"),
     "mud_length": (("sample", "time"), "m", "mud column length Lm", "both"),
     "mud_velocity": (("sample", "time"), "m/s", "mud column velocity (downward)", "both"),
-    "wall_friction": (("sample", "time"), "N", "seawater and mud friction on the riser wall Ff",
-                      "both"),
+    "wall_friction": (
+        ("sample", "time"),
+        "N",
+        "seawater and mud friction on the riser wall Ff",
+        "both",
+    ),
     "block_displacement": (("sample", "block", "time"), "m", "block displacement u", "both"),
     "block_velocity": (("sample", "block", "time"), "m/s", "block velocity du/dt", "both"),
-    "tensioner_force": (("sample", "time"), "N", "delivered tensioner force F_T",
-                        "force_balance"),
-    "effective_tension": (("sample", "spring", "time"), "N", "effective tension T_eff of each "
-                          "riser spring", "force_balance"),
+    "tensioner_force": (("sample", "time"), "N", "delivered tensioner force F_T", "force_balance"),
+    "effective_tension": (
+        ("sample", "spring", "time"),
+        "N",
+        "effective tension T_eff of each riser spring",
+        "force_balance",
+    ),
     "heave": (("sample", "time"), "m", "vessel heave at the tensioner x0", "both"),
 }
 #: Heave components kept with ``keep_heave_components=True`` (realisation time, §3.6).
@@ -87,24 +101,41 @@ _COMPONENTS: dict[str, tuple[str, str]] = {
 SPRING_DEPTHS = (1.0 / 3.0, 2.0 / 3.0)
 
 
-def simulate(samples, *, duration: float | None = None, time_step: float | None = None,
-             dat_model: str = "linear", drag: bool = True, mud_friction: str = "printed",
-             mud_friction_sign: float = -1.0, frontal_force_sign: float = -1.0,
-             collision_margin: float = 0.0, keep_time_series: bool = False,
-             parameters: RecoilParameters | Mapping[str, float] | None = None,
-             formulation: str = "wang_gao_2019", inertia: str | None = None,
-             stroke_limits: tuple[float, float] | None = None,
-             tension_basis: str | float | None = None,
-             tensioner_stiffness: float | None = None,
-             dynamic_tension_limit: float | None = None, anti_recoil: bool | None = None,
-             ars_direction: str | None = None, clearance_margin: float | None = None,
-             tensioner_force_limit: float | None = None,
-             effective_tension_limit: float | None = None,
-             lmrp_velocity_limit: float | None = None,
-             heave: str | None = None, wave_spectrum="jonswap",
-             spectrum_normalisation: str = "dnv", rao="sdof", wave_components: int = 256,
-             frequency_band=(0.5, 4.0), component_amplitudes: str = "rayleigh",
-             heave_components=None, keep_heave_components: bool = False) -> xr.Dataset:
+def simulate(
+    samples,
+    *,
+    duration: float | None = None,
+    time_step: float | None = None,
+    dat_model: str = "linear",
+    drag: bool = True,
+    mud_friction: str = "printed",
+    mud_friction_sign: float = -1.0,
+    frontal_force_sign: float = -1.0,
+    collision_margin: float = 0.0,
+    keep_time_series: bool = False,
+    parameters: RecoilParameters | Mapping[str, float] | None = None,
+    formulation: str = "wang_gao_2019",
+    inertia: str | None = None,
+    stroke_limits: tuple[float, float] | None = None,
+    tension_basis: str | float | None = None,
+    tensioner_stiffness: float | None = None,
+    dynamic_tension_limit: float | None = None,
+    anti_recoil: bool | None = None,
+    ars_direction: str | None = None,
+    clearance_margin: float | None = None,
+    tensioner_force_limit: float | None = None,
+    effective_tension_limit: float | None = None,
+    lmrp_velocity_limit: float | None = None,
+    heave: str | None = None,
+    wave_spectrum="jonswap",
+    spectrum_normalisation: str = "dnv",
+    rao="sdof",
+    wave_components: int = 256,
+    frequency_band=(0.5, 4.0),
+    component_amplitudes: str = "rayleigh",
+    heave_components=None,
+    keep_heave_components: bool = False,
+) -> xr.Dataset:
     """Recoil response of a batch of samples after an emergency disconnection.
 
     Parameters
@@ -158,8 +189,11 @@ def simulate(samples, *, duration: float | None = None, time_step: float | None 
         The anti-recoil valve (E6); None: off.
     ars_direction : {"up", "both"}, optional
         Strokes the valve throttles (E6.3); None: "up".
-    clearance_margin, tensioner_force_limit, effective_tension_limit, lmrp_velocity_limit : float, optional
-        Limits of the acceptance checks (E8) [m, N, N, m/s]; None: 1 m, 0 N, 0 N, 5 m/s.
+    clearance_margin, tensioner_force_limit : float, optional
+        Limits of the clearance and min_tension checks (E8) [m, N]; None: 1 m, 0 N.
+    effective_tension_limit, lmrp_velocity_limit : float, optional
+        Limits of the effective tension and LMRP velocity checks (E8) [N, m/s]; None: 0 N,
+        5 m/s.
     heave : {"regular", "irregular"}, optional
         ``"regular"`` (default): ``A sin(ωt + φ)`` from ``heave_amplitude``,
         ``heave_frequency``, ``phase_deg``. ``"irregular"``: a sea state (seastate-spec
@@ -201,39 +235,55 @@ def simulate(samples, *, duration: float | None = None, time_step: float | None 
     parameters = _resolve_parameters(parameters)
     if heave is None:
         heave = "regular" if heave_components is None else "irregular"
-    given = SolverOptions(duration=duration, time_step=time_step, dat_model=dat_model,
-                          drag=drag, mud_friction=mud_friction,
-                          mud_friction_sign=mud_friction_sign,
-                          frontal_force_sign=frontal_force_sign,
-                          collision_margin=collision_margin, keep_time_series=keep_time_series,
-                          formulation=formulation, inertia=inertia, stroke_limits=stroke_limits,
-                          tension_basis=tension_basis, tensioner_stiffness=tensioner_stiffness,
-                          dynamic_tension_limit=dynamic_tension_limit, anti_recoil=anti_recoil,
-                          ars_direction=ars_direction, clearance_margin=clearance_margin,
-                          tensioner_force_limit=tensioner_force_limit,
-                          effective_tension_limit=effective_tension_limit,
-                          lmrp_velocity_limit=lmrp_velocity_limit, heave=heave,
-                          wave_spectrum=wave_spectrum,
-                          spectrum_normalisation=spectrum_normalisation, rao=rao,
-                          wave_components=wave_components, frequency_band=frequency_band,
-                          component_amplitudes=component_amplitudes,
-                          keep_heave_components=keep_heave_components)
+    given = SolverOptions(
+        duration=duration,
+        time_step=time_step,
+        dat_model=dat_model,
+        drag=drag,
+        mud_friction=mud_friction,
+        mud_friction_sign=mud_friction_sign,
+        frontal_force_sign=frontal_force_sign,
+        collision_margin=collision_margin,
+        keep_time_series=keep_time_series,
+        formulation=formulation,
+        inertia=inertia,
+        stroke_limits=stroke_limits,
+        tension_basis=tension_basis,
+        tensioner_stiffness=tensioner_stiffness,
+        dynamic_tension_limit=dynamic_tension_limit,
+        anti_recoil=anti_recoil,
+        ars_direction=ars_direction,
+        clearance_margin=clearance_margin,
+        tensioner_force_limit=tensioner_force_limit,
+        effective_tension_limit=effective_tension_limit,
+        lmrp_velocity_limit=lmrp_velocity_limit,
+        heave=heave,
+        wave_spectrum=wave_spectrum,
+        spectrum_normalisation=spectrum_normalisation,
+        rao=rao,
+        wave_components=wave_components,
+        frequency_band=frequency_band,
+        component_amplitudes=component_amplitudes,
+        keep_heave_components=keep_heave_components,
+    )
     options = RunOptions.of(given, parameters)
     factors = resolve_heave_samples(samples, parameters, given, heave_components)
     check_factor_scope(samples, options.force_balance, options.anti_recoil, parameters)
     status = physical_violations(factors, parameters)
     valid = np.flatnonzero(status == "")
     explicit = None if heave_components is None else heave_components.subset(valid)
-    batch = Batch.build({k: v[valid] for k, v in factors.items()}, parameters, options,
-                         explicit)
+    batch = Batch.build({k: v[valid] for k, v in factors.items()}, parameters, options, explicit)
     outputs, series = _integrate(batch, parameters, options)
     _refine_stiff_samples(batch, outputs, series, parameters, options)
     _flag_non_finite(outputs, options)
-    outputs.update(batch.heave.summary())      # properties of the input: not flagged above
+    outputs.update(batch.heave.summary())  # properties of the input: not flagged above
     if options.given.keep_heave_components:
         components = batch.heave.components()
-        series.update(component_frequency=components.frequency,
-                      component_amplitude=components.amplitude, component_phase=components.phase)
+        series.update(
+            component_frequency=components.frequency,
+            component_amplitude=components.amplitude,
+            component_phase=components.phase,
+        )
     if options.force_balance:
         outputs.update(_checks(outputs, options))
     status[valid] = outputs.pop("status")
@@ -247,8 +297,10 @@ def _resolve_parameters(parameters) -> RecoilParameters:
         return parameters
     if isinstance(parameters, Mapping):
         return wang_gao_2019.replace(**dict(parameters))
-    raise ParameterError("parameters must be a RecoilParameters, a mapping of overrides or "
-                         f"None, got {type(parameters).__name__}")
+    raise ParameterError(
+        "parameters must be a RecoilParameters, a mapping of overrides or "
+        f"None, got {type(parameters).__name__}"
+    )
 
 
 class _Monitor:
@@ -266,7 +318,7 @@ class _Monitor:
         self.clearance = ExtremumTracker(n, half, min_after_first_peak=True)
         self.piston = ExtremumTracker(n, half)
         self.speed = ExtremumTracker(n, half)
-        self.vessel = ExtremumTracker(n, half)           # the heave x0
+        self.vessel = ExtremumTracker(n, half)  # the heave x0
         self.fall = CrossingTracker(n, half, strict=False, check_start=False)
         self.recontact = CrossingTracker(n, half)
         self.watch_stroke = options.stroke_limits is not None
@@ -278,7 +330,7 @@ class _Monitor:
             self.energy = np.zeros(n)
             self.contents = np.zeros((2, n))
         self.index = 0
-        self.last = None      # the force-balance series values of the latest point
+        self.last = None  # the force-balance series values of the latest point
 
     def observe(self, q, p, g, x0, dx0, ddx0, end: bool):
         """Feed the state at the next half step; returns the clearance there [m]."""
@@ -309,7 +361,7 @@ class _Monitor:
         b = self.batch
         tensioner = self.forcing.tensioner(t, q, p, x0, dx0)
         top_acceleration = sum3(b.modes[0], g - b.frequencies * b.frequencies * q)
-        acceleration_xp = top_acceleration - ddx0                          # ẍp = ü1 − ẍ0
+        acceleration_xp = top_acceleration - ddx0  # ẍp = ü1 − ẍ0
         self.force.add(tensioner.raw, tensioner.rate_of_raw(acceleration_xp))
         u, v = to_physical(b.modes, q), to_physical(b.modes, p)
         tensions = []
@@ -336,8 +388,10 @@ class _Monitor:
         clear, piston, speed = self.clearance.finish(), self.piston.finish(), self.speed.finish()
         vessel = self.vessel.finish()
         out = {
-            "max_clearance": clear.max_value, "time_of_max_clearance": clear.max_time,
-            "min_clearance": clear.min_value, "time_of_min_clearance": clear.min_time,
+            "max_clearance": clear.max_value,
+            "time_of_max_clearance": clear.max_time,
+            "min_clearance": clear.min_value,
+            "time_of_min_clearance": clear.min_time,
             "max_piston_displacement": np.maximum(piston.max_value, -piston.min_value),
             "max_lmrp_velocity": np.maximum(speed.max_value, -speed.min_value),
             "max_heave": np.maximum(vessel.max_value, -vessel.min_value),
@@ -351,8 +405,9 @@ class _Monitor:
             "time_of_first_fall": self.fall.time,
             "time_of_recontact": self.recontact.time,
             # at the start of the fall the LMRP is at rest: no impact speed (E8)
-            "recontact_speed": np.where(self.recontact.time == self.fall.time, 0.0,
-                                        -self.recontact.slope),
+            "recontact_speed": np.where(
+                self.recontact.time == self.fall.time, 0.0, -self.recontact.slope
+            ),
         }
         stroke_time, stroke_speed = np.full(n, np.nan), np.full(n, np.nan)
         if self.watch_stroke:
@@ -366,18 +421,20 @@ class _Monitor:
             t1, t2 = (tr.finish() for tr in self.tension)
             lower = t2.min_value < t1.min_value
             self.energy -= self.options.time_step / 6.0 * self._last_weight_term
-            out.update({
-                "max_tensioner_force": np.maximum(force.max_value, 0.0),
-                "time_of_max_tensioner_force": force.max_time,
-                "min_tensioner_force": force.min_value,
-                "time_of_min_tensioner_force": force.min_time,
-                "min_effective_tension": np.where(lower, t2.min_value, t1.min_value),
-                "time_of_min_effective_tension": np.where(lower, t2.min_time, t1.min_time),
-                "depth_of_min_effective_tension": b.water_depth * np.where(
-                    lower, SPRING_DEPTHS[1], SPRING_DEPTHS[0]),
-                "ars_coefficient": b.valve,
-                "ars_energy": self.energy,
-            })
+            out.update(
+                {
+                    "max_tensioner_force": np.maximum(force.max_value, 0.0),
+                    "time_of_max_tensioner_force": force.max_time,
+                    "min_tensioner_force": force.min_value,
+                    "time_of_min_tensioner_force": force.min_time,
+                    "min_effective_tension": np.where(lower, t2.min_value, t1.min_value),
+                    "time_of_min_effective_tension": np.where(lower, t2.min_time, t1.min_time),
+                    "depth_of_min_effective_tension": b.water_depth
+                    * np.where(lower, SPRING_DEPTHS[1], SPRING_DEPTHS[0]),
+                    "ars_coefficient": b.valve,
+                    "ars_energy": self.energy,
+                }
+            )
             out.update(b.fixed)
         return out
 
@@ -392,12 +449,15 @@ def _integrate(batch: Batch, parameters: RecoilParameters, options: RunOptions):
     top = batch.modes[0]
 
     q = to_modal(batch.modes, batch.masses * batch.initial_displacement)
-    p = (to_modal(batch.modes, batch.masses * batch.initial_velocity) if options.force_balance
-         else np.zeros_like(q))
+    p = (
+        to_modal(batch.modes, batch.masses * batch.initial_velocity)
+        if options.force_balance
+        else np.zeros_like(q)
+    )
     mud_length, mud_velocity = batch.mud.length.copy(), np.zeros(batch.mud.length.size)
     discharge = np.full(batch.mud.length.size, np.nan)
     column = batch.mud_index
-    shared = batch.mud.length.size < n                 # else column maps sample i to i
+    shared = batch.mud.length.size < n  # else column maps sample i to i
 
     def mud_advance(length, velocity):
         """A mud RK4 step; its stage forces (riser-wall friction, frontal) per sample."""
@@ -412,10 +472,16 @@ def _integrate(batch: Batch, parameters: RecoilParameters, options: RunOptions):
     def record(q, p, g, x0, dx0, ddx0, friction):
         clearance = monitor.observe(q, p, g, x0, dx0, ddx0, end=True)
         if options.keep_time_series:
-            values = {"clearance": clearance, "piston_displacement": sum3(top, q) - x0,
-                      "mud_length": mud_length[column], "mud_velocity": mud_velocity[column],
-                      "wall_friction": friction, "block_displacement": to_physical(batch.modes, q),
-                      "block_velocity": to_physical(batch.modes, p), "heave": x0}
+            values = {
+                "clearance": clearance,
+                "piston_displacement": sum3(top, q) - x0,
+                "mud_length": mud_length[column],
+                "mud_velocity": mud_velocity[column],
+                "wall_friction": friction,
+                "block_displacement": to_physical(batch.modes, q),
+                "block_velocity": to_physical(batch.modes, p),
+                "heave": x0,
+            }
             if options.force_balance:
                 values["tensioner_force"], values["effective_tension"] = monitor.last
             for key in kept:
@@ -434,28 +500,43 @@ def _integrate(batch: Batch, parameters: RecoilParameters, options: RunOptions):
             _, _, friction, frontal = mud_step
             # ETDRK4 stages (Cox & Matthews): E(τ) rotates each mode exactly and the forcing
             # enters through the exact response of the oscillator to it, (P1, V1)·g.
-            q_half, p_half = mid(q, p)                               # E(h/2) y_n
+            q_half, p_half = mid(q, p)  # E(h/2) y_n
             x0_mid, dx0_mid, ddx0_mid = next(heave)
             q_a, p_a = q_half + mid.p1 * g1, p_half + mid.v1 * g1
             g2 = forcing(t + half, q_a, p_a, friction[1], frontal[1], x0_mid, dx0_mid)
-            g3 = forcing(t + half, q_half + mid.p1 * g2, p_half + mid.v1 * g2, friction[2],
-                         frontal[2], x0_mid, dx0_mid)
+            g3 = forcing(
+                t + half,
+                q_half + mid.p1 * g2,
+                p_half + mid.v1 * g2,
+                friction[2],
+                frontal[2],
+                x0_mid,
+                dx0_mid,
+            )
             q_c, p_c = mid(q_a, p_a)
             kick = 2.0 * g3 - g1
             x0, dx0, ddx0 = next(heave)
-            g4 = forcing(t + h, q_c + mid.p1 * kick, p_c + mid.v1 * kick, friction[3],
-                         frontal[3], x0, dx0)
+            g4 = forcing(
+                t + h, q_c + mid.p1 * kick, p_c + mid.v1 * kick, friction[3], frontal[3], x0, dx0
+            )
             g23 = g2 + g3
             # Dense output at mid-step: the same quadrature of the forcing up to h/2.
-            monitor.observe(q_half + mid.dense_p[0] * g1 + mid.dense_p[1] * g23 + mid.dense_p[2] * g4,
-                            p_half + mid.dense_v[0] * g1 + mid.dense_v[1] * g23 + mid.dense_v[2] * g4,
-                            0.5 * g23, x0_mid, dx0_mid, ddx0_mid, end=False)
-            q_full, p_full = full(q, p)                              # E(h) y_n
+            monitor.observe(
+                q_half + mid.dense_p[0] * g1 + mid.dense_p[1] * g23 + mid.dense_p[2] * g4,
+                p_half + mid.dense_v[0] * g1 + mid.dense_v[1] * g23 + mid.dense_v[2] * g4,
+                0.5 * g23,
+                x0_mid,
+                dx0_mid,
+                ddx0_mid,
+                end=False,
+            )
+            q_full, p_full = full(q, p)  # E(h) y_n
             q = q_full + full.step_p[0] * g1 + full.step_p[1] * g23 + full.step_p[2] * g4
             p = p_full + full.step_v[0] * g1 + full.step_v[1] * g23 + full.step_v[2] * g4
 
-            mud_length, mud_velocity = empty_columns(mud_step, mud_length, mud_velocity,
-                                                      discharge, t, h)
+            mud_length, mud_velocity = empty_columns(
+                mud_step, mud_length, mud_velocity, discharge, t, h
+            )
             monitor.update_contents(batch.mud, mud_length, mud_velocity, column)
             mud_step = mud_advance(mud_length, mud_velocity)
             g1 = forcing(t + h, q, p, mud_step[2][0], mud_step[3][0], x0, dx0)
@@ -464,15 +545,17 @@ def _integrate(batch: Batch, parameters: RecoilParameters, options: RunOptions):
         outputs = monitor.finish()
 
     drain_tail(batch.mud, mud_length, mud_velocity, discharge, options.duration)
-    outputs.update({
-        "final_clearance": clearance,
-        "static_elongation": batch.elongation,
-        "discharge_time": discharge[column],
-        "tensioner_stiffness": batch.top_stiffness,
-        "natural_period": (2.0 * np.pi / w).T,
-        "stiffness_ratio": forcing.stiffness_ratio,
-        "status": _status(discharge[column]),
-    })
+    outputs.update(
+        {
+            "final_clearance": clearance,
+            "static_elongation": batch.elongation,
+            "discharge_time": discharge[column],
+            "tensioner_stiffness": batch.top_stiffness,
+            "natural_period": (2.0 * np.pi / w).T,
+            "stiffness_ratio": forcing.stiffness_ratio,
+            "status": _status(discharge[column]),
+        }
+    )
     return outputs, {k: np.stack(v, axis=-1) for k, v in series.items() if v}
 
 
@@ -482,7 +565,8 @@ def _checks(outputs, options: RunOptions) -> dict:
     s_down, s_up = options.stroke_limits
     limits = {
         "clearance": 1.0 if given.clearance_margin is None else given.clearance_margin,
-        "stroke_up": s_up, "stroke_down": s_down,
+        "stroke_up": s_up,
+        "stroke_down": s_down,
         "max_tension": outputs["dynamic_tension_limit"],
         "min_tension": given.tensioner_force_limit or 0.0,
         "effective_tension": given.effective_tension_limit or 0.0,
@@ -500,8 +584,10 @@ def _flag_non_finite(outputs, options: RunOptions) -> None:
             continue
         bad = np.flatnonzero(~np.isfinite(outputs[name]) & (outputs["status"] == "ok"))
         for i in bad:
-            outputs["status"][i] = (f"numerical failure: {name} is {outputs[name][i]} (the "
-                                    "sample is beyond what the model can integrate)")
+            outputs["status"][i] = (
+                f"numerical failure: {name} is {outputs[name][i]} (the "
+                "sample is beyond what the model can integrate)"
+            )
 
 
 def _refine_stiff_samples(batch, outputs, series, parameters, options: RunOptions) -> None:
@@ -520,21 +606,26 @@ def _refine_stiff_samples(batch, outputs, series, parameters, options: RunOption
     levels = np.minimum(np.ceil(np.log2(np.maximum(excess, 1.0))), MAX_REFINEMENTS).astype(int)
     for level in np.unique(levels[levels > 0]):
         pending = np.flatnonzero(levels == level)
-        factor = 2**int(level)
-        fine = dataclasses.replace(options, time_step=options.time_step / factor,
-                                   steps=options.steps * factor)
+        factor = 2 ** int(level)
+        fine = dataclasses.replace(
+            options, time_step=options.time_step / factor, steps=options.steps * factor
+        )
         redo, redo_series = _integrate(subset_batch(batch, pending), parameters, fine)
         for name, values in redo.items():
             outputs[name][pending] = values
         for name, values in redo_series.items():
             series[name][..., pending, :] = values[..., ::factor]
         unresolved = pending[redo["stiffness_ratio"] * fine.time_step > 2 * STIFFNESS_STEP_LIMIT]
-        what = ("the tensioner (gas spring or anti-recoil valve)" if options.force_balance
-                else "the nonlinear DAT near stroke-out")
+        what = (
+            "the tensioner (gas spring or anti-recoil valve)"
+            if options.force_balance
+            else "the nonlinear DAT near stroke-out"
+        )
         for i in unresolved[outputs["status"][unresolved] == "ok"]:
             outputs["status"][i] = (
                 f"unresolved: {what} is too stiff for time_step "
-                f"{fine.time_step:.3g} s; solve this sample with a smaller time_step")
+                f"{fine.time_step:.3g} s; solve this sample with a smaller time_step"
+            )
 
 
 def _status(discharge) -> np.ndarray:
@@ -543,14 +634,15 @@ def _status(discharge) -> np.ndarray:
     return status
 
 
-def _to_dataset(factors, valid, outputs, series, status, options: RunOptions,
-                parameters: RecoilParameters) -> xr.Dataset:
+def _to_dataset(
+    factors, valid, outputs, series, status, options: RunOptions, parameters: RecoilParameters
+) -> xr.Dataset:
 
     n = status.size
     ok = np.zeros(n, dtype=bool)
     ok[valid] = True
     ok &= status == "ok"
-    keep = ok[valid]                       # among the integrated samples, the successful ones
+    keep = ok[valid]  # among the integrated samples, the successful ones
 
     def full(values, trailing=(), fill=np.nan, dtype=float):
         out = np.full((n,) + trailing, fill, dtype=dtype)
@@ -572,20 +664,35 @@ def _to_dataset(factors, valid, outputs, series, status, options: RunOptions,
         elif kind == "flag" and name != "collision":
             data[name] = ("sample", full(outputs[name], fill=False, dtype=bool), attrs(name))
         elif kind == "text":
-            data[name] = ("sample", full(outputs[name], fill="", dtype=object).astype(str),
-                          attrs(name))
-    data["natural_period"] = (("sample", "mode"), full(outputs["natural_period"], (3,)),
-                              attrs("natural_period"))
+            data[name] = (
+                "sample",
+                full(outputs[name], fill="", dtype=object).astype(str),
+                attrs(name),
+            )
+    data["natural_period"] = (
+        ("sample", "mode"),
+        full(outputs["natural_period"], (3,)),
+        attrs("natural_period"),
+    )
     collision = np.zeros(n, dtype=bool)
     collision[ok] = data["min_clearance"][1][ok] < options.collision_margin
-    data["collision"] = ("sample", collision,
-                         {"units": "1", "long_name": f"minimum clearance below "
-                          f"{options.collision_margin:g} m (collision)"})
+    data["collision"] = (
+        "sample",
+        collision,
+        {
+            "units": "1",
+            "long_name": f"minimum clearance below {options.collision_margin:g} m (collision)",
+        },
+    )
     data["status"] = ("sample", status.astype(str), {"long_name": "ok, or why the sample failed"})
     coords = {"sample": np.arange(n), "mode": [1, 2, 3]}
     for name in factors:
         factor = FACTORS[name]
-        coords[name] = ("sample", factors[name], {"units": factor.unit, "long_name": factor.long_name})
+        coords[name] = (
+            "sample",
+            factors[name],
+            {"units": factor.unit, "long_name": factor.long_name},
+        )
     for name, (units, long_name) in _COMPONENTS.items():
         if name in series:
             values = series.pop(name)
@@ -600,37 +707,55 @@ def _to_dataset(factors, valid, outputs, series, status, options: RunOptions,
             coords["spring"] = ("spring", [1, 2], {"long_name": "riser spring (1 top, 2 bottom)"})
         for name, values in series.items():
             dims, units, long_name, _ = _SERIES[name]
-            values = np.moveaxis(values, -2, 0)          # sample first: (n, [block,] time)
+            values = np.moveaxis(values, -2, 0)  # sample first: (n, [block,] time)
             arr = np.full((n,) + values.shape[1:], np.nan)
             arr[valid[keep]] = values[keep]
             data[name] = (dims, arr, {"units": units, "long_name": long_name})
     given = options.given
-    model = ("force balance by tension setting, model-spec-engineering reading"
-             if options.force_balance else
-             "Wang & Gao (2019) three-mass recoil model, model-spec reading")
-    attrs = {"model": model, "formulation": given.formulation,
-             "recoil_uq_version": __version__, "duration": options.duration,
-             "time_step": options.time_step, "dat_model": "nonlinear" if options.nonlinear_dat else "linear",
-             "drag": int(options.drag), "mud_friction": options.mud_friction,
-             "mud_friction_sign": options.friction_sign, "frontal_force_sign": options.frontal_sign,
-             "collision_margin": options.collision_margin,
-             "inertia": given.resolved_inertia(), **_heave_attrs(given),
-             "parameters": parameters.to_json()}
+    model = (
+        "force balance by tension setting, model-spec-engineering reading"
+        if options.force_balance
+        else "Wang & Gao (2019) three-mass recoil model, model-spec reading"
+    )
+    attrs = {
+        "model": model,
+        "formulation": given.formulation,
+        "recoil_uq_version": __version__,
+        "duration": options.duration,
+        "time_step": options.time_step,
+        "dat_model": "nonlinear" if options.nonlinear_dat else "linear",
+        "drag": int(options.drag),
+        "mud_friction": options.mud_friction,
+        "mud_friction_sign": options.friction_sign,
+        "frontal_force_sign": options.frontal_sign,
+        "collision_margin": options.collision_margin,
+        "inertia": given.resolved_inertia(),
+        **_heave_attrs(given),
+        "parameters": parameters.to_json(),
+    }
     if options.stroke_limits is not None:
         attrs["stroke_limits"] = list(options.stroke_limits)
     if options.force_balance:
-        attrs.update({"tension_basis": str(given.tension_basis or "rp16q"),
-                      "anti_recoil": int(options.anti_recoil),
-                      "ars_direction": given.ars_direction or "up"})
+        attrs.update(
+            {
+                "tension_basis": str(given.tension_basis or "rp16q"),
+                "anti_recoil": int(options.anti_recoil),
+                "ars_direction": given.ars_direction or "up",
+            }
+        )
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 def _heave_attrs(given: SolverOptions) -> dict:
     """The heave attributes of a dataset (seastate-spec §4.1)."""
     spectrum = given.wave_spectrum
-    return {"heave": given.heave,
-            "wave_spectrum": spectrum if isinstance(spectrum, str) else "table",
-            "spectrum_normalisation": given.spectrum_normalisation, "rao": rao_label(given.rao),
-            "wave_components": given.wave_components,
-            "frequency_band": list(given.frequency_band),
-            "component_amplitudes": given.component_amplitudes, "generator": GENERATOR}
+    return {
+        "heave": given.heave,
+        "wave_spectrum": spectrum if isinstance(spectrum, str) else "table",
+        "spectrum_normalisation": given.spectrum_normalisation,
+        "rao": rao_label(given.rao),
+        "wave_components": given.wave_components,
+        "frequency_band": list(given.frequency_band),
+        "component_amplitudes": given.component_amplitudes,
+        "generator": GENERATOR,
+    }

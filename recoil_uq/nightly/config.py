@@ -38,25 +38,31 @@ import json
 import math
 import os
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import tomli_w
 
 from recoil_uq.errors import NightlyError
 from recoil_uq.nightly.drift import DEFAULT_TOLERANCES
 from recoil_uq.study import store
-from recoil_uq.study.study_file import StudyError
 from recoil_uq.study.parser import parse_study
+from recoil_uq.study.study_file import StudyError
 
 __all__ = ["load_config", "apply_overrides", "NightlyConfig", "NightlyStudy"]
 
 #: The tables of a study file that a nightly entry may override, with the keys allowed
 #: (None: any key).
-_OVERRIDABLE = {"study": ("seed", "chunk_size", "outputs", "description"),
-                "solver": None, "design": None, "fixed": None, "factors": None,
-                "analysis": None}
+_OVERRIDABLE = {
+    "study": ("seed", "chunk_size", "outputs", "description"),
+    "solver": None,
+    "design": None,
+    "fixed": None,
+    "factors": None,
+    "analysis": None,
+}
 
 
 @dataclass(frozen=True)
@@ -81,7 +87,7 @@ class NightlyConfig:
     studies: tuple[NightlyStudy, ...]
 
 
-def load_config(path: "str | os.PathLike[str]") -> NightlyConfig:
+def load_config(path: str | os.PathLike[str]) -> NightlyConfig:
     """Read and check a nightly configuration, and every study it names (with its
     overrides); raises :class:`NightlyError` or :class:`~recoil_uq.study.StudyError`."""
     path = Path(path)
@@ -113,8 +119,7 @@ def load_config(path: "str | os.PathLike[str]") -> NightlyConfig:
         raise fail("nightly.description", description, "expected a string")
     n_jobs = nightly.get("n_jobs", 1)
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, int) or n_jobs == 0:
-        raise fail("nightly.n_jobs", n_jobs, "expected a non-zero integer (1 serial, -1 all "
-                                             "cores)")
+        raise fail("nightly.n_jobs", n_jobs, "expected a non-zero integer (1 serial, -1 all cores)")
 
     drift = data.get("drift", {})
     if not isinstance(drift, dict):
@@ -122,15 +127,28 @@ def load_config(path: "str | os.PathLike[str]") -> NightlyConfig:
     tolerances = dict(DEFAULT_TOLERANCES)
     for key, value in drift.items():
         if key not in DEFAULT_TOLERANCES:
-            raise fail(f"drift.{key}", value,
-                       f"unknown tolerance; allowed: {', '.join(DEFAULT_TOLERANCES)}")
+            raise fail(
+                f"drift.{key}",
+                value,
+                f"unknown tolerance; allowed: {', '.join(DEFAULT_TOLERANCES)}",
+            )
         integer = key in ("ranking", "failed")
-        if (isinstance(value, bool) or not isinstance(value, (int, float))
-                or (integer and not isinstance(value, int)) or not math.isfinite(value)
-                or value < (1 if key == "ranking" else 0)):
-            raise fail(f"drift.{key}", value,
-                       "expected an integer >= 1" if key == "ranking" else
-                       "expected an integer >= 0" if integer else "expected a number >= 0")
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or (integer and not isinstance(value, int))
+            or not math.isfinite(value)
+            or value < (1 if key == "ranking" else 0)
+        ):
+            raise fail(
+                f"drift.{key}",
+                value,
+                "expected an integer >= 1"
+                if key == "ranking"
+                else "expected an integer >= 0"
+                if integer
+                else "expected a number >= 0",
+            )
         tolerances[key] = value
 
     entries = data.get("studies")
@@ -144,18 +162,26 @@ def load_config(path: "str | os.PathLike[str]") -> NightlyConfig:
         allowed = ("name", "file", *_OVERRIDABLE)
         for key, value in entry.items():
             if key not in allowed:
-                raise fail(f"{where}.{key}", value,
-                           f"unknown key; allowed keys: {', '.join(allowed)}")
+                raise fail(
+                    f"{where}.{key}", value, f"unknown key; allowed keys: {', '.join(allowed)}"
+                )
         name, file = entry.get("name"), entry.get("file")
-        if not isinstance(name, str) or not name or any(c in name for c in "/\\") \
-                or name.startswith("."):
+        if (
+            not isinstance(name, str)
+            or not name
+            or any(c in name for c in "/\\")
+            or name.startswith(".")
+        ):
             raise fail(f"{where}.name", name, "expected a non-empty folder name (no '/')")
         if name in {s.name for s in studies}:
             raise fail(f"{where}.name", name, "two studies have this name")
         if not isinstance(file, str) or not file:
-            raise fail(f"{where}.file", file, "expected the path of a study file, relative "
-                                              "to the configuration file")
-        study_path = (path.parent / file)
+            raise fail(
+                f"{where}.file",
+                file,
+                "expected the path of a study file, relative to the configuration file",
+            )
+        study_path = path.parent / file
         overrides = {}
         for table, keys in _OVERRIDABLE.items():
             if table not in entry:
@@ -164,27 +190,30 @@ def load_config(path: "str | os.PathLike[str]") -> NightlyConfig:
                 raise fail(f"{where}.{table}", entry[table], "expected a table of overrides")
             for key in entry[table]:
                 if keys is not None and key not in keys:
-                    raise fail(f"{where}.{table}.{key}", entry[table][key],
-                               f"cannot be overridden; allowed: {', '.join(keys)}")
+                    raise fail(
+                        f"{where}.{table}.{key}",
+                        entry[table][key],
+                        f"cannot be overridden; allowed: {', '.join(keys)}",
+                    )
             overrides[table] = dict(entry[table])
         try:
             base_text = store.read_text(study_path)
         except OSError:
             raise fail(f"{where}.file", file, f"no such study file ({study_path})") from None
         except UnicodeDecodeError as error:
-            raise fail(f"{where}.file", file, f"not a UTF-8 text file ({study_path}: "
-                       f"{error.reason})") from None
-        study_text = apply_overrides(base_text, overrides, study_path) if overrides \
-            else base_text
-        source = f"{study_path}" + (f" (with the overrides of {path}: {where})"
-                                    if overrides else "")
+            raise fail(
+                f"{where}.file", file, f"not a UTF-8 text file ({study_path}: {error.reason})"
+            ) from None
+        study_text = apply_overrides(base_text, overrides, study_path) if overrides else base_text
+        source = f"{study_path}" + (
+            f" (with the overrides of {path}: {where})" if overrides else ""
+        )
         parse_study(study_text, source=source)  # StudyError names the file and key
         studies.append(NightlyStudy(name, study_path, overrides, study_text))
     return NightlyConfig(path, text, description, int(n_jobs), tolerances, tuple(studies))
 
 
-def apply_overrides(text: str, overrides: Mapping[str, Mapping[str, Any]], source: Path
-                    ) -> str:
+def apply_overrides(text: str, overrides: Mapping[str, Mapping[str, Any]], source: Path) -> str:
     """The study ``text`` with ``overrides`` (table -> key -> value) merged into its tables,
     as TOML text headed by a comment naming ``source`` and the overrides.
 
@@ -203,6 +232,5 @@ def apply_overrides(text: str, overrides: Mapping[str, Mapping[str, Any]], sourc
         if not isinstance(target, dict):
             raise StudyError(f"{source}: {table}: not a table, cannot override it")
         target.update(copy.deepcopy(dict(values)))
-    header = (f"# {source.name} with the nightly overrides "
-              f"{json.dumps(overrides, sort_keys=True)}\n")
+    header = f"# {source.name} with the nightly overrides {json.dumps(overrides, sort_keys=True)}\n"
     return header + tomli_w.dumps(merged)

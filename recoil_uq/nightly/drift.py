@@ -19,7 +19,8 @@ before) are compared by their tolerance alone (docs/nightly.md).
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -32,18 +33,24 @@ __all__ = ["key_figures", "compare_figures", "night_drift", "DEFAULT_TOLERANCES"
 
 #: Drift tolerances when the configuration does not set them (recoil_uq.nightly.config).
 DEFAULT_TOLERANCES: dict[str, float] = {
-    "clearance": 0.005, "time": 0.05, "probability": 0.01, "index": 0.02, "effect": 0.02,
-    "ranking": 3, "failed": 0,
+    "clearance": 0.005,
+    "time": 0.05,
+    "probability": 0.01,
+    "index": 0.02,
+    "effect": 0.02,
+    "ranking": 3,
+    "failed": 0,
 }
 
 
-def _number(value: Any) -> "float | None":
+def _number(value: Any) -> float | None:
     value = float(value)
     return value if math.isfinite(value) else None
 
 
-def _figure(label: str, value: Any, unit: str, tolerance: str, *, headline: bool = False,
-            **extra: Any) -> dict[str, Any]:
+def _figure(
+    label: str, value: Any, unit: str, tolerance: str, *, headline: bool = False, **extra: Any
+) -> dict[str, Any]:
     """A key figure; ``extra`` adds fields (``conf``: half-width of the value's interval,
     ``intervals``: factor -> [ST, half-width] of a Sobol' ranking)."""
     if isinstance(value, np.ndarray) and value.ndim == 0:
@@ -54,17 +61,24 @@ def _figure(label: str, value: Any, unit: str, tolerance: str, *, headline: bool
         value = int(value)
     elif isinstance(value, (float, np.floating)):
         value = float(value) if math.isfinite(float(value)) else None
-    return {"label": label, "value": value, "unit": unit, "tolerance": tolerance,
-            "headline": headline, **extra}
+    return {
+        "label": label,
+        "value": value,
+        "unit": unit,
+        "tolerance": tolerance,
+        "headline": headline,
+        **extra,
+    }
 
 
 def _ranking(values: np.ndarray, factors: list[str]) -> list[str]:
-    order = sorted(range(len(factors)),
-                   key=lambda i: (-values[i] if np.isfinite(values[i]) else math.inf, i))
+    order = sorted(
+        range(len(factors)), key=lambda i: (-values[i] if np.isfinite(values[i]) else math.inf, i)
+    )
     return [factors[i] for i in order]
 
 
-def _headline_output(outputs: list[str]) -> "str | None":
+def _headline_output(outputs: list[str]) -> str | None:
     for name in ("min_clearance", "max_clearance"):
         if name in outputs:
             return name
@@ -86,97 +100,144 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
     figures["n_failed"] = _figure("failed runs", int((~ok).sum()), "", "failed")
     kind = str(indices.attrs.get("kind", results.attrs.get("design_kind", "")))
 
-    base = find_run(results, "phase_deg", 0.0)   # the base case: every factor at its base
+    base = find_run(results, "phase_deg", 0.0)  # the base case: every factor at its base
     if base is not None:
-        for name, label in (("max_clearance", "base case: max clearance"),
-                            ("time_of_max_clearance", "base case: time of max clearance"),
-                            ("min_clearance", "base case: min clearance"),
-                            ("time_of_min_clearance", "base case: time of min clearance")):
+        for name, label in (
+            ("max_clearance", "base case: max clearance"),
+            ("time_of_max_clearance", "base case: time of max clearance"),
+            ("min_clearance", "base case: min clearance"),
+            ("time_of_min_clearance", "base case: time of min clearance"),
+        ):
             if name in results.data_vars:
                 figures[f"base.{name}"] = _figure(
-                    label, results[name].values[base], METRICS[name].unit,
+                    label,
+                    results[name].values[base],
+                    METRICS[name].unit,
                     "time" if "time" in name else "clearance",
-                    headline=kind == "sweep" and name in ("max_clearance", "min_clearance"))
+                    headline=kind == "sweep" and name in ("max_clearance", "min_clearance"),
+                )
     if kind in ("sweep", "grid") and ok.any():
-        for name, label, pick in (("max_clearance", "largest max clearance", np.nanmax),
-                                  ("min_clearance", "lowest min clearance", np.nanmin)):
+        for name, label, pick in (
+            ("max_clearance", "largest max clearance", np.nanmax),
+            ("min_clearance", "lowest min clearance", np.nanmin),
+        ):
             if name in results.data_vars:
                 values = np.asarray(results[name].values, dtype=float)[ok]
                 figures[f"extreme.{name}"] = _figure(
-                    label, pick(values), "m", "clearance",
-                    headline=kind == "grid" and name == "min_clearance")
+                    label,
+                    pick(values),
+                    "m",
+                    "clearance",
+                    headline=kind == "grid" and name == "min_clearance",
+                )
         if "collision" in results.data_vars:
             share = float(np.mean(np.asarray(results["collision"].values, dtype=bool)[ok]))
-            figures["collision_share"] = _figure("share of runs that collide", share, "",
-                                                 "probability")
+            figures["collision_share"] = _figure(
+                "share of runs that collide", share, "", "probability"
+            )
         if "safe" in results.data_vars:  # force balance: the acceptance checks (E8)
             share = float(np.mean(~np.asarray(results["safe"].values, dtype=bool)[ok]))
-            figures["unsafe_share"] = _figure("share of runs failing an acceptance check",
-                                              share, "", "probability",
-                                              headline=kind == "grid")
+            figures["unsafe_share"] = _figure(
+                "share of runs failing an acceptance check",
+                share,
+                "",
+                "probability",
+                headline=kind == "grid",
+            )
 
     outputs = [str(o) for o in indices["output"].values] if "output" in indices.coords else []
     headline = _headline_output(outputs)
     if kind in ("morris", "sobol"):
         factors = [str(f) for f in indices["factor"].values]
-        measure, label, tolerance = (("mu_star", "mu*", "effect") if kind == "morris"
-                                     else ("ST", "ST", "index"))
+        measure, label, tolerance = (
+            ("mu_star", "mu*", "effect") if kind == "morris" else ("ST", "ST", "index")
+        )
         for output in outputs:
             values = np.asarray(indices[measure].sel(output=output).values, dtype=float)
-            confs = {name: (np.asarray(indices[f"{name}_conf"].sel(output=output).values,
-                                       dtype=float) if kind == "sobol" else None)
-                     for name in ("S1", "ST")}
+            confs = {
+                name: (
+                    np.asarray(indices[f"{name}_conf"].sel(output=output).values, dtype=float)
+                    if kind == "sobol"
+                    else None
+                )
+                for name in ("S1", "ST")
+            }
             ranked = {}
             if kind == "sobol":
-                ranked["intervals"] = {f: [_number(v), _number(c)]
-                                       for f, v, c in zip(factors, values, confs["ST"])}
+                ranked["intervals"] = {
+                    f: [_number(v), _number(c)] for f, v, c in zip(factors, values, confs["ST"])
+                }
             figures[f"ranking.{measure}.{output}"] = _figure(
-                f"ranking by {label} of {output}", _ranking(values, factors), "", "ranking",
-                headline=output == headline, **ranked)
-            scale = (float(np.nanmax(np.abs(values))) if kind == "morris"
-                     and np.isfinite(values).any() else 1.0)
+                f"ranking by {label} of {output}",
+                _ranking(values, factors),
+                "",
+                "ranking",
+                headline=output == headline,
+                **ranked,
+            )
+            scale = (
+                float(np.nanmax(np.abs(values)))
+                if kind == "morris" and np.isfinite(values).any()
+                else 1.0
+            )
             for j, (factor, value) in enumerate(zip(factors, values)):
                 extra = {"conf": _number(confs["ST"][j])} if kind == "sobol" else {}
                 figures[f"{measure}.{output}.{factor}"] = _figure(
                     f"{label} of {output}: {factor}",
                     value / scale if scale > 0 else value,
-                    "of the largest" if kind == "morris" else "", tolerance, **extra)
+                    "of the largest" if kind == "morris" else "",
+                    tolerance,
+                    **extra,
+                )
             if kind == "sobol":
                 first = np.asarray(indices["S1"].sel(output=output).values, dtype=float)
                 for j, (factor, value) in enumerate(zip(factors, first)):
                     figures[f"S1.{output}.{factor}"] = _figure(
-                        f"S1 of {output}: {factor}", value, "", "index",
-                        conf=_number(confs["S1"][j]))
+                        f"S1 of {output}: {factor}",
+                        value,
+                        "",
+                        "index",
+                        conf=_number(confs["S1"][j]),
+                    )
     if kind == "settings":
         figures.update(_recommendations(indices))
     if kind in ("monte_carlo", "latin_hypercube"):
         if "collision_probability" in indices:
             figures["collision_probability"] = _figure(
-                "P(collision)", indices["collision_probability"].values, "", "probability",
-                headline="unsafe_probability" not in indices)
+                "P(collision)",
+                indices["collision_probability"].values,
+                "",
+                "probability",
+                headline="unsafe_probability" not in indices,
+            )
         if "unsafe_probability" in indices:  # force balance: P(unsafe), P(fail) per check
             figures["unsafe_probability"] = _figure(
-                "P(unsafe)", indices["unsafe_probability"].values, "", "probability",
-                headline=True)
+                "P(unsafe)", indices["unsafe_probability"].values, "", "probability", headline=True
+            )
             for check in (str(c) for c in indices["check"].values):
                 figures[f"fail_probability.{check}"] = _figure(
-                    f"P(fail {check})", indices["fail_probability"].sel(check=check).values,
-                    "", "probability")
+                    f"P(fail {check})",
+                    indices["fail_probability"].sel(check=check).values,
+                    "",
+                    "probability",
+                )
         quantiles = indices["quantile"].values if "quantile" in indices.coords else []
         for output in outputs:
             unit = str(results[output].attrs.get("units", "")) if output in results else ""
             tolerance = "time" if unit == "s" else "clearance" if unit == "m" else "probability"
             if unit not in ("m", "s"):
                 continue  # e.g. velocities: no declared tolerance
-            figures[f"mean.{output}"] = _figure(f"mean {output}",
-                                                indices["mean"].sel(output=output).values,
-                                                unit, tolerance)
+            figures[f"mean.{output}"] = _figure(
+                f"mean {output}", indices["mean"].sel(output=output).values, unit, tolerance
+            )
             for q in quantiles:
                 if float(q) in (0.05, 0.95):
                     figures[f"quantile_{float(q):g}.{output}"] = _figure(
                         f"{float(q):.0%} quantile of {output}",
                         indices["quantiles"].sel(output=output, quantile=q).values,
-                        unit, tolerance)
+                        unit,
+                        tolerance,
+                    )
     return figures
 
 
@@ -187,21 +248,27 @@ def _recommendations(ds: xr.Dataset) -> dict[str, dict[str, Any]]:
     for c in range(ds.sizes["condition"]):
         where = ", ".join(f"{n}={float(ds[n].values[c]):g}" for n in conditions) or "base"
         if int(ds["recommended_setting"].values[c]) >= 0:
-            value = ", ".join(f"{n}={float(ds[f'recommended_{n}'].values[c]):g}"
-                              for n in settings)
+            value = ", ".join(f"{n}={float(ds[f'recommended_{n}'].values[c]):g}" for n in settings)
         else:
             value = f"none feasible ({ds['blocking_check'].values[c]})"
-        figures[f"recommendation.{where}"] = _figure(f"recommended setting at {where}", value,
-                                                     "", "recommendation")
+        figures[f"recommendation.{where}"] = _figure(
+            f"recommended setting at {where}", value, "", "recommendation"
+        )
     figures["feasible_conditions"] = _figure(
-        "conditions with a feasible setting", int((ds["n_feasible"].values > 0).sum()), "",
-        "recommendation", headline=True)
+        "conditions with a feasible setting",
+        int((ds["n_feasible"].values > 0).sum()),
+        "",
+        "recommendation",
+        headline=True,
+    )
     return figures
 
 
-def compare_figures(previous: Mapping[str, Mapping[str, Any]],
-                    current: Mapping[str, Mapping[str, Any]],
-                    tolerances: Mapping[str, float]) -> list[dict[str, Any]]:
+def compare_figures(
+    previous: Mapping[str, Mapping[str, Any]],
+    current: Mapping[str, Mapping[str, Any]],
+    tolerances: Mapping[str, float],
+) -> list[dict[str, Any]]:
     """The drift flags between two nights' key figures of one study: every figure of both
     whose change exceeds its tolerance (a ranking whose top ``tolerances["ranking"]``
     entries changed order, a number that moved by more than its tolerance or became
@@ -217,10 +284,12 @@ def compare_figures(previous: Mapping[str, Mapping[str, Any]],
         if kind == "ranking":
             top = int(tolerances.get("ranking", DEFAULT_TOLERANCES["ranking"]))
             if list(old or [])[:top] != list(new or [])[:top] and _real_reorder(
-                    list(old or []), list(new or []), top, before.get("intervals"),
-                    now.get("intervals")):
-                message = (f"top {top} changed: {', '.join(list(old or [])[:top])} → "
-                           f"{', '.join(list(new or [])[:top])}")
+                list(old or []), list(new or []), top, before.get("intervals"), now.get("intervals")
+            ):
+                message = (
+                    f"top {top} changed: {', '.join(list(old or [])[:top])} → "
+                    f"{', '.join(list(new or [])[:top])}"
+                )
         elif kind == "runs":
             if old != new:
                 message = f"{old} → {new} runs"
@@ -241,16 +310,25 @@ def compare_figures(previous: Mapping[str, Mapping[str, Any]],
             if change > allowed and (noise is None or change > noise):
                 unit = now.get("unit", "")
                 beyond = "" if noise is None else f", beyond the intervals ±{noise:.4g}"
-                message = (f"{_show(old)} → {_show(new)} {unit} (change "
-                           f"{float(new) - float(old):+.4g}, tolerance {allowed:g}{beyond})"
-                           ).replace("  ", " ")
+                message = (
+                    f"{_show(old)} → {_show(new)} {unit} (change "
+                    f"{float(new) - float(old):+.4g}, tolerance {allowed:g}{beyond})"
+                ).replace("  ", " ")
         if message:
-            flags.append({"figure": key, "label": now.get("label", key), "previous": old,
-                          "current": new, "tolerance": kind, "message": message})
+            flags.append(
+                {
+                    "figure": key,
+                    "label": now.get("label", key),
+                    "previous": old,
+                    "current": new,
+                    "tolerance": kind,
+                    "message": message,
+                }
+            )
     return flags
 
 
-def _interval_of_difference(before: "float | None", now: "float | None") -> "float | None":
+def _interval_of_difference(before: float | None, now: float | None) -> float | None:
     """Half-width of the interval of the difference of two independent estimates with
     half-widths ``before`` and ``now`` (same level): sqrt(before² + now²); None if either is
     unknown."""
@@ -259,8 +337,13 @@ def _interval_of_difference(before: "float | None", now: "float | None") -> "flo
     return math.hypot(float(before), float(now))
 
 
-def _real_reorder(old: list[str], new: list[str], top: int,
-                  before: "Mapping[str, Any] | None", now: "Mapping[str, Any] | None") -> bool:
+def _real_reorder(
+    old: list[str],
+    new: list[str],
+    top: int,
+    before: Mapping[str, Any] | None,
+    now: Mapping[str, Any] | None,
+) -> bool:
     """Whether a change of the top-``top`` order is real: some pair of factors that swapped
     places (one of them in a top ``top``) is told apart by its ST intervals in one of the two
     nights. Without intervals every change is real."""
@@ -287,8 +370,9 @@ def _show(value: Any) -> str:
     return str(value)
 
 
-def night_drift(previous: "Mapping[str, Any] | None", entry: Mapping[str, Any],
-                tolerances: Mapping[str, float]) -> tuple[list[dict[str, Any]], list[str]]:
+def night_drift(
+    previous: Mapping[str, Any] | None, entry: Mapping[str, Any], tolerances: Mapping[str, float]
+) -> tuple[list[dict[str, Any]], list[str]]:
     """The drift flags of a night ``entry`` against the ``previous`` one (None: the first
     night; only studies that did not finish are flagged), and notes (new studies, changed
     study texts, another recoil_uq version)."""
@@ -296,9 +380,17 @@ def night_drift(previous: "Mapping[str, Any] | None", entry: Mapping[str, Any],
     notes: list[str] = []
     for name, record in entry["studies"].items():
         if record["status"] != "ok":
-            flags.append({"study": name, "figure": "status", "label": "study",
-                          "previous": None, "current": record["status"], "tolerance": "",
-                          "message": f"the study did not finish: {record['status']}"})
+            flags.append(
+                {
+                    "study": name,
+                    "figure": "status",
+                    "label": "study",
+                    "previous": None,
+                    "current": record["status"],
+                    "tolerance": "",
+                    "message": f"the study did not finish: {record['status']}",
+                }
+            )
             continue
         if previous is None:
             continue
@@ -311,7 +403,7 @@ def night_drift(previous: "Mapping[str, Any] | None", entry: Mapping[str, Any],
         for flag in compare_figures(before.get("figures", {}), record["figures"], tolerances):
             flags.append({"study": name, **flag})
     if previous is not None and previous.get("recoil_uq_version") != entry["recoil_uq_version"]:
-        notes.append(f"recoil_uq {previous.get('recoil_uq_version')} → "
-                     f"{entry['recoil_uq_version']}")
+        notes.append(
+            f"recoil_uq {previous.get('recoil_uq_version')} → {entry['recoil_uq_version']}"
+        )
     return flags, notes
-

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from recoil_uq._version import __version__
 from recoil_uq.report.page import Cell, Table, environment, number_cell
@@ -21,15 +22,23 @@ def render_index(history: Mapping[str, Any]) -> str:
                 if figure.get("headline"):
                     headline_keys.setdefault((study, key), figure.get("label", key))
     columns = [f"{study}: {label}" for (study, _), label in headline_keys.items()]
-    drifted = {(night["date"], flag.get("study"), flag.get("figure"))
-               for night in nights for flag in night.get("drift", [])}
+    drifted = {
+        (night["date"], flag.get("study"), flag.get("figure"))
+        for night in nights
+        for flag in night.get("drift", [])
+    }
     rows = []
     for night in nights:
         row = [Cell(night["date"], sort=night["date"], cls="nowrap")]
         flags = night.get("drift", [])
-        row.append(Cell(f"{len(flags)} flag{'s' if len(flags) != 1 else ''}" if flags
-                        else "none", sort=str(len(flags)), cls="bad" if flags else "ok"))
-        for (study, key) in headline_keys:
+        row.append(
+            Cell(
+                f"{len(flags)} flag{'s' if len(flags) != 1 else ''}" if flags else "none",
+                sort=str(len(flags)),
+                cls="bad" if flags else "ok",
+            )
+        )
+        for study, key in headline_keys:
             record = night.get("studies", {}).get(study, {})
             figure = record.get("figures", {}).get(key)
             cls = "bad" if (night["date"], study, key) in drifted else ""
@@ -41,10 +50,18 @@ def render_index(history: Mapping[str, Any]) -> str:
                 cell = number_cell(figure.get("value"), 4, figure.get("unit", ""))
                 row.append(Cell(cell.text, cell.sort, f"num {cls}".strip()))
         rows.append(tuple(row))
-    overview = Table("Key figures per night (a red cell moved beyond its tolerance)",
-                     ("night", "drift", *columns), tuple(rows), id="key-figures")
+    overview = Table(
+        "Key figures per night (a red cell moved beyond its tolerance)",
+        ("night", "drift", *columns),
+        tuple(rows),
+        id="key-figures",
+    )
     env = environment()
     return env.get_template("index.html.j2").render(
-        title="recoil_uq nightly runs", nights=nights, overview=overview,
-        version=__version__, created=store.utc_timestamp(),
-        latest=nights[0] if nights else None)
+        title="recoil_uq nightly runs",
+        nights=nights,
+        overview=overview,
+        version=__version__,
+        created=store.utc_timestamp(),
+        latest=nights[0] if nights else None,
+    )

@@ -16,10 +16,12 @@ import json
 import os
 import time
 import traceback
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from datetime import date as Date, datetime, timezone
+from datetime import UTC, datetime
+from datetime import date as Date
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from recoil_uq._version import __version__
 from recoil_uq.errors import NightlyError
@@ -30,8 +32,15 @@ from recoil_uq.report.html import write_report
 from recoil_uq.study import store
 from recoil_uq.study.pipeline import CHUNK_DIR, STUDY_FILE, run_study
 
-__all__ = ["run_nightly", "NightlyResult", "NightlyError", "load_history", "update_index",
-           "HISTORY_FILE", "INDEX_FILE"]
+__all__ = [
+    "run_nightly",
+    "NightlyResult",
+    "NightlyError",
+    "load_history",
+    "update_index",
+    "HISTORY_FILE",
+    "INDEX_FILE",
+]
 
 HISTORY_FILE = "history.json"
 
@@ -58,9 +67,9 @@ class NightlyResult:
         return bool(self.drift)
 
 
-def _night(date: "str | Date | datetime | None") -> str:
+def _night(date: str | Date | datetime | None) -> str:
     if date is None:
-        return datetime.now(timezone.utc).date().isoformat()
+        return datetime.now(UTC).date().isoformat()
     if isinstance(date, datetime):
         return date.date().isoformat()
     if isinstance(date, Date):
@@ -71,7 +80,7 @@ def _night(date: "str | Date | datetime | None") -> str:
         raise NightlyError(f"date = {date!r}: expected YYYY-MM-DD") from None
 
 
-def load_history(out_root: "str | os.PathLike[str]") -> dict[str, Any]:
+def load_history(out_root: str | os.PathLike[str]) -> dict[str, Any]:
     """The nightly history in ``out_root/history.json`` (empty when there is none)."""
     path = Path(out_root) / HISTORY_FILE
     if not path.is_file():
@@ -79,16 +88,23 @@ def load_history(out_root: "str | os.PathLike[str]") -> dict[str, Any]:
     try:
         history = json.loads(store.read_text(path))
     except (OSError, ValueError) as error:
-        raise NightlyError(f"{path}: cannot read the nightly history ({error}); move it "
-                           "away to start a new history") from None
+        raise NightlyError(
+            f"{path}: cannot read the nightly history ({error}); move it "
+            "away to start a new history"
+        ) from None
     if not isinstance(history, dict) or not isinstance(history.get("nights"), list):
         raise NightlyError(f"{path}: not a nightly history file (no 'nights' list)")
     return history
 
 
-def run_nightly(config: "str | os.PathLike[str] | NightlyConfig",
-                out_root: "str | os.PathLike[str]", date: "str | Date | None" = None, *,
-                n_jobs: "int | None" = None, progress: bool = False) -> NightlyResult:
+def run_nightly(
+    config: str | os.PathLike[str] | NightlyConfig,
+    out_root: str | os.PathLike[str],
+    date: str | Date | None = None,
+    *,
+    n_jobs: int | None = None,
+    progress: bool = False,
+) -> NightlyResult:
     """Run the nightly studies of ``config`` for the night ``date`` (default: today, UTC).
 
     Writes ``out_root/DATE/<study>/`` (results, indices, the study that ran and its
@@ -115,20 +131,28 @@ def run_nightly(config: "str | os.PathLike[str] | NightlyConfig",
     night_dir = store.ensure_directory(out_root / night)
     started = time.monotonic()
     entry: dict[str, Any] = {
-        "date": night, "started": store.utc_timestamp(), "recoil_uq_version": __version__,
-        "config": str(config.source), "config_sha256": store.sha256_text(config.text),
-        "description": config.description, "tolerances": dict(config.tolerances),
+        "date": night,
+        "started": store.utc_timestamp(),
+        "recoil_uq_version": __version__,
+        "config": str(config.source),
+        "config_sha256": store.sha256_text(config.text),
+        "description": config.description,
+        "tolerances": dict(config.tolerances),
         "studies": {},
     }
     for study in config.studies:
         out_dir = store.ensure_directory(night_dir / study.name)
         # the study file itself, or (with overrides) the merged text, written where
         # run_study keeps its copy of the study
-        study_file = (store.save_text(study.text, out_dir / STUDY_FILE) if study.overrides
-                      else study.file)
-        record: dict[str, Any] = {"dir": f"{night}/{study.name}", "file": str(study.file),
-                                  "overrides": json.loads(json.dumps(study.overrides)),
-                                  "study_sha256": store.sha256_text(study.text)}
+        study_file = (
+            store.save_text(study.text, out_dir / STUDY_FILE) if study.overrides else study.file
+        )
+        record: dict[str, Any] = {
+            "dir": f"{night}/{study.name}",
+            "file": str(study.file),
+            "overrides": json.loads(json.dumps(study.overrides)),
+            "study_sha256": store.sha256_text(study.text),
+        }
         clock = time.monotonic()
         try:
             result = run_study(study_file, out_dir, n_jobs=jobs, fresh=True, progress=progress)
@@ -149,8 +173,7 @@ def run_nightly(config: "str | os.PathLike[str] | NightlyConfig",
     entry["finished"] = store.utc_timestamp()
 
     nights = [n for n in history["nights"] if n.get("date") != night]
-    earlier = sorted((n for n in nights if str(n.get("date", "")) < night),
-                     key=lambda n: n["date"])
+    earlier = sorted((n for n in nights if str(n.get("date", "")) < night), key=lambda n: n["date"])
     previous = earlier[-1] if earlier else None
     drift, notes = night_drift(previous, entry, config.tolerances)
     entry["compared_with"] = previous["date"] if previous else None
@@ -159,8 +182,9 @@ def run_nightly(config: "str | os.PathLike[str] | NightlyConfig",
     nights.append(entry)
     nights.sort(key=lambda n: n["date"])
     history = {"format": HISTORY_FORMAT, "nights": nights}
-    history_path = store.save_text(json.dumps(history, indent=1, sort_keys=True) + "\n",
-                                   out_root / HISTORY_FILE)
+    history_path = store.save_text(
+        json.dumps(history, indent=1, sort_keys=True) + "\n", out_root / HISTORY_FILE
+    )
     index_path = update_index(out_root, history)
     return NightlyResult(night, night_dir, index_path, history_path, entry, drift)
 
@@ -175,12 +199,12 @@ def _remove_chunks(out_dir: Path) -> None:
         pass
 
 
-def update_index(out_root: "str | os.PathLike[str]",
-                 history: "Mapping[str, Any] | None" = None) -> Path:
+def update_index(
+    out_root: str | os.PathLike[str], history: Mapping[str, Any] | None = None
+) -> Path:
     """Rewrite ``out_root/index.html`` from the history (read from ``out_root`` unless
     given); return its path."""
     out_root = Path(out_root)
     if history is None:
         history = load_history(out_root)
     return store.save_text(render_index(history), out_root / INDEX_FILE)
-

@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -30,35 +31,54 @@ import xarray as xr
 from recoil_uq._version import __version__
 from recoil_uq.errors import ReportError
 from recoil_uq.model.metrics import ANALYSABLE_METRICS, label_of
-from recoil_uq.report.figures.common import collision_margin
-from recoil_uq.report.page import environment
-from recoil_uq.report.sections import (SECTIONS, Reruns, base_case_figure, factor_summary,
-                                       failed_table, formulation_statement,
-                                       reproduction_section, status_counts, summary_findings)
-from recoil_uq.study import store
-from recoil_uq.study.pipeline import (CONVERGENCE_FILE, REGIONAL_FILE, RunError,
-                                      analysis_file, load_results, stored_design_settings)
 from recoil_uq.model.options import OPTION_RULES, SEA_STATE_OPTIONS, stored_options
 from recoil_uq.model.params import stored_parameters
+from recoil_uq.report.figures.common import collision_margin
+from recoil_uq.report.page import environment
+from recoil_uq.report.sections import (
+    SECTIONS,
+    Reruns,
+    base_case_figure,
+    factor_summary,
+    failed_table,
+    formulation_statement,
+    reproduction_section,
+    status_counts,
+    summary_findings,
+)
+from recoil_uq.study import store
 from recoil_uq.study.parser import parse_study
+from recoil_uq.study.pipeline import (
+    CONVERGENCE_FILE,
+    REGIONAL_FILE,
+    RunError,
+    analysis_file,
+    load_results,
+    stored_design_settings,
+)
 
 __all__ = ["write_report", "render_report", "ReportError", "REPORT_FILE", "REPRODUCTION_FILE"]
 
 REPORT_FILE = "report.html"
 REPRODUCTION_FILE = "reproduction.html"
 
-_KIND_TITLES = {"sweep": "one-at-a-time sweeps", "grid": "full-factorial grid",
-                "morris": "Morris screening", "sobol": "Sobol' variance-based sensitivity",
-                "monte_carlo": "Monte Carlo uncertainty propagation",
-                "latin_hypercube": "Latin hypercube uncertainty propagation",
-                "sea_state_grid": "sea-state operability: P(unsafe) per Hs × Tp",
-                "settings": "recoil settings: conditions × settings × uncertainty"}
+_KIND_TITLES = {
+    "sweep": "one-at-a-time sweeps",
+    "grid": "full-factorial grid",
+    "morris": "Morris screening",
+    "sobol": "Sobol' variance-based sensitivity",
+    "monte_carlo": "Monte Carlo uncertainty propagation",
+    "latin_hypercube": "Latin hypercube uncertainty propagation",
+    "sea_state_grid": "sea-state operability: P(unsafe) per Hs × Tp",
+    "settings": "recoil settings: conditions × settings × uncertainty",
+}
 
 
 def _read(path: Path, out_dir: Path) -> xr.Dataset:
     if not path.is_file():
-        raise ReportError(f"{path}: missing; run the study first "
-                          f"(recoil-uq run STUDY.toml --out {out_dir})")
+        raise ReportError(
+            f"{path}: missing; run the study first (recoil-uq run STUDY.toml --out {out_dir})"
+        )
     try:
         return store.load_dataset(path)
     except (OSError, ValueError) as error:
@@ -69,7 +89,7 @@ def _load(out_dir: Path) -> tuple[xr.Dataset, xr.Dataset]:
     """``results.nc`` and the analysis file of its design kind (:func:`analysis_file`)."""
     try:
         results = load_results(out_dir)
-    except RunError as error:            # a report function raises ReportError
+    except RunError as error:  # a report function raises ReportError
         raise ReportError(str(error)) from None
     kind = str(results.attrs.get("design_kind", ""))
     return results, _read(out_dir / analysis_file(kind), out_dir)
@@ -112,11 +132,18 @@ def _provenance(results: xr.Dataset, indices: xr.Dataset, out_dir: Path) -> dict
         "design_fingerprint": str(attrs.get("design_fingerprint", "")),
         "solver_options": sorted(options.items()),
         "effective_options": [(k, _option_text(k, _plain(v))) for k, v in effective],
-        "option_rows": [(k, _option_text(k, options[k]) if k in options else "(default)",
-                         _option_text(k, _plain(v))) for k, v in effective],
+        "option_rows": [
+            (
+                k,
+                _option_text(k, options[k]) if k in options else "(default)",
+                _option_text(k, _plain(v)),
+            )
+            for k, v in effective
+        ],
         "parameters": parameters,
-        "design_settings": (json.dumps(design_settings, indent=1, sort_keys=True)
-                            if design_settings else ""),
+        "design_settings": (
+            json.dumps(design_settings, indent=1, sort_keys=True) if design_settings else ""
+        ),
         "out_dir": str(out_dir),
     }
 
@@ -144,9 +171,14 @@ def _outputs(results: xr.Dataset, indices: xr.Dataset) -> list[str]:
         return [name for name in ANALYSABLE_METRICS if name in results.data_vars]
 
 
-def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.PathLike[str]"
-                  = ".", *, reproduction: "bool | None" = None,
-                  extra: "Mapping[str, xr.Dataset] | None" = None) -> tuple[str, "str | None"]:
+def render_report(
+    results: xr.Dataset,
+    indices: xr.Dataset,
+    out_dir: str | os.PathLike[str] = ".",
+    *,
+    reproduction: bool | None = None,
+    extra: Mapping[str, xr.Dataset] | None = None,
+) -> tuple[str, str | None]:
     """The HTML of the report of a study, and that of its reproduction page (None when the
     study holds no Section 4.4 runs, or ``reproduction=False``).
 
@@ -166,37 +198,57 @@ def render_report(results: xr.Dataset, indices: xr.Dataset, out_dir: "str | os.P
     section = SECTIONS.get(kind)
     reruns = Reruns(results)
     extra = dict(extra or {})
-    figures, tables = (section(results, indices, outputs, reruns, extra) if section
-                       else ([], []))
+    figures, tables = section(results, indices, outputs, reruns, extra) if section else ([], [])
     base = base_case_figure(results, reruns) if kind in ("sweep", "grid") else None
     if base is not None:
         figures.insert(0, ("Base case", [base]))
     repro = None if reproduction is False else reproduction_section(results)
     if reproduction and repro is None:
-        raise ReportError("the results hold too few of the Section 4.4 runs for a "
-                          "reproduction of the paper's numbers")
+        raise ReportError(
+            "the results hold too few of the Section 4.4 runs for a "
+            "reproduction of the paper's numbers"
+        )
     provenance = _provenance(results, indices, out_dir)
     notes = [str(indices.attrs.get("notes", ""))] if indices.attrs.get("notes") else []
     context = {
         "title": f"recoil_uq report: {provenance['study_name']}",
-        "p": provenance, "kind": kind, "kind_title": _KIND_TITLES.get(kind, kind),
+        "p": provenance,
+        "kind": kind,
+        "kind_title": _KIND_TITLES.get(kind, kind),
         "description": _study_description(results),
-        "n_runs": n, "n_failed": failed, "n_collisions": _collisions(results),
+        "n_runs": n,
+        "n_failed": failed,
+        "n_collisions": _collisions(results),
         "margin": collision_margin(results),
         "outputs": [(label_of(o), o) for o in outputs],
-        "figures": figures, "tables": tables, "failed": failed_table(results),
-        "notes": notes, "findings": summary_findings(kind, extra, indices, stored_design_settings(results.attrs)), "reproduction": repro, "reproduction_file": REPRODUCTION_FILE,
+        "figures": figures,
+        "tables": tables,
+        "failed": failed_table(results),
+        "notes": notes,
+        "findings": summary_findings(kind, extra, indices, stored_design_settings(results.attrs)),
+        "reproduction": repro,
+        "reproduction_file": REPRODUCTION_FILE,
         "factor_summary": factor_summary(results),
         "formulation": formulation_statement(results),
-        "n_unsafe": (int((~np.asarray(results["safe"].values, dtype=bool)).sum())
-                     if "safe" in results else None),
+        "n_unsafe": (
+            int((~np.asarray(results["safe"].values, dtype=bool)).sum())
+            if "safe" in results
+            else None
+        ),
     }
     env = environment()
     html = env.get_template("report.html.j2").render(**context)
-    page = (env.get_template("reproduction.html.j2").render(
-        **{**context, "title": f"Wang & Gao (2019) Section 4.4: reproduction "
-                               f"({provenance['study_name']})"})
-            if repro is not None else None)
+    page = (
+        env.get_template("reproduction.html.j2").render(
+            **{
+                **context,
+                "title": f"Wang & Gao (2019) Section 4.4: reproduction "
+                f"({provenance['study_name']})",
+            }
+        )
+        if repro is not None
+        else None
+    )
     return html, page
 
 
@@ -207,14 +259,13 @@ def _study_description(results: xr.Dataset) -> str:
         return ""
 
 
-def _collisions(results: xr.Dataset) -> "int | None":
+def _collisions(results: xr.Dataset) -> int | None:
     if "collision" not in results:
         return None
     return int(np.asarray(results["collision"].values, dtype=bool).sum())
 
 
-def write_report(out_dir: "str | os.PathLike[str]", *, reproduction: "bool | None" = None
-                 ) -> Path:
+def write_report(out_dir: str | os.PathLike[str], *, reproduction: bool | None = None) -> Path:
     """Write ``out_dir/report.html`` for the study stored in ``out_dir``; return its path.
 
     Also writes ``out_dir/reproduction.html`` when the study holds the Section 4.4 runs
@@ -227,8 +278,9 @@ def write_report(out_dir: "str | os.PathLike[str]", *, reproduction: "bool | Non
     """
     out_dir = Path(out_dir)
     results, indices = _load(out_dir)
-    html, page = render_report(results, indices, out_dir, reproduction=reproduction,
-                               extra=_load_extra(out_dir))
+    html, page = render_report(
+        results, indices, out_dir, reproduction=reproduction, extra=_load_extra(out_dir)
+    )
     path = store.save_text(html, out_dir / REPORT_FILE)
     if page is not None:
         store.save_text(page, out_dir / REPRODUCTION_FILE)

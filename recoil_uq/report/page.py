@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import base64
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import xarray as xr
 from jinja2 import Environment, PackageLoader, StrictUndefined
@@ -19,9 +20,24 @@ from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import label_of
 from recoil_uq.report.figures import figure_to_png_bytes
 
-__all__ = ["Cell", "Table", "FigureImage", "FIGURE_DPI", "MAX_TABLE_ROWS", "number_cell",
-           "printed_cell", "text_cell", "verdict_cell", "factor_text", "factor_header",
-           "factor_cell", "metric_header", "embed_figure", "environment", "slug"]
+__all__ = [
+    "Cell",
+    "Table",
+    "FigureImage",
+    "FIGURE_DPI",
+    "MAX_TABLE_ROWS",
+    "number_cell",
+    "printed_cell",
+    "text_cell",
+    "verdict_cell",
+    "factor_text",
+    "factor_header",
+    "factor_cell",
+    "metric_header",
+    "embed_figure",
+    "environment",
+    "slug",
+]
 
 #: Resolution of the embedded figures [dots per inch].
 FIGURE_DPI = 110
@@ -34,7 +50,7 @@ class Cell:
     class (``num``, ``ok``, ``bad``, ``na``, ...)."""
 
     text: str
-    sort: "str | None" = None
+    sort: str | None = None
     cls: str = ""
     href: str = ""  # the text links there (only anchors of the page: self-contained)
 
@@ -106,8 +122,7 @@ def factor_text(name: str, value: float) -> str:
     if name == "heave_frequency":
         return f"{value:.4g} rad/s"
     unit = FACTORS[name].unit if name in FACTORS else ""
-    return f"{value:.4g}" + ("°" if unit == "deg" else f" {unit}" if unit not in ("1", "")
-                             else "")
+    return f"{value:.4g}" + ("°" if unit == "deg" else f" {unit}" if unit not in ("1", "") else "")
 
 
 def factor_header(name: str) -> str:
@@ -145,8 +160,13 @@ def embed_figure(caption: str, draw: Callable[[], Any], figure_id: str = "") -> 
 def environment() -> Environment:
     """The Jinja2 environment of the page templates (``recoil_uq/report/templates``), with the
     ``number`` filter."""
-    env = Environment(loader=PackageLoader("recoil_uq.report", "templates"), autoescape=True,
-                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    env = Environment(
+        loader=PackageLoader("recoil_uq.report", "templates"),
+        autoescape=True,
+        undefined=StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
     env.filters["number"] = lambda value, digits=4: number_cell(value, digits).text
     return env
 

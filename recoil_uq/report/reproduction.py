@@ -14,22 +14,41 @@ the results do not hold is reported as "not in this study", never guessed.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 import numpy as np
 import pandas as pd
 import xarray as xr
 
 from recoil_uq.errors import ReportError
-from recoil_uq.model.metrics import METRICS, label_of, succeeded
 from recoil_uq.model.factors import FACTORS, base_values
-from recoil_uq.report.paper import (CLAIMS, PUBLISHED_VALUES, REASONS, SIGNIFICANT_FRACTION,
-                                    TOLERANCES, Check, Claim, PublishedValue)
+from recoil_uq.model.metrics import METRICS, label_of, succeeded
+from recoil_uq.report.paper import (
+    CLAIMS,
+    PUBLISHED_VALUES,
+    REASONS,
+    SIGNIFICANT_FRACTION,
+    TOLERANCES,
+    Check,
+    Claim,
+    PublishedValue,
+)
 
-__all__ = ["compare_values", "evaluate_claims", "find_run", "sweep_series", "sweep_table",
-           "paper_sweep_reference", "significance_threshold", "summary_counts", "RULES",
-           "REPRODUCED", "NOT_REPRODUCED", "NOT_IN_STUDY"]
+__all__ = [
+    "compare_values",
+    "evaluate_claims",
+    "find_run",
+    "sweep_series",
+    "sweep_table",
+    "paper_sweep_reference",
+    "significance_threshold",
+    "summary_counts",
+    "RULES",
+    "REPRODUCED",
+    "NOT_REPRODUCED",
+    "NOT_IN_STUDY",
+]
 
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"
@@ -38,32 +57,39 @@ NOT_IN_STUDY = "not in this study"
 _RTOL = 1e-9  # factor values are matched to this relative tolerance
 
 
-
 # --- finding runs -----------------------------------------------------------------------
+
 
 def _factor_table(results: xr.Dataset) -> pd.DataFrame:
     """The factor coordinates the results carry (those of their formulation and heave mode)."""
-    return pd.DataFrame({name: np.asarray(results[name].values, dtype=float)
-                         for name in FACTORS if name in results.variables})
+    return pd.DataFrame(
+        {
+            name: np.asarray(results[name].values, dtype=float)
+            for name in FACTORS
+            if name in results.variables
+        }
+    )
 
 
 def _others_at_base(table: pd.DataFrame, factor: str) -> np.ndarray:
     keep = np.ones(len(table), dtype=bool)
     for name in table.columns:
         if name != factor:
-            keep &= np.isclose(table[name].to_numpy(), FACTORS[name].base(), rtol=_RTOL,
-                               atol=0.0)
+            keep &= np.isclose(table[name].to_numpy(), FACTORS[name].base(), rtol=_RTOL, atol=0.0)
     return keep
 
 
-def find_run(results: xr.Dataset, factor: str, value: float) -> "int | None":
+def find_run(results: xr.Dataset, factor: str, value: float) -> int | None:
     """Position along ``sample`` of the successful run with ``factor`` = ``value`` and every
     other factor at the base case (the first such run), or None."""
     table = _factor_table(results)
     if factor not in table:
         return None
-    match = (_others_at_base(table, factor) & succeeded(results)
-             & np.isclose(table[factor].to_numpy(), value, rtol=_RTOL, atol=1e-12))
+    match = (
+        _others_at_base(table, factor)
+        & succeeded(results)
+        & np.isclose(table[factor].to_numpy(), value, rtol=_RTOL, atol=1e-12)
+    )
     hits = np.flatnonzero(match)
     return int(hits[0]) if hits.size else None
 
@@ -87,14 +113,16 @@ def sweep_series(results: xr.Dataset, factor: str, output: str) -> pd.Series:
 
 # --- published numbers ------------------------------------------------------------------
 
+
 def _within(value: PublishedValue, ours: float) -> tuple[bool, float]:
     kind, amount = TOLERANCES[value.tolerance]
     allowed = amount * abs(value.value) if kind == "relative" else amount
     return abs(ours - value.value) <= allowed, allowed
 
 
-def compare_values(results: xr.Dataset,
-                   values: Sequence[PublishedValue] = PUBLISHED_VALUES) -> pd.DataFrame:
+def compare_values(
+    results: xr.Dataset, values: Sequence[PublishedValue] = PUBLISHED_VALUES
+) -> pd.DataFrame:
     """Every published number next to ours.
 
     Returns
@@ -112,23 +140,36 @@ def compare_values(results: xr.Dataset,
         position = find_run(results, value.factor, value.factor_value)
         if value.output not in results.data_vars:
             position = None
-        ours = (float(np.asarray(results[value.output].values, dtype=float)[position])
-                if position is not None else math.nan)
+        ours = (
+            float(np.asarray(results[value.output].values, dtype=float)[position])
+            if position is not None
+            else math.nan
+        )
         if position is None or not math.isfinite(ours):
             verdict, allowed = NOT_IN_STUDY, _within(value, 0.0)[1]
         else:
             ok, allowed = _within(value, ours)
             verdict = REPRODUCED if ok else NOT_REPRODUCED
-        rows.append({
-            "key": value.key, "source": value.source,
-            "quantity": label_of(value.output), "output": value.output,
-            "factor": value.factor, "factor_value": value.factor_value,
-            "factor_unit": FACTORS[value.factor].unit,
-            "paper": value.value, "ours": ours, "difference": ours - value.value,
-            "unit": value.unit, "tolerance": allowed, "verdict": verdict,
-            **_reason(value.reason, verdict),
-            "note": value.note, "sample": -1 if position is None else position,
-        })
+        rows.append(
+            {
+                "key": value.key,
+                "source": value.source,
+                "quantity": label_of(value.output),
+                "output": value.output,
+                "factor": value.factor,
+                "factor_value": value.factor_value,
+                "factor_unit": FACTORS[value.factor].unit,
+                "paper": value.value,
+                "ours": ours,
+                "difference": ours - value.value,
+                "unit": value.unit,
+                "tolerance": allowed,
+                "verdict": verdict,
+                **_reason(value.reason, verdict),
+                "note": value.note,
+                "sample": -1 if position is None else position,
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -141,6 +182,7 @@ def _reason(key: str, verdict: str) -> dict[str, str]:
 
 
 # --- qualitative claims -----------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class _Context:
@@ -172,8 +214,9 @@ def _x(factor: str, value: float) -> str:
 
 
 def _listing(series: pd.Series, unit: str) -> str:
-    return ", ".join(f"{_fmt(y)} ({_x(series.index.name, x)})" for x, y in series.items()) \
-        + f" {unit}"
+    return (
+        ", ".join(f"{_fmt(y)} ({_x(series.index.name, x)})" for x, y in series.items()) + f" {unit}"
+    )
 
 
 def _at(series: pd.Series, value: float) -> float:
@@ -196,9 +239,13 @@ def _monotone(sign: int) -> Callable:
         steps = np.diff(series.to_numpy())
         holds = bool(np.all(sign * steps > 0))
         bad = int(np.sum(sign * steps <= 0))
-        text = (f"{word} at every step" if holds else
-                f"not {word}: {bad} of {steps.size} steps go the other way")
+        text = (
+            f"{word} at every step"
+            if holds
+            else f"not {word}: {bad} of {steps.size} steps go the other way"
+        )
         return holds, f"{_listing(series, unit)}: {text}"
+
     rule.__doc__ = f"strictly {word} along the sweep"
     return rule
 
@@ -208,8 +255,11 @@ def _extremum(series, unit, which: str):
     position = int(np.argmax(series.to_numpy()) if which == "max" else np.argmin(series.to_numpy()))
     where = float(series.index[position])
     word = "largest" if which == "max" else "smallest"
-    return position, where, (f"{word} {_fmt(series.iloc[position], unit)} at "
-                             f"{_x(series.index.name, where)}")
+    return (
+        position,
+        where,
+        (f"{word} {_fmt(series.iloc[position], unit)} at {_x(series.index.name, where)}"),
+    )
 
 
 def _arg(which: str) -> Callable:
@@ -217,6 +267,7 @@ def _arg(which: str) -> Callable:
         _need(series, 2)
         _, where, text = _extremum(series, unit, which)
         return bool(np.isclose(where, at, rtol=_RTOL, atol=1e-12)), text
+
     rule.__doc__ = f"the {which}imum over the sweep lies at the given value"
     return rule
 
@@ -226,8 +277,11 @@ def _interior(which: str) -> Callable:
         _need(series, 3)
         position, _, text = _extremum(series, unit, which)
         holds = 0 < position < len(series) - 1
-        return holds, (f"{text} ({'inside the range' if holds else 'an end of the range'}); "
-                       f"{_listing(series, unit)}")
+        return holds, (
+            f"{text} ({'inside the range' if holds else 'an end of the range'}); "
+            f"{_listing(series, unit)}"
+        )
+
     rule.__doc__ = f"the {which}imum over the sweep is not at either end"
     return rule
 
@@ -237,8 +291,8 @@ def _range(at_least: bool) -> Callable:
         _need(series, 2)
         spread = float(np.ptp(series.to_numpy()))
         holds = spread >= context.threshold if at_least else spread <= context.threshold
-        return holds, (f"varies by {_fmt(spread, unit)} (threshold "
-                       f"{_fmt(context.threshold, 'm')})")
+        return holds, (f"varies by {_fmt(spread, unit)} (threshold {_fmt(context.threshold, 'm')})")
+
     return rule
 
 
@@ -246,13 +300,19 @@ def _change(kind: str) -> Callable:
     def rule(series, unit, context, at, reference, **_):
         change = _at(series, at) - _at(series, reference)
         threshold = context.threshold
-        holds = {"at_most": abs(change) <= threshold, "rise": change >= threshold,
-                 "fall": -change >= threshold, "lower": change < 0.0}[kind]
+        holds = {
+            "at_most": abs(change) <= threshold,
+            "rise": change >= threshold,
+            "fall": -change >= threshold,
+            "lower": change < 0.0,
+        }[kind]
         name = series.index.name
-        text = (f"{_fmt(_at(series, reference), unit)} at {_x(name, reference)} → "
-                f"{_fmt(_at(series, at), unit)} at {_x(name, at)} (change {change:+.2f} {unit}")
-        return holds, text + (")" if kind == "lower" else
-                              f"; threshold {_fmt(threshold, 'm')})")
+        text = (
+            f"{_fmt(_at(series, reference), unit)} at {_x(name, reference)} → "
+            f"{_fmt(_at(series, at), unit)} at {_x(name, at)} (change {change:+.2f} {unit}"
+        )
+        return holds, text + (")" if kind == "lower" else f"; threshold {_fmt(threshold, 'm')})")
+
     return rule
 
 
@@ -261,6 +321,7 @@ def _sign(positive: bool) -> Callable:
         value = _at(series, at)
         holds = value > 0.0 if positive else value < 0.0
         return holds, f"{_fmt(value, unit)} at {_x(series.index.name, at)}"
+
     return rule
 
 
@@ -268,8 +329,9 @@ def _spread_at_most(series, unit, context, tolerance, **_):
     _need(series, 2)
     kind, amount = TOLERANCES[tolerance]
     spread = float(np.ptp(series.to_numpy()))
-    return spread <= amount, (f"{_listing(series, unit)}: spread {_fmt(spread, unit)} "
-                              f"(tolerance {_fmt(amount, unit)})")
+    return spread <= amount, (
+        f"{_listing(series, unit)}: spread {_fmt(spread, unit)} (tolerance {_fmt(amount, unit)})"
+    )
 
 
 #: name -> (rule(series, unit, context, **params) -> (holds, evidence), description)
@@ -282,12 +344,18 @@ RULES: dict[str, tuple[Callable, str]] = {
     "interior_argmin": (_interior("min"), "smallest inside the range (not at an end)"),
     "range_at_least": (_range(True), "varies by at least the significance threshold"),
     "range_at_most": (_range(False), "varies by at most the significance threshold"),
-    "change_at_most": (_change("at_most"),
-                       "moves by at most the significance threshold from {reference} to {at}"),
-    "rise_at_least": (_change("rise"),
-                      "rises by at least the significance threshold from {reference} to {at}"),
-    "fall_at_least": (_change("fall"),
-                      "falls by at least the significance threshold from {reference} to {at}"),
+    "change_at_most": (
+        _change("at_most"),
+        "moves by at most the significance threshold from {reference} to {at}",
+    ),
+    "rise_at_least": (
+        _change("rise"),
+        "rises by at least the significance threshold from {reference} to {at}",
+    ),
+    "fall_at_least": (
+        _change("fall"),
+        "falls by at least the significance threshold from {reference} to {at}",
+    ),
     "lower_at": (_change("lower"), "lower at {at} than at {reference}"),
     "positive_at": (_sign(True), "above 0 m at {at}"),
     "negative_at": (_sign(False), "below 0 m at {at}"),
@@ -302,9 +370,11 @@ def _close(results: xr.Dataset, check: Check) -> tuple[bool, str]:
     second = sweep_series(results, check.factor, params["other"])
     value, other = _at(first, params["at"]), _at(second, params["at"])
     holds = abs(value - other) <= params["fraction"] * abs(other)
-    return holds, (f"{label_of(check.output)} {_fmt(value, 'm')}, "
-                   f"{label_of(params['other'])} {_fmt(other, 'm')} "
-                   f"(difference {value - other:+.2f} m)")
+    return holds, (
+        f"{label_of(check.output)} {_fmt(value, 'm')}, "
+        f"{label_of(params['other'])} {_fmt(other, 'm')} "
+        f"(difference {value - other:+.2f} m)"
+    )
 
 
 def _describe(check: Check) -> str:
@@ -323,8 +393,9 @@ def _threshold(results: xr.Dataset) -> float:
     position = find_run(results, "phase_deg", 0.0)
     if position is None or "max_clearance" not in results or "min_clearance" not in results:
         return math.nan
-    spread = (float(results["max_clearance"].values[position])
-              - float(results["min_clearance"].values[position]))
+    spread = float(results["max_clearance"].values[position]) - float(
+        results["min_clearance"].values[position]
+    )
     return SIGNIFICANT_FRACTION * spread
 
 
@@ -335,8 +406,13 @@ def _run_check(results: xr.Dataset, check: Check, context: _Context) -> tuple[bo
         raise _Missing(f"no {check.output} in the results")
     if check.rule == "close_to_output":
         return _close(results, check)
-    if check.rule in ("range_at_least", "range_at_most", "change_at_most", "rise_at_least",
-                      "fall_at_least") and not math.isfinite(context.threshold):
+    if check.rule in (
+        "range_at_least",
+        "range_at_most",
+        "change_at_most",
+        "rise_at_least",
+        "fall_at_least",
+    ) and not math.isfinite(context.threshold):
         raise _Missing("no base-case run for the significance threshold")
     series = sweep_series(results, check.factor, check.output)
     if series.empty:
@@ -367,20 +443,35 @@ def evaluate_claims(results: xr.Dataset, claims: Sequence[Claim] = CLAIMS) -> pd
                 text = str(missing)
                 verdicts.append(NOT_IN_STUDY)
             evidence.append(text)
-        verdict = (NOT_IN_STUDY if NOT_IN_STUDY in verdicts
-                   else NOT_REPRODUCED if NOT_REPRODUCED in verdicts else REPRODUCED)
-        rows.append({"key": claim.key, "source": claim.source, "claim": claim.text,
-                     "rule": "; ".join(_describe(check) for check in claim.checks),
-                     "ours": "; ".join(evidence), "verdict": verdict,
-                     **_reason(claim.reason, verdict), "note": claim.note})
+        verdict = (
+            NOT_IN_STUDY
+            if NOT_IN_STUDY in verdicts
+            else NOT_REPRODUCED
+            if NOT_REPRODUCED in verdicts
+            else REPRODUCED
+        )
+        rows.append(
+            {
+                "key": claim.key,
+                "source": claim.source,
+                "claim": claim.text,
+                "rule": "; ".join(_describe(check) for check in claim.checks),
+                "ours": "; ".join(evidence),
+                "verdict": verdict,
+                **_reason(claim.reason, verdict),
+                "note": claim.note,
+            }
+        )
     return pd.DataFrame(rows)
 
 
 def summary_counts(table: pd.DataFrame) -> dict[str, int]:
     """Number of rows per verdict (every verdict present, 0 when none)."""
     counts = table["verdict"].value_counts()
-    return {verdict: int(counts.get(verdict, 0))
-            for verdict in (REPRODUCED, NOT_REPRODUCED, NOT_IN_STUDY)}
+    return {
+        verdict: int(counts.get(verdict, 0))
+        for verdict in (REPRODUCED, NOT_REPRODUCED, NOT_IN_STUDY)
+    }
 
 
 def significance_threshold(results: xr.Dataset) -> float:
@@ -390,17 +481,24 @@ def significance_threshold(results: xr.Dataset) -> float:
     return _threshold(results)
 
 
-_TABLE_OUTPUTS = ("max_clearance", "time_of_max_clearance", "min_clearance",
-                  "time_of_min_clearance", "discharge_time")
+_TABLE_OUTPUTS = (
+    "max_clearance",
+    "time_of_max_clearance",
+    "min_clearance",
+    "time_of_min_clearance",
+    "discharge_time",
+)
 
 
-def sweep_table(results: xr.Dataset, factor: str,
-                outputs: Sequence[str] = _TABLE_OUTPUTS) -> "xr.Dataset | None":
+def sweep_table(
+    results: xr.Dataset, factor: str, outputs: Sequence[str] = _TABLE_OUTPUTS
+) -> xr.Dataset | None:
     """The runs of ``results`` that vary ``factor`` alone (the others at the base case), the
     factor as dimension (the layout of :func:`recoil_uq.analysis.sweep_tables`, whatever
     the study); None when fewer than 2 such runs."""
-    columns = {name: sweep_series(results, factor, name) for name in outputs
-               if name in results.data_vars}
+    columns = {
+        name: sweep_series(results, factor, name) for name in outputs if name in results.data_vars
+    }
     if not columns or max(len(s) for s in columns.values()) < 2:
         return None
     index = np.unique(np.concatenate([s.index.to_numpy() for s in columns.values()]))
@@ -414,15 +512,21 @@ def sweep_table(results: xr.Dataset, factor: str,
             values[np.argmin(np.abs(index - x))] = y
         data[name] = (factor, values, dict(results[name].attrs))
     margin = results.attrs.get("collision_margin", 0.0)
-    coord = (factor, index, {"units": FACTORS[factor].unit,
-                             "long_name": FACTORS[factor].long_name})
-    return xr.Dataset(data, coords={factor: coord},
-                      attrs={"sweep": FACTORS[factor].long_name, "swept_factor": factor,
-                             "collision_margin": float(margin)})
+    coord = (factor, index, {"units": FACTORS[factor].unit, "long_name": FACTORS[factor].long_name})
+    return xr.Dataset(
+        data,
+        coords={factor: coord},
+        attrs={
+            "sweep": FACTORS[factor].long_name,
+            "swept_factor": factor,
+            "collision_margin": float(margin),
+        },
+    )
 
 
-def paper_sweep_reference(factor: str, outputs: Sequence[str],
-                          values: Sequence[PublishedValue] = PUBLISHED_VALUES) -> xr.Dataset:
+def paper_sweep_reference(
+    factor: str, outputs: Sequence[str], values: Sequence[PublishedValue] = PUBLISHED_VALUES
+) -> xr.Dataset:
     """The published values of ``outputs`` along ``factor`` as a Dataset (NaN where the paper
     gives none), attribute ``source`` naming where they are printed; for
     ``recoil_uq.report.figures.plot_sweep_extremes(..., reference=...)``.
@@ -453,7 +557,11 @@ def paper_sweep_reference(factor: str, outputs: Sequence[str],
                 column[points.index(x)] = value.value
         data[output] = (factor, column, {"units": METRICS[output].unit})
     sources = sorted({v.source for v in chosen.values()}, key=lambda s: (s.startswith("Fig"), s))
-    coord = (factor, np.asarray(points, dtype=float),
-             {"units": FACTORS[factor].unit, "long_name": FACTORS[factor].long_name})
-    return xr.Dataset(data, coords={factor: coord},
-                      attrs={"source": "Wang & Gao (2019) " + ", ".join(sources)})
+    coord = (
+        factor,
+        np.asarray(points, dtype=float),
+        {"units": FACTORS[factor].unit, "long_name": FACTORS[factor].long_name},
+    )
+    return xr.Dataset(
+        data, coords={factor: coord}, attrs={"source": "Wang & Gao (2019) " + ", ".join(sources)}
+    )

@@ -14,7 +14,8 @@ study), when they exist. Figures are drawn by :mod:`recoil_uq.report.figures` fr
 from __future__ import annotations
 
 import itertools
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -23,28 +24,75 @@ from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import CHECKS, METRICS, label_of, succeeded
 from recoil_uq.model.options import stored_options
 from recoil_uq.report import paper
-from recoil_uq.report.figures import (plot_cdf, plot_clearance_history,
-                                      plot_collision_probability, plot_envelope,
-                                      plot_failing_check, plot_histogram,
-                                      plot_morris, plot_operability, plot_rsa_cdfs,
-                                      plot_sobol_convergence, plot_sobol_indices, plot_sobol_s2,
-                                      plot_sweep_clearance, plot_sweep_extremes)
+from recoil_uq.report.figures import (
+    plot_cdf,
+    plot_clearance_history,
+    plot_collision_probability,
+    plot_envelope,
+    plot_failing_check,
+    plot_histogram,
+    plot_morris,
+    plot_operability,
+    plot_rsa_cdfs,
+    plot_sobol_convergence,
+    plot_sobol_indices,
+    plot_sobol_s2,
+    plot_sweep_clearance,
+    plot_sweep_extremes,
+)
 from recoil_uq.report.figures.common import factor_name, sentence
-from recoil_uq.report.page import (MAX_TABLE_ROWS, Cell, FigureImage, Table, embed_figure,
-                                   factor_cell, factor_header, factor_text, metric_header,
-                                   number_cell, printed_cell, slug, text_cell, verdict_cell)
-from recoil_uq.report.reproduction import (NOT_IN_STUDY, compare_values, evaluate_claims,
-                                           find_run, paper_sweep_reference,
-                                           significance_threshold, summary_counts, sweep_table)
+from recoil_uq.report.page import (
+    MAX_TABLE_ROWS,
+    Cell,
+    FigureImage,
+    Table,
+    embed_figure,
+    factor_cell,
+    factor_header,
+    factor_text,
+    metric_header,
+    number_cell,
+    printed_cell,
+    slug,
+    text_cell,
+    verdict_cell,
+)
+from recoil_uq.report.reproduction import (
+    NOT_IN_STUDY,
+    compare_values,
+    evaluate_claims,
+    find_run,
+    paper_sweep_reference,
+    significance_threshold,
+    summary_counts,
+    sweep_table,
+)
 from recoil_uq.report.settings import settings_findings, settings_section
 from recoil_uq.study.analysis import sweep_tables
 from recoil_uq.study.rerun import rerun, sweep_samples
 
-__all__ = ["SECTIONS", "REPRODUCTION_MIN_SHARE", "Reruns", "sweep_section", "grid_section",
-           "morris_section", "sobol_section", "uncertainty_section", "reproduction_section",
-           "base_case_figure", "failed_table", "run_table", "factor_summary", "status_counts",
-           "ranking_sentences", "summary_findings", "SETTLED_SHARE", "formulation_statement",
-           "acceptance_tables", "MAX_CHECK_PANELS"]
+__all__ = [
+    "SECTIONS",
+    "REPRODUCTION_MIN_SHARE",
+    "Reruns",
+    "sweep_section",
+    "grid_section",
+    "morris_section",
+    "sobol_section",
+    "uncertainty_section",
+    "reproduction_section",
+    "base_case_figure",
+    "failed_table",
+    "run_table",
+    "factor_summary",
+    "status_counts",
+    "ranking_sentences",
+    "summary_findings",
+    "SETTLED_SHARE",
+    "formulation_statement",
+    "acceptance_tables",
+    "MAX_CHECK_PANELS",
+]
 
 #: A reproduction section is added when the results hold at least this share of the runs of
 #: the published numbers (all of them for studies/section_4_4.toml).
@@ -61,12 +109,15 @@ MAX_CHECK_PANELS = 12
 def status_counts(results: xr.Dataset) -> tuple[int, int, np.ndarray]:
     """Number of runs, number of failed runs, and the status of each run."""
     n, ok = results.sizes["sample"], succeeded(results)
-    status = (np.asarray(results["status"].values).astype(str) if "status" in results
-              else np.full(n, "ok"))
+    status = (
+        np.asarray(results["status"].values).astype(str)
+        if "status" in results
+        else np.full(n, "ok")
+    )
     return n, int((~ok).sum()), status
 
 
-def failed_table(results: xr.Dataset) -> "Table | None":
+def failed_table(results: xr.Dataset) -> Table | None:
     """The failed runs with their factors and status; None when every run succeeded."""
     n, failed, status = status_counts(results)
     if not failed:
@@ -75,25 +126,40 @@ def failed_table(results: xr.Dataset) -> "Table | None":
     factors = [name for name in FACTORS if name in results.variables]
     rows = []
     for i in positions[:MAX_TABLE_ROWS]:
-        rows.append((number_cell(int(results["sample"].values[i]), 6),
-                     *(factor_cell(name, float(results[name].values[i])) for name in factors),
-                     text_cell(status[i], "bad")))
-    note = (f"{failed} of {n} runs failed" +
-            (f"; the first {MAX_TABLE_ROWS} are listed" if failed > MAX_TABLE_ROWS else ""))
-    return Table("Failed runs (status ≠ ok)",
-                 ("sample", *(factor_header(n) for n in factors), "status"), tuple(rows),
-                 note, id="failed")
+        rows.append(
+            (
+                number_cell(int(results["sample"].values[i]), 6),
+                *(factor_cell(name, float(results[name].values[i])) for name in factors),
+                text_cell(status[i], "bad"),
+            )
+        )
+    note = f"{failed} of {n} runs failed" + (
+        f"; the first {MAX_TABLE_ROWS} are listed" if failed > MAX_TABLE_ROWS else ""
+    )
+    return Table(
+        "Failed runs (status ≠ ok)",
+        ("sample", *(factor_header(n) for n in factors), "status"),
+        tuple(rows),
+        note,
+        id="failed",
+    )
 
 
-def run_table(results: xr.Dataset, factors: Sequence[str], outputs: Sequence[str],
-              caption: str, positions: "Sequence[int] | None" = None, table_id: str = ""
-              ) -> Table:
+def run_table(
+    results: xr.Dataset,
+    factors: Sequence[str],
+    outputs: Sequence[str],
+    caption: str,
+    positions: Sequence[int] | None = None,
+    table_id: str = "",
+) -> Table:
     """The runs at ``positions`` (default all): factors, outputs, collision and status."""
     n = results.sizes["sample"]
     positions = np.arange(n) if positions is None else np.asarray(positions, dtype=int)
     _, _, status = status_counts(results)
-    collide = (np.asarray(results["collision"].values, dtype=bool)
-               if "collision" in results else None)
+    collide = (
+        np.asarray(results["collision"].values, dtype=bool) if "collision" in results else None
+    )
     rows = []
     for i in positions[:MAX_TABLE_ROWS]:
         row = [number_cell(int(results["sample"].values[i]), 6)]
@@ -103,11 +169,18 @@ def run_table(results: xr.Dataset, factors: Sequence[str], outputs: Sequence[str
             row.append(text_cell("yes" if collide[i] else "no", "bad" if collide[i] else "ok"))
         row.append(text_cell(status[i], "ok" if status[i] == "ok" else "bad"))
         rows.append(tuple(row))
-    columns = ("sample", *(factor_header(f) for f in factors),
-               *(metric_header(results, o) for o in outputs),
-               *(("collision",) if collide is not None else ()), "status")
-    note = (f"first {MAX_TABLE_ROWS} of {len(positions)} runs; all are in results.nc"
-            if len(positions) > MAX_TABLE_ROWS else "")
+    columns = (
+        "sample",
+        *(factor_header(f) for f in factors),
+        *(metric_header(results, o) for o in outputs),
+        *(("collision",) if collide is not None else ()),
+        "status",
+    )
+    note = (
+        f"first {MAX_TABLE_ROWS} of {len(positions)} runs; all are in results.nc"
+        if len(positions) > MAX_TABLE_ROWS
+        else ""
+    )
     return Table(caption, columns, tuple(rows), note, id=table_id)
 
 
@@ -119,7 +192,7 @@ class Reruns:
     def __init__(self, results: xr.Dataset):
         self.results = results
         self.batch_all = False
-        self._series: dict[tuple[int, ...], "xr.Dataset | Exception"] = {}
+        self._series: dict[tuple[int, ...], xr.Dataset | Exception] = {}
 
     def of(self, positions: Sequence[int], **attrs: Any) -> xr.Dataset:
         positions = tuple(int(i) for i in positions)
@@ -148,21 +221,31 @@ def sweep_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list
         positions = [int(i) for i in sweep_samples(indices, name)]
         group: list[FigureImage] = []
         figures.append((f"Sweep “{name}”", group))
-        group.append(embed_figure(
-            f"Sweep “{name}”: clearance LMRP–BOP against time, one curve per "
-            f"{FACTORS[factor].long_name if factor in FACTORS else factor} "
-            "(▲ maximum, ▼ minimum; the runs solved again with their time series)",
-            lambda positions=positions, name=name, factor=factor: plot_sweep_clearance(
-                reruns.of(positions, sweep=name, swept_factor=factor)),
-            f"sweep-{slug(name)}-curves"))
+        group.append(
+            embed_figure(
+                f"Sweep “{name}”: clearance LMRP–BOP against time, one curve per "
+                f"{FACTORS[factor].long_name if factor in FACTORS else factor} "
+                "(▲ maximum, ▼ minimum; the runs solved again with their time series)",
+                lambda positions=positions, name=name, factor=factor: plot_sweep_clearance(
+                    reruns.of(positions, sweep=name, swept_factor=factor)
+                ),
+                f"sweep-{slug(name)}-curves",
+            )
+        )
         if clearance_outputs:
-            group.append(embed_figure(
-                f"Sweep “{name}”: clearance extremes against "
-                f"{FACTORS[factor].long_name if factor in FACTORS else factor}",
-                lambda table=table: plot_sweep_extremes(table, clearance_outputs),
-                f"sweep-{slug(name)}-extremes"))
-        tables.append(run_table(results, [factor], outputs, f"Sweep “{name}”",
-                                positions, f"sweep-{slug(name)}"))
+            group.append(
+                embed_figure(
+                    f"Sweep “{name}”: clearance extremes against "
+                    f"{FACTORS[factor].long_name if factor in FACTORS else factor}",
+                    lambda table=table: plot_sweep_extremes(table, clearance_outputs),
+                    f"sweep-{slug(name)}-extremes",
+                )
+            )
+        tables.append(
+            run_table(
+                results, [factor], outputs, f"Sweep “{name}”", positions, f"sweep-{slug(name)}"
+            )
+        )
     return figures, tables
 
 
@@ -176,12 +259,15 @@ def grid_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list,
     if len(dims) == 2:
         for output in ("min_clearance", "max_clearance", "time_of_min_clearance"):
             if output in indices:
-                group.append(embed_figure(
-                    f"Operability envelope: {label_of(output)} over "
-                    f"{' × '.join(FACTORS[d].long_name if d in FACTORS else d for d in dims)}"
-                    " (each cell one run; the black line bounds the runs without collision)",
-                    lambda output=output: plot_envelope(indices, output),
-                    f"envelope-{output}"))
+                group.append(
+                    embed_figure(
+                        f"Operability envelope: {label_of(output)} over "
+                        f"{' × '.join(FACTORS[d].long_name if d in FACTORS else d for d in dims)}"
+                        " (each cell one run; the black line bounds the runs without collision)",
+                        lambda output=output: plot_envelope(indices, output),
+                        f"envelope-{output}",
+                    )
+                )
     if "failed_checks" in indices and len(dims) >= 2:
         figures.append(_failing_check_figures(indices, dims))
     tables = [run_table(results, dims, outputs, "Runs of the grid", table_id="grid")]
@@ -193,43 +279,64 @@ def _failing_check_figures(indices: xr.Dataset, dims: Sequence[str]) -> tuple[st
     tension ratio on x and the heave amplitude on y when the grid has them), one per
     combination of the other factors' values (the first :data:`MAX_CHECK_PANELS`)."""
     x = "top_tension_ratio" if "top_tension_ratio" in dims else dims[0]
-    y = ("heave_amplitude" if "heave_amplitude" in dims and x != "heave_amplitude"
-         else next(d for d in dims if d != x))
+    y = (
+        "heave_amplitude"
+        if "heave_amplitude" in dims and x != "heave_amplitude"
+        else next(d for d in dims if d != x)
+    )
     others = [d for d in dims if d not in (x, y)]
-    combos = [dict(zip(others, values))
-              for values in itertools.product(*(indices[d].values for d in others))]
+    combos = [
+        dict(zip(others, values))
+        for values in itertools.product(*(indices[d].values for d in others))
+    ]
     images = []
     for where in combos[:MAX_CHECK_PANELS]:
-        fixed = ", ".join(f"{factor_name(d)} = {factor_text(d, float(v))}"
-                          for d, v in where.items())
+        fixed = ", ".join(
+            f"{factor_name(d)} = {factor_text(d, float(v))}" for d, v in where.items()
+        )
         part = indices.sel(where)
-        images.append(embed_figure(
-            f"First failing acceptance check of each run over {factor_name(x)} × "
-            f"{factor_name(y)}{' at ' + fixed if fixed else ''} (checks in the order of "
-            "model-spec-engineering E8; green: every check passes)",
-            lambda part=part: plot_failing_check(part, x=x, y=y),
-            "failing-check" + "".join(f"-{d}-{float(v):g}" for d, v in where.items())))
+        images.append(
+            embed_figure(
+                f"First failing acceptance check of each run over {factor_name(x)} × "
+                f"{factor_name(y)}{' at ' + fixed if fixed else ''} (checks in the order of "
+                "model-spec-engineering E8; green: every check passes)",
+                lambda part=part: plot_failing_check(part, x=x, y=y),
+                "failing-check" + "".join(f"-{d}-{float(v):g}" for d, v in where.items()),
+            )
+        )
     heading = "Which acceptance check bounds the safe region"
     if len(combos) > MAX_CHECK_PANELS:
-        heading += f" (the first {MAX_CHECK_PANELS} of {len(combos)} combinations of " \
-                   f"{', '.join(factor_name(d) for d in others)})"
+        heading += (
+            f" (the first {MAX_CHECK_PANELS} of {len(combos)} combinations of "
+            f"{', '.join(factor_name(d) for d in others)})"
+        )
     return heading, images
 
 
 def _indices_table(indices, measure_columns, caption, output, table_id) -> Table:
     part = indices.sel(output=output)
     factors = [str(f) for f in part["factor"].values]
-    members = ([str(m) for m in part["factor_members"].values]
-               if "factor_members" in part.coords else factors)
+    members = (
+        [str(m) for m in part["factor_members"].values]
+        if "factor_members" in part.coords
+        else factors
+    )
     rows = []
     for k, factor in enumerate(factors):
         row = [text_cell(factor), text_cell(members[k])]
         for variable, _ in measure_columns:
-            row.append(number_cell(part[variable].values[k], 3) if variable in part else
-                       Cell("–", "", "na"))
+            row.append(
+                number_cell(part[variable].values[k], 3)
+                if variable in part
+                else Cell("–", "", "na")
+            )
         rows.append(tuple(row))
-    return Table(caption, ("factor or group", "members", *(h for _, h in measure_columns)),
-                 tuple(rows), id=table_id)
+    return Table(
+        caption,
+        ("factor or group", "members", *(h for _, h in measure_columns)),
+        tuple(rows),
+        id=table_id,
+    )
 
 
 def morris_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list, list]:
@@ -237,18 +344,35 @@ def morris_section(results, indices, outputs, reruns, extra: Extra) -> tuple[lis
     group: list[FigureImage] = []
     figures, tables = [("Elementary effects", group)], []
     for output in outputs:
-        unit = str(indices["output_units"].sel(output=output).values) \
-            if "output_units" in indices.coords else ""
-        group.append(embed_figure(f"Morris screening of {label_of(output)}: σ against μ* "
-                                  "(bars: bootstrap interval of μ*)",
-                                  lambda output=output: plot_morris(indices, output),
-                                  f"morris-{output}"))
-        tables.append(_indices_table(
-            indices, [("mu", f"μ [{unit}]"), ("mu_star", f"μ* [{unit}]"),
-                      ("mu_star_conf", f"± μ* [{unit}]"), ("sigma", f"σ [{unit}]")],
-            f"Morris elementary effects of {label_of(output)} "
-            "(an effect is the output change over the factor's whole range, linearly "
-            "extrapolated)", output, f"morris-{output}"))
+        unit = (
+            str(indices["output_units"].sel(output=output).values)
+            if "output_units" in indices.coords
+            else ""
+        )
+        group.append(
+            embed_figure(
+                f"Morris screening of {label_of(output)}: σ against μ* "
+                "(bars: bootstrap interval of μ*)",
+                lambda output=output: plot_morris(indices, output),
+                f"morris-{output}",
+            )
+        )
+        tables.append(
+            _indices_table(
+                indices,
+                [
+                    ("mu", f"μ [{unit}]"),
+                    ("mu_star", f"μ* [{unit}]"),
+                    ("mu_star_conf", f"± μ* [{unit}]"),
+                    ("sigma", f"σ [{unit}]"),
+                ],
+                f"Morris elementary effects of {label_of(output)} "
+                "(an effect is the output change over the factor's whole range, linearly "
+                "extrapolated)",
+                output,
+                f"morris-{output}",
+            )
+        )
     return figures, tables
 
 
@@ -258,28 +382,44 @@ def sobol_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list
     for output in outputs:
         group = []
         figures.append((label_of(output), group))
-        group.append(embed_figure(f"Sobol' indices of {label_of(output)}: first order S1 and "
-                                  "total ST with bootstrap intervals",
-                                  lambda output=output: plot_sobol_indices(indices, output),
-                                  f"sobol-{output}"))
+        group.append(
+            embed_figure(
+                f"Sobol' indices of {label_of(output)}: first order S1 and "
+                "total ST with bootstrap intervals",
+                lambda output=output: plot_sobol_indices(indices, output),
+                f"sobol-{output}",
+            )
+        )
         if "S2" in indices:
-            group.append(embed_figure(f"Second-order Sobol' indices of {label_of(output)}",
-                                      lambda output=output: plot_sobol_s2(indices, output),
-                                      f"sobol-s2-{output}"))
+            group.append(
+                embed_figure(
+                    f"Second-order Sobol' indices of {label_of(output)}",
+                    lambda output=output: plot_sobol_s2(indices, output),
+                    f"sobol-s2-{output}",
+                )
+            )
         convergence = extra.get("convergence")
         if convergence is not None:
             stop = convergence.attrs.get("stop_message")
-            group.append(embed_figure(
-                f"Convergence of the Sobol' indices of {label_of(output)} over the prefixes "
-                f"of the design (bands: bootstrap intervals). "
-                f"{ranking_sentences(convergence)[output]}" + (f" The study {stop}." if stop
-                                                               else ""),
-                lambda output=output: plot_sobol_convergence(convergence, output),
-                f"sobol-convergence-{output}"))
-        tables.append(_indices_table(
-            indices, [("S1", "S1"), ("S1_conf", "± S1"), ("ST", "ST"), ("ST_conf", "± ST")],
-            f"Sobol' indices of {label_of(output)}", output,
-            f"sobol-{output}"))
+            group.append(
+                embed_figure(
+                    f"Convergence of the Sobol' indices of {label_of(output)} over the prefixes "
+                    f"of the design (bands: bootstrap intervals). "
+                    f"{ranking_sentences(convergence)[output]}"
+                    + (f" The study {stop}." if stop else ""),
+                    lambda output=output: plot_sobol_convergence(convergence, output),  # noqa: B023
+                    f"sobol-convergence-{output}",
+                )
+            )
+        tables.append(
+            _indices_table(
+                indices,
+                [("S1", "S1"), ("S1_conf", "± S1"), ("ST", "ST"), ("ST_conf", "± ST")],
+                f"Sobol' indices of {label_of(output)}",
+                output,
+                f"sobol-{output}",
+            )
+        )
     return figures, tables
 
 
@@ -289,58 +429,100 @@ def uncertainty_section(results, indices, outputs, reruns, extra: Extra) -> tupl
     group: list[FigureImage] = []
     figures = [("Distributions of the outputs", group)]
     if "collision_probability" in indices:
-        group.append(embed_figure("Probability of collision P(min clearance < margin) with "
-                                  "its Wilson score interval",
-                                  lambda: plot_collision_probability(indices),
-                                  "collision-probability"))
+        group.append(
+            embed_figure(
+                "Probability of collision P(min clearance < margin) with its Wilson score interval",
+                lambda: plot_collision_probability(indices),
+                "collision-probability",
+            )
+        )
     for output in outputs:
-        group.append(embed_figure(f"Distribution of {label_of(output)} over the runs (mean "
-                                  "and quantiles marked)",
-                                  lambda output=output: plot_histogram(
-                                      results, output, statistics=indices), f"hist-{output}"))
+        group.append(
+            embed_figure(
+                f"Distribution of {label_of(output)} over the runs (mean and quantiles marked)",
+                lambda output=output: plot_histogram(results, output, statistics=indices),
+                f"hist-{output}",
+            )
+        )
         if output == "min_clearance":
-            group.append(embed_figure("Empirical CDF of the minimum clearance; P(collision) "
-                                      "at the collision margin",
-                                      lambda: plot_cdf(results, output, statistics=indices),
-                                      "cdf-min_clearance"))
+            group.append(
+                embed_figure(
+                    "Empirical CDF of the minimum clearance; P(collision) at the collision margin",
+                    lambda: plot_cdf(results, output, statistics=indices),  # noqa: B023
+                    "cdf-min_clearance",
+                )
+            )
     quantiles = [float(q) for q in indices["quantile"].values] if "quantile" in indices else []
     rows = []
     for output in outputs:
         part = indices.sel(output=output)
-        unit = (str(indices["output_units"].sel(output=output).values)
-                if "output_units" in indices.coords else "")
-        rows.append((text_cell(label_of(output)), text_cell(unit),
-                     number_cell(part["mean"].values, 4),
-                     number_cell(part["mean_conf"].values, 2),
-                     number_cell(part["std"].values, 3),
-                     number_cell(part["minimum"].values, 4),
-                     *(number_cell(v, 4) for v in np.atleast_1d(part["quantiles"].values)),
-                     number_cell(part["maximum"].values, 4)))
-    columns = ("output", "unit", "mean", "± mean", "std", "minimum",
-               *(f"{q:.0%} quantile" if q * 100 == int(q * 100) else f"q {q:g}"
-                 for q in quantiles), "maximum")
-    tables = [Table("Statistics of the outputs", columns, tuple(rows),
-                    f"{indices.attrs.get('n_used', '?')} runs used; ± mean is the half-width "
-                    f"of the {float(indices.attrs.get('conf_level', 0.95)):.0%} interval of "
-                    "the mean", id="statistics")]
+        unit = (
+            str(indices["output_units"].sel(output=output).values)
+            if "output_units" in indices.coords
+            else ""
+        )
+        rows.append(
+            (
+                text_cell(label_of(output)),
+                text_cell(unit),
+                number_cell(part["mean"].values, 4),
+                number_cell(part["mean_conf"].values, 2),
+                number_cell(part["std"].values, 3),
+                number_cell(part["minimum"].values, 4),
+                *(number_cell(v, 4) for v in np.atleast_1d(part["quantiles"].values)),
+                number_cell(part["maximum"].values, 4),
+            )
+        )
+    columns = (
+        "output",
+        "unit",
+        "mean",
+        "± mean",
+        "std",
+        "minimum",
+        *(f"{q:.0%} quantile" if q * 100 == int(q * 100) else f"q {q:g}" for q in quantiles),
+        "maximum",
+    )
+    tables = [
+        Table(
+            "Statistics of the outputs",
+            columns,
+            tuple(rows),
+            f"{indices.attrs.get('n_used', '?')} runs used; ± mean is the half-width "
+            f"of the {float(indices.attrs.get('conf_level', 0.95)):.0%} interval of "
+            "the mean",
+            id="statistics",
+        )
+    ]
     if "collision_probability" in indices:
         p = float(indices["collision_probability"].values)
-        tables.append(Table(
-            "Probability of collision",
-            ("margin [m]", "collisions", "runs", "P(collision)", "Wilson low", "Wilson high"),
-            ((number_cell(indices.attrs.get("collision_margin", 0.0), 3),
-              number_cell(int(indices["n_collisions"].values), 6),
-              number_cell(indices.attrs.get("n_used", float("nan")), 6), number_cell(p, 4),
-              number_cell(indices["collision_probability_low"].values, 4),
-              number_cell(indices["collision_probability_high"].values, 4)),),
-            f"{float(indices.attrs.get('conf_level', 0.95)):.0%} Wilson score interval",
-            id="collision"))
+        tables.append(
+            Table(
+                "Probability of collision",
+                ("margin [m]", "collisions", "runs", "P(collision)", "Wilson low", "Wilson high"),
+                (
+                    (
+                        number_cell(indices.attrs.get("collision_margin", 0.0), 3),
+                        number_cell(int(indices["n_collisions"].values), 6),
+                        number_cell(indices.attrs.get("n_used", float("nan")), 6),
+                        number_cell(p, 4),
+                        number_cell(indices["collision_probability_low"].values, 4),
+                        number_cell(indices["collision_probability_high"].values, 4),
+                    ),
+                ),
+                f"{float(indices.attrs.get('conf_level', 0.95)):.0%} Wilson score interval",
+                id="collision",
+            )
+        )
     tables.extend(acceptance_tables(indices))
     regional = extra.get("regional")
     if regional is not None:
         _regional_parts(regional, figures, tables)
-    varied = [name for name in FACTORS if name in results.variables
-              and np.ptp(np.asarray(results[name].values, dtype=float)) > 0]
+    varied = [
+        name
+        for name in FACTORS
+        if name in results.variables and np.ptp(np.asarray(results[name].values, dtype=float)) > 0
+    ]
     tables.append(run_table(results, varied, outputs, "Runs", table_id="runs"))
     return figures, tables
 
@@ -350,35 +532,65 @@ def _regional_parts(regional: xr.Dataset, figures: list, tables: list) -> None:
     factors = [str(f) for f in regional["factor"].values]
     if "ks_statistic" in regional:
         rule = regional.attrs.get("rsa_rule", "")
-        group = [embed_figure(f"Regional sensitivity: empirical CDFs of "
-                              f"{factor_name(factor)} over the safe and the unsafe runs "
-                              f"(unsafe: {rule})",
-                              lambda factor=factor: plot_rsa_cdfs(regional, factor),
-                              f"rsa-{factor}") for factor in factors]
+        group = [
+            embed_figure(
+                f"Regional sensitivity: empirical CDFs of "
+                f"{factor_name(factor)} over the safe and the unsafe runs "
+                f"(unsafe: {rule})",
+                lambda factor=factor: plot_rsa_cdfs(regional, factor),
+                f"rsa-{factor}",
+            )
+            for factor in factors
+        ]
         figures.append(("Which factors decide safe or unsafe (regional sensitivity)", group))
         strongest = regional["rsa"].max("rsa_bin")
-        tables.append(Table(
-            f"Regional sensitivity of {rule}",
-            ("factor", "Smirnov distance safe/unsafe", "p-value",
-             f"largest Cramér-von Mises statistic over {regional.attrs.get('rsa_bins')} "
-             f"quantile bins of {regional.attrs.get('rsa_output')}"),
-            tuple((text_cell(factor_name(f)), number_cell(regional["ks_statistic"].sel(
-                factor=f).values, 3), number_cell(regional["ks_pvalue"].sel(factor=f).values,
-                                                  2),
-                   number_cell(strongest.sel(factor=f).values, 3)) for f in factors),
-            f"{regional.attrs.get('n_unsafe')} unsafe and {regional.attrs.get('n_safe')} safe "
-            "runs; a distance near 1 means the factor alone separates them, near 0 that it "
-            "does not (SALib.analyze.rsa; scipy.stats.ks_2samp)", id="rsa"))
+        tables.append(
+            Table(
+                f"Regional sensitivity of {rule}",
+                (
+                    "factor",
+                    "Smirnov distance safe/unsafe",
+                    "p-value",
+                    f"largest Cramér-von Mises statistic over {regional.attrs.get('rsa_bins')} "
+                    f"quantile bins of {regional.attrs.get('rsa_output')}",
+                ),
+                tuple(
+                    (
+                        text_cell(factor_name(f)),
+                        number_cell(regional["ks_statistic"].sel(factor=f).values, 3),
+                        number_cell(regional["ks_pvalue"].sel(factor=f).values, 2),
+                        number_cell(strongest.sel(factor=f).values, 3),
+                    )
+                    for f in factors
+                ),
+                f"{regional.attrs.get('n_unsafe')} unsafe and {regional.attrs.get('n_safe')} safe "
+                "runs; a distance near 1 means the factor alone separates them, near 0 that it "
+                "does not (SALib.analyze.rsa; scipy.stats.ks_2samp)",
+                id="rsa",
+            )
+        )
     if "delta" in regional:
         outputs = [str(o) for o in regional["output"].values]
-        tables.append(Table(
-            "Moment-independent delta indices",
-            ("factor", *(f"{label_of(o)} {h}" for o in outputs for h in ("δ", "± δ"))),
-            tuple((text_cell(factor_name(f)),
-                   *(number_cell(regional[v].sel(factor=f, output=o).values, 3)
-                     for o in outputs for v in ("delta", "delta_conf"))) for f in factors),
-            "Borgonovo's δ (SALib.analyze.delta, delta_raw), in [0, 1]: the expected shift of "
-            "the output's distribution when the factor is known", id="delta"))
+        tables.append(
+            Table(
+                "Moment-independent delta indices",
+                ("factor", *(f"{label_of(o)} {h}" for o in outputs for h in ("δ", "± δ"))),
+                tuple(
+                    (
+                        text_cell(factor_name(f)),
+                        *(
+                            number_cell(regional[v].sel(factor=f, output=o).values, 3)
+                            for o in outputs
+                            for v in ("delta", "delta_conf")
+                        ),
+                    )
+                    for f in factors
+                ),
+                "Borgonovo's δ (SALib.analyze.delta, delta_raw), in [0, 1]: the expected shift of "
+                "the output's distribution when the factor is known",
+                id="delta",
+            )
+        )
 
 
 def ranking_sentences(convergence: xr.Dataset) -> dict[str, str]:
@@ -396,12 +608,17 @@ def ranking_sentences(convergence: xr.Dataset) -> dict[str, str]:
             sentences[output] = f"{sentence(label_of(output))}: no ranking (no indices)."
             continue
         order = [str(convergence["factor"].values[i]) for i in np.argsort(-values)[:top]]
-        verdict = ("settled" if share >= SETTLED_SHARE
-                   else "not settled yet: more runs would be needed to trust it")
-        sentences[output] = (f"{sentence(label_of(output))}: the top-{top} order by ST "
-                             f"({' > '.join(factor_name(f) for f in order)}) holds in "
-                             f"{100 * share:.0f} % of the {resamples} bootstrap resamples at "
-                             f"N = {n}: {verdict}.")
+        verdict = (
+            "settled"
+            if share >= SETTLED_SHARE
+            else "not settled yet: more runs would be needed to trust it"
+        )
+        sentences[output] = (
+            f"{sentence(label_of(output))}: the top-{top} order by ST "
+            f"({' > '.join(factor_name(f) for f in order)}) holds in "
+            f"{100 * share:.0f} % of the {resamples} bootstrap resamples at "
+            f"N = {n}: {verdict}."
+        )
     return sentences
 
 
@@ -411,17 +628,27 @@ def skipped_findings(design_settings: Mapping[str, Any]) -> list[str]:
     if not skipped:
         return []
     rule = design_settings.get("heave_bound") or next(
-        (s["heave_bound"] for s in design_settings.get("sweeps", []) if "heave_bound" in s), "")
-    points = "; ".join(f"A {p['heave_amplitude']:g} m at ω {p['heave_frequency']:g} rad/s "
-                       f"(A_max {p['heave_amplitude_limit']:.3g} m)" for p in skipped[:8])
+        (s["heave_bound"] for s in design_settings.get("sweeps", []) if "heave_bound" in s), ""
+    )
+    points = "; ".join(
+        f"A {p['heave_amplitude']:g} m at ω {p['heave_frequency']:g} rad/s "
+        f"(A_max {p['heave_amplitude_limit']:.3g} m)"
+        for p in skipped[:8]
+    )
     more = f" and {len(skipped) - 8} more" if len(skipped) > 8 else ""
-    return [f"{len(skipped)} point{'s' if len(skipped) > 1 else ''} of the design lie outside "
-            f"the physically bounded heave ({rule}) and {'were' if len(skipped) > 1 else 'was'}"
-            f" not run: {points}{more}."]
+    return [
+        f"{len(skipped)} point{'s' if len(skipped) > 1 else ''} of the design lie outside "
+        f"the physically bounded heave ({rule}) and {'were' if len(skipped) > 1 else 'was'}"
+        f" not run: {points}{more}."
+    ]
 
 
-def summary_findings(kind: str, extra: Extra, indices: "xr.Dataset | None" = None,
-                     design_settings: "Mapping[str, Any] | None" = None) -> list[str]:
+def summary_findings(
+    kind: str,
+    extra: Extra,
+    indices: xr.Dataset | None = None,
+    design_settings: Mapping[str, Any] | None = None,
+) -> list[str]:
     """Sentences for the summary: the points a heave bound skipped; how an automatically
     stopped Sobol' study stopped, and whether each output's ranking is settled; what a
     settings study found."""
@@ -432,8 +659,7 @@ def summary_findings(kind: str, extra: Extra, indices: "xr.Dataset | None" = Non
     if kind != "sobol" or convergence is None:
         return skipped
     stop = convergence.attrs.get("stop_message")
-    return ([f"The study {stop}."] if stop else []) + list(
-        ranking_sentences(convergence).values())
+    return ([f"The study {stop}."] if stop else []) + list(ranking_sentences(convergence).values())
 
 
 def sea_state_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list, list]:
@@ -442,10 +668,20 @@ def sea_state_section(results, indices, outputs, reruns, extra: Extra) -> tuple[
     limit = float(indices.attrs.get("unsafe_probability_limit", float("nan")))
     level = float(indices.attrs.get("conf_level", 0.95))
     criterion = indices.attrs.get("unsafe_criterion", "collision")
-    figures = [("Operability", [embed_figure(
-        f"P(unsafe) per sea state with its {level:.0%} Wilson interval; hatched cells are "
-        "steeper than the limit and not run; the black step is the limiting Hs",
-        lambda: plot_operability(indices), "operability")])]
+    figures = [
+        (
+            "Operability",
+            [
+                embed_figure(
+                    f"P(unsafe) per sea state with its {level:.0%} Wilson interval; hatched "
+                    "cells are steeper than the limit and not run; the black step is the "
+                    "limiting Hs",
+                    lambda: plot_operability(indices),
+                    "operability",
+                )
+            ],
+        )
+    ]
     grid = indices.sortby(["significant_wave_height", "peak_period"])
     periods = [float(v) for v in grid["peak_period"].values]
     rows, keys = [], []
@@ -458,37 +694,54 @@ def sea_state_section(results, indices, outputs, reruns, extra: Extra) -> tuple[
                 row.append(Cell("not run (too steep)", "", "na"))
                 continue
             p = float(c["unsafe_probability"].values)
-            text = (f"{p:.3f} [{float(c['unsafe_probability_low'].values):.3f}, "
-                    f"{float(c['unsafe_probability_high'].values):.3f}]")
+            text = (
+                f"{p:.3f} [{float(c['unsafe_probability_low'].values):.3f}, "
+                f"{float(c['unsafe_probability_high'].values):.3f}]"
+            )
             row.append(Cell(text, repr(p), "ok" if bool(c["operable"].values) else "bad"))
         rows.append(tuple(row))
         keys.append(f"hs-{float(hs):g}")
-    rows.append((text_cell("limiting Hs [m]"),
-                 *(number_cell(float(v), 4, strip=True)
-                   for v in grid["limiting_significant_wave_height"].values)))
+    rows.append(
+        (
+            text_cell("limiting Hs [m]"),
+            *(
+                number_cell(float(v), 4, strip=True)
+                for v in grid["limiting_significant_wave_height"].values
+            ),
+        )
+    )
     keys.append("limiting")
     n = int(np.nanmax(np.asarray(indices["n_runs"].values, dtype=float)))
     table = Table(
         "Sea-state table: P(unsafe) [Wilson interval] per significant wave height (rows) and "
         "peak period (columns)",
-        ("Hs [m]", *(f"Tp {tp:g} s" for tp in periods)), tuple(rows),
+        ("Hs [m]", *(f"Tp {tp:g} s" for tp in periods)),
+        tuple(rows),
         f"Unsafe: {criterion}. Each cell is the share of its {n} wave realisations (the same "
         f"seeds in every cell) in which the disconnection was unsafe, with the {level:.0%} "
         f"Wilson score interval; a cell is operable (green) when the upper end is below "
         f"P* = {limit:g}. The limiting Hs is the largest Hs up to which every cell at that Tp "
         "is operable (0: none). The probabilities hold for this window, RAO and heading only.",
-        id="operability", keys=tuple(keys))
+        id="operability",
+        keys=tuple(keys),
+    )
     return figures, [table]
 
 
 #: The section function of each design kind.
-SECTIONS = {"sweep": sweep_section, "grid": grid_section, "morris": morris_section,
-            "sobol": sobol_section, "monte_carlo": uncertainty_section,
-            "latin_hypercube": uncertainty_section, "sea_state_grid": sea_state_section,
-            "settings": settings_section}
+SECTIONS = {
+    "sweep": sweep_section,
+    "grid": grid_section,
+    "morris": morris_section,
+    "sobol": sobol_section,
+    "monte_carlo": uncertainty_section,
+    "latin_hypercube": uncertainty_section,
+    "sea_state_grid": sea_state_section,
+    "settings": settings_section,
+}
 
 
-def reproduction_section(results: xr.Dataset) -> "dict[str, Any] | None":
+def reproduction_section(results: xr.Dataset) -> dict[str, Any] | None:
     """The reproduction of Section 4.4 (tables of published numbers and claims beside ours,
     sweep figures with the published values) as the templates' context; None when the
     results hold fewer than :data:`REPRODUCTION_MIN_SHARE` of the published runs, or ran
@@ -496,8 +749,10 @@ def reproduction_section(results: xr.Dataset) -> "dict[str, Any] | None":
     heave on its own formulation: a force-balance study of the same factors is not a
     reproduction)."""
     options = stored_options(results.attrs)
-    if (options.get("heave", "regular") != "regular"
-            or options.get("formulation", "wang_gao_2019") != "wang_gao_2019"):
+    if (
+        options.get("heave", "regular") != "regular"
+        or options.get("formulation", "wang_gao_2019") != "wang_gao_2019"
+    ):
         return None
     values = compare_values(results)
     found = float((values["verdict"] != NOT_IN_STUDY).mean())
@@ -508,62 +763,110 @@ def reproduction_section(results: xr.Dataset) -> "dict[str, Any] | None":
     for row in values.itertuples():
         factor = factor_text(row.factor, row.factor_value)
         digits = 5 if row.output == "discharge_time" else 4
-        value_rows.append((
-            text_cell(row.source), text_cell(row.quantity),
-            Cell(factor, sort=repr(row.factor_value)),
-            printed_cell(row.paper, row.unit), number_cell(row.ours, digits, row.unit),
-            number_cell(row.difference, 3, row.unit),
-            number_cell(row.tolerance, 2, row.unit, strip=True),
-            verdict_cell(row.verdict), _reason_cell(row.reason_key, row.reason_title, row.note),
-        ))
+        value_rows.append(
+            (
+                text_cell(row.source),
+                text_cell(row.quantity),
+                Cell(factor, sort=repr(row.factor_value)),
+                printed_cell(row.paper, row.unit),
+                number_cell(row.ours, digits, row.unit),
+                number_cell(row.difference, 3, row.unit),
+                number_cell(row.tolerance, 2, row.unit, strip=True),
+                verdict_cell(row.verdict),
+                _reason_cell(row.reason_key, row.reason_title, row.note),
+            )
+        )
     claim_rows = []
     for row in claims.itertuples():
-        claim_rows.append((text_cell(row.source), text_cell(row.claim),
-                           text_cell(row.rule, "rule"), text_cell(row.ours, "evidence"),
-                           verdict_cell(row.verdict),
-                           _reason_cell(row.reason_key, row.reason_title, row.note)))
+        claim_rows.append(
+            (
+                text_cell(row.source),
+                text_cell(row.claim),
+                text_cell(row.rule, "rule"),
+                text_cell(row.ours, "evidence"),
+                verdict_cell(row.verdict),
+                _reason_cell(row.reason_key, row.reason_title, row.note),
+            )
+        )
     used = list(dict.fromkeys([*values["reason_key"], *claims["reason_key"]]))
     reasons = [(key, *paper.REASONS[key]) for key in used if key]
     value_table = Table(
         "Published numbers (model-spec §8) beside ours",
-        ("source", "quantity", "run", "paper", "ours", "ours − paper", "tolerance", "verdict",
-         "reason / note"), tuple(value_rows), id="published-values",
-        keys=tuple(values["key"]))
+        (
+            "source",
+            "quantity",
+            "run",
+            "paper",
+            "ours",
+            "ours − paper",
+            "tolerance",
+            "verdict",
+            "reason / note",
+        ),
+        tuple(value_rows),
+        id="published-values",
+        keys=tuple(values["key"]),
+    )
     claim_table = Table(
         "Qualitative claims (Secs. 4.3–4.4.6, Conclusion 2) checked by explicit rules",
-        ("source", "claim", "rule", "ours", "verdict", "reason / note"), tuple(claim_rows),
-        id="claims", keys=tuple(claims["key"]))
+        ("source", "claim", "rule", "ours", "verdict", "reason / note"),
+        tuple(claim_rows),
+        id="claims",
+        keys=tuple(claims["key"]),
+    )
 
     # figures: our sweeps with the published values as open markers
     figures = []
     for factor, outputs, caption in (
-            ("phase_deg", ("max_clearance", "min_clearance"),
-             "Clearance extremes against the phase at disconnection: ours (lines) and "
-             "Table 3 (open markers)"),
-            ("water_depth", ("discharge_time",),
-             "Mud discharge time against water depth: ours (line) and Table 2 (open markers)"),
-            ("heave_amplitude", ("max_clearance", "min_clearance"),
-             "Clearance extremes against heave amplitude: ours and Sec. 4.4.3 (open markers)"),
-            ("dat_stiffness_factor", ("max_clearance", "min_clearance"),
-             "Clearance extremes against DAT stiffness: ours and Sec. 4.4.5 / Fig. 9 (open "
-             "markers)")):
+        (
+            "phase_deg",
+            ("max_clearance", "min_clearance"),
+            "Clearance extremes against the phase at disconnection: ours (lines) and "
+            "Table 3 (open markers)",
+        ),
+        (
+            "water_depth",
+            ("discharge_time",),
+            "Mud discharge time against water depth: ours (line) and Table 2 (open markers)",
+        ),
+        (
+            "heave_amplitude",
+            ("max_clearance", "min_clearance"),
+            "Clearance extremes against heave amplitude: ours and Sec. 4.4.3 (open markers)",
+        ),
+        (
+            "dat_stiffness_factor",
+            ("max_clearance", "min_clearance"),
+            "Clearance extremes against DAT stiffness: ours and Sec. 4.4.5 / Fig. 9 (open markers)",
+        ),
+    ):
         table = sweep_table(results, factor)
         if table is None or any(o not in table for o in outputs):
             continue
         reference = paper_sweep_reference(factor, outputs)
-        figures.append(embed_figure(caption, lambda table=table, outputs=outputs,
-                                    reference=reference: plot_sweep_extremes(
-                                        table, outputs, reference=reference),
-                                    f"reproduction-{factor}"))
+        figures.append(
+            embed_figure(
+                caption,
+                lambda table=table, outputs=outputs, reference=reference: plot_sweep_extremes(
+                    table, outputs, reference=reference
+                ),
+                f"reproduction-{factor}",
+            )
+        )
     tolerance_text = ", ".join(
         f"{name} {amount:g}{' m' if name == 'clearance' else ' s' if name == 'time' else ''}"
         + (" (relative)" if kind == "relative" else "")
-        for name, (kind, amount) in paper.TOLERANCES.items())
+        for name, (kind, amount) in paper.TOLERANCES.items()
+    )
     return {
-        "value_table": value_table, "claim_table": claim_table, "figures": figures,
+        "value_table": value_table,
+        "claim_table": claim_table,
+        "figures": figures,
         "reasons": reasons,
-        "value_counts": summary_counts(values), "claim_counts": summary_counts(claims),
-        "reference": paper.REFERENCE, "tolerances": tolerance_text,
+        "value_counts": summary_counts(values),
+        "claim_counts": summary_counts(claims),
+        "reference": paper.REFERENCE,
+        "tolerances": tolerance_text,
         "significant_fraction": paper.SIGNIFICANT_FRACTION,
         "threshold": significance_threshold(results),
     }
@@ -573,19 +876,25 @@ def _reason_cell(key: str, title: str, note: str) -> Cell:
     """The reason of a non-reproduction as a short title (the full text is listed below the
     tables, anchor ``reason-<key>``), with the transcription note."""
     parts = [f"→ {title}" if key else "", note]
-    return Cell(" · ".join(p for p in parts if p), sort=key or note, cls="reason",
-                href=f"#reason-{key}" if key else "")
+    return Cell(
+        " · ".join(p for p in parts if p),
+        sort=key or note,
+        cls="reason",
+        href=f"#reason-{key}" if key else "",
+    )
 
 
-def base_case_figure(results: xr.Dataset, reruns: Reruns) -> "FigureImage | None":
+def base_case_figure(results: xr.Dataset, reruns: Reruns) -> FigureImage | None:
     """Fig. 9 for the base case run (phase 0°) when the study has one, else None."""
     position = find_run(results, "phase_deg", 0.0)
     if position is None:
         return None
-    return embed_figure("Base case (Table 1, phase 0°): clearance LMRP–BOP against time, the "
-                        "paper's Fig. 9 (run solved again with its time series)",
-                        lambda: plot_clearance_history(reruns.of([position]), 0),
-                        "base-case")
+    return embed_figure(
+        "Base case (Table 1, phase 0°): clearance LMRP–BOP against time, the "
+        "paper's Fig. 9 (run solved again with its time series)",
+        lambda: plot_clearance_history(reruns.of([position]), 0),
+        "base-case",
+    )
 
 
 def factor_summary(results: xr.Dataset) -> Table:
@@ -596,13 +905,22 @@ def factor_summary(results: xr.Dataset) -> Table:
             continue
         values = np.asarray(results[name].values, dtype=float)
         distinct = np.unique(np.round(values, 12))  # 25.4 mm and the base 0.0254 m agree
-        rows.append((text_cell(FACTORS[name].long_name), text_cell(name),
-                     factor_cell(name, float(values.min())),
-                     factor_cell(name, float(values.max())), number_cell(distinct.size, 6)))
-    return Table("Factors over the runs", ("factor", "name in files",
-                                           "smallest", "largest", "distinct values"),
-                 tuple(rows), "riser diameter and wall in mm, phase in degrees, the rest SI",
-                 id="factors")
+        rows.append(
+            (
+                text_cell(FACTORS[name].long_name),
+                text_cell(name),
+                factor_cell(name, float(values.min())),
+                factor_cell(name, float(values.max())),
+                number_cell(distinct.size, 6),
+            )
+        )
+    return Table(
+        "Factors over the runs",
+        ("factor", "name in files", "smallest", "largest", "distinct values"),
+        tuple(rows),
+        "riser diameter and wall in mm, phase in degrees, the rest SI",
+        id="factors",
+    )
 
 
 def acceptance_tables(indices: xr.Dataset) -> list[Table]:
@@ -612,23 +930,40 @@ def acceptance_tables(indices: xr.Dataset) -> list[Table]:
         return []
     level = float(indices.attrs.get("conf_level", 0.95))
     n = indices.attrs.get("n_used", float("nan"))
-    rows = [(text_cell("unsafe (any check fails)"), number_cell(int(indices["n_unsafe"]), 6),
-             number_cell(n, 6), number_cell(indices["unsafe_probability"].values, 4),
-             number_cell(indices["unsafe_probability_low"].values, 4),
-             number_cell(indices["unsafe_probability_high"].values, 4))]
+    rows = [
+        (
+            text_cell("unsafe (any check fails)"),
+            number_cell(int(indices["n_unsafe"]), 6),
+            number_cell(n, 6),
+            number_cell(indices["unsafe_probability"].values, 4),
+            number_cell(indices["unsafe_probability_low"].values, 4),
+            number_cell(indices["unsafe_probability_high"].values, 4),
+        )
+    ]
     for check in (str(c) for c in indices["check"].values):
         part = indices.sel(check=check)
-        rows.append((text_cell(f"fails {check}"), number_cell(int(part["n_fail"]), 6),
-                     number_cell(n, 6), number_cell(part["fail_probability"].values, 4),
-                     number_cell(part["fail_probability_low"].values, 4),
-                     number_cell(part["fail_probability_high"].values, 4)))
-    return [Table("Probability of an unsafe disconnect and of failing each acceptance check",
-                  ("event", "runs with it", "runs", "probability", "Wilson low",
-                   "Wilson high"), tuple(rows),
-                  f"{level:.0%} Wilson score intervals; a run can fail several checks, so the "
-                  "P(fail) do not add up to P(unsafe). The limits of the checks are listed at "
-                  "the top of the report.", id="acceptance", keys=("unsafe", *(
-                      str(c) for c in indices["check"].values)))]
+        rows.append(
+            (
+                text_cell(f"fails {check}"),
+                number_cell(int(part["n_fail"]), 6),
+                number_cell(n, 6),
+                number_cell(part["fail_probability"].values, 4),
+                number_cell(part["fail_probability_low"].values, 4),
+                number_cell(part["fail_probability_high"].values, 4),
+            )
+        )
+    return [
+        Table(
+            "Probability of an unsafe disconnect and of failing each acceptance check",
+            ("event", "runs with it", "runs", "probability", "Wilson low", "Wilson high"),
+            tuple(rows),
+            f"{level:.0%} Wilson score intervals; a run can fail several checks, so the "
+            "P(fail) do not add up to P(unsafe). The limits of the checks are listed at "
+            "the top of the report.",
+            id="acceptance",
+            keys=("unsafe", *(str(c) for c in indices["check"].values)),
+        )
+    ]
 
 
 def _limit_cell(values: np.ndarray, unit: str) -> Cell:
@@ -652,16 +987,21 @@ def formulation_statement(results: xr.Dataset) -> dict[str, Any]:
         return {
             "name": formulation,
             "title": "Formulation: the paper's (Wang & Gao 2019)",
-            "can": ("It reproduces the paper's model: clearance histories, their extremes and "
-                    "how they depend on the factors, to compare with the published numbers."),
-            "cannot": ("It cannot say whether a disconnect is safe. The tensioner preload "
-                       "cancels by construction (no overpull lifts the riser), there is no "
-                       "anti-recoil system, raising the tension setting changes only the "
-                       "spring stiffness, and the one check is downward clearance (minimum "
-                       f"clearance below {margin:g} m). A \"collision\" in this report, even "
-                       "in every run, is an artefact of the formulation, not a finding about "
-                       "the riser: run formulation = \"force_balance\" for that."),
-            "limits": None}
+            "can": (
+                "It reproduces the paper's model: clearance histories, their extremes and "
+                "how they depend on the factors, to compare with the published numbers."
+            ),
+            "cannot": (
+                "It cannot say whether a disconnect is safe. The tensioner preload "
+                "cancels by construction (no overpull lifts the riser), there is no "
+                "anti-recoil system, raising the tension setting changes only the "
+                "spring stiffness, and the one check is downward clearance (minimum "
+                f'clearance below {margin:g} m). A "collision" in this report, even '
+                "in every run, is an artefact of the formulation, not a finding about "
+                'the riser: run formulation = "force_balance" for that.'
+            ),
+            "limits": None,
+        }
     ars = bool(options.get("anti_recoil", False))
     rows, keys = [], []
     for check, value in CHECKS.items():
@@ -669,29 +1009,48 @@ def formulation_statement(results: xr.Dataset) -> dict[str, Any]:
             continue
         unit = METRICS[value].unit
         passes = np.asarray(results[f"pass_{check}"].values, dtype=bool)
-        rows.append((text_cell(check), text_cell(METRICS[value].long_name), text_cell(value),
-                     _limit_cell(np.asarray(results[f"limit_{check}"].values, dtype=float),
-                                 unit),
-                     number_cell(int((~passes & succeeded(results)).sum()), 6)))
+        rows.append(
+            (
+                text_cell(check),
+                text_cell(METRICS[value].long_name),
+                text_cell(value),
+                _limit_cell(np.asarray(results[f"limit_{check}"].values, dtype=float), unit),
+                number_cell(int((~passes & succeeded(results)).sum()), 6),
+            )
+        )
         keys.append(check)
-    limits = Table("Acceptance checks (model-spec-engineering E8) and the limits these runs "
-                   "used", ("check", "quantity", "output", "limit", "runs failing"),
-                   tuple(rows), "A run is safe when every check passes; margins ≥ 0 pass. "
-                   "The limits are the solver's defaults unless the study's [solver] table "
-                   "sets them; docs/engineering.md says which are guesses to replace with "
-                   "project data.", id="limits", keys=tuple(keys))
+    limits = Table(
+        "Acceptance checks (model-spec-engineering E8) and the limits these runs used",
+        ("check", "quantity", "output", "limit", "runs failing"),
+        tuple(rows),
+        "A run is safe when every check passes; margins ≥ 0 pass. "
+        "The limits are the solver's defaults unless the study's [solver] table "
+        "sets them; docs/engineering.md says which are guesses to replace with "
+        "project data.",
+        id="limits",
+        keys=tuple(keys),
+    )
     return {
         "name": formulation,
         "title": "Formulation: force balance (model-spec-engineering)",
-        "can": ("The tensioner is given by its tension setting (overpull, stroke limits, "
-                "the gas law at the setting)" + (", with the anti-recoil valve closing after "
-                "the disconnect" if ars else ", without an anti-recoil system") +
-                f"; every run is judged by the {len(rows)} acceptance checks below, so the "
-                "report can say which disconnects are safe under these limits and which "
-                "check fails first."),
-        "cannot": ("Its verdicts are only as good as the limits and the rig data: the "
-                   "defaults are generic (RP 16Q practice and guesses, see "
-                   "docs/engineering.md), not a particular rig's tensioners, valve or riser. "
-                   "It has no BOP contact model: after a re-contact the motion is not "
-                   "physical, only the re-contact time and speed are."),
-        "limits": limits}
+        "can": (
+            "The tensioner is given by its tension setting (overpull, stroke limits, "
+            "the gas law at the setting)"
+            + (
+                ", with the anti-recoil valve closing after the disconnect"
+                if ars
+                else ", without an anti-recoil system"
+            )
+            + f"; every run is judged by the {len(rows)} acceptance checks below, so the "
+            "report can say which disconnects are safe under these limits and which "
+            "check fails first."
+        ),
+        "cannot": (
+            "Its verdicts are only as good as the limits and the rig data: the "
+            "defaults are generic (RP 16Q practice and guesses, see "
+            "docs/engineering.md), not a particular rig's tensioners, valve or riser. "
+            "It has no BOP contact model: after a re-contact the motion is not "
+            "physical, only the re-contact time and speed are."
+        ),
+        "limits": limits,
+    }

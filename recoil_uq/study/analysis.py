@@ -39,27 +39,47 @@ import contextlib
 import copy
 import logging
 import warnings
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import xarray as xr
-from scipy.stats import binomtest, ks_2samp, norm
 from SALib.analyze import delta as _salib_delta
 from SALib.analyze import morris as _salib_morris
 from SALib.analyze import rsa as _salib_rsa
 from SALib.analyze import sobol as _salib_sobol
+from scipy.stats import binomtest, ks_2samp, norm
 
-from recoil_uq.study.designs import DNV_LEVEL, UNCERTAINTY_KINDS, Design, as_generator
+from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import CHECKS, succeeded
-from recoil_uq.errors import StudyError
+from recoil_uq.study.designs import DNV_LEVEL, UNCERTAINTY_KINDS, Design, as_generator
 
-__all__ = ["analyze", "sobol_indices", "morris_indices", "uncertainty_statistics",
-           "regional_sensitivity", "delta_indices", "ECDF_POINTS",
-           "sweep_summary", "grid_summary", "sweep_tables", "failed_runs", "wilson_interval",
-           "wilson_score_interval", "sea_state_statistics", "acceptance_probabilities",
-           "unsafe_runs", "SAFE_VARIABLE", "UNSAFE_VARIABLE", "SKIPPED_STATUS",
-           "DEFAULT_QUANTILES", "DEFAULT_UNSAFE_PROBABILITY_LIMIT", "FAILED_POLICIES", "AnalysisError"]
+__all__ = [
+    "analyze",
+    "sobol_indices",
+    "morris_indices",
+    "uncertainty_statistics",
+    "regional_sensitivity",
+    "delta_indices",
+    "ECDF_POINTS",
+    "sweep_summary",
+    "grid_summary",
+    "sweep_tables",
+    "failed_runs",
+    "wilson_interval",
+    "wilson_score_interval",
+    "sea_state_statistics",
+    "acceptance_probabilities",
+    "unsafe_runs",
+    "SAFE_VARIABLE",
+    "UNSAFE_VARIABLE",
+    "SKIPPED_STATUS",
+    "DEFAULT_QUANTILES",
+    "DEFAULT_UNSAFE_PROBABILITY_LIMIT",
+    "FAILED_POLICIES",
+    "AnalysisError",
+]
 
 #: The per-run flags that decide whether a run of a sea-state grid is "unsafe" (seastate-spec
 #: §6, issue 13): a run that fails an acceptance check of the force balance (``safe`` false),
@@ -76,8 +96,9 @@ def unsafe_runs(results: xr.Dataset) -> tuple[np.ndarray, str]:
         return ~np.asarray(results[SAFE_VARIABLE].values, dtype=bool), "not safe"
     if UNSAFE_VARIABLE in results.data_vars:
         return np.asarray(results[UNSAFE_VARIABLE].values, dtype=bool), UNSAFE_VARIABLE
-    raise AnalysisError(f"results hold neither {SAFE_VARIABLE!r} nor {UNSAFE_VARIABLE!r} to count "
-                     "unsafe runs")
+    raise AnalysisError(
+        f"results hold neither {SAFE_VARIABLE!r} nor {UNSAFE_VARIABLE!r} to count unsafe runs"
+    )
 
 
 class AnalysisError(StudyError):
@@ -100,8 +121,9 @@ DEFAULT_UNSAFE_PROBABILITY_LIMIT = 0.01
 _MAX_LISTED = 20
 
 
-def analyze(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None,
-            **options: Any) -> xr.Dataset:
+def analyze(
+    design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None, **options: Any
+) -> xr.Dataset:
     """Indices or statistics of ``results`` for the kind of ``design``.
 
     Parameters
@@ -119,9 +141,14 @@ def analyze(design: Design, results: xr.Dataset, outputs: Sequence[str] | None =
         :func:`uncertainty_statistics`, :func:`sweep_summary` or :func:`grid_summary`
         (``Study.analysis_options`` holds the right ones).
     """
-    functions = {"sobol": sobol_indices, "morris": morris_indices, "sweep": sweep_summary,
-                 "grid": grid_summary, "sea_state_grid": sea_state_statistics,
-                 **{k: uncertainty_statistics for k in UNCERTAINTY_KINDS}}
+    functions = {
+        "sobol": sobol_indices,
+        "morris": morris_indices,
+        "sweep": sweep_summary,
+        "grid": grid_summary,
+        "sea_state_grid": sea_state_statistics,
+        **{k: uncertainty_statistics for k in UNCERTAINTY_KINDS},
+    }
     if design.kind not in functions:
         raise AnalysisError(f"unknown design kind {design.kind!r}")
     return functions[design.kind](design, results, outputs, **options)
@@ -133,8 +160,11 @@ def analyze(design: Design, results: xr.Dataset, outputs: Sequence[str] | None =
 
 def _select_outputs(results: xr.Dataset, outputs: Sequence[str] | None) -> list[str]:
     if outputs is None:
-        chosen = [name for name, var in results.data_vars.items()
-                  if var.dims == ("sample",) and np.issubdtype(var.dtype, np.floating)]
+        chosen = [
+            name
+            for name, var in results.data_vars.items()
+            if var.dims == ("sample",) and np.issubdtype(var.dtype, np.floating)
+        ]
         if not chosen:
             raise AnalysisError("results hold no float variable along 'sample' to analyse")
         return chosen
@@ -143,11 +173,14 @@ def _select_outputs(results: xr.Dataset, outputs: Sequence[str] | None) -> list[
     chosen = list(outputs)
     for name in chosen:
         if name not in results.data_vars:
-            raise AnalysisError(f"output {name!r} is not in the results; available: "
-                             f"{', '.join(map(str, results.data_vars))}")
+            raise AnalysisError(
+                f"output {name!r} is not in the results; available: "
+                f"{', '.join(map(str, results.data_vars))}"
+            )
         if results[name].dims != ("sample",):
-            raise AnalysisError(f"output {name!r} has dims {results[name].dims}, expected "
-                             "('sample',)")
+            raise AnalysisError(
+                f"output {name!r} has dims {results[name].dims}, expected ('sample',)"
+            )
     if not chosen:
         raise AnalysisError("give at least one output")
     return chosen
@@ -158,18 +191,20 @@ def _check_results(design: Design, results: xr.Dataset) -> None:
         raise AnalysisError("results have no 'sample' dimension")
     n = results.sizes["sample"]
     if n != len(design.samples):
-        raise AnalysisError(f"results have {n} samples but the {design.kind} design has "
-                         f"{len(design.samples)} runs")
+        raise AnalysisError(
+            f"results have {n} samples but the {design.kind} design has {len(design.samples)} runs"
+        )
     for name in design.samples.columns:
         if name in results.variables and results[name].dims == ("sample",):
             given = np.asarray(results[name].values, dtype=float)
             expected = design.samples[name].to_numpy()
             if not np.allclose(given, expected, rtol=1e-12, atol=0.0):
-                first = int(np.flatnonzero(~np.isclose(given, expected, rtol=1e-12,
-                                                       atol=0.0))[0])
-                raise AnalysisError(f"results do not belong to this design: {name!r} of sample "
-                                 f"{first} is {given[first]!r}, the design has "
-                                 f"{expected[first]!r}")
+                first = int(np.flatnonzero(~np.isclose(given, expected, rtol=1e-12, atol=0.0))[0])
+                raise AnalysisError(
+                    f"results do not belong to this design: {name!r} of sample "
+                    f"{first} is {given[first]!r}, the design has "
+                    f"{expected[first]!r}"
+                )
 
 
 def failed_runs(results: xr.Dataset, outputs: Sequence[str]) -> np.ndarray:
@@ -200,9 +235,11 @@ def _index_list(mask: np.ndarray) -> str:
 def _output_coords(results: xr.Dataset, outputs: Sequence[str]) -> dict[str, Any]:
     units = [str(results[name].attrs.get("units", "")) for name in outputs]
     names = [str(results[name].attrs.get("long_name", name)) for name in outputs]
-    return {"output": ("output", list(outputs), {"long_name": "analysed output"}),
-            "output_units": ("output", units, {"long_name": "unit of each output"}),
-            "output_long_name": ("output", names, {"long_name": "meaning of each output"})}
+    return {
+        "output": ("output", list(outputs), {"long_name": "analysed output"}),
+        "output_units": ("output", units, {"long_name": "unit of each output"}),
+        "output_long_name": ("output", names, {"long_name": "meaning of each output"}),
+    }
 
 
 def _output_unit(results: xr.Dataset, outputs: Sequence[str]) -> str:
@@ -214,9 +251,14 @@ def _output_unit(results: xr.Dataset, outputs: Sequence[str]) -> str:
 def _factor_coords(design: Design) -> dict[str, Any]:
     groups = design.settings["groups"]
     members = design.settings["members"]
-    return {"factor": ("factor", list(groups), {"long_name": "factor or group of factors"}),
-            "factor_members": ("factor", [", ".join(members[g]) for g in groups],
-                               {"long_name": "factors of each group"})}
+    return {
+        "factor": ("factor", list(groups), {"long_name": "factor or group of factors"}),
+        "factor_members": (
+            "factor",
+            [", ".join(members[g]) for g in groups],
+            {"long_name": "factors of each group"},
+        ),
+    }
 
 
 def _check_policy(failed: str, kind: str) -> None:
@@ -224,8 +266,7 @@ def _check_policy(failed: str, kind: str) -> None:
         raise AnalysisError(f"failed = {failed!r}; allowed: {', '.join(FAILED_POLICIES[kind])}")
 
 
-def labelled_variable(dims: tuple[str, ...], data: Any, units: str, long_name: str
-                      ) -> xr.Variable:
+def labelled_variable(dims: tuple[str, ...], data: Any, units: str, long_name: str) -> xr.Variable:
     """An ``xarray.Variable`` with its ``units`` and ``long_name``."""
     return xr.Variable(dims, np.asarray(data), {"units": units, "long_name": long_name})
 
@@ -234,11 +275,18 @@ def labelled_variable(dims: tuple[str, ...], data: Any, units: str, long_name: s
 # Sobol'
 
 
-def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None, *,
-                  calc_second_order: bool | None = None, conf_level: float = 0.95,
-                  num_resamples: int = 100, failed: str = "refuse",
-                  seed: "int | np.random.SeedSequence | None" = None,
-                  keep_resamples: bool = False) -> xr.Dataset:
+def sobol_indices(
+    design: Design,
+    results: xr.Dataset,
+    outputs: Sequence[str] | None = None,
+    *,
+    calc_second_order: bool | None = None,
+    conf_level: float = 0.95,
+    num_resamples: int = 100,
+    failed: str = "refuse",
+    seed: int | np.random.SeedSequence | None = None,
+    keep_resamples: bool = False,
+) -> xr.Dataset:
     """First, total and (optionally) second-order Sobol' indices (``SALib.analyze.sobol``).
 
     Estimators: Saltelli et al. 2010 [1]_ for S1 and the Jansen form for ST, Saltelli 2002 for
@@ -271,8 +319,10 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
     sampled = bool(design.settings["second_order"])
     calc = sampled if calc_second_order is None else bool(calc_second_order)
     if calc and not sampled:
-        raise AnalysisError("calc_second_order=True but the design has no second-order samples "
-                         "(build it with second_order=True)")
+        raise AnalysisError(
+            "calc_second_order=True but the design has no second-order samples "
+            "(build it with second_order=True)"
+        )
     _check_policy(failed, "sobol")
     groups = design.settings["groups"]
     step = 2 * len(groups) + 2 if sampled else len(groups) + 2
@@ -283,14 +333,17 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
     if bad.any():
         described = _describe_failed(results, bad)
         if failed == "refuse":
-            raise AnalysisError(f"Sobol' indices need every run: {described}. Fix the failing "
-                             "runs, or set analysis failed = \"drop_blocks\" (unbiased only if "
-                             "failures do not depend on the factor values)")
+            raise AnalysisError(
+                f"Sobol' indices need every run: {described}. Fix the failing "
+                'runs, or set analysis failed = "drop_blocks" (unbiased only if '
+                "failures do not depend on the factor values)"
+            )
         keep_block = ~bad.reshape(n_blocks, step).any(axis=1)
         if keep_block.sum() < 2:
             raise AnalysisError(f"{described}; fewer than 2 Saltelli blocks are left")
-        notes.append(f"{described}; dropped {n_blocks - keep_block.sum()} of {n_blocks} "
-                     "Saltelli blocks")
+        notes.append(
+            f"{described}; dropped {n_blocks - keep_block.sum()} of {n_blocks} Saltelli blocks"
+        )
         logger.warning("Sobol' analysis: %s", notes[-1])
     rows = np.repeat(keep_block, step)
     if sampled and not calc:
@@ -306,10 +359,16 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
         if np.ptp(y) == 0.0:
             notes.append(f"{name} is constant: its indices are undefined (NaN)")
             continue
-        si = _salib_sobol.analyze(copy.deepcopy(design.problem), y, calc_second_order=calc,
-                                  num_resamples=int(num_resamples), conf_level=conf_level,
-                                  print_to_console=False, seed=as_generator(seed),
-                                  keep_resamples=bool(keep_resamples))
+        si = _salib_sobol.analyze(
+            copy.deepcopy(design.problem),
+            y,
+            calc_second_order=calc,
+            num_resamples=int(num_resamples),
+            conf_level=conf_level,
+            print_to_console=False,
+            seed=as_generator(seed),
+            keep_resamples=bool(keep_resamples),
+        )
         s1[:, k], s1c[:, k] = si["S1"], si["S1_conf"]
         st[:, k], stc[:, k] = si["ST"], si["ST_conf"]
         if keep_resamples:
@@ -323,31 +382,56 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
     level = f"{conf_level:.0%}"
     data = {
         "S1": labelled_variable(("factor", "output"), s1, "1", "first-order Sobol' index"),
-        "S1_conf": labelled_variable(("factor", "output"), s1c, "1",
-                        f"half-width of the {level} bootstrap confidence interval of S1"),
+        "S1_conf": labelled_variable(
+            ("factor", "output"),
+            s1c,
+            "1",
+            f"half-width of the {level} bootstrap confidence interval of S1",
+        ),
         "ST": labelled_variable(("factor", "output"), st, "1", "total-order Sobol' index"),
-        "ST_conf": labelled_variable(("factor", "output"), stc, "1",
-                        f"half-width of the {level} bootstrap confidence interval of ST"),
+        "ST_conf": labelled_variable(
+            ("factor", "output"),
+            stc,
+            "1",
+            f"half-width of the {level} bootstrap confidence interval of ST",
+        ),
     }
     coords = {**_factor_coords(design), **_output_coords(results, outputs)}
     if calc:
-        data["S2"] = labelled_variable(("factor", "factor_j", "output"), s2, "1",
-                          "second-order Sobol' index (symmetric)")
-        data["S2_conf"] = labelled_variable(("factor", "factor_j", "output"), s2c, "1",
-                               f"half-width of the {level} bootstrap confidence interval of S2")
-        coords["factor_j"] = ("factor_j", list(groups),
-                              {"long_name": "second factor or group of a pair"})
+        data["S2"] = labelled_variable(
+            ("factor", "factor_j", "output"), s2, "1", "second-order Sobol' index (symmetric)"
+        )
+        data["S2_conf"] = labelled_variable(
+            ("factor", "factor_j", "output"),
+            s2c,
+            "1",
+            f"half-width of the {level} bootstrap confidence interval of S2",
+        )
+        coords["factor_j"] = (
+            "factor_j",
+            list(groups),
+            {"long_name": "second factor or group of a pair"},
+        )
     if keep_resamples:
         for key, values in (("S1", s1r), ("ST", str_)):
-            data[f"{key}_resamples"] = labelled_variable(("resample", "factor", "output"), values, "1",
-                                            f"{key} on each bootstrap resample")
-    attrs = {"kind": "sobol", "method": "Saltelli 2010 / Jansen estimators (SALib.analyze.sobol)",
-             "n_runs": len(design), "n_base_samples": int(design.settings["n"]),
-             "n_blocks_used": n_used, "n_failed": int(bad.sum()),
-             "failed_samples": _index_list(bad), "failed_policy": failed,
-             "second_order_sampled": int(sampled), "second_order_analysed": int(calc),
-             "conf_level": float(conf_level), "num_resamples": int(num_resamples),
-             "notes": "; ".join(notes)}
+            data[f"{key}_resamples"] = labelled_variable(
+                ("resample", "factor", "output"), values, "1", f"{key} on each bootstrap resample"
+            )
+    attrs = {
+        "kind": "sobol",
+        "method": "Saltelli 2010 / Jansen estimators (SALib.analyze.sobol)",
+        "n_runs": len(design),
+        "n_base_samples": int(design.settings["n"]),
+        "n_blocks_used": n_used,
+        "n_failed": int(bad.sum()),
+        "failed_samples": _index_list(bad),
+        "failed_policy": failed,
+        "second_order_sampled": int(sampled),
+        "second_order_analysed": int(calc),
+        "conf_level": float(conf_level),
+        "num_resamples": int(num_resamples),
+        "notes": "; ".join(notes),
+    }
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -355,10 +439,16 @@ def sobol_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
 # Morris
 
 
-def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None, *,
-                   conf_level: float = 0.95, num_resamples: int = 100,
-                   failed: str = "drop_trajectories",
-                   seed: "int | np.random.SeedSequence | None" = None) -> xr.Dataset:
+def morris_indices(
+    design: Design,
+    results: xr.Dataset,
+    outputs: Sequence[str] | None = None,
+    *,
+    conf_level: float = 0.95,
+    num_resamples: int = 100,
+    failed: str = "drop_trajectories",
+    seed: int | np.random.SeedSequence | None = None,
+) -> xr.Dataset:
     """Morris elementary-effect statistics (``SALib.analyze.morris``).
 
     An elementary effect is the change of the output when a factor (group) moves by
@@ -396,18 +486,28 @@ def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] |
         logger.warning("Morris analysis: %s", notes[-1])
     rows = np.repeat(keep, size)
     # a bounded factor moves along its unbounded coordinate (designs.FactorRange)
-    x = np.column_stack([design.labels[f"{name} (unbounded)"] if name in
-                         design.settings.get("bounded", {}) else design.samples[name]
-                         for name in design.factors]).astype(float)[rows]
+    x = np.column_stack(
+        [
+            design.labels[f"{name} (unbounded)"]
+            if name in design.settings.get("bounded", {})
+            else design.samples[name]
+            for name in design.factors
+        ]
+    ).astype(float)[rows]
     g, m = len(design.settings["groups"]), len(outputs)
     mu, mu_star, mu_star_conf, sigma = (np.full((g, m), np.nan) for _ in range(4))
     for k, name in enumerate(outputs):
         y = np.asarray(results[name].values, dtype=float)[rows]
-        si = _salib_morris.analyze(copy.deepcopy(design.problem), x, y,
-                                   num_resamples=int(num_resamples), conf_level=conf_level,
-                                   print_to_console=False,
-                                   num_levels=int(design.settings["levels"]),
-                                   seed=as_generator(seed))
+        si = _salib_morris.analyze(
+            copy.deepcopy(design.problem),
+            x,
+            y,
+            num_resamples=int(num_resamples),
+            conf_level=conf_level,
+            print_to_console=False,
+            num_levels=int(design.settings["levels"]),
+            seed=as_generator(seed),
+        )
         mu[:, k] = np.ma.filled(np.ma.asarray(si["mu"], dtype=float), np.nan)
         mu_star[:, k] = np.ma.filled(np.ma.asarray(si["mu_star"], dtype=float), np.nan)
         mu_star_conf[:, k] = np.ma.filled(np.ma.asarray(si["mu_star_conf"], dtype=float), np.nan)
@@ -416,32 +516,44 @@ def morris_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] |
     level = f"{conf_level:.0%}"
     data = {
         "mu": labelled_variable(("factor", "output"), mu, unit, "mean elementary effect"),
-        "mu_star": labelled_variable(("factor", "output"), mu_star, unit,
-                        "mean absolute elementary effect"),
-        "mu_star_conf": labelled_variable(("factor", "output"), mu_star_conf, unit,
-                             f"half-width of the {level} bootstrap confidence interval of "
-                             "mu_star"),
-        "sigma": labelled_variable(("factor", "output"), sigma, unit,
-                      "standard deviation of the elementary effects"),
+        "mu_star": labelled_variable(
+            ("factor", "output"), mu_star, unit, "mean absolute elementary effect"
+        ),
+        "mu_star_conf": labelled_variable(
+            ("factor", "output"),
+            mu_star_conf,
+            unit,
+            f"half-width of the {level} bootstrap confidence interval of mu_star",
+        ),
+        "sigma": labelled_variable(
+            ("factor", "output"), sigma, unit, "standard deviation of the elementary effects"
+        ),
     }
-    attrs = {"kind": "morris", "method": "Morris elementary effects, Campolongo mu_star "
-             "(SALib.analyze.morris)", "n_runs": len(design), "n_trajectories": n_traj,
-             "n_trajectories_used": int(keep.sum()),
-             "n_trajectories_dropped": int(n_traj - keep.sum()), "levels":
-             int(design.settings["levels"]), "n_failed": int(bad.sum()),
-             "failed_samples": _index_list(bad), "failed_policy": failed,
-             "conf_level": float(conf_level), "num_resamples": int(num_resamples),
-             "notes": "; ".join(notes)}
-    return xr.Dataset(data, coords={**_factor_coords(design), **_output_coords(results, outputs)},
-                      attrs=attrs)
+    attrs = {
+        "kind": "morris",
+        "method": "Morris elementary effects, Campolongo mu_star (SALib.analyze.morris)",
+        "n_runs": len(design),
+        "n_trajectories": n_traj,
+        "n_trajectories_used": int(keep.sum()),
+        "n_trajectories_dropped": int(n_traj - keep.sum()),
+        "levels": int(design.settings["levels"]),
+        "n_failed": int(bad.sum()),
+        "failed_samples": _index_list(bad),
+        "failed_policy": failed,
+        "conf_level": float(conf_level),
+        "num_resamples": int(num_resamples),
+        "notes": "; ".join(notes),
+    }
+    return xr.Dataset(
+        data, coords={**_factor_coords(design), **_output_coords(results, outputs)}, attrs=attrs
+    )
 
 
 # --------------------------------------------------------------------------------------------
 # uncertainty
 
 
-def wilson_interval(successes: int, trials: int, conf_level: float = 0.95
-                    ) -> tuple[float, float]:
+def wilson_interval(successes: int, trials: int, conf_level: float = 0.95) -> tuple[float, float]:
     """Wilson score interval of a binomial proportion [3]_, from
     ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``.
 
@@ -451,12 +563,14 @@ def wilson_interval(successes: int, trials: int, conf_level: float = 0.95
     at k = 0 or k = n, which matters for rare collisions.
     """
     if trials < 1 or not 0 <= successes <= trials:
-        raise AnalysisError(f"need 0 <= successes <= trials and trials >= 1, got "
-                         f"{successes}/{trials}")
+        raise AnalysisError(
+            f"need 0 <= successes <= trials and trials >= 1, got {successes}/{trials}"
+        )
     if not 0.0 < conf_level < 1.0:
         raise AnalysisError(f"conf_level = {conf_level!r} must lie in (0, 1)")
     interval = binomtest(int(successes), int(trials)).proportion_ci(
-        confidence_level=conf_level, method="wilson")
+        confidence_level=conf_level, method="wilson"
+    )
     return float(interval.low), float(interval.high)
 
 
@@ -479,11 +593,16 @@ def wilson_score_interval(proportion, trials, conf_level: float = 0.95):
     return low, high
 
 
-def uncertainty_statistics(design: Design, results: xr.Dataset,
-                           outputs: Sequence[str] | None = None, *,
-                           quantiles: Sequence[float] = DEFAULT_QUANTILES,
-                           conf_level: float = 0.95, failed: str = "refuse",
-                           collision_margin: float = 0.0) -> xr.Dataset:
+def uncertainty_statistics(
+    design: Design,
+    results: xr.Dataset,
+    outputs: Sequence[str] | None = None,
+    *,
+    quantiles: Sequence[float] = DEFAULT_QUANTILES,
+    conf_level: float = 0.95,
+    failed: str = "refuse",
+    collision_margin: float = 0.0,
+) -> xr.Dataset:
     """Mean, standard deviation, quantiles and P(collision) of the outputs.
 
     ``mean_conf`` is the half-width of the normal-approximation ``conf_level`` interval of
@@ -503,8 +622,10 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
         Clearance below which a run counts as a collision [m].
     """
     if design.kind not in UNCERTAINTY_KINDS:
-        raise AnalysisError(f"uncertainty_statistics needs a {' or '.join(UNCERTAINTY_KINDS)} "
-                         f"design, got {design.kind!r}")
+        raise AnalysisError(
+            f"uncertainty_statistics needs a {' or '.join(UNCERTAINTY_KINDS)} "
+            f"design, got {design.kind!r}"
+        )
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     _check_policy(failed, "latin_hypercube")
@@ -512,61 +633,89 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
     if q.ndim != 1 or q.size == 0 or np.any((q < 0) | (q > 1)):
         raise AnalysisError(f"quantiles = {list(quantiles)!r} must be probabilities in [0, 1]")
     has_clearance = "min_clearance" in results.data_vars
-    checked = list(outputs) + (["min_clearance"] if has_clearance and
-                               "min_clearance" not in outputs else [])
+    checked = list(outputs) + (
+        ["min_clearance"] if has_clearance and "min_clearance" not in outputs else []
+    )
     bad = failed_runs(results, checked)
     notes = []
     if bad.any():
         described = _describe_failed(results, bad)
         if failed == "refuse":
-            raise AnalysisError(f"uncertainty statistics refuse failed runs: {described}. Fix them "
-                             "or set analysis failed = \"drop\" (statistics conditional on "
-                             "success)")
-        notes.append(f"{described}; statistics use the {int((~bad).sum())} successful runs "
-                     "(conditional on success)")
+            raise AnalysisError(
+                f"uncertainty statistics refuse failed runs: {described}. Fix them "
+                'or set analysis failed = "drop" (statistics conditional on '
+                "success)"
+            )
+        notes.append(
+            f"{described}; statistics use the {int((~bad).sum())} successful runs "
+            "(conditional on success)"
+        )
         logger.warning("uncertainty analysis: %s", notes[-1])
     ok = ~bad
     n = int(ok.sum())
     if n < 2:
         raise AnalysisError(f"need at least 2 successful runs, got {n}")
-    values = np.column_stack([np.asarray(results[name].values, dtype=float)[ok]
-                              for name in outputs])
+    values = np.column_stack(
+        [np.asarray(results[name].values, dtype=float)[ok] for name in outputs]
+    )
     z = norm.ppf(0.5 + conf_level / 2.0)
     std = values.std(axis=0, ddof=1)
     unit = _output_unit(results, outputs)
     level = f"{conf_level:.0%}"
     data = {
         "mean": labelled_variable(("output",), values.mean(axis=0), unit, "mean"),
-        "mean_conf": labelled_variable(("output",), z * std / np.sqrt(n), unit,
-                          f"half-width of the {level} confidence interval of the mean"),
+        "mean_conf": labelled_variable(
+            ("output",),
+            z * std / np.sqrt(n),
+            unit,
+            f"half-width of the {level} confidence interval of the mean",
+        ),
         "std": labelled_variable(("output",), std, unit, "standard deviation (ddof = 1)"),
         "minimum": labelled_variable(("output",), values.min(axis=0), unit, "smallest value"),
         "maximum": labelled_variable(("output",), values.max(axis=0), unit, "largest value"),
-        "quantiles": labelled_variable(("quantile", "output"), np.quantile(values, q, axis=0), unit,
-                          "empirical quantiles (linear interpolation)"),
+        "quantiles": labelled_variable(
+            ("quantile", "output"),
+            np.quantile(values, q, axis=0),
+            unit,
+            "empirical quantiles (linear interpolation)",
+        ),
     }
-    coords = {"quantile": ("quantile", q, {"units": "1", "long_name": "probability level"}),
-              **_output_coords(results, outputs)}
-    attrs = {"kind": design.kind, "n_runs": len(design), "n_used": n,
-             "n_failed": int(bad.sum()), "failed_samples": _index_list(bad),
-             "failed_policy": failed, "conf_level": float(conf_level),
-             "notes": "; ".join(notes)}
+    coords = {
+        "quantile": ("quantile", q, {"units": "1", "long_name": "probability level"}),
+        **_output_coords(results, outputs),
+    }
+    attrs = {
+        "kind": design.kind,
+        "n_runs": len(design),
+        "n_used": n,
+        "n_failed": int(bad.sum()),
+        "failed_samples": _index_list(bad),
+        "failed_policy": failed,
+        "conf_level": float(conf_level),
+        "notes": "; ".join(notes),
+    }
     if has_clearance:
         clearance = np.asarray(results["min_clearance"].values, dtype=float)[ok]
         k = int(np.sum(clearance < collision_margin))
         low, high = wilson_interval(k, n, conf_level)
         what = f"P(min_clearance < {collision_margin:g} m)"
-        data["collision_probability"] = labelled_variable((), k / n, "1", f"probability of collision {what}")
-        data["collision_probability_low"] = labelled_variable((), low, "1", f"lower end of the {level} "
-                                                 "Wilson score interval of P(collision)")
-        data["collision_probability_high"] = labelled_variable((), high, "1", f"upper end of the {level} "
-                                                  "Wilson score interval of P(collision)")
+        data["collision_probability"] = labelled_variable(
+            (), k / n, "1", f"probability of collision {what}"
+        )
+        data["collision_probability_low"] = labelled_variable(
+            (), low, "1", f"lower end of the {level} Wilson score interval of P(collision)"
+        )
+        data["collision_probability_high"] = labelled_variable(
+            (), high, "1", f"upper end of the {level} Wilson score interval of P(collision)"
+        )
         data["n_collisions"] = labelled_variable((), k, "1", f"number of runs with {what}")
         if "collision" in results.data_vars and results["collision"].dims == ("sample",):
             flagged = int(np.sum(np.asarray(results["collision"].values, dtype=bool)[ok]))
             if flagged != k:  # the solver ran with another margin than the one given here
-                notes.append(f"the results' collision flag counts {flagged} collisions, "
-                             f"min_clearance < {collision_margin:g} m counts {k}")
+                notes.append(
+                    f"the results' collision flag counts {flagged} collisions, "
+                    f"min_clearance < {collision_margin:g} m counts {k}"
+                )
                 attrs["notes"] = "; ".join(notes)
         attrs["collision_margin"] = float(collision_margin)
         attrs["collision_interval"] = "Wilson score"
@@ -579,8 +728,9 @@ def uncertainty_statistics(design: Design, results: xr.Dataset,
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
-def acceptance_probabilities(results: xr.Dataset, used: np.ndarray, conf_level: float = 0.95
-                             ) -> tuple[dict[str, xr.Variable], dict[str, Any]]:
+def acceptance_probabilities(
+    results: xr.Dataset, used: np.ndarray, conf_level: float = 0.95
+) -> tuple[dict[str, xr.Variable], dict[str, Any]]:
     """P(unsafe) and P(fail) per acceptance check of force-balance results
     (model-spec-engineering E8), each with its Wilson score interval (:func:`wilson_interval`).
 
@@ -600,24 +750,41 @@ def acceptance_probabilities(results: xr.Dataset, used: np.ndarray, conf_level: 
     data = {
         "n_unsafe": labelled_variable((), k, "1", f"number of unsafe runs ({criterion})"),
         "unsafe_probability": labelled_variable((), k / n, "1", f"P(unsafe) = P({criterion})"),
-        "unsafe_probability_low": labelled_variable((), low, "1", f"lower end of the {level} Wilson score "
-                                       "interval of P(unsafe)"),
-        "unsafe_probability_high": labelled_variable((), high, "1", f"upper end of the {level} Wilson "
-                                        "score interval of P(unsafe)"),
+        "unsafe_probability_low": labelled_variable(
+            (), low, "1", f"lower end of the {level} Wilson score interval of P(unsafe)"
+        ),
+        "unsafe_probability_high": labelled_variable(
+            (), high, "1", f"upper end of the {level} Wilson score interval of P(unsafe)"
+        ),
     }
     checks = [c for c in CHECKS if f"pass_{c}" in results.data_vars]
-    fails = [int((~np.asarray(results[f"pass_{c}"].values, dtype=bool))[used].sum())
-             for c in checks]
+    fails = [
+        int((~np.asarray(results[f"pass_{c}"].values, dtype=bool))[used].sum()) for c in checks
+    ]
     intervals = np.array([wilson_interval(f, n, conf_level) for f in fails]).reshape(-1, 2)
-    data.update({
-        "n_fail": labelled_variable(("check",), fails, "1", "number of runs failing the check"),
-        "fail_probability": labelled_variable(("check",), np.asarray(fails, dtype=float) / n, "1",
-                                 "P(fail) of the acceptance check"),
-        "fail_probability_low": labelled_variable(("check",), intervals[:, 0], "1", f"lower end of the "
-                                     f"{level} Wilson score interval of P(fail)"),
-        "fail_probability_high": labelled_variable(("check",), intervals[:, 1], "1", f"upper end of the "
-                                      f"{level} Wilson score interval of P(fail)"),
-    })
+    data.update(
+        {
+            "n_fail": labelled_variable(("check",), fails, "1", "number of runs failing the check"),
+            "fail_probability": labelled_variable(
+                ("check",),
+                np.asarray(fails, dtype=float) / n,
+                "1",
+                "P(fail) of the acceptance check",
+            ),
+            "fail_probability_low": labelled_variable(
+                ("check",),
+                intervals[:, 0],
+                "1",
+                f"lower end of the {level} Wilson score interval of P(fail)",
+            ),
+            "fail_probability_high": labelled_variable(
+                ("check",),
+                intervals[:, 1],
+                "1",
+                f"upper end of the {level} Wilson score interval of P(fail)",
+            ),
+        }
+    )
     coords = {"check": ("check", checks, {"long_name": "acceptance check (E8)"})}
     return data, coords
 
@@ -629,12 +796,12 @@ def acceptance_probabilities(results: xr.Dataset, used: np.ndarray, conf_level: 
 ECDF_POINTS = 101
 
 
-def _uncertainty_inputs(design: Design, results: xr.Dataset, outputs: Sequence[str],
-                        failed: str) -> tuple[dict, np.ndarray, np.ndarray, list[str]]:
+def _uncertainty_inputs(
+    design: Design, results: xr.Dataset, outputs: Sequence[str], failed: str
+) -> tuple[dict, np.ndarray, np.ndarray, list[str]]:
     """SALib problem, factor matrix and mask of the runs used (``failed`` policy), notes."""
     if design.kind not in UNCERTAINTY_KINDS:
-        raise AnalysisError(f"needs a {' or '.join(UNCERTAINTY_KINDS)} design, got "
-                         f"{design.kind!r}")
+        raise AnalysisError(f"needs a {' or '.join(UNCERTAINTY_KINDS)} design, got {design.kind!r}")
     _check_results(design, results)
     _check_policy(failed, "latin_hypercube")
     bad = failed_runs(results, outputs)
@@ -645,20 +812,35 @@ def _uncertainty_inputs(design: Design, results: xr.Dataset, outputs: Sequence[s
             raise AnalysisError(f"regional and delta indices refuse failed runs: {described}")
         notes.append(f"{described}; the indices use the {int((~bad).sum())} successful runs")
     x = design.samples[list(design.factors)].to_numpy(dtype=float)
-    problem = {"num_vars": len(design.factors), "names": list(design.factors),
-               "bounds": [[float(c.min()), float(c.max())] for c in x.T]}
+    problem = {
+        "num_vars": len(design.factors),
+        "names": list(design.factors),
+        "bounds": [[float(c.min()), float(c.max())] for c in x.T],
+    }
     return problem, x, ~bad, notes
 
 
 def _uncertainty_factor_coords(design: Design) -> dict[str, Any]:
-    return {"factor": ("factor", list(design.factors), {"long_name": "factor"}),
-            "factor_units": ("factor", [design.units.get(f, "") for f in design.factors],
-                             {"long_name": "unit of each factor"})}
+    return {
+        "factor": ("factor", list(design.factors), {"long_name": "factor"}),
+        "factor_units": (
+            "factor",
+            [design.units.get(f, "") for f in design.factors],
+            {"long_name": "unit of each factor"},
+        ),
+    }
 
 
-def regional_sensitivity(design: Design, results: xr.Dataset, output: str, *,
-                         threshold: float, unsafe: str = "below", bins: int = 10,
-                         failed: str = "refuse") -> xr.Dataset:
+def regional_sensitivity(
+    design: Design,
+    results: xr.Dataset,
+    output: str,
+    *,
+    threshold: float,
+    unsafe: str = "below",
+    bins: int = 10,
+    failed: str = "refuse",
+) -> xr.Dataset:
     """Regional sensitivity (Monte Carlo filtering) of a pass/fail outcome.
 
     A run is *unsafe* when ``output`` is below (``unsafe="below"``) or above ``threshold``.
@@ -684,8 +866,9 @@ def regional_sensitivity(design: Design, results: xr.Dataset, output: str, *,
     x = x[ok]
     y = np.asarray(results[output].values, dtype=float)[ok]
     is_unsafe = y < threshold if unsafe == "below" else y > threshold
-    si = _salib_rsa.analyze(copy.deepcopy(problem), x, y, bins=int(bins), target="Y",
-                            print_to_console=False)
+    si = _salib_rsa.analyze(
+        copy.deepcopy(problem), x, y, bins=int(bins), target="Y", print_to_console=False
+    )
     g = len(design.factors)
     levels = np.linspace(0.0, 1.0, ECDF_POINTS)
     grid = np.quantile(x, levels, axis=0)
@@ -695,48 +878,99 @@ def regional_sensitivity(design: Design, results: xr.Dataset, output: str, *,
     for j in range(g):
         for name, values in groups.items():
             if len(values):
-                ecdf[name][:, j] = np.searchsorted(np.sort(values[:, j]), grid[:, j],
-                                                   side="right") / len(values)
+                ecdf[name][:, j] = np.searchsorted(
+                    np.sort(values[:, j]), grid[:, j], side="right"
+                ) / len(values)
         if len(groups["safe"]) and len(groups["unsafe"]):
             test = ks_2samp(groups["safe"][:, j], groups["unsafe"][:, j])
             ks[j], pvalue[j] = float(test.statistic), float(test.pvalue)
     if not (len(groups["safe"]) and len(groups["unsafe"])):
-        notes.append("every run is " + ("unsafe" if is_unsafe.all() else "safe")
-                     + ": nothing separates; ks and the CDFs of the empty class are NaN")
+        notes.append(
+            "every run is "
+            + ("unsafe" if is_unsafe.all() else "safe")
+            + ": nothing separates; ks and the CDFs of the empty class are NaN"
+        )
     unit = str(results[output].attrs.get("units", ""))
     rule = f"{output} {'<' if unsafe == 'below' else '>'} {threshold:g}" + (
-        f" {unit}" if unit not in ("", "1") else "")
+        f" {unit}" if unit not in ("", "1") else ""
+    )
     data = {
-        "rsa": labelled_variable(("rsa_bin", "factor"), np.column_stack([si[f] for f in design.factors]),
-                    "1", f"Cramér-von Mises statistic of the factor's values for a quantile "
-                    f"bin of {output} against the other runs (SALib.analyze.rsa)"),
-        "ks_statistic": labelled_variable(("factor",), ks, "1", "Smirnov distance between the factor's "
-                             f"empirical CDFs of safe and unsafe runs (unsafe: {rule})"),
-        "ks_pvalue": labelled_variable(("factor",), pvalue, "1", "p-value of the two-sample Smirnov test "
-                          "(scipy.stats.ks_2samp)"),
-        "ecdf_value": labelled_variable(("ecdf_level", "factor"), grid, "see factor_units",
-                           "factor value: quantile of all used runs at ecdf_level"),
-        "ecdf_safe": labelled_variable(("ecdf_level", "factor"), ecdf["safe"], "1",
-                          f"empirical CDF of the factor over the safe runs (not {rule})"),
-        "ecdf_unsafe": labelled_variable(("ecdf_level", "factor"), ecdf["unsafe"], "1",
-                            f"empirical CDF of the factor over the unsafe runs ({rule})"),
+        "rsa": labelled_variable(
+            ("rsa_bin", "factor"),
+            np.column_stack([si[f] for f in design.factors]),
+            "1",
+            f"Cramér-von Mises statistic of the factor's values for a quantile "
+            f"bin of {output} against the other runs (SALib.analyze.rsa)",
+        ),
+        "ks_statistic": labelled_variable(
+            ("factor",),
+            ks,
+            "1",
+            "Smirnov distance between the factor's "
+            f"empirical CDFs of safe and unsafe runs (unsafe: {rule})",
+        ),
+        "ks_pvalue": labelled_variable(
+            ("factor",),
+            pvalue,
+            "1",
+            "p-value of the two-sample Smirnov test (scipy.stats.ks_2samp)",
+        ),
+        "ecdf_value": labelled_variable(
+            ("ecdf_level", "factor"),
+            grid,
+            "see factor_units",
+            "factor value: quantile of all used runs at ecdf_level",
+        ),
+        "ecdf_safe": labelled_variable(
+            ("ecdf_level", "factor"),
+            ecdf["safe"],
+            "1",
+            f"empirical CDF of the factor over the safe runs (not {rule})",
+        ),
+        "ecdf_unsafe": labelled_variable(
+            ("ecdf_level", "factor"),
+            ecdf["unsafe"],
+            "1",
+            f"empirical CDF of the factor over the unsafe runs ({rule})",
+        ),
     }
     edges = np.quantile(y, np.append(si["bins"], 1.0))
-    coords = {**_uncertainty_factor_coords(design),
-              "rsa_bin": ("rsa_bin", np.asarray(si["bins"], dtype=float),
-                          {"units": "1", "long_name": f"lower probability level of the "
-                           f"quantile bin of {output}"}),
-              "rsa_bin_low": ("rsa_bin", edges[:-1], {"units": unit, "long_name":
-                              f"lower end of the bin [{output}]"}),
-              "rsa_bin_high": ("rsa_bin", edges[1:], {"units": unit, "long_name":
-                               f"upper end of the bin [{output}]"}),
-              "ecdf_level": ("ecdf_level", levels, {"units": "1",
-                             "long_name": "probability level of ecdf_value"})}
-    attrs = {"rsa_output": output, "rsa_threshold": float(threshold), "rsa_unsafe": unsafe,
-             "rsa_rule": rule, "rsa_bins": int(bins), "n_used": int(ok.sum()),
-             "n_unsafe": int(is_unsafe.sum()), "n_safe": int((~is_unsafe).sum()),
-             "rsa_method": "SALib.analyze.rsa (target Y, Cramér-von Mises); safe/unsafe: "
-                           "scipy.stats.ks_2samp", "rsa_notes": "; ".join(notes)}
+    coords = {
+        **_uncertainty_factor_coords(design),
+        "rsa_bin": (
+            "rsa_bin",
+            np.asarray(si["bins"], dtype=float),
+            {"units": "1", "long_name": f"lower probability level of the quantile bin of {output}"},
+        ),
+        "rsa_bin_low": (
+            "rsa_bin",
+            edges[:-1],
+            {"units": unit, "long_name": f"lower end of the bin [{output}]"},
+        ),
+        "rsa_bin_high": (
+            "rsa_bin",
+            edges[1:],
+            {"units": unit, "long_name": f"upper end of the bin [{output}]"},
+        ),
+        "ecdf_level": (
+            "ecdf_level",
+            levels,
+            {"units": "1", "long_name": "probability level of ecdf_value"},
+        ),
+    }
+    attrs = {
+        "rsa_output": output,
+        "rsa_threshold": float(threshold),
+        "rsa_unsafe": unsafe,
+        "rsa_rule": rule,
+        "rsa_bins": int(bins),
+        "n_used": int(ok.sum()),
+        "n_unsafe": int(is_unsafe.sum()),
+        "n_safe": int((~is_unsafe).sum()),
+        "rsa_method": "SALib.analyze.rsa (target Y, Cramér-von Mises); safe/unsafe: "
+        "scipy.stats.ks_2samp",
+        "rsa_notes": "; ".join(notes),
+    }
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -753,10 +987,16 @@ def _salib_global_state():
         warnings.formatwarning = formatter
 
 
-def delta_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None,
-                  *, num_resamples: int = 10, conf_level: float = 0.95,
-                  failed: str = "refuse",
-                  seed: "int | np.random.SeedSequence | None" = None) -> xr.Dataset:
+def delta_indices(
+    design: Design,
+    results: xr.Dataset,
+    outputs: Sequence[str] | None = None,
+    *,
+    num_resamples: int = 10,
+    conf_level: float = 0.95,
+    failed: str = "refuse",
+    seed: int | np.random.SeedSequence | None = None,
+) -> xr.Dataset:
     """Borgonovo's moment-independent delta index (``SALib.analyze.delta``, Plischke et al.
     2013 estimator, SALib's ``delta_raw``) of each output, ``delta, delta_conf (factor,
     output)``: the expected shift of the output's density when the factor is fixed, in
@@ -768,7 +1008,7 @@ def delta_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
     value, conf = np.full((g, m), np.nan), np.full((g, m), np.nan)
     # SALib seeds numpy's global generator with `if seed:`, so 0 would not seed: draw a
     # positive int from the study's seed instead.
-    salib_seed = int(as_generator(seed).integers(1, 2 ** 31 - 1))
+    salib_seed = int(as_generator(seed).integers(1, 2**31 - 1))
     for k, name in enumerate(outputs):
         y = np.asarray(results[name].values, dtype=float)[ok]
         if np.ptp(y) == 0.0:
@@ -776,23 +1016,41 @@ def delta_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
             continue
         with _salib_global_state():
             warnings.simplefilter("ignore")  # SALib's notes are returned in si["notes"]
-            si = _salib_delta.analyze(copy.deepcopy(problem), x[ok], y,
-                                      num_resamples=int(num_resamples),
-                                      conf_level=conf_level, print_to_console=False,
-                                      seed=salib_seed, method="delta")
+            si = _salib_delta.analyze(
+                copy.deepcopy(problem),
+                x[ok],
+                y,
+                num_resamples=int(num_resamples),
+                conf_level=conf_level,
+                print_to_console=False,
+                seed=salib_seed,
+                method="delta",
+            )
         value[:, k], conf[:, k] = si["delta_raw"], si["delta_raw_conf"]
-        notes.extend(f"{name}, {f}: {note}" for f, note in zip(design.factors, si["notes"])
-                     if note)
+        notes.extend(f"{name}, {f}: {note}" for f, note in zip(design.factors, si["notes"]) if note)
     level = f"{conf_level:.0%}"
-    data = {"delta": labelled_variable(("factor", "output"), value, "1",
-                          "Borgonovo's moment-independent delta index"),
-            "delta_conf": labelled_variable(("factor", "output"), conf, "1", f"half-width of the {level} "
-                               "bootstrap confidence interval of delta")}
-    attrs = {"delta_method": "SALib.analyze.delta (delta_raw, Plischke et al. 2013)",
-             "delta_num_resamples": int(num_resamples), "delta_conf_level": float(conf_level),
-             "delta_notes": "; ".join(notes)}
-    return xr.Dataset(data, coords={**_uncertainty_factor_coords(design),
-                                    **_output_coords(results, outputs)}, attrs=attrs)
+    data = {
+        "delta": labelled_variable(
+            ("factor", "output"), value, "1", "Borgonovo's moment-independent delta index"
+        ),
+        "delta_conf": labelled_variable(
+            ("factor", "output"),
+            conf,
+            "1",
+            f"half-width of the {level} bootstrap confidence interval of delta",
+        ),
+    }
+    attrs = {
+        "delta_method": "SALib.analyze.delta (delta_raw, Plischke et al. 2013)",
+        "delta_num_resamples": int(num_resamples),
+        "delta_conf_level": float(conf_level),
+        "delta_notes": "; ".join(notes),
+    }
+    return xr.Dataset(
+        data,
+        coords={**_uncertainty_factor_coords(design), **_output_coords(results, outputs)},
+        attrs=attrs,
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -802,14 +1060,17 @@ def delta_indices(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
 def kept_variables(results: xr.Dataset, outputs: Sequence[str]) -> list[str]:
     """``outputs`` and the per-run flags a grid lays out beside them: status, collision and
     (force balance, E8) safe and failed_checks, the first failing check of each cell."""
-    extra = [name for name in ("status", "collision", SAFE_VARIABLE, "failed_checks")
-             if name in results.data_vars and results[name].dims == ("sample",)
-             and name not in outputs]
+    extra = [
+        name
+        for name in ("status", "collision", SAFE_VARIABLE, "failed_checks")
+        if name in results.data_vars and results[name].dims == ("sample",) and name not in outputs
+    ]
     return list(outputs) + extra
 
 
-def sweep_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None
-                  ) -> xr.Dataset:
+def sweep_summary(
+    design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None
+) -> xr.Dataset:
     """The outputs of a sweep design, each run labelled by its sweep.
 
     Dim ``sample``; coords ``sweep`` (sweep name), ``swept_factor``, ``swept_value`` (in the
@@ -823,20 +1084,29 @@ def sweep_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | 
     labels = design.labels
     factor = labels["factor"].astype(str).to_numpy()
     units = [design.units.get(f, "") for f in factor]
-    data = {name: results[name].reset_coords(drop=True).variable
-            for name in kept_variables(results, outputs)}
+    data = {
+        name: results[name].reset_coords(drop=True).variable
+        for name in kept_variables(results, outputs)
+    }
     coords = {
         "sample": ("sample", np.arange(len(design))),
         "sweep": ("sample", labels["sweep"].astype(str).to_numpy(), {"long_name": "sweep"}),
         "swept_factor": ("sample", factor, {"long_name": "factor varied by the sweep"}),
-        "swept_value": ("sample", labels["value"].to_numpy(dtype=float),
-                        {"units": "see swept_units", "long_name": "value of the swept factor"}),
+        "swept_value": (
+            "sample",
+            labels["value"].to_numpy(dtype=float),
+            {"units": "see swept_units", "long_name": "value of the swept factor"},
+        ),
         "swept_units": ("sample", units, {"long_name": "unit of swept_value"}),
     }
     bad = failed_runs(results, outputs)
-    attrs = {"kind": "sweep", "sweeps": ", ".join(dict.fromkeys(labels["sweep"].astype(str))),
-             "n_runs": len(design), "n_failed": int(bad.sum()),
-             "failed_samples": _index_list(bad)}
+    attrs = {
+        "kind": "sweep",
+        "sweeps": ", ".join(dict.fromkeys(labels["sweep"].astype(str))),
+        "n_runs": len(design),
+        "n_failed": int(bad.sum()),
+        "failed_samples": _index_list(bad),
+    }
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -852,17 +1122,26 @@ def sweep_tables(summary: xr.Dataset) -> dict[str, xr.Dataset]:
         factor = str(part["swept_factor"].values[0])
         unit = str(part["swept_units"].values[0])
         long_name = FACTORS[factor].long_name if factor in FACTORS else factor
-        part = part.assign_coords({factor: ("sample", part["swept_value"].values,
-                                            {"units": unit, "long_name": long_name})})
+        part = part.assign_coords(
+            {
+                factor: (
+                    "sample",
+                    part["swept_value"].values,
+                    {"units": unit, "long_name": long_name},
+                )
+            }
+        )
         part = part.swap_dims(sample=factor).drop_vars(
-            ["swept_value", "swept_units", "swept_factor", "sweep"])
+            ["swept_value", "swept_units", "swept_factor", "sweep"]
+        )
         part.attrs = {**summary.attrs, "sweep": name, "swept_factor": factor}
         tables[name] = part
     return tables
 
 
-def grid_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None
-                 ) -> xr.Dataset:
+def grid_summary(
+    design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None
+) -> xr.Dataset:
     """The outputs of a grid design laid out on the grid (one dimension per grid factor).
 
     ``sample_index`` gives the run of each grid cell. Cells a heave bound skipped
@@ -881,20 +1160,36 @@ def grid_summary(design: Design, results: xr.Dataset, outputs: Sequence[str] | N
     data = {}
     for name in kept_variables(results, outputs):
         var = results[name]
-        data[name] = xr.Variable(dims, _on_cells(np.asarray(var.values), run, name).reshape(shape),
-                                 dict(var.attrs))
+        data[name] = xr.Variable(
+            dims, _on_cells(np.asarray(var.values), run, name).reshape(shape), dict(var.attrs)
+        )
     cell_runs = _on_cells(np.arange(len(design)), run, "sample_index").reshape(shape)
-    data["sample_index"] = xr.Variable(dims, cell_runs, {
-        "units": "1", "long_name": "run of each grid cell (-1: outside the heave bound)"})
-    coords = {name: (name, np.asarray(values, dtype=float),
-                     {"units": design.units.get(name, ""),
-                      "long_name": FACTORS[name].long_name if name in FACTORS else name})
-              for name, values in grid.items()}
+    data["sample_index"] = xr.Variable(
+        dims,
+        cell_runs,
+        {"units": "1", "long_name": "run of each grid cell (-1: outside the heave bound)"},
+    )
+    coords = {
+        name: (
+            name,
+            np.asarray(values, dtype=float),
+            {
+                "units": design.units.get(name, ""),
+                "long_name": FACTORS[name].long_name if name in FACTORS else name,
+            },
+        )
+        for name, values in grid.items()
+    }
     if "peak_enhancement" in grid and DNV_LEVEL in grid["peak_enhancement"]:
         coords["peak_enhancement"][2].update(flag_values=DNV_LEVEL, flag_meanings="dnv_rule")
     bad = failed_runs(results, outputs)
-    attrs = {"kind": "grid", "n_runs": len(design), "n_failed": int(bad.sum()),
-             "failed_samples": _index_list(bad), "n_skipped": int((~run).sum())}
+    attrs = {
+        "kind": "grid",
+        "n_runs": len(design),
+        "n_failed": int(bad.sum()),
+        "failed_samples": _index_list(bad),
+        "n_skipped": int((~run).sum()),
+    }
     if "heave_bound" in design.settings:
         attrs["heave_bound"] = design.settings["heave_bound"]
     return xr.Dataset(data, coords=coords, attrs=attrs)
@@ -918,8 +1213,9 @@ def _on_cells(values: np.ndarray, run: np.ndarray, name: str) -> np.ndarray:
     if run.all():
         return values
     text = values.dtype.kind in "UO"
-    cells = np.full(run.size, not_run_fill(name, values.dtype),
-                    dtype=object if text else values.dtype)
+    cells = np.full(
+        run.size, not_run_fill(name, values.dtype), dtype=object if text else values.dtype
+    )
     cells[run] = values
     return cells.astype(str) if text else cells
 
@@ -928,17 +1224,22 @@ def _on_cells(values: np.ndarray, run: np.ndarray, name: str) -> np.ndarray:
 # sea-state operability grid
 
 
-def sea_state_statistics(design: Design, results: xr.Dataset,
-                         outputs: Sequence[str] | None = None, *,
-                         quantiles: Sequence[float] = DEFAULT_QUANTILES,
-                         conf_level: float = 0.95,
-                         unsafe_probability_limit: float = DEFAULT_UNSAFE_PROBABILITY_LIMIT,
-                         failed: str = "refuse") -> xr.Dataset:
+def sea_state_statistics(
+    design: Design,
+    results: xr.Dataset,
+    outputs: Sequence[str] | None = None,
+    *,
+    quantiles: Sequence[float] = DEFAULT_QUANTILES,
+    conf_level: float = 0.95,
+    unsafe_probability_limit: float = DEFAULT_UNSAFE_PROBABILITY_LIMIT,
+    failed: str = "refuse",
+) -> xr.Dataset:
     """P(unsafe) per sea state with its Wilson interval, operability and the limiting Hs
     (seastate-spec §7.1).
 
     Dims ``(significant_wave_height, peak_period)``: ``n_runs``, ``n_failed``, ``n_unsafe``
-    (:func:`unsafe_runs`: not ``safe`` in the force balance, else ``collision``), ``unsafe_probability`` p̂ = k/(n·m),
+    (:func:`unsafe_runs`: not ``safe`` in the force balance, else ``collision``),
+    ``unsafe_probability`` p̂ = k/(n·m),
     ``unsafe_probability_low/high`` (Eq. 7.1 with n the number of distinct seeds of the cell,
     conservative for m > 1 instants per seed, whose windows are correlated),
     ``operable`` (upper bound < P* = ``unsafe_probability_limit``), ``admissible`` (not
@@ -950,32 +1251,40 @@ def sea_state_statistics(design: Design, results: xr.Dataset,
     ``failed="refuse"`` raises on any failed run; ``"drop"`` leaves them out of n.
     """
     if design.kind != "sea_state_grid":
-        raise AnalysisError(f"sea_state_statistics needs a sea_state_grid design, got {design.kind!r}")
+        raise AnalysisError(
+            f"sea_state_statistics needs a sea_state_grid design, got {design.kind!r}"
+        )
     _check_results(design, results)
     outputs = _select_outputs(results, outputs)
     _check_policy(failed, "sea_state_grid")
     if not 0.0 < unsafe_probability_limit < 1.0:
-        raise AnalysisError(f"unsafe_probability_limit = {unsafe_probability_limit!r} must lie in (0, 1)")
+        raise AnalysisError(
+            f"unsafe_probability_limit = {unsafe_probability_limit!r} must lie in (0, 1)"
+        )
     q = np.asarray(quantiles, dtype=float)
     bad = failed_runs(results, outputs)
     if bad.any() and failed == "refuse":
-        raise AnalysisError(f"the sea-state grid refuses failed runs: "
-                            f"{_describe_failed(results, bad)}. Fix them or set analysis "
-                            "failed = \"drop\" (probabilities of the successful runs)")
+        raise AnalysisError(
+            f"the sea-state grid refuses failed runs: "
+            f"{_describe_failed(results, bad)}. Fix them or set analysis "
+            'failed = "drop" (probabilities of the successful runs)'
+        )
     settings = design.settings
     heights = np.asarray(settings["grid"]["significant_wave_height"], dtype=float)
     periods = np.asarray(settings["grid"]["peak_period"], dtype=float)
     admissible = np.asarray(settings["admissible"], dtype=bool)
     instants = int(settings["disconnect_instants"])
     shape = admissible.shape
-    cell = (design.labels["height_index"].to_numpy() * shape[1]
-            + design.labels["period_index"].to_numpy())
+    cell = (
+        design.labels["height_index"].to_numpy() * shape[1]
+        + design.labels["period_index"].to_numpy()
+    )
     ok = ~bad
     unsafe, criterion = unsafe_runs(results)
     unsafe &= ok
     count = lambda mask: np.bincount(cell[mask], minlength=admissible.size).reshape(shape)  # noqa: E731
     n_runs, n_used, n_unsafe = count(np.ones_like(ok)), count(ok), count(unsafe)
-    seeds = np.zeros(admissible.size)          # distinct seeds with a successful run, per cell
+    seeds = np.zeros(admissible.size)  # distinct seeds with a successful run, per cell
     realisation = design.labels["realisation"].to_numpy()
     pairs = np.unique(np.stack([cell[ok], realisation[ok]]), axis=1)
     np.add.at(seeds, pairs[0], 1.0)
@@ -1003,36 +1312,61 @@ def sea_state_statistics(design: Design, results: xr.Dataset,
     dims = ("significant_wave_height", "peak_period")
     data = {
         "n_runs": labelled_variable(dims, n_runs, "1", "runs of the cell"),
-        "n_failed": labelled_variable(dims, n_runs - n_used, "1", "failed runs of the cell (left out)"),
+        "n_failed": labelled_variable(
+            dims, n_runs - n_used, "1", "failed runs of the cell (left out)"
+        ),
         "n_unsafe": labelled_variable(dims, n_unsafe, "1", f"unsafe runs ({criterion})"),
         "unsafe_probability": labelled_variable(dims, p_hat, "1", f"P(unsafe) = P({criterion})"),
-        "unsafe_probability_low": labelled_variable(dims, low, "1", f"lower end of the {level} Wilson "
-                                       "score interval of P(unsafe)"),
-        "unsafe_probability_high": labelled_variable(dims, high, "1", f"upper end of the {level} Wilson "
-                                        "score interval of P(unsafe)"),
-        "operable": labelled_variable(dims, operable, "1", f"upper bound of P(unsafe) below "
-                         f"{unsafe_probability_limit:g}"),
-        "admissible": labelled_variable(dims, admissible, "1", "sea state not steeper than "
-                           f"{settings['max_steepness']:g} (run)"),
-        "quantiles": labelled_variable(("quantile", "output") + dims, table, _output_unit(results, outputs),
-                          "empirical quantiles per cell (linear interpolation)"),
+        "unsafe_probability_low": labelled_variable(
+            dims, low, "1", f"lower end of the {level} Wilson score interval of P(unsafe)"
+        ),
+        "unsafe_probability_high": labelled_variable(
+            dims, high, "1", f"upper end of the {level} Wilson score interval of P(unsafe)"
+        ),
+        "operable": labelled_variable(
+            dims, operable, "1", f"upper bound of P(unsafe) below {unsafe_probability_limit:g}"
+        ),
+        "admissible": labelled_variable(
+            dims, admissible, "1", f"sea state not steeper than {settings['max_steepness']:g} (run)"
+        ),
+        "quantiles": labelled_variable(
+            ("quantile", "output") + dims,
+            table,
+            _output_unit(results, outputs),
+            "empirical quantiles per cell (linear interpolation)",
+        ),
         "limiting_significant_wave_height": labelled_variable(
-            ("peak_period",), limiting, "m", "largest Hs up to which every admissible cell "
-            "is operable (0: none)"),
+            ("peak_period",),
+            limiting,
+            "m",
+            "largest Hs up to which every admissible cell is operable (0: none)",
+        ),
     }
     coords = {
-        "significant_wave_height": ("significant_wave_height", heights,
-                                    {"units": "m", "long_name": FACTORS[
-                                        "significant_wave_height"].long_name}),
-        "peak_period": ("peak_period", periods,
-                        {"units": "s", "long_name": FACTORS["peak_period"].long_name}),
+        "significant_wave_height": (
+            "significant_wave_height",
+            heights,
+            {"units": "m", "long_name": FACTORS["significant_wave_height"].long_name},
+        ),
+        "peak_period": (
+            "peak_period",
+            periods,
+            {"units": "s", "long_name": FACTORS["peak_period"].long_name},
+        ),
         "quantile": ("quantile", q, {"units": "1", "long_name": "probability level"}),
         **_output_coords(results, outputs),
     }
-    attrs = {"kind": "sea_state_grid", "n_runs": len(design), "n_failed": int(bad.sum()),
-             "failed_samples": _index_list(bad), "failed_policy": failed,
-             "conf_level": float(conf_level),
-             "unsafe_probability_limit": float(unsafe_probability_limit),
-             "unsafe_criterion": criterion, "unsafe_interval": "Wilson score, n = seeds",
-             "realisations": int(settings["realisations"]), "disconnect_instants": instants}
+    attrs = {
+        "kind": "sea_state_grid",
+        "n_runs": len(design),
+        "n_failed": int(bad.sum()),
+        "failed_samples": _index_list(bad),
+        "failed_policy": failed,
+        "conf_level": float(conf_level),
+        "unsafe_probability_limit": float(unsafe_probability_limit),
+        "unsafe_criterion": criterion,
+        "unsafe_interval": "Wilson score, n = seeds",
+        "realisations": int(settings["realisations"]),
+        "disconnect_instants": instants,
+    }
     return xr.Dataset(data, coords=coords, attrs=attrs)

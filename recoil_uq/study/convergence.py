@@ -21,8 +21,9 @@ in the same order as the point estimates'.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -30,8 +31,17 @@ import xarray as xr
 from recoil_uq.study.analysis import AnalysisError, sobol_indices
 from recoil_uq.study.designs import Design
 
-__all__ = ["sobol_prefix", "prefix_sizes", "sobol_convergence", "top_order_probability",
-           "widest_interval", "StopRule", "STOP_REASONS", "MIN_PREFIX", "TOP"]
+__all__ = [
+    "sobol_prefix",
+    "prefix_sizes",
+    "sobol_convergence",
+    "top_order_probability",
+    "widest_interval",
+    "StopRule",
+    "STOP_REASONS",
+    "MIN_PREFIX",
+    "TOP",
+]
 
 #: Smallest prefix re-analysed: fewer base samples give no useful bootstrap interval.
 MIN_PREFIX = 16
@@ -50,9 +60,15 @@ def sobol_prefix(design: Design, n: int) -> Design:
     if not 1 <= n <= total:
         raise ValueError(f"n = {n!r} must lie in [1, {total}]")
     rows = n * (len(design) // total)
-    return Design("sobol", design.samples.iloc[:rows], design.factors, design.problem,
-                  design.labels.iloc[:rows], {**design.settings, "n": int(n)},
-                  dict(design.units))
+    return Design(
+        "sobol",
+        design.samples.iloc[:rows],
+        design.factors,
+        design.problem,
+        design.labels.iloc[:rows],
+        {**design.settings, "n": int(n)},
+        dict(design.units),
+    )
 
 
 def prefix_sizes(n: int, min_n: int = MIN_PREFIX) -> list[int]:
@@ -80,14 +96,26 @@ def top_order_probability(indices: xr.Dataset, top: int = TOP) -> xr.DataArray:
         order = np.argsort(-point[:, j], kind="stable")[:k]
         orders = np.argsort(-samples[:, :, j], axis=1, kind="stable")[:, :k]
         share[j] = float(np.mean(np.all(orders == order, axis=1)))
-    return xr.DataArray(share, dims=("output",), coords={"output": indices["output"].values},
-                        attrs={"units": "1", "long_name": f"share of bootstrap resamples in "
-                               f"which the top-{k} order by ST holds"})
+    return xr.DataArray(
+        share,
+        dims=("output",),
+        coords={"output": indices["output"].values},
+        attrs={
+            "units": "1",
+            "long_name": f"share of bootstrap resamples in which the top-{k} order by ST holds",
+        },
+    )
 
 
-def sobol_convergence(design: Design, results: xr.Dataset,
-                      outputs: Sequence[str] | None = None, *, min_n: int = MIN_PREFIX,
-                      top: int = TOP, **options: Any) -> xr.Dataset:
+def sobol_convergence(
+    design: Design,
+    results: xr.Dataset,
+    outputs: Sequence[str] | None = None,
+    *,
+    min_n: int = MIN_PREFIX,
+    top: int = TOP,
+    **options: Any,
+) -> xr.Dataset:
     """S1, ST and their intervals on every power-of-two prefix of a Sobol' design.
 
     Parameters
@@ -118,8 +146,14 @@ def sobol_convergence(design: Design, results: xr.Dataset,
     for n in sizes:
         part = sobol_prefix(design, n)
         try:
-            indices = sobol_indices(part, results.isel(sample=slice(0, len(part))), outputs,
-                                    calc_second_order=False, keep_resamples=True, **options)
+            indices = sobol_indices(
+                part,
+                results.isel(sample=slice(0, len(part))),
+                outputs,
+                calc_second_order=False,
+                keep_resamples=True,
+                **options,
+            )
         except AnalysisError as error:
             if n == sizes[-1]:
                 raise
@@ -127,22 +161,45 @@ def sobol_convergence(design: Design, results: xr.Dataset,
             rows.append(None)
             continue
         template = indices
-        last = xr.Dataset({**{name: indices[name] for name in _INDICES},
-                           "top_order_probability": top_order_probability(indices, top)})
+        last = xr.Dataset(
+            {
+                **{name: indices[name] for name in _INDICES},
+                "top_order_probability": top_order_probability(indices, top),
+            }
+        )
         rows.append(last)
     empty = xr.full_like(last, np.nan)
-    ds = xr.concat([empty if row is None else row for row in rows], dim="n_base",
-                   coords="minimal", compat="equals", join="exact")
-    ds = ds.assign_coords(n_base=("n_base", np.asarray(sizes, dtype=np.int64),
-                                  {"units": "1", "long_name": "number of base samples N"}))
-    ds = ds.assign_coords(n_runs=("n_base", np.asarray(sizes) * (len(design) //
-                                                                 int(design.settings["n"])),
-                                  {"units": "1", "long_name": "model runs of the prefix"}))
-    ds.attrs = {"kind": "sobol_convergence", "method": template.attrs["method"],
-                "conf_level": template.attrs["conf_level"],
-                "num_resamples": template.attrs["num_resamples"],
-                "ranking_index": "ST", "ranking_top": int(min(top, ds.sizes["factor"])),
-                "n_base_samples": int(design.settings["n"]), "notes": "; ".join(notes)}
+    ds = xr.concat(
+        [empty if row is None else row for row in rows],
+        dim="n_base",
+        coords="minimal",
+        compat="equals",
+        join="exact",
+    )
+    ds = ds.assign_coords(
+        n_base=(
+            "n_base",
+            np.asarray(sizes, dtype=np.int64),
+            {"units": "1", "long_name": "number of base samples N"},
+        )
+    )
+    ds = ds.assign_coords(
+        n_runs=(
+            "n_base",
+            np.asarray(sizes) * (len(design) // int(design.settings["n"])),
+            {"units": "1", "long_name": "model runs of the prefix"},
+        )
+    )
+    ds.attrs = {
+        "kind": "sobol_convergence",
+        "method": template.attrs["method"],
+        "conf_level": template.attrs["conf_level"],
+        "num_resamples": template.attrs["num_resamples"],
+        "ranking_index": "ST",
+        "ranking_top": int(min(top, ds.sizes["factor"])),
+        "n_base_samples": int(design.settings["n"]),
+        "notes": "; ".join(notes),
+    }
     return ds
 
 
@@ -160,8 +217,7 @@ def widest_interval(indices: xr.Dataset) -> tuple[float, str]:
         i, j = np.unravel_index(np.nanargmax(width.values), width.shape)
         if width.values[i, j] > widest:
             widest = float(width.values[i, j])
-            where = (f"{key} of {indices['factor'].values[i]} for "
-                     f"{indices['output'].values[j]}")
+            where = f"{key} of {indices['factor'].values[i]} for {indices['output'].values[j]}"
     return widest, where
 
 
@@ -181,7 +237,7 @@ class StopRule:
     ci_width: float
     max_n: int
 
-    def reason(self, indices: xr.Dataset, n: int) -> "str | None":
+    def reason(self, indices: xr.Dataset, n: int) -> str | None:
         """Why to stop at ``n`` base samples with these ``indices`` (one of
         :data:`STOP_REASONS`), or None to double N."""
         if widest_interval(indices)[0] <= self.ci_width:
@@ -194,15 +250,24 @@ class StopRule:
         """One sentence: why the study stopped where it did."""
         width, where = widest_interval(indices)
         if reason == "ci_width":
-            return (f"stopped at N = {n}: every S1 and ST interval is at most "
-                    f"{self.ci_width:g} wide (widest {width:.4f}, {where})")
-        return (f"stopped at max_n = {n} before the intervals converged: the widest, {where}, "
-                f"is {width:.4f} > ci_width = {self.ci_width:g}")
+            return (
+                f"stopped at N = {n}: every S1 and ST interval is at most "
+                f"{self.ci_width:g} wide (widest {width:.4f}, {where})"
+            )
+        return (
+            f"stopped at max_n = {n} before the intervals converged: the widest, {where}, "
+            f"is {width:.4f} > ci_width = {self.ci_width:g}"
+        )
 
-    def attrs(self, indices: xr.Dataset, n: int, reason: str,
-              stages: Sequence[int]) -> dict[str, Any]:
+    def attrs(
+        self, indices: xr.Dataset, n: int, reason: str, stages: Sequence[int]
+    ) -> dict[str, Any]:
         """The attributes that record the stop in the datasets of a study."""
-        return {"stop_ci_width": float(self.ci_width), "stop_max_n": int(self.max_n),
-                "stop_reason": reason, "stop_message": self.describe(indices, n, reason),
-                "stop_widest_interval": widest_interval(indices)[0],
-                "stop_stages": ", ".join(str(s) for s in stages)}
+        return {
+            "stop_ci_width": float(self.ci_width),
+            "stop_max_n": int(self.max_n),
+            "stop_reason": reason,
+            "stop_message": self.describe(indices, n, reason),
+            "stop_widest_interval": widest_interval(indices)[0],
+            "stop_stages": ", ".join(str(s) for s in stages),
+        }

@@ -34,27 +34,54 @@ from __future__ import annotations
 import copy
 import itertools
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import stats
-from scipy.stats import qmc
 from SALib.sample import morris as _salib_morris
 from SALib.sample import sobol as _salib_sobol
+from scipy import stats
+from scipy.stats import qmc
 
 from recoil_uq.errors import StudyError
 
-__all__ = ["KINDS", "SENSITIVITY_KINDS", "UNCERTAINTY_KINDS", "DISTRIBUTIONS", "Design",
-           "FactorRange", "HeaveBound", "Distribution", "DistributionError", "Sweep", "as_generator",
-           "sweep_design", "grid_design", "morris_design", "sobol_design",
-           "uncertainty_design", "sea_state_grid_design", "study_wave_seeds",
-           "wave_steepness", "SEED_STRIDE", "DNV_LEVEL"]
+__all__ = [
+    "KINDS",
+    "SENSITIVITY_KINDS",
+    "UNCERTAINTY_KINDS",
+    "DISTRIBUTIONS",
+    "Design",
+    "FactorRange",
+    "HeaveBound",
+    "Distribution",
+    "DistributionError",
+    "Sweep",
+    "as_generator",
+    "sweep_design",
+    "grid_design",
+    "morris_design",
+    "sobol_design",
+    "uncertainty_design",
+    "sea_state_grid_design",
+    "study_wave_seeds",
+    "wave_steepness",
+    "SEED_STRIDE",
+    "DNV_LEVEL",
+]
 
 #: Design kinds, in the order the docs present them.
-KINDS = ("sweep", "grid", "morris", "sobol", "monte_carlo", "latin_hypercube", "sea_state_grid",
-         "settings")
+KINDS = (
+    "sweep",
+    "grid",
+    "morris",
+    "sobol",
+    "monte_carlo",
+    "latin_hypercube",
+    "sea_state_grid",
+    "settings",
+)
 #: Wave seeds of a study: ``study.seed·SEED_STRIDE + i`` for realisation i (seastate-spec §7.1).
 SEED_STRIDE = 2**20
 #: Gravity of the steepness filter [m/s²] (seastate-spec §1.3).
@@ -77,7 +104,7 @@ DISTRIBUTIONS: dict[str, tuple[str, ...]] = {
 }
 
 
-def as_generator(seed: "int | np.random.SeedSequence | None") -> np.random.Generator:
+def as_generator(seed: int | np.random.SeedSequence | None) -> np.random.Generator:
     """The one place where a seed becomes a ``numpy.random.Generator``.
 
     ``None`` draws fresh entropy (not reproducible); an ``int >= 0`` or a ``SeedSequence``
@@ -88,8 +115,9 @@ def as_generator(seed: "int | np.random.SeedSequence | None") -> np.random.Gener
     if seed is None:
         return np.random.default_rng()
     if isinstance(seed, (bool, np.bool_)):
-        raise TypeError(f"seed must be an int >= 0, a numpy.random.SeedSequence or None, "
-                        f"got {seed!r}")
+        raise TypeError(
+            f"seed must be an int >= 0, a numpy.random.SeedSequence or None, got {seed!r}"
+        )
     if isinstance(seed, (int, np.integer)):
         if seed < 0:
             raise ValueError(f"seed must be >= 0, got {seed}")
@@ -97,11 +125,17 @@ def as_generator(seed: "int | np.random.SeedSequence | None") -> np.random.Gener
     if isinstance(seed, np.random.SeedSequence):
         # A copy in the same state: samplers spawn children from the generator's seed
         # sequence, which would otherwise advance the caller's and change the next design.
-        return np.random.default_rng(np.random.SeedSequence(
-            seed.entropy, spawn_key=seed.spawn_key, pool_size=seed.pool_size,
-            n_children_spawned=seed.n_children_spawned))
-    raise TypeError("seed must be an int >= 0, a numpy.random.SeedSequence or None, "
-                    f"got {type(seed).__name__}")
+        return np.random.default_rng(
+            np.random.SeedSequence(
+                seed.entropy,
+                spawn_key=seed.spawn_key,
+                pool_size=seed.pool_size,
+                n_children_spawned=seed.n_children_spawned,
+            )
+        )
+    raise TypeError(
+        f"seed must be an int >= 0, a numpy.random.SeedSequence or None, got {type(seed).__name__}"
+    )
 
 
 @dataclass(frozen=True)
@@ -130,8 +164,7 @@ class HeaveBound:
             if value is not None and not float(value) > 0.0:
                 raise ValueError(f"{name} = {value!r} must be > 0")
         if self.max_velocity is None and self.max_acceleration is None:
-            raise ValueError("a heave bound needs max_velocity [m/s] or max_acceleration "
-                             "[m/s2]")
+            raise ValueError("a heave bound needs max_velocity [m/s] or max_acceleration [m/s2]")
 
     def limit(self, frequency: np.ndarray) -> np.ndarray:
         """``A_max(ω)`` of Eq. 7.2 [unit of the amplitude] at ``frequency`` [rad/s]."""
@@ -196,13 +229,16 @@ class FactorRange:
     @property
     def heave_bound(self) -> HeaveBound:
         """The bound of a bounded factor, capped at ``high``."""
-        return HeaveBound(self.max_velocity, self.max_acceleration, self.high, self.name,
-                          self.frequency)
+        return HeaveBound(
+            self.max_velocity, self.max_acceleration, self.high, self.name, self.frequency
+        )
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
-            raise ValueError(f"factor {self.name!r}: range [{self.low!r}, {self.high!r}] must "
-                             "be finite with low < high")
+            raise ValueError(
+                f"factor {self.name!r}: range [{self.low!r}, {self.high!r}] must "
+                "be finite with low < high"
+            )
 
 
 class DistributionError(StudyError):
@@ -237,8 +273,10 @@ class Distribution:
 
     def __post_init__(self) -> None:
         if self.kind not in DISTRIBUTIONS:
-            raise DistributionError(f"unknown distribution {self.kind!r}; allowed: "
-                                    f"{', '.join(DISTRIBUTIONS)}", "distribution")
+            raise DistributionError(
+                f"unknown distribution {self.kind!r}; allowed: {', '.join(DISTRIBUTIONS)}",
+                "distribution",
+            )
         given = dict(self.params)
         expected = DISTRIBUTIONS[self.kind]
         missing = [p for p in expected if p not in given]
@@ -248,12 +286,16 @@ class Distribution:
                 f"{self.kind} takes parameters {', '.join(expected)}"
                 + (f"; missing {', '.join(missing)}" if missing else "")
                 + (f"; unknown {', '.join(extra)}" if extra else ""),
-                (missing or extra)[0])
+                (missing or extra)[0],
+            )
         values = {}
         for p in expected:
             v = given[p]
-            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)) \
-                    or not math.isfinite(float(v)):
+            if (
+                isinstance(v, (bool, np.bool_))
+                or not isinstance(v, (int, float, np.number))
+                or not math.isfinite(float(v))
+            ):
                 raise DistributionError(f"{p} = {v!r} must be a finite real number", p)
             values[p] = float(v)
         _check_distribution(self.kind, values)
@@ -299,11 +341,13 @@ def _check_distribution(kind: str, p: Mapping[str, float]) -> None:
     if "low" in p and not p["low"] < p["high"]:
         raise DistributionError(f"high = {p['high']:g} must be > low = {p['low']:g}", "high")
     if kind == "triangular" and not p["low"] <= p["mode"] <= p["high"]:
-        raise DistributionError(f"mode = {p['mode']:g} must lie in [low, high] = "
-                                f"[{p['low']:g}, {p['high']:g}]", "mode")
+        raise DistributionError(
+            f"mode = {p['mode']:g} must lie in [low, high] = [{p['low']:g}, {p['high']:g}]", "mode"
+        )
     if kind == "truncnormal" and not p["low"] <= p["mean"] <= p["high"]:
-        raise DistributionError(f"mean = {p['mean']:g} must lie in [low, high] = "
-                                f"[{p['low']:g}, {p['high']:g}]", "mean")
+        raise DistributionError(
+            f"mean = {p['mean']:g} must lie in [low, high] = [{p['low']:g}, {p['high']:g}]", "mean"
+        )
 
 
 @dataclass(frozen=True)
@@ -323,8 +367,9 @@ class Sweep:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "values", tuple(float(v) for v in self.values))
-        object.__setattr__(self, "fixed", tuple((str(k), float(v))
-                                                for k, v in dict(self.fixed).items()))
+        object.__setattr__(
+            self, "fixed", tuple((str(k), float(v)) for k, v in dict(self.fixed).items())
+        )
         if not self.values:
             raise ValueError(f"sweep {self.name!r}: give at least one value")
         if self.factor in dict(self.fixed):
@@ -377,14 +422,19 @@ class Design:
 
 
 def _frame(columns: Mapping[str, np.ndarray], n: int) -> pd.DataFrame:
-    frame = pd.DataFrame({name: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
-                          for name, v in columns.items()})
+    frame = pd.DataFrame(
+        {
+            name: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+            for name, v in columns.items()
+        }
+    )
     frame.index = pd.RangeIndex(n, name="sample")
     return frame
 
 
-def _with_base(varied: Mapping[str, np.ndarray], base: Mapping[str, float] | None, n: int
-               ) -> pd.DataFrame:
+def _with_base(
+    varied: Mapping[str, np.ndarray], base: Mapping[str, float] | None, n: int
+) -> pd.DataFrame:
     """Columns of ``base`` in its order (varied ones replaced), then the other varied ones."""
     base = dict(base or {})
     columns = {name: varied.get(name, value) for name, value in base.items()}
@@ -398,8 +448,9 @@ def _labels(n: int, **columns: Any) -> pd.DataFrame:
     return frame
 
 
-def sweep_design(sweeps: Sequence[Sweep], base: Mapping[str, float], *,
-                 units: Mapping[str, str] | None = None) -> Design:
+def sweep_design(
+    sweeps: Sequence[Sweep], base: Mapping[str, float], *, units: Mapping[str, str] | None = None
+) -> Design:
     """One-at-a-time sweeps, one after the other; every run not swept is at ``base``.
 
     Parameters
@@ -422,17 +473,21 @@ def sweep_design(sweeps: Sequence[Sweep], base: Mapping[str, float], *,
     for s in sweeps:
         for key in (s.factor, *dict(s.fixed)):
             if key not in base:
-                raise ValueError(f"sweep {s.name!r}: {key!r} is not a column of base "
-                                 f"({list(base)})")
+                raise ValueError(
+                    f"sweep {s.name!r}: {key!r} is not a column of base ({list(base)})"
+                )
         own = pd.DataFrame([{**base, **dict(s.fixed), s.factor: value} for value in s.values])
         inside = np.ones(len(own), dtype=bool)
         if s.heave_bound is not None:
             inside = s.heave_bound.inside(own)
-            skipped += [{"sweep": s.name, **point}
-                        for point in _outside_points(own[~inside], s.heave_bound)]
+            skipped += [
+                {"sweep": s.name, **point} for point in _outside_points(own[~inside], s.heave_bound)
+            ]
             if not inside.any():
-                raise ValueError(f"sweep {s.name!r}: every value lies outside the heave bound "
-                                 f"{s.heave_bound.describe()}")
+                raise ValueError(
+                    f"sweep {s.name!r}: every value lies outside the heave bound "
+                    f"{s.heave_bound.describe()}"
+                )
         for value, row in zip(np.asarray(s.values)[inside], own[inside].itertuples(index=False)):
             rows.append(list(row))
             sweep_col.append(s.name)
@@ -443,18 +498,25 @@ def sweep_design(sweeps: Sequence[Sweep], base: Mapping[str, float], *,
     samples = _frame({c: array[:, j] for j, c in enumerate(base)}, n)
     labels = _labels(n, sweep=sweep_col, factor=factor_col, value=np.array(value_col))
     varied = tuple(dict.fromkeys(s.factor for s in sweeps))
-    settings = {"sweeps": [{"name": s.name, "factor": s.factor, "values": list(s.values),
-                            "fixed": dict(s.fixed)}
-                           | ({"heave_bound": s.heave_bound.describe()} if s.heave_bound else {})
-                           for s in sweeps]}
+    settings = {
+        "sweeps": [
+            {"name": s.name, "factor": s.factor, "values": list(s.values), "fixed": dict(s.fixed)}
+            | ({"heave_bound": s.heave_bound.describe()} if s.heave_bound else {})
+            for s in sweeps
+        ]
+    }
     if any(s.heave_bound for s in sweeps):
         settings["skipped"] = skipped
     return Design("sweep", samples, varied, None, labels, settings, _units(samples, units))
 
 
-def grid_design(values: Mapping[str, Sequence[float]], base: Mapping[str, float] | None = None,
-                *, units: Mapping[str, str] | None = None,
-                heave_bound: HeaveBound | None = None) -> Design:
+def grid_design(
+    values: Mapping[str, Sequence[float]],
+    base: Mapping[str, float] | None = None,
+    *,
+    units: Mapping[str, str] | None = None,
+    heave_bound: HeaveBound | None = None,
+) -> Design:
     """Full factorial grid over ``values`` (C order: the last factor varies fastest).
 
     Parameters
@@ -477,37 +539,44 @@ def grid_design(values: Mapping[str, Sequence[float]], base: Mapping[str, float]
         if array.size == 0:
             raise ValueError(f"grid factor {name!r}: give at least one value")
         if np.unique(array).size != array.size:
-            raise ValueError(f"grid factor {name!r}: values must be distinct, got "
-                             f"{array.tolist()}")
+            raise ValueError(f"grid factor {name!r}: values must be distinct, got {array.tolist()}")
         levels[name] = array
     cells = np.array(list(itertools.product(*levels.values())), dtype=float)
-    samples = _with_base({name: cells[:, j] for j, name in enumerate(levels)}, base,
-                         len(cells))
-    settings = {"grid": {name: a.tolist() for name, a in levels.items()},
-                "shape": [a.size for a in levels.values()]}
+    samples = _with_base({name: cells[:, j] for j, name in enumerate(levels)}, base, len(cells))
+    settings = {
+        "grid": {name: a.tolist() for name, a in levels.items()},
+        "shape": [a.size for a in levels.values()],
+    }
     if heave_bound is not None:
         inside = heave_bound.inside(samples)
         if not inside.any():
-            raise ValueError(f"every grid cell lies outside the heave bound "
-                             f"{heave_bound.describe()}")
-        settings.update(heave_bound=heave_bound.describe(),
-                        skipped=_outside_points(samples[~inside], heave_bound, tuple(levels)),
-                        skipped_cell_index=np.flatnonzero(~inside).tolist())
+            raise ValueError(
+                f"every grid cell lies outside the heave bound {heave_bound.describe()}"
+            )
+        settings.update(
+            heave_bound=heave_bound.describe(),
+            skipped=_outside_points(samples[~inside], heave_bound, tuple(levels)),
+            skipped_cell_index=np.flatnonzero(~inside).tolist(),
+        )
         samples = samples[inside].reset_index(drop=True)
         samples.index = pd.RangeIndex(len(samples), name="sample")
     n = len(samples)
-    return Design("grid", samples, tuple(levels), None, _labels(n), settings,
-                  _units(samples, units))
+    return Design(
+        "grid", samples, tuple(levels), None, _labels(n), settings, _units(samples, units)
+    )
 
 
-def _outside_points(rows: pd.DataFrame, bound: HeaveBound, factors: Sequence[str] = ()
-                    ) -> list[dict[str, float]]:
+def _outside_points(
+    rows: pd.DataFrame, bound: HeaveBound, factors: Sequence[str] = ()
+) -> list[dict[str, float]]:
     """The rows a heave bound skips, for ``design.settings``: their ``factors``, amplitude,
     frequency and A_max."""
     columns = list(dict.fromkeys([*factors, bound.amplitude, bound.frequency]))
     limit = bound.limit(rows[bound.frequency].to_numpy())
-    return [{**{c: float(row[c]) for c in columns}, f"{bound.amplitude}_limit": float(a)}
-            for (_, row), a in zip(rows.iterrows(), limit)]
+    return [
+        {**{c: float(row[c]) for c in columns}, f"{bound.amplitude}_limit": float(a)}
+        for (_, row), a in zip(rows.iterrows(), limit)
+    ]
 
 
 def _problem(factors: Sequence[FactorRange]) -> tuple[dict, list[str]]:
@@ -520,15 +589,22 @@ def _problem(factors: Sequence[FactorRange]) -> tuple[dict, list[str]]:
     groups = [f.group if f.group is not None else f.name for f in factors]
     for f in factors:
         if f.group is not None and f.group in names and f.group != f.name:
-            raise ValueError(f"group name {f.group!r} is also the name of a factor; "
-                             "choose a different group name")
+            raise ValueError(
+                f"group name {f.group!r} is also the name of a factor; "
+                "choose a different group name"
+            )
     if len(set(groups)) < 2:
         # One group (or one factor) has S1 = ST = 1 by definition; and SALib's Sobol'
         # sampler silently ignores a single group while its analyzer does not.
-        raise ValueError(f"a sensitivity design needs at least 2 factors or groups, got "
-                         f"{len(set(groups))} ({', '.join(dict.fromkeys(groups))})")
-    problem = {"num_vars": len(factors), "names": names,
-               "bounds": [[float(f.low), float(f.high)] for f in factors]}
+        raise ValueError(
+            f"a sensitivity design needs at least 2 factors or groups, got "
+            f"{len(set(groups))} ({', '.join(dict.fromkeys(groups))})"
+        )
+    problem = {
+        "num_vars": len(factors),
+        "names": names,
+        "bounds": [[float(f.low), float(f.high)] for f in factors],
+    }
     if any(f.group is not None for f in factors):
         problem["groups"] = groups
     return problem, list(dict.fromkeys(groups))
@@ -543,16 +619,21 @@ def _clipped(factors: Sequence[FactorRange], scaled: np.ndarray) -> dict[str, np
     return {f.name: np.clip(scaled[:, j], f.low, f.high) for j, f in enumerate(factors)}
 
 
-def _bounded(factors: Sequence[FactorRange], samples: pd.DataFrame, labels: pd.DataFrame
-             ) -> dict[str, str]:
+def _bounded(
+    factors: Sequence[FactorRange], samples: pd.DataFrame, labels: pd.DataFrame
+) -> dict[str, str]:
     """Map each bounded factor's column from [low, high] into its bound
     (:func:`_into_bound`); returns the ``bounded`` design setting: name -> the rule."""
-    return {f.name: _into_bound(samples, labels, f.heave_bound, f.low, f.high)
-            for f in factors if f.bounded}
+    return {
+        f.name: _into_bound(samples, labels, f.heave_bound, f.low, f.high)
+        for f in factors
+        if f.bounded
+    }
 
 
-def _into_bound(samples: pd.DataFrame, labels: pd.DataFrame, bound: HeaveBound, low: float,
-                high: float) -> str:
+def _into_bound(
+    samples: pd.DataFrame, labels: pd.DataFrame, bound: HeaveBound, low: float, high: float
+) -> str:
     """Map the amplitude column x from [low, high] to ``low + u·(A_max(ω) − low)`` with
     ``u = (x − low)/(high − low)`` and A_max capped at ``high`` (seastate-spec §7.3).
 
@@ -562,20 +643,30 @@ def _into_bound(samples: pd.DataFrame, labels: pd.DataFrame, bound: HeaveBound, 
     """
     name = bound.amplitude
     if name not in samples.columns or bound.frequency not in samples.columns:
-        raise ValueError(f"factor {name!r}: its bound needs the columns {name!r} and "
-                         f"{bound.frequency!r}")
-    capped = HeaveBound(bound.max_velocity, bound.max_acceleration,
-                        min(float(bound.max_amplitude), float(high)), name, bound.frequency)
+        raise ValueError(
+            f"factor {name!r}: its bound needs the columns {name!r} and {bound.frequency!r}"
+        )
+    capped = HeaveBound(
+        bound.max_velocity,
+        bound.max_acceleration,
+        min(float(bound.max_amplitude), float(high)),
+        name,
+        bound.frequency,
+    )
     sampled = samples[name].to_numpy()
     limit = capped.limit(samples[bound.frequency].to_numpy())
     if np.any(limit < low):
-        raise ValueError(f"factor {name!r}: A_max(omega) falls below low = {low:g} for "
-                         f"{bound.frequency} up to {samples[bound.frequency].max():g}")
+        raise ValueError(
+            f"factor {name!r}: A_max(omega) falls below low = {low:g} for "
+            f"{bound.frequency} up to {samples[bound.frequency].max():g}"
+        )
     labels[f"{name} (unbounded)"] = sampled
     samples[name] = low + (sampled - low) / (high - low) * (limit - low)
-    return (f"u = (x - {low:g})/({high:g} - {low:g}) on [0, 1], x as sampled; "
-            f"{name} = {low:g} + u (A_max - {low:g}), A_max = {capped.formula()} "
-            "(seastate-spec Eq. 7.2)")
+    return (
+        f"u = (x - {low:g})/({high:g} - {low:g}) on [0, 1], x as sampled; "
+        f"{name} = {low:g} + u (A_max - {low:g}), A_max = {capped.formula()} "
+        "(seastate-spec Eq. 7.2)"
+    )
 
 
 def _members(factors: Sequence[FactorRange]) -> dict[str, list[str]]:
@@ -585,10 +676,15 @@ def _members(factors: Sequence[FactorRange]) -> dict[str, list[str]]:
     return members
 
 
-def sobol_design(factors: Sequence[FactorRange], n: int, *, second_order: bool = False,
-                 seed: "int | np.random.SeedSequence | None" = None,
-                 base: Mapping[str, float] | None = None,
-                 units: Mapping[str, str] | None = None) -> Design:
+def sobol_design(
+    factors: Sequence[FactorRange],
+    n: int,
+    *,
+    second_order: bool = False,
+    seed: int | np.random.SeedSequence | None = None,
+    base: Mapping[str, float] | None = None,
+    units: Mapping[str, str] | None = None,
+) -> Design:
     """Saltelli's cross-sampling of a scrambled Sobol' sequence (``SALib.sample.sobol``).
 
     Gives ``n (G + 2)`` runs, or ``n (2 G + 2)`` with ``second_order``, G being the number of
@@ -609,38 +705,61 @@ def sobol_design(factors: Sequence[FactorRange], n: int, *, second_order: bool =
     base : mapping, optional
         Values of the other columns of ``samples``.
     """
-    if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) \
-            or n < 2 or n & (n - 1):
-        raise ValueError(f"n = {n!r}: the number of Sobol' base samples must be a power of two "
-                         ">= 2 (e.g. 512, 1024, 2048)")
+    if (
+        isinstance(n, (bool, np.bool_))
+        or not isinstance(n, (int, np.integer))
+        or n < 2
+        or n & (n - 1)
+    ):
+        raise ValueError(
+            f"n = {n!r}: the number of Sobol' base samples must be a power of two "
+            ">= 2 (e.g. 512, 1024, 2048)"
+        )
     problem, group_names = _problem(factors)
     rng = as_generator(seed)
-    unit_sample = _salib_sobol.sample(copy.deepcopy(problem), int(n),
-                                      calc_second_order=bool(second_order), scramble=True,
-                                      seed=rng)
+    unit_sample = _salib_sobol.sample(
+        copy.deepcopy(problem),
+        int(n),
+        calc_second_order=bool(second_order),
+        scramble=True,
+        seed=rng,
+    )
     g = len(group_names)
     step = 2 * g + 2 if second_order else g + 2
     rows = len(unit_sample)
     position = np.arange(rows) % step
-    matrix = np.where(position == 0, "A",
-                      np.where(position == step - 1, "B",
-                               np.where(position <= g, "AB", "BA"))).astype(object)
+    matrix = np.where(
+        position == 0, "A", np.where(position == step - 1, "B", np.where(position <= g, "AB", "BA"))
+    ).astype(object)
     moved_index = np.where(position <= g, position - 1, position - 1 - g)
-    moved = np.array([group_names[i] if m in ("AB", "BA") else ""
-                      for i, m in zip(moved_index, matrix)], dtype=object)
+    moved = np.array(
+        [group_names[i] if m in ("AB", "BA") else "" for i, m in zip(moved_index, matrix)],
+        dtype=object,
+    )
     labels = _labels(rows, block=np.arange(rows) // step, matrix=matrix, moved=moved)
     samples = _with_base(_clipped(factors, unit_sample), base, rows)
-    settings = {"n": int(n), "second_order": bool(second_order), "groups": group_names,
-                "members": _members(factors), "bounded": _bounded(factors, samples, labels)}
-    return Design("sobol", samples, tuple(problem["names"]), problem, labels, settings,
-                  _units(samples, units))
+    settings = {
+        "n": int(n),
+        "second_order": bool(second_order),
+        "groups": group_names,
+        "members": _members(factors),
+        "bounded": _bounded(factors, samples, labels),
+    }
+    return Design(
+        "sobol", samples, tuple(problem["names"]), problem, labels, settings, _units(samples, units)
+    )
 
 
-def morris_design(factors: Sequence[FactorRange], trajectories: int, *, levels: int = 4,
-                  optimal_trajectories: int | None = None,
-                  seed: "int | np.random.SeedSequence | None" = None,
-                  base: Mapping[str, float] | None = None,
-                  units: Mapping[str, str] | None = None) -> Design:
+def morris_design(
+    factors: Sequence[FactorRange],
+    trajectories: int,
+    *,
+    levels: int = 4,
+    optimal_trajectories: int | None = None,
+    seed: int | np.random.SeedSequence | None = None,
+    base: Mapping[str, float] | None = None,
+    units: Mapping[str, str] | None = None,
+) -> Design:
     """Morris elementary-effect trajectories on a ``levels``-level grid (``SALib.sample.morris``).
 
     Each trajectory has G + 1 runs (G groups) and moves each group once by
@@ -659,6 +778,7 @@ def morris_design(factors: Sequence[FactorRange], trajectories: int, *, levels: 
         Number of trajectories kept, 2 <= r < ``trajectories``.
     seed : int, SeedSequence or None
     """
+
     def _is_int(v: object) -> bool:
         return not isinstance(v, (bool, np.bool_)) and isinstance(v, (int, np.integer))
 
@@ -666,35 +786,57 @@ def morris_design(factors: Sequence[FactorRange], trajectories: int, *, levels: 
         raise ValueError(f"trajectories = {trajectories!r} must be an integer >= 2")
     if not _is_int(levels) or levels < 2 or levels % 2:
         raise ValueError(f"levels = {levels!r} must be an even integer >= 2")
-    if optimal_trajectories is not None and (not _is_int(optimal_trajectories) or
-                                             not 2 <= optimal_trajectories < trajectories):
-        raise ValueError(f"optimal_trajectories = {optimal_trajectories!r} must be an integer "
-                         f"in [2, trajectories - 1 = {trajectories - 1}]")
+    if optimal_trajectories is not None and (
+        not _is_int(optimal_trajectories) or not 2 <= optimal_trajectories < trajectories
+    ):
+        raise ValueError(
+            f"optimal_trajectories = {optimal_trajectories!r} must be an integer "
+            f"in [2, trajectories - 1 = {trajectories - 1}]"
+        )
     problem, group_names = _problem(factors)
     rng = as_generator(seed)
-    unit_sample = _salib_morris.sample(copy.deepcopy(problem), int(trajectories),
-                                       num_levels=int(levels),
-                                       optimal_trajectories=(None if optimal_trajectories is None
-                                                             else int(optimal_trajectories)),
-                                       local_optimization=True, seed=rng)
+    unit_sample = _salib_morris.sample(
+        copy.deepcopy(problem),
+        int(trajectories),
+        num_levels=int(levels),
+        optimal_trajectories=(None if optimal_trajectories is None else int(optimal_trajectories)),
+        local_optimization=True,
+        seed=rng,
+    )
     size = len(group_names) + 1
     rows = len(unit_sample)
     labels = _labels(rows, trajectory=np.arange(rows) // size, step=np.arange(rows) % size)
     samples = _with_base(_clipped(factors, unit_sample), base, rows)
-    settings = {"trajectories": int(trajectories), "levels": int(levels),
-                "optimal_trajectories": optimal_trajectories, "n_trajectories": rows // size,
-                "groups": group_names, "members": _members(factors),
-                "bounded": _bounded(factors, samples, labels)}
-    return Design("morris", samples, tuple(problem["names"]), problem, labels, settings,
-                  _units(samples, units))
+    settings = {
+        "trajectories": int(trajectories),
+        "levels": int(levels),
+        "optimal_trajectories": optimal_trajectories,
+        "n_trajectories": rows // size,
+        "groups": group_names,
+        "members": _members(factors),
+        "bounded": _bounded(factors, samples, labels),
+    }
+    return Design(
+        "morris",
+        samples,
+        tuple(problem["names"]),
+        problem,
+        labels,
+        settings,
+        _units(samples, units),
+    )
 
 
-def uncertainty_design(distributions: Mapping[str, Any], n: int, *,
-                       method: str = "latin_hypercube",
-                       seed: "int | np.random.SeedSequence | None" = None,
-                       base: Mapping[str, float] | None = None,
-                       units: Mapping[str, str] | None = None,
-                       heave_bound: HeaveBound | None = None) -> Design:
+def uncertainty_design(
+    distributions: Mapping[str, Any],
+    n: int,
+    *,
+    method: str = "latin_hypercube",
+    seed: int | np.random.SeedSequence | None = None,
+    base: Mapping[str, float] | None = None,
+    units: Mapping[str, str] | None = None,
+    heave_bound: HeaveBound | None = None,
+) -> Design:
     """Independent random factors by inverse-transform sampling of a unit hypercube.
 
     ``method="monte_carlo"`` draws the unit points i.i.d. uniform; ``"latin_hypercube"`` uses
@@ -746,21 +888,27 @@ def uncertainty_design(distributions: Mapping[str, Any], n: int, *,
         varied[name] = values
     samples = _with_base(varied, base, int(n))
     labels = _labels(int(n))
-    settings = {"n": int(n), "method": method,
-                "distributions": {name: (dist.describe() if isinstance(dist, Distribution)
-                                         else repr(dist)) for name, dist in distributions.items()}}
+    settings = {
+        "n": int(n),
+        "method": method,
+        "distributions": {
+            name: (dist.describe() if isinstance(dist, Distribution) else repr(dist))
+            for name, dist in distributions.items()
+        },
+    }
     if heave_bound is not None:
         name = heave_bound.amplitude
         if name not in distributions:
             raise ValueError(f"the heave bound needs a distribution of {name!r}")
         low, high = (float(distributions[name].ppf(q)) for q in (0.0, 1.0))
         if not (math.isfinite(low) and math.isfinite(high)):
-            raise ValueError(f"factor {name!r}: a bounded amplitude needs a distribution with "
-                             f"finite low and high (uniform, triangular, truncnormal), got "
-                             f"support [{low:g}, {high:g}]")
+            raise ValueError(
+                f"factor {name!r}: a bounded amplitude needs a distribution with "
+                f"finite low and high (uniform, triangular, truncnormal), got "
+                f"support [{low:g}, {high:g}]"
+            )
         settings["bounded"] = {name: _into_bound(samples, labels, heave_bound, low, high)}
-    return Design(method, samples, tuple(names), None, labels, settings,
-                  _units(samples, units))
+    return Design(method, samples, tuple(names), None, labels, settings, _units(samples, units))
 
 
 def _units(samples: pd.DataFrame, units: Mapping[str, str] | None) -> dict[str, str]:
@@ -774,8 +922,11 @@ def study_wave_seeds(seed: int, count: int) -> np.ndarray:
     The same i gives the same seed in every cell of a sea-state grid: common random numbers.
     ``seed`` must lie in [0, 2³²) so that the seeds stay below 2⁵³ (exact in float64).
     """
-    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) \
-            or not 0 <= seed < 2**32:
+    if (
+        isinstance(seed, (bool, np.bool_))
+        or not isinstance(seed, (int, np.integer))
+        or not 0 <= seed < 2**32
+    ):
         raise ValueError(f"seed = {seed!r} must be an integer in [0, 2**32) for wave seeds")
     if count >= SEED_STRIDE:
         raise ValueError(f"at most {SEED_STRIDE - 1} wave seeds per study, got {count}")
@@ -784,16 +935,26 @@ def study_wave_seeds(seed: int, count: int) -> np.ndarray:
 
 def wave_steepness(significant_wave_height, peak_period):
     """Significant steepness ``S_p = 2π·Hs/(g·Tp²)`` [-] (seastate-spec §1.3)."""
-    return 2.0 * np.pi * np.asarray(significant_wave_height, dtype=float) / (
-        GRAVITY * np.asarray(peak_period, dtype=float) ** 2)
+    return (
+        2.0
+        * np.pi
+        * np.asarray(significant_wave_height, dtype=float)
+        / (GRAVITY * np.asarray(peak_period, dtype=float) ** 2)
+    )
 
 
-def sea_state_grid_design(significant_wave_height: Sequence[float],
-                          peak_period: Sequence[float], *, realisations: int,
-                          disconnect_instants: int = 1, instant_spacing: float = 90.0,
-                          max_steepness: float = 1.0 / 15.0, seed: int = 0,
-                          base: Mapping[str, float] | None = None,
-                          units: Mapping[str, str] | None = None) -> Design:
+def sea_state_grid_design(
+    significant_wave_height: Sequence[float],
+    peak_period: Sequence[float],
+    *,
+    realisations: int,
+    disconnect_instants: int = 1,
+    instant_spacing: float = 90.0,
+    max_steepness: float = 1.0 / 15.0,
+    seed: int = 0,
+    base: Mapping[str, float] | None = None,
+    units: Mapping[str, str] | None = None,
+) -> Design:
     """Hs × Tp cells × realisations × disconnect instants (seastate-spec §7.1).
 
     Cell (Hs_a, Tp_b), realisation i, instant j gets ``wave_seed = seed·2²⁰ + i`` (the same
@@ -809,35 +970,62 @@ def sea_state_grid_design(significant_wave_height: Sequence[float],
     for name, values in (("significant_wave_height", heights), ("peak_period", periods)):
         if values.size == 0 or np.unique(values).size != values.size or np.any(values <= 0):
             raise ValueError(f"{name}: give distinct values > 0, got {values.tolist()}")
-    for name, value in (("realisations", realisations), ("disconnect_instants",
-                                                         disconnect_instants)):
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) \
-                or value < 1:
+    for name, value in (
+        ("realisations", realisations),
+        ("disconnect_instants", disconnect_instants),
+    ):
+        if (
+            isinstance(value, (bool, np.bool_))
+            or not isinstance(value, (int, np.integer))
+            or value < 1
+        ):
             raise ValueError(f"{name} = {value!r} must be an integer >= 1")
     if disconnect_instants > 1 and not instant_spacing > 0:
         raise ValueError(f"instant_spacing = {instant_spacing!r} must be > 0 s")
     seeds = study_wave_seeds(seed, int(realisations))
     instants = np.arange(int(disconnect_instants)) * float(instant_spacing)
     admissible = wave_steepness(heights[:, None], periods[None, :]) <= max_steepness
-    a, b, i, j = (index.ravel() for index in np.meshgrid(
-        np.arange(heights.size), np.arange(periods.size), np.arange(seeds.size),
-        np.arange(instants.size), indexing="ij"))
+    a, b, i, j = (
+        index.ravel()
+        for index in np.meshgrid(
+            np.arange(heights.size),
+            np.arange(periods.size),
+            np.arange(seeds.size),
+            np.arange(instants.size),
+            indexing="ij",
+        )
+    )
     run = admissible[a, b]
     a, b, i, j = a[run], b[run], i[run], j[run]
     n = a.size
     if n == 0:
         raise ValueError(f"no cell of the grid is at most max_steepness = {max_steepness:g} steep")
-    varied = {"significant_wave_height": heights[a], "peak_period": periods[b],
-              "wave_seed": seeds[i], "disconnect_time": instants[j]}
+    varied = {
+        "significant_wave_height": heights[a],
+        "peak_period": periods[b],
+        "wave_seed": seeds[i],
+        "disconnect_time": instants[j],
+    }
     samples = _with_base(varied, base, n)
     labels = _labels(n, height_index=a, period_index=b, realisation=i, instant=j)
-    settings = {"grid": {"significant_wave_height": heights.tolist(),
-                         "peak_period": periods.tolist()},
-                "admissible": admissible.tolist(), "realisations": int(realisations),
-                "disconnect_instants": int(disconnect_instants),
-                "instant_spacing": float(instant_spacing), "max_steepness": float(max_steepness),
-                "skipped_cells": [[float(heights[r]), float(periods[c])]
-                                  for r, c in zip(*np.nonzero(~admissible))],
-                "seed_stride": SEED_STRIDE}
-    return Design("sea_state_grid", samples, ("significant_wave_height", "peak_period"), None,
-                  labels, settings, _units(samples, units))
+    settings = {
+        "grid": {"significant_wave_height": heights.tolist(), "peak_period": periods.tolist()},
+        "admissible": admissible.tolist(),
+        "realisations": int(realisations),
+        "disconnect_instants": int(disconnect_instants),
+        "instant_spacing": float(instant_spacing),
+        "max_steepness": float(max_steepness),
+        "skipped_cells": [
+            [float(heights[r]), float(periods[c])] for r, c in zip(*np.nonzero(~admissible))
+        ],
+        "seed_stride": SEED_STRIDE,
+    }
+    return Design(
+        "sea_state_grid",
+        samples,
+        ("significant_wave_height", "peak_period"),
+        None,
+        labels,
+        settings,
+        _units(samples, units),
+    )

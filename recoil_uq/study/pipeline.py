@@ -28,30 +28,42 @@ import contextlib
 import functools
 import json
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import xarray as xr
 
-from recoil_uq.study import runner
-
-from recoil_uq.study import store
+from recoil_uq._version import __version__
+from recoil_uq.errors import StudyError
+from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.solver import simulate
+from recoil_uq.study import runner, store
 from recoil_uq.study.analysis import analyze, delta_indices, regional_sensitivity
 from recoil_uq.study.convergence import StopRule, sobol_convergence
 from recoil_uq.study.designs import Design
+from recoil_uq.study.parser import load_study, parse_study
 from recoil_uq.study.plan import build_design
 from recoil_uq.study.settings import SETTINGS_FILE, SETTINGS_KIND, settings_analysis
-from recoil_uq.model.factors import FACTORS
-from recoil_uq.model.solver import simulate
 from recoil_uq.study.study_file import Study
-from recoil_uq.study.parser import load_study, parse_study
-from recoil_uq._version import __version__
-from recoil_uq.errors import StudyError
 
-__all__ = ["run_study", "analyze_dir", "analysis_file", "load_results", "stored_design_settings",
-           "RunResult", "RunError", "RESULTS_FILE", "INDICES_FILE", "CONVERGENCE_FILE", "REGIONAL_FILE", "STUDY_FILE", "CHUNK_DIR"]
+__all__ = [
+    "run_study",
+    "analyze_dir",
+    "analysis_file",
+    "load_results",
+    "stored_design_settings",
+    "RunResult",
+    "RunError",
+    "RESULTS_FILE",
+    "INDICES_FILE",
+    "CONVERGENCE_FILE",
+    "REGIONAL_FILE",
+    "STUDY_FILE",
+    "CHUNK_DIR",
+]
 
 RESULTS_FILE = "results.nc"
 INDICES_FILE = "indices.nc"
@@ -79,15 +91,22 @@ class RunResult:
     indices_path: Path
     results: xr.Dataset
     indices: xr.Dataset
-    chunk_size: "int | None" = None  # None for analyze_dir
-    convergence: "xr.Dataset | None" = None  # Sobol' studies only
-    regional: "xr.Dataset | None" = None  # uncertainty studies asking for rsa or delta
+    chunk_size: int | None = None  # None for analyze_dir
+    convergence: xr.Dataset | None = None  # Sobol' studies only
+    regional: xr.Dataset | None = None  # uncertainty studies asking for rsa or delta
 
 
-def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[str]", *,
-              n_jobs: "int | None" = 1, chunk_size: "int | None" = None, fresh: bool = False,
-              progress: bool = True, backend: "str | None" = None,
-              scheduler: "str | os.PathLike[str] | Any" = None) -> RunResult:
+def run_study(
+    study_path: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    *,
+    n_jobs: int | None = 1,
+    chunk_size: int | None = None,
+    fresh: bool = False,
+    progress: bool = True,
+    backend: str | None = None,
+    scheduler: str | os.PathLike[str] | Any = None,
+) -> RunResult:
     """Run (or resume) the study in ``study_path`` into ``out_dir`` and analyse it.
 
     Parameters
@@ -126,8 +145,9 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
     """
     study = load_study(study_path)
     try:
-        runner.check_run_options(study.chunk_size if chunk_size is None else chunk_size, n_jobs,
-                                 backend, scheduler)
+        runner.check_run_options(
+            study.chunk_size if chunk_size is None else chunk_size, n_jobs, backend, scheduler
+        )
     except ValueError as error:
         raise _option_error(error) from None
     design = build_design(study)
@@ -148,8 +168,9 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
         opened = backend
         if scheduler is not None:  # reach the scheduler (and a worker) before writing
             try:
-                opened = stack.enter_context(runner.open_backend(backend, n_jobs=n_jobs,
-                                                                 scheduler=scheduler))
+                opened = stack.enter_context(
+                    runner.open_backend(backend, n_jobs=n_jobs, scheduler=scheduler)
+                )
             except ValueError as error:
                 raise _option_error(error) from None
         # All checks passed: from here on, work. (A local dask cluster starts only when
@@ -159,24 +180,33 @@ def run_study(study_path: "str | os.PathLike[str]", out_dir: "str | os.PathLike[
         if fresh:
             store.remove_files(info.path for info in chunks)
         evaluate = functools.partial(simulate, **options)
-        run = functools.partial(runner.run_samples, evaluate=evaluate, chunk_dir=chunk_dir,
-                                chunk_size=chunk_size, n_jobs=n_jobs, progress=progress,
-                                backend=opened, key=key, fingerprint=fingerprint)
+        run = functools.partial(
+            runner.run_samples,
+            evaluate=evaluate,
+            chunk_dir=chunk_dir,
+            chunk_size=chunk_size,
+            n_jobs=n_jobs,
+            progress=progress,
+            backend=opened,
+            key=key,
+            fingerprint=fingerprint,
+        )
         design, results, indices = _run_stages(study, design, run)
     results_path = store.save_dataset(results, out_dir / RESULTS_FILE)
     store.save_text(study.text, out_dir / STUDY_FILE)
     indices, indices_path, extra = _analyse(design, results, study, out_dir, indices)
-    return RunResult(out_dir, results_path, indices_path, results, indices, chunk_size,
-                     **extra)
+    return RunResult(out_dir, results_path, indices_path, results, indices, chunk_size, **extra)
 
 
-def load_results(out_dir: "str | os.PathLike[str]") -> xr.Dataset:
+def load_results(out_dir: str | os.PathLike[str]) -> xr.Dataset:
     """``out_dir/results.nc`` of a ``recoil-uq run``; a one-line :class:`RunError` when it
     is missing, unreadable or not a run's results (no ``study_text``)."""
     path = Path(out_dir) / RESULTS_FILE
     if not path.is_file():
-        raise RunError(f"{path}: no results file; run the study first "
-                       f"(recoil-uq run STUDY.toml --out {out_dir})")
+        raise RunError(
+            f"{path}: no results file; run the study first "
+            f"(recoil-uq run STUDY.toml --out {out_dir})"
+        )
     try:
         results = store.load_dataset(path)
     except (OSError, ValueError) as error:
@@ -192,7 +222,7 @@ def stored_design_settings(attrs: Mapping[str, Any]) -> dict[str, Any]:
     return json.loads(text) if isinstance(text, str) and text else {}
 
 
-def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
+def analyze_dir(out_dir: str | os.PathLike[str]) -> RunResult:
     """Analyse ``out_dir/results.nc`` again (for example after a change of the analysis code)
     and write ``out_dir/indices.nc``. The study is the one stored in the results file."""
     out_dir = Path(out_dir)
@@ -204,12 +234,15 @@ def analyze_dir(out_dir: "str | os.PathLike[str]") -> RunResult:
         n = int(stored_design_settings(results.attrs).get("n", study.design_options["n"]))
     design = build_design(study, n=n)
     if results.sizes.get(runner.SAMPLE_DIM) != len(design) or not all(
-            name in results.coords
-            and np.array_equal(results[name].values, design.samples[name].to_numpy())
-            for name in design.samples.columns):
-        raise RunError(f"{results_path}: the stored runs differ from the design that the "
-                       "stored study gives now (another recoil_uq or SALib version?); rerun "
-                       "the study with --fresh")
+        name in results.coords
+        and np.array_equal(results[name].values, design.samples[name].to_numpy())
+        for name in design.samples.columns
+    ):
+        raise RunError(
+            f"{results_path}: the stored runs differ from the design that the "
+            "stored study gives now (another recoil_uq or SALib version?); rerun "
+            "the study with --fresh"
+        )
     indices, indices_path, extra = _analyse(design, results, study, out_dir)
     return RunResult(out_dir, results_path, indices_path, results, indices, **extra)
 
@@ -227,27 +260,46 @@ def _remove_temporaries(out_dir: Path) -> None:
     """Delete the temporaries that a killed run left beside results.nc, indices.nc and
     study.toml (the chunks' own are the runner's). The files they were to replace are
     intact: writes are atomic."""
-    ours = tuple(f".{name}." for name in (RESULTS_FILE, INDICES_FILE, CONVERGENCE_FILE,
-                                          REGIONAL_FILE, SETTINGS_FILE,
-                                          STUDY_FILE))
-    store.remove_files(path for path in store.list_files(out_dir, ".*")
-                       if store.is_temporary(path) and path.name.startswith(ours))
+    ours = tuple(
+        f".{name}."
+        for name in (
+            RESULTS_FILE,
+            INDICES_FILE,
+            CONVERGENCE_FILE,
+            REGIONAL_FILE,
+            SETTINGS_FILE,
+            STUDY_FILE,
+        )
+    )
+    store.remove_files(
+        path
+        for path in store.list_files(out_dir, ".*")
+        if store.is_temporary(path) and path.name.startswith(ours)
+    )
 
 
 def _model_key(solver_options: dict[str, Any]) -> str:
     """What besides the samples decides the results: solver options and code version."""
 
-    return json.dumps({"model": "recoil_uq.simulate", "recoil_uq_version": __version__,
-                       "solver_options": solver_options}, sort_keys=True)
+    return json.dumps(
+        {
+            "model": "recoil_uq.simulate",
+            "recoil_uq_version": __version__,
+            "solver_options": solver_options,
+        },
+        sort_keys=True,
+    )
 
 
 def _refuse_foreign(out_dir: Path, chunks: list[runner.ChunkInfo], fingerprint: str) -> None:
     foreign = [info for info in chunks if info.fingerprint not in (None, fingerprint)]
     if foreign:
-        raise RunError(f"{out_dir / CHUNK_DIR}: holds {len(foreign)} chunk(s) of a different "
-                       "study, design, solver options or recoil_uq version (e.g. "
-                       f"{foreign[0].path.name}); pass --fresh to discard them, or choose "
-                       "another --out")
+        raise RunError(
+            f"{out_dir / CHUNK_DIR}: holds {len(foreign)} chunk(s) of a different "
+            "study, design, solver options or recoil_uq version (e.g. "
+            f"{foreign[0].path.name}); pass --fresh to discard them, or choose "
+            "another --out"
+        )
     results_path = out_dir / RESULTS_FILE
     if results_path.is_file():
         try:
@@ -255,13 +307,21 @@ def _refuse_foreign(out_dir: Path, chunks: list[runner.ChunkInfo], fingerprint: 
         except (OSError, ValueError):
             stored = None  # unreadable: a run replaces it
         if stored is not None and stored != fingerprint:
-            raise RunError(f"{results_path}: holds the results of a different study, design, "
-                           "solver options or recoil_uq version; pass --fresh to replace "
-                           "them, or choose another --out")
+            raise RunError(
+                f"{results_path}: holds the results of a different study, design, "
+                "solver options or recoil_uq version; pass --fresh to replace "
+                "them, or choose another --out"
+            )
 
 
-def _resolve_chunk_size(chunk_dir: Path, chunks: list[runner.ChunkInfo], fingerprint: str,
-                        requested: "int | None", study: Study, fresh: bool) -> int:
+def _resolve_chunk_size(
+    chunk_dir: Path,
+    chunks: list[runner.ChunkInfo],
+    fingerprint: str,
+    requested: int | None,
+    study: Study,
+    fresh: bool,
+) -> int:
     sizes = sorted({info.chunk_size for info in chunks if info.fingerprint == fingerprint})
     if fresh or not sizes:
         return study.chunk_size if requested is None else requested
@@ -270,9 +330,11 @@ def _resolve_chunk_size(chunk_dir: Path, chunks: list[runner.ChunkInfo], fingerp
     if requested is not None and sizes == [requested]:
         return requested
     asked = study.chunk_size if requested is None else requested
-    raise RunError(f"{chunk_dir}: --chunk-size: {asked}: the chunks there were written with "
-                   f"chunk size {', '.join(map(str, sizes))}; resume with that --chunk-size, "
-                   "or pass --fresh to start over")
+    raise RunError(
+        f"{chunk_dir}: --chunk-size: {asked}: the chunks there were written with "
+        f"chunk size {', '.join(map(str, sizes))}; resume with that --chunk-size, "
+        "or pass --fresh to start over"
+    )
 
 
 def _with_design(results: xr.Dataset, design: Design, study: Study) -> xr.Dataset:
@@ -284,24 +346,34 @@ def _with_design(results: xr.Dataset, design: Design, study: Study) -> xr.Datase
             attrs["long_name"] = FACTORS[name].long_name
         coords[name] = (runner.SAMPLE_DIM, design.samples[name].to_numpy(), attrs)
     results = results.assign_coords(coords)
-    results.attrs.update(store.provenance_attrs(
-        study_text=study.text, seed=study.seed, solver_options=study.solver_options,
-        design_kind=design.kind, factor_units=design.units))
-    results.attrs.update(study_name=study.name, study_source=study.source,
-                         design_settings=json.dumps(design.settings, sort_keys=True),
-                         design_factors=json.dumps(list(design.factors)))
+    results.attrs.update(
+        store.provenance_attrs(
+            study_text=study.text,
+            seed=study.seed,
+            solver_options=study.solver_options,
+            design_kind=design.kind,
+            factor_units=design.units,
+        )
+    )
+    results.attrs.update(
+        study_name=study.name,
+        study_source=study.source,
+        design_settings=json.dumps(design.settings, sort_keys=True),
+        design_factors=json.dumps(list(design.factors)),
+    )
     return results
 
 
-def _stop_rule(study: Study) -> "StopRule | None":
+def _stop_rule(study: Study) -> StopRule | None:
     options = study.design_options
     if "stop_ci_width" not in options:
         return None
     return StopRule(options["stop_ci_width"], options["stop_max_n"])
 
 
-def _run_stages(study: Study, design: Design, run: Any
-                ) -> tuple[Design, xr.Dataset, "xr.Dataset | None"]:
+def _run_stages(
+    study: Study, design: Design, run: Any
+) -> tuple[Design, xr.Dataset, xr.Dataset | None]:
     """Run the design (``run(samples, breaks=...)``: :func:`runner.run_samples` with its
     options) and, under ``design.stop``, double N until the stop rule holds; returns the
     final design, its results and, under ``design.stop``, the indices the rule read.
@@ -317,7 +389,7 @@ def _run_stages(study: Study, design: Design, run: Any
     stages = [int(design.settings["n"])]
     first_rows = len(design)
     while True:
-        breaks = [first_rows * 2 ** k for k in range(len(stages))]
+        breaks = [first_rows * 2**k for k in range(len(stages))]
         results = _with_design(run(design.samples, breaks=breaks), design, study)
         indices = analyze(design, results, outputs=study.outputs, **study.analysis_options)
         reason = rule.reason(indices, stages[-1])
@@ -325,33 +397,42 @@ def _run_stages(study: Study, design: Design, run: Any
             results.attrs.update(rule.attrs(indices, stages[-1], reason, stages))
             return design, results, indices
         longer = build_design(study, n=2 * stages[-1])
-        if not longer.samples.iloc[:len(design)].equals(design.samples):
-            raise RunError(f"{study.source}: design.stop: the design at n = {2 * stages[-1]} "
-                           f"does not extend the one at n = {stages[-1]} (another SALib or "
-                           "scipy?); automatic stopping needs nested Sobol' designs")
+        if not longer.samples.iloc[: len(design)].equals(design.samples):
+            raise RunError(
+                f"{study.source}: design.stop: the design at n = {2 * stages[-1]} "
+                f"does not extend the one at n = {stages[-1]} (another SALib or "
+                "scipy?); automatic stopping needs nested Sobol' designs"
+            )
         design = longer
         stages.append(2 * stages[-1])
 
 
-def _analyse(design: Design, results: xr.Dataset, study: Study, out_dir: Path,
-             indices: "xr.Dataset | None" = None
-             ) -> tuple[xr.Dataset, Path, dict[str, xr.Dataset]]:
+def _analyse(
+    design: Design,
+    results: xr.Dataset,
+    study: Study,
+    out_dir: Path,
+    indices: xr.Dataset | None = None,
+) -> tuple[xr.Dataset, Path, dict[str, xr.Dataset]]:
     """indices.nc (``indices`` when the stop rule already computed them) and, after it,
     convergence.nc (Sobol') or regional.nc (uncertainty studies asking for rsa or delta);
     returns the extra datasets by RunResult field."""
     if indices is None:
         analyse = settings_analysis if design.kind == SETTINGS_KIND else analyze
         indices = analyse(design, results, outputs=study.outputs, **study.analysis_options)
-    provenance = {name: value for name, value in results.attrs.items()
-                  if name in _INDICES_PROVENANCE or name.startswith("stop_")}
-    stamp = {"results_created": results.attrs.get("created", ""),
-             "created": store.utc_timestamp()}
+    provenance = {
+        name: value
+        for name, value in results.attrs.items()
+        if name in _INDICES_PROVENANCE or name.startswith("stop_")
+    }
+    stamp = {"results_created": results.attrs.get("created", ""), "created": store.utc_timestamp()}
     indices = indices.assign_attrs(provenance, **stamp)
     indices_path = store.save_dataset(indices, out_dir / analysis_file(design.kind))
     extra = {}
     if design.kind == "sobol":
-        extra["convergence"] = sobol_convergence(design, results, study.outputs,
-                                                 **study.analysis_options)
+        extra["convergence"] = sobol_convergence(
+            design, results, study.outputs, **study.analysis_options
+        )
     regional = study.regional_options
     if regional.get("rsa") or regional.get("delta"):
         extra["regional"] = _regional(design, results, study)
@@ -366,18 +447,41 @@ def _regional(design: Design, results: xr.Dataset, study: Study) -> xr.Dataset:
     options, analysis = study.regional_options, study.analysis_options
     parts = []
     if options["rsa"]:
-        parts.append(regional_sensitivity(
-            design, results, options["rsa_output"], threshold=options["rsa_threshold"],
-            unsafe=options["rsa_unsafe"], bins=options["rsa_bins"],
-            failed=analysis["failed"]))
+        parts.append(
+            regional_sensitivity(
+                design,
+                results,
+                options["rsa_output"],
+                threshold=options["rsa_threshold"],
+                unsafe=options["rsa_unsafe"],
+                bins=options["rsa_bins"],
+                failed=analysis["failed"],
+            )
+        )
     if options["delta"]:
-        parts.append(delta_indices(design, results, study.outputs,
-                                   num_resamples=options["delta_resamples"],
-                                   conf_level=analysis["conf_level"],
-                                   failed=analysis["failed"], seed=options["seed"]))
+        parts.append(
+            delta_indices(
+                design,
+                results,
+                study.outputs,
+                num_resamples=options["delta_resamples"],
+                conf_level=analysis["conf_level"],
+                failed=analysis["failed"],
+                seed=options["seed"],
+            )
+        )
     return xr.merge(parts, compat="equals", join="exact", combine_attrs="no_conflicts")
 
 
 _EXTRA_FILES = {"convergence": CONVERGENCE_FILE, "regional": REGIONAL_FILE}
-_INDICES_PROVENANCE = ("recoil_uq_version", "study_name", "study_text", "study_sha256", "seed",
-                       "design_kind", "design_fingerprint", "solver_options", "factor_units")
+_INDICES_PROVENANCE = (
+    "recoil_uq_version",
+    "study_name",
+    "study_text",
+    "study_sha256",
+    "seed",
+    "design_kind",
+    "design_fingerprint",
+    "solver_options",
+    "factor_units",
+)

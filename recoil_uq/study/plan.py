@@ -8,12 +8,22 @@ from __future__ import annotations
 
 from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import ENGINEERING_FACTORS, FACTORS, base_values, factor_names
-from recoil_uq.study.designs import (DNV_LEVEL, KINDS, UNCERTAINTY_KINDS, Design, grid_design,
-                                     morris_design, sea_state_grid_design, sobol_design,
-                                     study_wave_seeds, sweep_design, uncertainty_design)
 from recoil_uq.model.physics.waves import dnv_peak_enhancement
-from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
+from recoil_uq.study.designs import (
+    DNV_LEVEL,
+    KINDS,
+    UNCERTAINTY_KINDS,
+    Design,
+    grid_design,
+    morris_design,
+    sea_state_grid_design,
+    sobol_design,
+    study_wave_seeds,
+    sweep_design,
+    uncertainty_design,
+)
 from recoil_uq.study.settings import interval_trials, settings_design, uncertainty_grid
+from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
 
 __all__ = ["build_design", "design_factors"]
 
@@ -29,11 +39,14 @@ def design_factors(study: Study) -> tuple[str, ...]:
     named = set(study.varied_factors) | {name for name, _ in study.fixed}
     for sweep in study.sweeps if study.kind == "sweep" else ():
         named |= {name for name, _ in sweep.fixed}
-    return tuple(name for name in factor_names(study.heave)
-                 if name not in ENGINEERING_FACTORS or name in named)
+    return tuple(
+        name
+        for name in factor_names(study.heave)
+        if name not in ENGINEERING_FACTORS or name in named
+    )
 
 
-def build_design(study: Study, n: "int | None" = None) -> Design:
+def build_design(study: Study, n: int | None = None) -> Design:
     """The design of a validated study: the columns of :func:`design_factors`, SI, fixed
     order.
 
@@ -56,12 +69,12 @@ def build_design(study: Study, n: "int | None" = None) -> Design:
     base = {name: base[name] for name in names}
     units = {name: FACTORS[name].unit for name in names}
     if base.get("peak_enhancement") == DNV_PEAK_ENHANCEMENT:
-        base["peak_enhancement"] = DNV_LEVEL                # replaced per row below
+        base["peak_enhancement"] = DNV_LEVEL  # replaced per row below
     try:
         design = _design(study, base, names, units, n)
     except StudyError:
         raise
-    except ValueError as error:       # what only the drawn samples show (designs.py)
+    except ValueError as error:  # what only the drawn samples show (designs.py)
         raise StudyError(f"{study.source}: {error}") from None
     if "peak_enhancement" in design.samples:
         _apply_dnv_rule(design)
@@ -77,47 +90,83 @@ def _apply_dnv_rule(design: Design) -> None:
         return
     samples.loc[rule, "peak_enhancement"] = dnv_peak_enhancement(
         samples.loc[rule, "significant_wave_height"].to_numpy(),
-        samples.loc[rule, "peak_period"].to_numpy())
+        samples.loc[rule, "peak_period"].to_numpy(),
+    )
     design.settings["peak_enhancement"] = (
-        "dnv: DNV-RP-C205 rule from Hs and Tp per run" if rule.all() else
-        f"dnv: level {DNV_LEVEL:g} of the grid stands for the DNV-RP-C205 rule from Hs and Tp "
-        "per run")
+        "dnv: DNV-RP-C205 rule from Hs and Tp per run"
+        if rule.all()
+        else f"dnv: level {DNV_LEVEL:g} of the grid stands for the DNV-RP-C205 rule from Hs and Tp "
+        "per run"
+    )
 
 
-def _design(study: Study, base: dict, names, units, n: "int | None") -> Design:
+def _design(study: Study, base: dict, names, units, n: int | None) -> Design:
     options = study.design_options
     if study.kind == "sea_state_grid":
         return sea_state_grid_design(
-            options["significant_wave_height"], options["peak_period"],
+            options["significant_wave_height"],
+            options["peak_period"],
             realisations=options["realisations"],
             disconnect_instants=options["disconnect_instants"],
-            instant_spacing=options["instant_spacing"], max_steepness=options["max_steepness"],
-            seed=study.seed, base=base, units=units)
+            instant_spacing=options["instant_spacing"],
+            max_steepness=options["max_steepness"],
+            seed=study.seed,
+            base=base,
+            units=units,
+        )
     if study.kind == "sweep":
         return sweep_design(study.sweeps, base, units=units)
     if study.kind == "settings":
-        return settings_design(dict(options["conditions"]), dict(options["settings"]),
-                               uncertainty_grid(options, study.seed), base=base, units=units,
-                               interval_trials=interval_trials(options))
+        return settings_design(
+            dict(options["conditions"]),
+            dict(options["settings"]),
+            uncertainty_grid(options, study.seed),
+            base=base,
+            units=units,
+            interval_trials=interval_trials(options),
+        )
     if study.kind == "grid":
         grid = dict(study.grid)
-        return grid_design({name: grid[name] for name in names if name in grid}, base,
-                           units=units, heave_bound=study.heave_bound)
+        return grid_design(
+            {name: grid[name] for name in names if name in grid},
+            base,
+            units=units,
+            heave_bound=study.heave_bound,
+        )
     if study.kind == "sobol":
-        return sobol_design(study.ranges, options["n"] if n is None else n,
-                            second_order=options["second_order"], seed=study.seed, base=base,
-                            units=units)
+        return sobol_design(
+            study.ranges,
+            options["n"] if n is None else n,
+            second_order=options["second_order"],
+            seed=study.seed,
+            base=base,
+            units=units,
+        )
     if study.kind == "morris":
-        return morris_design(study.ranges, options["trajectories"],
-                             levels=options["levels"],
-                             optimal_trajectories=options.get("optimal_trajectories"),
-                             seed=study.seed, base=base, units=units)
+        return morris_design(
+            study.ranges,
+            options["trajectories"],
+            levels=options["levels"],
+            optimal_trajectories=options.get("optimal_trajectories"),
+            seed=study.seed,
+            base=base,
+            units=units,
+        )
     if study.kind in UNCERTAINTY_KINDS:
         dists = dict(study.distributions)
-        if study.heave == "irregular" and "wave_seed" not in dists \
-                and "wave_seed" not in dict(study.fixed):
+        if (
+            study.heave == "irregular"
+            and "wave_seed" not in dists
+            and "wave_seed" not in dict(study.fixed)
+        ):
             base["wave_seed"] = study_wave_seeds(study.seed, options["n"])
-        return uncertainty_design({name: dists[name] for name in names if name in dists},
-                                  options["n"], method=study.kind, seed=study.seed, base=base,
-                                  units=units, heave_bound=study.heave_bound)
+        return uncertainty_design(
+            {name: dists[name] for name in names if name in dists},
+            options["n"],
+            method=study.kind,
+            seed=study.seed,
+            base=base,
+            units=units,
+            heave_bound=study.heave_bound,
+        )
     raise ValueError(f"unknown design kind {study.kind!r}; allowed: {', '.join(KINDS)}")

@@ -14,7 +14,8 @@ No file is read or written here.
 from __future__ import annotations
 
 import json
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -30,14 +31,23 @@ from recoil_uq.study.analysis import kept_variables, not_run_fill
 __all__ = ["rerun", "sweep_samples", "sweep_time_series", "grid_from_results"]
 
 #: Stored metrics that :func:`rerun` compares with the re-solved ones.
-_CHECKED = ("max_clearance", "time_of_max_clearance", "min_clearance", "time_of_min_clearance",
-            "final_clearance")
+_CHECKED = (
+    "max_clearance",
+    "time_of_max_clearance",
+    "min_clearance",
+    "time_of_min_clearance",
+    "final_clearance",
+)
 
 
-def rerun(results: xr.Dataset, samples: "Sequence[int] | np.ndarray | None" = None, *,
-          solver_options: "Mapping[str, Any] | None" = None,
-          parameters: "RecoilParameters | Mapping[str, float] | None" = None,
-          check: bool = True) -> xr.Dataset:
+def rerun(
+    results: xr.Dataset,
+    samples: Sequence[int] | np.ndarray | None = None,
+    *,
+    solver_options: Mapping[str, Any] | None = None,
+    parameters: RecoilParameters | Mapping[str, float] | None = None,
+    check: bool = True,
+) -> xr.Dataset:
     """Solve stored runs again, keeping their time series.
 
     Parameters
@@ -49,8 +59,9 @@ def rerun(results: xr.Dataset, samples: "Sequence[int] | np.ndarray | None" = No
         Positions along ``sample`` of the runs to solve again; default all of them.
     solver_options : mapping, optional
         Keyword options of :func:`~recoil_uq.simulate`; default those stored with the
-        results (:func:`~recoil_uq.model.options.stored_options`), with the ``duration`` and ``time_step`` that
-        the runs had (their attributes) where the study left them to the solver's defaults.
+        results (:func:`~recoil_uq.model.options.stored_options`), with the ``duration``
+        and ``time_step`` that the runs had (their attributes) where the study left them to
+        the solver's defaults.
         ``keep_time_series`` is always true.
     parameters : RecoilParameters or mapping, optional
         Passed to :func:`~recoil_uq.simulate` (default its base parameter set).
@@ -75,11 +86,13 @@ def rerun(results: xr.Dataset, samples: "Sequence[int] | np.ndarray | None" = No
         raise ValueError(f"sample positions must lie in [0, {n - 1}], got {positions.tolist()}")
     missing = [name for name in FACTOR_NAMES if name not in results.variables]
     if missing:
-        raise ValueError(f"results lack the factor coordinates {missing}; cannot solve the runs "
-                         "again")
+        raise ValueError(
+            f"results lack the factor coordinates {missing}; cannot solve the runs again"
+        )
     chosen = results.isel(sample=positions)
-    frame = pd.DataFrame({name: np.asarray(chosen[name].values, dtype=float)
-                          for name in FACTOR_NAMES})
+    frame = pd.DataFrame(
+        {name: np.asarray(chosen[name].values, dtype=float) for name in FACTOR_NAMES}
+    )
     if solver_options is None:
         options = stored_options(results.attrs)
         # The step and duration the runs really had (simulate records them), so that a later
@@ -91,8 +104,9 @@ def rerun(results: xr.Dataset, samples: "Sequence[int] | np.ndarray | None" = No
         options = dict(solver_options)
     options["keep_time_series"] = True
     solved = simulate(frame, parameters=parameters, **options)
-    solved = solved.assign_coords(sample=("sample", np.asarray(chosen["sample"].values),
-                                          solved["sample"].attrs))
+    solved = solved.assign_coords(
+        sample=("sample", np.asarray(chosen["sample"].values), solved["sample"].attrs)
+    )
     if check:
         _check_rerun(chosen, solved)
     solved.attrs["solver_options"] = json.dumps(options, sort_keys=True)
@@ -104,41 +118,54 @@ def _check_rerun(stored: xr.Dataset, solved: xr.Dataset) -> None:
     ok_solved = succeeded(solved)
     if not np.array_equal(ok_stored, ok_solved):
         first = int(np.flatnonzero(ok_stored != ok_solved)[0])
-        raise ValueError(f"run {stored['sample'].values[first]!r} solved again has status "
-                         f"{str(solved['status'].values[first])!r}, the stored results have "
-                         f"{str(stored['status'].values[first]) if 'status' in stored else 'ok'!r}")
+        raise ValueError(
+            f"run {stored['sample'].values[first]!r} solved again has status "
+            f"{str(solved['status'].values[first])!r}, the stored results have "
+            f"{str(stored['status'].values[first]) if 'status' in stored else 'ok'!r}"
+        )
     for name in _CHECKED:
         if name not in stored.data_vars:
             continue
         old = np.asarray(stored[name].values, dtype=float)[ok_stored]
         new = np.asarray(solved[name].values, dtype=float)[ok_stored]
         if not np.allclose(new, old, rtol=1e-9, atol=1e-9, equal_nan=True):
-            first = int(np.flatnonzero(~np.isclose(new, old, rtol=1e-9, atol=1e-9,
-                                                   equal_nan=True))[0])
-            raise ValueError(f"{name} of the runs solved again differs from the stored results "
-                             f"({new[first]!r} vs {old[first]!r} {METRICS[name].unit}): another "
-                             "model, parameter set or recoil_uq version? Pass the solver "
-                             "options and parameters of the study, or check=False")
+            first = int(
+                np.flatnonzero(~np.isclose(new, old, rtol=1e-9, atol=1e-9, equal_nan=True))[0]
+            )
+            raise ValueError(
+                f"{name} of the runs solved again differs from the stored results "
+                f"({new[first]!r} vs {old[first]!r} {METRICS[name].unit}): another "
+                "model, parameter set or recoil_uq version? Pass the solver "
+                "options and parameters of the study, or check=False"
+            )
 
 
 def sweep_samples(summary: xr.Dataset, sweep: str) -> np.ndarray:
     """Positions along ``sample`` of the runs of ``sweep`` in a sweep study's ``indices.nc``
     (:func:`recoil_uq.analysis.sweep_summary`), in the order of the study file."""
     if "sweep" not in summary.variables or summary["sweep"].dims != ("sample",):
-        raise ValueError("not the analysis of a sweep study: no 'sweep' coordinate along "
-                         "'sample' (pass the indices.nc of a sweep study)")
+        raise ValueError(
+            "not the analysis of a sweep study: no 'sweep' coordinate along "
+            "'sample' (pass the indices.nc of a sweep study)"
+        )
     names = np.asarray(summary["sweep"].values).astype(str)
     positions = np.flatnonzero(names == sweep)
     if positions.size == 0:
-        raise ValueError(f"no sweep named {sweep!r}; the sweeps are: "
-                         f"{', '.join(dict.fromkeys(names))}")
+        raise ValueError(
+            f"no sweep named {sweep!r}; the sweeps are: {', '.join(dict.fromkeys(names))}"
+        )
     return positions
 
 
-def sweep_time_series(results: xr.Dataset, summary: xr.Dataset, sweep: str, *,
-                      solver_options: "Mapping[str, Any] | None" = None,
-                      parameters: "RecoilParameters | Mapping[str, float] | None" = None,
-                      check: bool = True) -> xr.Dataset:
+def sweep_time_series(
+    results: xr.Dataset,
+    summary: xr.Dataset,
+    sweep: str,
+    *,
+    solver_options: Mapping[str, Any] | None = None,
+    parameters: RecoilParameters | Mapping[str, float] | None = None,
+    check: bool = True,
+) -> xr.Dataset:
     """The runs of one sweep, solved again with their time series (Figs. 10-15).
 
     Parameters
@@ -158,17 +185,23 @@ def sweep_time_series(results: xr.Dataset, summary: xr.Dataset, sweep: str, *,
     """
     positions = sweep_samples(summary, sweep)
     if summary.sizes["sample"] != results.sizes.get("sample"):
-        raise ValueError(f"the summary has {summary.sizes['sample']} runs, the results "
-                         f"{results.sizes.get('sample')}: not the same study")
+        raise ValueError(
+            f"the summary has {summary.sizes['sample']} runs, the results "
+            f"{results.sizes.get('sample')}: not the same study"
+        )
     factor = str(np.asarray(summary["swept_factor"].values)[positions[0]])
-    series = rerun(results, positions, solver_options=solver_options, parameters=parameters,
-                   check=check)
+    series = rerun(
+        results, positions, solver_options=solver_options, parameters=parameters, check=check
+    )
     series.attrs.update(sweep=sweep, swept_factor=factor)
     return series
 
 
-def grid_from_results(results: xr.Dataset, dims: Sequence[str] = ("phase_deg", "heave_amplitude"),
-                      outputs: "Sequence[str] | None" = None) -> xr.Dataset:
+def grid_from_results(
+    results: xr.Dataset,
+    dims: Sequence[str] = ("phase_deg", "heave_amplitude"),
+    outputs: Sequence[str] | None = None,
+) -> xr.Dataset:
     """A grid study's ``results.nc`` laid out on its grid, one dimension per name in ``dims``.
 
     Keeps ``outputs`` (default every float metric along ``sample``), ``status``,
@@ -182,23 +215,30 @@ def grid_from_results(results: xr.Dataset, dims: Sequence[str] = ("phase_deg", "
         if name not in results.variables or results[name].dims != ("sample",):
             raise ValueError(f"{name!r} is not a factor coordinate along 'sample'")
     if outputs is None:
-        outputs = [name for name, var in results.data_vars.items()
-                   if var.dims == ("sample",) and np.issubdtype(var.dtype, np.floating)]
+        outputs = [
+            name
+            for name, var in results.data_vars.items()
+            if var.dims == ("sample",) and np.issubdtype(var.dtype, np.floating)
+        ]
     keep = kept_variables(results, outputs)
     keys = pd.MultiIndex.from_arrays([np.asarray(results[name].values) for name in dims])
     if keys.has_duplicates:
         raise ValueError(f"runs repeat a combination of {dims}: not a grid over them alone")
-    flat = results[keep].reset_coords(drop=True).assign_coords(
-        {name: ("sample", np.asarray(results[name].values)) for name in dims})
+    flat = (
+        results[keep]
+        .reset_coords(drop=True)
+        .assign_coords({name: ("sample", np.asarray(results[name].values)) for name in dims})
+    )
     text = [name for name in keep if flat[name].dtype.kind in "UO"]
     fill = {name: not_run_fill(name, flat[name].dtype) for name in keep}
-    flat = flat.assign({name: flat[name].astype(object) for name in text})   # room for the fill
+    flat = flat.assign({name: flat[name].astype(object) for name in text})  # room for the fill
     grid = flat.set_index(sample=dims).unstack("sample", fill_value=fill)
     grid = grid.assign({name: grid[name].astype(str) for name in text})
     for name in dims:
         grid[name].attrs = dict(results[name].attrs)
     for name in keep:
         grid[name].attrs = dict(results[name].attrs)
-    grid.attrs = {k: v for k, v in results.attrs.items() if k in ("collision_margin",
-                                                                  "solver_options")}
+    grid.attrs = {
+        k: v for k, v in results.attrs.items() if k in ("collision_margin", "solver_options")
+    }
     return grid.transpose(*dims)

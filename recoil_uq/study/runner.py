@@ -32,9 +32,10 @@ import json
 import os
 import sys
 import warnings
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -42,15 +43,25 @@ import xarray as xr
 from joblib import Parallel, cpu_count, delayed, parallel_config
 from tqdm import tqdm
 
-from recoil_uq.study import store
 from recoil_uq._version import __version__
 from recoil_uq.errors import StudyError
+from recoil_uq.study import store
 
-__all__ = ["run_samples", "chunk_bounds", "check_run_options", "check_backend_options",
-           "open_backend",
-           "Backend", "BACKENDS",
-           "design_fingerprint", "scan_chunks", "chunk_path", "ChunkInfo", "StaleChunkWarning",
-           "SAMPLE_DIM"]
+__all__ = [
+    "run_samples",
+    "chunk_bounds",
+    "check_run_options",
+    "check_backend_options",
+    "open_backend",
+    "Backend",
+    "BACKENDS",
+    "design_fingerprint",
+    "scan_chunks",
+    "chunk_path",
+    "ChunkInfo",
+    "StaleChunkWarning",
+    "SAMPLE_DIM",
+]
 
 #: The dimension along which samples run, in every dataset of the engine.
 SAMPLE_DIM = "sample"
@@ -65,9 +76,13 @@ Evaluate = Callable[[pd.DataFrame], xr.Dataset]
 BACKENDS = ("loky", "dask", "threading", "multiprocessing")
 #: Environment of the worker processes of a LocalCluster: one BLAS / OpenMP thread each
 #: (the workers are the parallelism; nested BLAS threads would only oversubscribe the cores).
-SINGLE_THREADED_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
-                       "MKL_NUM_THREADS": "1", "VECLIB_MAXIMUM_THREADS": "1",
-                       "NUMEXPR_NUM_THREADS": "1"}
+SINGLE_THREADED_ENV = {
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "VECLIB_MAXIMUM_THREADS": "1",
+    "NUMEXPR_NUM_THREADS": "1",
+}
 #: Seconds a run waits for the first worker of a dask scheduler (HPC workers may be queued).
 DEFAULT_WAIT_FOR_WORKERS = 120.0
 
@@ -82,11 +97,11 @@ class ChunkInfo:
 
     index: int
     path: Path
-    fingerprint: "str | None"
-    chunk_size: "int | None"
+    fingerprint: str | None
+    chunk_size: int | None
 
 
-def chunk_path(chunk_dir: "str | Path", index: int) -> Path:
+def chunk_path(chunk_dir: str | Path, index: int) -> Path:
     """Path of chunk ``index`` in ``chunk_dir``."""
     return Path(chunk_dir) / f"chunk_{index:06d}.nc"
 
@@ -98,8 +113,12 @@ def design_fingerprint(samples: pd.DataFrame, key: str = "") -> str:
     two runs share chunks only when both the samples and the key are the same.
     """
     digest = hashlib.sha256()
-    header = {"columns": [str(c) for c in samples.columns],
-              "dtypes": [str(t) for t in samples.dtypes], "rows": len(samples), "key": key}
+    header = {
+        "columns": [str(c) for c in samples.columns],
+        "dtypes": [str(t) for t in samples.dtypes],
+        "rows": len(samples),
+        "key": key,
+    }
     digest.update(json.dumps(header, sort_keys=True).encode("utf-8"))
     for column in samples.columns:
         values = samples[column].to_numpy()
@@ -110,7 +129,7 @@ def design_fingerprint(samples: pd.DataFrame, key: str = "") -> str:
     return digest.hexdigest()
 
 
-def scan_chunks(chunk_dir: "str | Path") -> list[ChunkInfo]:
+def scan_chunks(chunk_dir: str | Path) -> list[ChunkInfo]:
     """The chunk files in ``chunk_dir`` (reading their attributes only), by index."""
     infos = []
     for path in store.list_files(chunk_dir, _CHUNK_GLOB):
@@ -120,8 +139,9 @@ def scan_chunks(chunk_dir: "str | Path") -> list[ChunkInfo]:
             continue  # not a name this module writes
         try:
             attrs = store.load_attrs(path)
-            infos.append(ChunkInfo(index, path, str(attrs["chunk_fingerprint"]),
-                                   int(attrs["chunk_size"])))
+            infos.append(
+                ChunkInfo(index, path, str(attrs["chunk_fingerprint"]), int(attrs["chunk_size"]))
+            )
         except (OSError, ValueError, KeyError):
             infos.append(ChunkInfo(index, path, None, None))
     return sorted(infos, key=lambda info: info.index)
@@ -136,15 +156,19 @@ class Backend:
     """
 
     name: str
-    n_jobs: "int | None"
+    n_jobs: int | None
     client: Any = None
     description: str = ""
 
 
 @contextlib.contextmanager
-def open_backend(backend: "str | Backend | None" = None, *, n_jobs: "int | None" = 1,
-                 scheduler: Any = None,
-                 wait_for_workers: float = DEFAULT_WAIT_FOR_WORKERS) -> Iterator[Backend]:
+def open_backend(
+    backend: str | Backend | None = None,
+    *,
+    n_jobs: int | None = 1,
+    scheduler: Any = None,
+    wait_for_workers: float = DEFAULT_WAIT_FOR_WORKERS,
+) -> Iterator[Backend]:
     """Open the backend that :func:`run_samples` runs the chunks on; close it afterwards.
 
     Parameters
@@ -189,9 +213,15 @@ def open_backend(backend: "str | Backend | None" = None, *, n_jobs: "int | None"
     with contextlib.ExitStack() as stack:
         if scheduler is None:
             workers = _resolve_n_jobs(n_jobs)
-            cluster = stack.enter_context(distributed.LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True,
-                dashboard_address=":0", env=dict(SINGLE_THREADED_ENV)))
+            cluster = stack.enter_context(
+                distributed.LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
+                    env=dict(SINGLE_THREADED_ENV),
+                )
+            )
             client = stack.enter_context(distributed.Client(cluster, set_as_default=False))
             description = f"dask LocalCluster of {workers} worker process(es)"
         else:
@@ -202,11 +232,20 @@ def open_backend(backend: "str | Backend | None" = None, *, n_jobs: "int | None"
         yield Backend("dask", None, client, description)
 
 
-def run_samples(samples: pd.DataFrame, evaluate: Evaluate, *, chunk_dir: "str | Path",
-                chunk_size: int, n_jobs: "int | None" = 1, progress: bool = True,
-                backend: "str | Backend | None" = None, scheduler: Any = None,
-                key: str = "", breaks: "Sequence[int]" = (),
-                fingerprint: "str | None" = None) -> xr.Dataset:
+def run_samples(
+    samples: pd.DataFrame,
+    evaluate: Evaluate,
+    *,
+    chunk_dir: str | Path,
+    chunk_size: int,
+    n_jobs: int | None = 1,
+    progress: bool = True,
+    backend: str | Backend | None = None,
+    scheduler: Any = None,
+    key: str = "",
+    breaks: Sequence[int] = (),
+    fingerprint: str | None = None,
+) -> xr.Dataset:
     """Evaluate every row of ``samples`` in chunks, in parallel, resuming from ``chunk_dir``.
 
     Parameters
@@ -253,55 +292,80 @@ def run_samples(samples: pd.DataFrame, evaluate: Evaluate, *, chunk_dir: "str | 
     if fingerprint is None:
         fingerprint = design_fingerprint(samples, key)
     chunk_dir = store.ensure_directory(chunk_dir)
-    store.remove_files(p for p in store.list_files(chunk_dir, _TEMPORARY_GLOB)
-                       if store.is_temporary(p))
+    store.remove_files(
+        p for p in store.list_files(chunk_dir, _TEMPORARY_GLOB) if store.is_temporary(p)
+    )
     bounds = chunk_bounds(n_samples, chunk_size, breaks)
-    todo = [k for k, (start, stop) in enumerate(bounds)
-            if not _reusable(chunk_path(chunk_dir, k), fingerprint, k, chunk_size, stop - start)]
+    todo = [
+        k
+        for k, (start, stop) in enumerate(bounds)
+        if not _reusable(chunk_path(chunk_dir, k), fingerprint, k, chunk_size, stop - start)
+    ]
     done = n_samples - sum(bounds[k][1] - bounds[k][0] for k in todo)
 
     # One task per chunk, carrying only its rows (built lazily: joblib dispatches a few
     # chunks ahead of the workers, so the driver never holds the design twice).
-    tasks = (delayed(_evaluate_chunk)(evaluate, k,
-                                      _Rows(samples.iloc[bounds[k][0]:bounds[k][1]]
-                                            .reset_index(drop=True)))
-             for k in todo)
+    tasks = (
+        delayed(_evaluate_chunk)(
+            evaluate, k, _Rows(samples.iloc[bounds[k][0] : bounds[k][1]].reset_index(drop=True))
+        )
+        for k in todo
+    )
     with contextlib.ExitStack() as stack:
-        bar = stack.enter_context(tqdm(
-            total=n_samples, initial=done, unit="sample", file=sys.stderr,
-            disable=not (progress and _is_terminal(sys.stderr)), dynamic_ncols=True))
+        bar = stack.enter_context(
+            tqdm(
+                total=n_samples,
+                initial=done,
+                unit="sample",
+                file=sys.stderr,
+                disable=not (progress and _is_terminal(sys.stderr)),
+                dynamic_ncols=True,
+            )
+        )
         if todo:
-            opened = stack.enter_context(open_backend(backend, n_jobs=n_jobs,
-                                                      scheduler=scheduler))
+            opened = stack.enter_context(open_backend(backend, n_jobs=n_jobs, scheduler=scheduler))
             if opened.client is not None:
                 stack.enter_context(parallel_config(backend="dask", client=opened.client))
                 parallel = Parallel(n_jobs=-1, batch_size=1, return_as="generator_unordered")
             else:
-                parallel = Parallel(n_jobs=opened.n_jobs, backend=opened.name, batch_size=1,
-                                    return_as="generator_unordered")
+                parallel = Parallel(
+                    n_jobs=opened.n_jobs,
+                    backend=opened.name,
+                    batch_size=1,
+                    return_as="generator_unordered",
+                )
             for k, result in parallel(tasks):
                 start, stop = bounds[k]
                 stamped = result.assign_coords({SAMPLE_DIM: np.arange(start, stop)})
-                stamped.attrs.update(chunk_fingerprint=fingerprint, chunk_index=k,
-                                     chunk_size=chunk_size, chunk_start=start, chunk_stop=stop)
+                stamped.attrs.update(
+                    chunk_fingerprint=fingerprint,
+                    chunk_index=k,
+                    chunk_size=chunk_size,
+                    chunk_start=start,
+                    chunk_stop=stop,
+                )
                 store.save_dataset(stamped, chunk_path(chunk_dir, k))
                 del result, stamped  # the chunk lives on disk now
                 bar.update(stop - start)
     return _combine((chunk_path(chunk_dir, k) for k in range(len(bounds))), fingerprint)
 
 
-def chunk_bounds(n_samples: int, chunk_size: int, breaks: "Sequence[int]" = ()
-                 ) -> list[tuple[int, int]]:
+def chunk_bounds(
+    n_samples: int, chunk_size: int, breaks: Sequence[int] = ()
+) -> list[tuple[int, int]]:
     """``(start, stop)`` rows of each chunk: every ``chunk_size`` rows, restarting at each
     of ``breaks`` (row positions; those outside ``(0, n_samples)`` are ignored)."""
     edges = sorted({0, n_samples, *(int(b) for b in breaks if 0 < b < n_samples)})
-    return [(start, min(start + chunk_size, end))
-            for begin, end in zip(edges[:-1], edges[1:])
-            for start in range(begin, end, chunk_size)]
+    return [
+        (start, min(start + chunk_size, end))
+        for begin, end in zip(edges[:-1], edges[1:])
+        for start in range(begin, end, chunk_size)
+    ]
 
 
-def check_run_options(chunk_size: Any, n_jobs: Any, backend: Any = None,
-                      scheduler: Any = None) -> None:
+def check_run_options(
+    chunk_size: Any, n_jobs: Any, backend: Any = None, scheduler: Any = None
+) -> None:
     """Raise ``ValueError`` for a ``chunk_size``, ``n_jobs``, ``backend`` or ``scheduler``
     that :func:`run_samples` refuses (without connecting to a scheduler: that is done, and
     checked, by :func:`open_backend`). The message starts with the option's name."""
@@ -322,42 +386,53 @@ def check_backend_options(backend: Any, n_jobs: Any = 1, scheduler: Any = None) 
     """
     if isinstance(backend, Backend):
         if scheduler is not None:
-            raise StudyError(f"scheduler: {scheduler!r}: give it to open_backend, not with an "
-                             "open Backend")
+            raise StudyError(
+                f"scheduler: {scheduler!r}: give it to open_backend, not with an open Backend"
+            )
         return
     if n_jobs is not None and (not _integer(n_jobs) or n_jobs == 0):
-        raise StudyError(f"n_jobs: {n_jobs!r}: allowed: a non-zero integer (1: serial, "
-                         "-1: all cores, -2: all but one) or None")
+        raise StudyError(
+            f"n_jobs: {n_jobs!r}: allowed: a non-zero integer (1: serial, "
+            "-1: all cores, -2: all but one) or None"
+        )
     if backend is not None and (not isinstance(backend, str) or backend not in BACKENDS):
         raise StudyError(f"backend: {backend!r}: allowed: {', '.join(BACKENDS)}")
     if scheduler is None:
         return
     if backend != "dask":
-        raise StudyError(f"scheduler: {scheduler!r}: a scheduler needs backend 'dask' "
-                         f"(--backend dask), got backend {backend or 'loky'!r}")
+        raise StudyError(
+            f"scheduler: {scheduler!r}: a scheduler needs backend 'dask' "
+            f"(--backend dask), got backend {backend or 'loky'!r}"
+        )
     if isinstance(scheduler, os.PathLike):
         scheduler = os.fspath(scheduler)
     if isinstance(scheduler, str):
         if not scheduler.strip():
-            raise StudyError(f"scheduler: {scheduler!r}: allowed: a scheduler address "
-                             "(tcp://host:8786) or the path of a scheduler file")
+            raise StudyError(
+                f"scheduler: {scheduler!r}: allowed: a scheduler address "
+                "(tcp://host:8786) or the path of a scheduler file"
+            )
         return
     if type(scheduler).__name__ == "Client" and "distributed" in type(scheduler).__module__:
         return
-    raise StudyError(f"scheduler: {scheduler!r}: allowed: a scheduler address "
-                     "(tcp://host:8786), the path of a scheduler file, or a distributed.Client")
+    raise StudyError(
+        f"scheduler: {scheduler!r}: allowed: a scheduler address "
+        "(tcp://host:8786), the path of a scheduler file, or a distributed.Client"
+    )
 
 
 def _import_distributed():
     try:
         import distributed
     except ImportError as error:
-        raise StudyError(f"backend: 'dask': needs dask.distributed, which is not installed "
-                         f"({error}); install it with: pip install 'recoil_uq[dask]'") from None
+        raise StudyError(
+            f"backend: 'dask': needs dask.distributed, which is not installed "
+            f"({error}); install it with: pip install 'recoil_uq[dask]'"
+        ) from None
     return distributed
 
 
-def _resolve_n_jobs(n_jobs: "int | None") -> int:
+def _resolve_n_jobs(n_jobs: int | None) -> int:
     """Worker processes for ``n_jobs`` as joblib counts them (-1: all cores, -2: all but one)."""
     if n_jobs is None:
         return 1
@@ -365,7 +440,7 @@ def _resolve_n_jobs(n_jobs: "int | None") -> int:
     return n_jobs if n_jobs > 0 else max(1, cpu_count() + 1 + n_jobs)
 
 
-def _connect(distributed, scheduler: "str | os.PathLike[str]"):
+def _connect(distributed, scheduler: str | os.PathLike[str]):
     """A ``distributed.Client`` of the scheduler at an address or in a scheduler file."""
     scheduler = os.fspath(scheduler)
     is_file = os.path.isfile(scheduler)
@@ -379,21 +454,28 @@ def _connect(distributed, scheduler: "str | os.PathLike[str]"):
             if protocol != "inproc":  # the in-process transport has no port
                 parse_host_port(location)
         except ValueError as error:
-            raise StudyError(f"scheduler: {scheduler!r}: neither a scheduler file nor a "
-                             f"scheduler address ({error}); allowed: an address such as "
-                             "tcp://host:8786 (as 'dask scheduler' prints it) or the path of "
-                             "a scheduler file") from None
+            raise StudyError(
+                f"scheduler: {scheduler!r}: neither a scheduler file nor a "
+                f"scheduler address ({error}); allowed: an address such as "
+                "tcp://host:8786 (as 'dask scheduler' prints it) or the path of "
+                "a scheduler file"
+            ) from None
     try:
         if is_file:
             return distributed.Client(scheduler_file=scheduler, set_as_default=False)
         return distributed.Client(scheduler, set_as_default=False)
     except (OSError, ValueError, TypeError) as error:  # refused, timed out, bad address
-        what = ("the dask scheduler of this scheduler file" if is_file
-                else "a dask scheduler at this address")
-        raise StudyError(f"scheduler: {scheduler!r}: cannot connect to {what} "
-                         f"({type(error).__name__}: {error}); start one with 'dask scheduler' "
-                         "and give the address it prints (tcp://host:8786) or its "
-                         "--scheduler-file") from None
+        what = (
+            "the dask scheduler of this scheduler file"
+            if is_file
+            else "a dask scheduler at this address"
+        )
+        raise StudyError(
+            f"scheduler: {scheduler!r}: cannot connect to {what} "
+            f"({type(error).__name__}: {error}); start one with 'dask scheduler' "
+            "and give the address it prints (tcp://host:8786) or its "
+            "--scheduler-file"
+        ) from None
 
 
 def _wait_for_workers(client, scheduler: Any, timeout: float) -> None:
@@ -401,17 +483,22 @@ def _wait_for_workers(client, scheduler: Any, timeout: float) -> None:
         client.wait_for_workers(1, timeout=timeout)
     except (TimeoutError, OSError) as error:
         address = client.scheduler.address
-        raise StudyError(f"scheduler: {str(scheduler)!r}: no dask worker joined the scheduler "
-                         f"within {timeout:g} s ({type(error).__name__}); start workers with "
-                         f"'dask worker {address}'") from None
+        raise StudyError(
+            f"scheduler: {str(scheduler)!r}: no dask worker joined the scheduler "
+            f"within {timeout:g} s ({type(error).__name__}); start workers with "
+            f"'dask worker {address}'"
+        ) from None
 
 
 def _worker_facts() -> dict[str, Any]:
     """Worker side: what decides the worker's numbers, and its thread-count variables."""
 
-    return {"versions": {"recoil_uq": __version__, "numpy": np.__version__},
-            "threads": {name: os.environ.get(name)
-                        for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}}
+    return {
+        "versions": {"recoil_uq": __version__, "numpy": np.__version__},
+        "threads": {
+            name: os.environ.get(name) for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+        },
+    }
 
 
 def _check_workers(client, scheduler: Any) -> None:
@@ -426,29 +513,40 @@ def _check_workers(client, scheduler: Any) -> None:
     try:
         found = client.run(_worker_facts)
     except ImportError as error:  # recoil_uq (or a dependency) missing on a worker
-        raise StudyError(f"scheduler: {str(scheduler)!r}: the dask workers cannot import "
-                         f"recoil_uq ({type(error).__name__}: {error}); install the same "
-                         "recoil_uq (pip install 'recoil_uq[dask]') where the workers run"
-                         ) from None
+        raise StudyError(
+            f"scheduler: {str(scheduler)!r}: the dask workers cannot import "
+            f"recoil_uq ({type(error).__name__}: {error}); install the same "
+            "recoil_uq (pip install 'recoil_uq[dask]') where the workers run"
+        ) from None
     except Exception as error:  # noqa: BLE001 - scheduler or workers gone meanwhile
-        raise StudyError(f"scheduler: {str(scheduler)!r}: could not ask the dask workers "
-                         f"for their versions ({type(error).__name__}: {error})") from None
+        raise StudyError(
+            f"scheduler: {str(scheduler)!r}: could not ask the dask workers "
+            f"for their versions ({type(error).__name__}: {error})"
+        ) from None
     mine = _worker_facts()["versions"]
     for address, facts in sorted(found.items()):
         if facts["versions"] != mine:
             theirs = ", ".join(f"{k} {v}" for k, v in facts["versions"].items())
             ours = ", ".join(f"{k} {v}" for k, v in mine.items())
-            raise StudyError(f"scheduler: {str(scheduler)!r}: worker {address} runs {theirs}, "
-                             f"this process {ours}: install the same versions on the workers "
-                             "(the results must not depend on where a chunk ran)")
-    loose = sorted(address for address, facts in found.items()
-                   if any(value != "1" for value in facts["threads"].values()))
+            raise StudyError(
+                f"scheduler: {str(scheduler)!r}: worker {address} runs {theirs}, "
+                f"this process {ours}: install the same versions on the workers "
+                "(the results must not depend on where a chunk ran)"
+            )
+    loose = sorted(
+        address
+        for address, facts in found.items()
+        if any(value != "1" for value in facts["threads"].values())
+    )
     if loose:
-        warnings.warn(f"{len(loose)} dask worker(s) (e.g. {loose[0]}) run without "
-                      "OMP_NUM_THREADS=1 / OPENBLAS_NUM_THREADS=1: each worker thread may "
-                      "start several BLAS threads; start workers with 'dask worker' (its nanny "
-                      "sets them) or export them in the worker's job", RuntimeWarning,
-                      stacklevel=4)
+        warnings.warn(
+            f"{len(loose)} dask worker(s) (e.g. {loose[0]}) run without "
+            "OMP_NUM_THREADS=1 / OPENBLAS_NUM_THREADS=1: each worker thread may "
+            "start several BLAS threads; start workers with 'dask worker' (its nanny "
+            "sets them) or export them in the worker's job",
+            RuntimeWarning,
+            stacklevel=4,
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -464,8 +562,9 @@ class _Rows:
     frame: pd.DataFrame
 
 
-def _check_arguments(samples: Any, evaluate: Any, chunk_size: Any, n_jobs: Any,
-                     backend: Any, scheduler: Any) -> int:
+def _check_arguments(
+    samples: Any, evaluate: Any, chunk_size: Any, n_jobs: Any, backend: Any, scheduler: Any
+) -> int:
     if not isinstance(samples, pd.DataFrame):
         raise TypeError(f"samples must be a pandas DataFrame, got {type(samples).__name__}")
     if len(samples) == 0:
@@ -483,17 +582,20 @@ def _is_terminal(stream: Any) -> bool:
         return False
 
 
-def _evaluate_chunk(evaluate: Evaluate, index: int, rows: _Rows
-                    ) -> tuple[int, xr.Dataset]:
+def _evaluate_chunk(evaluate: Evaluate, index: int, rows: _Rows) -> tuple[int, xr.Dataset]:
     """Worker side: one model call on one chunk."""
     chunk = rows.frame
     result = evaluate(chunk)
     if not isinstance(result, xr.Dataset):
-        raise TypeError(f"evaluate returned {type(result).__name__} for chunk {index}, "
-                        "expected an xarray.Dataset")
+        raise TypeError(
+            f"evaluate returned {type(result).__name__} for chunk {index}, "
+            "expected an xarray.Dataset"
+        )
     if result.sizes.get(SAMPLE_DIM) != len(chunk):
-        raise StudyError(f"evaluate returned {result.sizes.get(SAMPLE_DIM)} samples along "
-                         f"{SAMPLE_DIM!r} for chunk {index} of {len(chunk)} rows")
+        raise StudyError(
+            f"evaluate returned {result.sizes.get(SAMPLE_DIM)} samples along "
+            f"{SAMPLE_DIM!r} for chunk {index} of {len(chunk)} rows"
+        )
     return index, result
 
 
@@ -504,26 +606,44 @@ def _reusable(path: Path, fingerprint: str, index: int, chunk_size: int, n_rows:
     try:
         chunk = store.load_dataset(path)
     except (OSError, ValueError) as error:
-        warnings.warn(f"{path}: unreadable chunk ({error}); recomputing it",
-                      StaleChunkWarning, stacklevel=3)
+        warnings.warn(
+            f"{path}: unreadable chunk ({error}); recomputing it", StaleChunkWarning, stacklevel=3
+        )
         return False
-    expected = {"chunk_fingerprint": fingerprint, "chunk_index": index,
-                "chunk_size": chunk_size, SAMPLE_DIM: n_rows}
+    expected = {
+        "chunk_fingerprint": fingerprint,
+        "chunk_index": index,
+        "chunk_size": chunk_size,
+        SAMPLE_DIM: n_rows,
+    }
     found = {name: chunk.attrs.get(name) for name in expected}
     found[SAMPLE_DIM] = chunk.sizes.get(SAMPLE_DIM)
     if found != expected:
-        differences = ", ".join(f"{name} {found[name]!s:.16} (expected {expected[name]!s:.16})"
-                                for name in expected if found[name] != expected[name])
-        warnings.warn(f"{path}: chunk of another design or chunk size: {differences}; "
-                      "recomputing it", StaleChunkWarning, stacklevel=3)
+        differences = ", ".join(
+            f"{name} {found[name]!s:.16} (expected {expected[name]!s:.16})"
+            for name in expected
+            if found[name] != expected[name]
+        )
+        warnings.warn(
+            f"{path}: chunk of another design or chunk size: {differences}; recomputing it",
+            StaleChunkWarning,
+            stacklevel=3,
+        )
         return False
     return True
 
 
 def _combine(paths: Iterator[Path], fingerprint: str) -> xr.Dataset:
     chunks = [store.load_dataset(path) for path in paths]
-    combined = xr.concat(chunks, dim=SAMPLE_DIM, data_vars="minimal", coords="minimal",
-                         compat="equals", join="exact", combine_attrs="drop_conflicts")
+    combined = xr.concat(
+        chunks,
+        dim=SAMPLE_DIM,
+        data_vars="minimal",
+        coords="minimal",
+        compat="equals",
+        join="exact",
+        combine_attrs="drop_conflicts",
+    )
     for name in _CHUNK_ATTRS:
         combined.attrs.pop(name, None)
     combined.attrs["design_fingerprint"] = fingerprint

@@ -26,7 +26,8 @@ outermost, then setting, then trial, each grid in C order (the last factor faste
 from __future__ import annotations
 
 import itertools
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -35,14 +36,34 @@ import xarray as xr
 from recoil_uq.errors import ModelError
 from recoil_uq.model.factors import FACTORS, check_factor_scope, factor_names
 from recoil_uq.model.metrics import CHECKS
-from recoil_uq.study.analysis import (AnalysisError, failed_runs, labelled_variable,
-                                     wilson_interval, wilson_score_interval)
+from recoil_uq.study.analysis import (
+    AnalysisError,
+    failed_runs,
+    labelled_variable,
+    wilson_interval,
+    wilson_score_interval,
+)
 from recoil_uq.study.designs import Design, study_wave_seeds
 
-__all__ = ["SETTINGS_KIND", "CRITERIA", "FAILED_POLICIES", "UNCERTAINTY_FACTORS",
-           "DEFAULT_PHASES", "settings_design", "settings_analysis", "recommend",
-           "check_names", "factor_names_of", "parse_design", "parse_analysis",
-           "uncertainty_grid", "interval_trials", "SETTINGS_FILE", "DESIGN_KEYS", "ANALYSIS_KEYS"]
+__all__ = [
+    "SETTINGS_KIND",
+    "CRITERIA",
+    "FAILED_POLICIES",
+    "UNCERTAINTY_FACTORS",
+    "DEFAULT_PHASES",
+    "settings_design",
+    "settings_analysis",
+    "recommend",
+    "check_names",
+    "factor_names_of",
+    "parse_design",
+    "parse_analysis",
+    "uncertainty_grid",
+    "interval_trials",
+    "SETTINGS_FILE",
+    "DESIGN_KEYS",
+    "ANALYSIS_KEYS",
+]
 
 SETTINGS_KIND = "settings"
 #: The analysis file of a settings study (beside results.nc).
@@ -61,8 +82,7 @@ DEFAULT_SETTING_UNSAFE_LIMIT = 0.05
 
 #: Keys of ``[design]`` and ``[analysis]`` of a settings study.
 DESIGN_KEYS = ("kind", "conditions", "settings", "uncertainty")
-ANALYSIS_KEYS = ("criterion", "unsafe_probability_limit", "conf_level", "failed",
-                 "margin_scale")
+ANALYSIS_KEYS = ("criterion", "unsafe_probability_limit", "conf_level", "failed", "margin_scale")
 _REGULAR_KEYS = ("phases", "phase_deg")
 _IRREGULAR_KEYS = ("realisations", "disconnect_instants", "instant_spacing")
 
@@ -71,8 +91,13 @@ _IRREGULAR_KEYS = ("realisations", "disconnect_instants", "instant_spacing")
 # study-file parsing (called by recoil_uq.study.study_file with its parser)
 
 
-def parse_design(parser: Any, table: Mapping[str, Any], solver: Mapping[str, Any],
-                 fixed: Mapping[str, float], seed: "int | None") -> dict[str, Any]:
+def parse_design(
+    parser: Any,
+    table: Mapping[str, Any],
+    solver: Mapping[str, Any],
+    fixed: Mapping[str, float],
+    seed: int | None,
+) -> dict[str, Any]:
     """The ``[design]`` table of a settings study as design options (pairs, SI values).
 
     ``parser`` is the study-file parser (its key, value and factor checks and error style).
@@ -84,112 +109,162 @@ def parse_design(parser: Any, table: Mapping[str, Any], solver: Mapping[str, Any
         path = f"design.{part}"
         values = parser.table(table, part, path, required=required)
         if required and not values:
-            raise parser.fail(path, values, "give at least one controllable factor, e.g. "
-                              "top_tension_ratio = [0.9, 1.0, 1.1]")
+            raise parser.fail(
+                path,
+                values,
+                "give at least one controllable factor, e.g. top_tension_ratio = [0.9, 1.0, 1.1]",
+            )
         parser.unique_factors(values, path)
         grid = {}
         for key, value in values.items():
             name, scale, unit = parser.factor_key(key, f"{path}.{key}", value)
             if name in UNCERTAINTY_FACTORS:
-                raise parser.fail(f"{path}.{key}", value, "this factor is the uncertainty "
-                                  "every setting must survive; set it in [design.uncertainty]")
+                raise parser.fail(
+                    f"{path}.{key}",
+                    value,
+                    "this factor is the uncertainty "
+                    "every setting must survive; set it in [design.uncertainty]",
+                )
             if name not in factor_names(heave):
-                raise parser.fail(f"{path}.{key}", value, f"heave = {heave!r} does not use this "
-                                  f"factor; its factors: {', '.join(factor_names(heave))}")
+                raise parser.fail(
+                    f"{path}.{key}",
+                    value,
+                    f"heave = {heave!r} does not use this "
+                    f"factor; its factors: {', '.join(factor_names(heave))}",
+                )
             if name in fixed:
                 raise parser.fail(f"{path}.{key}", value, f"factor {name!r} is also in [fixed]")
             if part == "settings" and name in grids["conditions"]:
-                raise parser.fail(f"{path}.{key}", value,
-                                  f"factor {name!r} is already a condition")
-            grid[name] = parser.values_list(value, f"{path}.{key}", name, scale, unit,
-                                            dnv=True)
+                raise parser.fail(f"{path}.{key}", value, f"factor {name!r} is already a condition")
+            grid[name] = parser.values_list(value, f"{path}.{key}", name, scale, unit, dnv=True)
             try:  # the engineering factors need the force balance (and the valve), E1 / E9.1
-                check_factor_scope({name: grid[name]}, solver.get("formulation") ==
-                                   "force_balance", bool(solver.get("anti_recoil")))
+                check_factor_scope(
+                    {name: grid[name]},
+                    solver.get("formulation") == "force_balance",
+                    bool(solver.get("anti_recoil")),
+                )
             except ModelError as error:
-                raise parser.fail(f"{path}.{key}", value, f"{error}; set [solver] formulation "
-                                  "= \"force_balance\" (and anti_recoil = true for the ars_* "
-                                  "factors)") from None
+                raise parser.fail(
+                    f"{path}.{key}",
+                    value,
+                    f"{error}; set [solver] formulation "
+                    '= "force_balance" (and anti_recoil = true for the ars_* '
+                    "factors)",
+                ) from None
         grids[part] = grid
     if solver.get("formulation") != "force_balance":
-        raise parser.fail("solver.formulation", solver.get("formulation", "wang_gao_2019"),
-                          "a settings study needs the acceptance checks of formulation = "
-                          "\"force_balance\"")
+        raise parser.fail(
+            "solver.formulation",
+            solver.get("formulation", "wang_gao_2019"),
+            'a settings study needs the acceptance checks of formulation = "force_balance"',
+        )
     uncertainty = parser.table(table, "uncertainty", "design.uncertainty")
-    options: dict[str, Any] = {"conditions": tuple(grids["conditions"].items()),
-                               "settings": tuple(grids["settings"].items()), "heave": heave}
+    options: dict[str, Any] = {
+        "conditions": tuple(grids["conditions"].items()),
+        "settings": tuple(grids["settings"].items()),
+        "heave": heave,
+    }
     if heave == "irregular":
-        parser.check_keys(uncertainty, "design.uncertainty", _IRREGULAR_KEYS,
-                          " with irregular heave")
+        parser.check_keys(
+            uncertainty, "design.uncertainty", _IRREGULAR_KEYS, " with irregular heave"
+        )
         if seed is None or seed >= 2**32:
-            raise parser.fail("study.seed", seed, "a settings study on sea states derives the "
-                              "wave seeds seed * 2**20 + i from it: give an integer in "
-                              "[0, 2**32)")
+            raise parser.fail(
+                "study.seed",
+                seed,
+                "a settings study on sea states derives the "
+                "wave seeds seed * 2**20 + i from it: give an integer in "
+                "[0, 2**32)",
+            )
         if "realisations" not in uncertainty:
-            raise parser.fail_missing("design.uncertainty.realisations",
-                                      "give the number of wave seeds per setting (>= 1)")
-        options["realisations"] = parser.integer(uncertainty["realisations"],
-                                                 "design.uncertainty.realisations", 1)
+            raise parser.fail_missing(
+                "design.uncertainty.realisations",
+                "give the number of wave seeds per setting (>= 1)",
+            )
+        options["realisations"] = parser.integer(
+            uncertainty["realisations"], "design.uncertainty.realisations", 1
+        )
         options["disconnect_instants"] = parser.integer(
-            uncertainty.get("disconnect_instants", 1), "design.uncertainty.disconnect_instants",
-            1)
-        spacing = parser.number(uncertainty.get("instant_spacing", 90.0),
-                                "design.uncertainty.instant_spacing", "s")
+            uncertainty.get("disconnect_instants", 1), "design.uncertainty.disconnect_instants", 1
+        )
+        spacing = parser.number(
+            uncertainty.get("instant_spacing", 90.0), "design.uncertainty.instant_spacing", "s"
+        )
         if not spacing > 0:
             raise parser.fail("design.uncertainty.instant_spacing", spacing, "must be > 0 s")
         options["instant_spacing"] = spacing
         return options
     parser.check_keys(uncertainty, "design.uncertainty", _REGULAR_KEYS, " with regular heave")
     if "phases" in uncertainty and "phase_deg" in uncertainty:
-        raise parser.fail("design.uncertainty", uncertainty, "give phases (a number of equally "
-                          "spaced phases) or phase_deg (a list), not both")
+        raise parser.fail(
+            "design.uncertainty",
+            uncertainty,
+            "give phases (a number of equally spaced phases) or phase_deg (a list), not both",
+        )
     if "phase_deg" in uncertainty:
-        phases = parser.values_list(uncertainty["phase_deg"], "design.uncertainty.phase_deg",
-                                    "phase_deg", 1.0, "deg")
+        phases = parser.values_list(
+            uncertainty["phase_deg"], "design.uncertainty.phase_deg", "phase_deg", 1.0, "deg"
+        )
     else:
-        count = parser.integer(uncertainty.get("phases", DEFAULT_PHASES),
-                               "design.uncertainty.phases", 1)
+        count = parser.integer(
+            uncertainty.get("phases", DEFAULT_PHASES), "design.uncertainty.phases", 1
+        )
         phases = tuple(360.0 * j / count for j in range(count))
     options["phase_deg"] = phases
     return options
 
 
-def parse_analysis(parser: Any, table: Mapping[str, Any], design: Mapping[str, Any]
-                   ) -> dict[str, Any]:
+def parse_analysis(
+    parser: Any, table: Mapping[str, Any], design: Mapping[str, Any]
+) -> dict[str, Any]:
     """The ``[analysis]`` table of a settings study as :func:`settings_analysis` keywords."""
     parser.check_keys(table, "analysis", ANALYSIS_KEYS, " for a settings design")
-    criterion = parser.string(table.get("criterion", CRITERIA[0]), "analysis.criterion",
-                              CRITERIA, "criterion")
-    conf_level = parser.fraction(table.get("conf_level", 0.95), "analysis.conf_level",
-                                 "the confidence level")
+    criterion = parser.string(
+        table.get("criterion", CRITERIA[0]), "analysis.criterion", CRITERIA, "criterion"
+    )
+    conf_level = parser.fraction(
+        table.get("conf_level", 0.95), "analysis.conf_level", "the confidence level"
+    )
     options: dict[str, Any] = {"criterion": criterion, "conf_level": conf_level}
     if "unsafe_probability_limit" in table and criterion != "probability":
-        raise parser.fail("analysis.unsafe_probability_limit",
-                          table["unsafe_probability_limit"], "only the criterion "
-                          "\"probability\" takes a limit; set criterion = \"probability\"")
+        raise parser.fail(
+            "analysis.unsafe_probability_limit",
+            table["unsafe_probability_limit"],
+            'only the criterion "probability" takes a limit; set criterion = "probability"',
+        )
     if criterion == "probability":
-        limit = parser.fraction(table.get("unsafe_probability_limit",
-                                          DEFAULT_SETTING_UNSAFE_LIMIT),
-                                "analysis.unsafe_probability_limit",
-                                "the limit of P(unsafe)")
+        limit = parser.fraction(
+            table.get("unsafe_probability_limit", DEFAULT_SETTING_UNSAFE_LIMIT),
+            "analysis.unsafe_probability_limit",
+            "the limit of P(unsafe)",
+        )
         trials = interval_trials(design)
         best = wilson_interval(0, trials, conf_level)[1]
         if best >= limit:
-            raise parser.fail("analysis.unsafe_probability_limit", limit,
-                              f"with {trials} independent runs per setting even 0 unsafe runs "
-                              f"give a Wilson upper bound of {best:.3g}, so no setting could "
-                              "be feasible; raise the limit or the number of phases / "
-                              "realisations")
+            raise parser.fail(
+                "analysis.unsafe_probability_limit",
+                limit,
+                f"with {trials} independent runs per setting even 0 unsafe runs "
+                f"give a Wilson upper bound of {best:.3g}, so no setting could "
+                "be feasible; raise the limit or the number of phases / "
+                "realisations",
+            )
         options["unsafe_probability_limit"] = limit
-    options["failed"] = parser.string(table.get("failed", FAILED_POLICIES[0]),
-                                      "analysis.failed", FAILED_POLICIES,
-                                      "failed-run policy for a settings design")
+    options["failed"] = parser.string(
+        table.get("failed", FAILED_POLICIES[0]),
+        "analysis.failed",
+        FAILED_POLICIES,
+        "failed-run policy for a settings design",
+    )
     scales = parser.table(table, "margin_scale", "analysis.margin_scale")
     parser.check_keys(scales, "analysis.margin_scale", tuple(CHECKS), " (acceptance checks)")
     for key, value in scales.items():
         if not parser.number(value, f"analysis.margin_scale.{key}") > 0:
-            raise parser.fail(f"analysis.margin_scale.{key}", value, "must be > 0 (in the "
-                              "unit of the check's margin)")
+            raise parser.fail(
+                f"analysis.margin_scale.{key}",
+                value,
+                "must be > 0 (in the unit of the check's margin)",
+            )
     options["margin_scale"] = tuple((key, float(value)) for key, value in scales.items())
     return options
 
@@ -206,7 +281,7 @@ def interval_trials(design: Mapping[str, Any]) -> int:
 # design
 
 
-def uncertainty_grid(options: Mapping[str, Any], seed: "int | None") -> dict[str, np.ndarray]:
+def uncertainty_grid(options: Mapping[str, Any], seed: int | None) -> dict[str, np.ndarray]:
     """The uncertainty every setting must survive, as a grid of factor values.
 
     Regular heave: the heave phases [deg]. Sea states: ``wave_seed = seed·2²⁰ + i`` (the same
@@ -215,17 +290,22 @@ def uncertainty_grid(options: Mapping[str, Any], seed: "int | None") -> dict[str
     """
     if options.get("heave", "regular") != "irregular":
         return {"phase_deg": np.asarray(options["phase_deg"], dtype=float)}
-    return {"wave_seed": study_wave_seeds(seed, int(options["realisations"])),
-            "disconnect_time": np.arange(int(options["disconnect_instants"]))
-            * float(options["instant_spacing"])}
+    return {
+        "wave_seed": study_wave_seeds(seed, int(options["realisations"])),
+        "disconnect_time": np.arange(int(options["disconnect_instants"]))
+        * float(options["instant_spacing"]),
+    }
 
 
-def settings_design(conditions: Mapping[str, Sequence[float]],
-                    settings: Mapping[str, Sequence[float]],
-                    uncertainty: Mapping[str, Sequence[float]], *,
-                    base: Mapping[str, float] | None = None,
-                    units: Mapping[str, str] | None = None,
-                    interval_trials: "int | None" = None) -> Design:
+def settings_design(
+    conditions: Mapping[str, Sequence[float]],
+    settings: Mapping[str, Sequence[float]],
+    uncertainty: Mapping[str, Sequence[float]],
+    *,
+    base: Mapping[str, float] | None = None,
+    units: Mapping[str, str] | None = None,
+    interval_trials: int | None = None,
+) -> Design:
     """The full product conditions × settings × uncertainty, each a grid (C order).
 
     Parameters
@@ -243,26 +323,33 @@ def settings_design(conditions: Mapping[str, Sequence[float]],
     ``settings`` the three grids, their shapes and ``interval_trials``.
     """
     grids = {}
-    for part, values in (("conditions", conditions), ("settings", settings),
-                         ("uncertainty", uncertainty)):
+    for part, values in (
+        ("conditions", conditions),
+        ("settings", settings),
+        ("uncertainty", uncertainty),
+    ):
         grid = {}
         for name, v in values.items():
             array = np.asarray(v, dtype=float).ravel()
             if array.size == 0 or np.unique(array).size != array.size:
-                raise ValueError(f"{part} factor {name!r}: give distinct values, got "
-                                 f"{array.tolist()}")
+                raise ValueError(
+                    f"{part} factor {name!r}: give distinct values, got {array.tolist()}"
+                )
             grid[name] = array
         grids[part] = grid
     names = [n for g in grids.values() for n in g]
     if len(set(names)) != len(names):
-        raise ValueError(f"conditions, settings and uncertainty must name different factors, "
-                         f"got {names}")
+        raise ValueError(
+            f"conditions, settings and uncertainty must name different factors, got {names}"
+        )
     if not grids["settings"] or not grids["uncertainty"]:
         raise ValueError("give at least one setting factor and one uncertainty factor")
     cells = {part: _cells(g) for part, g in grids.items()}
     n_c, n_s, n_t = (len(cells[p]) for p in ("conditions", "settings", "uncertainty"))
-    c, s, t = (i.ravel() for i in np.meshgrid(np.arange(n_c), np.arange(n_s), np.arange(n_t),
-                                              indexing="ij"))
+    c, s, t = (
+        i.ravel()
+        for i in np.meshgrid(np.arange(n_c), np.arange(n_s), np.arange(n_t), indexing="ij")
+    )
     varied = {}
     for part, index in (("conditions", c), ("settings", s), ("uncertainty", t)):
         for j, name in enumerate(grids[part]):
@@ -271,19 +358,30 @@ def settings_design(conditions: Mapping[str, Sequence[float]],
     base = dict(base or {})
     columns = {name: varied.get(name, value) for name, value in base.items()}
     columns.update({name: v for name, v in varied.items() if name not in base})
-    samples = pd.DataFrame({name: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
-                            for name, v in columns.items()})
+    samples = pd.DataFrame(
+        {
+            name: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+            for name, v in columns.items()
+        }
+    )
     samples.index = pd.RangeIndex(n, name="sample")
     labels = pd.DataFrame({"condition": c, "setting": s, "trial": t})
     labels.index = pd.RangeIndex(n, name="sample")
-    settings_info = {part: {name: a.tolist() for name, a in g.items()}
-                     for part, g in grids.items()}
+    settings_info = {part: {name: a.tolist() for name, a in g.items()} for part, g in grids.items()}
     settings_info.update(
         shape={part: [a.size for a in g.values()] for part, g in grids.items()},
-        interval_trials=int(n_t if interval_trials is None else interval_trials))
+        interval_trials=int(n_t if interval_trials is None else interval_trials),
+    )
     units = dict(units or {})
-    return Design(SETTINGS_KIND, samples, tuple(names), None, labels, settings_info,
-                  {col: units.get(col, "") for col in samples.columns})
+    return Design(
+        SETTINGS_KIND,
+        samples,
+        tuple(names),
+        None,
+        labels,
+        settings_info,
+        {col: units.get(col, "") for col in samples.columns},
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -293,24 +391,31 @@ def settings_design(conditions: Mapping[str, Sequence[float]],
 def factor_names_of(ds: xr.Dataset, part: str) -> list[str]:
     """The factors of ``part`` ("condition", "setting" or "uncertainty") of a settings.nc,
     as :func:`settings_analysis` records them in ``<part>_factors``."""
-    return [n.strip() for n in str(ds.attrs.get(f"{part}_factors", "")).split(",")
-            if n.strip()]
+    return [n.strip() for n in str(ds.attrs.get(f"{part}_factors", "")).split(",") if n.strip()]
 
 
 def check_names(results: xr.Dataset) -> list[str]:
     """The acceptance checks in ``results`` (``margin_<k>`` and ``pass_<k>``), in CHECKS order."""
-    return [c for c in CHECKS if f"margin_{c}" in results.data_vars
-            and f"pass_{c}" in results.data_vars]
+    return [
+        c for c in CHECKS if f"margin_{c}" in results.data_vars and f"pass_{c}" in results.data_vars
+    ]
 
 
-def _scales(results: xr.Dataset, checks: Sequence[str], override: Mapping[str, float]
-            ) -> tuple[np.ndarray, list[str]]:
+def _scales(
+    results: xr.Dataset, checks: Sequence[str], override: Mapping[str, float]
+) -> tuple[np.ndarray, list[str]]:
     """Normalisation scale of each check in each run, (sample, check), and what it is, in
     words, per check (see the module doc)."""
     n = results.sizes["sample"]
     units = [str(results[f"margin_{k}"].attrs.get("units", "")) for k in checks]
-    limits = np.column_stack([np.abs(np.asarray(results[f"limit_{k}"].values, dtype=float))
-                              if f"limit_{k}" in results else np.zeros(n) for k in checks])
+    limits = np.column_stack(
+        [
+            np.abs(np.asarray(results[f"limit_{k}"].values, dtype=float))
+            if f"limit_{k}" in results
+            else np.zeros(n)
+            for k in checks
+        ]
+    )
     limits = np.where(np.isfinite(limits), limits, 0.0)
     scales, words = limits.copy(), []
     for j, k in enumerate(checks):
@@ -321,8 +426,9 @@ def _scales(results: xr.Dataset, checks: Sequence[str], override: Mapping[str, f
         same = [i for i, u in enumerate(units) if u == units[j]]
         largest = np.asarray(same)[np.argmax(limits[:, same], axis=1)]
         fallback = limits[np.arange(n), largest]
-        scales[:, j] = np.where(limits[:, j] > 0, limits[:, j],
-                                np.where(fallback > 0, fallback, 1.0))
+        scales[:, j] = np.where(
+            limits[:, j] > 0, limits[:, j], np.where(fallback > 0, fallback, 1.0)
+        )
         if n == 0 or limits[0, j] > 0:
             words.append("its limit")
         elif fallback[0] > 0:
@@ -332,11 +438,17 @@ def _scales(results: xr.Dataset, checks: Sequence[str], override: Mapping[str, f
     return scales, words
 
 
-def settings_analysis(design: Design, results: xr.Dataset,
-                      outputs: Sequence[str] | None = None, *, criterion: str = "all_pass",
-                      unsafe_probability_limit: float = DEFAULT_SETTING_UNSAFE_LIMIT,
-                      conf_level: float = 0.95, failed: str = "refuse",
-                      margin_scale: Any = ()) -> xr.Dataset:
+def settings_analysis(
+    design: Design,
+    results: xr.Dataset,
+    outputs: Sequence[str] | None = None,
+    *,
+    criterion: str = "all_pass",
+    unsafe_probability_limit: float = DEFAULT_SETTING_UNSAFE_LIMIT,
+    conf_level: float = 0.95,
+    failed: str = "refuse",
+    margin_scale: Any = (),
+) -> xr.Dataset:
     """Per condition and setting: P(unsafe), P(fail) and worst margin of each check; per
     condition the feasible settings and the recommendation (what ``OUT/settings.nc`` holds).
 
@@ -374,23 +486,33 @@ def settings_analysis(design: Design, results: xr.Dataset,
     if failed not in FAILED_POLICIES:
         raise AnalysisError(f"failed = {failed!r}; allowed: {', '.join(FAILED_POLICIES)}")
     if results.sizes.get("sample") != len(design):
-        raise AnalysisError(f"results have {results.sizes.get('sample')} samples but the "
-                            f"settings design has {len(design)} runs")
+        raise AnalysisError(
+            f"results have {results.sizes.get('sample')} samples but the "
+            f"settings design has {len(design)} runs"
+        )
     checks = check_names(results)
     if not checks:
-        raise AnalysisError("the results hold no acceptance checks (margin_<k>, pass_<k>): "
-                            "run the study with formulation = \"force_balance\"")
+        raise AnalysisError(
+            "the results hold no acceptance checks (margin_<k>, pass_<k>): "
+            'run the study with formulation = "force_balance"'
+        )
     bad = failed_runs(results, [f"margin_{k}" for k in checks])
     if bad.any() and failed == "refuse":
-        raise AnalysisError(f"the settings analysis refuses failed runs ({int(bad.sum())} of "
-                            f"{bad.size}, e.g. sample {int(np.flatnonzero(bad)[0])}); fix them "
-                            "or set analysis failed = \"unsafe\" (count them as unsafe)")
-    margins = np.column_stack([np.asarray(results[f"margin_{k}"].values, dtype=float)
-                               for k in checks])
-    fails = np.column_stack([~np.asarray(results[f"pass_{k}"].values, dtype=bool)
-                             for k in checks]) | bad[:, None]
-    unsafe = (~np.asarray(results["safe"].values, dtype=bool) if "safe" in results
-              else fails.any(axis=1)) | bad
+        raise AnalysisError(
+            f"the settings analysis refuses failed runs ({int(bad.sum())} of "
+            f"{bad.size}, e.g. sample {int(np.flatnonzero(bad)[0])}); fix them "
+            'or set analysis failed = "unsafe" (count them as unsafe)'
+        )
+    margins = np.column_stack(
+        [np.asarray(results[f"margin_{k}"].values, dtype=float) for k in checks]
+    )
+    fails = (
+        np.column_stack([~np.asarray(results[f"pass_{k}"].values, dtype=bool) for k in checks])
+        | bad[:, None]
+    )
+    unsafe = (
+        ~np.asarray(results["safe"].values, dtype=bool) if "safe" in results else fails.any(axis=1)
+    ) | bad
     scales, scale_words = _scales(results, checks, dict(margin_scale))
     normalised = np.where(bad[:, None], -np.inf, margins / scales)
     margins = np.where(bad[:, None], -np.inf, margins)
@@ -401,12 +523,12 @@ def settings_analysis(design: Design, results: xr.Dataset,
     # rows are in C order over (condition, setting, trial): settings_design
     cube = lambda a: a.reshape((n_c, n_s, n_t) + a.shape[1:])  # noqa: E731
     fails_c, unsafe_c = cube(fails), cube(unsafe)
-    worst = cube(margins).min(axis=2)                         # (c, s, k)
+    worst = cube(margins).min(axis=2)  # (c, s, k)
     worst_normalised = cube(normalised).min(axis=2)
     n_fail = fails_c.sum(axis=2)
     n_unsafe = unsafe_c.sum(axis=2)
     trials = int(info["interval_trials"])
-    share = n_t // trials                                     # runs per independent trial
+    share = n_t // trials  # runs per independent trial
 
     def interval(k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         # the unsafe trials: a trial is unsafe when any of its runs is (conservative)
@@ -426,75 +548,134 @@ def settings_analysis(design: Design, results: xr.Dataset,
     blocking, blocked = _blocking(check_ok, feasible, checks)
 
     coords = _coords(design, results, checks)
-    coords["check_scale"] = ("check", scale_words, {"long_name": "what the margin of the check "
-                                                    "is divided by (normalised margin)"})
+    coords["check_scale"] = (
+        "check",
+        scale_words,
+        {"long_name": "what the margin of the check is divided by (normalised margin)"},
+    )
     dims_cs, dims_csk = ("condition", "setting"), ("condition", "setting", "check")
     level = f"{conf_level:.0%}"
     none = rec < 0
     pick = np.where(none, 0, rec)
     data = {
-        "n_runs": labelled_variable(dims_cs, np.full((n_c, n_s), n_t), "1", "runs per condition and setting"),
+        "n_runs": labelled_variable(
+            dims_cs, np.full((n_c, n_s), n_t), "1", "runs per condition and setting"
+        ),
         "n_unsafe": labelled_variable(dims_cs, n_unsafe, "1", "runs failing at least one check"),
-        "unsafe_probability": labelled_variable(dims_cs, n_unsafe / n_t, "1", "P(unsafe): share of the runs "
-                                 "failing at least one check"),
-        "unsafe_probability_low": labelled_variable(dims_cs, low, "1", f"lower end of the {level} Wilson "
-                                     "interval of P(unsafe)"),
-        "unsafe_probability_high": labelled_variable(dims_cs, high, "1", f"upper end of the {level} Wilson "
-                                      "interval of P(unsafe)"),
+        "unsafe_probability": labelled_variable(
+            dims_cs, n_unsafe / n_t, "1", "P(unsafe): share of the runs failing at least one check"
+        ),
+        "unsafe_probability_low": labelled_variable(
+            dims_cs, low, "1", f"lower end of the {level} Wilson interval of P(unsafe)"
+        ),
+        "unsafe_probability_high": labelled_variable(
+            dims_cs, high, "1", f"upper end of the {level} Wilson interval of P(unsafe)"
+        ),
         "n_fail": labelled_variable(dims_csk, n_fail, "1", "runs failing the check"),
         "fail_probability": labelled_variable(dims_csk, n_fail / n_t, "1", "P(fail) of the check"),
-        "fail_probability_high": labelled_variable(dims_csk, fail_high, "1", f"upper end of the {level} "
-                                    "Wilson interval of P(fail)"),
-        "worst_margin": labelled_variable(dims_csk, worst, "see check_units", "smallest margin of the check "
-                           "over the uncertainty (>= 0 passes)"),
-        "worst_normalised_margin": labelled_variable(dims_csk, worst_normalised, "1", "smallest margin of "
-                                      "the check over the uncertainty / its scale"),
-        "smallest_normalised_margin": labelled_variable(dims_cs, smallest, "1", "smallest normalised "
-                                         "margin over the checks"),
-        "limiting_check": labelled_variable(dims_cs, limiting, "", "check with the smallest normalised "
-                             "margin"),
-        "first_failing_check": labelled_variable(dims_cs, first, "", "check that most often fails first "
-                                  "(table order) in the unsafe runs; '' when none is unsafe"),
-        "check_feasible": labelled_variable(dims_csk, check_ok, "1", f"the check alone meets the criterion "
-                             f"({criterion})"),
-        "feasible": labelled_variable(dims_cs, feasible, "1", f"the setting meets the criterion ({criterion})"),
-        "n_feasible": labelled_variable(("condition",), feasible.sum(axis=1), "1", "feasible settings"),
-        "recommended_setting": labelled_variable(("condition",), rec, "1", "index of the recommended setting "
-                                  "(largest smallest normalised margin among the feasible "
-                                  "ones); -1: none feasible"),
-        "recommended_limiting_check": labelled_variable(("condition",), np.where(
-            none, "", limiting[np.arange(n_c), pick]).astype(object), "", "check with the "
-            "smallest normalised margin at the recommended setting"),
-        "recommended_worst_margin": labelled_variable(("condition", "check"), np.where(
-            none[:, None], np.nan, worst[np.arange(n_c), pick]), "see check_units",
-            "worst margin of each check at the recommended setting"),
-        "recommended_normalised_margin": labelled_variable(("condition",), np.where(
-            none, np.nan, smallest[np.arange(n_c), pick]), "1",
-            "smallest normalised margin of the recommended setting"),
-        "blocking_check": labelled_variable(("condition",), blocking, "", "when none is feasible: the check "
-                             "that alone rules out the most settings ('combined': no single "
-                             "check rules any out); '' otherwise"),
-        "blocked_settings": labelled_variable(("condition",), blocked, "1", "settings that the blocking "
-                               "check alone rules out"),
+        "fail_probability_high": labelled_variable(
+            dims_csk, fail_high, "1", f"upper end of the {level} Wilson interval of P(fail)"
+        ),
+        "worst_margin": labelled_variable(
+            dims_csk,
+            worst,
+            "see check_units",
+            "smallest margin of the check over the uncertainty (>= 0 passes)",
+        ),
+        "worst_normalised_margin": labelled_variable(
+            dims_csk,
+            worst_normalised,
+            "1",
+            "smallest margin of the check over the uncertainty / its scale",
+        ),
+        "smallest_normalised_margin": labelled_variable(
+            dims_cs, smallest, "1", "smallest normalised margin over the checks"
+        ),
+        "limiting_check": labelled_variable(
+            dims_cs, limiting, "", "check with the smallest normalised margin"
+        ),
+        "first_failing_check": labelled_variable(
+            dims_cs,
+            first,
+            "",
+            "check that most often fails first "
+            "(table order) in the unsafe runs; '' when none is unsafe",
+        ),
+        "check_feasible": labelled_variable(
+            dims_csk, check_ok, "1", f"the check alone meets the criterion ({criterion})"
+        ),
+        "feasible": labelled_variable(
+            dims_cs, feasible, "1", f"the setting meets the criterion ({criterion})"
+        ),
+        "n_feasible": labelled_variable(
+            ("condition",), feasible.sum(axis=1), "1", "feasible settings"
+        ),
+        "recommended_setting": labelled_variable(
+            ("condition",),
+            rec,
+            "1",
+            "index of the recommended setting "
+            "(largest smallest normalised margin among the feasible "
+            "ones); -1: none feasible",
+        ),
+        "recommended_limiting_check": labelled_variable(
+            ("condition",),
+            np.where(none, "", limiting[np.arange(n_c), pick]).astype(object),
+            "",
+            "check with the smallest normalised margin at the recommended setting",
+        ),
+        "recommended_worst_margin": labelled_variable(
+            ("condition", "check"),
+            np.where(none[:, None], np.nan, worst[np.arange(n_c), pick]),
+            "see check_units",
+            "worst margin of each check at the recommended setting",
+        ),
+        "recommended_normalised_margin": labelled_variable(
+            ("condition",),
+            np.where(none, np.nan, smallest[np.arange(n_c), pick]),
+            "1",
+            "smallest normalised margin of the recommended setting",
+        ),
+        "blocking_check": labelled_variable(
+            ("condition",),
+            blocking,
+            "",
+            "when none is feasible: the check "
+            "that alone rules out the most settings ('combined': no single "
+            "check rules any out); '' otherwise",
+        ),
+        "blocked_settings": labelled_variable(
+            ("condition",), blocked, "1", "settings that the blocking check alone rules out"
+        ),
     }
     for name in info["settings"]:
         values = np.asarray(coords[name][1], dtype=float)
-        data[f"recommended_{name}"] = labelled_variable(("condition",), np.where(none, np.nan, values[pick]),
-                                         design.units.get(name, ""),
-                                         f"recommended {_long_name(name)}")
-    attrs = {"kind": SETTINGS_KIND, "criterion": criterion,
-             "unsafe_probability_limit": float(unsafe_probability_limit)
-             if criterion == "probability" else float("nan"),
-             "conf_level": float(conf_level), "failed_policy": failed,
-             "n_failed": int(bad.sum()), "n_runs": len(design), "runs_per_setting": n_t,
-             "interval_trials": trials,
-             "condition_factors": ", ".join(info["conditions"]),
-             "setting_factors": ", ".join(info["settings"]),
-             "uncertainty_factors": ", ".join(info["uncertainty"]),
-             "settings_shape": list(info["shape"]["settings"]) or [1],
-             "normalisation": "margin / |limit|; a limit of 0 uses the largest |limit| of the "
-                              "run's checks in the same unit, else 1"
-                              + "".join(f"; {k}: {v:g}" for k, v in dict(margin_scale).items())}
+        data[f"recommended_{name}"] = labelled_variable(
+            ("condition",),
+            np.where(none, np.nan, values[pick]),
+            design.units.get(name, ""),
+            f"recommended {_long_name(name)}",
+        )
+    attrs = {
+        "kind": SETTINGS_KIND,
+        "criterion": criterion,
+        "unsafe_probability_limit": float(unsafe_probability_limit)
+        if criterion == "probability"
+        else float("nan"),
+        "conf_level": float(conf_level),
+        "failed_policy": failed,
+        "n_failed": int(bad.sum()),
+        "n_runs": len(design),
+        "runs_per_setting": n_t,
+        "interval_trials": trials,
+        "condition_factors": ", ".join(info["conditions"]),
+        "setting_factors": ", ".join(info["settings"]),
+        "uncertainty_factors": ", ".join(info["uncertainty"]),
+        "settings_shape": list(info["shape"]["settings"]) or [1],
+        "normalisation": "margin / |limit|; a limit of 0 uses the largest |limit| of the "
+        "run's checks in the same unit, else 1"
+        + "".join(f"; {k}: {v:g}" for k, v in dict(margin_scale).items()),
+    }
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -520,24 +701,24 @@ def recommend(feasible: np.ndarray, normalised: np.ndarray) -> np.ndarray:
 def _first_failing(fails: np.ndarray, bad: np.ndarray, checks: Sequence[str]) -> np.ndarray:
     """(c, s): the check that most often fails first (in table order) in the unsafe runs."""
     n_c, n_s, n_t, n_k = fails.shape
-    first = np.where(fails.any(axis=3), np.argmax(fails, axis=3), n_k)   # n_k: none fails
-    first = np.where(bad, n_k + 1, first)                                # n_k + 1: failed run
+    first = np.where(fails.any(axis=3), np.argmax(fails, axis=3), n_k)  # n_k: none fails
+    first = np.where(bad, n_k + 1, first)  # n_k + 1: failed run
     names = np.asarray([*checks, "", "failed run"], dtype=object)
     counts = np.stack([(first == j).sum(axis=2) for j in range(n_k + 2)], axis=2)
     counts[..., n_k] = 0
     return np.where(counts.sum(axis=2) > 0, names[np.argmax(counts, axis=2)], "").astype(object)
 
 
-def _blocking(check_ok: np.ndarray, feasible: np.ndarray, checks: Sequence[str]
-              ) -> tuple[np.ndarray, np.ndarray]:
+def _blocking(
+    check_ok: np.ndarray, feasible: np.ndarray, checks: Sequence[str]
+) -> tuple[np.ndarray, np.ndarray]:
     """Per condition with no feasible setting, the check ruling out the most settings alone."""
-    blocked = (~check_ok).sum(axis=1)                         # (c, k)
+    blocked = (~check_ok).sum(axis=1)  # (c, k)
     best = np.argmax(blocked, axis=1)
     top = blocked[np.arange(blocked.shape[0]), best]
     none = ~feasible.any(axis=1)
     names = np.where(top > 0, np.asarray(checks, dtype=object)[best], "combined")
-    return (np.where(none, names, "").astype(object),
-            np.where(none, top, 0))
+    return (np.where(none, names, "").astype(object), np.where(none, top, 0))
 
 
 def _coords(design: Design, results: xr.Dataset, checks: Sequence[str]) -> dict[str, Any]:
@@ -548,11 +729,17 @@ def _coords(design: Design, results: xr.Dataset, checks: Sequence[str]) -> dict[
         cells = _cells(grid)
         coords[dim] = (dim, np.arange(len(cells)))
         for j, name in enumerate(grid):
-            coords[name] = (dim, cells[:, j], {"units": design.units.get(name, ""),
-                                               "long_name": _long_name(name)})
+            coords[name] = (
+                dim,
+                cells[:, j],
+                {"units": design.units.get(name, ""), "long_name": _long_name(name)},
+            )
     coords["check"] = ("check", list(checks), {"long_name": "acceptance check (E8)"})
-    coords["check_units"] = ("check", [str(results[f"margin_{k}"].attrs.get("units", ""))
-                                       for k in checks], {"long_name": "unit of the margin"})
+    coords["check_units"] = (
+        "check",
+        [str(results[f"margin_{k}"].attrs.get("units", "")) for k in checks],
+        {"long_name": "unit of the margin"},
+    )
     return coords
 
 

@@ -21,18 +21,34 @@ import hashlib
 import json
 import os
 import uuid
-from datetime import datetime, timezone
+from collections.abc import Iterable, Mapping
+from datetime import UTC, datetime
 from numbers import Number
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 import numpy as np
 import xarray as xr
+
 from recoil_uq._version import __version__
 
-__all__ = ["save_dataset", "load_dataset", "load_attrs", "save_text", "save_bytes", "read_text",
-           "ensure_directory", "list_files", "remove_files", "is_temporary",
-           "provenance_attrs", "utc_timestamp", "sha256_text", "JSON_ATTRS", "ENGINE"]
+__all__ = [
+    "save_dataset",
+    "load_dataset",
+    "load_attrs",
+    "save_text",
+    "save_bytes",
+    "read_text",
+    "ensure_directory",
+    "list_files",
+    "remove_files",
+    "is_temporary",
+    "provenance_attrs",
+    "utc_timestamp",
+    "sha256_text",
+    "JSON_ATTRS",
+    "ENGINE",
+]
 
 #: netCDF-4 (HDF5) through the netCDF4 library: int64 and variable-length strings.
 ENGINE = "netcdf4"
@@ -42,18 +58,19 @@ JSON_ATTRS = "json_attrs"
 _TEMPORARY_SUFFIX = ".tmp"
 
 
-def save_dataset(ds: xr.Dataset, path: "str | os.PathLike[str]") -> Path:
+def save_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
     """Write ``ds`` to the netCDF-4 file ``path`` atomically; return the path.
 
     The parent directory must exist. Attributes that netCDF cannot hold are JSON-encoded (see
     the module docstring); the in-memory dataset is not modified.
     """
     encoded = _encode(ds)
-    return _write_atomically(path, lambda tmp: encoded.to_netcdf(tmp, engine=ENGINE,
-                                                                  format="NETCDF4"))
+    return _write_atomically(
+        path, lambda tmp: encoded.to_netcdf(tmp, engine=ENGINE, format="NETCDF4")
+    )
 
 
-def load_dataset(path: "str | os.PathLike[str]") -> xr.Dataset:
+def load_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
     """The dataset stored in ``path``, fully loaded into memory, with the file closed.
 
     Raises ``OSError`` (or ``ValueError``) when the file is missing or not readable netCDF,
@@ -64,24 +81,24 @@ def load_dataset(path: "str | os.PathLike[str]") -> xr.Dataset:
     return _decode(ds)
 
 
-def load_attrs(path: "str | os.PathLike[str]") -> dict[str, Any]:
+def load_attrs(path: str | os.PathLike[str]) -> dict[str, Any]:
     """The global attributes of the netCDF file ``path``, decoded, without loading the data."""
     with xr.open_dataset(path, engine=ENGINE, decode_timedelta=False) as stored:
         return _decode_attrs(dict(stored.attrs))
 
 
-def save_text(text: str, path: "str | os.PathLike[str]") -> Path:
+def save_text(text: str, path: str | os.PathLike[str]) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically; return the path."""
     return save_bytes(text.encode("utf-8"), path)
 
 
-def save_bytes(data: bytes, path: "str | os.PathLike[str]") -> Path:
+def save_bytes(data: bytes, path: str | os.PathLike[str]) -> Path:
     """Write ``data`` (e.g. the PNG of ``plotting.figure_to_png_bytes``) to ``path``
     atomically (temporary file, fsync, rename); return the path."""
     return _write_atomically(path, lambda tmp: tmp.write_bytes(bytes(data)))
 
 
-def _write_atomically(path: "str | os.PathLike[str]", write) -> Path:
+def _write_atomically(path: str | os.PathLike[str], write) -> Path:
     """``write(tmp)`` a temporary file beside ``path``, fsync it, rename it over ``path``.
 
     A crash at any moment leaves either the old file or the new one, never half of one; the
@@ -100,40 +117,46 @@ def _write_atomically(path: "str | os.PathLike[str]", write) -> Path:
     return path
 
 
-def read_text(path: "str | os.PathLike[str]") -> str:
+def read_text(path: str | os.PathLike[str]) -> str:
     """The UTF-8 text of ``path``."""
     return Path(path).read_text(encoding="utf-8")
 
 
-def ensure_directory(path: "str | os.PathLike[str]") -> Path:
+def ensure_directory(path: str | os.PathLike[str]) -> Path:
     """Create the directory ``path`` (and its parents) unless it exists; return it."""
     path = Path(path)
     path.mkdir(parents=True, exist_ok=True)
     return path
 
 
-def list_files(directory: "str | os.PathLike[str]", pattern: str) -> list[Path]:
+def list_files(directory: str | os.PathLike[str], pattern: str) -> list[Path]:
     """Files of ``directory`` whose names match the glob ``pattern``, sorted (none when the
     directory does not exist)."""
     directory = Path(directory)
     return sorted(p for p in directory.glob(pattern) if p.is_file()) if directory.is_dir() else []
 
 
-def remove_files(paths: Iterable["str | os.PathLike[str]"]) -> None:
+def remove_files(paths: Iterable[str | os.PathLike[str]]) -> None:
     """Delete ``paths`` (those already gone are skipped)."""
     for path in paths:
         Path(path).unlink(missing_ok=True)
 
 
-def is_temporary(path: "str | os.PathLike[str]") -> bool:
+def is_temporary(path: str | os.PathLike[str]) -> bool:
     """True for a temporary file left by an interrupted atomic write of this module."""
     name = Path(path).name
     return name.startswith(".") and name.endswith(_TEMPORARY_SUFFIX)
 
 
-def provenance_attrs(*, study_text: str, seed: "int | None", solver_options: Mapping[str, Any],
-                     design_kind: str, factor_units: Mapping[str, str],
-                     created: "datetime | None" = None) -> dict[str, Any]:
+def provenance_attrs(
+    *,
+    study_text: str,
+    seed: int | None,
+    solver_options: Mapping[str, Any],
+    design_kind: str,
+    factor_units: Mapping[str, str],
+    created: datetime | None = None,
+) -> dict[str, Any]:
     """The provenance attributes of a results file (all netCDF-legal).
 
     ``study_sha256`` is the SHA-256 of the UTF-8 study text; ``solver_options`` and
@@ -153,10 +176,9 @@ def provenance_attrs(*, study_text: str, seed: "int | None", solver_options: Map
     }
 
 
-def utc_timestamp(moment: "datetime | None" = None) -> str:
+def utc_timestamp(moment: datetime | None = None) -> str:
     """``moment`` (default: now) as UTC ISO 8601 to the second, e.g. 2024-05-01T12:00:00+00:00."""
-    return (moment or datetime.now(timezone.utc)).astimezone(timezone.utc).isoformat(
-        timespec="seconds")
+    return (moment or datetime.now(UTC)).astimezone(UTC).isoformat(timespec="seconds")
 
 
 def sha256_text(text: str) -> str:
@@ -166,14 +188,19 @@ def sha256_text(text: str) -> str:
 
 # --- encoding ---------------------------------------------------------------------------
 
+
 def _native_attr(value: Any) -> bool:
     """True for attribute values that netCDF stores and returns unchanged (up to numpy type)."""
     if isinstance(value, (bool, np.bool_)):
         return False
     if isinstance(value, (str, Number, np.number)):
         return True
-    return (isinstance(value, np.ndarray) and value.ndim == 1 and value.size > 0
-            and value.dtype.kind in "iuf")
+    return (
+        isinstance(value, np.ndarray)
+        and value.ndim == 1
+        and value.size > 0
+        and value.dtype.kind in "iuf"
+    )
 
 
 def _encode_attrs(attrs: Mapping[str, Any], where: str) -> dict[str, Any]:
@@ -188,8 +215,10 @@ def _encode_attrs(attrs: Mapping[str, Any], where: str) -> dict[str, Any]:
         try:
             encoded[key] = json.dumps(value, sort_keys=True, allow_nan=True)
         except TypeError:
-            raise TypeError(f"{where}: attribute {key!r} = {value!r} can be stored neither "
-                            "as a netCDF attribute nor as JSON") from None
+            raise TypeError(
+                f"{where}: attribute {key!r} = {value!r} can be stored neither "
+                "as a netCDF attribute nor as JSON"
+            ) from None
         as_json.append(key)
     if as_json:
         encoded[JSON_ATTRS] = json.dumps(as_json)
@@ -225,6 +254,7 @@ def _decode(ds: xr.Dataset) -> xr.Dataset:
 
 
 # --- files ------------------------------------------------------------------------------
+
 
 def _temporary_path(path: Path) -> Path:
     """A fresh name beside ``path``; the file is created by its writer, so it gets the usual

@@ -108,19 +108,25 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-
-from recoil_uq.study import settings as settings_kind
-from recoil_uq.study.designs import (SENSITIVITY_KINDS, Distribution, FactorRange,
-                                     HeaveBound, Sweep)
+from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import ANALYSABLE_METRICS
-from recoil_uq.errors import StudyError
+from recoil_uq.study import settings as settings_kind
 from recoil_uq.study.analysis import DEFAULT_QUANTILES, DEFAULT_UNSAFE_PROBABILITY_LIMIT
 from recoil_uq.study.analysis import FAILED_POLICIES as ANALYSIS_POLICIES
+from recoil_uq.study.designs import SENSITIVITY_KINDS, Distribution, FactorRange, HeaveBound, Sweep
 
-__all__ = ["Study", "StudyError", "METRICS", "DEFAULT_OUTPUTS", "DEFAULT_QUANTILES",
-           "DEFAULT_UNSAFE_PROBABILITY_LIMIT",
-           "FACTOR_KEYS", "FAILED_POLICIES", "REGIONAL_KEYS"]
+__all__ = [
+    "Study",
+    "StudyError",
+    "METRICS",
+    "DEFAULT_OUTPUTS",
+    "DEFAULT_QUANTILES",
+    "DEFAULT_UNSAFE_PROBABILITY_LIMIT",
+    "FACTOR_KEYS",
+    "FAILED_POLICIES",
+    "REGIONAL_KEYS",
+]
 
 
 #: Per-sample scalar metrics of :func:`recoil_uq.simulate` that a study may analyse.
@@ -132,18 +138,30 @@ DEFAULT_CHUNK_SIZE = 512
 #: the file).
 FACTOR_KEYS: dict[str, tuple[str, float, str]] = {
     **{name: (name, 1.0, f.unit) for name, f in FACTORS.items()},
-    **{f"{name}_{f.display_unit}": (name, f.display_scale, f.display_unit)
-       for name, f in FACTORS.items() if f.display_unit},
+    **{
+        f"{name}_{f.display_unit}": (name, f.display_scale, f.display_unit)
+        for name, f in FACTORS.items()
+        if f.display_unit
+    },
 }
 
 
 #: Failed-run policies per design kind; the first one is the default.
-FAILED_POLICIES: dict[str, tuple[str, ...]] = {**ANALYSIS_POLICIES,
-                                               "settings": settings_kind.FAILED_POLICIES}
+FAILED_POLICIES: dict[str, tuple[str, ...]] = {
+    **ANALYSIS_POLICIES,
+    "settings": settings_kind.FAILED_POLICIES,
+}
 
 #: ``[analysis]`` keys of uncertainty designs that ask for regional (RSA) and delta indices.
-REGIONAL_KEYS = ("rsa", "rsa_output", "rsa_threshold", "rsa_unsafe", "rsa_bins", "delta",
-                 "delta_resamples")
+REGIONAL_KEYS = (
+    "rsa",
+    "rsa_output",
+    "rsa_threshold",
+    "rsa_unsafe",
+    "rsa_bins",
+    "delta",
+    "delta_resamples",
+)
 #: ``peak_enhancement = "dnv"`` in [fixed] or in a grid list: the DNV-RP-C205 rule per run
 #: (seastate-spec §4.5, Eq. 1.5).
 DNV_PEAK_ENHANCEMENT = "dnv"
@@ -254,5 +272,3 @@ class Study:
         else:
             swept = {name for name, _ in self.distributions}
         return tuple(name for name in FACTORS if name in swept)
-
-

@@ -16,11 +16,10 @@ from __future__ import annotations
 import functools
 import math
 
+import engineering_reference as er
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
-import engineering_reference as er
 
 NO_MUD = dict(mud_friction_sign=0.0, frontal_force_sign=0.0)
 NO_HEAVE_MUD_DRAG = dict(heave_amplitude=0.0, drag=False, **NO_MUD)
@@ -33,10 +32,10 @@ def printed(value: str, scale: float = 1.0):
     """pytest.approx of a printed spec number to half a unit of its last digit.
     ``scale`` converts the printed unit to SI (1e6 for MN)."""
     decimals = len(value.split(".")[1]) if "." in value else 0
-    return pytest.approx(float(value) * scale, abs=0.5 * 10.0 ** -decimals * scale * 1.000001)
+    return pytest.approx(float(value) * scale, abs=0.5 * 10.0**-decimals * scale * 1.000001)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _solve(items: tuple, params: tuple = ()):
     return er.reference_force_balance(dict(params) or None, **dict(items))
 
@@ -92,24 +91,27 @@ def test_intermediate_values_of_E2_to_E8():
     assert nl.xp_eq == printed("8.022081")  # E5 nonlinear equilibrium
     assert nl.c_eq == printed("10.053217")
     # E4.3 block masses [kg] per inertia option
-    table = {"submerged": ("321833.3", "282991.3", "386246.3"),
-             "dry": ("363383.3", "324541.3", "443303.5"),
-             "dry_contents": ("614711.4", "575869.4", "694631.6")}
+    table = {
+        "submerged": ("321833.3", "282991.3", "386246.3"),
+        "dry": ("363383.3", "324541.3", "443303.5"),
+        "dry_contents": ("614711.4", "575869.4", "694631.6"),
+    }
     for inertia, masses in table.items():
         got = er.ForceBalanceModel(inertia=inertia).m
         assert got == pytest.approx([float(x) for x in masses], abs=0.05 * 1.000001), inertia
     p = er.ENG_TABLE
-    assert p.lmrp_mass * p.steel_density / (p.steel_density - p.seawater_density) == \
-        printed("118762")  # E4.3 LMRP dry mass
+    assert p.lmrp_mass * p.steel_density / (p.steel_density - p.seawater_density) == printed(
+        "118762"
+    )  # E4.3 LMRP dry mass
     ars = er.ForceBalanceModel(anti_recoil=True)
     assert ars.c_res == printed("2.897150", 1e6)  # E6.1 c_res
-    assert ars.c_res * 1.5 ** 2 == printed("6.5", 1e6)  # E6.1: 1.5 m/s up-stroke costs
+    assert ars.c_res * 1.5**2 == printed("6.5", 1e6)  # E6.1: 1.5 m/s up-stroke costs
     # E6.5: lambda_v <= 2 sqrt(c_v F_gas)/m1 = 187 1/s at d_o = 1.5 in and 25 MN
     c15 = er.ForceBalanceModel(anti_recoil=True, ars_orifice_diameter=0.0381).c_res
     assert 2.0 * math.sqrt(c15 * 25e6) / m.m[0] == printed("187")
     assert m.W_tot / sum(m.m) == printed("8.3")  # E6.4 deceleration bound [m/s^2]
     # E8: axial impedance Z = sqrt(EA mu) (dry) and R/Z
-    A_s = math.pi / 4.0 * (p.riser_outer_diameter ** 2 - p.riser_inner_diameter ** 2)
+    A_s = math.pi / 4.0 * (p.riser_outer_diameter**2 - p.riser_inner_diameter**2)
     mu = p.steel_density * A_s + p.buoyancy_mass_per_length * p.buoyancy_length / m.L  # dry
     Z = math.sqrt(p.steel_modulus * A_s * mu)
     assert Z == printed("1.66", 1e6)
@@ -117,14 +119,17 @@ def test_intermediate_values_of_E2_to_E8():
     assert 1e6 / Z == printed("0.6")  # 0.6 m/s per MN of overpull
 
 
-@pytest.mark.parametrize("phase, law, xp0, R0", [
-    (90.0, "linear", "-3.594029", "9.0423"),
-    (270.0, "linear", "3.594029", "3.8142"),
-    (0.0, "linear", "0.000000", "6.4282"),
-    (180.0, "linear", "0.000000", "6.4282"),
-    (90.0, "nonlinear", "-3.499495", None),
-    (270.0, "nonlinear", "3.661827", None),
-])
+@pytest.mark.parametrize(
+    "phase, law, xp0, R0",
+    [
+        (90.0, "linear", "-3.594029", "9.0423"),
+        (270.0, "linear", "3.594029", "3.8142"),
+        (0.0, "linear", "0.000000", "6.4282"),
+        (180.0, "linear", "0.000000", "6.4282"),
+        (90.0, "nonlinear", "-3.499495", None),
+        (270.0, "nonlinear", "3.661827", None),
+    ],
+)
 def test_initial_piston_displacement_and_release_force(phase, law, xp0, R0):
     # spec E5, "Base case (linear)" / "Nonlinear law at 90/270"; tolerance: printed digits
     _, info = er.ForceBalanceModel(phase_deg=phase, dat_model=law).initial_state()
@@ -139,47 +144,216 @@ def test_initial_piston_displacement_and_release_force(phase, law, xp0, R0):
 # variant: (keywords, max c, t, min c, t, xp min, xp max, F_T max, F_T min, T_eff min,
 #           v_LMRP up, t_so ("" = none), failed checks)
 ROWS = {
-    "defaults": (dict(), "20.5707", "4.196", "1.3318", "16.352", "-0.494", "13.849",
-                 "16.1287", "5.6967", "0.4929", "8.628", "2.445", "stroke_up,lmrp_velocity"),
-    "+ ARS": (ARS, "14.7292", "25.300", "3.6493", "15.337", "-0.494", "8.425", "16.1287",
-              "7.6468", "1.3888", "4.473", "23.369", "stroke_up"),
-    "+ ARS both directions": (dict(ARS, ars_direction="both"), "14.7318", "25.299", "4.2409",
-                              "15.366", "-0.429", "8.425", "16.4926", "7.4123", "1.1427",
-                              "4.689", "23.372", "stroke_up"),
-    "nonlinear": (dict(dat_model="nonlinear"), "18.2057", "3.517", "2.4939", "12.795",
-                  "-0.493", "10.481", "16.1346", "2.0835", "-1.7253", "8.710", "2.410",
-                  "stroke_up,effective_tension,lmrp_velocity"),
-    "nonlinear + ARS": (dict(ARS, dat_model="nonlinear"), "14.2557", "25.038", "4.6778",
-                        "14.540", "-0.493", "7.920", "16.1346", "7.6477", "1.3858", "4.475",
-                        "", ""),
-    "inertia submerged": (dict(inertia="submerged"), "20.0543", "3.945", "1.3653", "15.539",
-                          "-0.455", "13.454", "16.1009", "5.9842", "0.7252", "8.972", "2.301",
-                          "stroke_up,lmrp_velocity"),
-    "inertia dry_contents": (dict(inertia="dry_contents"), "22.4302", "5.294", "1.8425",
-                             "11.852", "-0.675", "15.603", "16.2605", "4.4207", "-0.3387",
-                             "7.433", "3.105", "stroke_up,effective_tension,lmrp_velocity"),
-    "tension_basis wang_gao_2019": (dict(tension_basis="wang_gao_2019"), "10.5952", "5.392",
-                                    "-2.2907", "17.018", "-0.715", "5.274", "11.6200",
-                                    "8.4665", "2.5931", "3.389", "", "clearance"),
-    "ratio 0.9 + ARS": (dict(ARS, top_tension_ratio=0.9), "12.6835", "25.351", "1.4172",
-                        "15.310", "-0.540", "6.914", "14.5473", "8.6008", "2.4873", "3.509",
-                        "", ""),
-    "+ ARS, phase 90": (dict(ARS, phase_deg=90.0), "14.7210", "20.320", "3.7246", "8.169",
-                        "-3.594", "8.423", "18.3837", "3.4805", "-2.1362", "5.911", "18.531",
-                        "stroke_up,max_tension,effective_tension,lmrp_velocity"),
-    "+ ARS, phase 180": (dict(ARS, phase_deg=180.0), "14.7126", "15.307", "1.0642", "2.652",
-                         "0.000", "8.407", "15.7696", "4.3558", "-0.7945", "4.033", "13.440",
-                         "stroke_up,effective_tension"),
-    "+ ARS, phase 270": (dict(ARS, phase_deg=270.0), "14.7161", "30.000", "4.1609", "20.076",
-                         "3.572", "8.412", "13.1714", "8.4115", "2.4407", "2.540", "8.760",
-                         "stroke_up"),
-    "+ ARS, mud 1800": (dict(ARS, mud_density=1800.0), "16.5344", "25.246", "5.6828",
-                        "15.135", "-0.441", "9.436", "19.0178", "6.2544", "-0.3336", "6.258",
-                        "7.784", "stroke_up,effective_tension,lmrp_velocity"),
-    "no heave, no mud, no drag": (NO_HEAVE_MUD_DRAG, "21.7258", "28.364", "0.0410", "24.438",
-                                  "-0.892", "18.604", "16.4182", "2.2384", "-2.6201", "9.910",
-                                  "1.911", "clearance,stroke_up,effective_tension,"
-                                           "lmrp_velocity"),
+    "defaults": (
+        dict(),
+        "20.5707",
+        "4.196",
+        "1.3318",
+        "16.352",
+        "-0.494",
+        "13.849",
+        "16.1287",
+        "5.6967",
+        "0.4929",
+        "8.628",
+        "2.445",
+        "stroke_up,lmrp_velocity",
+    ),
+    "+ ARS": (
+        ARS,
+        "14.7292",
+        "25.300",
+        "3.6493",
+        "15.337",
+        "-0.494",
+        "8.425",
+        "16.1287",
+        "7.6468",
+        "1.3888",
+        "4.473",
+        "23.369",
+        "stroke_up",
+    ),
+    "+ ARS both directions": (
+        dict(ARS, ars_direction="both"),
+        "14.7318",
+        "25.299",
+        "4.2409",
+        "15.366",
+        "-0.429",
+        "8.425",
+        "16.4926",
+        "7.4123",
+        "1.1427",
+        "4.689",
+        "23.372",
+        "stroke_up",
+    ),
+    "nonlinear": (
+        dict(dat_model="nonlinear"),
+        "18.2057",
+        "3.517",
+        "2.4939",
+        "12.795",
+        "-0.493",
+        "10.481",
+        "16.1346",
+        "2.0835",
+        "-1.7253",
+        "8.710",
+        "2.410",
+        "stroke_up,effective_tension,lmrp_velocity",
+    ),
+    "nonlinear + ARS": (
+        dict(ARS, dat_model="nonlinear"),
+        "14.2557",
+        "25.038",
+        "4.6778",
+        "14.540",
+        "-0.493",
+        "7.920",
+        "16.1346",
+        "7.6477",
+        "1.3858",
+        "4.475",
+        "",
+        "",
+    ),
+    "inertia submerged": (
+        dict(inertia="submerged"),
+        "20.0543",
+        "3.945",
+        "1.3653",
+        "15.539",
+        "-0.455",
+        "13.454",
+        "16.1009",
+        "5.9842",
+        "0.7252",
+        "8.972",
+        "2.301",
+        "stroke_up,lmrp_velocity",
+    ),
+    "inertia dry_contents": (
+        dict(inertia="dry_contents"),
+        "22.4302",
+        "5.294",
+        "1.8425",
+        "11.852",
+        "-0.675",
+        "15.603",
+        "16.2605",
+        "4.4207",
+        "-0.3387",
+        "7.433",
+        "3.105",
+        "stroke_up,effective_tension,lmrp_velocity",
+    ),
+    "tension_basis wang_gao_2019": (
+        dict(tension_basis="wang_gao_2019"),
+        "10.5952",
+        "5.392",
+        "-2.2907",
+        "17.018",
+        "-0.715",
+        "5.274",
+        "11.6200",
+        "8.4665",
+        "2.5931",
+        "3.389",
+        "",
+        "clearance",
+    ),
+    "ratio 0.9 + ARS": (
+        dict(ARS, top_tension_ratio=0.9),
+        "12.6835",
+        "25.351",
+        "1.4172",
+        "15.310",
+        "-0.540",
+        "6.914",
+        "14.5473",
+        "8.6008",
+        "2.4873",
+        "3.509",
+        "",
+        "",
+    ),
+    "+ ARS, phase 90": (
+        dict(ARS, phase_deg=90.0),
+        "14.7210",
+        "20.320",
+        "3.7246",
+        "8.169",
+        "-3.594",
+        "8.423",
+        "18.3837",
+        "3.4805",
+        "-2.1362",
+        "5.911",
+        "18.531",
+        "stroke_up,max_tension,effective_tension,lmrp_velocity",
+    ),
+    "+ ARS, phase 180": (
+        dict(ARS, phase_deg=180.0),
+        "14.7126",
+        "15.307",
+        "1.0642",
+        "2.652",
+        "0.000",
+        "8.407",
+        "15.7696",
+        "4.3558",
+        "-0.7945",
+        "4.033",
+        "13.440",
+        "stroke_up,effective_tension",
+    ),
+    "+ ARS, phase 270": (
+        dict(ARS, phase_deg=270.0),
+        "14.7161",
+        "30.000",
+        "4.1609",
+        "20.076",
+        "3.572",
+        "8.412",
+        "13.1714",
+        "8.4115",
+        "2.4407",
+        "2.540",
+        "8.760",
+        "stroke_up",
+    ),
+    "+ ARS, mud 1800": (
+        dict(ARS, mud_density=1800.0),
+        "16.5344",
+        "25.246",
+        "5.6828",
+        "15.135",
+        "-0.441",
+        "9.436",
+        "19.0178",
+        "6.2544",
+        "-0.3336",
+        "6.258",
+        "7.784",
+        "stroke_up,effective_tension,lmrp_velocity",
+    ),
+    "no heave, no mud, no drag": (
+        NO_HEAVE_MUD_DRAG,
+        "21.7258",
+        "28.364",
+        "0.0410",
+        "24.438",
+        "-0.892",
+        "18.604",
+        "16.4182",
+        "2.2384",
+        "-2.6201",
+        "9.910",
+        "1.911",
+        "clearance,stroke_up,effective_tension,lmrp_velocity",
+    ),
 }
 
 
@@ -187,8 +361,7 @@ ROWS = {
 def test_response_table_row(variant):
     # spec E10.3, row `variant` (30 s; F_T min before the floor; T_eff min at 2000 m);
     # tolerance: the printed digits of every column; flags exact
-    kw, cmax, tcmax, cmin, tcmin, xpmin, xpmax, ftmax, ftmin, temin, v3, tso, failed = \
-        ROWS[variant]
+    kw, cmax, tcmax, cmin, tcmin, xpmin, xpmax, ftmax, ftmin, temin, v3, tso, failed = ROWS[variant]
     r = run(**kw)
     got = {
         "max c": (r["max_clearance"], printed(cmax)),
@@ -224,10 +397,16 @@ def test_default_row_extra_outputs():
     assert r["time_of_max_tensioner_force"] == printed("0.5408")
     assert r["time_of_min_tensioner_force"] == printed("4.5054")
     assert r["stroke_out_speed"] == printed("5.6864")
-    margins = {"clearance": ("+0.3318", 1.0), "stroke_up": ("-5.8490", 1.0),
-               "stroke_down": ("+7.5063", 1.0), "max_tension": ("+1.3931", 1e6),
-               "min_tension": ("+5.6967", 1e6), "effective_tension": ("+0.4929", 1e6),
-               "connected_tension": ("+5.4224", 1e6), "lmrp_velocity": ("-3.6278", 1.0)}
+    margins = {
+        "clearance": ("+0.3318", 1.0),
+        "stroke_up": ("-5.8490", 1.0),
+        "stroke_down": ("+7.5063", 1.0),
+        "max_tension": ("+1.3931", 1e6),
+        "min_tension": ("+5.6967", 1e6),
+        "effective_tension": ("+0.4929", 1e6),
+        "connected_tension": ("+5.4224", 1e6),
+        "lmrp_velocity": ("-3.6278", 1.0),
+    }
     for k, (value, scale) in margins.items():
         assert r[f"margin_{k}"] == printed(value, scale), k
         assert r[f"pass_{k}"] == (float(value) >= 0.0), k
@@ -243,8 +422,9 @@ def test_statements_below_the_table():
     # spec E10.3, last paragraph: which settings pass every check; flags exact
     assert run(**ARS, dat_model="nonlinear")["safe"]
     assert run(**ARS, top_tension_ratio=0.9)["safe"]
-    assert run(**ARS, top_tension_ratio=0.85, ars_orifice_diameter=0.0508,
-               heave_amplitude=2.21)["safe"]
+    assert run(**ARS, top_tension_ratio=0.85, ars_orifice_diameter=0.0508, heave_amplitude=2.21)[
+        "safe"
+    ]
     xp_max = []
     for ratio in (0.8, 0.85, 0.9, 1.0):
         r = run(top_tension_ratio=ratio)
@@ -301,8 +481,14 @@ def test_oracle2_initial_state_residuals():
 def test_oracle3_exact_modal_solution(phase):
     # spec E10.4 oracle 3: linear, undamped, no mud, heave, floor inactive, paper basis.
     # Spec measured 1.2e-12 m; this oracle at rtol 1e-11: 3.7e-10 m. Tolerance 2e-9 m.
-    kw = dict(phase_deg=phase, tension_basis="wang_gao_2019", drag=False, rtol=1e-11,
-              atol=np.array([1e-13] * 8 + [1e-5]), **NO_MUD)
+    kw = dict(
+        phase_deg=phase,
+        tension_basis="wang_gao_2019",
+        drag=False,
+        rtol=1e-11,
+        atol=np.array([1e-13] * 8 + [1e-5]),
+        **NO_MUD,
+    )
     r = er.reference_force_balance(**kw)
     assert r["floor_time"] == 0.0 and r["min_tensioner_force"] > 0.0
     t = np.linspace(0.0, 30.0, 1501)
@@ -314,8 +500,9 @@ def test_oracle3_exact_modal_solution(phase):
 def rigid():
     # E10.4 oracle 4 setting: no heave, mud or drag; Kr x 1e6. The riser rings at ~5000
     # rad/s: the extremes of forces are not needed here, so their events are off.
-    return er.reference_force_balance(RIGID, duration=4.0, rtol=1e-8, atol=1e-10,
-                                      locate_force_extremes=False, **NO_HEAVE_MUD_DRAG)
+    return er.reference_force_balance(
+        RIGID, duration=4.0, rtol=1e-8, atol=1e-10, locate_force_extremes=False, **NO_HEAVE_MUD_DRAG
+    )
 
 
 @pytest.mark.slow
@@ -339,11 +526,13 @@ def _energy_drift(r, drag: bool) -> float:
     t = np.linspace(0.0, 30.0, 30001)
     Y = sol(t)
     u, v = Y[:3], Y[3:6]
-    terms = [0.5 * sum(m.m[i] * v[i] ** 2 for i in range(3)),
-             0.5 * m.Kr * ((u[0] - u[1]) ** 2 + (u[1] - u[2]) ** 2),
-             sum(m.W[i] * u[i] for i in range(3)),
-             -np.array([m.gas_potential(x) for x in u[0]]),  # xp = u1 without heave
-             Y[8]]  # int (F_gas - F_T) xp' dt, the ars_energy state
+    terms = [
+        0.5 * sum(m.m[i] * v[i] ** 2 for i in range(3)),
+        0.5 * m.Kr * ((u[0] - u[1]) ** 2 + (u[1] - u[2]) ** 2),
+        sum(m.W[i] * u[i] for i in range(3)),
+        -np.array([m.gas_potential(x) for x in u[0]]),  # xp = u1 without heave
+        Y[8],
+    ]  # int (F_gas - F_T) xp' dt, the ars_energy state
     if drag:  # int sum cd |u_i'|^3 dt, composite Simpson on the dense output (h = 5e-4 s)
         tf = np.linspace(0.0, 30.0, 60001)
         p = m.c_drag * np.sum(np.abs(sol(tf)[3:6]) ** 3, axis=0)
@@ -354,19 +543,30 @@ def _energy_drift(r, drag: bool) -> float:
     return float(np.abs(E - E[0]).max() / max(np.abs(x).max() for x in terms))
 
 
-@pytest.mark.parametrize("case", [
-    dict(ARS, ars_delay=1.0, ars_ramp_time=0.2, dat_model="nonlinear", drag=True),
-    dict(ARS, ars_delay=1.0, ars_ramp_time=0.2, dat_model="nonlinear", drag=True,
-         ars_direction="both"),
-    dict(drag=False),
-], ids=["ars_up_floor_nonlinear", "ars_both_floor_nonlinear", "undamped"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        dict(ARS, ars_delay=1.0, ars_ramp_time=0.2, dat_model="nonlinear", drag=True),
+        dict(
+            ARS,
+            ars_delay=1.0,
+            ars_ramp_time=0.2,
+            dat_model="nonlinear",
+            drag=True,
+            ars_direction="both",
+        ),
+        dict(drag=False),
+    ],
+    ids=["ars_up_floor_nonlinear", "ars_both_floor_nonlinear", "undamped"],
+)
 def test_oracle5_energy_balance(case):
     # spec E10.4 oracle 5 (no heave, no mud). The spec measured 1e-11 (ARS, floor,
     # nonlinear) and 7e-15 (undamped) relative. Here, relative to the largest term of the
     # invariant at rtol 1e-10: 1.6e-11 / 3.8e-11 measured (drift is the integrator's and
     # scales with rtol). Tolerance 1e-10.
-    r = er.reference_force_balance(heave_amplitude=0.0, rtol=1e-10,
-                                   atol=np.array([1e-12] * 8 + [1e-5]), **NO_MUD, **case)
+    r = er.reference_force_balance(
+        heave_amplitude=0.0, rtol=1e-10, atol=np.array([1e-12] * 8 + [1e-5]), **NO_MUD, **case
+    )
     if case.get("anti_recoil"):
         assert r["floor_time"] > 0.0 and r["ars_energy"] > 0.0  # the floor is engaged
     assert _energy_drift(r, case["drag"]) <= 1e-10
@@ -377,11 +577,25 @@ def test_oracle6_ars_terminal_velocity_1dof():
     # Tolerance 1e-9 m/s (solve_ivp at rtol 1e-12)
     F, c, M = 6.4e6, 2.9e6, 1.13e6
     t = np.linspace(0.0, 3.0, 61)
-    num = solve_ivp(lambda t, v: [(F - c * v[0] * abs(v[0])) / M], (0.0, 3.0), [0.0],
-                    method="DOP853", rtol=1e-12, atol=1e-14, t_eval=t).y[0]
+    num = solve_ivp(
+        lambda t, v: [(F - c * v[0] * abs(v[0])) / M],
+        (0.0, 3.0),
+        [0.0],
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-14,
+        t_eval=t,
+    ).y[0]
     assert np.abs(num - er.ars_terminal_velocity(t, F, c, M)).max() <= 1e-9
-    above = solve_ivp(lambda t, v: [(F - c * v[0] * abs(v[0])) / M], (0.0, 3.0), [3.0],
-                      method="DOP853", rtol=1e-12, atol=1e-14, t_eval=t).y[0]
+    above = solve_ivp(
+        lambda t, v: [(F - c * v[0] * abs(v[0])) / M],
+        (0.0, 3.0),
+        [3.0],
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-14,
+        t_eval=t,
+    ).y[0]
     assert np.abs(above - er.ars_terminal_velocity(t, F, c, M, v0=3.0)).max() <= 1e-9
 
 
@@ -395,10 +609,17 @@ def test_oracle6_ars_terminal_velocity_full_model():
     # relative (time constant m/sqrt(R c_res) = 0.26 s), and 4 s cost half of 10 s.
     # Tolerances: 2e-6 m/s for the velocities (the rigid limit rings at ~1e-6 m/s), 2e-4 m/s
     # to the coth law over 1-4 s (spec: 8.5e-5 over 1-10 s; measured here 6e-5).
-    r = er.reference_force_balance(RIGID, duration=4.0, rtol=1e-8, atol=1e-10,
-                                   locate_force_extremes=False, anti_recoil=True,
-                                   ars_ramp_time=0.5, tensioner_stiffness=1e-3,
-                                   **NO_HEAVE_MUD_DRAG)
+    r = er.reference_force_balance(
+        RIGID,
+        duration=4.0,
+        rtol=1e-8,
+        atol=1e-10,
+        locate_force_extremes=False,
+        anti_recoil=True,
+        ars_ramp_time=0.5,
+        tensioner_stiffness=1e-3,
+        **NO_HEAVE_MUD_DRAG,
+    )
     m, sol = r["model"], r["solution"]
     assert math.sqrt(m.R / m.c_res) == printed("1.489568")
     assert r["floor_time"] == 0.0
@@ -506,8 +727,13 @@ def test_converged_in_tolerance():
     # the oracle must be far inside them). Tolerance: 1e-7 m, 1e-7 s, 1e-6 m/s, 1 N.
     for kw in (dict(), dict(ARS, dat_model="nonlinear", ars_direction="both")):
         a, b = run(**kw), run(rtol=1e-11, atol=TIGHT_ATOL, **kw)
-        for key in ("max_clearance", "min_clearance", "highest_piston_displacement",
-                    "lowest_piston_displacement", "final_clearance"):
+        for key in (
+            "max_clearance",
+            "min_clearance",
+            "highest_piston_displacement",
+            "lowest_piston_displacement",
+            "final_clearance",
+        ):
             assert a[key] == pytest.approx(b[key], abs=1e-7), key
         for key in ("time_of_max_clearance", "time_of_min_clearance", "time_of_first_fall"):
             assert a[key] == pytest.approx(b[key], abs=1e-7), key
@@ -519,12 +745,22 @@ def test_converged_in_tolerance():
 
 def test_invalid_options_raise():
     # spec E3.2, E3.3, E9.2: bad keywords raise ValueError naming them
-    cases = [dict(dat_model="bogus"), dict(inertia="wet"), dict(ars_direction="down"),
-             dict(tension_basis="api"), dict(tension_basis=-1.0), dict(stroke_limits=(1.0, 8.0)),
-             dict(stroke_limits=(-8.0, 0.0)), dict(dat_model="nonlinear", tensioner_stiffness=1e5),
-             dict(dat_model="nonlinear", stroke_limits=(-8.0, 9.2)), dict(top_tension_ratio=0.0),
-             dict(ars_ramp_time=0.0), dict(ars_orifice_diameter=0.0), dict(ars_delay=-0.1),
-             dict(mud_density=1000.0)]
+    cases = [
+        dict(dat_model="bogus"),
+        dict(inertia="wet"),
+        dict(ars_direction="down"),
+        dict(tension_basis="api"),
+        dict(tension_basis=-1.0),
+        dict(stroke_limits=(1.0, 8.0)),
+        dict(stroke_limits=(-8.0, 0.0)),
+        dict(dat_model="nonlinear", tensioner_stiffness=1e5),
+        dict(dat_model="nonlinear", stroke_limits=(-8.0, 9.2)),
+        dict(top_tension_ratio=0.0),
+        dict(ars_ramp_time=0.0),
+        dict(ars_orifice_diameter=0.0),
+        dict(ars_delay=-0.1),
+        dict(mud_density=1000.0),
+    ]
     for kw in cases:
         with pytest.raises(ValueError):
             er.ForceBalanceModel(**kw)

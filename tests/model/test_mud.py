@@ -9,13 +9,17 @@ from scipy.optimize import brentq
 
 import recoil_uq
 from recoil_uq.model.params import wang_gao_2019 as P
-from recoil_uq.model.physics.mud import (LAMINAR_LIMIT, MudColumn, darcy_friction_factor,
-                                   haaland_friction_factor)
+from recoil_uq.model.physics.mud import (
+    LAMINAR_LIMIT,
+    MudColumn,
+    darcy_friction_factor,
+    haaland_friction_factor,
+)
 
 
 def colebrook(reynolds, roughness):
     """Colebrook-White, solved exactly: the implicit law Haaland approximates."""
-    g = lambda x: x + 2.0 * math.log10(roughness / 3.7 + 2.51 * x / reynolds)  # x = 1/√f
+    g = lambda x: x + 2.0 * math.log10(roughness / 3.7 + 2.51 * x / reynolds)  # x = 1/√f  # noqa: E731
     return 1.0 / brentq(g, 0.1, 100.0) ** 2
 
 
@@ -29,7 +33,8 @@ def test_haaland_closed_form_at_a_point():
 def test_haaland_is_within_two_percent_of_colebrook(reynolds, roughness):
     # Haaland (1983) states ±1.5 % against Colebrook-White for 4e3 <= Re <= 1e8.
     assert haaland_friction_factor(reynolds, roughness) == pytest.approx(
-        colebrook(reynolds, roughness), rel=0.02)
+        colebrook(reynolds, roughness), rel=0.02
+    )
 
 
 def test_friction_factor_is_laminar_below_2300_and_jumps():
@@ -38,7 +43,7 @@ def test_friction_factor_is_laminar_below_2300_and_jumps():
     at = darcy_friction_factor(LAMINAR_LIMIT, 1e-4)
     assert below == pytest.approx(64 / 2300, rel=1e-12)
     assert at == pytest.approx(haaland_friction_factor(2300.0, 1e-4), rel=1e-14)
-    assert at > 1.5 * below                        # a hard jump, as the spec prescribes
+    assert at > 1.5 * below  # a hard jump, as the spec prescribes
 
 
 def test_wall_forces_against_hand_computation():
@@ -54,11 +59,13 @@ def test_wall_forces_against_hand_computation():
     re_pipe_water = 2.0 * 0.10862 / 1.15e-6
     f_pipe = haaland_friction_factor(re_pipe_water, 3.84e-4)
     bore = math.pi / 4 * 0.10862**2
-    assert wall[2, 0, 0] == pytest.approx(bore * 1025 * 4.0 * f_pipe * 1200 / (2 * 0.10862), rel=1e-12)
+    assert wall[2, 0, 0] == pytest.approx(
+        bore * 1025 * 4.0 * f_pipe * 1200 / (2 * 0.10862), rel=1e-12
+    )
     assert frontal[0] == pytest.approx(0.5 * 1400 * (annulus + bore) * 4.0, rel=1e-12)
     darcy_wall, _ = MudColumn.build(3000.0, 0.4826, P, friction="darcy").forces(lm, v)
     np.testing.assert_allclose(darcy_wall[:2], wall[:2] / 2, rtol=1e-13)  # annulus halves
-    np.testing.assert_allclose(darcy_wall[2], wall[2], rtol=1e-13)        # bore unchanged
+    np.testing.assert_allclose(darcy_wall[2], wall[2], rtol=1e-13)  # bore unchanged
 
 
 def test_column_starts_with_the_buoyancy_drive():
@@ -77,20 +84,26 @@ def discharge_time_solve_ivp(depth, inner_diameter, friction="printed"):
         acceleration, _, _ = column.rates(np.array([y[0]]), np.array([y[1]]))
         return [-y[1], acceleration[0]]
 
-    empty = lambda t, y: y[0]
+    empty = lambda t, y: y[0]  # noqa: E731
     empty.terminal, empty.direction = True, -1
-    sol = solve_ivp(rhs, (0, 1e4), [depth, 0.0], method="DOP853", rtol=1e-11, atol=1e-9,
-                    events=empty)
+    sol = solve_ivp(
+        rhs, (0, 1e4), [depth, 0.0], method="DOP853", rtol=1e-11, atol=1e-9, events=empty
+    )
     return sol.t_events[0][0]
 
 
-@pytest.mark.parametrize("depth, inner, friction", [
-    (3000.0, 0.4826, "printed"), (500.0, 0.4826, "printed"), (1700.0, 0.4191, "darcy")])
+@pytest.mark.parametrize(
+    "depth, inner, friction",
+    [(3000.0, 0.4826, "printed"), (500.0, 0.4826, "printed"), (1700.0, 0.4191, "darcy")],
+)
 def test_discharge_time_against_solve_ivp(depth, inner, friction):
     expected = discharge_time_solve_ivp(depth, inner, friction)
     wall = (0.5334 - inner) / 2
-    ds = recoil_uq.simulate({"water_depth": [depth], "riser_wall_thickness": [wall]},
-                            mud_friction=friction, duration=5.0)
+    ds = recoil_uq.simulate(
+        {"water_depth": [depth], "riser_wall_thickness": [wall]},
+        mud_friction=friction,
+        duration=5.0,
+    )
     # Tail step 1 s with RK4: agreement to 0.02 s over 10² to 10³ s.
     assert float(ds.discharge_time[0]) == pytest.approx(expected, abs=0.02)
 
@@ -102,6 +115,10 @@ def test_discharge_time_of_the_base_case():
 
 
 def test_discharge_time_does_not_depend_on_force_signs():
-    runs = [recoil_uq.simulate({"phase_deg": [0.0]}, duration=2.0, mud_friction_sign=s,
-                               frontal_force_sign=s).discharge_time.item() for s in (-1, 0, 1)]
+    runs = [
+        recoil_uq.simulate(
+            {"phase_deg": [0.0]}, duration=2.0, mud_friction_sign=s, frontal_force_sign=s
+        ).discharge_time.item()
+        for s in (-1, 0, 1)
+    ]
     assert runs[0] == runs[1] == runs[2]

@@ -10,11 +10,15 @@ import math
 
 import numpy as np
 import pytest
-
 import reference_model as rm
 
-STIFF_CORNER = dict(water_depth=500.0, riser_wall_thickness=0.03175, riser_outer_diameter=0.5842,
-                    heave_frequency=math.pi / 2.0, heave_amplitude=13.26)
+STIFF_CORNER = dict(
+    water_depth=500.0,
+    riser_wall_thickness=0.03175,
+    riser_outer_diameter=0.5842,
+    heave_frequency=math.pi / 2.0,
+    heave_amplitude=13.26,
+)
 
 
 @pytest.fixture(scope="module")
@@ -25,6 +29,7 @@ def base():
 
 def test_table1_matches_package_parameters():
     from recoil_uq.model.params import wang_gao_2019 as pkg
+
     for name, value in vars(rm.TABLE1).items():
         assert getattr(pkg, name) == pytest.approx(value, rel=1e-15), name
 
@@ -47,8 +52,11 @@ def test_base_case_min_clearance_time(base):
     assert base["time_of_min_clearance"] == pytest.approx(14.56, abs=0.01)  # spec §5
 
 
-@pytest.mark.xfail(strict=True, reason="at omega = pi/10 the oracle gives -5.86297 m, spec §5 "
-                   "says -5.858 m; the spec value matches omega = 0.314 rad/s (test below)")
+@pytest.mark.xfail(
+    strict=True,
+    reason="at omega = pi/10 the oracle gives -5.86297 m, spec §5 "
+    "says -5.858 m; the spec value matches omega = 0.314 rad/s (test below)",
+)
 def test_base_case_min_clearance_vs_spec(base):
     assert base["min_clearance"] == pytest.approx(-5.858, abs=1e-3)  # spec §5
 
@@ -78,8 +86,13 @@ def test_base_case_regression_pins(base):
 def test_converged_in_tolerance(case):
     a = rm.reference_solve(None, rtol=1e-9, atol=1e-11, compute_discharge_time=False, **case)
     b = rm.reference_solve(None, rtol=1e-11, atol=1e-13, compute_discharge_time=False, **case)
-    for key in ("max_clearance", "min_clearance", "final_clearance",
-                "max_piston_displacement", "max_lmrp_velocity"):
+    for key in (
+        "max_clearance",
+        "min_clearance",
+        "final_clearance",
+        "max_piston_displacement",
+        "max_lmrp_velocity",
+    ):
         assert a[key] == pytest.approx(b[key], abs=1e-6), key
     for key in ("time_of_max_clearance", "time_of_min_clearance"):
         assert a[key] == pytest.approx(b[key], abs=1e-6), key
@@ -88,21 +101,38 @@ def test_converged_in_tolerance(case):
 
 
 def _resonant_frequency():
-    return 2.0 * math.pi / rm.reference_solve(None, duration=0.1, compute_discharge_time=False,
-                                              mud_friction_sign=0.0)["natural_periods"][0]
+    return (
+        2.0
+        * math.pi
+        / rm.reference_solve(
+            None, duration=0.1, compute_discharge_time=False, mud_friction_sign=0.0
+        )["natural_periods"][0]
+    )
 
 
-@pytest.mark.parametrize("case", [
-    {},
-    dict(STIFF_CORNER, phase_deg=137.0),
-    dict(phase_deg=60.0, dat_stiffness_factor=4.0, water_depth=1200.0),
-    "resonant",  # heave at the first natural frequency: the t*sin term of the modal solution
-], ids=["base", "stiff_corner", "4K_1200m", "resonant"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        {},
+        dict(STIFF_CORNER, phase_deg=137.0),
+        dict(phase_deg=60.0, dat_stiffness_factor=4.0, water_depth=1200.0),
+        "resonant",  # heave at the first natural frequency: the t*sin term of the modal solution
+    ],
+    ids=["base", "stiff_corner", "4K_1200m", "resonant"],
+)
 def test_modal_exact_matches_integration(case):
     if case == "resonant":
         case = dict(phase_deg=250.0, heave_frequency=_resonant_frequency())
-    r = rm.reference_solve(None, drag=False, mud_friction_sign=0.0, frontal_force_sign=0.0,
-                           rtol=1e-11, atol=1e-13, compute_discharge_time=False, **case)
+    r = rm.reference_solve(
+        None,
+        drag=False,
+        mud_friction_sign=0.0,
+        frontal_force_sign=0.0,
+        rtol=1e-11,
+        atol=1e-13,
+        compute_discharge_time=False,
+        **case,
+    )
     t = np.linspace(0.0, 30.0, 1501)
     exact = rm.modal_exact_linear(None, t=t, **case)
     np.testing.assert_allclose(r["static_elongation"] + r["solution"](t)[2], exact, atol=1e-6)
@@ -113,20 +143,30 @@ def test_modal_exact_matches_integration(case):
 
 def test_modal_stable_form_equals_textbook_form_off_resonance():
     t = np.linspace(0.0, 30.0, 301)
-    s = rm._build_sample(None, phase_deg=30.0, water_depth=None, heave_amplitude=None,
-                         heave_frequency=None, dat_stiffness_factor=1.0,
-                         riser_outer_diameter=None, riser_wall_thickness=None,
-                         mud_friction="printed")
+    s = rm._build_sample(
+        None,
+        phase_deg=30.0,
+        water_depth=None,
+        heave_amplitude=None,
+        heave_frequency=None,
+        dat_stiffness_factor=1.0,
+        riser_outer_diameter=None,
+        riser_wall_thickness=None,
+        mud_friction="printed",
+    )
     import scipy.linalg
+
     K, M = rm._stiffness_mass(s, s.Kt)
     lam, phi = scipy.linalg.eigh(K, M)
     W, om, ph, tt = np.sqrt(lam), s.omega, s.phase, t[:, None]
     q0 = phi.T @ M @ np.array([0.0, -s.dL / 2.0, -s.dL])
     p = phi[0] * s.Kt * s.A
-    q = q0 * np.cos(W * tt) + p / (W ** 2 - om ** 2) * (
-        np.sin(om * tt + ph) - np.sin(ph) * np.cos(W * tt) - om / W * np.cos(ph) * np.sin(W * tt))
-    np.testing.assert_allclose(rm.modal_exact_linear(None, t=t, phase_deg=30.0),
-                               s.dL + q @ phi[2], atol=1e-12)
+    q = q0 * np.cos(W * tt) + p / (W**2 - om**2) * (
+        np.sin(om * tt + ph) - np.sin(ph) * np.cos(W * tt) - om / W * np.cos(ph) * np.sin(W * tt)
+    )
+    np.testing.assert_allclose(
+        rm.modal_exact_linear(None, t=t, phase_deg=30.0), s.dL + q @ phi[2], atol=1e-12
+    )
 
 
 def test_nonlinear_dat_flags_emptied_gas_volume():
@@ -138,18 +178,27 @@ def test_nonlinear_dat_flags_emptied_gas_volume():
     ok = rm.reference_solve(None, dat_model="nonlinear", compute_discharge_time=False)
     assert ok["status"] == "ok" and ok["min_rear_end_volume"] > 0.0
     # small-amplitude limit: natural periods from k * K_DAT(0)
-    assert ok["natural_periods"][0] > rm.reference_solve(
-        None, duration=0.1, compute_discharge_time=False)["natural_periods"][0]
+    assert (
+        ok["natural_periods"][0]
+        > rm.reference_solve(None, duration=0.1, compute_discharge_time=False)["natural_periods"][0]
+    )
 
 
 def test_mud_sliding_mode_discharge():
     # Dro 0.4826 m, wall 31.75 mm, 3000 m: the column slides on the mud/pipe Re = 2300 switch
     # (Filippov). This oracle's value, checked against a brute-force chattering integration
     # (3.8e6 RHS calls) that agrees to 1e-7 s.
-    s = rm._build_sample(None, phase_deg=0.0, water_depth=3000.0, heave_amplitude=None,
-                         heave_frequency=None, dat_stiffness_factor=1.0,
-                         riser_outer_diameter=0.4826, riser_wall_thickness=0.03175,
-                         mud_friction="printed")
+    s = rm._build_sample(
+        None,
+        phase_deg=0.0,
+        water_depth=3000.0,
+        heave_amplitude=None,
+        heave_frequency=None,
+        dat_stiffness_factor=1.0,
+        riser_outer_diameter=0.4826,
+        riser_wall_thickness=0.03175,
+        mud_friction="printed",
+    )
     t_dis, pieces = rm._discharge(s, 1e-9, 1e-11)
     assert any(mode[0] == "slide" for *_, mode in pieces)
     assert t_dis == pytest.approx(1253.90224, abs=1e-4)

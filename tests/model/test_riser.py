@@ -23,8 +23,17 @@ def hand_computation():
     gamma = 0.35
     ke = (gamma**2 + gamma + 1 / 3) / (gamma**2 + gamma + 1 / 4) * ea / 3000
     masses = [line_mass / 3 + 38842, line_mass / 3, line_mass / 3 + 103255]
-    return dict(steel_area=steel_area, ea=ea, line_mass=line_mass, w=w, f0=f0,
-                elongation=elongation, ke=ke, kr=2 * ke, masses=masses)
+    return dict(
+        steel_area=steel_area,
+        ea=ea,
+        line_mass=line_mass,
+        w=w,
+        f0=f0,
+        elongation=elongation,
+        ke=ke,
+        kr=2 * ke,
+        masses=masses,
+    )
 
 
 def test_properties_against_hand_computation():
@@ -38,7 +47,7 @@ def test_properties_against_hand_computation():
     assert r.equivalent_stiffness == pytest.approx(hand["ke"], rel=1e-14)
     assert r.spring_stiffness == pytest.approx(hand["kr"], rel=1e-14)
     np.testing.assert_allclose(r.block_masses, hand["masses"], rtol=1e-14)
-    assert r.static_elongation == pytest.approx(2.4948, abs=1e-4)    # model-spec §2: ≈ 2.495 m
+    assert r.static_elongation == pytest.approx(2.4948, abs=1e-4)  # model-spec §2: ≈ 2.495 m
 
 
 def test_properties_broadcast_over_samples():

@@ -11,14 +11,21 @@
 
 import numpy as np
 import pytest
+from reference_model import reference_solve
 
 import recoil_uq
 from recoil_uq.model.physics.waves import HeaveComponents, regular_components
-from reference_model import reference_solve
 
-CLEARANCE = ("max_clearance", "min_clearance", "final_clearance", "time_of_max_clearance",
-             "time_of_min_clearance", "max_piston_displacement", "max_lmrp_velocity",
-             "max_heave")
+CLEARANCE = (
+    "max_clearance",
+    "min_clearance",
+    "final_clearance",
+    "time_of_max_clearance",
+    "time_of_min_clearance",
+    "max_piston_displacement",
+    "max_lmrp_velocity",
+    "max_heave",
+)
 NO_MUD = dict(mud_friction_sign=0.0, frontal_force_sign=0.0)
 COMPONENTS = ("component_frequency", "component_amplitude", "component_phase")
 
@@ -40,35 +47,51 @@ def _regular_case(case):
 
 @pytest.mark.parametrize("case, options", V7_CASES)
 def test_v7_one_component_is_the_regular_solver(case, options):
-    regular = recoil_uq.simulate({k: [v] for k, v in case.items()} or {"phase_deg": [0.0]},
-                                 **options)
+    regular = recoil_uq.simulate(
+        {k: [v] for k, v in case.items()} or {"phase_deg": [0.0]}, **options
+    )
     amplitude, frequency, phase = _regular_case(case)
     rest = {k: [v] for k, v in case.items() if k == "water_depth"}
-    irregular = recoil_uq.simulate(rest, heave_components=regular_components(
-        amplitude, frequency, phase), duration=30.0, **options)
+    irregular = recoil_uq.simulate(
+        rest,
+        heave_components=regular_components(amplitude, frequency, phase),
+        duration=30.0,
+        **options,
+    )
     for name in CLEARANCE:
         assert abs(float(irregular[name][0]) - float(regular[name][0])) <= 1e-9, name
-    for name in ("significant_heave", "heave_zero_crossing_period", "heave_at_disconnect",
-                 "heave_velocity_at_disconnect"):
+    for name in (
+        "significant_heave",
+        "heave_zero_crossing_period",
+        "heave_at_disconnect",
+        "heave_velocity_at_disconnect",
+    ):
         np.testing.assert_allclose(irregular[name], regular[name], rtol=1e-12, atol=1e-12)
 
 
 def test_v7_disconnect_instant_with_the_shifted_phase():
     # ψ = φ − ω·t_d (spec §3.9): the same sinusoid seen from t_d = 37.3 s.
     amplitude, frequency, phase = 2.21, np.pi / 5, np.deg2rad(250.0)
-    regular = recoil_uq.simulate({"heave_amplitude": [amplitude], "heave_frequency": [frequency],
-                                  "phase_deg": [250.0]})
-    shifted = recoil_uq.simulate({"disconnect_time": [37.3]}, duration=30.0,
-                                 heave_components=regular_components(amplitude, frequency,
-                                                                     phase, 37.3))
+    regular = recoil_uq.simulate(
+        {"heave_amplitude": [amplitude], "heave_frequency": [frequency], "phase_deg": [250.0]}
+    )
+    shifted = recoil_uq.simulate(
+        {"disconnect_time": [37.3]},
+        duration=30.0,
+        heave_components=regular_components(amplitude, frequency, phase, 37.3),
+    )
     for name in CLEARANCE:
         # spec V7: 2.5e-7 m with the shifted phase (its rounding at ω t_d ≈ 23 rad)
         assert abs(float(shifted[name][0]) - float(regular[name][0])) <= 2.5e-7, name
 
 
-SEA = {"significant_wave_height": [2.0, 6.0, 9.0, 4.0], "peak_period": [8.0, 12.0, 14.0, 10.0],
-       "peak_enhancement": [1.0, 3.3, 5.0, 2.0], "wave_seed": [0, 12345, 2**40 + 3, 7],
-       "disconnect_time": [0.0, 40.0, 123.4, 3600.0]}
+SEA = {
+    "significant_wave_height": [2.0, 6.0, 9.0, 4.0],
+    "peak_period": [8.0, 12.0, 14.0, 10.0],
+    "peak_enhancement": [1.0, 3.3, 5.0, 2.0],
+    "wave_seed": [0, 12345, 2**40 + 3, 7],
+    "disconnect_time": [0.0, 40.0, 123.4, 3600.0],
+}
 
 
 def test_seeded_runs_are_reproducible_and_independent_of_the_batch():
@@ -77,8 +100,9 @@ def test_seeded_runs_are_reproducible_and_independent_of_the_batch():
     again = recoil_uq.simulate(SEA, heave="irregular", **options)
     assert list(batch.status.values) == ["ok"] * 4
     for i in (0, 2):
-        alone = recoil_uq.simulate({k: [v[i]] for k, v in SEA.items()}, heave="irregular",
-                                   **options)
+        alone = recoil_uq.simulate(
+            {k: [v[i]] for k, v in SEA.items()}, heave="irregular", **options
+        )
         for name in CLEARANCE + ("significant_heave", "heave_at_disconnect"):
             np.testing.assert_array_equal(alone[name].values[0], batch[name].values[i])
     for name in CLEARANCE:
@@ -90,10 +114,15 @@ def test_explicit_components_through_json_give_the_same_metrics():
     seeded = recoil_uq.simulate(sea, heave="irregular", duration=40.0, keep_heave_components=True)
     components = HeaveComponents(*(seeded[name].values for name in COMPONENTS))
     replayed = HeaveComponents.from_json(components.to_json())
-    explicit = recoil_uq.simulate({"disconnect_time": sea["disconnect_time"]}, duration=40.0,
-                                  heave_components=replayed)
-    for name in CLEARANCE + ("significant_heave", "heave_zero_crossing_period",
-                             "heave_at_disconnect", "heave_velocity_at_disconnect"):
+    explicit = recoil_uq.simulate(
+        {"disconnect_time": sea["disconnect_time"]}, duration=40.0, heave_components=replayed
+    )
+    for name in CLEARANCE + (
+        "significant_heave",
+        "heave_zero_crossing_period",
+        "heave_at_disconnect",
+        "heave_velocity_at_disconnect",
+    ):
         np.testing.assert_array_equal(explicit[name].values, seeded[name].values)
     assert explicit.attrs["heave"] == "irregular"
 
@@ -101,8 +130,9 @@ def test_explicit_components_through_json_give_the_same_metrics():
 def test_heave_series_is_the_component_sum_and_the_outputs_follow_it():
     # 90 s at h = 0.05 s: 3600 half steps, so the rotation is re-anchored three times.
     sea = {k: v[:2] for k, v in SEA.items()}
-    ds = recoil_uq.simulate(sea, heave="irregular", keep_time_series=True,
-                            keep_heave_components=True)
+    ds = recoil_uq.simulate(
+        sea, heave="irregular", keep_time_series=True, keep_heave_components=True
+    )
     assert ds.attrs["duration"] == 90.0 and ds.time.values[-1] == pytest.approx(90.0)
     w, c, psi = (ds[name].values for name in COMPONENTS)
     t = ds.time.values[None, :, None] + ds.disconnect_time.values[:, None, None]
@@ -113,8 +143,9 @@ def test_heave_series_is_the_component_sum_and_the_outputs_follow_it():
     np.testing.assert_allclose(ds.heave_velocity_at_disconnect, rate, rtol=0, atol=1e-12)
     m0, m2 = 0.5 * np.sum(c**2, axis=1), 0.5 * np.sum(c**2 * w**2, axis=1)
     np.testing.assert_allclose(ds.significant_heave, 4 * np.sqrt(m0), rtol=1e-12)
-    np.testing.assert_allclose(ds.heave_zero_crossing_period, 2 * np.pi * np.sqrt(m0 / m2),
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        ds.heave_zero_crossing_period, 2 * np.pi * np.sqrt(m0 / m2), rtol=1e-12
+    )
     # the located maximum lies at or above the grid maximum, and not far above (h = 0.05 s)
     grid = np.abs(direct).max(axis=1)
     assert np.all(ds.max_heave.values >= grid - 1e-12)
@@ -122,8 +153,13 @@ def test_heave_series_is_the_component_sum_and_the_outputs_follow_it():
 
 
 def test_regular_heave_outputs():
-    ds = recoil_uq.simulate({"heave_amplitude": [4.42, 2.0], "phase_deg": [30.0, 200.0],
-                             "heave_frequency": [np.pi / 10, np.pi / 4]})
+    ds = recoil_uq.simulate(
+        {
+            "heave_amplitude": [4.42, 2.0],
+            "phase_deg": [30.0, 200.0],
+            "heave_frequency": [np.pi / 10, np.pi / 4],
+        }
+    )
     a, w, phi = np.array([4.42, 2.0]), np.array([np.pi / 10, np.pi / 4]), np.deg2rad([30, 200])
     np.testing.assert_allclose(ds.significant_heave, 2 * np.sqrt(2) * a, rtol=1e-15)
     np.testing.assert_allclose(ds.heave_zero_crossing_period, 2 * np.pi / w, rtol=1e-15)
@@ -139,39 +175,57 @@ def _oracle_cases(n, seed):
     rng = np.random.default_rng(seed)
     cases = []
     for _ in range(n):
-        geometry = {name: float(rng.uniform(recoil_uq.FACTORS[name].low,
-                                            recoil_uq.FACTORS[name].high))
-                    for name in ("water_depth", "dat_stiffness_factor", "riser_outer_diameter",
-                                 "riser_wall_thickness")}
+        geometry = {
+            name: float(rng.uniform(recoil_uq.FACTORS[name].low, recoil_uq.FACTORS[name].high))
+            for name in (
+                "water_depth",
+                "dat_stiffness_factor",
+                "riser_outer_diameter",
+                "riser_wall_thickness",
+            )
+        }
         tp = float(rng.uniform(6.0, 18.0))
         hs = float(rng.uniform(0.5, min(10.0, 9.81 * tp**2 / (2 * np.pi * 15))))  # steepness 1/15
-        sea = dict(significant_wave_height=hs, peak_period=tp,
-                   peak_enhancement=float(rng.uniform(1.0, 7.0)),
-                   wave_seed=int(rng.integers(0, 2**53)),
-                   disconnect_time=float(rng.uniform(0.0, 600.0)))
+        sea = dict(
+            significant_wave_height=hs,
+            peak_period=tp,
+            peak_enhancement=float(rng.uniform(1.0, 7.0)),
+            wave_seed=int(rng.integers(0, 2**53)),
+            disconnect_time=float(rng.uniform(0.0, 600.0)),
+        )
         cases.append((geometry, sea))
     return cases
 
 
-@pytest.mark.parametrize("seed, options", [
-    (1, dict()),
-    (2, dict(rao="generic_drillship_beam", **NO_MUD)),
-    (3, dict(dat_model="nonlinear", rao="generic_drillship_head", wave_components=64)),
-    (4, dict(rao="unity", component_amplitudes="deterministic", drag=False, **NO_MUD)),
-])
+@pytest.mark.parametrize(
+    "seed, options",
+    [
+        (1, dict()),
+        (2, dict(rao="generic_drillship_beam", **NO_MUD)),
+        (3, dict(dat_model="nonlinear", rao="generic_drillship_head", wave_components=64)),
+        (4, dict(rao="unity", component_amplitudes="deterministic", drag=False, **NO_MUD)),
+    ],
+)
 def test_irregular_heave_against_per_sample_solve_ivp(seed, options):
     cases = _oracle_cases(2, seed=300 + seed)
     samples = {k: [{**g, **s}[k] for g, s in cases] for k in {**cases[0][0], **cases[0][1]}}
     ds = recoil_uq.simulate(samples, heave="irregular", keep_heave_components=True, **options)
-    reference_options = {k: v for k, v in options.items()
-                         if k in ("dat_model", "drag", "mud_friction_sign", "frontal_force_sign")}
+    reference_options = {
+        k: v
+        for k, v in options.items()
+        if k in ("dat_model", "drag", "mud_friction_sign", "frontal_force_sign")
+    }
     for i, (geometry, sea) in enumerate(cases):
         assert ds.status.values[i] == "ok"
         w, c, psi = (ds[name].values[i] for name in COMPONENTS)
         # the oracle sums Σ c sin(ω t + ψ + ω t_d) itself (no product heave code)
-        ref = reference_solve(**geometry, duration=90.0, compute_discharge_time=False,
-                              heave_sum=(w, c, psi + w * sea["disconnect_time"]),
-                              **reference_options)
+        ref = reference_solve(
+            **geometry,
+            duration=90.0,
+            compute_discharge_time=False,
+            heave_sum=(w, c, psi + w * sea["disconnect_time"]),
+            **reference_options,
+        )
         assert ref["status"] == "ok"
         for name in ("max_clearance", "min_clearance", "max_piston_displacement"):
             assert abs(float(ds[name][i]) - ref[name]) <= 1e-3, (name, i)
@@ -181,22 +235,37 @@ def test_irregular_heave_against_per_sample_solve_ivp(seed, options):
 
 
 def test_option_and_factor_rules():
-    with pytest.raises(ValueError, match=r"heave='irregular' does not use factor\(s\) "
-                                         r"\['phase_deg', 'heave_amplitude'\]"):
+    with pytest.raises(
+        ValueError,
+        match=r"heave='irregular' does not use factor\(s\) "
+        r"\['phase_deg', 'heave_amplitude'\]",
+    ):
         recoil_uq.simulate({"phase_deg": [0.0], "heave_amplitude": [1.0]}, heave="irregular")
-    with pytest.raises(ValueError, match=r"heave='regular' does not use factor\(s\) "
-                                         r"\['significant_wave_height'\]"):
+    with pytest.raises(
+        ValueError,
+        match=r"heave='regular' does not use factor\(s\) "
+        r"\['significant_wave_height'\]",
+    ):
         recoil_uq.simulate({"significant_wave_height": [2.0]})
-    with pytest.raises(ValueError, match=r"heave_components does not use factor\(s\) "
-                                         r"\['wave_seed'\]"):
+    with pytest.raises(
+        ValueError,
+        match=r"heave_components does not use factor\(s\) "
+        r"\['wave_seed'\]",
+    ):
         recoil_uq.simulate({"wave_seed": [1]}, heave_components=regular_components(1, 0.5, 0))
     with pytest.raises(ValueError, match="wave_components"):
         recoil_uq.simulate({"wave_seed": [1]}, heave="irregular", wave_components=0)
     with pytest.raises(ValueError, match="rao"):
         recoil_uq.simulate({"wave_seed": [1]}, heave="irregular", rao="semi")
-    ds = recoil_uq.simulate({"significant_wave_height": [2.0, -1.0, 2.0, 2.0],
-                             "peak_enhancement": [3.3, 3.3, 9.0, 3.3],
-                             "wave_seed": [1, 1, 1, 0.5]}, heave="irregular", duration=5.0)
+    ds = recoil_uq.simulate(
+        {
+            "significant_wave_height": [2.0, -1.0, 2.0, 2.0],
+            "peak_enhancement": [3.3, 3.3, 9.0, 3.3],
+            "wave_seed": [1, 1, 1, 0.5],
+        },
+        heave="irregular",
+        duration=5.0,
+    )
     assert ds.status.values[0] == "ok"
     assert ds.status.values[1] == "invalid input: significant_wave_height must be > 0 m"
     assert ds.status.values[2].startswith("invalid input: peak_enhancement")
@@ -211,40 +280,59 @@ def test_v9_probability_of_collision_per_window():
     seeds = {"peak_period": np.full(40, 12.0), "wave_seed": np.arange(40)}
     counts = {}
     for hs, duration in ((1.0, 90.0), (2.0, 90.0), (1.0, 30.0)):
-        ds = recoil_uq.simulate({"significant_wave_height": np.full(40, hs), **seeds},
-                                heave="irregular", rao="generic_drillship_beam",
-                                duration=duration, **NO_MUD)
+        ds = recoil_uq.simulate(
+            {"significant_wave_height": np.full(40, hs), **seeds},
+            heave="irregular",
+            rao="generic_drillship_beam",
+            duration=duration,
+            **NO_MUD,
+        )
         counts[hs, duration] = int(ds.collision.sum())
     assert counts == {(1.0, 90.0): 10, (2.0, 90.0): 35, (1.0, 30.0): 4}
-    mud = recoil_uq.simulate({"significant_wave_height": np.full(40, 1.0), **seeds},
-                             heave="irregular", rao="generic_drillship_beam")
+    mud = recoil_uq.simulate(
+        {"significant_wave_height": np.full(40, 1.0), **seeds},
+        heave="irregular",
+        rao="generic_drillship_beam",
+    )
     assert int(mud.collision.sum()) == 40
     assert float(np.median(mud.min_clearance)) == pytest.approx(-1.67, abs=0.005)
 
 
 def test_v6_disconnect_instant_equals_the_shifted_phases():
     # seastate-spec V6: t_d = 40 s equals psi_k + 40 omega_k at t_d = 0 to 5e-8 m
-    seeded = recoil_uq.simulate({"wave_seed": [3, 4], "disconnect_time": [40.0, 40.0]},
-                                heave="irregular", duration=30.0, keep_heave_components=True)
+    seeded = recoil_uq.simulate(
+        {"wave_seed": [3, 4], "disconnect_time": [40.0, 40.0]},
+        heave="irregular",
+        duration=30.0,
+        keep_heave_components=True,
+    )
     w, c, psi = (seeded[name].values for name in COMPONENTS)
-    shifted = recoil_uq.simulate({"disconnect_time": [0.0, 0.0]}, duration=30.0,
-                                 heave_components=HeaveComponents(w, c, psi + 40.0 * w))
+    shifted = recoil_uq.simulate(
+        {"disconnect_time": [0.0, 0.0]},
+        duration=30.0,
+        heave_components=HeaveComponents(w, c, psi + 40.0 * w),
+    )
     for name in CLEARANCE + ("heave_at_disconnect",):
         np.testing.assert_allclose(shifted[name], seeded[name], rtol=0, atol=5e-8)
 
 
-@pytest.mark.parametrize("options", [dict(formulation="force_balance"),
-                                     dict(formulation="force_balance", anti_recoil=True,
-                                          dat_model="nonlinear")])
+@pytest.mark.parametrize(
+    "options",
+    [
+        dict(formulation="force_balance"),
+        dict(formulation="force_balance", anti_recoil=True, dat_model="nonlinear"),
+    ],
+)
 def test_v7_holds_in_the_force_balance(options):
     # The connected initial state takes x0(0), dx0(0) and the tensioner-force slope ddx0:
     # one component must reproduce the regular force balance like the paper's model (V7).
     case = dict(heave_amplitude=2.21, heave_frequency=np.pi / 5, phase_deg=250.0)
     regular = recoil_uq.simulate({k: [v] for k, v in case.items()}, **options)
-    irregular = recoil_uq.simulate({}, heave_components=regular_components(
-        *_regular_case(case)), duration=30.0, **options)
+    irregular = recoil_uq.simulate(
+        {}, heave_components=regular_components(*_regular_case(case)), duration=30.0, **options
+    )
     for name in CLEARANCE:
         assert abs(float(irregular[name][0]) - float(regular[name][0])) <= 1e-9, name
-    for name in ("max_tensioner_force", "min_effective_tension"):          # [N]
+    for name in ("max_tensioner_force", "min_effective_tension"):  # [N]
         np.testing.assert_allclose(irregular[name], regular[name], rtol=1e-12, atol=0)
     assert bool(irregular.safe[0]) == bool(regular.safe[0])

@@ -4,14 +4,19 @@ import numpy as np
 import pytest
 
 from recoil_uq.model.params import wang_gao_2019 as P
-from recoil_uq.model.physics.tensioner import dat_force, dat_stiffness, gas_volumes, linear_dat_stiffness
+from recoil_uq.model.physics.tensioner import (
+    dat_force,
+    dat_stiffness,
+    gas_volumes,
+    linear_dat_stiffness,
+)
 
 
 def test_force_at_rest_is_the_pressure_difference():
     # Closed form at xp = 0: N·(phi·Ar − pli·Ap) = 3·(11.2e6·0.2048 − 1e5·0.2463) N.
     expected = 3 * (11.2e6 * 0.2048 - 1.0e5 * 0.2463)
     assert dat_force(0.0, P) == pytest.approx(expected, rel=1e-14)
-    assert expected == pytest.approx(6.81e6, rel=1e-3)       # model-spec §3: ≈ 6.81 MN
+    assert expected == pytest.approx(6.81e6, rel=1e-3)  # model-spec §3: ≈ 6.81 MN
 
 
 @pytest.mark.parametrize("xp", [-4.42, -1.3, 2.0, 4.42])
@@ -44,15 +49,17 @@ def test_shapes_of_figs_5_and_6():
     # Fig. 6: the stiffness falls, then rises (one interior minimum).
     turning = int(np.argmin(stiffness))
     assert 0 < turning < xp.size - 1
-    assert np.all(np.diff(stiffness[:turning + 1]) < 0) and np.all(np.diff(stiffness[turning:]) > 0)
+    assert np.all(np.diff(stiffness[: turning + 1]) < 0) and np.all(
+        np.diff(stiffness[turning:]) > 0
+    )
 
 
 def test_linear_stiffness_is_the_maximum_over_the_piston_range():
     kt = linear_dat_stiffness(P)
     dense = dat_stiffness(np.linspace(-4.42, 4.42, 20001), P)
     assert kt == pytest.approx(dense.max(), rel=1e-12)
-    assert kt == pytest.approx(dat_stiffness(-4.42, P), rel=1e-14)   # at xp = −Sp
-    assert kt == pytest.approx(449e3, rel=2e-3)                       # model-spec §3: ≈ 449 kN/m
+    assert kt == pytest.approx(dat_stiffness(-4.42, P), rel=1e-14)  # at xp = −Sp
+    assert kt == pytest.approx(449e3, rel=2e-3)  # model-spec §3: ≈ 449 kN/m
 
 
 def test_stroke_out_gives_nan_not_a_number():

@@ -11,15 +11,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-
 from selenium_chromium import Browser, missing
+
 from recoil_uq.cli import main
 from recoil_uq.errors import NightlyError
 from recoil_uq.nightly.config import apply_overrides, load_config
 from recoil_uq.nightly.drift import DEFAULT_TOLERANCES, compare_figures, key_figures, night_drift
 from recoil_uq.nightly.run import run_nightly
-from recoil_uq.study.plan import build_design
 from recoil_uq.study.parser import parse_study
+from recoil_uq.study.plan import build_design
 
 REPO = Path(__file__).resolve().parents[2]
 STUDIES = REPO / "tests" / "studies"
@@ -62,12 +62,11 @@ def nights(tmp_path_factory):
     reports = folder / "reports"
     same = _config(folder)
     changed = _config(folder, "changed.toml", "[studies.fixed]\nwater_depth = 2000\n")
-    codes = [main(["nightly", "--config", str(same), "--out", str(reports),
-                   "--date", "2026-01-01"]),
-             main(["nightly", "--config", str(same), "--out", str(reports),
-                   "--date", "2026-01-02"]),
-             main(["nightly", "--config", str(changed), "--out", str(reports),
-                   "--date", "2026-01-03"])]
+    codes = [
+        main(["nightly", "--config", str(same), "--out", str(reports), "--date", "2026-01-01"]),
+        main(["nightly", "--config", str(same), "--out", str(reports), "--date", "2026-01-02"]),
+        main(["nightly", "--config", str(changed), "--out", str(reports), "--date", "2026-01-03"]),
+    ]
     history = json.loads((reports / "history.json").read_text())
     return reports, codes, history
 
@@ -98,8 +97,9 @@ def test_identical_rerun_flags_no_drift(nights):
     assert history["nights"][0]["compared_with"] is None
     second = history["nights"][1]
     assert second["compared_with"] == "2026-01-01" and second["drift"] == []
-    assert second["studies"]["sweep"]["figures"] == history["nights"][0]["studies"][
-        "sweep"]["figures"]
+    assert (
+        second["studies"]["sweep"]["figures"] == history["nights"][0]["studies"]["sweep"]["figures"]
+    )
 
 
 def test_planted_change_flags_drift(nights):
@@ -133,7 +133,7 @@ def test_index_in_chromium(nights, tmp_path):
     problem = missing()
     if problem is not None:
         reason = f"NO BROWSER: the index is not checked in a browser: {problem}"
-        warnings.warn(reason)
+        warnings.warn(reason, stacklevel=2)
         pytest.skip(reason)
     reports, _, _ = nights
     with Browser.launch(tmp_path / "profile") as browser:
@@ -159,10 +159,17 @@ def test_input_errors_exit_2_before_any_work(tmp_path, capsys):
 
 def test_config_checks():
     config = load_config(REPO / "studies" / "nightly.toml")
-    assert [s.name for s in config.studies] == ["section_4_4", "envelope", "morris", "sobol",
-                                                "uncertainty", "engineering_envelope",
-                                                "engineering_sobol", "engineering_uncertainty",
-                                                "recoil_settings"]
+    assert [s.name for s in config.studies] == [
+        "section_4_4",
+        "envelope",
+        "morris",
+        "sobol",
+        "uncertainty",
+        "engineering_envelope",
+        "engineering_sobol",
+        "engineering_uncertainty",
+        "recoil_settings",
+    ]
     sobol = next(s for s in config.studies if s.name == "sobol")
     assert parse_study(sobol.text).design_options["n"] == 256
     settings = parse_study(next(s for s in config.studies if s.name == "recoil_settings").text)
@@ -183,10 +190,18 @@ def test_nightly_engineering_studies_are_small():
             sizes[entry.name] = len(build_design(study))
     # 8 x 3 x 2 grid (the [studies.factors] override), Sobol' N = 8 x (7 + 2), LHS 128;
     # 8 conditions x 30 settings x 6 phases
-    assert sizes == {"engineering_envelope": 48, "engineering_sobol": 72,
-                     "engineering_uncertainty": 128, "recoil_settings": 1440}
-    assert sizes["engineering_envelope"] + sizes["engineering_sobol"] \
-        + sizes["engineering_uncertainty"] <= 300
+    assert sizes == {
+        "engineering_envelope": 48,
+        "engineering_sobol": 72,
+        "engineering_uncertainty": 128,
+        "recoil_settings": 1440,
+    }
+    assert (
+        sizes["engineering_envelope"]
+        + sizes["engineering_sobol"]
+        + sizes["engineering_uncertainty"]
+        <= 300
+    )
 
 
 def test_overridden_study_text_round_trips():
@@ -198,11 +213,13 @@ def test_overridden_study_text_round_trips():
     written = apply_overrides(path.read_text(), {}, path)
     assert tomllib.loads(written) == sweep
     assert parse_study(written).sweeps == parse_study(path.read_text()).sweeps
-    merged = tomllib.loads(apply_overrides(path.read_text(), {"fixed": {"water_depth": 2000}},
-                                           path))
+    merged = tomllib.loads(
+        apply_overrides(path.read_text(), {"fixed": {"water_depth": 2000}}, path)
+    )
     assert merged["fixed"]["water_depth"] == 2000
     assert {k: v for k, v in merged.items() if k != "fixed"} == {
-        k: v for k, v in sweep.items() if k != "fixed"}
+        k: v for k, v in sweep.items() if k != "fixed"
+    }
 
 
 def test_compare_figures_rules():
@@ -211,31 +228,51 @@ def test_compare_figures_rules():
     def figure(value, tolerance):
         return {"label": "x", "value": value, "unit": "m", "tolerance": tolerance}
 
-    before = {"a": figure(1.0, "clearance"), "r": figure(["x", "y", "z"], "ranking"),
-              "n_failed": figure(0, "failed")}
+    before = {
+        "a": figure(1.0, "clearance"),
+        "r": figure(["x", "y", "z"], "ranking"),
+        "n_failed": figure(0, "failed"),
+    }
     assert compare_figures(before, before, tolerances) == []
     within = {**before, "a": figure(1.009, "clearance"), "r": figure(["x", "y", "w"], "ranking")}
     assert compare_figures(before, within, tolerances) == []  # only the top 2 count
-    moved = {**before, "a": figure(1.02, "clearance"), "r": figure(["y", "x", "z"], "ranking"),
-             "n_failed": figure(1, "failed")}
-    assert {f["figure"] for f in compare_figures(before, moved, tolerances)} == {"a", "r",
-                                                                                  "n_failed"}
+    moved = {
+        **before,
+        "a": figure(1.02, "clearance"),
+        "r": figure(["y", "x", "z"], "ranking"),
+        "n_failed": figure(1, "failed"),
+    }
+    assert {f["figure"] for f in compare_figures(before, moved, tolerances)} == {
+        "a",
+        "r",
+        "n_failed",
+    }
     undefined = {**before, "a": figure(None, "clearance")}
     assert [f["figure"] for f in compare_figures(before, undefined, tolerances)] == ["a"]
     # a settings study: any change of a recommendation is drift, however small
-    rec = {"r.1": figure("top_tension_ratio=0.85", "recommendation"),
-           "r.2": figure("none feasible (clearance)", "recommendation")}
+    rec = {
+        "r.1": figure("top_tension_ratio=0.85", "recommendation"),
+        "r.2": figure("none feasible (clearance)", "recommendation"),
+    }
     assert compare_figures(rec, rec, tolerances) == []
     changed = {**rec, "r.1": figure("top_tension_ratio=0.9", "recommendation")}
     assert [f["message"] for f in compare_figures(rec, changed, tolerances)] == [
-        "top_tension_ratio=0.85 → top_tension_ratio=0.9"]
+        "top_tension_ratio=0.85 → top_tension_ratio=0.9"
+    ]
 
 
 def test_a_study_that_does_not_finish_is_drift():
-    entry = {"recoil_uq_version": "x", "studies": {
-        "ok": {"status": "ok", "study_sha256": "a", "figures": {}},
-        "broken": {"status": "failed: AnalysisError: refused", "study_sha256": "b",
-                   "figures": {}}}}
+    entry = {
+        "recoil_uq_version": "x",
+        "studies": {
+            "ok": {"status": "ok", "study_sha256": "a", "figures": {}},
+            "broken": {
+                "status": "failed: AnalysisError: refused",
+                "study_sha256": "b",
+                "figures": {},
+            },
+        },
+    }
     flags, notes = night_drift(None, entry, DEFAULT_TOLERANCES)
     assert [(f["study"], f["figure"]) for f in flags] == [("broken", "status")]
     assert "did not finish" in flags[0]["message"] and notes == []
@@ -251,18 +288,22 @@ def test_sobol_indices_drift_only_where_their_intervals_say_the_change_is_real()
         return {"label": "ST", "value": value, "unit": "", "tolerance": "index", "conf": conf}
 
     def ranking(order, intervals):
-        return {"label": "r", "value": order, "unit": "", "tolerance": "ranking",
-                "intervals": intervals}
+        return {
+            "label": "r",
+            "value": order,
+            "unit": "",
+            "tolerance": "ranking",
+            "intervals": intervals,
+        }
 
     before = {"ST": index(0.50, 0.04)}
-    inside = {"ST": index(0.53, 0.04)}     # |d| = 0.03 <= both half-widths
-    between = {"ST": index(0.555, 0.04)}   # 0.04 < 0.055 <= hypot(0.04, 0.04) = 0.0566
-    beyond = {"ST": index(0.56, 0.04)}     # 0.06 > 0.0566
+    inside = {"ST": index(0.53, 0.04)}  # |d| = 0.03 <= both half-widths
+    between = {"ST": index(0.555, 0.04)}  # 0.04 < 0.055 <= hypot(0.04, 0.04) = 0.0566
+    beyond = {"ST": index(0.56, 0.04)}  # 0.06 > 0.0566
     assert compare_figures(before, inside, tolerances) == []
     assert compare_figures(before, between, tolerances) == []
     flags = compare_figures(before, beyond, tolerances)
-    assert [f["figure"] for f in flags] == ["ST"] and "beyond the intervals" in flags[0][
-        "message"]
+    assert [f["figure"] for f in flags] == ["ST"] and "beyond the intervals" in flags[0]["message"]
     # without intervals (history of before the rule) the tolerance alone decides
     assert len(compare_figures({"ST": index(0.50, None)}, inside, tolerances)) == 1
 
@@ -270,26 +311,33 @@ def test_sobol_indices_drift_only_where_their_intervals_say_the_change_is_real()
     swapped_close = {"a": [0.38, 0.05], "b": [0.40, 0.05], "c": [0.10, 0.01]}
     swapped_far = {"a": [0.30, 0.01], "b": [0.40, 0.01], "c": [0.10, 0.01]}
     old = {"r": ranking(["a", "b", "c"], close)}
-    assert compare_figures(old, {"r": ranking(["b", "a", "c"], swapped_close)},
-                           tolerances) == []
-    assert [f["figure"] for f in compare_figures(
-        old, {"r": ranking(["b", "a", "c"], swapped_far)}, tolerances)] == ["r"]
+    assert compare_figures(old, {"r": ranking(["b", "a", "c"], swapped_close)}, tolerances) == []
+    assert [
+        f["figure"]
+        for f in compare_figures(old, {"r": ranking(["b", "a", "c"], swapped_far)}, tolerances)
+    ] == ["r"]
 
 
 def test_settings_study_key_figures_are_its_recommendations():
     from evaluators import fake_checks
+
     from recoil_uq.model.factors import base_values
     from recoil_uq.nightly.drift import key_figures
     from recoil_uq.study.settings import settings_analysis, settings_design
 
-    design = settings_design({"heave_amplitude": (1.0, 6.0)},
-                             {"top_tension_ratio": (1.0, 1.1), "ars_orifice_diameter": (0.0381,)},
-                             {"phase_deg": (0.0, 90.0, 180.0, 270.0)}, base=base_values())
+    design = settings_design(
+        {"heave_amplitude": (1.0, 6.0)},
+        {"top_tension_ratio": (1.0, 1.1), "ars_orifice_diameter": (0.0381,)},
+        {"phase_deg": (0.0, 90.0, 180.0, 270.0)},
+        base=base_values(),
+    )
     results = fake_checks(design.samples)
     figures = key_figures(results, settings_analysis(design, results))
     # evaluators.fake_check_margins: clearance needs t >= 1.05 at A = 1 m, t >= 1.55 at 6 m
-    assert figures["recommendation.heave_amplitude=1"]["value"] == \
-        "top_tension_ratio=1.1, ars_orifice_diameter=0.0381"
+    assert (
+        figures["recommendation.heave_amplitude=1"]["value"]
+        == "top_tension_ratio=1.1, ars_orifice_diameter=0.0381"
+    )
     assert figures["recommendation.heave_amplitude=6"]["value"] == "none feasible (clearance)"
     assert figures["feasible_conditions"]["value"] == 1
 
@@ -298,9 +346,14 @@ def test_base_case_figures_of_a_paper_study_with_seven_factor_columns():
     """A paper-formulation study stores only the seven paper factors (no engineering
     columns): its base run is still found and its base-case clearances tracked."""
     folder = REPO / "tests" / "support" / "legacy" / "sweep_small"
-    with xr.open_dataset(folder / "results.nc") as results, \
-            xr.open_dataset(folder / "indices.nc") as indices:
+    with (
+        xr.open_dataset(folder / "results.nc") as results,
+        xr.open_dataset(folder / "indices.nc") as indices,
+    ):
         figures = key_figures(results.load(), indices.load())
-        expected = float(results["max_clearance"].values[
-            int(np.flatnonzero(results["phase_deg"].values == 0.0)[0])])
+        expected = float(
+            results["max_clearance"].values[
+                int(np.flatnonzero(results["phase_deg"].values == 0.0)[0])
+            ]
+        )
     assert figures["base.max_clearance"]["value"] == pytest.approx(expected, rel=0, abs=0)

@@ -34,8 +34,9 @@ def test_bounded_grid_runs_and_lays_out_the_skipped_cells(tmp_path: Path):
     run = indices["sample_index"].values
     assert sorted(run[run >= 0].tolist()) == list(range(10))
     for i in range(10):
-        a, w = (float(result.results[name].values[i]) for name in ("heave_amplitude",
-                                                                   "heave_frequency"))
+        a, w = (
+            float(result.results[name].values[i]) for name in ("heave_amplitude", "heave_frequency")
+        )
         cell = indices.sel(heave_amplitude=a, heave_frequency=w)
         assert int(cell["sample_index"]) == i
         assert float(cell["min_clearance"]) == float(result.results["min_clearance"].values[i])
@@ -44,8 +45,11 @@ def test_bounded_grid_runs_and_lays_out_the_skipped_cells(tmp_path: Path):
     for name in ("status", "failed_checks", "safe", "collision", "min_clearance"):
         np.testing.assert_array_equal(again[name].values, indices[name].values, err_msg=name)
     # figures hatch the two cells and mark no failed run
-    for plot, grid in ((plot_envelope, indices), (plot_failing_check, indices),
-                       (plot_failing_check, again)):
+    for plot, grid in (
+        (plot_envelope, indices),
+        (plot_failing_check, indices),
+        (plot_failing_check, again),
+    ):
         ax = Figure().add_subplot()
         plot(grid, ax=ax, x="heave_frequency")
         hatched = [p for p in ax.patches if isinstance(p, Rectangle) and p.get_hatch()]

@@ -8,6 +8,7 @@ import functools
 import re
 from html import unescape
 
+import evaluators
 import numpy as np
 import pytest
 from matplotlib.axes import Axes
@@ -18,10 +19,7 @@ from recoil_uq.report.html import write_report
 from recoil_uq.study import pipeline
 from recoil_uq.study.pipeline import run_study
 
-import evaluators
-
-RANGES = {"phase_deg": (0.0, 360.0), "water_depth": (1000.0, 3000.0),
-          "heave_amplitude": (3.0, 9.0)}
+RANGES = {"phase_deg": (0.0, 360.0), "water_depth": (1000.0, 3000.0), "heave_amplitude": (3.0, 9.0)}
 FACTORS = """
 [factors]
 phase_deg = {{ {a}low = 0, high = 360 }}
@@ -40,7 +38,8 @@ kind = "sobol"
 n = 64
 stop = { ci_width = 0.3, max_n = 1024 }
 """ + FACTORS.format(a="")
-LHS = """\
+LHS = (
+    """\
 [study]
 name = "ishigami-lhs"
 seed = 17
@@ -49,7 +48,9 @@ outputs = ["max_clearance"]
 [design]
 kind = "latin_hypercube"
 n = 400
-""" + FACTORS.format(a='distribution = "uniform", ') + """
+"""
+    + FACTORS.format(a='distribution = "uniform", ')
+    + """
 [analysis]
 rsa = true
 rsa_output = "max_clearance"
@@ -58,14 +59,16 @@ rsa_unsafe = "above"
 delta = true
 delta_resamples = 3
 """
+)
 
 
 @pytest.fixture(scope="module")
 def studies(tmp_path_factory):
     root = tmp_path_factory.mktemp("trust")
     patch = pytest.MonkeyPatch()
-    patch.setattr(pipeline, "simulate",
-                  functools.partial(evaluators.ishigami_simulate, ranges=RANGES))
+    patch.setattr(
+        pipeline, "simulate", functools.partial(evaluators.ishigami_simulate, ranges=RANGES)
+    )
     results = {}
     try:
         for name, text in (("sobol", SOBOL), ("lhs", LHS)):
@@ -83,8 +86,10 @@ def test_convergence_figure_draws_every_index_with_its_band(studies):
     n = convergence["n_base"].values
     assert len(ax.lines) == 2 * 3 + 1  # S1 and ST of 3 factors, and the zero line
     st = convergence["ST"].sel(output="max_clearance", factor="phase_deg").values
-    assert any(np.array_equal(line.get_xdata(), n) and np.array_equal(line.get_ydata(), st)
-               for line in ax.lines)
+    assert any(
+        np.array_equal(line.get_xdata(), n) and np.array_equal(line.get_ydata(), st)
+        for line in ax.lines
+    )
     assert len(ax.collections) == 6  # one interval band per line
     assert ax.get_xscale() == "log"
     assert "stopped: every interval ≤ 0.3" in ax.get_title()
@@ -96,10 +101,12 @@ def test_rsa_figure_draws_the_stored_cdfs(studies):
     regional = studies["lhs"].regional
     ax = plot_rsa_cdfs(regional, "water_depth")
     safe, unsafe = ax.lines
-    np.testing.assert_array_equal(safe.get_ydata(),
-                                  regional["ecdf_safe"].sel(factor="water_depth").values)
-    np.testing.assert_array_equal(unsafe.get_ydata(),
-                                  regional["ecdf_unsafe"].sel(factor="water_depth").values)
+    np.testing.assert_array_equal(
+        safe.get_ydata(), regional["ecdf_safe"].sel(factor="water_depth").values
+    )
+    np.testing.assert_array_equal(
+        unsafe.get_ydata(), regional["ecdf_unsafe"].sel(factor="water_depth").values
+    )
     assert "max_clearance > 8 m" in unsafe.get_label()
     assert "Smirnov distance" in ax.get_title()
     with pytest.raises(ReportError, match="factor 'x9' is not in the regional analysis"):
@@ -121,9 +128,11 @@ def test_sobol_report_says_where_it_stopped_and_whether_the_ranking_is_settled(s
     assert findings[0] == f"The study {result.indices.attrs['stop_message']}."
     verdict = "settled" if share >= 0.95 else "not settled yet"
     assert findings[1].startswith(
-        "Max clearance: the top-3 order by ST (heave phase at disconnection > ")
-    assert (f"holds in {100 * share:.0f} % of the 100 bootstrap resamples at N = {n}: "
-            f"{verdict}") in findings[1]
+        "Max clearance: the top-3 order by ST (heave phase at disconnection > "
+    )
+    assert (
+        f"holds in {100 * share:.0f} % of the 100 bootstrap resamples at N = {n}: {verdict}"
+    ) in findings[1]
     assert 'id="figure-sobol-convergence-max_clearance"' in html
     assert 'class="figure-error"' not in html
 

@@ -44,8 +44,10 @@ def _table_rows(page: str, table_id: str) -> dict[str, list[str]]:
     block = page.split(f'id="table-{table_id}"', 1)[1].split("</table>", 1)[0]
     rows = {}
     for key, body in re.findall(r'<tr data-key="([^"]*)">(.*?)</tr>', block, flags=re.S):
-        rows[key] = [unescape(re.sub(r"<[^>]+>", "", c)).strip()
-                     for c in re.findall(r"<td[^>]*>(.*?)</td>", body, flags=re.S)]
+        rows[key] = [
+            unescape(re.sub(r"<[^>]+>", "", c)).strip()
+            for c in re.findall(r"<td[^>]*>(.*?)</td>", body, flags=re.S)
+        ]
     return rows
 
 
@@ -89,8 +91,11 @@ def test_uncertainty_report_has_the_acceptance_probabilities(runs):
     for check in CHECKS:
         part = indices.sel(check=check)
         assert rows[check][1] == str(int(part.n_fail))
-        for column, name in ((3, "fail_probability"), (4, "fail_probability_low"),
-                             (5, "fail_probability_high")):
+        for column, name in (
+            (3, "fail_probability"),
+            (4, "fail_probability_low"),
+            (5, "fail_probability_high"),
+        ):
             assert float(rows[check][column]) == pytest.approx(float(part[name]), rel=5e-4)
 
 
@@ -103,20 +108,26 @@ def test_grid_report_has_the_failing_check_figure(runs):
 def test_plot_failing_check_colours_the_first_failing_check(runs, tmp_path):
     out = runs["engineering_grid_small"]
     indices = store.load_dataset(out / "indices.nc")
-    grid = grid_from_results(store.load_dataset(out / "results.nc"),
-                             ("top_tension_ratio", "heave_amplitude"))
+    grid = grid_from_results(
+        store.load_dataset(out / "results.nc"), ("top_tension_ratio", "heave_amplitude")
+    )
     categories = list(CHECK_COLOURS)
     for source in (indices, grid):
         ax = plot_failing_check(source, x="top_tension_ratio", y="heave_amplitude")
-        names = source["failed_checks"].transpose("heave_amplitude",
-                                                  "top_tension_ratio").values.astype(str)
-        expected = [[categories.index(n.split(",")[0] if n else "safe") for n in row]
-                    for row in names]
+        names = (
+            source["failed_checks"]
+            .transpose("heave_amplitude", "top_tension_ratio")
+            .values.astype(str)
+        )
+        expected = [
+            [categories.index(n.split(",")[0] if n else "safe") for n in row] for row in names
+        ]
         np.testing.assert_array_equal(ax.collections[0].get_array().reshape(2, 4), expected)
         labels = [t.get_text() for t in ax.get_legend().get_texts()]
         counts = {c: int(np.sum(np.asarray(expected) == j)) for j, c in enumerate(categories)}
-        assert labels == [f"{c.replace('_', ' ')} ({n})" for c, n in counts.items()
-                          if n or c == "safe"]
+        assert labels == [
+            f"{c.replace('_', ' ')} ({n})" for c, n in counts.items() if n or c == "safe"
+        ]
         assert ax.get_xlabel().endswith("[–]") and ax.get_ylabel() == "Heave amplitude [m]"
         assert len(figure_to_png_bytes(ax)) > 10_000
 
@@ -124,17 +135,22 @@ def test_plot_failing_check_colours_the_first_failing_check(runs, tmp_path):
 def test_plot_failing_check_synthetic_and_errors():
     """Two by two cells: safe, clearance, "stroke_up,lmrp_velocity" and a failed run."""
     grid = xr.Dataset(
-        {"failed_checks": (("a", "b"), np.array([["", "clearance"],
-                                                 ["stroke_up,lmrp_velocity", ""]], dtype=object)),
-         "status": (("a", "b"), np.array([["ok", "ok"], ["ok", "invalid input: x"]]))},
-        coords={"a": [1.0, 2.0], "b": [10.0, 20.0]})
+        {
+            "failed_checks": (
+                ("a", "b"),
+                np.array([["", "clearance"], ["stroke_up,lmrp_velocity", ""]], dtype=object),
+            ),
+            "status": (("a", "b"), np.array([["ok", "ok"], ["ok", "invalid input: x"]])),
+        },
+        coords={"a": [1.0, 2.0], "b": [10.0, 20.0]},
+    )
     ax = plot_failing_check(grid)
     categories = list(CHECK_COLOURS)
-    shown = ax.collections[0].get_array().reshape(2, 2)      # (b, a)
+    shown = ax.collections[0].get_array().reshape(2, 2)  # (b, a)
     assert shown[0, 0] == categories.index("safe")
     assert shown[1, 0] == categories.index("clearance")
     assert shown[0, 1] == categories.index("stroke_up")
-    assert bool(np.ma.getmaskarray(shown)[1, 1])             # the failed run is blank
+    assert bool(np.ma.getmaskarray(shown)[1, 1])  # the failed run is blank
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert labels == ["safe (1)", "clearance (1)", "stroke up (1)", "failed run (1)"]
     with pytest.raises(ReportError, match="failed_checks"):

@@ -20,13 +20,13 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 import recoil_uq
+from recoil_uq.cli import main
 from recoil_uq.model.dat_curves import dat_curves
-from recoil_uq.study import rerun as curves
 from recoil_uq.report import figures
 from recoil_uq.report.figures import envelope
+from recoil_uq.study import rerun as curves
 from recoil_uq.study import store
 from recoil_uq.study.analysis import sweep_tables
-from recoil_uq.cli import main
 from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE, run_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
@@ -52,8 +52,10 @@ def run_dir(tmp_path_factory):
         if name not in done:
             out = tmp_path_factory.mktemp(name)
             run_study(STUDIES / f"{name}.toml", out, progress=False)
-            done[name] = (store.load_dataset(out / RESULTS_FILE),
-                          store.load_dataset(out / INDICES_FILE))
+            done[name] = (
+                store.load_dataset(out / RESULTS_FILE),
+                store.load_dataset(out / INDICES_FILE),
+            )
         return done[name]
 
     return run
@@ -67,7 +69,7 @@ def check_png(obj, path: Path) -> np.ndarray:
     assert path.stat().st_size > 10_000
     image = mpimg.imread(path)[..., :3]
     assert image.std() > 0.05
-    assert np.mean(np.any(image < 0.8, axis=-1)) > 0.01     # more than a frame is drawn
+    assert np.mean(np.any(image < 0.8, axis=-1)) > 0.01  # more than a frame is drawn
     return image
 
 
@@ -104,8 +106,9 @@ def test_clearance_history_needs_time_series_and_one_sample(tmp_path):
     with pytest.raises(ValueError, match="sample="):
         figures.plot_clearance_history(two)
     ax = figures.plot_clearance_history(two, sample=1)
-    np.testing.assert_array_equal(ax.get_lines()[0].get_ydata(),
-                                  two["clearance"].isel(sample=1).values)
+    np.testing.assert_array_equal(
+        ax.get_lines()[0].get_ydata(), two["clearance"].isel(sample=1).values
+    )
     assert "phase 90 deg" in ax.get_title()
 
 
@@ -123,7 +126,7 @@ def test_mud_discharge_figure_shows_forces_in_kilonewtons(base_case, tmp_path):
     labels = [" ".join(ax.get_ylabel().split()) for ax in axes]
     assert labels[0].startswith("Mud column velocity") and labels[0].endswith("[m/s]")
     assert labels[1].startswith("Mud column length") and labels[1].endswith("[m]")
-    assert labels[2].endswith("[kN]")                      # wall friction ~ 1e5 N over 10 s
+    assert labels[2].endswith("[kN]")  # wall friction ~ 1e5 N over 10 s
     assert axes[-1].get_xlabel().endswith("[s]")
     friction = base_case["wall_friction"].isel(sample=0).values
     np.testing.assert_allclose(axes[2].get_lines()[0].get_ydata(), friction * 1e-3)
@@ -149,11 +152,11 @@ def test_dat_curves_values():
     assert float(dat["linear_stiffness"]) == pytest.approx(449e3, rel=2e-3)
     assert xp[0] == -4.42 and xp[-1] == 4.42
     assert float(dat["dat_stiffness"][0]) == pytest.approx(float(dat["linear_stiffness"]))
-    assert np.all(np.diff(dat["dat_force"].values) < 0)              # force falls with xp
-    assert np.all(np.diff(dat["dat_stiffness"].values, 2) > 0)       # stiffness convex
+    assert np.all(np.diff(dat["dat_force"].values) < 0)  # force falls with xp
+    assert np.all(np.diff(dat["dat_stiffness"].values, 2) > 0)  # stiffness convex
     for name in ("dat_force", "dat_stiffness", "static_tension", "linear_stiffness"):
         assert dat[name].attrs["units"] and dat[name].attrs["long_name"]
-    beyond = dat_curves(piston_displacement=[0.0, 20.0])       # rear end stroked out
+    beyond = dat_curves(piston_displacement=[0.0, 20.0])  # rear end stroked out
     assert np.isnan(beyond["dat_force"].values[1])
     with pytest.raises(ValueError, match="1-D"):
         dat_curves(piston_displacement=[1.0])
@@ -181,7 +184,7 @@ def test_sweep_time_series_reproduces_the_stored_runs(run_dir):
     series = curves.sweep_time_series(results, summary, "riser outer diameter")
     assert series.attrs["swept_factor"] == "riser_outer_diameter"
     assert list(series["sample"].values) == [2, 3, 4]
-    assert series.sizes["time"] == round(5.0 / results.attrs["time_step"]) + 1   # 5 s
+    assert series.sizes["time"] == round(5.0 / results.attrs["time_step"]) + 1  # 5 s
     assert series.attrs["time_step"] == results.attrs["time_step"]
     stored = results.isel(sample=[2, 3, 4])
     for name in ("max_clearance", "min_clearance", "time_of_min_clearance"):
@@ -204,26 +207,30 @@ def test_rerun_keeps_the_stored_time_step(run_dir):
     results, _ = run_dir("sweep_small")
     older = results.assign_attrs(time_step=results.attrs["time_step"] / 2)  # another default
     with pytest.raises(ValueError, match="differs from the stored results"):
-        curves.rerun(older, [1])                         # the stored step is the one used
+        curves.rerun(older, [1])  # the stored step is the one used
     assert curves.rerun(results, [1]).attrs["time_step"] == results.attrs["time_step"]
 
 
 def test_sweep_clearance_family(run_dir, tmp_path):
     results, summary = run_dir("sweep_small")
-    for sweep, labels in (("phase", ["0 deg", "180 deg"]),
-                          ("riser outer diameter", ["482.6 mm", "533.4 mm", "584.2 mm"])):
+    for sweep, labels in (
+        ("phase", ["0 deg", "180 deg"]),
+        ("riser outer diameter", ["482.6 mm", "533.4 mm", "584.2 mm"]),
+    ):
         series = curves.sweep_time_series(results, summary, sweep)
         ax = figures.plot_sweep_clearance(series)
         legend = ax.get_legend()
         assert [t.get_text() for t in legend.get_texts()] == labels
         assert legend.get_title().get_text() == (
-            "Heave phase at disconnection" if sweep == "phase" else "Riser outer diameter")
+            "Heave phase at disconnection" if sweep == "phase" else "Riser outer diameter"
+        )
         assert ax.get_xlabel().endswith("[s]") and ax.get_ylabel().endswith("[m]")
         assert len(lines_with_marker(ax, "^")) == len(labels)
         check_png(ax, tmp_path / f"sweep_{len(labels)}.png")
     with pytest.raises(ValueError, match="swept factor"):
-        figures.plot_sweep_clearance(recoil_uq.simulate({"phase_deg": [0.0]}, duration=1.0,
-                                                         keep_time_series=True))
+        figures.plot_sweep_clearance(
+            recoil_uq.simulate({"phase_deg": [0.0]}, duration=1.0, keep_time_series=True)
+        )
 
 
 def test_sweep_extremes_against_the_factor(run_dir, tmp_path):
@@ -234,13 +241,19 @@ def test_sweep_extremes_against_the_factor(run_dir, tmp_path):
     assert ax.get_ylabel() == "Clearance LMRP-BOP [m]"
     maximum = lines_with_marker(ax, "^")[0]
     np.testing.assert_allclose(maximum.get_xdata(), [482.6, 533.4, 584.2])
-    np.testing.assert_array_equal(maximum.get_ydata(),
-                                  tables["riser outer diameter"]["max_clearance"].values)
+    np.testing.assert_array_equal(
+        maximum.get_ydata(), tables["riser outer diameter"]["max_clearance"].values
+    )
     check_png(ax, tmp_path / "extremes_od.png")
     # Table 3 of Wang & Gao (2019), phases 0 and 180 deg (for the side-by-side display only)
-    paper = xr.Dataset({"max_clearance": ("phase_deg", [7.25, 7.22]),
-                        "min_clearance": ("phase_deg", [0.12, -7.93])},
-                       coords={"phase_deg": [0.0, 180.0]}, attrs={"source": "paper Table 3"})
+    paper = xr.Dataset(
+        {
+            "max_clearance": ("phase_deg", [7.25, 7.22]),
+            "min_clearance": ("phase_deg", [0.12, -7.93]),
+        },
+        coords={"phase_deg": [0.0, 180.0]},
+        attrs={"source": "paper Table 3"},
+    )
     ax = figures.plot_sweep_extremes(tables["phase"], reference=paper)
     assert ax.get_xlabel() == "Heave phase at disconnection [deg]"
     texts = [t.get_text() for t in ax.get_legend().get_texts()]
@@ -274,7 +287,10 @@ def test_sobol_bars_and_second_order_map(run_dir, tmp_path):
     widths = [p.get_width() for p in ax.patches]
     np.testing.assert_allclose(widths[:3], indices["S1"].sel(output="min_clearance").values)
     assert [t.get_text() for t in ax.get_yticklabels()] == [
-        "heave phase at disconnection", "heave amplitude", "riser geometry"]
+        "heave phase at disconnection",
+        "heave amplitude",
+        "riser geometry",
+    ]
     check_png(ax, tmp_path / "sobol.png")
 
     ax = figures.plot_sobol_s2(indices, "max_clearance")
@@ -282,8 +298,9 @@ def test_sobol_bars_and_second_order_map(run_dir, tmp_path):
     assert colorbar_axes[0].get_ylabel() == "Second-order Sobol' index S2 [–]"
     shown = ax.get_images()[0].get_array()
     assert shown.mask.diagonal().all()
-    np.testing.assert_allclose(shown[0, 1], float(indices["S2"].sel(
-        output="max_clearance").isel(factor=0, factor_j=1)))
+    np.testing.assert_allclose(
+        shown[0, 1], float(indices["S2"].sel(output="max_clearance").isel(factor=0, factor_j=1))
+    )
     check_png(ax, tmp_path / "sobol_s2.png")
     _, morris = run_dir("morris_small")
     with pytest.raises(ValueError, match="no 'S2'"):
@@ -300,7 +317,7 @@ def test_histogram_and_cdf(run_dir, tmp_path):
     assert ax.get_xlabel() == "Minimum clearance LMRP-BOP [m]"
     assert ax.get_ylabel().startswith("Number of runs")
     margin = [line for line in ax.get_lines() if line.get_label().startswith("collision margin")]
-    assert margin[0].get_xdata()[0] == 0.5                 # solver.collision_margin
+    assert margin[0].get_xdata()[0] == 0.5  # solver.collision_margin
     assert sum(p.get_height() for p in ax.patches) == results.sizes["sample"]
     check_png(ax, tmp_path / "histogram.png")
 
@@ -311,7 +328,7 @@ def test_histogram_and_cdf(run_dir, tmp_path):
     assert any(t.startswith(f"P(collision) = {p:.3g}") for t in texts)
     check_png(ax, tmp_path / "cdf.png")
 
-    ax = figures.plot_histogram(results, "max_clearance")   # without statistics
+    ax = figures.plot_histogram(results, "max_clearance")  # without statistics
     assert ax.get_xlabel() == "Maximum clearance LMRP-BOP [m]"
     with pytest.raises(ValueError, match="not a per-run output"):
         figures.plot_cdf(results, "natural_period")
@@ -327,7 +344,7 @@ def test_collision_probability(run_dir, tmp_path):
     check_png(ax, tmp_path / "pcoll.png")
     ax = figures.plot_collision_probability({"LHS": lhs, "Monte Carlo": mc})
     labels = [t.get_text() for t in ax.get_yticklabels()]
-    assert labels == ["LHS\n(margin 0.5 m)", "Monte Carlo\n(margin 0 m)"]   # margins differ
+    assert labels == ["LHS\n(margin 0.5 m)", "Monte Carlo\n(margin 0 m)"]  # margins differ
     assert ax.get_xlabel().endswith("[–]")
     check_png(ax, tmp_path / "pcoll_two.png")
 
@@ -339,15 +356,17 @@ def test_collision_probability(run_dir, tmp_path):
 def test_envelope_from_indices_and_from_results(run_dir, tmp_path):
     results, indices = run_dir("grid_small")
     grid = curves.grid_from_results(results)
-    xr.testing.assert_equal(grid["min_clearance"].reset_coords(drop=True),
-                            indices["min_clearance"].reset_coords(drop=True))
+    xr.testing.assert_equal(
+        grid["min_clearance"].reset_coords(drop=True),
+        indices["min_clearance"].reset_coords(drop=True),
+    )
     for source in (indices, grid):
         ax = figures.plot_envelope(source)
         assert ax.get_xlabel() == "Heave phase at disconnection [deg]"
         assert ax.get_ylabel() == "Heave amplitude [m]"
         colorbar = [a for a in ax.figure.get_axes() if a is not ax][0]
         assert colorbar.get_ylabel() == "Minimum clearance LMRP-BOP [m]"
-        shown = ax.collections[0].get_array().reshape(2, 3)          # (amplitude, phase)
+        shown = ax.collections[0].get_array().reshape(2, 3)  # (amplitude, phase)
         np.testing.assert_array_equal(shown, indices["min_clearance"].values.T)
         safe = int((~indices["collision"].values).sum())
         legend = ax.get_legend().get_texts()[0].get_text()
@@ -366,11 +385,16 @@ def test_region_outline_follows_the_cell_edges():
     edges_y = envelope.cell_edges(np.array([10.0, 20.0]))
     np.testing.assert_allclose(edges_x, [-0.5, 0.5, 1.5, 2.5])
     np.testing.assert_allclose(edges_y, [5.0, 15.0, 25.0])
-    inside = np.array([[True, False, False], [False, False, False]])   # one corner cell
+    inside = np.array([[True, False, False], [False, False, False]])  # one corner cell
     segments = envelope.region_outline(inside, edges_x, edges_y)
-    assert sorted(map(tuple, map(np.ravel, segments))) == sorted([
-        (-0.5, 5.0, -0.5, 15.0), (0.5, 5.0, 0.5, 15.0),
-        (-0.5, 5.0, 0.5, 5.0), (-0.5, 15.0, 0.5, 15.0)])
+    assert sorted(map(tuple, map(np.ravel, segments))) == sorted(
+        [
+            (-0.5, 5.0, -0.5, 15.0),
+            (0.5, 5.0, 0.5, 15.0),
+            (-0.5, 5.0, 0.5, 5.0),
+            (-0.5, 15.0, 0.5, 15.0),
+        ]
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -378,15 +402,22 @@ def test_region_outline_follows_the_cell_edges():
 
 
 def test_no_pyplot_state_and_matplotlib_only_in_figures():
-    assert Gcf.get_num_fig_managers() == 0                 # nothing registered with pyplot
-    code = ("import sys, recoil_uq.report.figures, recoil_uq.study.rerun; "
-            "sys.exit('matplotlib.pyplot' in sys.modules)")
+    assert Gcf.get_num_fig_managers() == 0  # nothing registered with pyplot
+    code = (
+        "import sys, recoil_uq.report.figures, recoil_uq.study.rerun; "
+        "sys.exit('matplotlib.pyplot' in sys.modules)"
+    )
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
     figures_dir = PACKAGE / "report" / "figures"
-    importers = [str(path.relative_to(PACKAGE)) for path in PACKAGE.rglob("*.py")
-                 if figures_dir not in path.parents
-                 and any(line.lstrip().startswith(("import matplotlib", "from matplotlib"))
-                         for line in path.read_text(encoding="utf-8").splitlines())]
+    importers = [
+        str(path.relative_to(PACKAGE))
+        for path in PACKAGE.rglob("*.py")
+        if figures_dir not in path.parents
+        and any(
+            line.lstrip().startswith(("import matplotlib", "from matplotlib"))
+            for line in path.read_text(encoding="utf-8").splitlines()
+        )
+    ]
     assert importers == []
 
 

@@ -15,19 +15,26 @@ def _indices():
     labels = design.labels
     unsafe = labels.realisation.to_numpy() < 10 * labels.height_index.to_numpy()  # 0, 10, 20 of 40
     n = len(design)
-    results = xr.Dataset({"min_clearance": ("sample", np.where(unsafe, -1.0, 1.0)),
-                          "collision": ("sample", unsafe), "status": ("sample", np.full(n, "ok"))},
-                         coords={"sample": np.arange(n)})
+    results = xr.Dataset(
+        {
+            "min_clearance": ("sample", np.where(unsafe, -1.0, 1.0)),
+            "collision": ("sample", unsafe),
+            "status": ("sample", np.full(n, "ok")),
+        },
+        coords={"sample": np.arange(n)},
+    )
     ds = sea_state_statistics(design, results, ["min_clearance"], unsafe_probability_limit=0.1)
-    return ds.assign_attrs(solver_options='{"rao": "generic_drillship_beam", "duration": 90.0}'), results
+    return ds.assign_attrs(
+        solver_options='{"rao": "generic_drillship_beam", "duration": 90.0}'
+    ), results
 
 
 def test_plot_operability_marks_cells_and_the_limiting_height():
     ds, _ = _indices()
     ax = recoil_uq.plot_operability(ds)
     texts = [t.get_text() for t in ax.texts]
-    assert "0.00\n[0.00, 0.09]" in texts and "0.25\n[0.14, 0.40]" in texts   # 10/40, Wilson
-    assert len(texts) == 5                    # (6 m, 5 s) is too steep: hatched, no text
+    assert "0.00\n[0.00, 0.09]" in texts and "0.25\n[0.14, 0.40]" in texts  # 10/40, Wilson
+    assert len(texts) == 5  # (6 m, 5 s) is too steep: hatched, no text
     assert "generic_drillship_beam" in ax.get_title() and "90 s" in ax.get_title()
     np.testing.assert_array_equal(ds.limiting_significant_wave_height, [1.0, 1.0])
 

@@ -19,20 +19,26 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from selenium_chromium import Browser, missing
-from recoil_uq.report import paper
-from recoil_uq.study import store
+
 from recoil_uq.cli import main
 from recoil_uq.model.factors import base_values
-from recoil_uq.study.pipeline import run_study
+from recoil_uq.report import paper
 from recoil_uq.report.html import REPORT_FILE, REPRODUCTION_FILE, ReportError, write_report
 from recoil_uq.report.reproduction import evaluate_claims
 from recoil_uq.report.sections import SECTIONS
+from recoil_uq.study import store
+from recoil_uq.study.pipeline import run_study
 
 REPO = Path(__file__).resolve().parents[2]
-SMALL = ("morris_small", "sobol_small", "uncertainty_small", "grid_small", "operability_small",
-         "sweep_failed")
+SMALL = (
+    "morris_small",
+    "sobol_small",
+    "uncertainty_small",
+    "grid_small",
+    "operability_small",
+    "sweep_failed",
+)
 
 #: A study with a failed run (not in tests/studies/, whose studies all run cleanly).
 SWEEP_FAILED = """\
@@ -61,22 +67,53 @@ ars_orifice_diameter = [0.0381, 0.0762, 0.1524]
 """
 
 # model-spec §8, transcribed again here (independently of recoil_uq/paper.py).
-SPEC_FIG9 = {"max_clearance": 7.254, "time_of_max_clearance": 4.8, "min_clearance": 0.1172,
-             "time_of_min_clearance": 9.7}
-SPEC_TABLE2 = dict(zip((500, 1000, 1500, 2000, 2500, 3000),
-                       (28.0, 54.0, 79.9, 105.8, 131.6, 157.5)))
-SPEC_TABLE3 = {
-    "max_clearance": (7.25, 10.69, 15.12, 12.79, 12.10, 10.25, 7.22, 9.81, 12.11, 12.90,
-                      12.12, 9.94),
-    "time_of_max_clearance": (4.8, 13.8, 1.4, 26.4, 26.3, 26.1, 24.8, 13.3, 11.5, 9.9, 8.2,
-                              6.5),
-    "min_clearance": (0.12, 1.67, 1.67, -10.25, -9.37, -7.02, -7.93, -3.60, -2.34, -3.05,
-                      -2.37, -0.67),
-    "time_of_min_clearance": (9.7, 7.9, 14.6, 6.9, 6.6, 5.3, 4.9, 3.3, 24.7, 22.8, 21.4,
-                              20.3),
+SPEC_FIG9 = {
+    "max_clearance": 7.254,
+    "time_of_max_clearance": 4.8,
+    "min_clearance": 0.1172,
+    "time_of_min_clearance": 9.7,
 }
-SPEC_AMPLITUDE = {(2.21, "max_clearance"): 6.22, (13.26, "max_clearance"): 18.69,
-                  (2.21, "min_clearance"): 1.24, (13.26, "min_clearance"): -10.36}
+SPEC_TABLE2 = dict(
+    zip((500, 1000, 1500, 2000, 2500, 3000), (28.0, 54.0, 79.9, 105.8, 131.6, 157.5))
+)
+SPEC_TABLE3 = {
+    "max_clearance": (
+        7.25,
+        10.69,
+        15.12,
+        12.79,
+        12.10,
+        10.25,
+        7.22,
+        9.81,
+        12.11,
+        12.90,
+        12.12,
+        9.94,
+    ),
+    "time_of_max_clearance": (4.8, 13.8, 1.4, 26.4, 26.3, 26.1, 24.8, 13.3, 11.5, 9.9, 8.2, 6.5),
+    "min_clearance": (
+        0.12,
+        1.67,
+        1.67,
+        -10.25,
+        -9.37,
+        -7.02,
+        -7.93,
+        -3.60,
+        -2.34,
+        -3.05,
+        -2.37,
+        -0.67,
+    ),
+    "time_of_min_clearance": (9.7, 7.9, 14.6, 6.9, 6.6, 5.3, 4.9, 3.3, 24.7, 22.8, 21.4, 20.3),
+}
+SPEC_AMPLITUDE = {
+    (2.21, "max_clearance"): 6.22,
+    (13.26, "max_clearance"): 18.69,
+    (2.21, "min_clearance"): 1.24,
+    (13.26, "min_clearance"): -10.36,
+}
 SPEC_STIFFNESS = {"max_clearance": 16.84, "min_clearance": -7.51}  # at K/2
 
 
@@ -89,12 +126,14 @@ def _spec_values() -> dict[str, float]:
         spec[f"sec4.4.3.amplitude_{amplitude:g}.{output}"] = value
         # the times of Sec. 4.4.3 are in the paper's text (not in §8): peak 4.8 s, trough 9.7 s
         spec[f"sec4.4.3.amplitude_{amplitude:g}.time_of_{output}"] = (
-            4.8 if output == "max_clearance" else 9.7)
+            4.8 if output == "max_clearance" else 9.7
+        )
     spec.update({f"sec4.4.5.stiffness_0.5.{k}": v for k, v in SPEC_STIFFNESS.items()})
     return spec
 
 
 # --- fixtures ---------------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def section(tmp_path_factory) -> Path:
@@ -124,7 +163,7 @@ def browser(tmp_path_factory):
     problem = missing()
     if problem is not None:
         reason = f"NO BROWSER: the report tests in a real browser are SKIPPED: {problem}"
-        warnings.warn(reason)
+        warnings.warn(reason, stacklevel=2)
         pytest.skip(reason)
     with Browser.launch(tmp_path_factory.mktemp("chromium-profile")) as running:
         yield running
@@ -183,14 +222,17 @@ def test_operability_report_shows_the_sea_state_table(small):
 
 @pytest.mark.parametrize("name", SMALL)
 def test_small_reports_in_chromium(small, browser, tmp_path, name):
-    _check_page(browser, small[name] / REPORT_FILE,
-                _screenshot_dir(tmp_path) / f"report_{name}.png")
+    _check_page(
+        browser, small[name] / REPORT_FILE, _screenshot_dir(tmp_path) / f"report_{name}.png"
+    )
 
 
 def test_tables_sort_when_a_header_is_clicked(section, browser):
     page = browser.open(section / REPORT_FILE)
-    column = "Array.from(document.querySelectorAll('#table-published-values tbody tr'))" \
-             ".map(function (r) { return Number(r.cells[4].getAttribute('data-sort')); })"
+    column = (
+        "Array.from(document.querySelectorAll('#table-published-values tbody tr'))"
+        ".map(function (r) { return Number(r.cells[4].getAttribute('data-sort')); })"
+    )
     before = page.evaluate(column)
     page.evaluate("document.querySelectorAll('#table-published-values th')[4].click()")
     ascending = page.evaluate(column)
@@ -202,14 +244,20 @@ def test_tables_sort_when_a_header_is_clicked(section, browser):
 
 # --- without a browser ------------------------------------------------------------------
 
+
 def test_reports_are_self_contained(section, small):
-    for path in [section / REPORT_FILE, section / REPRODUCTION_FILE,
-                 *(d / REPORT_FILE for d in small.values())]:
+    for path in [
+        section / REPORT_FILE,
+        section / REPRODUCTION_FILE,
+        *(d / REPORT_FILE for d in small.values()),
+    ]:
         html = path.read_text(encoding="utf-8")
         assert "<link" not in html and not re.search(r"<script[^>]+src=", html)
         for attribute, value in re.findall(r"\b(src|href)=\"([^\"]*)\"", html):
             assert value.startswith(("data:image/png;base64,", "#")) or value in (
-                REPRODUCTION_FILE, REPORT_FILE), f"{path}: {attribute}={value[:60]}"
+                REPRODUCTION_FILE,
+                REPORT_FILE,
+            ), f"{path}: {attribute}={value[:60]}"
         assert "url(" not in html.split("<body>")[0].replace("url(#", "")  # no CSS imports
 
 
@@ -301,8 +349,9 @@ def test_reproduction_page_numbers(section):
         assert float(paper_cell["text"].split()[0]) == spec[key]
         # ours: the stored dataset, for the run of the published number
         value = values[key]
-        ours = float(results[value.output].values[_our_run(results, value.factor,
-                                                           value.factor_value)])
+        ours = float(
+            results[value.output].values[_our_run(results, value.factor, value.factor_value)]
+        )
         assert float(ours_cell["sort"]) == ours
         shown = float(ours_cell["text"].split()[0])
         assert shown == pytest.approx(ours, rel=1e-3, abs=1e-3)
@@ -312,8 +361,9 @@ def test_reproduction_page_numbers(section):
         assert verdict["text"] == expected, key
     # the known non-reproductions (docs/model.md §§4-5)
     assert rows["table2.depth_3000.discharge_time"][7]["text"] == "not reproduced"
-    assert float(rows["table2.depth_3000.discharge_time"][4]["sort"]) == pytest.approx(1104.6,
-                                                                                       abs=1)
+    assert float(rows["table2.depth_3000.discharge_time"][4]["sort"]) == pytest.approx(
+        1104.6, abs=1
+    )
     assert rows["fig9.min_clearance"][7]["text"] == "not reproduced"
     assert float(rows["fig9.min_clearance"][4]["sort"]) == pytest.approx(-5.863, abs=0.01)
     assert "modal solution" in rows["fig9.max_clearance"][8]["text"]
@@ -337,7 +387,8 @@ def test_reproduction_claims_follow_their_rules(section):
     assert (rows["sec4.4.1.favourable"][4]["text"] == "reproduced") == (favourable == 60.0)
     amplitude = sweep("heave_amplitude", "max_clearance", (2.21, 4.42, 8.84, 13.26))
     assert (rows["sec4.4.3.max_grows"][4]["text"] == "reproduced") == bool(
-        np.all(np.diff(amplitude) > 0))
+        np.all(np.diff(amplitude) > 0)
+    )
     frequencies = np.pi / np.array([20, 10, 5, 4, 3, 2])
     best = np.argmax(sweep("heave_frequency", "min_clearance", frequencies))
     assert (rows["sec4.4.4.optimal"][4]["text"] == "reproduced") == (0 < best < 5)

@@ -23,18 +23,22 @@ REPO = Path(__file__).resolve().parents[2]
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("settings_small")
-    result = run_study(REPO / "tests" / "studies" / "settings_small.toml", out,
-                       progress=False)
+    result = run_study(REPO / "tests" / "studies" / "settings_small.toml", out, progress=False)
     return result.indices, write_report(out).read_text()
 
 
 def _rows(html: str, table_id: str) -> list[list[str]]:
-    body = html[html.index(f'id="table-{table_id}"'):]
-    body = body[:body.index("</table>")]
+    body = html[html.index(f'id="table-{table_id}"') :]
+    body = body[: body.index("</table>")]
     rows = re.findall(r"<tr[^>]*>(.*?)</tr>", body, re.S)
-    return [[unescape(re.sub(r"<[^>]+>", "", cell)).strip()
-             for cell in re.findall(r"<td[^>]*>(.*?)</td>", row, re.S)] for row in rows
-            if "<td" in row]
+    return [
+        [
+            unescape(re.sub(r"<[^>]+>", "", cell)).strip()
+            for cell in re.findall(r"<td[^>]*>(.*?)</td>", row, re.S)
+        ]
+        for row in rows
+        if "<td" in row
+    ]
 
 
 def test_one_row_per_condition_with_the_recommendation(report):
@@ -56,12 +60,13 @@ def test_one_row_per_condition_with_the_recommendation(report):
 def test_a_settings_plane_per_condition_without_errors(report):
     ds, html = report
     assert html.count('id="figure-settings-plane-') == 2
-    figures = html[html.index('id="figure-settings-plane-0"'):html.index('id="tables"')]
+    figures = html[html.index('id="figure-settings-plane-0"') : html.index('id="tables"')]
     assert figures.count("data:image/png;base64,") == 2 and "Error:" not in figures
     ax = plot_settings_plane(ds, 0)
     assert ax.get_xlabel().startswith("Tension setting")
     n_cells = ax.collections[0].get_array().size
     assert n_cells == 6
     feasible = np.asarray(ds["feasible"].values[0])
-    assert f"feasible ({int(feasible.sum())} of 6)" in [t.get_text() for t in
-                                                       ax.get_legend().get_texts()]
+    assert f"feasible ({int(feasible.sum())} of 6)" in [
+        t.get_text() for t in ax.get_legend().get_texts()
+    ]

@@ -20,8 +20,9 @@ REPO = Path(__file__).resolve().parents[2]
 def _synthetic(n=20):
     """clearance fails on samples 0-4, stroke_up on 3-6, the other checks pass: 7 unsafe runs;
     sample 19 failed (status) and fails every check, so that only ``failed="drop"`` counts."""
-    design = uncertainty_design({"x": Distribution("uniform", {"low": 0.0, "high": 1.0})}, n,
-                                seed=1)
+    design = uncertainty_design(
+        {"x": Distribution("uniform", {"low": 0.0, "high": 1.0})}, n, seed=1
+    )
     passes = {k: np.ones(n, dtype=bool) for k in CHECKS}
     passes["clearance"][0:5] = False
     passes["stroke_up"][3:7] = False
@@ -32,9 +33,12 @@ def _synthetic(n=20):
     for k in CHECKS:
         passes[k][19] = False
     safe = np.logical_and.reduce(list(passes.values()))
-    data = {"y": ("sample", y, {"units": "m"}), "status": ("sample", status),
-            "safe": ("sample", safe),
-            **{f"pass_{k}": ("sample", v) for k, v in passes.items()}}
+    data = {
+        "y": ("sample", y, {"units": "m"}),
+        "status": ("sample", status),
+        "safe": ("sample", safe),
+        **{f"pass_{k}": ("sample", v) for k, v in passes.items()},
+    }
     return design, xr.Dataset(data)
 
 
@@ -44,16 +48,19 @@ def test_synthetic_counts_are_exact():
     assert ds.attrs["n_used"] == 19
     assert int(ds.n_unsafe) == 7
     assert float(ds.unsafe_probability) == 7 / 19
-    assert (float(ds.unsafe_probability_low), float(ds.unsafe_probability_high)) == \
-        wilson_interval(7, 19, 0.9)
+    assert (float(ds.unsafe_probability_low), float(ds.unsafe_probability_high)) == wilson_interval(
+        7, 19, 0.9
+    )
     assert list(ds.check.values) == list(CHECKS)
     expected = {k: 0 for k in CHECKS} | {"clearance": 5, "stroke_up": 4}
     for k, count in expected.items():
         part = ds.sel(check=k)
         assert int(part.n_fail) == count
         assert float(part.fail_probability) == count / 19
-        assert (float(part.fail_probability_low), float(part.fail_probability_high)) == \
-            wilson_interval(count, 19, 0.9)
+        assert (
+            float(part.fail_probability_low),
+            float(part.fail_probability_high),
+        ) == wilson_interval(count, 19, 0.9)
     assert "collision_probability" not in ds  # no min_clearance in these results
 
 
@@ -67,8 +74,9 @@ def test_paper_results_have_no_acceptance_probabilities():
 def test_real_force_balance_study(tmp_path):
     """12 Latin hypercube runs of the force balance with the ARS (about 2 s)."""
     out = tmp_path / "eng"
-    run_study(REPO / "tests" / "studies" / "engineering_uncertainty_small.toml",
-              out, progress=False)
+    run_study(
+        REPO / "tests" / "studies" / "engineering_uncertainty_small.toml", out, progress=False
+    )
     results = store.load_dataset(out / "results.nc")
     indices = store.load_dataset(out / "indices.nc")
     n = results.sizes["sample"]

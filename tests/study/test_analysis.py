@@ -11,8 +11,16 @@ import xarray as xr
 from scipy import stats
 
 from recoil_uq.study.analysis import analyze, sweep_tables, wilson_interval
-from recoil_uq.study.designs import (Distribution, FactorRange, Sweep, grid_design, morris_design,
-                               sobol_design, sweep_design, uncertainty_design)
+from recoil_uq.study.designs import (
+    Distribution,
+    FactorRange,
+    Sweep,
+    grid_design,
+    morris_design,
+    sobol_design,
+    sweep_design,
+    uncertainty_design,
+)
 
 PI = np.pi
 
@@ -28,9 +36,9 @@ def ishigami(x, a=7.0, b=0.1):
 
 def ishigami_indices(a=7.0, b=0.1):
     """Closed forms of the Ishigami variance decomposition."""
-    v1 = 0.5 * (1 + b * PI ** 4 / 5) ** 2
-    v2 = a ** 2 / 8
-    v13 = b ** 2 * PI ** 8 * (1 / 18 - 1 / 50)
+    v1 = 0.5 * (1 + b * PI**4 / 5) ** 2
+    v2 = a**2 / 8
+    v13 = b**2 * PI**8 * (1 / 18 - 1 / 50)
     v = v1 + v2 + v13
     s1 = np.array([v1, v2, 0.0]) / v
     st = np.array([v1 + v13, v2, v13]) / v
@@ -54,9 +62,12 @@ def g_indices(a):
 
 
 def _results(y, **extra):
-    return xr.Dataset({"y": ("sample", np.asarray(y, dtype=float), {"units": "m",
-                                                                    "long_name": "y"}),
-                       **{k: ("sample", v) for k, v in extra.items()}})
+    return xr.Dataset(
+        {
+            "y": ("sample", np.asarray(y, dtype=float), {"units": "m", "long_name": "y"}),
+            **{k: ("sample", v) for k, v in extra.items()},
+        }
+    )
 
 
 ISHIGAMI_FACTORS = [FactorRange(f"x{i}", -PI, PI) for i in (1, 2, 3)]
@@ -95,7 +106,8 @@ def test_ishigami_second_order(ishigami_result):
     expected = {("x1", "x2"): 0.0, ("x1", "x3"): s13, ("x2", "x3"): 0.0}
     for (i, j), value in expected.items():
         assert abs(float(s2.sel(factor=i, factor_j=j)) - value) <= float(
-            conf.sel(factor=i, factor_j=j))
+            conf.sel(factor=i, factor_j=j)
+        )
         # stored symmetric
         assert float(s2.sel(factor=i, factor_j=j)) == float(s2.sel(factor=j, factor_j=i))
     assert np.all(np.isnan(np.diag(s2.values)))
@@ -129,8 +141,10 @@ def test_g_function_grouped():
     """Group {x3, x4}: closed first-order index (prod_{i in G}(1 + V_i) - 1) / V and total
     index 1 - (prod_{i not in G}(1 + V_i) - 1) / V."""
     _, _, _, vi, v = g_indices(G_A)
-    factors = [FactorRange(f"x{i + 1}", 0.0, 1.0, group="g34" if i in (2, 3) else None)
-               for i in range(G_A.size)]
+    factors = [
+        FactorRange(f"x{i + 1}", 0.0, 1.0, group="g34" if i in (2, 3) else None)
+        for i in range(G_A.size)
+    ]
     design = sobol_design(factors, 4096, seed=11)
     assert design.settings["groups"] == ["x1", "x2", "g34", "x5", "x6"]
     assert len(design) == 4096 * (5 + 2)
@@ -207,8 +221,11 @@ def test_constant_output_gives_nan_indices():
 # --------------------------------------------------------------------------------------------
 # Morris
 
-LINEAR_FACTORS = [FactorRange("a", 0.0, 2.0), FactorRange("b", -1.0, 9.0),
-                  FactorRange("c", 100.0, 100.5)]
+LINEAR_FACTORS = [
+    FactorRange("a", 0.0, 2.0),
+    FactorRange("b", -1.0, 9.0),
+    FactorRange("c", 100.0, 100.5),
+]
 LINEAR_COEFFICIENTS = np.array([3.0, -0.5, 40.0])
 
 
@@ -221,8 +238,9 @@ def test_morris_linear_function_exact(levels):
     y = design.samples[["a", "b", "c"]].to_numpy() @ LINEAR_COEFFICIENTS
     ds = analyze(design, _results(y), seed=0)
     ranges = np.array([f.high - f.low for f in LINEAR_FACTORS])
-    np.testing.assert_allclose(ds.mu_star.sel(output="y"), np.abs(LINEAR_COEFFICIENTS) * ranges,
-                               rtol=1e-10)
+    np.testing.assert_allclose(
+        ds.mu_star.sel(output="y"), np.abs(LINEAR_COEFFICIENTS) * ranges, rtol=1e-10
+    )
     np.testing.assert_allclose(ds.mu.sel(output="y"), LINEAR_COEFFICIENTS * ranges, rtol=1e-10)
     np.testing.assert_allclose(ds.sigma.sel(output="y"), 0.0, atol=1e-9)
     assert ds.mu_star.attrs["units"] == "m"
@@ -241,15 +259,19 @@ def test_morris_drops_only_the_failed_trajectories(caplog):
     assert ds.attrs["n_trajectories_used"] == 8
     assert "dropped 2 of 10 trajectories" in caplog.text
     ranges = np.array([f.high - f.low for f in LINEAR_FACTORS])
-    np.testing.assert_allclose(ds.mu_star.sel(output="y"), np.abs(LINEAR_COEFFICIENTS) * ranges,
-                               rtol=1e-10)
+    np.testing.assert_allclose(
+        ds.mu_star.sel(output="y"), np.abs(LINEAR_COEFFICIENTS) * ranges, rtol=1e-10
+    )
     with pytest.raises(ValueError, match=r"2 of 40 runs failed \(samples 5, 37\)"):
         analyze(design, _results(y, status=status), failed="refuse")
 
 
 def test_morris_groups():
-    factors = [FactorRange("a", 0.0, 2.0), FactorRange("b", -1.0, 9.0, group="g"),
-               FactorRange("c", 100.0, 100.5, group="g")]
+    factors = [
+        FactorRange("a", 0.0, 2.0),
+        FactorRange("b", -1.0, 9.0, group="g"),
+        FactorRange("c", 100.0, 100.5, group="g"),
+    ]
     design = morris_design(factors, 8, seed=1)
     assert len(design) == 8 * 3
     y = design.samples[["a", "b", "c"]].to_numpy() @ LINEAR_COEFFICIENTS
@@ -270,40 +292,50 @@ def test_wilson_interval_textbook_values():
     assert high == pytest.approx(0.6032, abs=5e-5)
     # none in n: lower end 0, upper end z^2 / (n + z^2)
     z = stats.norm.ppf(0.975)
-    assert wilson_interval(0, 100) == (0.0, pytest.approx(z ** 2 / (100 + z ** 2)))
+    assert wilson_interval(0, 100) == (0.0, pytest.approx(z**2 / (100 + z**2)))
     assert wilson_interval(100, 100)[1] == 1.0
 
 
-@pytest.mark.parametrize("k, n, level", [(1, 7, 0.9), (3, 10, 0.95), (17, 256, 0.99),
-                                         (250, 256, 0.95)])
+@pytest.mark.parametrize(
+    "k, n, level", [(1, 7, 0.9), (3, 10, 0.95), (17, 256, 0.99), (250, 256, 0.95)]
+)
 def test_wilson_interval_is_the_closed_form(k, n, level):
     """Wilson (1927): centre (p + z^2/2n) / (1 + z^2/n), half-width
     z sqrt(p(1-p)/n + z^2/4n^2) / (1 + z^2/n); equal to round-off."""
     z = stats.norm.ppf(0.5 + level / 2)
     p = k / n
-    centre = (p + z ** 2 / (2 * n)) / (1 + z ** 2 / n)
-    half = z * np.sqrt(p * (1 - p) / n + z ** 2 / (4 * n ** 2)) / (1 + z ** 2 / n)
-    np.testing.assert_allclose(wilson_interval(k, n, level), (centre - half, centre + half),
-                               rtol=0, atol=1e-14)
+    centre = (p + z**2 / (2 * n)) / (1 + z**2 / n)
+    half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / (1 + z**2 / n)
+    np.testing.assert_allclose(
+        wilson_interval(k, n, level), (centre - half, centre + half), rtol=0, atol=1e-14
+    )
 
 
 @pytest.mark.parametrize("method", ["latin_hypercube", "monte_carlo"])
 def test_uniform_through_linear_model(method):
     """x ~ U(-1, 3), y = 2 x + 1: mean 3, std 4 / sqrt(3), quantile q at 8 q - 1."""
     n = 4000
-    design = uncertainty_design({"x": Distribution("uniform", {"low": -1.0, "high": 3.0})}, n,
-                                method=method, seed=3)
+    design = uncertainty_design(
+        {"x": Distribution("uniform", {"low": -1.0, "high": 3.0})}, n, method=method, seed=3
+    )
     x = design.samples["x"].to_numpy()
-    results = xr.Dataset({"y": ("sample", 2 * x + 1, {"units": "m", "long_name": "y"}),
-                          "min_clearance": ("sample", x, {"units": "m"})})
+    results = xr.Dataset(
+        {
+            "y": ("sample", 2 * x + 1, {"units": "m", "long_name": "y"}),
+            "min_clearance": ("sample", x, {"units": "m"}),
+        }
+    )
     ds = analyze(design, results, outputs=["y"], quantiles=[0.1, 0.5, 0.9])
     std = 4 / np.sqrt(3)
     # LHS: the mean of a linear function is stratified, error ~ std / n^1.5; MC: ~ std / sqrt(n)
-    tol = 4 * std / n ** 1.5 if method == "latin_hypercube" else 4 * std / np.sqrt(n)
+    tol = 4 * std / n**1.5 if method == "latin_hypercube" else 4 * std / np.sqrt(n)
     assert float(ds["mean"].sel(output="y")) == pytest.approx(3.0, abs=tol)
     assert float(ds["std"].sel(output="y")) == pytest.approx(std, rel=0.05)
-    np.testing.assert_allclose(ds.quantiles.sel(output="y"), [-0.2, 3.0, 6.2],
-                               atol=0.02 if method == "latin_hypercube" else 0.3)
+    np.testing.assert_allclose(
+        ds.quantiles.sel(output="y"),
+        [-0.2, 3.0, 6.2],
+        atol=0.02 if method == "latin_hypercube" else 0.3,
+    )
     k = int(ds.n_collisions)
     if method == "latin_hypercube":
         assert k == n // 4  # P(x < 0) = 1/4, and 0 is a stratum boundary
@@ -315,8 +347,9 @@ def test_uniform_through_linear_model(method):
 
 
 def test_uncertainty_failed_runs():
-    design = uncertainty_design({"x": Distribution("normal", {"mean": 0.0, "std": 1.0})}, 50,
-                                seed=0)
+    design = uncertainty_design(
+        {"x": Distribution("normal", {"mean": 0.0, "std": 1.0})}, 50, seed=0
+    )
     y = design.samples["x"].to_numpy().copy()
     y[7] = np.nan
     with pytest.raises(ValueError, match=r"1 of 50 runs failed \(samples 7\)"):
@@ -332,8 +365,11 @@ def test_uncertainty_failed_runs():
 
 def test_sweep_summary_and_tables():
     base = {"p": 0.0, "q": 1.0}
-    design = sweep_design([Sweep("p sweep", "p", (0, 1, 2)), Sweep("q sweep", "q", (5, 6))],
-                          base, units={"p": "deg", "q": "m"})
+    design = sweep_design(
+        [Sweep("p sweep", "p", (0, 1, 2)), Sweep("q sweep", "q", (5, 6))],
+        base,
+        units={"p": "deg", "q": "m"},
+    )
     y = design.samples["p"].to_numpy() + 10 * design.samples["q"].to_numpy()
     ds = analyze(design, _results(y, status=np.array(["ok"] * 5, dtype=object)))
     assert list(ds.sweep.values) == ["p sweep"] * 3 + ["q sweep"] * 2
@@ -358,14 +394,22 @@ def test_grid_summary_layout():
 def test_every_variable_labelled_and_netcdf_round_trip(tmp_path, ishigami_result):
     design = morris_design(LINEAR_FACTORS, 4, seed=5)
     y = design.samples[["a", "b", "c"]].to_numpy() @ LINEAR_COEFFICIENTS
-    unc = uncertainty_design({"x": Distribution("uniform", {"low": -1.0, "high": 3.0})}, 20,
-                             seed=1)
+    unc = uncertainty_design({"x": Distribution("uniform", {"low": -1.0, "high": 3.0})}, 20, seed=1)
     datasets = {
         "sobol": ishigami_result[1],
         "morris": analyze(design, _results(y), seed=0),
-        "uncertainty": analyze(unc, xr.Dataset({
-            "min_clearance": ("sample", unc.samples["x"].to_numpy(),
-                              {"units": "m", "long_name": "minimum clearance"})})),
+        "uncertainty": analyze(
+            unc,
+            xr.Dataset(
+                {
+                    "min_clearance": (
+                        "sample",
+                        unc.samples["x"].to_numpy(),
+                        {"units": "m", "long_name": "minimum clearance"},
+                    )
+                }
+            ),
+        ),
     }
     for kind, ds in datasets.items():
         for name, var in ds.data_vars.items():

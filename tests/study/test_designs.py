@@ -7,20 +7,30 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from recoil_uq.study.designs import (Distribution, DistributionError, FactorRange, Sweep,
-                                     as_generator, grid_design, morris_design, sobol_design,
-                                     sweep_design, uncertainty_design)
-from recoil_uq.study.plan import build_design, design_factors
 from recoil_uq.model.factors import FACTORS, PAPER_FACTORS, base_values
+from recoil_uq.study.designs import (
+    Distribution,
+    DistributionError,
+    FactorRange,
+    Sweep,
+    as_generator,
+    grid_design,
+    morris_design,
+    sobol_design,
+    sweep_design,
+    uncertainty_design,
+)
 from recoil_uq.study.parser import load_study, parse_study
+from recoil_uq.study.plan import build_design, design_factors
 
 ROOT = Path(__file__).resolve().parents[2]
 TEST_STUDIES = Path(__file__).resolve().parents[1] / "studies"
 
-RANGES = [FactorRange("x1", 0.0, 1.0), FactorRange("x2", -5.0, 5.0),
-          FactorRange("x3", 10.0, 20.0)]
-NORMAL = {"x": Distribution("normal", {"mean": 1.0, "std": 2.0}),
-          "y": Distribution("triangular", {"low": 0.0, "mode": 1.0, "high": 4.0})}
+RANGES = [FactorRange("x1", 0.0, 1.0), FactorRange("x2", -5.0, 5.0), FactorRange("x3", 10.0, 20.0)]
+NORMAL = {
+    "x": Distribution("normal", {"mean": 1.0, "std": 2.0}),
+    "y": Distribution("triangular", {"low": 0.0, "mode": 1.0, "high": 4.0}),
+}
 
 BUILDERS = {
     "sobol": lambda seed: sobol_design(RANGES, 16, second_order=True, seed=seed),
@@ -74,8 +84,11 @@ def test_sobol_layout_and_power_of_two():
 
 
 def test_sobol_groups_move_together():
-    ranges = [RANGES[0], FactorRange("x2", -5.0, 5.0, group="g"),
-              FactorRange("x3", 10.0, 20.0, group="g")]
+    ranges = [
+        RANGES[0],
+        FactorRange("x2", -5.0, 5.0, group="g"),
+        FactorRange("x3", 10.0, 20.0, group="g"),
+    ]
     design = sobol_design(ranges, 8, seed=1)
     assert design.problem["groups"] == ["x1", "g", "g"]
     assert len(design) == 8 * (2 + 2)
@@ -141,16 +154,19 @@ def test_distribution_conventions():
     assert Distribution("normal", {"mean": 1, "std": 2}).describe() == "normal(mean=1, std=2)"
 
 
-@pytest.mark.parametrize("kind, params, parameter", [
-    ("normal", {"mean": 0.0, "std": 0.0}, "std"),
-    ("normal", {"mean": 0.0}, "std"),
-    ("normal", {"mean": 0.0, "std": 1.0, "sigma": 1.0}, "sigma"),
-    ("lognormal", {"median": -1.0, "log_std": 0.1}, "median"),
-    ("triangular", {"low": 0.0, "mode": 3.0, "high": 2.0}, "mode"),
-    ("uniform", {"low": 2.0, "high": 2.0}, "high"),
-    ("truncnormal", {"mean": 5.0, "std": 1.0, "low": 0.0, "high": 4.0}, "mean"),
-    ("gamma", {"a": 1.0}, "distribution"),
-])
+@pytest.mark.parametrize(
+    "kind, params, parameter",
+    [
+        ("normal", {"mean": 0.0, "std": 0.0}, "std"),
+        ("normal", {"mean": 0.0}, "std"),
+        ("normal", {"mean": 0.0, "std": 1.0, "sigma": 1.0}, "sigma"),
+        ("lognormal", {"median": -1.0, "log_std": 0.1}, "median"),
+        ("triangular", {"low": 0.0, "mode": 3.0, "high": 2.0}, "mode"),
+        ("uniform", {"low": 2.0, "high": 2.0}, "high"),
+        ("truncnormal", {"mean": 5.0, "std": 1.0, "low": 0.0, "high": 4.0}, "mean"),
+        ("gamma", {"a": 1.0}, "distribution"),
+    ],
+)
 def test_bad_distributions(kind, params, parameter):
     with pytest.raises(DistributionError) as info:
         Distribution(kind, params)
@@ -159,15 +175,20 @@ def test_bad_distributions(kind, params, parameter):
 
 def test_sweep_and_grid_designs():
     base = {"a": 1.0, "b": 2.0, "c": 3.0}
-    design = sweep_design([Sweep("A", "a", (5, 6)), Sweep("B", "b", (7,), fixed={"c": 9})],
-                          base)
+    design = sweep_design([Sweep("A", "a", (5, 6)), Sweep("B", "b", (7,), fixed={"c": 9})], base)
     assert design.samples.to_numpy().tolist() == [[5, 2, 3], [6, 2, 3], [1, 7, 9]]
     assert list(design.labels.sweep) == ["A", "A", "B"]
     assert base == {"a": 1.0, "b": 2.0, "c": 3.0}  # caller's mapping untouched
     grid = grid_design({"b": [1, 2], "a": [3, 4, 5]}, base)
     assert list(grid.samples.columns) == ["a", "b", "c"]
     assert grid.samples[["b", "a"]].to_numpy().tolist() == [
-        [1, 3], [1, 4], [1, 5], [2, 3], [2, 4], [2, 5]]
+        [1, 3],
+        [1, 4],
+        [1, 5],
+        [2, 3],
+        [2, 4],
+        [2, 5],
+    ]
     with pytest.raises(ValueError, match="distinct"):
         grid_design({"a": [1, 1]})
 
@@ -190,23 +211,31 @@ def test_section_4_4_design():
     assert len(design) == 12 + 6 + 4 + 6 + 4 + 3 + 3
     base = {name: base_values()[name] for name in PAPER_FACTORS}
     by_sweep = dict(list(design.samples.groupby(design.labels.sweep, sort=False)))
-    assert list(by_sweep) == ["phase", "water depth", "heave amplitude", "heave frequency",
-                              "DAT stiffness factor", "riser outer diameter",
-                              "riser wall thickness"]
+    assert list(by_sweep) == [
+        "phase",
+        "water depth",
+        "heave amplitude",
+        "heave frequency",
+        "DAT stiffness factor",
+        "riser outer diameter",
+        "riser wall thickness",
+    ]
     for name, rows in by_sweep.items():
         factor = design.labels.factor[rows.index[0]]
         np.testing.assert_allclose(rows[factor], FACTORS[factor].sweep_values)
         others = rows.drop(columns=factor)
         for column in others:
-            np.testing.assert_allclose(others[column], base[column], rtol=1e-15, atol=0,
-                                       err_msg=f"{name}: {column}")
+            np.testing.assert_allclose(
+                others[column], base[column], rtol=1e-15, atol=0, err_msg=f"{name}: {column}"
+            )
     geometry = by_sweep["riser outer diameter"]
     np.testing.assert_allclose(geometry.riser_wall_thickness, 0.0254, rtol=1e-15)
     assert (by_sweep["riser wall thickness"].riser_outer_diameter == 0.5334).all()
     # one base run per sweep; the wall sweep's 25.4 mm is 0.0254 m while the base wall is
     # 0.5 (Dro - Dri) = 0.025400000000000006 m: the same inner diameter, 0.4826 m, either way
-    same = np.isclose(design.samples, pd.Series(base)[list(PAPER_FACTORS)], rtol=1e-15,
-                      atol=0).all(axis=1)
+    same = np.isclose(design.samples, pd.Series(base)[list(PAPER_FACTORS)], rtol=1e-15, atol=0).all(
+        axis=1
+    )
     assert same.sum() == 7
 
 
@@ -228,7 +257,7 @@ def test_shipped_random_designs_sizes_and_ranges():
     assert len(unc) == 2048 and (unc.samples.water_depth == 3000.0).all()
     np.testing.assert_array_equal(unc.samples.wave_seed, 20190406 * 2**20 + np.arange(2048))
     operability = build_design(load_study(ROOT / "studies" / "operability.toml"))
-    assert len(operability) == 57 * 400        # seastate-spec §7.2
+    assert len(operability) == 57 * 400  # seastate-spec §7.2
     grid = build_design(load_study(ROOT / "studies" / "envelope.toml"))
     assert len(grid) == 24 * 6 and grid.factors == ("phase_deg", "heave_amplitude")
 

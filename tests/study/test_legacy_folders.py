@@ -44,8 +44,7 @@ def test_analyse_gives_the_stored_indices(folder):
     stored = _data(folder / "indices.nc")
     result = analyze_dir(folder)
     # 1e-14: the Wilson interval now comes from scipy's binomtest (last-bit differences)
-    xr.testing.assert_allclose(result.indices.drop_attrs(), stored.drop_attrs(), rtol=1e-14,
-                               atol=0)
+    xr.testing.assert_allclose(result.indices.drop_attrs(), stored.drop_attrs(), rtol=1e-14, atol=0)
 
 
 def test_report_is_written(folder):

@@ -7,6 +7,7 @@ from __future__ import annotations
 import functools
 import re
 
+import evaluators
 import numpy as np
 import pytest
 import xarray as xr
@@ -15,10 +16,8 @@ from recoil_uq.errors import StudyError
 from recoil_uq.study import pipeline, store
 from recoil_uq.study.analysis import regional_sensitivity
 from recoil_uq.study.designs import Distribution, uncertainty_design
-from recoil_uq.study.pipeline import REGIONAL_FILE, run_study
 from recoil_uq.study.parser import parse_study
-
-import evaluators
+from recoil_uq.study.pipeline import REGIONAL_FILE, run_study
 
 UNIT = Distribution("uniform", {"low": 0.0, "high": 1.0})
 
@@ -74,8 +73,7 @@ heave_amplitude = {{ distribution = "uniform", low = 3, high = 9 }}
 [analysis]
 {analysis}
 """
-RANGES = {"phase_deg": (0.0, 360.0), "water_depth": (1000.0, 3000.0),
-          "heave_amplitude": (3.0, 9.0)}
+RANGES = {"phase_deg": (0.0, 360.0), "water_depth": (1000.0, 3000.0), "heave_amplitude": (3.0, 9.0)}
 
 
 def test_delta_of_ishigami_matches_salibs_published_values(tmp_path, monkeypatch):
@@ -85,11 +83,16 @@ def test_delta_of_ishigami_matches_salibs_published_values(tmp_path, monkeypatch
     (test_regression_delta, 10000 LHS runs). The study also writes the RSA of
     max_clearance > 8 (the Ishigami output) to OUT/regional.nc."""
     study = tmp_path / "lhs.toml"
-    study.write_text(STUDY.format(analysis='delta = true\nrsa = true\n'
-                                  'rsa_output = "max_clearance"\nrsa_threshold = 8.0\n'
-                                  'rsa_unsafe = "above"'))
-    monkeypatch.setattr(pipeline, "simulate",
-                        functools.partial(evaluators.ishigami_simulate, ranges=RANGES))
+    study.write_text(
+        STUDY.format(
+            analysis="delta = true\nrsa = true\n"
+            'rsa_output = "max_clearance"\nrsa_threshold = 8.0\n'
+            'rsa_unsafe = "above"'
+        )
+    )
+    monkeypatch.setattr(
+        pipeline, "simulate", functools.partial(evaluators.ishigami_simulate, ranges=RANGES)
+    )
     result = run_study(study, tmp_path / "out", progress=False)
     regional = store.load_dataset(tmp_path / "out" / REGIONAL_FILE)
     assert regional.identical(result.regional)
@@ -101,17 +104,24 @@ def test_delta_of_ishigami_matches_salibs_published_values(tmp_path, monkeypatch
     assert regional.attrs["n_unsafe"] == int((result.results["max_clearance"] > 8).sum())
 
 
-@pytest.mark.parametrize("analysis, message", [
-    ("rsa_output = \"min_clearance\"", "analysis.rsa_output = \"min_clearance\": set "
-                                       "analysis.rsa = true"),
-    ("rsa = true\nrsa_output = \"max_clearance\"", "analysis.rsa_threshold is missing"),
-    ("rsa = true\nrsa_output = \"collision\"", "analysis.rsa_output = \"collision\": unknown "
-                                               "metric"),
-    ("rsa = true\nrsa_unsafe = \"left\"", "analysis.rsa_unsafe = \"left\": unknown side"),
-    ("rsa = true\nrsa_bins = 1", "analysis.rsa_bins = 1: must be >= 2"),
-    ("delta_resamples = 5", "analysis.delta_resamples = 5: set analysis.delta = true"),
-    ("delta = 1", "analysis.delta = 1: expected true or false"),
-])
+@pytest.mark.parametrize(
+    "analysis, message",
+    [
+        (
+            'rsa_output = "min_clearance"',
+            'analysis.rsa_output = "min_clearance": set analysis.rsa = true',
+        ),
+        ('rsa = true\nrsa_output = "max_clearance"', "analysis.rsa_threshold is missing"),
+        (
+            'rsa = true\nrsa_output = "collision"',
+            'analysis.rsa_output = "collision": unknown metric',
+        ),
+        ('rsa = true\nrsa_unsafe = "left"', 'analysis.rsa_unsafe = "left": unknown side'),
+        ("rsa = true\nrsa_bins = 1", "analysis.rsa_bins = 1: must be >= 2"),
+        ("delta_resamples = 5", "analysis.delta_resamples = 5: set analysis.delta = true"),
+        ("delta = 1", "analysis.delta = 1: expected true or false"),
+    ],
+)
 def test_bad_regional_keys_are_refused_naming_the_key(analysis, message):
     with pytest.raises(StudyError, match=re.escape(message)):
         parse_study(STUDY.format(analysis=analysis))
@@ -119,7 +129,13 @@ def test_bad_regional_keys_are_refused_naming_the_key(analysis, message):
 
 def test_regional_defaults():
     study = parse_study(STUDY.format(analysis="rsa = true"))
-    assert study.regional_options == {"rsa": True, "delta": False, "rsa_output": "min_clearance",
-                                      "rsa_threshold": 0.0, "rsa_unsafe": "below",
-                                      "rsa_bins": 10, "seed": 17}
+    assert study.regional_options == {
+        "rsa": True,
+        "delta": False,
+        "rsa_output": "min_clearance",
+        "rsa_threshold": 0.0,
+        "rsa_unsafe": "below",
+        "rsa_bins": 10,
+        "seed": 17,
+    }
     assert "rsa" not in study.analysis_options

@@ -12,25 +12,28 @@ import time
 import warnings
 from pathlib import Path
 
+import evaluators
 import numpy as np
 import pytest
+from evaluators import ISHIGAMI_S1, ISHIGAMI_ST, count_markers, ishigami, ishigami_samples
 
 from recoil_uq.study import store
 from recoil_uq.study.analysis import analyze
 from recoil_uq.study.designs import FactorRange, sobol_design
-from recoil_uq.study.runner import (StaleChunkWarning, chunk_path, design_fingerprint, run_samples,
-                              scan_chunks)
-
-import evaluators
-from evaluators import ISHIGAMI_S1, ISHIGAMI_ST, count_markers, ishigami, ishigami_samples
+from recoil_uq.study.runner import (
+    StaleChunkWarning,
+    chunk_path,
+    design_fingerprint,
+    run_samples,
+    scan_chunks,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 
 
 def _run(samples, directory, **options):
     options = {"chunk_size": 64, "n_jobs": 1, "progress": False, **options}
-    return run_samples(samples, options.pop("evaluate", ishigami), chunk_dir=directory,
-                       **options)
+    return run_samples(samples, options.pop("evaluate", ishigami), chunk_dir=directory, **options)
 
 
 def test_result_follows_the_rows_in_order(tmp_path):
@@ -40,12 +43,12 @@ def test_result_follows_the_rows_in_order(tmp_path):
     direct = ishigami(samples)
     for name in ("y", "above_zero", "harmonics"):
         np.testing.assert_array_equal(ds[name].values, direct[name].values)
-    np.testing.assert_array_equal(ds["status"].values.astype(str),
-                                  direct["status"].values.astype(str))
+    np.testing.assert_array_equal(
+        ds["status"].values.astype(str), direct["status"].values.astype(str)
+    )
     assert ds["above_zero"].dtype == bool
     assert ds["y"].attrs == {"units": "1", "long_name": "Ishigami function"}
-    assert ds.attrs == {"model": "ishigami",
-                        "design_fingerprint": design_fingerprint(samples)}
+    assert ds.attrs == {"model": "ishigami", "design_fingerprint": design_fingerprint(samples)}
     assert [info.index for info in scan_chunks(tmp_path)] == [0, 1, 2, 3, 4]
     assert store.load_dataset(chunk_path(tmp_path, 4)).sizes["sample"] == 300 - 4 * 64
 
@@ -65,8 +68,9 @@ def test_serial_and_parallel_runs_are_identical(tmp_path):
 
 def test_same_inputs_give_identical_results(tmp_path):
     samples = ishigami_samples(200, seed=3)
-    assert _run(samples, tmp_path / "a").identical(_run(ishigami_samples(200, seed=3),
-                                                        tmp_path / "b"))
+    assert _run(samples, tmp_path / "a").identical(
+        _run(ishigami_samples(200, seed=3), tmp_path / "b")
+    )
 
 
 def test_resume_reuses_finished_chunks(tmp_path):
@@ -89,12 +93,18 @@ def test_truncated_chunk_is_recomputed(tmp_path):
     broken = chunk_path(tmp_path, 1)
     broken.write_bytes(broken.read_bytes()[:500])
     chunk_path(tmp_path, 2).write_bytes(b"")
-    assert [info.fingerprint is None for info in scan_chunks(tmp_path)] == [False, True, True,
-                                                                            False]
+    assert [info.fingerprint is None for info in scan_chunks(tmp_path)] == [
+        False,
+        True,
+        True,
+        False,
+    ]
     with pytest.warns(StaleChunkWarning, match="unreadable") as record:
         again = _run(samples, tmp_path)
     assert {Path(str(w.message).split(":")[0]).name for w in record} == {
-        broken.name, chunk_path(tmp_path, 2).name}
+        broken.name,
+        chunk_path(tmp_path, 2).name,
+    }
     assert again.identical(first)
     assert [info.fingerprint is not None for info in scan_chunks(tmp_path)] == [True] * 4
 
@@ -124,8 +134,11 @@ def test_leftover_temporaries_are_removed(tmp_path):
 def test_bad_arguments_fail_before_any_work(tmp_path):
     samples = ishigami_samples(10)
     chunk_dir = tmp_path / "chunks"
-    for options, match in (({"chunk_size": 0}, "chunk_size"), ({"chunk_size": 2.5}, "chunk_size"),
-                           ({"n_jobs": 0}, "n_jobs")):
+    for options, match in (
+        ({"chunk_size": 0}, "chunk_size"),
+        ({"chunk_size": 2.5}, "chunk_size"),
+        ({"n_jobs": 0}, "n_jobs"),
+    ):
         with pytest.raises(ValueError, match=match):
             _run(samples, chunk_dir, **options)
     with pytest.raises(ValueError, match="empty"):
@@ -166,8 +179,14 @@ def test_ishigami_through_the_runner_gives_the_analytic_indices(tmp_path):
     """Sobol' design -> parallel chunked runner -> analysis, against the closed forms."""
     factors = [FactorRange(name, -math.pi, math.pi) for name in ("x1", "x2", "x3")]
     design = sobol_design(factors, 4096, seed=1)
-    results = run_samples(design.samples, functools.partial(ishigami, flag_above=math.inf),
-                          chunk_dir=tmp_path, chunk_size=5000, n_jobs=2, progress=False)
+    results = run_samples(
+        design.samples,
+        functools.partial(ishigami, flag_above=math.inf),
+        chunk_dir=tmp_path,
+        chunk_size=5000,
+        n_jobs=2,
+        progress=False,
+    )
     indices = analyze(design, results, outputs=["y"], num_resamples=20, seed=0)
     np.testing.assert_allclose(indices["S1"].sel(output="y"), ISHIGAMI_S1, atol=0.03)
     np.testing.assert_allclose(indices["ST"].sel(output="y"), ISHIGAMI_ST, atol=0.03)
@@ -187,10 +206,17 @@ def test_killed_run_resumes_without_recomputing(tmp_path, n_jobs):
     samples = ishigami_samples(2000)  # 40 chunks of 50, 0.1 s each
     chunk_dir, markers = tmp_path / "chunks", tmp_path / "markers"
     markers.mkdir()
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(REPO / "tests" / "support"), str(REPO), os.environ.get("PYTHONPATH", "")])}
-    process = subprocess.Popen([sys.executable, "-c", _INTERRUPTED_RUN, str(chunk_dir),
-                                str(markers), str(n_jobs)], env=env, start_new_session=True)
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(
+            [str(REPO / "tests" / "support"), str(REPO), os.environ.get("PYTHONPATH", "")]
+        ),
+    }
+    process = subprocess.Popen(
+        [sys.executable, "-c", _INTERRUPTED_RUN, str(chunk_dir), str(markers), str(n_jobs)],
+        env=env,
+        start_new_session=True,
+    )
     try:
         deadline = time.monotonic() + 60
         while len(list(chunk_dir.glob("chunk_*.nc"))) < 4:

@@ -18,11 +18,12 @@ OPTIONS = {"formulation": "force_balance", "anti_recoil": True}
 @pytest.fixture(scope="module")
 def study():
     """3000 m, A = 2.21 m, mud 1400 kg/m3; 3 tension ratios x 2 orifices x 6 phases."""
-    design = settings_design({"water_depth": (3000.0,), "heave_amplitude": (2.21,)},
-                             {"top_tension_ratio": (0.85, 0.9, 1.0),
-                              "ars_orifice_diameter": (0.0762, 0.1016)},
-                             {"phase_deg": tuple(60.0 * j for j in range(6))},
-                             base=base_values())
+    design = settings_design(
+        {"water_depth": (3000.0,), "heave_amplitude": (2.21,)},
+        {"top_tension_ratio": (0.85, 0.9, 1.0), "ars_orifice_diameter": (0.0762, 0.1016)},
+        {"phase_deg": tuple(60.0 * j for j in range(6))},
+        base=base_values(),
+    )
     return settings_analysis(design, simulate(design.samples, **OPTIONS))
 
 
@@ -32,11 +33,20 @@ def test_recommended_setting_passes_on_a_finer_phase_grid(study):
     setting = study.isel(condition=0, setting=rec)
     # 24 phases 15 deg apart, offset by 7.5 deg: none of them is a phase of the study
     phases = 7.5 + 15.0 * np.arange(24)
-    samples = {**base_values(), "water_depth": 3000.0, "heave_amplitude": 2.21,
-               "top_tension_ratio": float(setting["top_tension_ratio"]),
-               "ars_orifice_diameter": float(setting["ars_orifice_diameter"])}
-    fine = simulate({name: np.full(phases.size, value) if name != "phase_deg" else phases
-                     for name, value in samples.items()}, **OPTIONS)
+    samples = {
+        **base_values(),
+        "water_depth": 3000.0,
+        "heave_amplitude": 2.21,
+        "top_tension_ratio": float(setting["top_tension_ratio"]),
+        "ars_orifice_diameter": float(setting["ars_orifice_diameter"]),
+    }
+    fine = simulate(
+        {
+            name: np.full(phases.size, value) if name != "phase_deg" else phases
+            for name, value in samples.items()
+        },
+        **OPTIONS,
+    )
     assert set(fine["status"].values.astype(str)) == {"ok"}
     unsafe = float(np.mean(~fine["safe"].values.astype(bool)))
     # the study's statement: P(unsafe) inside its Wilson interval (0 of 6: [0, 0.390])
@@ -50,17 +60,29 @@ def sweeps():
     ratios, orifices = (0.85, 0.9, 0.95, 1.0), (0.0508, 0.0762, 0.1016)
     pairs = [(t, 0.0762) for t in ratios] + [(0.9, d) for d in orifices if d != 0.0762]
     phases = 60.0 * np.arange(6)
-    t, d, p = (np.repeat([a for a, _ in pairs], 6), np.repeat([b for _, b in pairs], 6),
-               np.tile(phases, len(pairs)))
-    ds = simulate({**{k: np.full(t.size, v) for k, v in base_values().items()},
-                   "water_depth": np.full(t.size, 1500.0), "top_tension_ratio": t,
-                   "ars_orifice_diameter": d, "phase_deg": p}, **OPTIONS)
+    t, d, p = (
+        np.repeat([a for a, _ in pairs], 6),
+        np.repeat([b for _, b in pairs], 6),
+        np.tile(phases, len(pairs)),
+    )
+    ds = simulate(
+        {
+            **{k: np.full(t.size, v) for k, v in base_values().items()},
+            "water_depth": np.full(t.size, 1500.0),
+            "top_tension_ratio": t,
+            "ars_orifice_diameter": d,
+            "phase_deg": p,
+        },
+        **OPTIONS,
+    )
     worst = {}
     for i, pair in enumerate(pairs):
         part = ds.isel(sample=slice(6 * i, 6 * i + 6))
-        worst[pair] = (float(part["margin_clearance"].min()),
-                       float(part["margin_stroke_up"].min()),
-                       float(part["max_lmrp_up_velocity"].max()))
+        worst[pair] = (
+            float(part["margin_clearance"].min()),
+            float(part["margin_stroke_up"].min()),
+            float(part["max_lmrp_up_velocity"].max()),
+        )
     return ratios, orifices, worst
 
 

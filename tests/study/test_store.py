@@ -5,7 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 import numpy as np
 import pytest
@@ -17,29 +17,53 @@ from recoil_uq.study import store
 def _dataset() -> xr.Dataset:
     n = 5
     return xr.Dataset(
-        {"max_clearance": ("sample", np.array([1.5, np.nan, -0.0, 1e300, 2.0]),
-                           {"units": "m", "long_name": "maximum clearance"}),
-         "collision": ("sample", np.array([True, False, False, True, False]),
-                       {"long_name": "collision"}),
-         "status": ("sample", np.array(["ok", "", "failed: ode", "ok", "ünïcode"], dtype=object),
-                    {"long_name": "status"}),
-         "count": ("sample", np.arange(n, dtype=np.int64) * 2**40),
-         "natural_period": (("sample", "mode"), np.arange(3.0 * n).reshape(n, 3),
-                            {"units": "s", "long_name": "natural period", "modes": [1, 2, 3],
-                             "exact": True})},
-        coords={"sample": np.arange(n),
-                "phase_deg": ("sample", np.linspace(0.0, 330.0, n), {"units": "deg"}),
-                "mode": ("mode", [1, 2, 3])},
-        attrs={"title": "t", "seed": 0, "ratio": 0.25, "nothing": None, "flag": False,
-               "options": {"drag": True, "nested": {"margin": 0.0, "names": ["a", "b"]}},
-               "pair": [1, 2], "array": np.array([1.0, 2.0])})
+        {
+            "max_clearance": (
+                "sample",
+                np.array([1.5, np.nan, -0.0, 1e300, 2.0]),
+                {"units": "m", "long_name": "maximum clearance"},
+            ),
+            "collision": (
+                "sample",
+                np.array([True, False, False, True, False]),
+                {"long_name": "collision"},
+            ),
+            "status": (
+                "sample",
+                np.array(["ok", "", "failed: ode", "ok", "ünïcode"], dtype=object),
+                {"long_name": "status"},
+            ),
+            "count": ("sample", np.arange(n, dtype=np.int64) * 2**40),
+            "natural_period": (
+                ("sample", "mode"),
+                np.arange(3.0 * n).reshape(n, 3),
+                {"units": "s", "long_name": "natural period", "modes": [1, 2, 3], "exact": True},
+            ),
+        },
+        coords={
+            "sample": np.arange(n),
+            "phase_deg": ("sample", np.linspace(0.0, 330.0, n), {"units": "deg"}),
+            "mode": ("mode", [1, 2, 3]),
+        },
+        attrs={
+            "title": "t",
+            "seed": 0,
+            "ratio": 0.25,
+            "nothing": None,
+            "flag": False,
+            "options": {"drag": True, "nested": {"margin": 0.0, "names": ["a", "b"]}},
+            "pair": [1, 2],
+            "array": np.array([1.0, 2.0]),
+        },
+    )
 
 
 def _assert_same(loaded: xr.Dataset, original: xr.Dataset) -> None:
     assert loaded.identical(original)
     for name, variable in original.variables.items():
         assert loaded[name].dtype.kind == variable.dtype.kind or (
-            variable.dtype.kind == "O" and loaded[name].dtype.kind == "U"), name
+            variable.dtype.kind == "O" and loaded[name].dtype.kind == "U"
+        ), name
         assert loaded[name].attrs.keys() == variable.attrs.keys()
         for key, value in variable.attrs.items():
             assert type(loaded[name].attrs[key]) is type(value), (name, key)
@@ -51,8 +75,9 @@ def test_round_trip_is_exact(tmp_path):
     loaded = store.load_dataset(path)
     _assert_same(loaded, ds)
     assert loaded["collision"].dtype == bool
-    np.testing.assert_array_equal(loaded["status"].values.astype(str),
-                                  ds["status"].values.astype(str))
+    np.testing.assert_array_equal(
+        loaded["status"].values.astype(str), ds["status"].values.astype(str)
+    )
     assert np.signbit(loaded["max_clearance"].values[2])  # -0.0 survives, bit for bit
     assert loaded.attrs["options"] == ds.attrs["options"]
     assert loaded.attrs["nothing"] is None and loaded.attrs["flag"] is False
@@ -73,8 +98,10 @@ def test_load_closes_the_file(tmp_path):
     store.load_dataset(path)
     store.load_attrs(path)
     if os.path.isdir("/proc/self/fd"):
-        targets = {os.path.realpath(os.path.join("/proc/self/fd", fd))
-                   for fd in os.listdir("/proc/self/fd")}
+        targets = {
+            os.path.realpath(os.path.join("/proc/self/fd", fd))
+            for fd in os.listdir("/proc/self/fd")
+        }
         assert os.path.realpath(path) not in targets
     store.save_dataset(_dataset().isel(sample=[0]), path)  # overwrite while "in use"
     assert store.load_dataset(path).sizes["sample"] == 1
@@ -112,19 +139,28 @@ def test_text_is_written_atomically(tmp_path):
 
 def test_provenance_attrs_are_netcdf_legal_and_complete(tmp_path):
     text = '[study]\nname = "x"\n'
-    created = datetime(2024, 5, 1, 12, 0, tzinfo=timezone.utc)
-    attrs = store.provenance_attrs(study_text=text, seed=None,
-                                   solver_options={"drag": True, "duration": 30.0},
-                                   design_kind="sobol", factor_units={"water_depth": "m"},
-                                   created=created)
+    created = datetime(2024, 5, 1, 12, 0, tzinfo=UTC)
+    attrs = store.provenance_attrs(
+        study_text=text,
+        seed=None,
+        solver_options={"drag": True, "duration": 30.0},
+        design_kind="sobol",
+        factor_units={"water_depth": "m"},
+        created=created,
+    )
     assert attrs["study_sha256"] == hashlib.sha256(text.encode()).hexdigest()
     assert json.loads(attrs["solver_options"]) == {"drag": True, "duration": 30.0}
     assert json.loads(attrs["factor_units"]) == {"water_depth": "m"}
     assert attrs["created"] == "2024-05-01T12:00:00+00:00"
     assert attrs["seed"] == "none"
-    assert store.provenance_attrs(study_text=text, seed=0, solver_options={}, design_kind="oat",
-                                  factor_units={})["seed"] == 0
+    assert (
+        store.provenance_attrs(
+            study_text=text, seed=0, solver_options={}, design_kind="oat", factor_units={}
+        )["seed"]
+        == 0
+    )
     import recoil_uq
+
     assert attrs["recoil_uq_version"] == recoil_uq.__version__
     path = store.save_dataset(xr.Dataset(attrs=attrs), tmp_path / "p.nc")
     with xr.open_dataset(path, engine=store.ENGINE) as raw:

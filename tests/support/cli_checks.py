@@ -9,9 +9,11 @@ from recoil_uq.cli import main
 
 def snapshot(directory: Path) -> dict[str, tuple[bytes, int, int]]:
     """Content, mtime and inode of every file below ``directory``: equal means untouched."""
-    return {str(p.relative_to(directory)): (p.read_bytes(), p.stat().st_mtime_ns,
-                                            p.stat().st_ino)
-            for p in sorted(directory.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(directory)): (p.read_bytes(), p.stat().st_mtime_ns, p.stat().st_ino)
+        for p in sorted(directory.rglob("*"))
+        if p.is_file()
+    }
 
 
 def assert_refused(argv: list[str], out: Path, capsys, *expected: str) -> str:

@@ -22,9 +22,15 @@ def compare(old: Path, new: Path) -> list[str]:
     """The names of the variables that differ between two results.nc files."""
     with xr.open_dataset(old) as a, xr.open_dataset(new) as b:
         names = sorted(set(a.variables) | set(b.variables))
-        return [name for name in names if name not in a.variables or name not in b.variables
-                or not np.array_equal(a[name].values, b[name].values,
-                                      equal_nan=a[name].dtype.kind == "f")]
+        return [
+            name
+            for name in names
+            if name not in a.variables
+            or name not in b.variables
+            or not np.array_equal(
+                a[name].values, b[name].values, equal_nan=a[name].dtype.kind == "f"
+            )
+        ]
 
 
 def main(old_root: str, new_root: str) -> int:
@@ -35,8 +41,10 @@ def main(old_root: str, new_root: str) -> int:
             size, count = ds.sizes["sample"], len(ds.data_vars)
         differing = compare(old, new) if new.is_file() else ["<missing>"]
         failures += bool(differing)
-        print(f"{old.parent.name:14s} {size:6d} runs {count:3d} variables: "
-              + ("identical" if not differing else f"DIFFER in {differing}"))
+        print(
+            f"{old.parent.name:14s} {size:6d} runs {count:3d} variables: "
+            + ("identical" if not differing else f"DIFFER in {differing}")
+        )
     return 1 if failures else 0
 
 

@@ -44,25 +44,43 @@ from collections import namedtuple
 from types import SimpleNamespace
 
 import numpy as np
+import reference_model as rm
 import scipy.linalg
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-import reference_model as rm
-
-__all__ = ["ENG_TABLE", "ForceBalanceModel", "reference_force_balance", "rigid_riser_limit",
-           "modal_exact_force_balance", "ars_terminal_velocity", "CHECKS"]
+__all__ = [
+    "ENG_TABLE",
+    "ForceBalanceModel",
+    "reference_force_balance",
+    "rigid_riser_limit",
+    "modal_exact_force_balance",
+    "ars_terminal_velocity",
+    "CHECKS",
+]
 
 #: Table 1 (base spec §1) plus the new parameter fields of E9.3 with their defaults.
 ENG_TABLE = SimpleNamespace(
     **vars(rm.TABLE1),
-    tensioner_units=6.0, tensioners_out_of_service=1.0, ring_reduction_factor=0.90,
-    weight_tolerance_factor=1.05, oil_density=870.0, orifice_discharge_coefficient=0.61,
+    tensioner_units=6.0,
+    tensioners_out_of_service=1.0,
+    ring_reduction_factor=0.90,
+    weight_tolerance_factor=1.05,
+    oil_density=870.0,
+    orifice_discharge_coefficient=0.61,
 )
 
 #: The acceptance checks of E8, in table order (this order makes ``failed_checks``).
-CHECKS = ("clearance", "stroke_up", "stroke_down", "max_tension", "min_tension",
-          "effective_tension", "connected_tension", "lmrp_velocity")
+CHECKS = (
+    "clearance",
+    "stroke_up",
+    "stroke_down",
+    "max_tension",
+    "min_tension",
+    "effective_tension",
+    "connected_tension",
+    "lmrp_velocity",
+)
 
 #: Frozen integration mode of one segment (see the module docstring).
 _Mode = namedtuple("_Mode", "mud floor vsign branch sched")
@@ -101,26 +119,47 @@ class ForceBalanceModel:
     ``W`` (W1, W2, W3), ``W_tot``, ``wL`` [N]; ``u_BOP`` [m]; ``c_res`` [N s^2/m^2]; ...
     """
 
-    def __init__(self, params=None, *, phase_deg=0.0, water_depth=None, heave_amplitude=None,
-                 heave_frequency=None, dat_stiffness_factor=1.0, riser_outer_diameter=None,
-                 riser_wall_thickness=None, top_tension_ratio=1.0, mud_density=None,
-                 ars_delay=0.0, ars_ramp_time=1.0, ars_orifice_diameter=0.0762,
-                 dat_model="linear", drag=True, mud_friction="printed", mud_friction_sign=-1.0,
-                 frontal_force_sign=-1.0, inertia="dry", stroke_limits=(-8.0, 8.0),
-                 tension_basis="rp16q", tensioner_stiffness=None, dynamic_tension_limit=None,
-                 anti_recoil=False, ars_direction="up"):
+    def __init__(
+        self,
+        params=None,
+        *,
+        phase_deg=0.0,
+        water_depth=None,
+        heave_amplitude=None,
+        heave_frequency=None,
+        dat_stiffness_factor=1.0,
+        riser_outer_diameter=None,
+        riser_wall_thickness=None,
+        top_tension_ratio=1.0,
+        mud_density=None,
+        ars_delay=0.0,
+        ars_ramp_time=1.0,
+        ars_orifice_diameter=0.0762,
+        dat_model="linear",
+        drag=True,
+        mud_friction="printed",
+        mud_friction_sign=-1.0,
+        frontal_force_sign=-1.0,
+        inertia="dry",
+        stroke_limits=(-8.0, 8.0),
+        tension_basis="rp16q",
+        tensioner_stiffness=None,
+        dynamic_tension_limit=None,
+        anti_recoil=False,
+        ars_direction="up",
+    ):
         # ---- option validation (E9.2) -------------------------------------------------
         if dat_model not in ("linear", "nonlinear"):
             raise ValueError(f"dat_model must be 'linear' or 'nonlinear', got {dat_model!r}")
         if inertia not in ("submerged", "dry", "dry_contents"):
-            raise ValueError(f"inertia must be 'submerged', 'dry' or 'dry_contents', "
-                             f"got {inertia!r}")
+            raise ValueError(
+                f"inertia must be 'submerged', 'dry' or 'dry_contents', got {inertia!r}"
+            )
         if ars_direction not in ("up", "both"):
             raise ValueError(f"ars_direction must be 'up' or 'both', got {ars_direction!r}")
         s_down, s_up = (float(v) for v in stroke_limits)
         if not s_down < 0.0 < s_up:
-            raise ValueError(f"stroke_limits must satisfy s_down < 0 < s_up, got "
-                             f"{stroke_limits!r}")
+            raise ValueError(f"stroke_limits must satisfy s_down < 0 < s_up, got {stroke_limits!r}")
         if tensioner_stiffness is not None:
             if dat_model == "nonlinear":
                 raise ValueError("tensioner_stiffness is not allowed with dat_model='nonlinear'")
@@ -136,12 +175,17 @@ class ForceBalanceModel:
             raise ValueError("mud_density must exceed seawater_density")
         self.params = p
         # Riser, heave and mud column of the base spec (§2, §4) from the base oracle.
-        s = rm._build_sample(p, phase_deg=phase_deg, water_depth=water_depth,
-                             heave_amplitude=heave_amplitude, heave_frequency=heave_frequency,
-                             dat_stiffness_factor=dat_stiffness_factor,
-                             riser_outer_diameter=riser_outer_diameter,
-                             riser_wall_thickness=riser_wall_thickness,
-                             mud_friction=mud_friction)
+        s = rm._build_sample(
+            p,
+            phase_deg=phase_deg,
+            water_depth=water_depth,
+            heave_amplitude=heave_amplitude,
+            heave_frequency=heave_frequency,
+            dat_stiffness_factor=dat_stiffness_factor,
+            riser_outer_diameter=riser_outer_diameter,
+            riser_wall_thickness=riser_wall_thickness,
+            mud_friction=mud_friction,
+        )
         self.s = s
         self.L, self.Kr, self.g = s.L, s.Kr, s.g
         self.A, self.omega, self.phase = s.A, s.omega, s.phase
@@ -160,8 +204,8 @@ class ForceBalanceModel:
         self.W_tot = self.wL + self.W_LMRP
 
         # ---- E2.2 reference tension, E2.3 setting, E2.4 DTL, E2.5 overpull -------------
-        self.A_i = math.pi / 4.0 * s.Dri ** 2  # whole bore
-        self.A_e = math.pi / 4.0 * s.Dro ** 2
+        self.A_i = math.pi / 4.0 * s.Dri**2  # whole bore
+        self.A_e = math.pi / 4.0 * s.Dro**2
         self.mud_term = (rho_m - rho_w) * g * self.A_i * L  # A_i (rho_m g H_m - rho_w g H_w)
         Nu, n_out = p.tensioner_units, p.tensioners_out_of_service
         if isinstance(tension_basis, str):
@@ -171,15 +215,18 @@ class ForceBalanceModel:
             elif tension_basis == "wang_gao_2019":
                 self.T_ref = (1.0 + p.over_tension_coefficient) * self.wL  # paper's F0
             else:
-                raise ValueError(f"tension_basis must be 'rp16q', 'wang_gao_2019' or a "
-                                 f"number > 0, got {tension_basis!r}")
+                raise ValueError(
+                    f"tension_basis must be 'rp16q', 'wang_gao_2019' or a "
+                    f"number > 0, got {tension_basis!r}"
+                )
         else:
             if not float(tension_basis) > 0.0:
                 raise ValueError("tension_basis must be > 0 when a number")
             self.T_ref = float(tension_basis)
         self.T_set = float(top_tension_ratio) * self.T_ref
-        self.DTL = self.T_ref / 0.9 if dynamic_tension_limit is None \
-            else float(dynamic_tension_limit)
+        self.DTL = (
+            self.T_ref / 0.9 if dynamic_tension_limit is None else float(dynamic_tension_limit)
+        )
         self.R = self.T_set - self.W_tot
 
         # ---- E3.1 / E3.2 tensioner at the setting ------------------------------------
@@ -188,8 +235,9 @@ class ForceBalanceModel:
         self.Vh0, self.Vl0 = p.rod_end_volume, p.rear_end_volume
         self.pl0, self.n = p.rear_end_pressure, p.polytropic_exponent
         self.p_h0 = (self.T_set / Nu + self.pl0 * self.Ap) / self.Ar
-        if not self.linear and (self.Vh0 + self.Ar * s_down <= 0.0
-                                or self.Vl0 - self.Ap * s_up <= 0.0):
+        if not self.linear and (
+            self.Vh0 + self.Ar * s_down <= 0.0 or self.Vl0 - self.Ap * s_up <= 0.0
+        ):
             raise ValueError("stroke_limits leave a gas volume <= 0 for the nonlinear law")
         self.K_G0 = self._K_G(0.0)
         if self.linear:
@@ -198,11 +246,13 @@ class ForceBalanceModel:
         else:
             self.K = self.k * self.K_G0
             # tangent continuation data at both stroke limits (E3.2 / E4.4)
-            self._lim = {1: (s_up, self._G(s_up), self._K_G(s_up)),
-                         -1: (s_down, self._G(s_down), self._K_G(s_down))}
+            self._lim = {
+                1: (s_up, self._G(s_up), self._K_G(s_up)),
+                -1: (s_down, self._G(s_down), self._K_G(s_down)),
+            }
 
         # ---- E4.3 inertia -------------------------------------------------------------
-        A_s = math.pi / 4.0 * (s.Dro ** 2 - s.Dri ** 2)
+        A_s = math.pi / 4.0 * (s.Dro**2 - s.Dri**2)
         mbLb = p.buoyancy_mass_per_length * p.buoyancy_length
         if inertia == "submerged":
             M_in, M_LI = s.M_line, p.lmrp_mass
@@ -212,20 +262,21 @@ class ForceBalanceModel:
             if inertia == "dry_contents":
                 M_in += rho_m * s.A_col * L
         self.m = (M_in / 3.0 + p.tensioner_mass, M_in / 3.0, M_in / 3.0 + M_LI)
-        Kmat = np.array([[self.K + s.Kr, -s.Kr, 0.0], [-s.Kr, 2 * s.Kr, -s.Kr],
-                         [0.0, -s.Kr, s.Kr]])
+        Kmat = np.array([[self.K + s.Kr, -s.Kr, 0.0], [-s.Kr, 2 * s.Kr, -s.Kr], [0.0, -s.Kr, s.Kr]])
         lam, modes = scipy.linalg.eigh(Kmat, np.diag(self.m))
         # (a vanishing top spring leaves a rigid-body mode: infinite period)
-        self.natural_periods = tuple(2.0 * math.pi / math.sqrt(x) if x > 0.0 else math.inf
-                                     for x in lam)
+        self.natural_periods = tuple(
+            2.0 * math.pi / math.sqrt(x) if x > 0.0 else math.inf for x in lam
+        )
         self.mode_shapes = modes
         self.stiffness_matrix = Kmat
 
         # ---- E5 statics ---------------------------------------------------------------
         W1, W2, _ = self.W
         self.u_BOP = -(2.0 * self.T_set - self.wL) / s.Kr  # -(T1s + T2s)/Kr
-        self.xp_eq = self._solve_decreasing(lambda x: self.f_gas(x)[0] - self.W_tot,
-                                            self.R / self.K)
+        self.xp_eq = self._solve_decreasing(
+            lambda x: self.f_gas(x)[0] - self.W_tot, self.R / self.K
+        )
         self.c_eq = self.xp_eq + 2.0 * self.R / s.Kr
 
         # ---- E6.1 valve ---------------------------------------------------------------
@@ -233,22 +284,26 @@ class ForceBalanceModel:
         self.ars_both = ars_direction == "both"
         self.t_d, self.t_r = float(ars_delay), float(ars_ramp_time)
         A_o = math.pi / 4.0 * float(ars_orifice_diameter) ** 2
-        self.c_res = (Nu * p.oil_density * self.Ar ** 3
-                      / (2.0 * p.orifice_discharge_coefficient ** 2 * A_o ** 2)) \
-            if self.anti_recoil else 0.0
+        self.c_res = (
+            (Nu * p.oil_density * self.Ar**3 / (2.0 * p.orifice_discharge_coefficient**2 * A_o**2))
+            if self.anti_recoil
+            else 0.0
+        )
 
         # ---- E7 effective tension -------------------------------------------------------
         self.x_ref = (L / 3.0, 2.0 * L / 3.0)  # E7.2 reference depths of springs 1, 2
 
         # ---- hoisted mud-term constants (see _wall_forces) ------------------------------
         # term: force = area rho f(Re) v|v| L_fluid / (div D), Re = |v| D / nu
-        self._terms = tuple((area * rho / (div * D), 64.0 * nu / D, D / nu,
-                             (eps / 3.7) ** 1.11, fluid, on_riser)
-                            for area, rho, nu, fluid, D, eps, div, vc, on_riser in s.terms)
+        self._terms = tuple(
+            (area * rho / (div * D), 64.0 * nu / D, D / nu, (eps / 3.7) ** 1.11, fluid, on_riser)
+            for area, rho, nu, fluid, D, eps, div, vc, on_riser in s.terms
+        )
         # interval k: a term is turbulent iff its switching velocity <= v_switch[k-1]
         self._turbulent = tuple(
             tuple(vc <= (s.v_switch[k - 1] if k > 0 else -math.inf) for *_, vc, _ in s.terms)
-            for k in range(len(s.v_switch) + 1))
+            for k in range(len(s.v_switch) + 1)
+        )
         self._fend_coef = 0.5 * s.rho_m * s.A_col
         self._cache_key = None
         # the column acts on the riser only through the signed mud forces (E4.2)
@@ -259,15 +314,23 @@ class ForceBalanceModel:
     def _G(self, xp: float) -> float:
         """Gas-law force of the N_u units at the setting, G(xp) [N]."""
         vh, vl = self.Vh0 + self.Ar * xp, self.Vl0 - self.Ap * xp
-        return self.Nu * (self.p_h0 * (self.Vh0 / vh) ** self.n * self.Ar
-                          - self.pl0 * (self.Vl0 / vl) ** self.n * self.Ap)
+        return self.Nu * (
+            self.p_h0 * (self.Vh0 / vh) ** self.n * self.Ar
+            - self.pl0 * (self.Vl0 / vl) ** self.n * self.Ap
+        )
 
     def _K_G(self, xp: float) -> float:
         """Gas-law stiffness K_G(xp) = -dG/dxp [N/m]."""
         vh, vl = self.Vh0 + self.Ar * xp, self.Vl0 - self.Ap * xp
         n = self.n
-        return self.Nu * n * (self.p_h0 * self.Ar ** 2 * self.Vh0 ** n / vh ** (n + 1)
-                              + self.pl0 * self.Ap ** 2 * self.Vl0 ** n / vl ** (n + 1))
+        return (
+            self.Nu
+            * n
+            * (
+                self.p_h0 * self.Ar**2 * self.Vh0**n / vh ** (n + 1)
+                + self.pl0 * self.Ap**2 * self.Vl0**n / vl ** (n + 1)
+            )
+        )
 
     def branch_of(self, xp: float) -> int:
         """Branch of the continued gas law: 0 inside the stroke, +1 / -1 beyond s_up / s_down."""
@@ -296,10 +359,18 @@ class ForceBalanceModel:
         n, Nu = self.n, self.Nu
 
         def intG(x):  # int_0^x G for x inside the stroke
-            hi = self.p_h0 * self.Vh0 ** n * ((self.Vh0 + self.Ar * x) ** (1 - n)
-                                              - self.Vh0 ** (1 - n)) / (1 - n)
-            lo = self.pl0 * self.Vl0 ** n * ((self.Vl0 - self.Ap * x) ** (1 - n)
-                                             - self.Vl0 ** (1 - n)) / (n - 1)
+            hi = (
+                self.p_h0
+                * self.Vh0**n
+                * ((self.Vh0 + self.Ar * x) ** (1 - n) - self.Vh0 ** (1 - n))
+                / (1 - n)
+            )
+            lo = (
+                self.pl0
+                * self.Vl0**n
+                * ((self.Vl0 - self.Ap * x) ** (1 - n) - self.Vl0 ** (1 - n))
+                / (n - 1)
+            )
             return Nu * (hi - lo)
 
         b = self.branch_of(xp)
@@ -334,7 +405,7 @@ class ForceBalanceModel:
         return self.A * self.omega * math.cos(self.omega * t + self.phase)
 
     def x0ddot(self, t: float) -> float:
-        return -self.A * self.omega ** 2 * math.sin(self.omega * t + self.phase)
+        return -self.A * self.omega**2 * math.sin(self.omega * t + self.phase)
 
     # ---- valve (E6.1-E6.3) ----------------------------------------------------------------
     def c_v(self, t: float, sched: int | None = None) -> tuple[float, float]:
@@ -390,8 +461,7 @@ class ForceBalanceModel:
         Lw = self.L - Lm
         av = abs(v)
         ff = fw = fm = 0.0
-        for (coef, lam, D_nu, rough, fluid, on_riser), turb in zip(self._terms,
-                                                                   self._turbulent[k]):
+        for (coef, lam, D_nu, rough, fluid, on_riser), turb in zip(self._terms, self._turbulent[k]):
             if turb:  # Haaland (A-3): f = (-1.8 log10(6.9/Re + (eps/3.7)^1.11))^-2
                 fv = v * av * (-1.8 * math.log10(6.9 / (av * D_nu) + rough)) ** -2
             else:  # laminar 64/Re, written without 1/Re (v = 0 at the start)
@@ -429,8 +499,10 @@ class ForceBalanceModel:
             return self._rate_val
         dlm, dv = self.mud(Lm, v, mud_mode)[:2]
         h = 1e-4
-        val = (self.contents_force(Lm + dlm * h, v + dv * h, mud_mode, x)
-               - self.contents_force(Lm - dlm * h, v - dv * h, mud_mode, x)) / (2.0 * h)
+        val = (
+            self.contents_force(Lm + dlm * h, v + dv * h, mud_mode, x)
+            - self.contents_force(Lm - dlm * h, v - dv * h, mud_mode, x)
+        ) / (2.0 * h)
         self._rate_key, self._rate_val = key, val
         return val
 
@@ -472,8 +544,13 @@ class ForceBalanceModel:
         elif xpd0 < 0.0:
             vsign = -1
         else:  # at rest relative to the cylinder: the sign of the acceleration decides
-            vsign = 1 if self.rhs(_Mode(("interval", 0), Fg < 0.0, 1, self.branch_of(xp0),
-                                        0))(0.0, y0)[3] - self.x0ddot(0.0) >= 0.0 else -1
+            vsign = (
+                1
+                if self.rhs(_Mode(("interval", 0), Fg < 0.0, 1, self.branch_of(xp0), 0))(0.0, y0)[3]
+                - self.x0ddot(0.0)
+                >= 0.0
+                else -1
+            )
         sched = (0 if self.t_d > 0.0 else 1) if self.anti_recoil else 0
         return _Mode(("interval", 0), Fg < 0.0, vsign, self.branch_of(xp0), sched)
 
@@ -523,8 +600,7 @@ class ForceBalanceModel:
             xp = u1 - A * math.sin(arg)
             xpd = v1 - A * om * math.cos(arg)
             Fg = self.f_gas(xp, branch)[0]
-            FT = 0.0 if floor else Fg - (self.c_v(t, sched)[0] * gain * xpd * xpd if gain
-                                         else 0.0)
+            FT = 0.0 if floor else Fg - (self.c_v(t, sched)[0] * gain * xpd * xpd if gain else 0.0)
             if with_mud:
                 dlm, dvm, ff, fend, _, _ = self.mud(Lm, vm, mud_mode)
             else:
@@ -532,11 +608,20 @@ class ForceBalanceModel:
             fm = s_f * ff / 3.0
             T1 = Kr * (u1 - u2)
             T2 = Kr * (u2 - u3)
-            return np.array([v1, v2, v3,
-                             (FT - T1 - W1 - cd * v1 * abs(v1) + fm) / m1,
-                             (T1 - T2 - W2 - cd * v2 * abs(v2) + fm) / m2,
-                             (T2 - W3 - cd * v3 * abs(v3) + fm + s_e * fend) / m3,
-                             dlm, dvm, (Fg - FT) * xpd])
+            return np.array(
+                [
+                    v1,
+                    v2,
+                    v3,
+                    (FT - T1 - W1 - cd * v1 * abs(v1) + fm) / m1,
+                    (T1 - T2 - W2 - cd * v2 * abs(v2) + fm) / m2,
+                    (T2 - W3 - cd * v3 * abs(v3) + fm + s_e * fend) / m3,
+                    dlm,
+                    dvm,
+                    (Fg - FT) * xpd,
+                ]
+            )
+
         return f
 
     def tension_force_rate(self, mode: _Mode, t: float, y) -> float:
@@ -567,12 +652,20 @@ class ForceBalanceModel:
             def f(t, y):
                 dlm, dv, _, _ = rm._mud_rates(s, y[0], y[1], mode)
                 return np.array([dlm, dv])
+
             return f
 
         segs, _, _, status = rm._integrate_pieces(
-            rhs_factory, lambda mode: (rm._mud_events(s, mode, 0, 1), []),
-            lambda tag, y: rm._next_mud_mode(s, tag, y[0]), [s.L, 0.0], t_end,
-            ("interval", 0), 1, rtol, atol)
+            rhs_factory,
+            lambda mode: (rm._mud_events(s, mode, 0, 1), []),
+            lambda tag, y: rm._next_mud_mode(s, tag, y[0]),
+            [s.L, 0.0],
+            t_end,
+            ("interval", 0),
+            1,
+            rtol,
+            atol,
+        )
         if status != "ok":
             raise RuntimeError(f"mud column: {status}")
         self.column = segs
@@ -581,14 +674,14 @@ class ForceBalanceModel:
     def effective_tension(self, t: float, y, mode: _Mode, j: int) -> float:
         """T_eff,j = Tj - A_i dp(x_j) [N] (E7.2), j = 0 (top spring) or 1 (bottom)."""
         Lm, v, mud_mode = self.mud_state(t, y, mode)
-        return self.Kr * (y[j] - y[j + 1]) - self.contents_force(Lm, v, mud_mode,
-                                                                 self.x_ref[j])
+        return self.Kr * (y[j] - y[j + 1]) - self.contents_force(Lm, v, mud_mode, self.x_ref[j])
 
     def effective_tension_rate(self, t: float, y, mode: _Mode, j: int) -> float:
         """d T_eff,j / dt [N/s] (E11: dTj/dt = Kr (u_j' - u_j+1'))."""
         Lm, v, mud_mode = self.mud_state(t, y, mode)
-        return (self.Kr * (y[3 + j] - y[4 + j])
-                - self.contents_force_rate(Lm, v, mud_mode, self.x_ref[j]))
+        return self.Kr * (y[3 + j] - y[4 + j]) - self.contents_force_rate(
+            Lm, v, mud_mode, self.x_ref[j]
+        )
 
 
 # --------------------------------------------------------------------------------------
@@ -609,8 +702,10 @@ def _events(mdl: ForceBalanceModel, mode: _Mode, locate_force_extremes: bool = T
 
     def gsum(t, y):  # unfloored tensioner force F_gas + F_v (no mud needed)
         xpd_ = y[3] - mdl.x0dot(t)
-        return (mdl.f_gas(y[0] - mdl.x0(t), mode.branch)[0]
-                - mdl.c_v(t, mode.sched)[0] * mdl.valve_gain(mode.vsign) * xpd_ * xpd_)
+        return (
+            mdl.f_gas(y[0] - mdl.x0(t), mode.branch)[0]
+            - mdl.c_v(t, mode.sched)[0] * mdl.valve_gain(mode.vsign) * xpd_ * xpd_
+        )
 
     term.append((gsum, 1.0 if mode.floor else -1.0, ("floor",)))
     if mdl.anti_recoil:
@@ -670,8 +765,7 @@ def _next_mode(mdl: ForceBalanceModel, mode: _Mode, tags: list, y: np.ndarray):
     return _Mode(mud, floor, vsign, branch, sched), y
 
 
-def _integrate(mdl: ForceBalanceModel, y0, mode0, t_end, rtol, atol, locate=True,
-               max_pieces=20000):
+def _integrate(mdl: ForceBalanceModel, y0, mode0, t_end, rtol, atol, locate=True, max_pieces=20000):
     """Integrate 0..t_end, restarting at terminal events. Returns (segments, records) with
     segments [(t0, t1, OdeSolution, mode)] and records [(name, t, y, mode)] of every event
     (passive ones by name, terminal ones by their tag's first word)."""
@@ -684,24 +778,35 @@ def _integrate(mdl: ForceBalanceModel, y0, mode0, t_end, rtol, atol, locate=True
             fun.terminal, fun.direction = True, direction
             evs.append(fun)
         for fun, direction, _ in passive:
-            ev = (lambda fun: lambda t, y: fun(t, y))(fun)  # own object: own attributes
+            ev = (lambda fun: lambda t, y: fun(t, y))(fun)  # own object: own attributes  # noqa: B023
             ev.terminal, ev.direction = False, direction
             evs.append(ev)
-        sol = solve_ivp(mdl.rhs(mode), (t, t_end), y, method="DOP853", rtol=rtol, atol=atol,
-                        dense_output=True, events=evs)
+        sol = solve_ivp(
+            mdl.rhs(mode),
+            (t, t_end),
+            y,
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+            dense_output=True,
+            events=evs,
+        )
         if sol.status == -1:
             raise RuntimeError(f"integration failed at t = {t}: {sol.message}")
         t_new = float(sol.t[-1])
         segments.append((t, t_new, sol.sol, mode))
         nterm = len(term)
-        for j, ev in enumerate(evs):
+        for j, ev in enumerate(evs):  # noqa: B007
             name = passive[j - nterm][2] if j >= nterm else term[j][2][0]
             for te, ye in zip(sol.t_events[j], sol.y_events[j]):
                 records.append((name, float(te), np.array(ye), mode))
         if sol.status == 0:
             return segments, records
-        hit = [term[j][2] for j in range(nterm)
-               if sol.t_events[j].size and sol.t_events[j][-1] == t_new]
+        hit = [
+            term[j][2]
+            for j in range(nterm)
+            if sol.t_events[j].size and sol.t_events[j][-1] == t_new
+        ]
         mode, y = _next_mode(mdl, mode, hit, np.array(sol.y[:, -1]))
         t = t_new
         if t >= t_end:
@@ -735,19 +840,42 @@ class _Solution:
 # --------------------------------------------------------------------------------------
 # Public API
 # --------------------------------------------------------------------------------------
-def reference_force_balance(params=None, *, phase_deg=0.0, water_depth=None,
-                            heave_amplitude=None, heave_frequency=None,
-                            dat_stiffness_factor=1.0, riser_outer_diameter=None,
-                            riser_wall_thickness=None, top_tension_ratio=1.0, mud_density=None,
-                            ars_delay=0.0, ars_ramp_time=1.0, ars_orifice_diameter=0.0762,
-                            duration=30.0, dat_model="linear", drag=True,
-                            mud_friction="printed", mud_friction_sign=-1.0,
-                            frontal_force_sign=-1.0, inertia="dry", stroke_limits=(-8.0, 8.0),
-                            tension_basis="rp16q", tensioner_stiffness=None,
-                            dynamic_tension_limit=None, anti_recoil=False, ars_direction="up",
-                            clearance_margin=1.0, tensioner_force_limit=0.0,
-                            effective_tension_limit=0.0, lmrp_velocity_limit=5.0, rtol=1e-9,
-                            atol=None, locate_force_extremes=True) -> dict:
+def reference_force_balance(
+    params=None,
+    *,
+    phase_deg=0.0,
+    water_depth=None,
+    heave_amplitude=None,
+    heave_frequency=None,
+    dat_stiffness_factor=1.0,
+    riser_outer_diameter=None,
+    riser_wall_thickness=None,
+    top_tension_ratio=1.0,
+    mud_density=None,
+    ars_delay=0.0,
+    ars_ramp_time=1.0,
+    ars_orifice_diameter=0.0762,
+    duration=30.0,
+    dat_model="linear",
+    drag=True,
+    mud_friction="printed",
+    mud_friction_sign=-1.0,
+    frontal_force_sign=-1.0,
+    inertia="dry",
+    stroke_limits=(-8.0, 8.0),
+    tension_basis="rp16q",
+    tensioner_stiffness=None,
+    dynamic_tension_limit=None,
+    anti_recoil=False,
+    ars_direction="up",
+    clearance_margin=1.0,
+    tensioner_force_limit=0.0,
+    effective_tension_limit=0.0,
+    lmrp_velocity_limit=5.0,
+    rtol=1e-9,
+    atol=None,
+    locate_force_extremes=True,
+) -> dict:
     """Integrate one sample of the force-balance recoil model (E1-E8) and evaluate E9.4.
 
     Parameters
@@ -787,16 +915,32 @@ def reference_force_balance(params=None, *, phase_deg=0.0, water_depth=None,
         entries stay at their initial values.
     """
     mdl = ForceBalanceModel(
-        params, phase_deg=phase_deg, water_depth=water_depth, heave_amplitude=heave_amplitude,
-        heave_frequency=heave_frequency, dat_stiffness_factor=dat_stiffness_factor,
-        riser_outer_diameter=riser_outer_diameter, riser_wall_thickness=riser_wall_thickness,
-        top_tension_ratio=top_tension_ratio, mud_density=mud_density, ars_delay=ars_delay,
-        ars_ramp_time=ars_ramp_time, ars_orifice_diameter=ars_orifice_diameter,
-        dat_model=dat_model, drag=drag, mud_friction=mud_friction,
-        mud_friction_sign=mud_friction_sign, frontal_force_sign=frontal_force_sign,
-        inertia=inertia, stroke_limits=stroke_limits, tension_basis=tension_basis,
-        tensioner_stiffness=tensioner_stiffness, dynamic_tension_limit=dynamic_tension_limit,
-        anti_recoil=anti_recoil, ars_direction=ars_direction)
+        params,
+        phase_deg=phase_deg,
+        water_depth=water_depth,
+        heave_amplitude=heave_amplitude,
+        heave_frequency=heave_frequency,
+        dat_stiffness_factor=dat_stiffness_factor,
+        riser_outer_diameter=riser_outer_diameter,
+        riser_wall_thickness=riser_wall_thickness,
+        top_tension_ratio=top_tension_ratio,
+        mud_density=mud_density,
+        ars_delay=ars_delay,
+        ars_ramp_time=ars_ramp_time,
+        ars_orifice_diameter=ars_orifice_diameter,
+        dat_model=dat_model,
+        drag=drag,
+        mud_friction=mud_friction,
+        mud_friction_sign=mud_friction_sign,
+        frontal_force_sign=frontal_force_sign,
+        inertia=inertia,
+        stroke_limits=stroke_limits,
+        tension_basis=tension_basis,
+        tensioner_stiffness=tensioner_stiffness,
+        dynamic_tension_limit=dynamic_tension_limit,
+        anti_recoil=anti_recoil,
+        ars_direction=ars_direction,
+    )
     T = float(duration)
     if atol is None:
         atol = np.array([1e-11] * 8 + [1e-3])
@@ -813,7 +957,7 @@ def reference_force_balance(params=None, *, phase_deg=0.0, water_depth=None,
     # (the steps themselves too: harmless, and the only candidates of the extremes whose
     # events are off with locate_force_extremes=False)
     bounds = []
-    for t0, t1, dense, mode in segments:
+    for t0, t1, dense, mode in segments:  # noqa: B007
         ys = dense(dense.ts)
         bounds += [(float(t), ys[:, i], mode) for i, t in enumerate(dense.ts)]
 
@@ -852,9 +996,16 @@ def reference_force_balance(params=None, *, phase_deg=0.0, water_depth=None,
             t_rc = min(zs) if zs else nan
         if not math.isnan(t_rc):
             v_rc = 0.0 - float(sol(t_rc)[5])  # (0.0 - : no signed zero)
-    out.update(max_clearance=cmax, time_of_max_clearance=t_cmax, min_clearance=cmin,
-               time_of_min_clearance=t_cmin, final_clearance=final_c,
-               time_of_first_fall=t_fall, time_of_recontact=t_rc, recontact_speed=v_rc)
+    out.update(
+        max_clearance=cmax,
+        time_of_max_clearance=t_cmax,
+        min_clearance=cmin,
+        time_of_min_clearance=t_cmin,
+        final_clearance=final_c,
+        time_of_first_fall=t_fall,
+        time_of_recontact=t_rc,
+        recontact_speed=v_rc,
+    )
 
     # ---- piston (E9.4, E4.4) ---------------------------------------------------------------
     xnames = ("xp_ext", "vsign")
@@ -868,10 +1019,16 @@ def reference_force_balance(params=None, *, phase_deg=0.0, water_depth=None,
         t_so = min(hits) if hits else nan
     stroke_out = not math.isnan(t_so)
     so_speed = float(abs(sol(t_so)[3] - mdl.x0dot(t_so))) if stroke_out else nan
-    out.update(highest_piston_displacement=xpmax, time_of_highest_piston_displacement=t_xpmax,
-               lowest_piston_displacement=xpmin, time_of_lowest_piston_displacement=t_xpmin,
-               initial_piston_displacement=xp0, stroke_out=stroke_out, time_of_stroke_out=t_so,
-               stroke_out_speed=so_speed)
+    out.update(
+        highest_piston_displacement=xpmax,
+        time_of_highest_piston_displacement=t_xpmax,
+        lowest_piston_displacement=xpmin,
+        time_of_lowest_piston_displacement=t_xpmin,
+        initial_piston_displacement=xp0,
+        stroke_out=stroke_out,
+        time_of_stroke_out=t_so,
+        stroke_out_speed=so_speed,
+    )
 
     # ---- LMRP velocity --------------------------------------------------------------------
     v3max, t_v3max = extreme(cands("v3_ext"), lambda t, y, m: y[5], True)
@@ -887,8 +1044,12 @@ def reference_force_balance(params=None, *, phase_deg=0.0, water_depth=None,
 
     ftmax, t_ftmax = extreme(cands("g_ext"), ft, True)
     gmin, t_gmin = extreme(cands("g_ext"), gsum, False)
-    out.update(max_tensioner_force=ftmax, time_of_max_tensioner_force=t_ftmax,
-               min_tensioner_force=gmin, time_of_min_tensioner_force=t_gmin)
+    out.update(
+        max_tensioner_force=ftmax,
+        time_of_max_tensioner_force=t_ftmax,
+        min_tensioner_force=gmin,
+        time_of_min_tensioner_force=t_gmin,
+    )
 
     # ---- effective tension (E7) -------------------------------------------------------------
     best = None
@@ -898,24 +1059,42 @@ def reference_force_balance(params=None, *, phase_deg=0.0, water_depth=None,
             for t0, t1, dense, mud_mode in mdl.column:
                 for tb in (t0, t1):
                     y = sol(tb)
-                    vals.append((mdl.Kr * (y[j] - y[j + 1])
-                                 - mdl.contents_force(*dense(tb), mud_mode, mdl.x_ref[j]), tb))
+                    vals.append(
+                        (
+                            mdl.Kr * (y[j] - y[j + 1])
+                            - mdl.contents_force(*dense(tb), mud_mode, mdl.x_ref[j]),
+                            tb,
+                        )
+                    )
         v, t = min(vals, key=lambda p: p[0])
         if best is None or v < best[0]:
             best = (v, t, mdl.x_ref[j])
     conn = info["F_T0"] - mdl.wL - mdl.mud_term  # E7.4
-    out.update(min_effective_tension=best[0], time_of_min_effective_tension=best[1],
-               depth_of_min_effective_tension=best[2], connected_effective_tension=conn)
+    out.update(
+        min_effective_tension=best[0],
+        time_of_min_effective_tension=best[1],
+        depth_of_min_effective_tension=best[2],
+        connected_effective_tension=conn,
+    )
 
     # ---- settings, statics, valve (E2, E3, E5, E6) ------------------------------------------
-    out.update(top_tension=mdl.T_set, reference_top_tension=mdl.T_ref,
-               dynamic_tension_limit=mdl.DTL, overpull=mdl.R, release_force=info["R0"],
-               lift_off=info["R0"] > 0.0, equilibrium_piston_displacement=mdl.xp_eq,
-               equilibrium_clearance=mdl.c_eq, ars_coefficient=mdl.c_res,
-               ars_energy=float(y_end[8]), static_elongation=-mdl.u_BOP,
-               tensioner_stiffness=mdl.K, natural_periods=mdl.natural_periods,
-               rod_end_precharge=mdl.p_h0,
-               floor_time=sum(t1 - t0 for t0, t1, _, m in segments if m.floor))
+    out.update(
+        top_tension=mdl.T_set,
+        reference_top_tension=mdl.T_ref,
+        dynamic_tension_limit=mdl.DTL,
+        overpull=mdl.R,
+        release_force=info["R0"],
+        lift_off=info["R0"] > 0.0,
+        equilibrium_piston_displacement=mdl.xp_eq,
+        equilibrium_clearance=mdl.c_eq,
+        ars_coefficient=mdl.c_res,
+        ars_energy=float(y_end[8]),
+        static_elongation=-mdl.u_BOP,
+        tensioner_stiffness=mdl.K,
+        natural_periods=mdl.natural_periods,
+        rod_end_precharge=mdl.p_h0,
+        floor_time=sum(t1 - t0 for t0, t1, _, m in segments if m.floor),
+    )
 
     # ---- checks (E8) --------------------------------------------------------------------------
     checks = {
@@ -924,8 +1103,7 @@ def reference_force_balance(params=None, *, phase_deg=0.0, water_depth=None,
         "stroke_down": (xpmin, mdl.s_down, xpmin - mdl.s_down),
         "max_tension": (ftmax, mdl.DTL, mdl.DTL - ftmax),
         "min_tension": (gmin, tensioner_force_limit, gmin - tensioner_force_limit),
-        "effective_tension": (best[0], effective_tension_limit,
-                              best[0] - effective_tension_limit),
+        "effective_tension": (best[0], effective_tension_limit, best[0] - effective_tension_limit),
         "connected_tension": (conn, effective_tension_limit, conn - effective_tension_limit),
         "lmrp_velocity": (v3max, lmrp_velocity_limit, lmrp_velocity_limit - v3max),
     }
@@ -937,8 +1115,14 @@ def reference_force_balance(params=None, *, phase_deg=0.0, water_depth=None,
         out[f"pass_{k}"] = bool(margin >= 0.0)
         if margin < 0.0:
             failed.append(k)
-    out.update(safe=not failed, failed_checks=",".join(failed), status="ok", model=mdl,
-               solution=sol, n_segments=len(segments))
+    out.update(
+        safe=not failed,
+        failed_checks=",".join(failed),
+        status="ok",
+        model=mdl,
+        solution=sol,
+        n_segments=len(segments),
+    )
     return out
 
 
@@ -983,7 +1167,7 @@ def modal_exact_force_balance(model: ForceBalanceModel, t) -> np.ndarray:
     qd0 = phi.T @ M @ y0[3:6]
     p = phi[0, :] * model.K * model.A
     om, ph = model.omega, model.phase
-    P = p / (W ** 2 - om ** 2)
+    P = p / (W**2 - om**2)
     a = q0 - P * math.sin(ph)
     b = (qd0 - P * om * math.cos(ph)) / W
     tt = t[..., None]

@@ -21,8 +21,15 @@ ISHIGAMI_S1 = (0.3139, 0.4424, 0.0)
 ISHIGAMI_ST = (0.5576, 0.4424, 0.2437)
 
 
-def ishigami(chunk: pd.DataFrame, *, a: float = 7.0, b: float = 0.1, flag_above: float = 10.0,
-             marker_dir: str = "", delay: float = 0.0) -> xr.Dataset:
+def ishigami(
+    chunk: pd.DataFrame,
+    *,
+    a: float = 7.0,
+    b: float = 0.1,
+    flag_above: float = 10.0,
+    marker_dir: str = "",
+    delay: float = 0.0,
+) -> xr.Dataset:
     """Ishigami function of columns x1, x2, x3, as a Dataset along ``sample``.
 
     Also returns a boolean and a string variable (like ``collision`` and ``status``, which is
@@ -32,20 +39,26 @@ def ishigami(chunk: pd.DataFrame, *, a: float = 7.0, b: float = 0.1, flag_above:
     sleeps that long per call (to interrupt a run).
     """
     x1, x2, x3 = (chunk[name].to_numpy(dtype=float) for name in ("x1", "x2", "x3"))
-    y = np.sin(x1) + a * np.sin(x2) ** 2 + b * x3 ** 4 * np.sin(x1)
+    y = np.sin(x1) + a * np.sin(x2) ** 2 + b * x3**4 * np.sin(x1)
     if marker_dir:
         Path(marker_dir, f"{x1[0]!r}.{os.getpid()}.{uuid.uuid4().hex}").touch()
     if delay:
         time.sleep(delay)
     status = np.where(y > flag_above, "high", "ok").astype(object)
     return xr.Dataset(
-        {"y": ("sample", y, {"units": "1", "long_name": "Ishigami function"}),
-         "above_zero": ("sample", y > 0.0, {"long_name": "y > 0"}),
-         "status": ("sample", status, {"long_name": "status"}),
-         "harmonics": (("sample", "mode"), np.stack([y, 2.0 * y], axis=1),
-                       {"units": "1", "long_name": "y and 2 y"})},
+        {
+            "y": ("sample", y, {"units": "1", "long_name": "Ishigami function"}),
+            "above_zero": ("sample", y > 0.0, {"long_name": "y > 0"}),
+            "status": ("sample", status, {"long_name": "status"}),
+            "harmonics": (
+                ("sample", "mode"),
+                np.stack([y, 2.0 * y], axis=1),
+                {"units": "1", "long_name": "y and 2 y"},
+            ),
+        },
         coords={"mode": ("mode", [1, 2], {"long_name": "mode number"})},
-        attrs={"model": "ishigami"})
+        attrs={"model": "ishigami"},
+    )
 
 
 def ishigami_samples(n: int, seed: int = 0) -> pd.DataFrame:
@@ -54,7 +67,7 @@ def ishigami_samples(n: int, seed: int = 0) -> pd.DataFrame:
     return pd.DataFrame(rng.uniform(-math.pi, math.pi, size=(n, 3)), columns=["x1", "x2", "x3"])
 
 
-def count_markers(marker_dir: "str | os.PathLike[str]") -> int:
+def count_markers(marker_dir: str | os.PathLike[str]) -> int:
     return sum(1 for _ in Path(marker_dir).iterdir())
 
 
@@ -63,8 +76,9 @@ def wrong_length(chunk: pd.DataFrame) -> xr.Dataset:
     return xr.Dataset({"y": ("sample", np.zeros(len(chunk) - 1))})
 
 
-def fake_simulate(samples: pd.DataFrame, *, marker_dir: str = "", delay: float = 0.0,
-                  **options) -> xr.Dataset:
+def fake_simulate(
+    samples: pd.DataFrame, *, marker_dir: str = "", delay: float = 0.0, **options
+) -> xr.Dataset:
     """A cheap stand-in for ``recoil_uq.simulate`` with the same variables and dimensions
     (for tests of the pipeline that must not pay for the solver).
 
@@ -82,17 +96,26 @@ def fake_simulate(samples: pd.DataFrame, *, marker_dir: str = "", delay: float =
     reach = f["heave_amplitude"] * (1.0 + 0.5 * np.sin(phase)) / f["dat_stiffness_factor"]
     stretch = 1e-3 * f["water_depth"] * f["riser_outer_diameter"] / f["riser_wall_thickness"]
     metrics = {
-        "max_clearance": stretch + reach, "time_of_max_clearance": 1.0 + np.cos(phase) ** 2,
-        "min_clearance": stretch - reach, "time_of_min_clearance": 2.0 + np.sin(phase) ** 2,
-        "final_clearance": stretch, "static_elongation": stretch,
-        "discharge_time": 1e-2 * f["water_depth"], "max_piston_displacement": reach,
+        "max_clearance": stretch + reach,
+        "time_of_max_clearance": 1.0 + np.cos(phase) ** 2,
+        "min_clearance": stretch - reach,
+        "time_of_min_clearance": 2.0 + np.sin(phase) ** 2,
+        "final_clearance": stretch,
+        "static_elongation": stretch,
+        "discharge_time": 1e-2 * f["water_depth"],
+        "max_piston_displacement": reach,
         "max_lmrp_velocity": reach * f["heave_frequency"],
     }
     n = len(phase)
-    data = {name: ("sample", value, {"units": "m", "long_name": name})
-            for name, value in metrics.items()}
-    data["natural_period"] = (("sample", "mode"),
-                              np.outer(stretch, [3.0, 2.0, 1.0]), {"units": "s"})
+    data = {
+        name: ("sample", value, {"units": "m", "long_name": name})
+        for name, value in metrics.items()
+    }
+    data["natural_period"] = (
+        ("sample", "mode"),
+        np.outer(stretch, [3.0, 2.0, 1.0]),
+        {"units": "s"},
+    )
     data["collision"] = ("sample", metrics["min_clearance"] < 0.0, {"units": "1"})
     data["status"] = ("sample", np.full(n, "ok", dtype=object), {})
     coords = {"sample": np.arange(n), "mode": [1, 2, 3]}
@@ -108,8 +131,9 @@ def _mark(samples: pd.DataFrame, marker_dir: str, delay: float) -> None:
         time.sleep(delay)
 
 
-def fake_sea_state_simulate(samples: pd.DataFrame, *, marker_dir: str = "", delay: float = 0.0,
-                            **options) -> xr.Dataset:
+def fake_sea_state_simulate(
+    samples: pd.DataFrame, *, marker_dir: str = "", delay: float = 0.0, **options
+) -> xr.Dataset:
     """A cheap stand-in for ``recoil_uq.simulate(..., heave="irregular")``: min clearance
     ``1 − Hs·(0.2 + r)`` with r in [0, 1) a hash of the wave seed, so that P(collision)
     grows with Hs; markers and delay as :func:`fake_simulate`."""
@@ -119,10 +143,12 @@ def fake_sea_state_simulate(samples: pd.DataFrame, *, marker_dir: str = "", dela
     f = resolve_samples(samples, heave="irregular")
     r = np.modf(np.abs(np.sin(f["wave_seed"] * 12.9898 + f["disconnect_time"])) * 43758.5453)[0]
     minimum = 1.0 - f["significant_wave_height"] * (0.2 + r) * (12.0 / f["peak_period"])
-    data = {"min_clearance": ("sample", minimum, {"units": "m"}),
-            "max_clearance": ("sample", 2.0 + f["significant_wave_height"] * r, {"units": "m"}),
-            "collision": ("sample", minimum < 0.0, {"units": "1"}),
-            "status": ("sample", np.full(minimum.size, "ok", dtype=object), {})}
+    data = {
+        "min_clearance": ("sample", minimum, {"units": "m"}),
+        "max_clearance": ("sample", 2.0 + f["significant_wave_height"] * r, {"units": "m"}),
+        "collision": ("sample", minimum < 0.0, {"units": "1"}),
+        "status": ("sample", np.full(minimum.size, "ok", dtype=object), {}),
+    }
     coords = {"sample": np.arange(minimum.size)}
     coords.update({name: ("sample", f[name], {"units": FACTORS[name].unit}) for name in f})
     return xr.Dataset(data, coords=coords, attrs={"model": "fake_sea_state_simulate"})
@@ -136,7 +162,7 @@ def chunk_id(samples: pd.DataFrame) -> str:
     return hashlib.sha1(values.tobytes()).hexdigest()[:16]
 
 
-def markers_per_chunk(marker_dir: "str | os.PathLike[str]") -> dict[str, int]:
+def markers_per_chunk(marker_dir: str | os.PathLike[str]) -> dict[str, int]:
     """Evaluations per chunk id left by :func:`fake_simulate` in ``marker_dir``."""
     counts: dict[str, int] = {}
     for path in Path(marker_dir).iterdir():
@@ -146,10 +172,20 @@ def markers_per_chunk(marker_dir: "str | os.PathLike[str]") -> dict[str, int]:
 
 
 #: Limits of the acceptance checks of :func:`fake_checks` (in the unit of each margin).
-FAKE_CHECK_LIMITS = {"clearance": 1.0, "stroke_up": 8.0, "max_tension": 17.5e6,
-                     "min_tension": 0.0, "lmrp_velocity": 5.0}
-FAKE_CHECK_UNITS = {"clearance": "m", "stroke_up": "m", "max_tension": "N",
-                    "min_tension": "N", "lmrp_velocity": "m/s"}
+FAKE_CHECK_LIMITS = {
+    "clearance": 1.0,
+    "stroke_up": 8.0,
+    "max_tension": 17.5e6,
+    "min_tension": 0.0,
+    "lmrp_velocity": 5.0,
+}
+FAKE_CHECK_UNITS = {
+    "clearance": "m",
+    "stroke_up": "m",
+    "max_tension": "N",
+    "min_tension": "N",
+    "lmrp_velocity": "m/s",
+}
 
 
 def fake_check_margins(t, d, depth, amplitude, phase_deg) -> dict[str, np.ndarray]:
@@ -171,18 +207,22 @@ def fake_check_margins(t, d, depth, amplitude, phase_deg) -> dict[str, np.ndarra
     }
 
 
-def fake_checks(samples: pd.DataFrame, *, marker_dir: str = "", delay: float = 0.0,
-                **options) -> xr.Dataset:
+def fake_checks(
+    samples: pd.DataFrame, *, marker_dir: str = "", delay: float = 0.0, **options
+) -> xr.Dataset:
     """:func:`fake_simulate` plus acceptance checks (``limit_<k>``, ``margin_<k>``,
     ``pass_<k>``, ``safe``, ``failed_checks``) that are known functions of the settings
     ``top_tension_ratio`` and ``ars_orifice_diameter`` (:func:`fake_check_margins`): a
     stand-in for the force-balance model in tests of the settings study."""
     ds = fake_simulate(samples, marker_dir=marker_dir, delay=delay, **options)
     n = len(samples)
-    margins = fake_check_margins(samples["top_tension_ratio"].to_numpy(dtype=float),
-                                 samples["ars_orifice_diameter"].to_numpy(dtype=float),
-                                 ds["water_depth"].values, ds["heave_amplitude"].values,
-                                 ds["phase_deg"].values)
+    margins = fake_check_margins(
+        samples["top_tension_ratio"].to_numpy(dtype=float),
+        samples["ars_orifice_diameter"].to_numpy(dtype=float),
+        ds["water_depth"].values,
+        ds["heave_amplitude"].values,
+        ds["phase_deg"].values,
+    )
     passes = {k: m >= 0.0 for k, m in margins.items()}
     for k, m in margins.items():
         unit = FAKE_CHECK_UNITS[k]
@@ -190,13 +230,24 @@ def fake_checks(samples: pd.DataFrame, *, marker_dir: str = "", delay: float = 0
         ds[f"margin_{k}"] = ("sample", m, {"units": unit, "long_name": f"{k} margin"})
         ds[f"pass_{k}"] = ("sample", passes[k], {"units": "1"})
     ds["safe"] = ("sample", np.all(list(passes.values()), axis=0), {"units": "1"})
-    ds["failed_checks"] = ("sample", np.array([",".join(k for k in margins if not passes[k][i])
-                                                for i in range(n)], dtype=object), {})
+    ds["failed_checks"] = (
+        "sample",
+        np.array(
+            [",".join(k for k in margins if not passes[k][i]) for i in range(n)], dtype=object
+        ),
+        {},
+    )
     return ds
 
 
-def ishigami_simulate(samples: pd.DataFrame, *, ranges: "dict[str, tuple[float, float]]",
-                      marker_dir: str = "", delay: float = 0.0, **options) -> xr.Dataset:
+def ishigami_simulate(
+    samples: pd.DataFrame,
+    *,
+    ranges: dict[str, tuple[float, float]],
+    marker_dir: str = "",
+    delay: float = 0.0,
+    **options,
+) -> xr.Dataset:
     """Ishigami (a = 7, b = 0.1) as a stand-in for ``recoil_uq.simulate`` in a study.
 
     ``ranges`` maps three factor names, in the order x1, x2, x3, to the ``(low, high)`` range
@@ -209,10 +260,17 @@ def ishigami_simulate(samples: pd.DataFrame, *, ranges: "dict[str, tuple[float, 
         Path(marker_dir, f"{chunk_id(samples)}.{os.getpid()}.{uuid.uuid4().hex}").touch()
     if delay:
         time.sleep(delay)
-    x = [-math.pi + 2.0 * math.pi * (samples[name].to_numpy(dtype=float) - low) / (high - low)
-         for name, (low, high) in ranges.items()]
+    x = [
+        -math.pi + 2.0 * math.pi * (samples[name].to_numpy(dtype=float) - low) / (high - low)
+        for name, (low, high) in ranges.items()
+    ]
     y = np.sin(x[0]) + 7.0 * np.sin(x[1]) ** 2 + 0.1 * x[2] ** 4 * np.sin(x[0])
     n = len(y)
-    return xr.Dataset({"max_clearance": ("sample", y, {"units": "m", "long_name": "Ishigami"}),
-                       "status": ("sample", np.full(n, "ok", dtype=object), {})},
-                      coords={"sample": np.arange(n)}, attrs={"model": "ishigami_simulate"})
+    return xr.Dataset(
+        {
+            "max_clearance": ("sample", y, {"units": "m", "long_name": "Ishigami"}),
+            "status": ("sample", np.full(n, "ok", dtype=object), {}),
+        },
+        coords={"sample": np.arange(n)},
+        attrs={"model": "ishigami_simulate"},
+    )

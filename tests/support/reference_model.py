@@ -44,17 +44,38 @@ __all__ = ["TABLE1", "reference_solve", "modal_exact_linear"]
 
 #: Spec §1 (Table 1 reconstructed), field names as in ``recoil_uq.params.RecoilParameters``.
 TABLE1 = SimpleNamespace(
-    water_depth=3000.0, riser_outer_diameter=0.5334, riser_inner_diameter=0.4826,
-    drill_pipe_outer_diameter=0.127, drill_pipe_inner_diameter=0.10862,
-    riser_inner_roughness=9.37e-5, drill_pipe_outer_roughness=2.06e-4,
-    drill_pipe_inner_roughness=3.84e-4, rod_end_pressure=11.2e6, rear_end_pressure=1.0e5,
-    rod_end_volume=6.0, rear_end_volume=2.25, tensioner_count=3.0, rod_end_area=0.2048,
-    rear_end_area=0.2463, polytropic_exponent=1.3, over_tension_coefficient=0.35,
-    tensioner_mass=38842.0, lmrp_mass=103255.0, buoyancy_length=2024.2,
-    buoyancy_mass_per_length=9.38, steel_density=7850.0, seawater_density=1025.0,
-    mud_density=1400.0, steel_modulus=2.1e11, mud_viscosity=1e-4, seawater_viscosity=1.15e-6,
-    heave_amplitude=4.42, heave_frequency=math.pi / 10.0, stiffness_piston_range=4.42,
-    tangential_drag_coefficient=0.015, gravity=9.81,
+    water_depth=3000.0,
+    riser_outer_diameter=0.5334,
+    riser_inner_diameter=0.4826,
+    drill_pipe_outer_diameter=0.127,
+    drill_pipe_inner_diameter=0.10862,
+    riser_inner_roughness=9.37e-5,
+    drill_pipe_outer_roughness=2.06e-4,
+    drill_pipe_inner_roughness=3.84e-4,
+    rod_end_pressure=11.2e6,
+    rear_end_pressure=1.0e5,
+    rod_end_volume=6.0,
+    rear_end_volume=2.25,
+    tensioner_count=3.0,
+    rod_end_area=0.2048,
+    rear_end_area=0.2463,
+    polytropic_exponent=1.3,
+    over_tension_coefficient=0.35,
+    tensioner_mass=38842.0,
+    lmrp_mass=103255.0,
+    buoyancy_length=2024.2,
+    buoyancy_mass_per_length=9.38,
+    steel_density=7850.0,
+    seawater_density=1025.0,
+    mud_density=1400.0,
+    steel_modulus=2.1e11,
+    mud_viscosity=1e-4,
+    seawater_viscosity=1.15e-6,
+    heave_amplitude=4.42,
+    heave_frequency=math.pi / 10.0,
+    stiffness_piston_range=4.42,
+    tangential_drag_coefficient=0.015,
+    gravity=9.81,
 )
 
 _RE_CRIT = 2300.0  # laminar below, Haaland at and above (spec §4)
@@ -116,7 +137,7 @@ def _get(params: Any, name: str) -> float:
     return float(getattr(params if params is not None else TABLE1, name))
 
 
-def _f_dat(s: "_Sample | SimpleNamespace", xp: float) -> float:
+def _f_dat(s: _Sample | SimpleNamespace, xp: float) -> float:
     """Total DAT force of N tensioners, Eq. 3 / spec §3 [N]. Raises if a gas volume <= 0."""
     vh = s.Vhi + s.Ar * xp
     vl = s.Vli - s.Ap * xp
@@ -125,16 +146,23 @@ def _f_dat(s: "_Sample | SimpleNamespace", xp: float) -> float:
     return s.N * (s.phi * (s.Vhi / vh) ** s.n * s.Ar - s.pli * (s.Vli / vl) ** s.n * s.Ap)
 
 
-def _k_dat(s: "_Sample | SimpleNamespace", xp: float) -> float:
+def _k_dat(s: _Sample | SimpleNamespace, xp: float) -> float:
     """DAT stiffness K_DAT = -dF_DAT/dxp, Eq. 4 / App. B / spec §3 [N/m]."""
     vh = s.Vhi + s.Ar * xp
     vl = s.Vli - s.Ap * xp
-    return s.N * s.n * (s.phi * s.Ar ** 2 * s.Vhi ** s.n / vh ** (s.n + 1)
-                        + s.pli * s.Ap ** 2 * s.Vli ** s.n / vl ** (s.n + 1))
+    return (
+        s.N
+        * s.n
+        * (
+            s.phi * s.Ar**2 * s.Vhi**s.n / vh ** (s.n + 1)
+            + s.pli * s.Ap**2 * s.Vli**s.n / vl ** (s.n + 1)
+        )
+    )
 
 
-def _mud_terms(p: Any, Dri: float, Dso: float, Dsi: float, Aa: float, Ain: float,
-               annulus_divisor: float) -> tuple:
+def _mud_terms(
+    p: Any, Dri: float, Dso: float, Dsi: float, Aa: float, Ain: float, annulus_divisor: float
+) -> tuple:
     """The six wall-force terms of App. A (A-1, A-2), each as a tuple
     ``(area, rho, nu, fluid, D, eps, divisor, v_crit, on_riser)`` with
     ``force = area * rho * f(Re) * v|v| * L_fluid / (divisor * D)``, Re = |v| D / nu.
@@ -153,9 +181,18 @@ def _mud_terms(p: Any, Dri: float, Dso: float, Dsi: float, Aa: float, Ain: float
     return tuple(terms)
 
 
-def _build_sample(params, *, phase_deg, water_depth, heave_amplitude, heave_frequency,
-                  dat_stiffness_factor, riser_outer_diameter, riser_wall_thickness,
-                  mud_friction) -> _Sample:
+def _build_sample(
+    params,
+    *,
+    phase_deg,
+    water_depth,
+    heave_amplitude,
+    heave_frequency,
+    dat_stiffness_factor,
+    riser_outer_diameter,
+    riser_wall_thickness,
+    mud_friction,
+) -> _Sample:
     p = params
     L = _get(p, "water_depth") if water_depth is None else float(water_depth)
     Dro0, Dri0 = _get(p, "riser_outer_diameter"), _get(p, "riser_inner_diameter")
@@ -163,30 +200,38 @@ def _build_sample(params, *, phase_deg, water_depth, heave_amplitude, heave_freq
     wall = (Dro0 - Dri0) / 2.0 if riser_wall_thickness is None else float(riser_wall_thickness)
     Dri = Dro - 2.0 * wall  # spec §7
     Dso, Dsi = _get(p, "drill_pipe_outer_diameter"), _get(p, "drill_pipe_inner_diameter")
-    rho_s, rho_w, rho_m = (_get(p, k) for k in ("steel_density", "seawater_density",
-                                                "mud_density"))
+    rho_s, rho_w, rho_m = (_get(p, k) for k in ("steel_density", "seawater_density", "mud_density"))
     g = _get(p, "gravity")
     gam = _get(p, "over_tension_coefficient")
 
     # Spec §2: riser, App. C
-    A_s = math.pi / 4.0 * (Dro ** 2 - Dri ** 2)
+    A_s = math.pi / 4.0 * (Dro**2 - Dri**2)
     EA = _get(p, "steel_modulus") * A_s
     ms = (rho_s - rho_w) * A_s
     M_line = ms * L + _get(p, "buoyancy_mass_per_length") * _get(p, "buoyancy_length")
     w = M_line * g / L
     F0 = (1.0 + gam) * w * L
-    dL = (F0 * L - w * L ** 2 / 2.0) / EA  # C-3
-    Ke = (gam ** 2 + gam + 1.0 / 3.0) / (gam ** 2 + gam + 0.25) * EA / L  # C-5
+    dL = (F0 * L - w * L**2 / 2.0) / EA  # C-3
+    Ke = (gam**2 + gam + 1.0 / 3.0) / (gam**2 + gam + 0.25) * EA / L  # C-5
     Kr = 2.0 * Ke  # C-8
-    m = (M_line / 3.0 + _get(p, "tensioner_mass"), M_line / 3.0,
-         M_line / 3.0 + _get(p, "lmrp_mass"))  # Eq. 6
+    m = (
+        M_line / 3.0 + _get(p, "tensioner_mass"),
+        M_line / 3.0,
+        M_line / 3.0 + _get(p, "lmrp_mass"),
+    )  # Eq. 6
     c_drag = math.pi / 2.0 * rho_w * Dro * _get(p, "tangential_drag_coefficient") * L / 3.0
 
     # Spec §3: DAT
-    dat = SimpleNamespace(N=_get(p, "tensioner_count"), phi=_get(p, "rod_end_pressure"),
-                          pli=_get(p, "rear_end_pressure"), Vhi=_get(p, "rod_end_volume"),
-                          Vli=_get(p, "rear_end_volume"), Ar=_get(p, "rod_end_area"),
-                          Ap=_get(p, "rear_end_area"), n=_get(p, "polytropic_exponent"))
+    dat = SimpleNamespace(
+        N=_get(p, "tensioner_count"),
+        phi=_get(p, "rod_end_pressure"),
+        pli=_get(p, "rear_end_pressure"),
+        Vhi=_get(p, "rod_end_volume"),
+        Vli=_get(p, "rear_end_volume"),
+        Ar=_get(p, "rod_end_area"),
+        Ap=_get(p, "rear_end_area"),
+        n=_get(p, "polytropic_exponent"),
+    )
     Sp = _get(p, "stiffness_piston_range")
     k_factor = float(dat_stiffness_factor)
     # K_DAT is a sum of two convex functions of xp, so its maximum over |xp| <= Sp is at an
@@ -207,14 +252,44 @@ def _build_sample(params, *, phase_deg, water_depth, heave_amplitude, heave_freq
     v_switch = tuple(sorted({t[7] for t in terms}))
 
     return _Sample(
-        L=L, Dro=Dro, Dri=Dri, EA=EA, M_line=M_line, w=w, F0=F0, dL=dL, Ke=Ke, Kr=Kr, m=m,
-        c_drag=c_drag, A=_get(p, "heave_amplitude") if heave_amplitude is None
-        else float(heave_amplitude),
+        L=L,
+        Dro=Dro,
+        Dri=Dri,
+        EA=EA,
+        M_line=M_line,
+        w=w,
+        F0=F0,
+        dL=dL,
+        Ke=Ke,
+        Kr=Kr,
+        m=m,
+        c_drag=c_drag,
+        A=_get(p, "heave_amplitude") if heave_amplitude is None else float(heave_amplitude),
         omega=_get(p, "heave_frequency") if heave_frequency is None else float(heave_frequency),
-        phase=math.radians(float(phase_deg)), N=dat.N, phi=dat.phi, pli=dat.pli, Vhi=dat.Vhi,
-        Vli=dat.Vli, Ar=dat.Ar, Ap=dat.Ap, n=dat.n, k_factor=k_factor, Kt=Kt, K0=K0,
-        F_DAT0=_f_dat(dat, 0.0), rho_w=rho_w, rho_m=rho_m, g=g, Aa=Aa, Ain=Ain, A_col=Aa + Ain,
-        Dh=Dri - Dso, Dsi=Dsi, terms=terms, v_switch=v_switch)
+        phase=math.radians(float(phase_deg)),
+        N=dat.N,
+        phi=dat.phi,
+        pli=dat.pli,
+        Vhi=dat.Vhi,
+        Vli=dat.Vli,
+        Ar=dat.Ar,
+        Ap=dat.Ap,
+        n=dat.n,
+        k_factor=k_factor,
+        Kt=Kt,
+        K0=K0,
+        F_DAT0=_f_dat(dat, 0.0),
+        rho_w=rho_w,
+        rho_m=rho_m,
+        g=g,
+        Aa=Aa,
+        Ain=Ain,
+        A_col=Aa + Ain,
+        Dh=Dri - Dso,
+        Dsi=Dsi,
+        terms=terms,
+        v_switch=v_switch,
+    )
 
 
 def _stiffness_mass(s: _Sample, k_top: float) -> tuple[np.ndarray, np.ndarray]:
@@ -354,8 +429,9 @@ class PiecewiseSolution:
         return out[:, 0] if scalar else out
 
 
-def _integrate_pieces(rhs_factory, event_factory, next_mode, y0, t_end, mode0, i_v, rtol,
-                      atol, max_pieces=10000):
+def _integrate_pieces(
+    rhs_factory, event_factory, next_mode, y0, t_end, mode0, i_v, rtol, atol, max_pieces=10000
+):
     """Integrate from t = 0 to t_end, restarting at terminal (mode-changing) events.
 
     rhs_factory(mode) -> f(t, y); event_factory(mode) -> (terminal [(fun, dir, tag)],
@@ -373,8 +449,16 @@ def _integrate_pieces(rhs_factory, event_factory, next_mode, y0, t_end, mode0, i
             fun.terminal, fun.direction = False, 0.0
             evs.append(fun)
         try:
-            sol = solve_ivp(rhs_factory(mode), (t, t_end), y, method="DOP853", rtol=rtol,
-                            atol=atol, dense_output=True, events=evs or None)
+            sol = solve_ivp(
+                rhs_factory(mode),
+                (t, t_end),
+                y,
+                method="DOP853",
+                rtol=rtol,
+                atol=atol,
+                dense_output=True,
+                events=evs or None,
+            )
         except _GasVolumeEmptied as exc:
             return segments, records, t, f"gas volume emptied ({exc}) after t = {t:.6g} s"
         if sol.status == -1:
@@ -409,10 +493,12 @@ def _integrate_pieces(rhs_factory, event_factory, next_mode, y0, t_end, mode0, i
 def _discharge(s: _Sample, rtol: float, atol: float) -> tuple[float, list]:
     """Time for Lm to reach 0 (spec §4), mud ODE [Lm, v] alone, no time limit; also the
     solution pieces [(t0, t1, OdeSolution, mode)]."""
+
     def rhs_factory(mode):
         def f(t, y):
             dlm, dv, _, _ = _mud_rates(s, y[0], y[1], mode)
             return np.array([dlm, dv])
+
         return f
 
     def event_factory(mode):
@@ -424,18 +510,33 @@ def _discharge(s: _Sample, rtol: float, atol: float) -> tuple[float, list]:
         return _next_mud_mode(s, tag, y[0])
 
     t_end = 1e3 * s.L  # a bound only; the terminal event Lm = 0 ends the integration
-    segments, _, t, status = _integrate_pieces(rhs_factory, event_factory, next_mode,
-                                               [s.L, 0.0], t_end, ("interval", 0), 1, rtol,
-                                               atol)
+    segments, _, t, status = _integrate_pieces(
+        rhs_factory, event_factory, next_mode, [s.L, 0.0], t_end, ("interval", 0), 1, rtol, atol
+    )
     return (t if status == "ok" and t < t_end else math.nan), segments
 
 
-def reference_solve(params=None, *, phase_deg=0.0, water_depth=None, heave_amplitude=None,
-                    heave_frequency=None, dat_stiffness_factor=1.0, riser_outer_diameter=None,
-                    riser_wall_thickness=None, duration=30.0, dat_model="linear", drag=True,
-                    mud_friction="printed", mud_friction_sign=-1.0, frontal_force_sign=-1.0,
-                    rtol=1e-9, atol=1e-11, compute_discharge_time=True,
-                    heave_sum=None) -> dict:
+def reference_solve(
+    params=None,
+    *,
+    phase_deg=0.0,
+    water_depth=None,
+    heave_amplitude=None,
+    heave_frequency=None,
+    dat_stiffness_factor=1.0,
+    riser_outer_diameter=None,
+    riser_wall_thickness=None,
+    duration=30.0,
+    dat_model="linear",
+    drag=True,
+    mud_friction="printed",
+    mud_friction_sign=-1.0,
+    frontal_force_sign=-1.0,
+    rtol=1e-9,
+    atol=1e-11,
+    compute_discharge_time=True,
+    heave_sum=None,
+) -> dict:
     """Integrate one sample of the three-mass recoil model (spec §5, Eqs. 5-8, 18) coupled
     with the whole-fluid-column mud discharge (spec §4, Eq. 1, App. A).
 
@@ -450,11 +551,17 @@ def reference_solve(params=None, *, phase_deg=0.0, water_depth=None, heave_ampli
     """
     if dat_model not in ("linear", "nonlinear"):
         raise ValueError(f"dat_model must be 'linear' or 'nonlinear', got {dat_model!r}")
-    s = _build_sample(params, phase_deg=phase_deg, water_depth=water_depth,
-                      heave_amplitude=heave_amplitude, heave_frequency=heave_frequency,
-                      dat_stiffness_factor=dat_stiffness_factor,
-                      riser_outer_diameter=riser_outer_diameter,
-                      riser_wall_thickness=riser_wall_thickness, mud_friction=mud_friction)
+    s = _build_sample(
+        params,
+        phase_deg=phase_deg,
+        water_depth=water_depth,
+        heave_amplitude=heave_amplitude,
+        heave_frequency=heave_frequency,
+        dat_stiffness_factor=dat_stiffness_factor,
+        riser_outer_diameter=riser_outer_diameter,
+        riser_wall_thickness=riser_wall_thickness,
+        mud_friction=mud_friction,
+    )
     s_f, s_e = float(mud_friction_sign), float(frontal_force_sign)
     m1, m2, m3 = s.m
     Kr, Kt, A, om, ph = s.Kr, s.Kt, s.A, s.omega, s.phase
@@ -490,6 +597,7 @@ def reference_solve(params=None, *, phase_deg=0.0, water_depth=None, heave_ampli
             a2 = (Kr * (u1 - u2) - Kr * (u2 - u3) - cd * v2 * abs(v2) + fm) / m2
             a3 = (Kr * (u2 - u3) - cd * v3 * abs(v3) + fm + s_e * fend) / m3
             return np.array([v1, v2, v3, a1, a2, a3, dlm, dvm])
+
         return f
 
     def event_factory(mode):
@@ -520,20 +628,45 @@ def reference_solve(params=None, *, phase_deg=0.0, water_depth=None, heave_ampli
         status = f"gas volume emptied ({end}) at t = 0 s: initial xp = {xp0:.6g} m"
     else:
         segments, records, t_stop, status = _integrate_pieces(
-            rhs_factory, event_factory, next_mode, y0, float(duration), ("interval", 0), 7,
-            rtol, atol)
+            rhs_factory,
+            event_factory,
+            next_mode,
+            y0,
+            float(duration),
+            ("interval", 0),
+            7,
+            rtol,
+            atol,
+        )
     t_dis = _discharge(s, rtol, atol)[0] if compute_discharge_time else math.nan
 
-    out = dict(status=status, static_elongation=s.dL, discharge_time=t_dis,
-               natural_periods=periods, mode_shapes=modes, Kt=Kt, F_DAT0=s.F_DAT0,
-               n_segments=len(segments))
+    out = dict(
+        status=status,
+        static_elongation=s.dL,
+        discharge_time=t_dis,
+        natural_periods=periods,
+        mode_shapes=modes,
+        Kt=Kt,
+        F_DAT0=s.F_DAT0,
+        n_segments=len(segments),
+    )
     nan = math.nan
     if status != "ok":
-        out.update(max_clearance=nan, time_of_max_clearance=nan, min_clearance=nan,
-                   time_of_min_clearance=nan, final_clearance=nan,
-                   max_piston_displacement=nan, max_lmrp_velocity=nan, solution=None,
-                   t_stop=t_stop, xp_max=nan, xp_min=nan, min_rod_end_volume=nan,
-                   min_rear_end_volume=nan)
+        out.update(
+            max_clearance=nan,
+            time_of_max_clearance=nan,
+            min_clearance=nan,
+            time_of_min_clearance=nan,
+            final_clearance=nan,
+            max_piston_displacement=nan,
+            max_lmrp_velocity=nan,
+            solution=None,
+            t_stop=t_stop,
+            xp_max=nan,
+            xp_min=nan,
+            min_rod_end_volume=nan,
+            min_rear_end_volume=nan,
+        )
         return out
 
     sol = PiecewiseSolution(segments)
@@ -541,8 +674,7 @@ def reference_solve(params=None, *, phase_deg=0.0, water_depth=None, heave_ampli
     y_end = sol(t_end)
     # candidate points: ends of the interval, segment boundaries, and event roots
     cand = [(0.0, np.array(y0))] + [(seg[1], seg[2](seg[1])) for seg in segments]
-    c_t = [(t, s.dL + y[2]) for t, y in cand] + \
-          [(t, s.dL + y[2]) for j, t, y in records if j == 0]
+    c_t = [(t, s.dL + y[2]) for t, y in cand] + [(t, s.dL + y[2]) for j, t, y in records if j == 0]
     xp_c = [y[0] - x0(t) for t, y in cand] + [y[0] - x0(t) for j, t, y in records if j == 1]
     v3_c = [abs(y[5]) for t, y in cand] + [abs(y[5]) for j, t, y in records if j == 2]
     i_max = max(range(len(c_t)), key=lambda i: c_t[i][1])
@@ -550,23 +682,38 @@ def reference_solve(params=None, *, phase_deg=0.0, water_depth=None, heave_ampli
     # c starts at 0 and rises) to the end; the start itself is no minimum.
     peaks = [t for j, t, y in records if j == 0 and t > 0.0]
     first_peak = min(peaks) if peaks else t_end
-    i_min = min((i for i in range(len(c_t)) if c_t[i][0] >= first_peak),
-                key=lambda i: c_t[i][1])
-    out.update(max_clearance=c_t[i_max][1], time_of_max_clearance=c_t[i_max][0],
-               min_clearance=c_t[i_min][1], time_of_min_clearance=c_t[i_min][0],
-               final_clearance=s.dL + y_end[2],
-               max_piston_displacement=max(max(xp_c), -min(xp_c)),
-               max_lmrp_velocity=max(v3_c), solution=sol, t_stop=t_stop,
-               # signed piston extremes and the smallest gas volumes they imply (spec §3)
-               xp_max=max(xp_c), xp_min=min(xp_c),
-               min_rod_end_volume=s.Vhi + s.Ar * min(xp_c),
-               min_rear_end_volume=s.Vli - s.Ap * max(xp_c))
+    i_min = min((i for i in range(len(c_t)) if c_t[i][0] >= first_peak), key=lambda i: c_t[i][1])
+    out.update(
+        max_clearance=c_t[i_max][1],
+        time_of_max_clearance=c_t[i_max][0],
+        min_clearance=c_t[i_min][1],
+        time_of_min_clearance=c_t[i_min][0],
+        final_clearance=s.dL + y_end[2],
+        max_piston_displacement=max(max(xp_c), -min(xp_c)),
+        max_lmrp_velocity=max(v3_c),
+        solution=sol,
+        t_stop=t_stop,
+        # signed piston extremes and the smallest gas volumes they imply (spec §3)
+        xp_max=max(xp_c),
+        xp_min=min(xp_c),
+        min_rod_end_volume=s.Vhi + s.Ar * min(xp_c),
+        min_rear_end_volume=s.Vli - s.Ap * max(xp_c),
+    )
     return out
 
 
-def modal_exact_linear(params=None, *, t, phase_deg=0.0, heave_amplitude=None,
-                       heave_frequency=None, dat_stiffness_factor=1.0, water_depth=None,
-                       riser_outer_diameter=None, riser_wall_thickness=None) -> np.ndarray:
+def modal_exact_linear(
+    params=None,
+    *,
+    t,
+    phase_deg=0.0,
+    heave_amplitude=None,
+    heave_frequency=None,
+    dat_stiffness_factor=1.0,
+    water_depth=None,
+    riser_outer_diameter=None,
+    riser_wall_thickness=None,
+) -> np.ndarray:
     """Exact clearance dL + u3(t) of the linear, drag-free, mud-free model (spec §5):
     M u'' + K u = [Kt x0(t), 0, 0], x0 = A sin(omega t + phi), u(0) = [0, -dL/2, -dL],
     u'(0) = 0 (Eq. 18).
@@ -576,11 +723,17 @@ def modal_exact_linear(params=None, *, t, phase_deg=0.0, heave_amplitude=None,
     solution is q0 cos Wt + p/(W^2 - omega^2) [sin(omega t + phi) - sin(phi) cos Wt
     - (omega/W) cos(phi) sin Wt] (particular harmonic response + homogeneous correction).
     The bracket is evaluated in a form that is regular at resonance (omega = W)."""
-    s = _build_sample(params, phase_deg=phase_deg, water_depth=water_depth,
-                      heave_amplitude=heave_amplitude, heave_frequency=heave_frequency,
-                      dat_stiffness_factor=dat_stiffness_factor,
-                      riser_outer_diameter=riser_outer_diameter,
-                      riser_wall_thickness=riser_wall_thickness, mud_friction="printed")
+    s = _build_sample(
+        params,
+        phase_deg=phase_deg,
+        water_depth=water_depth,
+        heave_amplitude=heave_amplitude,
+        heave_frequency=heave_frequency,
+        dat_stiffness_factor=dat_stiffness_factor,
+        riser_outer_diameter=riser_outer_diameter,
+        riser_wall_thickness=riser_wall_thickness,
+        mud_friction="printed",
+    )
     t = np.asarray(t, dtype=float)
     K, M = _stiffness_mass(s, s.Kt)
     lam, phi_m = scipy.linalg.eigh(K, M)
@@ -595,8 +748,10 @@ def modal_exact_linear(params=None, *, t, phase_deg=0.0, heave_amplitude=None,
     # F = [2 S (sin ph sin(sg t/2) - cos ph cos(sg t/2)) + cos(ph) sin(Wt)/W] / sg
     d, sg = om - W, om + W
     S = 0.5 * tt * np.sinc(d * tt / (2.0 * np.pi))  # np.sinc(x) = sin(pi x)/(pi x)
-    F = (2.0 * S * (math.sin(ph) * np.sin(sg * tt / 2.0) - math.cos(ph) * np.cos(sg * tt / 2.0))
-         + math.cos(ph) * np.sin(W * tt) / W) / sg
+    F = (
+        2.0 * S * (math.sin(ph) * np.sin(sg * tt / 2.0) - math.cos(ph) * np.cos(sg * tt / 2.0))
+        + math.cos(ph) * np.sin(W * tt) / W
+    ) / sg
     q = q0 * np.cos(W * tt) + p * F
     u3 = q @ phi_m[2, :]
     return s.dL + u3

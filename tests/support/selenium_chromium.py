@@ -26,13 +26,22 @@ from selenium.webdriver.chrome.service import Service
 
 #: Flags of every launch: headless in a sandbox run as root without network, no side
 #: channels (updates, sync, first-run pages).
-FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--no-first-run", "--hide-scrollbars", "--mute-audio")
+FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-dev-shm-usage",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--hide-scrollbars",
+    "--mute-audio",
+)
 TIMEOUT = 60.0  # page load and script timeout [s]
 
 
-def _executable(variable: str, names: tuple[str, ...], default: str) -> "str | None":
+def _executable(variable: str, names: tuple[str, ...], default: str) -> str | None:
     given = os.environ.get(variable)
     if given:
         return given if os.access(given, os.X_OK) else None
@@ -43,24 +52,25 @@ def _executable(variable: str, names: tuple[str, ...], default: str) -> "str | N
     return default if os.access(default, os.X_OK) else None
 
 
-def find_chromium() -> "str | None":
+def find_chromium() -> str | None:
     """Path of a Chromium executable, or None."""
-    return _executable("RECOIL_UQ_CHROMIUM", ("chromium", "chromium-browser"),
-                       "/usr/bin/chromium")
+    return _executable("RECOIL_UQ_CHROMIUM", ("chromium", "chromium-browser"), "/usr/bin/chromium")
 
 
-def find_chromedriver() -> "str | None":
+def find_chromedriver() -> str | None:
     """Path of the chromedriver executable (Debian's chromium-driver), or None."""
     return _executable("RECOIL_UQ_CHROMEDRIVER", ("chromedriver",), "/usr/bin/chromedriver")
 
 
-def missing() -> "str | None":
+def missing() -> str | None:
     """Why the browser tests cannot run here (what to install), or None when they can."""
     if find_chromium() is None:
         return "chromium not found (apt-get install -y chromium, or set RECOIL_UQ_CHROMIUM)"
     if find_chromedriver() is None:
-        return ("chromedriver not found (apt-get install -y chromium-driver, or set "
-                "RECOIL_UQ_CHROMEDRIVER)")
+        return (
+            "chromedriver not found (apt-get install -y chromium-driver, or set "
+            "RECOIL_UQ_CHROMEDRIVER)"
+        )
     return None
 
 
@@ -71,8 +81,13 @@ class Browser:
         self.driver = driver
 
     @classmethod
-    def launch(cls, profile: "str | os.PathLike[str]", executable: "str | None" = None,
-               width: int = 1400, height: int = 1000) -> "Browser":
+    def launch(
+        cls,
+        profile: str | os.PathLike[str],
+        executable: str | None = None,
+        width: int = 1400,
+        height: int = 1000,
+    ) -> Browser:
         options = webdriver.ChromeOptions()
         options.binary_location = executable or find_chromium() or "/usr/bin/chromium"
         for flag in FLAGS:
@@ -87,14 +102,15 @@ class Browser:
         driver.set_script_timeout(TIMEOUT)
         return cls(driver)
 
-    def open(self, path: "str | os.PathLike[str]", *, offline: bool = True) -> "Page":
+    def open(self, path: str | os.PathLike[str], *, offline: bool = True) -> Page:
         """Load ``path`` (network switched off unless ``offline=False``) and wait for its load
         event; the page's logs start empty."""
         self.driver.get("about:blank")
         self.driver.execute_cdp_cmd("Network.enable", {})
-        self.driver.execute_cdp_cmd("Network.emulateNetworkConditions",
-                                    {"offline": offline, "latency": 0,
-                                     "downloadThroughput": -1, "uploadThroughput": -1})
+        self.driver.execute_cdp_cmd(
+            "Network.emulateNetworkConditions",
+            {"offline": offline, "latency": 0, "downloadThroughput": -1, "uploadThroughput": -1},
+        )
         page = Page(self.driver)
         page.drain()  # what about:blank logged
         page.console, page.urls = [], []
@@ -104,7 +120,7 @@ class Browser:
     def close(self) -> None:
         self.driver.quit()
 
-    def __enter__(self) -> "Browser":
+    def __enter__(self) -> Browser:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -133,7 +149,7 @@ class Page:
         """The value of a JavaScript expression (a promise is awaited)."""
         return self.driver.execute_script(f"return (\n{expression.rstrip().rstrip(';')}\n);")
 
-    def screenshot(self, path: "str | os.PathLike[str]") -> Path:
+    def screenshot(self, path: str | os.PathLike[str]) -> Path:
         path = Path(path)
         if not self.driver.save_screenshot(os.fspath(path)):
             raise OSError(f"{path}: the browser did not write the screenshot")

@@ -16,16 +16,15 @@ import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
+from cli_checks import assert_refused, snapshot
 
 import recoil_uq
-from recoil_uq.study import store
 from recoil_uq.cli import main
-
-from cli_checks import assert_refused, snapshot
-from recoil_uq.study.plan import build_design
 from recoil_uq.model.factors import FACTOR_NAMES
-from recoil_uq.study.pipeline import RunError, analysis_file, analyze_dir, run_study
+from recoil_uq.study import store
 from recoil_uq.study.parser import load_study
+from recoil_uq.study.pipeline import RunError, analysis_file, analyze_dir, run_study
+from recoil_uq.study.plan import build_design
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -77,7 +76,8 @@ def _write(path: Path, text: str) -> Path:
 
 def _without_run_attrs(ds: xr.Dataset) -> xr.Dataset:
     return ds.drop_attrs(deep=False).assign_attrs(
-        {k: v for k, v in ds.attrs.items() if k not in _PER_RUN_ATTRS})
+        {k: v for k, v in ds.attrs.items() if k not in _PER_RUN_ATTRS}
+    )
 
 
 @pytest.fixture(scope="module")
@@ -92,8 +92,13 @@ def finished(tmp_path_factory):
 
 def test_run_writes_results_indices_and_provenance(finished):
     study, out = finished
-    assert sorted(p.name for p in out.iterdir()) == ["chunks", "convergence.nc", "indices.nc",
-                                                     "results.nc", "study.toml"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "chunks",
+        "convergence.nc",
+        "indices.nc",
+        "results.nc",
+        "study.toml",
+    ]
     assert len(list((out / "chunks").glob("chunk_*.nc"))) == 4  # 16 runs, chunks of 4
     results = store.load_dataset(out / "results.nc")
     assert results.sizes["sample"] == 16
@@ -123,8 +128,10 @@ def test_a_run_alone_equals_its_row_in_the_results(finished):
         alone = recoil_uq.simulate(row, duration=1.0).isel(sample=0)
         stored = results.isel(sample=k)
         for name, variable in alone.data_vars.items():
-            assert np.asarray(stored[name].values).tobytes() == \
-                np.asarray(variable.values).astype(stored[name].dtype).tobytes(), (k, name)
+            assert (
+                np.asarray(stored[name].values).tobytes()
+                == np.asarray(variable.values).astype(stored[name].dtype).tobytes()
+            ), (k, name)
 
 
 def test_rerun_reuses_everything_and_same_seed_is_identical(finished, tmp_path):
@@ -138,12 +145,29 @@ def test_rerun_reuses_everything_and_same_seed_is_identical(finished, tmp_path):
     # Same seed, another directory, in parallel and with other chunks: the same results.
     other = tmp_path / "other"
     copy = _write(tmp_path / "copy.toml", study.read_text())
-    assert main(["run", str(copy), "--out", str(other), "--n-jobs", "2", "--chunk-size", "3",
-                 "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(copy),
+                "--out",
+                str(other),
+                "--n-jobs",
+                "2",
+                "--chunk-size",
+                "3",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     parallel = store.load_dataset(other / "results.nc")
     assert _without_run_attrs(parallel).identical(_without_run_attrs(first))
-    assert store.load_dataset(other / "indices.nc").drop_attrs().identical(
-        store.load_dataset(out / "indices.nc").drop_attrs())
+    assert (
+        store.load_dataset(other / "indices.nc")
+        .drop_attrs()
+        .identical(store.load_dataset(out / "indices.nc").drop_attrs())
+    )
 
 
 def test_analyze_rewrites_the_indices_from_the_stored_study(finished, capsys):
@@ -160,8 +184,9 @@ def test_bad_input_is_refused_before_any_work(finished, tmp_path, capsys):
     study, out = finished
     bad_n = _write(tmp_path / "bad_n.toml", SOBOL.format(seed=7).replace("n = 4", "n = 1000"))
     bad_toml = _write(tmp_path / "bad.toml", "[study\nname = 1\n")
-    unknown = _write(tmp_path / "unknown.toml",
-                     SOBOL.format(seed=7).replace("duration = 1.0", "duraton = 1.0"))
+    unknown = _write(
+        tmp_path / "unknown.toml", SOBOL.format(seed=7).replace("duration = 1.0", "duraton = 1.0")
+    )
     cases = [
         (["run", str(bad_n), "--out", str(out)], ("bad_n.toml", "design.n = 1000", "power of two")),
         (["run", str(bad_toml), "--out", str(out)], ("bad.toml", "TOML")),
@@ -177,18 +202,31 @@ def test_bad_input_is_refused_before_any_work(finished, tmp_path, capsys):
     for argv, expected in cases:
         assert_refused(argv, out, capsys, *expected)
     # Chunks written with another chunk size: resume with it, or start fresh.
-    assert_refused(["run", str(study), "--out", str(out), "--chunk-size", "5"], out, capsys,
-                    "chunk size 4", "--fresh")
+    assert_refused(
+        ["run", str(study), "--out", str(out), "--chunk-size", "5"],
+        out,
+        capsys,
+        "chunk size 4",
+        "--fresh",
+    )
     # A new directory is not even created for bad input.
-    assert_refused(["run", str(bad_n), "--out", str(tmp_path / "new")], tmp_path / "new",
-                    capsys, "design.n")
-    assert_refused(["analyze", str(tmp_path / "nothing")], tmp_path / "nothing", capsys,
-                    "results.nc", "run the study first")
+    assert_refused(
+        ["run", str(bad_n), "--out", str(tmp_path / "new")], tmp_path / "new", capsys, "design.n"
+    )
+    assert_refused(
+        ["analyze", str(tmp_path / "nothing")],
+        tmp_path / "nothing",
+        capsys,
+        "results.nc",
+        "run the study first",
+    )
     # The library refuses the same way (for callers other than the command line).
     before = snapshot(out)
-    for options, match in (({"n_jobs": 0}, "--n-jobs: 0: allowed"),
-                           ({"chunk_size": 0}, "--chunk-size: 0: allowed"),
-                           ({"n_jobs": 1.5}, "--n-jobs")):
+    for options, match in (
+        ({"n_jobs": 0}, "--n-jobs: 0: allowed"),
+        ({"chunk_size": 0}, "--chunk-size: 0: allowed"),
+        ({"n_jobs": 1.5}, "--n-jobs"),
+    ):
         with pytest.raises(RunError, match=match):
             run_study(study, out, fresh=True, **options)
     assert snapshot(out) == before
@@ -200,8 +238,9 @@ def test_output_of_another_study_is_refused_unless_fresh(finished, tmp_path, cap
     first = _write(tmp_path / "first.toml", SOBOL.format(seed=7))
     other = _write(tmp_path / "other.toml", SOBOL.format(seed=8))
     assert main(["run", str(first), "--out", str(out), "--no-progress"]) == 0
-    assert_refused(["run", str(other), "--out", str(out)], out, capsys,
-                    "different study", "--fresh")
+    assert_refused(
+        ["run", str(other), "--out", str(out)], out, capsys, "different study", "--fresh"
+    )
     (out / "results.nc").unlink()  # the chunks alone are enough to refuse
     assert_refused(["run", str(other), "--out", str(out)], out, capsys, "chunk")
     assert main(["run", str(other), "--out", str(out), "--fresh", "--no-progress"]) == 0
@@ -264,12 +303,23 @@ def test_killed_cli_run_resumes(tmp_path):
     phases = list(range(0, 360, 30))  # 12 runs, one chunk each
     study = _write(tmp_path / "sweep.toml", SWEEP.format(duration=1.0, phases=phases))
     out = tmp_path / "out"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO),
-                                                        os.environ.get("PYTHONPATH", "")])}
-    command = [sys.executable, "-m", "recoil_uq.cli", "run", str(study), "--out", str(out),
-               "--no-progress"]
-    process = subprocess.Popen(command, env=env, start_new_session=True,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
+    }
+    command = [
+        sys.executable,
+        "-m",
+        "recoil_uq.cli",
+        "run",
+        str(study),
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
+    process = subprocess.Popen(
+        command, env=env, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    )
     try:
         deadline = time.monotonic() + 60
         while len(list(out.glob("chunks/chunk_*.nc"))) < 3:
@@ -291,7 +341,8 @@ def test_killed_cli_run_resumes(tmp_path):
         assert (now.st_ino, now.st_mtime_ns) == (stat.st_ino, stat.st_mtime_ns), name
     reference = run_study(study, tmp_path / "reference", progress=False).results
     assert _without_run_attrs(store.load_dataset(out / "results.nc")).identical(
-        _without_run_attrs(reference))
+        _without_run_attrs(reference)
+    )
     assert analyze_dir(out).indices.sizes["sample"] == 12
 
 
@@ -314,19 +365,29 @@ def test_every_small_study_runs_end_to_end(study, tmp_path):
     assert analyze_dir(out).indices.drop_attrs().identical(indices.drop_attrs())
 
 
-@pytest.mark.parametrize("argv, expected", [
-    (["simulate", "--duration", "-1"], "option 'duration' = -1.0: allowed: a number in (0, 3600] s"),
-    (["simulate", "--time-step", "0"], "option 'time_step' = 0.0: allowed: a number in (0, 3600] s"),
-    (["simulate", "--duration", "1", "--time-step", "2"], "at most the duration"),
-])
+@pytest.mark.parametrize(
+    "argv, expected",
+    [
+        (
+            ["simulate", "--duration", "-1"],
+            "option 'duration' = -1.0: allowed: a number in (0, 3600] s",
+        ),
+        (
+            ["simulate", "--time-step", "0"],
+            "option 'time_step' = 0.0: allowed: a number in (0, 3600] s",
+        ),
+        (["simulate", "--duration", "1", "--time-step", "2"], "at most the duration"),
+    ],
+)
 def test_bad_simulate_options_give_one_line_not_a_traceback(argv, expected, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("recoil-uq: error: ") and err.count("\n") == 1 and expected in err, err
 
 
-def test_failed_runs_refused_by_the_uncertainty_analysis_give_one_line(tmp_path, monkeypatch,
-                                                                        capsys):
+def test_failed_runs_refused_by_the_uncertainty_analysis_give_one_line(
+    tmp_path, monkeypatch, capsys
+):
     def one_failure(samples, **options):  # the first run of the study fails
         ds = recoil_uq.simulate(samples, **options)
         status = ds["status"].values.astype(object)

@@ -17,20 +17,17 @@ import sys
 import time
 from pathlib import Path
 
+import evaluators
 import numpy as np
 import pytest
 import xarray as xr
-
-from recoil_uq.study import pipeline
-
-from recoil_uq.study import store
-from recoil_uq.study.plan import build_design
-from recoil_uq.study.pipeline import run_study
-from recoil_uq.study.runner import chunk_bounds, chunk_path, scan_chunks
-from recoil_uq.study.parser import load_study
-
-import evaluators
 from evaluators import chunk_id, markers_per_chunk
+
+from recoil_uq.study import pipeline, store
+from recoil_uq.study.parser import load_study
+from recoil_uq.study.pipeline import run_study
+from recoil_uq.study.plan import build_design
+from recoil_uq.study.runner import chunk_bounds, chunk_path, scan_chunks
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -81,7 +78,8 @@ if len(sys.argv) > 6:  # die inside an atomic write: SIGKILL when syncing a temp
             calls[0] += 1
             if calls[0] == nth:
                 if half:  # as if killed while the bytes were still being written
-                    Path(path).write_bytes(Path(path).read_bytes()[: Path(path).stat().st_size // 2])
+                    size = Path(path).stat().st_size
+                    Path(path).write_bytes(Path(path).read_bytes()[: size // 2])
                 os.kill(os.getpid(), signal.SIGKILL)
         fsync(path)
     store._fsync_file = dying_fsync
@@ -93,16 +91,35 @@ _PER_RUN_ATTRS = ("created", "study_source")
 
 
 def _env() -> dict[str, str]:
-    return {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(REPO / "tests" / "support"), str(REPO), os.environ.get("PYTHONPATH", "")])}
+    return {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(
+            [str(REPO / "tests" / "support"), str(REPO), os.environ.get("PYTHONPATH", "")]
+        ),
+    }
 
 
-def _driver(study: Path, out: Path, markers: Path, n_jobs: int, *hook: str,
-            delay: float = DELAY) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-c", _DRIVER, str(study), str(out), str(markers),
-                             str(n_jobs), str(delay), *hook],
-                            env=_env(), start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+def _driver(
+    study: Path, out: Path, markers: Path, n_jobs: int, *hook: str, delay: float = DELAY
+) -> subprocess.Popen:
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            _DRIVER,
+            str(study),
+            str(out),
+            str(markers),
+            str(n_jobs),
+            str(delay),
+            *hook,
+        ],
+        env=_env(),
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _kill(process: subprocess.Popen) -> bool:
@@ -119,7 +136,8 @@ def _kill(process: subprocess.Popen) -> bool:
 
 def _strip(ds: xr.Dataset) -> xr.Dataset:
     return ds.drop_attrs(deep=False).assign_attrs(
-        {k: v for k, v in ds.attrs.items() if k not in _PER_RUN_ATTRS})
+        {k: v for k, v in ds.attrs.items() if k not in _PER_RUN_ATTRS}
+    )
 
 
 def _assert_bitwise_equal(a: xr.Dataset, b: xr.Dataset) -> None:
@@ -129,8 +147,7 @@ def _assert_bitwise_equal(a: xr.Dataset, b: xr.Dataset) -> None:
 
 
 def _chunk_files(chunk_dir: Path) -> dict[str, tuple[int, int]]:
-    return {p.name: (p.stat().st_ino, p.stat().st_mtime_ns)
-            for p in chunk_dir.glob("chunk_*.nc")}
+    return {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in chunk_dir.glob("chunk_*.nc")}
 
 
 @pytest.fixture(scope="module")
@@ -147,8 +164,10 @@ def reference(tmp_path_factory, request):
         patch.undo()
     design = build_design(load_study(study))
     size = load_study(study).chunk_size
-    ids = [chunk_id(design.samples.iloc[start:start + size].reset_index(drop=True))
-           for start in range(0, len(design), size)]
+    ids = [
+        chunk_id(design.samples.iloc[start : start + size].reset_index(drop=True))
+        for start in range(0, len(design), size)
+    ]
     assert len(ids) == len(set(ids)) == N_CHUNKS
     return result, ids
 
@@ -167,8 +186,10 @@ def test_driver_killed_at_random_moments_resumes_without_recomputing(reference, 
     out, markers = tmp_path / "out", tmp_path / "markers"
     chunk_dir = out / "chunks"
     markers.mkdir()
-    reference_chunks = {chunk_path("", k).name: store.load_dataset(
-        chunk_path(result.out_dir / "chunks", k)) for k in range(N_CHUNKS)}
+    reference_chunks = {
+        chunk_path("", k).name: store.load_dataset(chunk_path(result.out_dir / "chunks", k))
+        for k in range(N_CHUNKS)
+    }
 
     rng = np.random.default_rng(20261212)
     # Moments: during the start (imports, checks), after a random number of chunks plus a
@@ -176,7 +197,7 @@ def test_driver_killed_at_random_moments_resumes_without_recomputing(reference, 
     # (combining, results.nc, analysis, indices.nc).
     plan = ["start", "chunks", "chunks", "chunks", "chunks", "end", "chunks", "chunks", "end"]
     kills: list[str] = []
-    finished: dict[str, tuple[int, int]] = {}   # chunk file -> (inode, mtime) when first seen
+    finished: dict[str, tuple[int, int]] = {}  # chunk file -> (inode, mtime) when first seen
     evaluations_when_finished: dict[str, int] = {}
     for round_, moment in enumerate(plan):
         n_jobs = 1 + round_ % 2
@@ -186,7 +207,7 @@ def test_driver_killed_at_random_moments_resumes_without_recomputing(reference, 
             time.sleep(rng.uniform(0.05, 1.0))
         elif moment == "chunks":
             target = min(before + int(rng.integers(1, 5)), N_CHUNKS)
-            _wait(lambda: len(list(chunk_dir.glob("chunk_*.nc"))) >= target, process)
+            _wait(lambda: len(list(chunk_dir.glob("chunk_*.nc"))) >= target, process)  # noqa: B023
             time.sleep(rng.uniform(0.0, 1.5 * DELAY))
         else:
             _wait(lambda: len(list(chunk_dir.glob("chunk_*.nc"))) >= N_CHUNKS, process)
@@ -213,31 +234,42 @@ def test_driver_killed_at_random_moments_resumes_without_recomputing(reference, 
             evaluations_when_finished[name] = counts[ids[int(name[6:12])]]
 
     assert len(kills) >= 5, kills  # the driver really died that often in the middle of it
-    final = subprocess.run([sys.executable, "-c", _DRIVER, str(study), str(out), str(markers),
-                            "2", str(DELAY)], env=_env(), capture_output=True, text=True,
-                           timeout=120)
+    final = subprocess.run(
+        [sys.executable, "-c", _DRIVER, str(study), str(out), str(markers), "2", str(DELAY)],
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert final.returncode == 0, final.stderr
     assert "warning" not in final.stderr.lower(), final.stderr  # nothing stale or broken
     counts = markers_per_chunk(markers)
-    recomputed = [name for name, n in evaluations_when_finished.items()
-                  if counts[ids[int(name[6:12])]] != n]
+    recomputed = [
+        name for name, n in evaluations_when_finished.items() if counts[ids[int(name[6:12])]] != n
+    ]
     assert recomputed == []  # the count of recomputed finished chunks is 0
     assert set(counts) == set(ids)  # and every chunk was computed
-    assert _chunk_files(chunk_dir) == {**finished, **{k: v for k, v in _chunk_files(
-        chunk_dir).items() if k not in finished}}
+    assert _chunk_files(chunk_dir) == {
+        **finished,
+        **{k: v for k, v in _chunk_files(chunk_dir).items() if k not in finished},
+    }
     for name, stat in finished.items():
         assert (chunk_dir / name).stat().st_ino == stat[0]
     assert not [p for p in out.rglob(".*") if p.is_file()]  # no temporaries left anywhere
     _assert_bitwise_equal(store.load_dataset(out / "results.nc"), result.results)
-    assert store.load_dataset(out / "indices.nc").drop_attrs().identical(
-        result.indices.drop_attrs())
+    assert (
+        store.load_dataset(out / "indices.nc").drop_attrs().identical(result.indices.drop_attrs())
+    )
 
 
-@pytest.mark.parametrize("target, nth, how", [
-    ("chunk_", 3, "half"),          # a chunk half-written when the driver died
-    ("results.nc", 1, "complete"),  # results.nc written but not yet renamed into place
-    ("indices.nc", 1, "half"),
-])
+@pytest.mark.parametrize(
+    "target, nth, how",
+    [
+        ("chunk_", 3, "half"),  # a chunk half-written when the driver died
+        ("results.nc", 1, "complete"),  # results.nc written but not yet renamed into place
+        ("indices.nc", 1, "half"),
+    ],
+)
 def test_killed_inside_an_atomic_write(reference, tmp_path, target, nth, how):
     """SIGKILL in the middle of writing a file: the file it replaces (if any) is intact,
     the temporary is ignored and cleaned up by the rerun, which ends as an uninterrupted
@@ -273,8 +305,9 @@ def test_killed_inside_an_atomic_write(reference, tmp_path, target, nth, how):
     final.stderr.close()
     assert not [p for p in out.rglob(".*") if p.is_file()]  # temporaries cleaned up
     _assert_bitwise_equal(store.load_dataset(out / "results.nc"), result.results)
-    assert store.load_dataset(out / "indices.nc").drop_attrs().identical(
-        result.indices.drop_attrs())
+    assert (
+        store.load_dataset(out / "indices.nc").drop_attrs().identical(result.indices.drop_attrs())
+    )
 
 
 # A settings study (issue 12) on the synthetic acceptance checks: 4 conditions x 6 settings x
@@ -314,33 +347,54 @@ def test_settings_study_killed_mid_run_resumes_identically(tmp_path):
     finally:
         patch.undo()
     design = build_design(load_study(study))
-    ids = [chunk_id(design.samples.iloc[start:start + 16].reset_index(drop=True))
-           for start in range(0, len(design), 16)]
+    ids = [
+        chunk_id(design.samples.iloc[start : start + 16].reset_index(drop=True))
+        for start in range(0, len(design), 16)
+    ]
     assert len(set(ids)) == 12
 
     out, markers = tmp_path / "out", tmp_path / "markers"
     markers.mkdir()
     chunk_dir = out / "chunks"
-    command = [sys.executable, "-c", _SETTINGS_DRIVER, str(study), str(out), str(markers), "1",
-               str(DELAY)]
-    process = subprocess.Popen(command, env=_env(), start_new_session=True,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    command = [
+        sys.executable,
+        "-c",
+        _SETTINGS_DRIVER,
+        str(study),
+        str(out),
+        str(markers),
+        "1",
+        str(DELAY),
+    ]
+    process = subprocess.Popen(
+        command,
+        env=_env(),
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     _wait(lambda: len(list(chunk_dir.glob("chunk_*.nc"))) >= 4, process)
     assert _kill(process)
     finished = _chunk_files(chunk_dir)
     assert 4 <= len(finished) < 12
     before = markers_per_chunk(markers)
 
-    final = subprocess.run(command[:6] + ["2", str(DELAY)], env=_env(), capture_output=True,
-                           text=True, timeout=120)
+    final = subprocess.run(
+        command[:6] + ["2", str(DELAY)], env=_env(), capture_output=True, text=True, timeout=120
+    )
     assert final.returncode == 0, final.stderr
     counts = markers_per_chunk(markers)
-    assert [name for name in finished if counts[ids[int(name[6:12])]]
-            != before[ids[int(name[6:12])]]] == []  # 0 finished chunks recomputed
+    assert [
+        name for name in finished if counts[ids[int(name[6:12])]] != before[ids[int(name[6:12])]]
+    ] == []  # 0 finished chunks recomputed
     assert set(counts) == set(ids)
     _assert_bitwise_equal(store.load_dataset(out / "results.nc"), reference.results)
-    assert store.load_dataset(out / "settings.nc").drop_attrs().identical(
-        reference.indices.drop_attrs())
+    assert (
+        store.load_dataset(out / "settings.nc")
+        .drop_attrs()
+        .identical(reference.indices.drop_attrs())
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -369,8 +423,11 @@ heave_amplitude = { low = 3, high = 9 }
 [analysis]
 num_resamples = 10
 """
-STOP_RANGES = {"phase_deg": (0.0, 360.0), "water_depth": (1000.0, 3000.0),
-               "heave_amplitude": (3.0, 9.0)}
+STOP_RANGES = {
+    "phase_deg": (0.0, 360.0),
+    "water_depth": (1000.0, 3000.0),
+    "heave_amplitude": (3.0, 9.0),
+}
 STOP_CHUNKS = 32
 STOP_DELAY = 0.05
 
@@ -389,10 +446,23 @@ if __name__ == "__main__":
 
 
 def _stop_driver(study: Path, out: Path, markers: Path, n_jobs: int) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-c", _STOP_DRIVER, str(study), str(out),
-                             str(markers), str(n_jobs), str(STOP_DELAY)],
-                            env=_env(), start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            _STOP_DRIVER,
+            str(study),
+            str(out),
+            str(markers),
+            str(n_jobs),
+            str(STOP_DELAY),
+        ],
+        env=_env(),
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def test_killed_while_extending_the_design_resumes_without_recomputing(tmp_path, monkeypatch):
@@ -402,13 +472,14 @@ def test_killed_while_extending_the_design_resumes_without_recomputing(tmp_path,
     results, indices and convergence of an uninterrupted run."""
     study = tmp_path / "stop.toml"
     study.write_text(STOP_STUDY)
-    monkeypatch.setattr(pipeline, "simulate", functools.partial(
-        evaluators.ishigami_simulate, ranges=STOP_RANGES))
+    monkeypatch.setattr(
+        pipeline, "simulate", functools.partial(evaluators.ishigami_simulate, ranges=STOP_RANGES)
+    )
     reference = run_study(study, tmp_path / "reference", progress=False)
     assert reference.indices.attrs["stop_reason"] == "max_n"
     assert reference.indices.attrs["stop_stages"] == "16, 32, 64, 128, 256"
     design = build_design(load_study(study), n=256)
-    bounds = chunk_bounds(len(design), 40, [80 * 2 ** k for k in range(5)])
+    bounds = chunk_bounds(len(design), 40, [80 * 2**k for k in range(5)])
     ids = [chunk_id(design.samples.iloc[a:b].reset_index(drop=True)) for a, b in bounds]
     assert len(ids) == len(set(ids)) == STOP_CHUNKS
 
@@ -421,14 +492,15 @@ def test_killed_while_extending_the_design_resumes_without_recomputing(tmp_path,
     kills = []
     for round_, target in enumerate(sorted(rng.integers(3, STOP_CHUNKS + 1, size=3))):
         process = _stop_driver(study, out, markers, 1 + round_ % 2)
-        _wait(lambda: len(list(chunk_dir.glob("chunk_*.nc"))) >= target, process)
+        _wait(lambda: len(list(chunk_dir.glob("chunk_*.nc"))) >= target, process)  # noqa: B023
         time.sleep(rng.uniform(0.0, 3 * STOP_DELAY))
         if _kill(process):
             kills.append(len(_chunk_files(chunk_dir)))
         for info in scan_chunks(chunk_dir):  # nothing half-written, nothing foreign
-            _assert_bitwise_equal(store.load_dataset(info.path),
-                                  store.load_dataset(reference.out_dir / "chunks"
-                                                     / info.path.name))
+            _assert_bitwise_equal(
+                store.load_dataset(info.path),
+                store.load_dataset(reference.out_dir / "chunks" / info.path.name),
+            )
         now, counts = _chunk_files(chunk_dir), markers_per_chunk(markers)
         for name, stat in finished.items():
             assert now[name] == stat, f"{name} was rewritten after round {round_}"
@@ -443,8 +515,9 @@ def test_killed_while_extending_the_design_resumes_without_recomputing(tmp_path,
     assert "warning" not in final.stderr.read().lower()
     final.stderr.close()
     counts = markers_per_chunk(markers)
-    recomputed = [name for name, n in evaluations_when_finished.items()
-                  if counts[ids[int(name[6:12])]] != n]
+    recomputed = [
+        name for name, n in evaluations_when_finished.items() if counts[ids[int(name[6:12])]] != n
+    ]
     assert recomputed == []  # 0 finished chunks recomputed
     assert set(counts) == set(ids)
     for name in ("results.nc", "indices.nc", "convergence.nc"):

@@ -21,13 +21,18 @@ import pandas as pd
 import pytest
 
 import recoil_uq
-from recoil_uq.model.factors import FACTORS as ALL_FACTORS, MIN_ANNULUS_GAP
-from recoil_uq.model.metrics import METRICS as ALL_METRICS, metrics_of
+from recoil_uq.model.factors import FACTORS as ALL_FACTORS
+from recoil_uq.model.factors import MIN_ANNULUS_GAP
+from recoil_uq.model.metrics import METRICS as ALL_METRICS
+from recoil_uq.model.metrics import metrics_of
 
 #: The float outputs of the paper's formulation that every solved sample has (event times,
 #: NaN when the event does not happen, excepted).
-METRICS = tuple(name for name in metrics_of("wang_gao_2019")
-                if ALL_METRICS[name].kind == "scalar" and not ALL_METRICS[name].event)
+METRICS = tuple(
+    name
+    for name in metrics_of("wang_gao_2019")
+    if ALL_METRICS[name].kind == "scalar" and not ALL_METRICS[name].event
+)
 
 DURATION = 5.0
 #: No clearance of a successful sample is this large, even with the inputs beyond §7 of
@@ -62,14 +67,19 @@ IMPOSSIBLE = {
 
 _LATIN = (((-1, -1), (0, 1), (1, 0)), ((-1, 0), (0, -1), (1, 1)), ((-1, 1), (0, 0), (1, -1)))
 VARIANTS = list(itertools.product(("linear", "nonlinear"), (True, False), ("printed", "darcy")))
-COMBOS = [(dat, drag, mud, float(fs), float(ff))
-          for i, (dat, drag, mud) in enumerate(VARIANTS) for fs, ff in _LATIN[i % 3]]
+COMBOS = [
+    (dat, drag, mud, float(fs), float(ff))
+    for i, (dat, drag, mud) in enumerate(VARIANTS)
+    for fs, ff in _LATIN[i % 3]
+]
 
 
 def corners() -> pd.DataFrame:
     """The 2^7 corners of the §7 box (the phase at 0 and just below 360)."""
-    ends = [(f.low, f.high if f.high_inclusive else np.nextafter(f.high, -np.inf))
-            for f in (FACTORS[name] for name in FACTOR_NAMES)]
+    ends = [
+        (f.low, f.high if f.high_inclusive else np.nextafter(f.high, -np.inf))
+        for f in (FACTORS[name] for name in FACTOR_NAMES)
+    ]
     return pd.DataFrame(list(itertools.product(*ends)), columns=list(FACTOR_NAMES))
 
 
@@ -82,8 +92,9 @@ def fuzz_samples(rng: np.random.Generator, n: int) -> pd.DataFrame:
         kind = rng.choice(4, p=(0.45, 0.25, 0.20, 0.10), size=n)
         high = factor.high if factor.high_inclusive else np.nextafter(factor.high, -np.inf)
         values = rng.uniform(factor.low, factor.high, n)
-        edges = np.array([factor.low, high, np.nextafter(factor.low, np.inf),
-                          np.nextafter(high, -np.inf)])
+        edges = np.array(
+            [factor.low, high, np.nextafter(factor.low, np.inf), np.nextafter(high, -np.inf)]
+        )
         values = np.where(kind == 1, rng.choice(edges, n), values)
         (a, b), (c, d) = BEYOND[name]
         beyond = np.where(rng.random(n) < 0.5, rng.uniform(a, b, n), rng.uniform(c, d, n))
@@ -95,10 +106,13 @@ def fuzz_samples(rng: np.random.Generator, n: int) -> pd.DataFrame:
     closing = rng.random(n)
     annulus = (outer - PIPE) / 2.0
     wall = columns["riser_wall_thickness"]
-    wall = np.where(closing < 0.02, outer / 2.0, wall)                       # no bore at all
-    wall = np.where((closing >= 0.02) & (closing < 0.04), annulus, wall)     # bore = pipe
-    wall = np.where((closing >= 0.04) & (closing < 0.06),                    # a hair wider
-                    np.nextafter(annulus, -np.inf), wall)
+    wall = np.where(closing < 0.02, outer / 2.0, wall)  # no bore at all
+    wall = np.where((closing >= 0.02) & (closing < 0.04), annulus, wall)  # bore = pipe
+    wall = np.where(
+        (closing >= 0.04) & (closing < 0.06),  # a hair wider
+        np.nextafter(annulus, -np.inf),
+        wall,
+    )
     columns["riser_wall_thickness"] = wall
     return pd.DataFrame(columns)
 
@@ -108,10 +122,16 @@ def impossible(samples: pd.DataFrame) -> np.ndarray:
     the narrowest annulus the mud model takes, MIN_ANNULUS_GAP)."""
     s = {name: samples[name].to_numpy() for name in FACTOR_NAMES}
     inner = s["riser_outer_diameter"] - 2.0 * s["riser_wall_thickness"]
-    return ((s["water_depth"] <= 0) | (s["heave_amplitude"] < 0) | (s["heave_frequency"] <= 0)
-            | (s["dat_stiffness_factor"] <= 0) | (s["riser_outer_diameter"] <= 0)
-            | (s["riser_wall_thickness"] <= 0) | (inner <= PIPE)
-            | (inner - PIPE < 2 * MIN_ANNULUS_GAP))
+    return (
+        (s["water_depth"] <= 0)
+        | (s["heave_amplitude"] < 0)
+        | (s["heave_frequency"] <= 0)
+        | (s["dat_stiffness_factor"] <= 0)
+        | (s["riser_outer_diameter"] <= 0)
+        | (s["riser_wall_thickness"] <= 0)
+        | (inner <= PIPE)
+        | (inner - PIPE < 2 * MIN_ANNULUS_GAP)
+    )
 
 
 def _batch(index: int) -> pd.DataFrame:
@@ -123,8 +143,10 @@ def _batch(index: int) -> pd.DataFrame:
 def test_the_fuzz_corpus_covers_what_it_claims():
     assert len(COMBOS) * PER_BATCH >= 10_000
     assert {c[0] for c in COMBOS} == {"linear", "nonlinear"}
-    assert {c[1] for c in COMBOS} == {True, False} and {c[2] for c in COMBOS} == {"printed",
-                                                                                "darcy"}
+    assert {c[1] for c in COMBOS} == {True, False} and {c[2] for c in COMBOS} == {
+        "printed",
+        "darcy",
+    }
     assert {(c[3], c[4]) for c in COMBOS} == set(itertools.product((-1.0, 0.0, 1.0), repeat=2))
     for variant in VARIANTS:  # each variant meets every value of each sign
         pairs = [(c[3], c[4]) for c in COMBOS if c[:3] == variant]
@@ -134,18 +156,27 @@ def test_the_fuzz_corpus_covers_what_it_claims():
     assert len(batch.drop_duplicates()) > PER_BATCH - 10
 
 
-@pytest.mark.parametrize("index, combo", list(enumerate(COMBOS)),
-                         ids=[f"{d}-drag{int(g)}-{m}-s{int(a):+d}{int(b):+d}"
-                              for d, g, m, a, b in COMBOS])
+@pytest.mark.parametrize(
+    "index, combo",
+    list(enumerate(COMBOS)),
+    ids=[f"{d}-drag{int(g)}-{m}-s{int(a):+d}{int(b):+d}" for d, g, m, a, b in COMBOS],
+)
 def test_every_sample_is_solved_or_flagged(index, combo):
     dat, drag, mud, friction_sign, frontal_sign = combo
     samples = _batch(index)
     margin = 0.25
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        ds = recoil_uq.simulate(samples, duration=DURATION, dat_model=dat, drag=drag,
-                                mud_friction=mud, mud_friction_sign=friction_sign,
-                                frontal_force_sign=frontal_sign, collision_margin=margin)
+        ds = recoil_uq.simulate(
+            samples,
+            duration=DURATION,
+            dat_model=dat,
+            drag=drag,
+            mud_friction=mud,
+            mud_friction_sign=friction_sign,
+            frontal_force_sign=frontal_sign,
+            collision_margin=margin,
+        )
     assert not caught, {str(w.message) for w in caught}  # no warning escapes either
 
     assert ds.sizes["sample"] == len(samples)
@@ -173,7 +204,7 @@ def test_every_sample_is_solved_or_flagged(index, combo):
     assert np.isfinite(periods[ok]).all() and (periods[ok] > 0).all()
     get = {name: ds[name].values[ok] for name in METRICS}
     for name in ("max_clearance", "min_clearance", "final_clearance"):  # plausible, even
-        assert (np.abs(get[name]) < CLEARANCE_BOUND).all(), name         # beyond §7
+        assert (np.abs(get[name]) < CLEARANCE_BOUND).all(), name  # beyond §7
     tol = 1e-9 * (1.0 + np.abs(get["max_clearance"]))
     assert (get["min_clearance"] <= get["final_clearance"] + tol).all()
     assert (get["final_clearance"] <= get["max_clearance"] + tol).all()
@@ -191,8 +222,14 @@ def test_a_sample_does_not_depend_on_its_batch():
     """Rows of a fuzz batch solved in a batch of their own give the same bits."""
     samples = _batch(3)
     dat, drag, mud, fs, ff = COMBOS[3]
-    options = dict(duration=DURATION, dat_model="nonlinear", drag=drag, mud_friction=mud,
-                   mud_friction_sign=fs, frontal_force_sign=ff)
+    options = dict(
+        duration=DURATION,
+        dat_model="nonlinear",
+        drag=drag,
+        mud_friction=mud,
+        mud_friction_sign=fs,
+        frontal_force_sign=ff,
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         whole = recoil_uq.simulate(samples, **options)
@@ -201,7 +238,7 @@ def test_a_sample_does_not_depend_on_its_batch():
     assert (whole["status"].values[rows] != "ok").any() and (part["status"] == "ok").any()
     for name in part.data_vars:
         mine, theirs = part[name].values, whole[name].values[rows]
-        if mine.dtype.kind == "U":       # the width of a string array is its longest entry
+        if mine.dtype.kind == "U":  # the width of a string array is its longest entry
             assert mine.tolist() == theirs.tolist(), name
         else:
             assert mine.tobytes() == theirs.tobytes(), name
@@ -213,18 +250,27 @@ def test_no_runtime_warning_escapes_for_a_stroked_out_sample():
     outcome (model-spec-engineering E4.4): solved, flagged, no warning."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        ds = recoil_uq.simulate({"phase_deg": [254.4387136106123],
-                                 "heave_amplitude": [9.719725501536924],
-                                 "dat_stiffness_factor": [17.594315195747342]},
-                                duration=5.0, time_step=0.05, dat_model="nonlinear")
+        ds = recoil_uq.simulate(
+            {
+                "phase_deg": [254.4387136106123],
+                "heave_amplitude": [9.719725501536924],
+                "dat_stiffness_factor": [17.594315195747342],
+            },
+            duration=5.0,
+            time_step=0.05,
+            dat_model="nonlinear",
+        )
     assert ds["status"].values[0] == "ok" and ds["stroke_out"].values[0]
 
 
 _ANNULUS = (0.5334 - PIPE) / 2.0  # base riser: the wall that leaves no annulus
 
 
-@pytest.mark.parametrize("gap", [np.nextafter(_ANNULUS, -np.inf), _ANNULUS - 1e-9,
-                                 _ANNULUS - 1e-4], ids=["1ulp", "1nm", "0.1mm"])
+@pytest.mark.parametrize(
+    "gap",
+    [np.nextafter(_ANNULUS, -np.inf), _ANNULUS - 1e-9, _ANNULUS - 1e-4],
+    ids=["1ulp", "1nm", "0.1mm"],
+)
 @pytest.mark.parametrize("drag", [True, False], ids=["drag", "nodrag"])
 def test_a_nearly_closed_annulus_is_flagged(gap, drag):
     """Found by this fuzz: a bore barely wider than the drill pipe (only beyond §7) came back

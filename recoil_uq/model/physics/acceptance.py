@@ -5,7 +5,7 @@ Pure functions of per-sample arrays. A check passes when its signed margin is >=
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -14,9 +14,16 @@ from recoil_uq.model.metrics import CHECKS
 __all__ = ["MARGIN_SIGN", "acceptance"]
 
 #: +1: margin = value − limit (a lower bound), −1: margin = limit − value (an upper bound).
-MARGIN_SIGN = {"clearance": 1.0, "stroke_up": -1.0, "stroke_down": 1.0, "max_tension": -1.0,
-               "min_tension": 1.0, "effective_tension": 1.0, "connected_tension": 1.0,
-               "lmrp_velocity": -1.0}
+MARGIN_SIGN = {
+    "clearance": 1.0,
+    "stroke_up": -1.0,
+    "stroke_down": 1.0,
+    "max_tension": -1.0,
+    "min_tension": 1.0,
+    "effective_tension": 1.0,
+    "connected_tension": 1.0,
+    "lmrp_velocity": -1.0,
+}
 
 
 def acceptance(values: Mapping[str, np.ndarray], limits: Mapping[str, np.ndarray]) -> dict:
@@ -85,7 +92,7 @@ def acceptance(values: Mapping[str, np.ndarray], limits: Mapping[str, np.ndarray
         value = np.asarray(values[value_name], dtype=float)
         limit = np.broadcast_to(np.asarray(limits[check], dtype=float), value.shape)
         margin = MARGIN_SIGN[check] * (value - limit)
-        passed = margin >= 0.0                       # NaN compares False: a failed value fails
+        passed = margin >= 0.0  # NaN compares False: a failed value fails
         out[f"limit_{check}"] = np.array(limit, dtype=float)
         out[f"margin_{check}"] = margin
         out[f"pass_{check}"] = passed

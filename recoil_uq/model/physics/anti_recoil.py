@@ -55,8 +55,12 @@ def valve_coefficient(orifice_diameter, parameters: RecoilParameters):
     """
     p = parameters
     area = 0.25 * np.pi * np.asarray(orifice_diameter, dtype=float) ** 2
-    return (p.tensioner_units * p.oil_density * p.rod_end_area**3
-            / (2.0 * p.orifice_discharge_coefficient**2 * area**2))
+    return (
+        p.tensioner_units
+        * p.oil_density
+        * p.rod_end_area**3
+        / (2.0 * p.orifice_discharge_coefficient**2 * area**2)
+    )
 
 
 def closure(t, delay, ramp):

@@ -12,8 +12,9 @@ import numpy as np
 __all__ = ["block_drag_coefficient", "drag_force"]
 
 
-def block_drag_coefficient(water_depth, riser_outer_diameter, seawater_density,
-                           tangential_drag_coefficient):
+def block_drag_coefficient(
+    water_depth, riser_outer_diameter, seawater_density, tangential_drag_coefficient
+):
     r"""Quadratic drag coefficient of one riser block of length L/3, Eq. (8) of [1]_.
 
     The tangential (skin) drag on the outer surface ``π·Dro·L/3`` of a block, with dynamic
@@ -58,8 +59,15 @@ def block_drag_coefficient(water_depth, riser_outer_diameter, seawater_density,
     >>> round(float(c), 1)
     12882.1
     """
-    return (0.5 * np.pi * seawater_density * np.asarray(riser_outer_diameter)
-            * tangential_drag_coefficient * np.asarray(water_depth) / 3.0)
+    return (
+        0.5
+        * np.pi
+        * seawater_density
+        * np.asarray(riser_outer_diameter)
+        * tangential_drag_coefficient
+        * np.asarray(water_depth)
+        / 3.0
+    )
 
 
 def drag_force(velocity, coefficient):

@@ -140,20 +140,28 @@ class MudColumn:
     0.17952
     """
 
-    length: np.ndarray          #: riser length L [m], shape (n,)
-    area: np.ndarray            #: flow area A = Aa + Ain [m²], shape (n,)
+    length: np.ndarray  #: riser length L [m], shape (n,)
+    area: np.ndarray  #: flow area A = Aa + Ain [m²], shape (n,)
     reynolds_per_velocity: np.ndarray  #: D/ν of each wall and fluid [s/m], (3, 2, n)
-    laminar_force: np.ndarray   #: wall area × ρ × 64ν/(D·D_eff) [N·s/m²], (3, 2, n)
+    laminar_force: np.ndarray  #: wall area × ρ × 64ν/(D·D_eff) [N·s/m²], (3, 2, n)
     roughness_term: np.ndarray  #: (ε/3.7)^1.11 of each wall, (3, 1, 1)
-    force_per_dynamic: np.ndarray  #: wall area × ρ / D_eff [kg/m⁴], (3, 2, n): force = that·f·v²·L_fluid
+    force_per_dynamic: (
+        np.ndarray
+    )  #: wall area × ρ / D_eff [kg/m⁴], (3, 2, n): force = that·f·v²·L_fluid
     frontal_coefficient: np.ndarray  #: ½·ρm·A [kg/m], (n,)
-    drive_per_length: np.ndarray     #: (ρm − ρw)·g·A [N/m], (n,)
-    mass_water: np.ndarray      #: ρw·A [kg/m], (n,)
-    mass_excess: np.ndarray     #: (ρm − ρw)·A [kg/m], (n,)
+    drive_per_length: np.ndarray  #: (ρm − ρw)·g·A [N/m], (n,)
+    mass_water: np.ndarray  #: ρw·A [kg/m], (n,)
+    mass_excess: np.ndarray  #: (ρm − ρw)·A [kg/m], (n,)
 
     @classmethod
-    def build(cls, water_depth, riser_inner_diameter, parameters: RecoilParameters,
-              friction: str = "printed", mud_density=None) -> "MudColumn":
+    def build(
+        cls,
+        water_depth,
+        riser_inner_diameter,
+        parameters: RecoilParameters,
+        friction: str = "printed",
+        mud_density=None,
+    ) -> MudColumn:
         r"""Constants of the column for each sample (model-spec §4).
 
         Parameters
@@ -209,27 +217,35 @@ class MudColumn:
         length, d_ri, rho_m = np.broadcast_arrays(
             np.atleast_1d(np.asarray(water_depth, dtype=float)),
             np.atleast_1d(np.asarray(riser_inner_diameter, dtype=float)),
-            np.atleast_1d(np.asarray(p.mud_density if mud_density is None else mud_density,
-                                     dtype=float)))
+            np.atleast_1d(
+                np.asarray(p.mud_density if mud_density is None else mud_density, dtype=float)
+            ),
+        )
         d_so, d_si = p.drill_pipe_outer_diameter, p.drill_pipe_inner_diameter
         annulus = 0.25 * np.pi * (d_ri**2 - d_so**2)
         bore = 0.25 * np.pi * d_si**2
         hydraulic = d_ri - d_so
         annulus_scale = {"printed": 1.0, "darcy": 2.0}[friction]
         ones = np.ones_like(length)
-        diameter = np.stack([hydraulic, hydraulic, d_si * ones])            # (3, n)
-        effective = np.stack([annulus_scale * hydraulic, annulus_scale * hydraulic, 2.0 * d_si * ones])
+        diameter = np.stack([hydraulic, hydraulic, d_si * ones])  # (3, n)
+        effective = np.stack(
+            [annulus_scale * hydraulic, annulus_scale * hydraulic, 2.0 * d_si * ones]
+        )
         wall_area = np.stack([annulus, annulus, bore * ones])
         viscosity = np.array([p.seawater_viscosity, p.mud_viscosity])[None, :, None]
         density = np.stack([np.full_like(rho_m, p.seawater_density), rho_m])[None]
-        roughness = np.array([p.riser_inner_roughness, p.drill_pipe_outer_roughness,
-                              p.drill_pipe_inner_roughness])[:, None, None]
+        roughness = np.array(
+            [p.riser_inner_roughness, p.drill_pipe_outer_roughness, p.drill_pipe_inner_roughness]
+        )[:, None, None]
         area = annulus + bore
         return cls(
             length=length,
             area=area,
             reynolds_per_velocity=diameter[:, None, :] / viscosity,
-            laminar_force=(wall_area / effective)[:, None, :] * density * 64.0 * viscosity
+            laminar_force=(wall_area / effective)[:, None, :]
+            * density
+            * 64.0
+            * viscosity
             / diameter[:, None, :],
             roughness_term=(roughness / 3.7) ** 1.11,
             force_per_dynamic=(wall_area / effective)[:, None, :] * density,
@@ -239,10 +255,14 @@ class MudColumn:
             mass_excess=(rho_m - p.seawater_density) * area,
         )
 
-    def subset(self, index) -> "MudColumn":
+    def subset(self, index) -> MudColumn:
         """The same column constants for the samples ``index`` only (an index or mask into n)."""
-        return MudColumn(**{name: value if name == "roughness_term" else value[..., index]
-                            for name, value in self.__dict__.items()})
+        return MudColumn(
+            **{
+                name: value if name == "roughness_term" else value[..., index]
+                for name, value in self.__dict__.items()
+            }
+        )
 
     def _wall_coefficients(self, velocity):
         """Wall force per velocity and fluid length, (3, 2, n) [N·s/m²], computed in place."""
@@ -253,7 +273,7 @@ class MudColumn:
         np.divide(6.9, work, out=work)
         work += self.roughness_term
         np.log10(work, out=work)
-        np.square(work, out=work)                      # (1.8·log10(...))² = 1/f, up to 1.8²
+        np.square(work, out=work)  # (1.8·log10(...))² = 1/f, up to 1.8²
         np.divide(self.force_per_dynamic, work, out=work)
         work *= speed / 1.8**2
         np.copyto(work, self.laminar_force, where=laminar)
@@ -362,7 +382,9 @@ class MudColumn:
         water, mud = lengths
         active = mud > 0.0
         riser_wall = velocity * (c[0, 0] * water + c[0, 1] * mud)
-        total = velocity * ((c[0, 0] + c[1, 0] + c[2, 0]) * water + (c[0, 1] + c[1, 1] + c[2, 1]) * mud)
+        total = velocity * (
+            (c[0, 0] + c[1, 0] + c[2, 0]) * water + (c[0, 1] + c[1, 1] + c[2, 1]) * mud
+        )
         frontal = self.frontal_coefficient * velocity * np.abs(velocity) * active
         mass = self.mass_water * self.length + self.mass_excess * mud
         acceleration = (self.drive_per_length * mud - total - frontal) / mass * active
@@ -433,9 +455,10 @@ class MudColumn:
         frontal = self.frontal_coefficient * velocity * np.abs(velocity) * active
         mass_mud = (self.mass_water + self.mass_excess) * mud
         acceleration = (drive - wall_water - wall_mud - frontal) / (
-            self.mass_water * water + mass_mud)
-        above = self.mass_water * water * acceleration + wall_water    # seawater share
-        below = drive - mass_mud * acceleration - wall_mud             # mud share
+            self.mass_water * water + mass_mud
+        )
+        above = self.mass_water * water * acceleration + wall_water  # seawater share
+        below = drive - mass_mud * acceleration - wall_mud  # mud share
         out = []
         with np.errstate(invalid="ignore", divide="ignore"):
             for x in depths:

@@ -16,8 +16,14 @@ import numpy as np
 
 from recoil_uq.model.params import RecoilParameters
 
-__all__ = ["RiserProperties", "riser_properties", "inertia_masses", "INERTIAS",
-           "stiffness_matrix", "mass_matrix"]
+__all__ = [
+    "RiserProperties",
+    "riser_properties",
+    "inertia_masses",
+    "INERTIAS",
+    "stiffness_matrix",
+    "mass_matrix",
+]
 
 #: The inertia options of model-spec-engineering E4.3.
 INERTIAS = ("submerged", "dry", "dry_contents")
@@ -26,19 +32,20 @@ INERTIAS = ("submerged", "dry", "dry_contents")
 class RiserProperties(NamedTuple):
     """Derived riser quantities (model-spec §2); each an array over samples."""
 
-    steel_area: np.ndarray            #: A_s = π/4 (Dro² − Dri²) [m²]
-    axial_rigidity: np.ndarray        #: EA [N]
-    line_mass: np.ndarray             #: M_line = ms·L + mb·Lb, in seawater [kg]
+    steel_area: np.ndarray  #: A_s = π/4 (Dro² − Dri²) [m²]
+    axial_rigidity: np.ndarray  #: EA [N]
+    line_mass: np.ndarray  #: M_line = ms·L + mb·Lb, in seawater [kg]
     wet_weight_per_length: np.ndarray  #: w = M_line·g / L [N/m]
-    top_tension: np.ndarray           #: F0 = (1 + γ)·w·L [N]
-    static_elongation: np.ndarray     #: ΔL = (F0·L − w·L²/2) / EA, Eq. (C-3) [m]
+    top_tension: np.ndarray  #: F0 = (1 + γ)·w·L [N]
+    static_elongation: np.ndarray  #: ΔL = (F0·L − w·L²/2) / EA, Eq. (C-3) [m]
     equivalent_stiffness: np.ndarray  #: Ke, Eq. (C-5) [N/m]
-    spring_stiffness: np.ndarray      #: Kr = 2·Ke, each of the two riser springs, Eq. (C-8) [N/m]
-    block_masses: np.ndarray          #: (m1, m2, m3), Eq. (6), shape (3, n) [kg]
+    spring_stiffness: np.ndarray  #: Kr = 2·Ke, each of the two riser springs, Eq. (C-8) [N/m]
+    block_masses: np.ndarray  #: (m1, m2, m3), Eq. (6), shape (3, n) [kg]
 
 
-def riser_properties(water_depth, riser_outer_diameter, riser_inner_diameter,
-                     parameters: RecoilParameters) -> RiserProperties:
+def riser_properties(
+    water_depth, riser_outer_diameter, riser_inner_diameter, parameters: RecoilParameters
+) -> RiserProperties:
     r"""Masses, axial stiffness and static stretch of the riser for each sample.
 
     Eq. (6) and Appendix C of [1]_ as model-spec §2 reads them. All arguments broadcast, so
@@ -102,8 +109,11 @@ def riser_properties(water_depth, riser_outer_diameter, riser_inner_diameter,
     """
     p = parameters
     length = np.asarray(water_depth, dtype=float)
-    steel_area = 0.25 * np.pi * (np.asarray(riser_outer_diameter) ** 2
-                                 - np.asarray(riser_inner_diameter) ** 2)
+    steel_area = (
+        0.25
+        * np.pi
+        * (np.asarray(riser_outer_diameter) ** 2 - np.asarray(riser_inner_diameter) ** 2)
+    )
     axial_rigidity = p.steel_modulus * steel_area
     mass_per_length = (p.steel_density - p.seawater_density) * steel_area
     line_mass = mass_per_length * length + p.buoyancy_mass_per_length * p.buoyancy_length
@@ -111,17 +121,33 @@ def riser_properties(water_depth, riser_outer_diameter, riser_inner_diameter,
     gamma = p.over_tension_coefficient
     top_tension = (1.0 + gamma) * weight_per_length * length
     elongation = (top_tension * length - 0.5 * weight_per_length * length**2) / axial_rigidity
-    equivalent = ((gamma**2 + gamma + 1.0 / 3.0) / (gamma**2 + gamma + 0.25)
-                  * axial_rigidity / length)
+    equivalent = (
+        (gamma**2 + gamma + 1.0 / 3.0) / (gamma**2 + gamma + 0.25) * axial_rigidity / length
+    )
     third = line_mass / 3.0
     masses = np.stack([third + p.tensioner_mass, third, third + p.lmrp_mass])
-    return RiserProperties(steel_area, axial_rigidity, line_mass, weight_per_length,
-                           top_tension, elongation, equivalent, 2.0 * equivalent, masses)
+    return RiserProperties(
+        steel_area,
+        axial_rigidity,
+        line_mass,
+        weight_per_length,
+        top_tension,
+        elongation,
+        equivalent,
+        2.0 * equivalent,
+        masses,
+    )
 
 
-def inertia_masses(riser: RiserProperties, water_depth, riser_outer_diameter,
-                   riser_inner_diameter, mud_density, parameters: RecoilParameters,
-                   inertia: str = "submerged") -> np.ndarray:
+def inertia_masses(
+    riser: RiserProperties,
+    water_depth,
+    riser_outer_diameter,
+    riser_inner_diameter,
+    mud_density,
+    parameters: RecoilParameters,
+    inertia: str = "submerged",
+) -> np.ndarray:
     r"""Block masses (m1, m2, m3) of an ``inertia`` option (model-spec-engineering E4.3).
 
     ``"submerged"`` is the paper's Eq. (6) of [1]_, ``riser.block_masses``. ``"dry"`` carries
@@ -189,10 +215,19 @@ def inertia_masses(riser: RiserProperties, water_depth, riser_outer_diameter,
         return riser.block_masses
     p = parameters
     length = np.asarray(water_depth, dtype=float)
-    line = p.steel_density * riser.steel_area * length + p.buoyancy_mass_per_length * p.buoyancy_length
+    line = (
+        p.steel_density * riser.steel_area * length + p.buoyancy_mass_per_length * p.buoyancy_length
+    )
     if inertia == "dry_contents":
-        flow_area = 0.25 * np.pi * (np.asarray(riser_inner_diameter) ** 2
-                                    - p.drill_pipe_outer_diameter**2 + p.drill_pipe_inner_diameter**2)
+        flow_area = (
+            0.25
+            * np.pi
+            * (
+                np.asarray(riser_inner_diameter) ** 2
+                - p.drill_pipe_outer_diameter**2
+                + p.drill_pipe_inner_diameter**2
+            )
+        )
         line = line + np.asarray(mud_density) * flow_area * length
     elif inertia != "dry":
         raise ValueError(f"inertia {inertia!r}: allowed: {', '.join(map(repr, INERTIAS))}")
@@ -244,7 +279,9 @@ def stiffness_matrix(top_stiffness, spring_stiffness) -> np.ndarray:
     >>> k.shape, float(k[0, 0, 0]), float(k[0, 1, 1])
     ((1, 3, 3), 6778721.2, 12659388.0)
     """
-    kt, kr = np.broadcast_arrays(np.asarray(top_stiffness, float), np.asarray(spring_stiffness, float))
+    kt, kr = np.broadcast_arrays(
+        np.asarray(top_stiffness, float), np.asarray(spring_stiffness, float)
+    )
     k = np.zeros(kt.shape + (3, 3))
     k[..., 0, 0] = kt + kr
     k[..., 0, 1] = k[..., 1, 0] = -kr

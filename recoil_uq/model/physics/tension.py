@@ -1,4 +1,6 @@
-"""Force balance: weights, the tension setting and the tensioner given by it (model-spec-engineering E2-E5).
+"""Force balance: weights, the tension setting and the tensioner given by it.
+
+model-spec-engineering E2-E5.
 
 Pure per-sample functions of numpy arrays (they broadcast over samples), so a compiled kernel
 can take them over. Forces upward positive, tensions positive, ``xp`` the piston displacement
@@ -19,12 +21,21 @@ from typing import NamedTuple
 import numpy as np
 
 from recoil_uq.model.params import RecoilParameters
-from recoil_uq.model.physics.tensioner import (continued_gas_law, gas_law_force,
-                                               gas_law_stiffness)
+from recoil_uq.model.physics.tensioner import continued_gas_law, gas_law_force, gas_law_stiffness
 
-__all__ = ["Weights", "weights", "bore_area", "reference_top_tension", "rod_end_precharge",
-           "gas_force", "gas_stiffness", "GasSpring", "connected_state", "equilibrium_piston",
-           "BISECTIONS"]
+__all__ = [
+    "Weights",
+    "weights",
+    "bore_area",
+    "reference_top_tension",
+    "rod_end_precharge",
+    "gas_force",
+    "gas_stiffness",
+    "GasSpring",
+    "connected_state",
+    "equilibrium_piston",
+    "BISECTIONS",
+]
 
 #: Bisection steps of the monotone root finders (E5): the bracket shrinks by 2**-100.
 BISECTIONS = 100
@@ -33,10 +44,10 @@ BISECTIONS = 100
 class Weights(NamedTuple):
     """Submerged weights of the force balance, E2.1 [N], arrays over samples."""
 
-    line: np.ndarray      #: w·L, the riser line
-    lmrp: np.ndarray      #: W_LMRP = MLMRP·g
-    blocks: np.ndarray    #: (W1, W2, W3), shape (3, n)
-    total: np.ndarray     #: W_tot = w·L + W_LMRP
+    line: np.ndarray  #: w·L, the riser line
+    lmrp: np.ndarray  #: W_LMRP = MLMRP·g
+    blocks: np.ndarray  #: (W1, W2, W3), shape (3, n)
+    total: np.ndarray  #: W_tot = w·L + W_LMRP
 
 
 def weights(line_mass, parameters: RecoilParameters) -> Weights:
@@ -119,8 +130,15 @@ def bore_area(riser_inner_diameter):
     return 0.25 * np.pi * np.asarray(riser_inner_diameter, dtype=float) ** 2
 
 
-def reference_top_tension(basis, weight: Weights, mud_density, riser_inner_diameter,
-                          water_depth, top_tension_paper, parameters: RecoilParameters):
+def reference_top_tension(
+    basis,
+    weight: Weights,
+    mud_density,
+    riser_inner_diameter,
+    water_depth,
+    top_tension_paper,
+    parameters: RecoilParameters,
+):
     r"""Reference top tension T_ref of a tension basis (model-spec-engineering E2.2).
 
     Parameters
@@ -182,8 +200,12 @@ def reference_top_tension(basis, weight: Weights, mud_density, riser_inner_diame
     if basis == "wang_gao_2019":
         return np.asarray(top_tension_paper, dtype=float)
     if basis == "rp16q":
-        mud = ((np.asarray(mud_density) - p.seawater_density) * p.gravity
-               * bore_area(riser_inner_diameter) * np.asarray(water_depth))
+        mud = (
+            (np.asarray(mud_density) - p.seawater_density)
+            * p.gravity
+            * bore_area(riser_inner_diameter)
+            * np.asarray(water_depth)
+        )
         minimum = p.weight_tolerance_factor * weight.total + mud
         units = p.tensioner_units
         return minimum * units / (p.ring_reduction_factor * (units - p.tensioners_out_of_service))
@@ -224,8 +246,9 @@ def rod_end_precharge(setting, parameters: RecoilParameters):
     12.953597
     """
     p = parameters
-    return (np.asarray(setting) / p.tensioner_units + p.rear_end_pressure * p.rear_end_area) \
-        / p.rod_end_area
+    return (
+        np.asarray(setting) / p.tensioner_units + p.rear_end_pressure * p.rear_end_area
+    ) / p.rod_end_area
 
 
 def gas_force(xp, precharge, parameters: RecoilParameters):
@@ -363,12 +386,12 @@ class GasSpring(NamedTuple):
     15.042262
     """
 
-    setting: np.ndarray       #: T_set [N]
-    stiffness: np.ndarray     #: k·K0, the stiffness at the setting [N/m]
-    factor: np.ndarray        #: k, dat_stiffness_factor [-]
-    precharge: np.ndarray     #: p_h0 [Pa]
-    low: np.ndarray           #: s_down [m]
-    high: np.ndarray          #: s_up [m]
+    setting: np.ndarray  #: T_set [N]
+    stiffness: np.ndarray  #: k·K0, the stiffness at the setting [N/m]
+    factor: np.ndarray  #: k, dat_stiffness_factor [-]
+    precharge: np.ndarray  #: p_h0 [Pa]
+    low: np.ndarray  #: s_down [m]
+    high: np.ndarray  #: s_up [m]
     nonlinear: bool
 
     def force_and_stiffness(self, xp, parameters: RecoilParameters):
@@ -416,8 +439,9 @@ class GasSpring(NamedTuple):
         """
         if not self.nonlinear:
             return self.setting - self.stiffness * xp, self.stiffness
-        law, stiffness = continued_gas_law(xp, self.low, self.high, parameters.tensioner_units,
-                                           self.precharge, parameters)
+        law, stiffness = continued_gas_law(
+            xp, self.low, self.high, parameters.tensioner_units, self.precharge, parameters
+        )
         return (self.setting + self.factor * (law - self.setting), self.factor * stiffness)
 
     def force(self, xp, parameters: RecoilParameters):
@@ -439,15 +463,21 @@ def _bisect(function, low, high):
 class ConnectedState(NamedTuple):
     """The connected, quasi-static state at the disconnection instant (E5), arrays over samples."""
 
-    piston: np.ndarray          #: xp0 [m]
+    piston: np.ndarray  #: xp0 [m]
     tensioner_force: np.ndarray  #: F_T0 = F_gas(xp0) [N]
-    displacement: np.ndarray    #: u(0), (3, n) [m]
-    velocity: np.ndarray        #: u̇(0), (3, n) [m/s]
-    bop: np.ndarray             #: u_BOP, the LMRP block while connected [m]
+    displacement: np.ndarray  #: u(0), (3, n) [m]
+    velocity: np.ndarray  #: u̇(0), (3, n) [m/s]
+    bop: np.ndarray  #: u_BOP, the LMRP block while connected [m]
 
 
-def connected_state(spring: GasSpring, weight: Weights, riser_stiffness, heave, heave_rate,
-                    parameters: RecoilParameters) -> ConnectedState:
+def connected_state(
+    spring: GasSpring,
+    weight: Weights,
+    riser_stiffness,
+    heave,
+    heave_rate,
+    parameters: RecoilParameters,
+) -> ConnectedState:
     r"""Connected, quasi-static state of the riser at the disconnection instant (E5).
 
     The riser was tensioned with the vessel at its mean position and the piston at
@@ -525,8 +555,11 @@ def connected_state(spring: GasSpring, weight: Weights, riser_stiffness, heave, 
     bop = -(2.0 * spring.setting - weight.line) / kr
     if spring.nonlinear:
         bound = np.abs(heave) + 1e-9
-        xp0 = _bisect(lambda x: x + heave - 2.0 * (spring.force(x, parameters) - spring.setting) / kr,
-                      -bound, bound)
+        xp0 = _bisect(
+            lambda x: x + heave - 2.0 * (spring.force(x, parameters) - spring.setting) / kr,
+            -bound,
+            bound,
+        )
     else:
         xp0 = -heave / (1.0 + 2.0 * spring.stiffness / kr)
     force, stiffness = spring.force_and_stiffness(xp0, parameters)
@@ -537,8 +570,13 @@ def connected_state(spring: GasSpring, weight: Weights, riser_stiffness, heave, 
     rate = -heave_rate / (1.0 + 2.0 * stiffness / kr)
     tension_rate = -stiffness * rate
     zero = np.zeros_like(u1)
-    return ConnectedState(xp0, force, np.stack([u1, u2, u3]),
-                          np.stack([2.0 * tension_rate / kr, tension_rate / kr, zero]), bop)
+    return ConnectedState(
+        xp0,
+        force,
+        np.stack([u1, u2, u3]),
+        np.stack([2.0 * tension_rate / kr, tension_rate / kr, zero]),
+        bop,
+    )
 
 
 def equilibrium_piston(spring: GasSpring, weight: Weights, parameters: RecoilParameters):
@@ -596,5 +634,6 @@ def equilibrium_piston(spring: GasSpring, weight: Weights, parameters: RecoilPar
     if not spring.nonlinear:
         return (spring.setting - weight.total) / spring.stiffness
     reach = 10.0 * (np.abs(spring.low) + np.abs(spring.high)) + np.abs(
-        (spring.setting - weight.total) / spring.stiffness)
+        (spring.setting - weight.total) / spring.stiffness
+    )
     return _bisect(lambda x: weight.total - spring.force(x, parameters), -reach, reach)

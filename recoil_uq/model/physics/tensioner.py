@@ -12,12 +12,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from recoil_uq.model.params import RecoilParameters
 from recoil_uq.errors import ModelError
+from recoil_uq.model.params import RecoilParameters
 
-__all__ = ["gas_volumes", "dat_force", "dat_stiffness", "gas_law_force", "gas_law_stiffness",
-           "continued_gas_law",
-           "linear_dat_stiffness"]
+__all__ = [
+    "gas_volumes",
+    "dat_force",
+    "dat_stiffness",
+    "gas_law_force",
+    "gas_law_stiffness",
+    "continued_gas_law",
+    "linear_dat_stiffness",
+]
 
 
 def gas_volumes(piston_displacement, parameters: RecoilParameters):
@@ -109,8 +115,9 @@ def dat_force(piston_displacement, parameters: RecoilParameters):
     >>> round(float(dat_force(0.0, wang_gao_2019)) / 1e6, 5)
     6.80739
     """
-    return gas_law_force(piston_displacement, parameters.tensioner_count,
-                         parameters.rod_end_pressure, parameters)
+    return gas_law_force(
+        piston_displacement, parameters.tensioner_count, parameters.rod_end_pressure, parameters
+    )
 
 
 def gas_law_force(piston_displacement, units, rod_end_pressure, parameters: RecoilParameters):
@@ -166,33 +173,37 @@ def dat_stiffness(piston_displacement, parameters: RecoilParameters):
     >>> round(float(dat_stiffness(0.0, wang_gao_2019)) / 1e3, 3)
     315.86
     """
-    return gas_law_stiffness(piston_displacement, parameters.tensioner_count,
-                             parameters.rod_end_pressure, parameters)
+    return gas_law_stiffness(
+        piston_displacement, parameters.tensioner_count, parameters.rod_end_pressure, parameters
+    )
 
 
-def gas_law_stiffness(piston_displacement, units, rod_end_pressure,
-                      parameters: RecoilParameters):
+def gas_law_stiffness(piston_displacement, units, rod_end_pressure, parameters: RecoilParameters):
     """Eq. (4), −d/dxp of :func:`gas_law_force`, for ``units`` tensioners [N/m]."""
     p = parameters
     n = p.polytropic_exponent
     rod, rear = gas_volumes(piston_displacement, p)
     with np.errstate(invalid="ignore", divide="ignore"):
         rod_term = rod_end_pressure * p.rod_end_area**2 * p.rod_end_volume**n / rod ** (n + 1)
-        rear_term = p.rear_end_pressure * p.rear_end_area**2 * p.rear_end_volume**n / rear ** (n + 1)
+        rear_term = (
+            p.rear_end_pressure * p.rear_end_area**2 * p.rear_end_volume**n / rear ** (n + 1)
+        )
     stiffness = units * n * (rod_term + rear_term)
     return np.where((rod > 0) & (rear > 0), stiffness, np.nan)
 
 
-def continued_gas_law(piston_displacement, low, high, units, rod_end_pressure,
-                      parameters: RecoilParameters):
+def continued_gas_law(
+    piston_displacement, low, high, units, rod_end_pressure, parameters: RecoilParameters
+):
     """Force [N] and stiffness [N/m] of :func:`gas_law_force` inside the stroke limits
     ``[low, high]`` [m], continued beyond them by its tangent at the limit (C¹;
     model-spec-engineering E4.4)."""
     xp = np.asarray(piston_displacement, dtype=float)
     edge = np.clip(xp, low, high)
     stiffness = gas_law_stiffness(edge, units, rod_end_pressure, parameters)
-    return gas_law_force(edge, units, rod_end_pressure, parameters) - stiffness * (xp - edge), \
-        stiffness
+    return gas_law_force(edge, units, rod_end_pressure, parameters) - stiffness * (
+        xp - edge
+    ), stiffness
 
 
 def linear_dat_stiffness(parameters: RecoilParameters) -> float:
@@ -242,6 +253,8 @@ def linear_dat_stiffness(parameters: RecoilParameters) -> float:
     ends = np.array([-1.0, 1.0]) * parameters.stiffness_piston_range
     stiffness = dat_stiffness(ends, parameters)
     if not np.all(np.isfinite(stiffness)):
-        raise ModelError(f"stiffness_piston_range = {parameters.stiffness_piston_range} m strokes "
-                         "a DAT gas volume out; choose a range inside the cylinder")
+        raise ModelError(
+            f"stiffness_piston_range = {parameters.stiffness_piston_range} m strokes "
+            "a DAT gas volume out; choose a range inside the cylinder"
+        )
     return float(stiffness.max())

@@ -33,12 +33,30 @@ from scipy.integrate import quad
 from recoil_uq.errors import ModelError
 
 __all__ = [
-    "jonswap_spectrum", "jonswap_normalisation", "dnv_peak_enhancement", "SpectrumTable",
-    "HeaveRAO", "SdofRAO", "UnityRAO", "GENERIC_DRILLSHIP_HEAD", "GENERIC_DRILLSHIP_BEAM",
-    "RAO_NAMES", "resolve_rao", "rao_from_columns", "read_rao_csv",
-    "HeaveComponents", "wave_uniforms", "sea_state_violations", "heave_components",
-    "regular_components", "heave_motion", "heave_at_disconnect", "spectral_moment",
-    "significant_heave", "heave_zero_crossing_period", "autocorrelation",
+    "jonswap_spectrum",
+    "jonswap_normalisation",
+    "dnv_peak_enhancement",
+    "SpectrumTable",
+    "HeaveRAO",
+    "SdofRAO",
+    "UnityRAO",
+    "GENERIC_DRILLSHIP_HEAD",
+    "GENERIC_DRILLSHIP_BEAM",
+    "RAO_NAMES",
+    "resolve_rao",
+    "rao_from_columns",
+    "read_rao_csv",
+    "HeaveComponents",
+    "wave_uniforms",
+    "sea_state_violations",
+    "heave_components",
+    "regular_components",
+    "heave_motion",
+    "heave_at_disconnect",
+    "spectral_moment",
+    "significant_heave",
+    "heave_zero_crossing_period",
+    "autocorrelation",
 ]
 
 #: 2π, the period of a phase [rad].
@@ -53,6 +71,7 @@ MAX_DISCONNECT_TIME = 3600.0
 
 # ------------------------------------------------------------------------------ helpers
 
+
 def _freeze(instance, **arrays) -> None:
     """Store read-only float copies on a frozen dataclass (tables are shared constants)."""
     for name, array in arrays.items():
@@ -63,8 +82,9 @@ def _freeze(instance, **arrays) -> None:
 
 def _check_choice(option: str, value, allowed):
     if not isinstance(value, str) or value not in allowed:
-        raise ModelError(f"option {option!r} = {value!r} is not one of "
-                         f"{', '.join(repr(a) for a in allowed)}")
+        raise ModelError(
+            f"option {option!r} = {value!r} is not one of {', '.join(repr(a) for a in allowed)}"
+        )
     return value
 
 
@@ -80,14 +100,17 @@ def _check_band(band) -> tuple[float, float]:
     try:
         low, high = (float(b) for b in band)
     except (TypeError, ValueError):
-        raise ModelError(f"option 'frequency_band' = {band!r} must be (low, high), multiples of "
-                         "the peak frequency") from None
+        raise ModelError(
+            f"option 'frequency_band' = {band!r} must be (low, high), multiples of "
+            "the peak frequency"
+        ) from None
     if not (np.isfinite(high) and 0.0 < low < high):
         raise ModelError(f"option 'frequency_band' = {band!r} must satisfy 0 < low < high (finite)")
     return low, high
 
 
 # --------------------------------------------------------------------------- spectrum (§1)
+
 
 def jonswap_normalisation(peak_enhancement, normalisation: str = "dnv"):
     """Normalising factor A_γ of the JONSWAP spectrum, Eq. (1.3) [-].
@@ -146,8 +169,13 @@ def _exact_normalisation(gamma: float) -> float:
     return 1.0 / (1.0 + below + above)
 
 
-def jonswap_spectrum(frequency, significant_wave_height, peak_period, peak_enhancement=3.3,
-                     normalisation: str = "dnv"):
+def jonswap_spectrum(
+    frequency,
+    significant_wave_height,
+    peak_period,
+    peak_enhancement=3.3,
+    normalisation: str = "dnv",
+):
     """One-sided JONSWAP wave spectrum in the DNV-RP-C205 form, Eqs. (1.1)-(1.4) [m²·s/rad].
 
     Parameters
@@ -198,8 +226,9 @@ def jonswap_spectrum(frequency, significant_wave_height, peak_period, peak_enhan
     peak = TWO_PI / np.asarray(peak_period, dtype=float)
     gamma = np.asarray(peak_enhancement, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        pierson_moskowitz = (5.0 / 16.0 * hs**2 * peak**4 * omega**-5.0
-                             * np.exp(-1.25 * (omega / peak) ** -4.0))
+        pierson_moskowitz = (
+            5.0 / 16.0 * hs**2 * peak**4 * omega**-5.0 * np.exp(-1.25 * (omega / peak) ** -4.0)
+        )
         sigma = np.where(omega <= peak, 0.07, 0.09)
         shape = gamma ** np.exp(-((omega - peak) ** 2) / (2.0 * sigma**2 * peak**2))
         density = jonswap_normalisation(gamma, normalisation) * pierson_moskowitz * shape
@@ -239,7 +268,9 @@ def dnv_peak_enhancement(significant_wave_height, peak_period):
     >>> print(f"{float(dnv_peak_enhancement(2.5, 7.0)):.4f}")
     1.9323
     """
-    r = np.asarray(peak_period, dtype=float) / np.sqrt(np.asarray(significant_wave_height, dtype=float))
+    r = np.asarray(peak_period, dtype=float) / np.sqrt(
+        np.asarray(significant_wave_height, dtype=float)
+    )
     return np.where(r <= 3.6, 5.0, np.where(r < 5.0, np.exp(5.75 - 1.15 * r), 1.0))
 
 
@@ -253,21 +284,29 @@ def _table_columns(option: str, columns) -> list[np.ndarray]:
     lengths = [a.size for a in arrays]
     if any(a.ndim != 1 for a in arrays) or len(set(lengths)) != 1:
         names = ", ".join(name for name, *_ in columns)
-        raise ModelError(f"option '{option}': table {names} must be 1-D of one length (got {lengths})")
+        raise ModelError(
+            f"option '{option}': table {names} must be 1-D of one length (got {lengths})"
+        )
     if lengths[0] < 2:
         raise ModelError(f"option '{option}': table needs at least 2 rows (got {lengths[0]})")
     for (name, _, unit, low, strict), a in zip(columns, arrays):
         bad = np.flatnonzero(~np.isfinite(a) | ((a <= low) if strict else (a < low)))
         if bad.size:
             j = bad[0]
-            rule = "finite" if not np.isfinite(a[j]) else f"{'>' if strict else '>='} {low:g} {unit}"
-            raise ModelError(f"option '{option}': table {name} must be {rule} (row {j + 1}: {a[j]:g})")
+            rule = (
+                "finite" if not np.isfinite(a[j]) else f"{'>' if strict else '>='} {low:g} {unit}"
+            )
+            raise ModelError(
+                f"option '{option}': table {name} must be {rule} (row {j + 1}: {a[j]:g})"
+            )
     name, _, unit, *_ = columns[0]
     steps = np.flatnonzero(np.diff(arrays[0]) <= 0.0)
     if steps.size:
         j = steps[0] + 1
-        raise ModelError(f"option '{option}': table {name} must be strictly increasing (row "
-                         f"{j + 1}: {arrays[0][j]:g} after {arrays[0][j - 1]:g} {unit})")
+        raise ModelError(
+            f"option '{option}': table {name} must be strictly increasing (row "
+            f"{j + 1}: {arrays[0][j]:g} after {arrays[0][j - 1]:g} {unit})"
+        )
     return arrays
 
 
@@ -299,9 +338,13 @@ class SpectrumTable:
     density: np.ndarray
 
     def __post_init__(self):
-        frequency, density = _table_columns("wave_spectrum", [
-            ("frequency", self.frequency, "rad/s", 0.0, True),
-            ("density", self.density, "m2 s/rad", 0.0, False)])
+        frequency, density = _table_columns(
+            "wave_spectrum",
+            [
+                ("frequency", self.frequency, "rad/s", 0.0, True),
+                ("density", self.density, "m2 s/rad", 0.0, False),
+            ],
+        )
         _freeze(self, frequency=frequency, density=density)
 
     @property
@@ -315,6 +358,7 @@ class SpectrumTable:
 
 
 # ------------------------------------------------------------------------------- RAO (§2)
+
 
 @dataclass(frozen=True, eq=False)
 class HeaveRAO:
@@ -354,19 +398,26 @@ class HeaveRAO:
     phase: np.ndarray
 
     def __post_init__(self):
-        frequency, amplitude, phase = _table_columns("rao", [
-            ("frequency", self.frequency, "rad/s", 0.0, True),
-            ("amplitude", self.amplitude, "m/m", 0.0, False),
-            ("phase", self.phase, "rad", -np.inf, False)])
+        frequency, amplitude, phase = _table_columns(
+            "rao",
+            [
+                ("frequency", self.frequency, "rad/s", 0.0, True),
+                ("amplitude", self.amplitude, "m/m", 0.0, False),
+                ("phase", self.phase, "rad", -np.inf, False),
+            ],
+        )
         steps = np.diff(phase)
-        unwrapped = np.cumsum(np.concatenate(
-            [phase[:1], steps - TWO_PI * np.floor((steps + np.pi) / TWO_PI)]))
+        unwrapped = np.cumsum(
+            np.concatenate([phase[:1], steps - TWO_PI * np.floor((steps + np.pi) / TWO_PI)])
+        )
         _freeze(self, frequency=frequency, amplitude=amplitude, phase=phase, _unwrapped=unwrapped)
 
     def __call__(self, frequency):
         """``(|H| [m/m], φ_H [rad])`` at ω [rad/s] by the rule (2.3)."""
         omega = np.asarray(frequency, dtype=float)
-        gain = np.where(omega > self.frequency[-1], 0.0, np.interp(omega, self.frequency, self.amplitude))
+        gain = np.where(
+            omega > self.frequency[-1], 0.0, np.interp(omega, self.frequency, self.amplitude)
+        )
         return gain, np.interp(omega, self.frequency, self._unwrapped)
 
 
@@ -386,7 +437,8 @@ class SdofRAO:
     .. math::
 
         H(ω) = \\frac{1}{1 - r^2 + 2iζr}, \\quad r = \\frac{ωT_n}{2π}, \\quad
-        |H| = [(1-r^2)^2 + (2ζr)^2]^{-1/2}, \\quad φ_H = -\\operatorname{atan2}(2ζr, 1-r^2) \\quad (2.4)
+        |H| = [(1-r^2)^2 + (2ζr)^2]^{-1/2}, \\quad
+        φ_H = -\\operatorname{atan2}(2ζr, 1-r^2) \\quad (2.4)
 
     No Smith effect or hull cancellation; the 1/r² tail over-predicts short-wave heave.
 
@@ -402,9 +454,14 @@ class SdofRAO:
     def __post_init__(self):
         for name, unit in (("natural_period", " s"), ("damping_ratio", "")):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float, np.floating, np.integer))
-                    and np.isfinite(value) and value > 0):
-                raise ModelError(f"option 'rao': sdof {name} = {value!r}{unit} must be a finite number > 0")
+            if not (
+                isinstance(value, (int, float, np.floating, np.integer))
+                and np.isfinite(value)
+                and value > 0
+            ):
+                raise ModelError(
+                    f"option 'rao': sdof {name} = {value!r}{unit} must be a finite number > 0"
+                )
 
     def __call__(self, frequency):
         """``(|H| [m/m], φ_H [rad])`` at ω [rad/s], Eq. (2.4)."""
@@ -431,27 +488,135 @@ class UnityRAO:
 
 # Table 2.1: |H| of Eq. (2.5) (Jensen, Mansour & Olsen 2004) for a 219 m x 42 m x 12 m box
 # hull, C_B 0.8, zero speed, heave at midship; phase 0 [G]. Rows by period [s].
-_DRILLSHIP_PERIOD = [40, 35, 30, 27.5, 25, 22.5, 20, 19, 18, 17, 16, 15, 14, 13.5, 13, 12.5, 12,
-                     11.5, 11, 10.5, 10, 9.5, 9, 8.5, 8, 7.5, 7, 6.5, 6, 5.5, 5, 4.5, 4, 3.5, 3]
-_DRILLSHIP_HEAD = [0.9886, 0.9805, 0.9639, 0.9488, 0.9252, 0.8865, 0.8203, 0.7812, 0.7316, 0.6684,
-                   0.5878, 0.4854, 0.3570, 0.2826, 0.2017, 0.1158, 0.0274, 0.0584, 0.1341, 0.1880,
-                   0.2052, 0.1729, 0.0969, 0.0153, 0.0259, 0.0210, 0.0034, 0.0038, 0.0014, 0.0034,
-                   0.0025, 0.0004, 0.0005, 0.0002, 0.0000]
-_DRILLSHIP_BEAM = [1.0012, 1.0020, 1.0035, 1.0047, 1.0065, 1.0092, 1.0131, 1.0152, 1.0176, 1.0203,
-                   1.0234, 1.0268, 1.0302, 1.0318, 1.0330, 1.0335, 1.0325, 1.0285, 1.0183, 0.9955,
-                   0.9480, 0.8568, 0.7058, 0.5089, 0.3144, 0.1645, 0.0736, 0.0472, 0.0540, 0.0551,
-                   0.0471, 0.0338, 0.0196, 0.0083, 0.0021]
-_DRILLSHIP_OMEGA = TWO_PI / np.array(_DRILLSHIP_PERIOD, dtype=float)     # increasing
+_DRILLSHIP_PERIOD = [
+    40,
+    35,
+    30,
+    27.5,
+    25,
+    22.5,
+    20,
+    19,
+    18,
+    17,
+    16,
+    15,
+    14,
+    13.5,
+    13,
+    12.5,
+    12,
+    11.5,
+    11,
+    10.5,
+    10,
+    9.5,
+    9,
+    8.5,
+    8,
+    7.5,
+    7,
+    6.5,
+    6,
+    5.5,
+    5,
+    4.5,
+    4,
+    3.5,
+    3,
+]
+_DRILLSHIP_HEAD = [
+    0.9886,
+    0.9805,
+    0.9639,
+    0.9488,
+    0.9252,
+    0.8865,
+    0.8203,
+    0.7812,
+    0.7316,
+    0.6684,
+    0.5878,
+    0.4854,
+    0.3570,
+    0.2826,
+    0.2017,
+    0.1158,
+    0.0274,
+    0.0584,
+    0.1341,
+    0.1880,
+    0.2052,
+    0.1729,
+    0.0969,
+    0.0153,
+    0.0259,
+    0.0210,
+    0.0034,
+    0.0038,
+    0.0014,
+    0.0034,
+    0.0025,
+    0.0004,
+    0.0005,
+    0.0002,
+    0.0000,
+]
+_DRILLSHIP_BEAM = [
+    1.0012,
+    1.0020,
+    1.0035,
+    1.0047,
+    1.0065,
+    1.0092,
+    1.0131,
+    1.0152,
+    1.0176,
+    1.0203,
+    1.0234,
+    1.0268,
+    1.0302,
+    1.0318,
+    1.0330,
+    1.0335,
+    1.0325,
+    1.0285,
+    1.0183,
+    0.9955,
+    0.9480,
+    0.8568,
+    0.7058,
+    0.5089,
+    0.3144,
+    0.1645,
+    0.0736,
+    0.0472,
+    0.0540,
+    0.0551,
+    0.0471,
+    0.0338,
+    0.0196,
+    0.0083,
+    0.0021,
+]
+_DRILLSHIP_OMEGA = TWO_PI / np.array(_DRILLSHIP_PERIOD, dtype=float)  # increasing
 
 #: Generic drillship, head seas (β = 180°), Table 2.1: cancellation near T = 12 s.
-GENERIC_DRILLSHIP_HEAD = HeaveRAO(_DRILLSHIP_OMEGA, _DRILLSHIP_HEAD, np.zeros(len(_DRILLSHIP_PERIOD)))
+GENERIC_DRILLSHIP_HEAD = HeaveRAO(
+    _DRILLSHIP_OMEGA, _DRILLSHIP_HEAD, np.zeros(len(_DRILLSHIP_PERIOD))
+)
 #: Generic drillship, beam seas (β = 90°), Table 2.1: the conservative heading.
-GENERIC_DRILLSHIP_BEAM = HeaveRAO(_DRILLSHIP_OMEGA, _DRILLSHIP_BEAM, np.zeros(len(_DRILLSHIP_PERIOD)))
+GENERIC_DRILLSHIP_BEAM = HeaveRAO(
+    _DRILLSHIP_OMEGA, _DRILLSHIP_BEAM, np.zeros(len(_DRILLSHIP_PERIOD))
+)
 
 #: The RAO names the option ``rao`` accepts, and what each stands for.
-RAO_NAMES = {"sdof": SdofRAO(), "unity": UnityRAO(),
-             "generic_drillship_head": GENERIC_DRILLSHIP_HEAD,
-             "generic_drillship_beam": GENERIC_DRILLSHIP_BEAM}
+RAO_NAMES = {
+    "sdof": SdofRAO(),
+    "unity": UnityRAO(),
+    "generic_drillship_head": GENERIC_DRILLSHIP_HEAD,
+    "generic_drillship_beam": GENERIC_DRILLSHIP_BEAM,
+}
 
 
 def resolve_rao(rao):
@@ -480,10 +645,15 @@ def resolve_rao(rao):
 
 
 #: Column names of an RAO table (§4.5) and what each gives: (quantity, conversion to SI).
-_RAO_COLUMNS = {"frequency_rad_s": ("frequency", None), "frequency": ("frequency", None),
-                "period_s": ("frequency", "period"), "amplitude": ("amplitude", None),
-                "phase_rad": ("phase", None), "phase": ("phase", None),
-                "phase_deg": ("phase", "degrees")}
+_RAO_COLUMNS = {
+    "frequency_rad_s": ("frequency", None),
+    "frequency": ("frequency", None),
+    "period_s": ("frequency", "period"),
+    "amplitude": ("amplitude", None),
+    "phase_rad": ("phase", None),
+    "phase": ("phase", None),
+    "phase_deg": ("phase", "degrees"),
+}
 
 
 def rao_from_columns(columns) -> HeaveRAO:
@@ -504,35 +674,47 @@ def rao_from_columns(columns) -> HeaveRAO:
 
     Examples
     --------
-    >>> rao = rao_from_columns({"period_s": [5, 20], "amplitude": [0.1, 1.0], "phase_deg": [-90, 0]})
+    >>> rao = rao_from_columns(
+    ...     {"period_s": [5, 20], "amplitude": [0.1, 1.0], "phase_deg": [-90, 0]}
+    ... )
     >>> [round(float(w), 4) for w in rao.frequency], [float(p) for p in rao.phase]
     ([0.3142, 1.2566], [0.0, -1.5707963267948966])
     """
     given = {}
     for name, values in columns.items():
         if name not in _RAO_COLUMNS:
-            raise ModelError(f"option 'rao': table column {name!r} is not one of "
-                             f"{', '.join(_RAO_COLUMNS)}")
+            raise ModelError(
+                f"option 'rao': table column {name!r} is not one of {', '.join(_RAO_COLUMNS)}"
+            )
         quantity = _RAO_COLUMNS[name][0]
         if quantity in given:
-            raise ModelError(f"option 'rao': table gives {quantity} twice ({given[quantity][0]!r} "
-                             f"and {name!r})")
+            raise ModelError(
+                f"option 'rao': table gives {quantity} twice ({given[quantity][0]!r} and {name!r})"
+            )
         given[quantity] = (name, values)
     missing = [q for q in ("frequency", "amplitude", "phase") if q not in given]
     if missing:
-        raise ModelError(f"option 'rao': table has no {' or '.join(missing)} column (columns: "
-                         f"{', '.join(columns)})")
+        raise ModelError(
+            f"option 'rao': table has no {' or '.join(missing)} column (columns: "
+            f"{', '.join(columns)})"
+        )
     raw = {}
     for quantity, (name, values) in given.items():
         array = np.array(values, dtype=float, ndmin=1)
         bad = np.flatnonzero(~np.isfinite(array) | ((array <= 0) if name == "period_s" else False))
         if bad.size:
             rule = "finite and > 0 s" if name == "period_s" else "finite"
-            raise ModelError(f"option 'rao': table {name} must be {rule} (row {bad[0] + 1}: "
-                             f"{array[bad[0]]:g})")
+            raise ModelError(
+                f"option 'rao': table {name} must be {rule} (row {bad[0] + 1}: {array[bad[0]]:g})"
+            )
         conversion = _RAO_COLUMNS[name][1]
-        raw[quantity] = (TWO_PI / array if conversion == "period"
-                         else np.deg2rad(array) if conversion == "degrees" else array)
+        raw[quantity] = (
+            TWO_PI / array
+            if conversion == "period"
+            else np.deg2rad(array)
+            if conversion == "degrees"
+            else array
+        )
     lengths = {q: raw[q].size for q in raw}
     if len(set(lengths.values())) != 1:
         raise ModelError(f"option 'rao': table columns differ in length ({lengths})")
@@ -540,9 +722,11 @@ def rao_from_columns(columns) -> HeaveRAO:
     omega = raw["frequency"][order]
     repeated = np.flatnonzero(np.diff(omega) == 0.0)
     if repeated.size:
-        rows = sorted(order[repeated[0]:repeated[0] + 2] + 1)
-        raise ModelError(f"option 'rao': table frequency {omega[repeated[0]]:g} rad/s appears "
-                         f"twice (rows {rows[0]} and {rows[1]})")
+        rows = sorted(order[repeated[0] : repeated[0] + 2] + 1)
+        raise ModelError(
+            f"option 'rao': table frequency {omega[repeated[0]]:g} rad/s appears "
+            f"twice (rows {rows[0]} and {rows[1]})"
+        )
     return HeaveRAO(omega, raw["amplitude"][order], raw["phase"][order])
 
 
@@ -566,7 +750,9 @@ def read_rao_csv(text: str) -> HeaveRAO:
     >>> rao.amplitude
     array([1. , 0.1])
     """
-    lines = [line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    lines = [
+        line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")
+    ]
     rows = list(csv.reader(lines))
     if not rows:
         raise ModelError("option 'rao': CSV table is empty (it needs a header and at least 2 rows)")
@@ -576,18 +762,23 @@ def read_rao_csv(text: str) -> HeaveRAO:
     values = {name: [] for name in header}
     for number, row in enumerate(rows[1:], start=1):
         if len(row) != len(header):
-            raise ModelError(f"option 'rao': CSV row {number} has {len(row)} values, the header "
-                             f"names {len(header)} columns ({', '.join(header)})")
+            raise ModelError(
+                f"option 'rao': CSV row {number} has {len(row)} values, the header "
+                f"names {len(header)} columns ({', '.join(header)})"
+            )
         for name, cell in zip(header, row):
             try:
                 values[name].append(float(cell))
             except ValueError:
-                raise ModelError(f"option 'rao': CSV row {number}, column {name!r}: {cell.strip()!r} "
-                                 "is not a number") from None
+                raise ModelError(
+                    f"option 'rao': CSV row {number}, column {name!r}: {cell.strip()!r} "
+                    "is not a number"
+                ) from None
     return rao_from_columns(values)
 
 
 # ------------------------------------------------------------------ realisation (§3)
+
 
 @dataclass(frozen=True, eq=False)
 class HeaveComponents:
@@ -621,26 +812,41 @@ class HeaveComponents:
     phase: np.ndarray
 
     def __post_init__(self):
-        arrays = {name: np.asarray(getattr(self, name), dtype=float)
-                  for name in ("frequency", "amplitude", "phase")}
+        arrays = {
+            name: np.asarray(getattr(self, name), dtype=float)
+            for name in ("frequency", "amplitude", "phase")
+        }
         shapes = {a.shape for a in arrays.values()}
         shape = arrays["frequency"].shape
         if len(shapes) != 1 or len(shape) not in (1, 2) or shape[-1] < 1:
-            raise ModelError(f"option 'heave_components': frequency, amplitude and phase must share "
-                             f"one shape (K,) or (n_samples, K) with K >= 1 (got "
-                             f"{[a.shape for a in arrays.values()]})")
-        for name, unit, low, strict in (("frequency", "rad/s", 0.0, True), ("amplitude", "m", 0.0, False),
-                                        ("phase", "rad", -np.inf, False)):
+            raise ModelError(
+                f"option 'heave_components': frequency, amplitude and phase must share "
+                f"one shape (K,) or (n_samples, K) with K >= 1 (got "
+                f"{[a.shape for a in arrays.values()]})"
+            )
+        for name, unit, low, strict in (
+            ("frequency", "rad/s", 0.0, True),
+            ("amplitude", "m", 0.0, False),
+            ("phase", "rad", -np.inf, False),
+        ):
             a = arrays[name]
             bad = ~np.isfinite(a) | ((a <= low) if strict else (a < low))
             if bad.any():
                 where = np.unravel_index(np.flatnonzero(bad)[0], a.shape)
-                at = (f"sample {where[0]}, component {where[1]}" if a.ndim == 2
-                      else f"component {where[0]}")
-                rule = ("finite" if not np.isfinite(a[where])
-                        else f"{'>' if strict else '>='} {low:g} {unit}")
-                raise ModelError(f"option 'heave_components': {name} must be {rule} ({at}: {a[where]:g})")
-        for name, array in arrays.items():             # not copied: the solver's arrays are large
+                at = (
+                    f"sample {where[0]}, component {where[1]}"
+                    if a.ndim == 2
+                    else f"component {where[0]}"
+                )
+                rule = (
+                    "finite"
+                    if not np.isfinite(a[where])
+                    else f"{'>' if strict else '>='} {low:g} {unit}"
+                )
+                raise ModelError(
+                    f"option 'heave_components': {name} must be {rule} ({at}: {a[where]:g})"
+                )
+        for name, array in arrays.items():  # not copied: the solver's arrays are large
             object.__setattr__(self, name, array)
 
     @property
@@ -648,7 +854,7 @@ class HeaveComponents:
         """K, the number of components."""
         return self.frequency.shape[-1]
 
-    def at_disconnect(self, disconnect_time) -> "HeaveComponents":
+    def at_disconnect(self, disconnect_time) -> HeaveComponents:
         """The components in model time t = τ − t_d: phases ``ψ_k + ω_k·t_d`` (§3.4).
 
         Parameters
@@ -662,11 +868,12 @@ class HeaveComponents:
             Shape (n_samples, K) when ``disconnect_time`` is per sample.
         """
         td = np.asarray(disconnect_time, dtype=float)[..., None]
-        frequency, amplitude, phase = np.broadcast_arrays(self.frequency, self.amplitude,
-                                                          self.phase + self.frequency * td)
+        frequency, amplitude, phase = np.broadcast_arrays(
+            self.frequency, self.amplitude, self.phase + self.frequency * td
+        )
         return HeaveComponents(frequency, amplitude, phase)
 
-    def subset(self, index) -> "HeaveComponents":
+    def subset(self, index) -> HeaveComponents:
         """The components of the samples ``index`` only (shared components are returned as is)."""
         if self.frequency.ndim == 1:
             return self
@@ -677,12 +884,13 @@ class HeaveComponents:
         return {name: getattr(self, name).tolist() for name in ("frequency", "amplitude", "phase")}
 
     @classmethod
-    def from_dict(cls, data) -> "HeaveComponents":
+    def from_dict(cls, data) -> HeaveComponents:
         """The inverse of :meth:`to_dict`; keys ``frequency``, ``amplitude``, ``phase``."""
         keys = {"frequency", "amplitude", "phase"}
         if set(data) != keys:
-            raise ModelError(f"option 'heave_components': keys must be {sorted(keys)} "
-                             f"(got {sorted(data)})")
+            raise ModelError(
+                f"option 'heave_components': keys must be {sorted(keys)} (got {sorted(data)})"
+            )
         return cls(data["frequency"], data["amplitude"], data["phase"])
 
     def to_json(self) -> str:
@@ -690,7 +898,7 @@ class HeaveComponents:
         return json.dumps(self.to_dict())
 
     @classmethod
-    def from_json(cls, text: str) -> "HeaveComponents":
+    def from_json(cls, text: str) -> HeaveComponents:
         """The inverse of :meth:`to_json`."""
         return cls.from_dict(json.loads(text))
 
@@ -734,8 +942,13 @@ def wave_uniforms(wave_seed, size: int) -> np.ndarray:
     return ((bits >> np.uint64(11)) * 2.0**-53)[inverse.ravel()]
 
 
-def sea_state_violations(significant_wave_height=None, peak_period=None, peak_enhancement=None,
-                         wave_seed=None, disconnect_time=None) -> np.ndarray:
+def sea_state_violations(
+    significant_wave_height=None,
+    peak_period=None,
+    peak_enhancement=None,
+    wave_seed=None,
+    disconnect_time=None,
+) -> np.ndarray:
     """Per-sample reason ('' when fine) for sea-state factor values out of range (§4.2).
 
     These are flagged per sample by the solver, not raised, like ``physical_violations``.
@@ -763,6 +976,7 @@ def sea_state_violations(significant_wave_height=None, peak_period=None, peak_en
     >>> list(sea_state_violations(significant_wave_height=[6.0, -1.0]))
     ['', 'invalid input: significant_wave_height must be > 0 m']
     """
+
     def values(x):
         return np.asarray(x, dtype=float)
 
@@ -780,12 +994,20 @@ def sea_state_violations(significant_wave_height=None, peak_period=None, peak_en
         seed = values(wave_seed)
         with np.errstate(invalid="ignore"):
             integral = np.isfinite(seed) & (seed == np.floor(seed))
-        checks.append((~(integral & (seed >= 0) & (seed < SEED_LIMIT)),
-                       "wave_seed must be an integer in [0, 2**53)"))
+        checks.append(
+            (
+                ~(integral & (seed >= 0) & (seed < SEED_LIMIT)),
+                "wave_seed must be an integer in [0, 2**53)",
+            )
+        )
     if disconnect_time is not None:
         td = values(disconnect_time)
-        checks.append((~((td >= 0.0) & (td <= MAX_DISCONNECT_TIME)),
-                       f"disconnect_time must be in [0, {MAX_DISCONNECT_TIME:g}] s"))
+        checks.append(
+            (
+                ~((td >= 0.0) & (td <= MAX_DISCONNECT_TIME)),
+                f"disconnect_time must be in [0, {MAX_DISCONNECT_TIME:g}] s",
+            )
+        )
     shape = np.broadcast_shapes(*(violated.shape for violated, _ in checks)) if checks else ()
     reasons = np.full(shape, "", dtype=object)
     for violated, text in checks:
@@ -794,10 +1016,19 @@ def sea_state_violations(significant_wave_height=None, peak_period=None, peak_en
     return reasons
 
 
-def heave_components(*, wave_seed, significant_wave_height=None, peak_period=None,
-                     peak_enhancement=None, wave_spectrum="jonswap", spectrum_normalisation="dnv",
-                     rao="sdof", wave_components: int = 256, frequency_band=(0.5, 4.0),
-                     component_amplitudes="rayleigh") -> HeaveComponents:
+def heave_components(
+    *,
+    wave_seed,
+    significant_wave_height=None,
+    peak_period=None,
+    peak_enhancement=None,
+    wave_spectrum="jonswap",
+    spectrum_normalisation="dnv",
+    rao="sdof",
+    wave_components: int = 256,
+    frequency_band=(0.5, 4.0),
+    component_amplitudes="rayleigh",
+) -> HeaveComponents:
     """Seeded random-phase heave components of a sea state, one row per sample (§3.1-3.5).
 
     Parameters
@@ -866,42 +1097,70 @@ def heave_components(*, wave_seed, significant_wave_height=None, peak_period=Non
     """
     n = _check_integer("wave_components", wave_components, 1, MAX_COMPONENTS)
     band = _check_band(frequency_band)
-    rayleigh = _check_choice("component_amplitudes", component_amplitudes,
-                             ("rayleigh", "deterministic")) == "rayleigh"
+    rayleigh = (
+        _check_choice("component_amplitudes", component_amplitudes, ("rayleigh", "deterministic"))
+        == "rayleigh"
+    )
     _check_choice("spectrum_normalisation", spectrum_normalisation, ("dnv", "exact"))
     response = resolve_rao(rao)
     table = wave_spectrum if isinstance(wave_spectrum, SpectrumTable) else None
     if table is None:
         _check_choice("wave_spectrum", wave_spectrum, ("jonswap",))
-        missing = [name for name, value in (("significant_wave_height", significant_wave_height),
-                                            ("peak_period", peak_period)) if value is None]
+        missing = [
+            name
+            for name, value in (
+                ("significant_wave_height", significant_wave_height),
+                ("peak_period", peak_period),
+            )
+            if value is None
+        ]
         if missing:
             raise ModelError(f"wave_spectrum='jonswap' needs factor(s) {missing}")
         peak_enhancement = 3.3 if peak_enhancement is None else peak_enhancement
     else:
-        unused = [name for name, value in (("peak_period", peak_period),
-                                           ("peak_enhancement", peak_enhancement)) if value is not None]
+        unused = [
+            name
+            for name, value in (
+                ("peak_period", peak_period),
+                ("peak_enhancement", peak_enhancement),
+            )
+            if value is not None
+        ]
         if unused:
             raise ModelError(f"wave_spectrum=SpectrumTable does not use factor(s) {unused}")
-    factors = {"wave_seed": wave_seed, "significant_wave_height": significant_wave_height,
-               "peak_period": peak_period, "peak_enhancement": peak_enhancement}
+    factors = {
+        "wave_seed": wave_seed,
+        "significant_wave_height": significant_wave_height,
+        "peak_period": peak_period,
+        "peak_enhancement": peak_enhancement,
+    }
     given = {name: value for name, value in factors.items() if value is not None}
-    columns = dict(zip(given, np.broadcast_arrays(
-        *(np.atleast_1d(np.asarray(value, dtype=float)) for value in given.values()))))
+    columns = dict(
+        zip(
+            given,
+            np.broadcast_arrays(
+                *(np.atleast_1d(np.asarray(value, dtype=float)) for value in given.values())
+            ),
+        )
+    )
     if any(column.ndim != 1 for column in columns.values()):
         raise ModelError("heave_components: the factors must be scalars or 1-D per-sample arrays")
     status = sea_state_violations(**columns)
     bad = np.flatnonzero(status != "")
     if bad.size:
-        raise ModelError(f"heave_components: sample {bad[0]} has {status[bad[0]]}; flag such "
-                         "samples with sea_state_violations and leave them out")
+        raise ModelError(
+            f"heave_components: sample {bad[0]} has {status[bad[0]]}; flag such "
+            "samples with sea_state_violations and leave them out"
+        )
 
     draws = wave_uniforms(columns["wave_seed"], (3 if rayleigh else 2) * n)
-    u, v, w = draws[:, :n], draws[:, n:2 * n], draws[:, 2 * n:]
+    u, v, w = draws[:, :n], draws[:, n : 2 * n], draws[:, 2 * n :]
     k = np.arange(n)
     if table is None:
-        hs, tp, gamma = (columns[name][:, None] for name in
-                         ("significant_wave_height", "peak_period", "peak_enhancement"))
+        hs, tp, gamma = (
+            columns[name][:, None]
+            for name in ("significant_wave_height", "peak_period", "peak_enhancement")
+        )
         peak = TWO_PI / tp
         low, high = band[0] * peak, band[1] * peak
     else:
@@ -914,10 +1173,14 @@ def heave_components(*, wave_seed, significant_wave_height=None, peak_period=Non
         density = table(omega)
         if "significant_wave_height" in columns:
             if table.significant_wave_height == 0.0:
-                raise ModelError("option 'wave_spectrum': the table has no energy; it cannot be "
-                                 "scaled to significant_wave_height")
-            density = density * (columns["significant_wave_height"][:, None]
-                                 / table.significant_wave_height) ** 2
+                raise ModelError(
+                    "option 'wave_spectrum': the table has no energy; it cannot be "
+                    "scaled to significant_wave_height"
+                )
+            density = (
+                density
+                * (columns["significant_wave_height"][:, None] / table.significant_wave_height) ** 2
+            )
     wave_amplitude = np.sqrt(2.0 * density * step)
     gain, rao_phase = response(omega)
     mean_amplitude = gain * wave_amplitude
@@ -951,12 +1214,17 @@ def regular_components(amplitude, frequency, phase, disconnect_time=0.0) -> Heav
     >>> print(f"{float(heave_motion(c, 0.0)[0]):.2f}")
     2.21
     """
-    a, omega, phi, td = np.broadcast_arrays(*(np.atleast_1d(np.asarray(x, dtype=float))
-                                              for x in (amplitude, frequency, phase, disconnect_time)))
+    a, omega, phi, td = np.broadcast_arrays(
+        *(
+            np.atleast_1d(np.asarray(x, dtype=float))
+            for x in (amplitude, frequency, phase, disconnect_time)
+        )
+    )
     return HeaveComponents(omega[:, None], a[:, None], (phi - omega * td)[:, None])
 
 
 # --------------------------------------------------------------- evaluation and statistics
+
 
 def heave_motion(components: HeaveComponents, time, derivative: int = 0, disconnect_time=0.0):
     """Piston heave x0(t), its rate or its acceleration at model times t, Eqs. (3.7)-(3.8).
@@ -1007,15 +1275,18 @@ def heave_motion(components: HeaveComponents, time, derivative: int = 0, disconn
     lead = omega.shape[:-1]
     omega2, amplitude2, phase2 = (x.reshape(-1, omega.shape[-1]) for x in (omega, amplitude, phase))
     if flat.size >= 256 and _evenly_spaced(flat):
-        values = _sum_on_grid(omega2, amplitude2, phase2, flat[0], (flat[-1] - flat[0]) / (flat.size - 1),
-                              flat.size)
+        values = _sum_on_grid(
+            omega2, amplitude2, phase2, flat[0], (flat[-1] - flat[0]) / (flat.size - 1), flat.size
+        )
     else:
         values = np.empty((omega2.shape[0], flat.size))
         chunk = max(1, 2**21 // (omega2.size or 1))
         for start in range(0, flat.size, chunk):
-            block = flat[start:start + chunk]
+            block = flat[start : start + chunk]
             argument = omega2[:, None, :] * block[None, :, None] + phase2[:, None, :]
-            values[:, start:start + chunk] = np.sum(amplitude2[:, None, :] * np.sin(argument), axis=-1)
+            values[:, start : start + chunk] = np.sum(
+                amplitude2[:, None, :] * np.sin(argument), axis=-1
+            )
     return values.reshape(lead + t.shape)
 
 
@@ -1039,8 +1310,10 @@ def _sum_on_grid(omega, amplitude, phase, start, step, count):
     blocks = -(-count // block)
     values = np.empty((omega.shape[0], blocks * block))
     for row, (w, c, psi) in enumerate(zip(omega, amplitude, phase)):
-        inner = _powers(np.ones(w.size), np.exp(1j * w * step), block)                  # (B, K)
-        outer = _powers(c * np.exp(1j * (w * start + psi)), np.exp(1j * w * (block * step)), blocks).T
+        inner = _powers(np.ones(w.size), np.exp(1j * w * step), block)  # (B, K)
+        outer = _powers(
+            c * np.exp(1j * (w * start + psi)), np.exp(1j * w * (block * step)), blocks
+        ).T
         left = np.hstack([inner.real, inner.imag])
         right = np.vstack([outer.imag, outer.real])
         values[row] = (left @ right).T.ravel()

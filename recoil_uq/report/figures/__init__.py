@@ -43,23 +43,53 @@ Modules, their functions, the data they draw and the paper's figure:
   :func:`save_figure`.
 """
 
-from recoil_uq.report.figures.clearance import (figure_mud_discharge, plot_clearance_history,
-                                                plot_time_series)
+from recoil_uq.report.figures.clearance import (
+    figure_mud_discharge,
+    plot_clearance_history,
+    plot_time_series,
+)
 from recoil_uq.report.figures.common import FIGSIZE, PNG_DPI, figure_to_png_bytes, save_figure
 from recoil_uq.report.figures.dat import figure_dat_curves, plot_dat_force, plot_dat_stiffness
 from recoil_uq.report.figures.envelope import plot_envelope, plot_failing_check
 from recoil_uq.report.figures.operability import plot_operability
+from recoil_uq.report.figures.sensitivity import (
+    plot_morris,
+    plot_sobol_convergence,
+    plot_sobol_indices,
+    plot_sobol_s2,
+)
 from recoil_uq.report.figures.settings import plot_settings_plane
-from recoil_uq.report.figures.sensitivity import (plot_morris, plot_sobol_convergence,
-                                                  plot_sobol_indices, plot_sobol_s2)
 from recoil_uq.report.figures.sweeps import plot_sweep_clearance, plot_sweep_extremes
-from recoil_uq.report.figures.uncertainty import (plot_cdf, plot_collision_probability,
-                                                  plot_histogram, plot_rsa_cdfs)
+from recoil_uq.report.figures.uncertainty import (
+    plot_cdf,
+    plot_collision_probability,
+    plot_histogram,
+    plot_rsa_cdfs,
+)
 
-__all__ = ["plot_clearance_history", "plot_time_series", "figure_mud_discharge",
-           "save_figure", "plot_dat_force", "plot_dat_stiffness", "figure_dat_curves",
-           "plot_sweep_clearance", "plot_sweep_extremes", "plot_morris", "plot_sobol_indices",
-           "plot_sobol_s2", "plot_sobol_convergence", "plot_rsa_cdfs", "plot_histogram",
-           "plot_cdf", "plot_collision_probability", "plot_envelope", "plot_failing_check",
-           "plot_operability", "plot_settings_plane",
-           "figure_to_png_bytes", "FIGSIZE", "PNG_DPI"]
+__all__ = [
+    "plot_clearance_history",
+    "plot_time_series",
+    "figure_mud_discharge",
+    "save_figure",
+    "plot_dat_force",
+    "plot_dat_stiffness",
+    "figure_dat_curves",
+    "plot_sweep_clearance",
+    "plot_sweep_extremes",
+    "plot_morris",
+    "plot_sobol_indices",
+    "plot_sobol_s2",
+    "plot_sobol_convergence",
+    "plot_rsa_cdfs",
+    "plot_histogram",
+    "plot_cdf",
+    "plot_collision_probability",
+    "plot_envelope",
+    "plot_failing_check",
+    "plot_operability",
+    "plot_settings_plane",
+    "figure_to_png_bytes",
+    "FIGSIZE",
+    "PNG_DPI",
+]

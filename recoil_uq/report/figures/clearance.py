@@ -3,7 +3,8 @@ panels (Fig. 7)."""
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -13,22 +14,32 @@ from matplotlib.figure import Figure
 from recoil_uq.errors import ReportError
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.report.figures.common import (
-    MAX_COLOUR, MIN_COLOUR, new_axes, axis_label, var_label, value_text, collision_margin,
-    margin_line)
+    MAX_COLOUR,
+    MIN_COLOUR,
+    axis_label,
+    collision_margin,
+    margin_line,
+    new_axes,
+    value_text,
+    var_label,
+)
 
 __all__ = ["plot_clearance_history", "plot_time_series", "figure_mud_discharge"]
 
 
-def _one_sample(ds: xr.Dataset, sample: "int | None", needs: str) -> xr.Dataset:
+def _one_sample(ds: xr.Dataset, sample: int | None, needs: str) -> xr.Dataset:
     if needs not in ds.data_vars:
-        raise ReportError(f"the dataset has no {needs!r}: solve with keep_time_series=True "
-                         "(or recoil_uq.study.rerun.rerun for stored runs)")
+        raise ReportError(
+            f"the dataset has no {needs!r}: solve with keep_time_series=True "
+            "(or recoil_uq.study.rerun.rerun for stored runs)"
+        )
     if "sample" not in ds.dims:
         return ds
     if sample is None:
         if ds.sizes["sample"] != 1:
-            raise ReportError(f"the dataset holds {ds.sizes['sample']} samples; choose one with "
-                             "sample=<position>")
+            raise ReportError(
+                f"the dataset holds {ds.sizes['sample']} samples; choose one with sample=<position>"
+            )
         sample = 0
     return ds.isel(sample=int(sample))
 
@@ -47,8 +58,9 @@ def _case_text(case: xr.Dataset) -> str:
     return ", ".join(parts)
 
 
-def plot_clearance_history(ds: xr.Dataset, sample: "int | None" = None, *,
-                           ax: "Axes | None" = None, annotate: bool = True) -> Axes:
+def plot_clearance_history(
+    ds: xr.Dataset, sample: int | None = None, *, ax: Axes | None = None, annotate: bool = True
+) -> Axes:
     """Clearance LMRP-BOP against time with its maximum and minimum marked (Fig. 9).
 
     Parameters
@@ -73,8 +85,10 @@ def plot_clearance_history(ds: xr.Dataset, sample: "int | None" = None, *,
     if margin != 0.0:
         margin_line(ax, margin)
     duration = float(time.values[-1]) if time.size else 1.0
-    for kind, colour, marker, offset in (("max", MAX_COLOUR, "^", 12),
-                                         ("min", MIN_COLOUR, "v", -12)):
+    for kind, colour, marker, offset in (
+        ("max", MAX_COLOUR, "^", 12),
+        ("min", MIN_COLOUR, "v", -12),
+    ):
         name = f"{kind}_clearance"
         if name not in case.data_vars:
             continue
@@ -82,18 +96,39 @@ def plot_clearance_history(ds: xr.Dataset, sample: "int | None" = None, *,
         when = float(case[f"time_of_{name}"].values)
         if not (np.isfinite(value) and np.isfinite(when)):
             continue
-        ax.plot([when], [value], marker=marker, color=colour, markersize=9, linestyle="none",
-                label=f"{'maximum' if kind == 'max' else 'minimum'} {value:.3f} m at {when:.2f} s")
+        ax.plot(
+            [when],
+            [value],
+            marker=marker,
+            color=colour,
+            markersize=9,
+            linestyle="none",
+            label=f"{'maximum' if kind == 'max' else 'minimum'} {value:.3f} m at {when:.2f} s",
+        )
         if annotate:
             right = when < 0.7 * duration
-            ax.annotate(f"{kind} {value:.3f} m\nat t = {when:.2f} s", (when, value),
-                        xytext=(10 if right else -10, offset), textcoords="offset points",
-                        ha="left" if right else "right", va="bottom" if offset > 0 else "top",
-                        color=colour, fontsize=9,
-                        arrowprops={"arrowstyle": "-", "color": colour, "linewidth": 0.8})
+            ax.annotate(
+                f"{kind} {value:.3f} m\nat t = {when:.2f} s",
+                (when, value),
+                xytext=(10 if right else -10, offset),
+                textcoords="offset points",
+                ha="left" if right else "right",
+                va="bottom" if offset > 0 else "top",
+                color=colour,
+                fontsize=9,
+                arrowprops={"arrowstyle": "-", "color": colour, "linewidth": 0.8},
+            )
     if "status" in case.variables and str(case["status"].values) != "ok":
-        ax.text(0.02, 0.95, f"failed: {case['status'].values}", transform=ax.transAxes,
-                va="top", color=MIN_COLOUR, fontsize=8, wrap=True)
+        ax.text(
+            0.02,
+            0.95,
+            f"failed: {case['status'].values}",
+            transform=ax.transAxes,
+            va="top",
+            color=MIN_COLOUR,
+            fontsize=8,
+            wrap=True,
+        )
     ax.set_xlabel(axis_label("time", time.attrs))
     ax.set_ylabel(axis_label("clearance", clearance.attrs))
     ax.set_xlim(float(time.values[0]), duration)
@@ -104,9 +139,15 @@ def plot_clearance_history(ds: xr.Dataset, sample: "int | None" = None, *,
     return ax
 
 
-def plot_time_series(ds: xr.Dataset, name: str, sample: "int | None" = None, *,
-                     ax: "Axes | None" = None, label_width: "int | None" = None,
-                     **line_kwargs: Any) -> Axes:
+def plot_time_series(
+    ds: xr.Dataset,
+    name: str,
+    sample: int | None = None,
+    *,
+    ax: Axes | None = None,
+    label_width: int | None = None,
+    **line_kwargs: Any,
+) -> Axes:
     """One time series of one run against time (e.g. the panels of Fig. 7).
 
     Parameters
@@ -139,9 +180,12 @@ def plot_time_series(ds: xr.Dataset, name: str, sample: "int | None" = None, *,
     return ax
 
 
-def figure_mud_discharge(ds: xr.Dataset, sample: "int | None" = None, *,
-                         names: Sequence[str] = ("mud_velocity", "mud_length", "wall_friction")
-                         ) -> Figure:
+def figure_mud_discharge(
+    ds: xr.Dataset,
+    sample: int | None = None,
+    *,
+    names: Sequence[str] = ("mud_velocity", "mud_length", "wall_friction"),
+) -> Figure:
     """Mud discharge velocity, column length and riser-wall friction against time (Fig. 7),
     one panel each, sharing the time axis. Input as :func:`plot_time_series`."""
     case = _one_sample(ds, sample, names[0])

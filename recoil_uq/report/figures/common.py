@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import io
 import textwrap
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -37,7 +38,7 @@ MARGIN_COLOUR = "0.35"
 _PREFIXED_UNITS = frozenset({"N", "N/m", "Pa", "J", "W"})
 
 
-def new_axes(ax: "Axes | None", figsize=FIGSIZE) -> Axes:
+def new_axes(ax: Axes | None, figsize=FIGSIZE) -> Axes:
     """``ax``, or the Axes of a new Figure (not through pyplot: nothing registered globally)."""
     if ax is not None:
         return ax
@@ -70,8 +71,9 @@ def display_unit(name: str, attrs: Mapping[str, Any], values=None) -> tuple[floa
     return 1.0, units
 
 
-def axis_label(name: str, attrs: Mapping[str, Any], unit: "str | None" = None,
-           width: "int | None" = None) -> str:
+def axis_label(
+    name: str, attrs: Mapping[str, Any], unit: str | None = None, width: int | None = None
+) -> str:
     """``Long name [unit]`` of a variable, wrapped to ``width`` characters when given."""
     long_name = str(attrs.get("long_name", name))
     unit = str(attrs.get("units", "")) if unit is None else unit
@@ -79,7 +81,7 @@ def axis_label(name: str, attrs: Mapping[str, Any], unit: "str | None" = None,
     return textwrap.fill(text, width, break_long_words=False) if width else text
 
 
-def var_label(var: xr.DataArray, values=None, width: "int | None" = None) -> tuple[float, str]:
+def var_label(var: xr.DataArray, values=None, width: int | None = None) -> tuple[float, str]:
     factor, unit = display_unit(str(var.name), var.attrs, var.values if values is None else values)
     return factor, axis_label(str(var.name), var.attrs, unit, width)
 
@@ -101,7 +103,7 @@ def degree_ticks(axis, units: str) -> None:
         axis.set_major_locator(MaxNLocator(nbins=9, steps=[1, 3, 4.5, 6, 9, 10]))
 
 
-def collision_margin(*datasets: "xr.Dataset | None") -> float:
+def collision_margin(*datasets: xr.Dataset | None) -> float:
     """The collision margin stored with the data (solver attribute or solver options) [m]."""
     for ds in datasets:
         if ds is None:
@@ -114,20 +116,19 @@ def collision_margin(*datasets: "xr.Dataset | None") -> float:
     return 0.0
 
 
-def margin_line(ax: Axes, margin: float, *, vertical: bool = False,
-                label: bool = True) -> None:
+def margin_line(ax: Axes, margin: float, *, vertical: bool = False, label: bool = True) -> None:
     """The dashed collision-margin line [m], horizontal (or vertical), labelled for a legend."""
     text = f"collision margin {margin:g} m" if label else None
     line = ax.axvline if vertical else ax.axhline
     line(margin, color=MARGIN_COLOUR, linestyle="--", linewidth=1.0, label=text, zorder=1)
 
 
-def save_figure(figure: "Figure | Axes", path, *, dpi: int = PNG_DPI):
+def save_figure(figure: Figure | Axes, path, *, dpi: int = PNG_DPI):
     """Write the figure (or the figure of an Axes) to ``path`` as PNG, atomically; the path."""
     return store.save_bytes(figure_to_png_bytes(figure, dpi=dpi), path)
 
 
-def figure_to_png_bytes(figure: "Figure | Axes", *, dpi: int = PNG_DPI) -> bytes:
+def figure_to_png_bytes(figure: Figure | Axes, *, dpi: int = PNG_DPI) -> bytes:
     """The figure (or the figure of an Axes) as PNG bytes, for ``store.save_bytes`` or for
     embedding (base64) in an HTML report."""
     fig = figure.figure if isinstance(figure, Axes) else figure

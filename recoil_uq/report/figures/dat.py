@@ -9,12 +9,17 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from recoil_uq.report.figures.common import (
-    MAX_COLOUR, MIN_COLOUR, new_axes, display_unit, axis_label)
+    MAX_COLOUR,
+    MIN_COLOUR,
+    axis_label,
+    display_unit,
+    new_axes,
+)
 
 __all__ = ["plot_dat_force", "plot_dat_stiffness", "figure_dat_curves"]
 
 
-def plot_dat_force(curves: xr.Dataset, *, ax: "Axes | None" = None) -> Axes:
+def plot_dat_force(curves: xr.Dataset, *, ax: Axes | None = None) -> Axes:
     """DAT tension force against piston displacement (Fig. 5).
 
     ``curves`` is :func:`recoil_uq.model.dat_curves.dat_curves`:
@@ -25,12 +30,16 @@ def plot_dat_force(curves: xr.Dataset, *, ax: "Axes | None" = None) -> Axes:
     xp = curves["piston_displacement"]
     factor, unit = display_unit("dat_force", force.attrs, force.values)
     ylabel = axis_label("dat_force", force.attrs, unit, width=36)
-    ax.plot(xp.values, force.values * factor, color="black", linewidth=1.5,
-            label="Eq. (3)")
+    ax.plot(xp.values, force.values * factor, color="black", linewidth=1.5, label="Eq. (3)")
     if "static_tension" in curves.data_vars:
         value = float(curves["static_tension"].values)
-        ax.plot([0.0], [value * factor], "o", color=MAX_COLOUR,
-                label=f"xp = 0: {value * factor:.4g} {unit}")
+        ax.plot(
+            [0.0],
+            [value * factor],
+            "o",
+            color=MAX_COLOUR,
+            label=f"xp = 0: {value * factor:.4g} {unit}",
+        )
     ax.set_xlabel(axis_label("piston_displacement", xp.attrs))
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
@@ -38,7 +47,7 @@ def plot_dat_force(curves: xr.Dataset, *, ax: "Axes | None" = None) -> Axes:
     return ax
 
 
-def plot_dat_stiffness(curves: xr.Dataset, *, ax: "Axes | None" = None) -> Axes:
+def plot_dat_stiffness(curves: xr.Dataset, *, ax: Axes | None = None) -> Axes:
     """DAT stiffness against piston displacement (Fig. 6), with the linear model's ``Kt``.
 
     ``curves`` is :func:`recoil_uq.model.dat_curves.dat_curves`:
@@ -57,8 +66,13 @@ def plot_dat_stiffness(curves: xr.Dataset, *, ax: "Axes | None" = None) -> Axes:
     if "linear_stiffness" in curves.data_vars:
         kt = float(curves["linear_stiffness"].values) * factor
         sp = float(curves.attrs.get("stiffness_piston_range", np.nanmax(np.abs(xp.values))))
-        ax.plot([-sp, sp], [kt, kt], linestyle="--", color=MIN_COLOUR,
-                label=f"linear model Kt = {kt:.4g} {unit}\n(largest over |xp| ≤ {sp:g} m)")
+        ax.plot(
+            [-sp, sp],
+            [kt, kt],
+            linestyle="--",
+            color=MIN_COLOUR,
+            label=f"linear model Kt = {kt:.4g} {unit}\n(largest over |xp| ≤ {sp:g} m)",
+        )
     ax.set_xlabel(axis_label("piston_displacement", xp.attrs))
     ax.set_ylabel(ylabel)
     ax.margins(y=0.1)

@@ -29,12 +29,15 @@ def condition_text(ds: xr.Dataset, condition: int) -> str:
     if not names:
         return "the one condition"
     part = ds.isel(condition=condition)
-    return ", ".join(f"{part[n].attrs.get('long_name', n)} "
-                     f"{value_text(n, float(part[n].values), part[n].attrs)}" for n in names)
+    return ", ".join(
+        f"{part[n].attrs.get('long_name', n)} {value_text(n, float(part[n].values), part[n].attrs)}"
+        for n in names
+    )
 
 
-def _plane(ds: xr.Dataset, x: str, y: "str | None", condition: int
-           ) -> tuple[np.ndarray, dict[str, float]]:
+def _plane(
+    ds: xr.Dataset, x: str, y: str | None, condition: int
+) -> tuple[np.ndarray, dict[str, float]]:
     """Setting indices on the (y, x) plane at the recommendation's other setting values."""
     names = factor_names_of(ds, "setting")
     shape = [int(v) for v in np.atleast_1d(ds.attrs["settings_shape"])]
@@ -58,9 +61,14 @@ def _plane(ds: xr.Dataset, x: str, y: "str | None", condition: int
     return plane, held
 
 
-def plot_settings_plane(ds: xr.Dataset, condition: int = 0, *, ax: "Axes | None" = None,
-                        x: str = "top_tension_ratio", y: str = "ars_orifice_diameter"
-                        ) -> Axes:
+def plot_settings_plane(
+    ds: xr.Dataset,
+    condition: int = 0,
+    *,
+    ax: Axes | None = None,
+    x: str = "top_tension_ratio",
+    y: str = "ars_orifice_diameter",
+) -> Axes:
     """The settings of one condition on the ``x`` × ``y`` plane.
 
     Parameters
@@ -103,32 +111,72 @@ def plot_settings_plane(ds: xr.Dataset, condition: int = 0, *, ax: "Axes | None"
         ys = np.asarray(ds[y].values, dtype=float)[plane[:, 0]] * yscale
         y_edges = cell_edges(ys)
     cmap = mcolors.ListedColormap(colours)
-    ax.pcolormesh(x_edges, y_edges, code, cmap=cmap,
-                  norm=mcolors.BoundaryNorm(np.arange(len(colours) + 1) - 0.5, len(colours)),
-                  edgecolors="white", linewidth=0.5)
+    ax.pcolormesh(
+        x_edges,
+        y_edges,
+        code,
+        cmap=cmap,
+        norm=mcolors.BoundaryNorm(np.arange(len(colours) + 1) - 0.5, len(colours)),
+        edgecolors="white",
+        linewidth=0.5,
+    )
     n_unsafe = np.asarray(part["n_unsafe"].values)[plane]
     n_runs = np.asarray(part["n_runs"].values)[plane]
     for j in range(plane.shape[0]):
         for i in range(plane.shape[1]):
-            ax.annotate(f"{n_unsafe[j, i]}/{n_runs[j, i]}", (xs[i], ys[j]),
-                        xytext=(0, -14), textcoords="offset points", ha="center",
-                        va="center", fontsize=7, color="black")
+            ax.annotate(
+                f"{n_unsafe[j, i]}/{n_runs[j, i]}",
+                (xs[i], ys[j]),
+                xytext=(0, -14),
+                textcoords="offset points",
+                ha="center",
+                va="center",
+                fontsize=7,
+                color="black",
+            )
     feasible = np.asarray(part["feasible"].values, dtype=bool)[plane]
     segments = region_outline(feasible, x_edges, y_edges)
     if segments:
-        ax.add_collection(LineCollection(segments, colors="black", linewidths=2.2,
-                                         capstyle="projecting"))
+        ax.add_collection(
+            LineCollection(segments, colors="black", linewidths=2.2, capstyle="projecting")
+        )
     rec = int(part["recommended_setting"].values)
-    handles = [Patch(facecolor=colours[c], edgecolor="0.5", label=categories[c])
-               for c in np.unique(code)]
-    handles.append(Line2D([], [], color="black", linewidth=2.2,
-                          label=f"feasible ({int(feasible.sum())} of {feasible.size})"))
+    handles = [
+        Patch(facecolor=colours[c], edgecolor="0.5", label=categories[c]) for c in np.unique(code)
+    ]
+    handles.append(
+        Line2D(
+            [],
+            [],
+            color="black",
+            linewidth=2.2,
+            label=f"feasible ({int(feasible.sum())} of {feasible.size})",
+        )
+    )
     if rec >= 0 and rec in plane:
         j, i = np.argwhere(plane == rec)[0]
-        ax.plot(xs[i], ys[j], marker="*", markersize=16, color="gold",
-                markeredgecolor="black", linestyle="none", zorder=5)
-        handles.append(Line2D([], [], marker="*", markersize=12, color="gold",
-                              markeredgecolor="black", linestyle="none", label="recommended"))
+        ax.plot(
+            xs[i],
+            ys[j],
+            marker="*",
+            markersize=16,
+            color="gold",
+            markeredgecolor="black",
+            linestyle="none",
+            zorder=5,
+        )
+        handles.append(
+            Line2D(
+                [],
+                [],
+                marker="*",
+                markersize=12,
+                color="gold",
+                markeredgecolor="black",
+                linestyle="none",
+                label="recommended",
+            )
+        )
     ax.set_xlim(x_edges[0], x_edges[-1])
     ax.set_ylim(y_edges[0], y_edges[-1])
     ax.set_xlabel(axis_label(x, ds[x].attrs, xunit))
@@ -136,12 +184,24 @@ def plot_settings_plane(ds: xr.Dataset, condition: int = 0, *, ax: "Axes | None"
         ax.set_yticks([])
     else:
         ax.set_ylabel(axis_label(y, ds[y].attrs, yunit))
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0),
-              frameon=False, title="first failing check", title_fontsize=7)
+    ax.legend(
+        handles=handles,
+        fontsize=7,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        frameon=False,
+        title="first failing check",
+        title_fontsize=7,
+    )
     title = f"Settings at {condition_text(ds, condition)}"
     if held:
-        title += " (" + ", ".join(f"{ds[n].attrs.get('long_name', n)} "
-                                  f"{value_text(n, v, ds[n].attrs)}"
-                                  for n, v in held.items()) + ")"
+        title += (
+            " ("
+            + ", ".join(
+                f"{ds[n].attrs.get('long_name', n)} {value_text(n, v, ds[n].attrs)}"
+                for n, v in held.items()
+            )
+            + ")"
+        )
     ax.set_title(title, fontsize=8, wrap=True)
     return ax

@@ -3,7 +3,7 @@ against the swept value (Table 3)."""
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import xarray as xr
@@ -12,15 +12,31 @@ from matplotlib.axes import Axes
 
 from recoil_uq.errors import ReportError
 from recoil_uq.report.figures.common import (
-    MAX_COLOUR, MIN_COLOUR, new_axes, unit_text, sentence, display_unit, axis_label,
-    factor_name, value_text, degree_ticks, collision_margin, margin_line)
+    MAX_COLOUR,
+    MIN_COLOUR,
+    axis_label,
+    collision_margin,
+    degree_ticks,
+    display_unit,
+    factor_name,
+    margin_line,
+    new_axes,
+    sentence,
+    unit_text,
+    value_text,
+)
 
 __all__ = ["plot_sweep_clearance", "plot_sweep_extremes"]
 
 
-def plot_sweep_clearance(series: xr.Dataset, factor: "str | None" = None, *,
-                         ax: "Axes | None" = None, mark_extremes: bool = True,
-                         cmap: str = "viridis") -> Axes:
+def plot_sweep_clearance(
+    series: xr.Dataset,
+    factor: str | None = None,
+    *,
+    ax: Axes | None = None,
+    mark_extremes: bool = True,
+    cmap: str = "viridis",
+) -> Axes:
     """The family of clearance curves of one sweep (Figs. 10-15), one curve per value.
 
     Parameters
@@ -35,12 +51,16 @@ def plot_sweep_clearance(series: xr.Dataset, factor: "str | None" = None, *,
         Mark each curve's maximum (▲) and minimum (▼) at the times the solver located.
     """
     if "clearance" not in series.data_vars:
-        raise ReportError("the dataset has no 'clearance': solve with keep_time_series=True "
-                         "(recoil_uq.study.rerun.sweep_time_series)")
+        raise ReportError(
+            "the dataset has no 'clearance': solve with keep_time_series=True "
+            "(recoil_uq.study.rerun.sweep_time_series)"
+        )
     factor = factor or series.attrs.get("swept_factor")
     if factor is None or factor not in series.variables:
-        raise ReportError("name the swept factor: factor=<factor name> (the dataset has no "
-                         "'swept_factor' attribute)")
+        raise ReportError(
+            "name the swept factor: factor=<factor name> (the dataset has no "
+            "'swept_factor' attribute)"
+        )
     ax = new_axes(ax, figsize=(8.0, 4.4))
     values = np.asarray(series[factor].values, dtype=float)
     order = np.argsort(values, kind="stable")
@@ -50,16 +70,29 @@ def plot_sweep_clearance(series: xr.Dataset, factor: "str | None" = None, *,
     for rank, i in enumerate(order):
         colour = palette(0.9 * rank / max(n - 1, 1))
         run = series.isel(sample=int(i))
-        ax.plot(time, run["clearance"].values, color=colour, linewidth=1.3,
-                label=value_text(factor, values[i], series[factor].attrs))
+        ax.plot(
+            time,
+            run["clearance"].values,
+            color=colour,
+            linewidth=1.3,
+            label=value_text(factor, values[i], series[factor].attrs),
+        )
         if mark_extremes:
             for kind, marker in (("max", "^"), ("min", "v")):
                 name = f"{kind}_clearance"
                 if name in run.data_vars:
-                    ax.plot([float(run[f"time_of_{name}"].values)], [float(run[name].values)],
-                            marker=marker, color=colour, markersize=6, linestyle="none",
-                            markeredgecolor="black", markeredgewidth=0.5, clip_on=False,
-                            zorder=3)
+                    ax.plot(
+                        [float(run[f"time_of_{name}"].values)],
+                        [float(run[name].values)],
+                        marker=marker,
+                        color=colour,
+                        markersize=6,
+                        linestyle="none",
+                        markeredgecolor="black",
+                        markeredgewidth=0.5,
+                        clip_on=False,
+                        zorder=3,
+                    )
     ax.axhline(0.0, color="0.6", linewidth=0.8, zorder=0)
     margin = collision_margin(series)
     if margin != 0.0:
@@ -68,17 +101,28 @@ def plot_sweep_clearance(series: xr.Dataset, factor: "str | None" = None, *,
     ax.set_ylabel(axis_label("clearance", series["clearance"].attrs))
     ax.set_xlim(float(time[0]), float(time[-1]))
     ax.grid(True, alpha=0.3)
-    ax.legend(title=sentence(factor_name(factor)), fontsize=8, title_fontsize=8,
-              loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    ax.legend(
+        title=sentence(factor_name(factor)),
+        fontsize=8,
+        title_fontsize=8,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        borderaxespad=0.0,
+    )
     title = series.attrs.get("sweep", factor_name(factor))
-    ax.set_title(f"Sweep: {title}" + (" (▲ maximum, ▼ minimum)" if mark_extremes else ""),
-                 fontsize=9)
+    ax.set_title(
+        f"Sweep: {title}" + (" (▲ maximum, ▼ minimum)" if mark_extremes else ""), fontsize=9
+    )
     return ax
 
 
-def plot_sweep_extremes(table: xr.Dataset,
-                        outputs: Sequence[str] = ("max_clearance", "min_clearance"), *,
-                        ax: "Axes | None" = None, reference: "xr.Dataset | None" = None) -> Axes:
+def plot_sweep_extremes(
+    table: xr.Dataset,
+    outputs: Sequence[str] = ("max_clearance", "min_clearance"),
+    *,
+    ax: Axes | None = None,
+    reference: xr.Dataset | None = None,
+) -> Axes:
     """Clearance extremes (or other outputs of the same unit) against the swept value.
 
     Parameters
@@ -93,14 +137,18 @@ def plot_sweep_extremes(table: xr.Dataset,
         same factor; drawn as open markers, named by ``reference.attrs["source"]``.
     """
     if len(table.dims) != 1 or "sample" in table.dims:
-        raise ReportError("expected one sweep table, with the swept factor as its only "
-                         f"dimension, got dims {tuple(table.dims)}; use "
-                         "recoil_uq.study.analysis.sweep_tables(indices)[name]")
+        raise ReportError(
+            "expected one sweep table, with the swept factor as its only "
+            f"dimension, got dims {tuple(table.dims)}; use "
+            "recoil_uq.study.analysis.sweep_tables(indices)[name]"
+        )
     (factor,) = table.dims
     for name in outputs:
         if name not in table.data_vars:
-            raise ReportError(f"output {name!r} is not in the sweep table; available: "
-                             f"{', '.join(map(str, table.data_vars))}")
+            raise ReportError(
+                f"output {name!r} is not in the sweep table; available: "
+                f"{', '.join(map(str, table.data_vars))}"
+            )
     ax = new_axes(ax)
     scale, xunit = display_unit(factor, table[factor].attrs)
     x = np.asarray(table[factor].values, dtype=float) * scale
@@ -109,16 +157,29 @@ def plot_sweep_extremes(table: xr.Dataset,
     for k, name in enumerate(outputs):
         var = table[name]
         colour, marker = styles.get(name, (f"C{k + 2}", "o"))
-        ax.plot(x, var.values, marker=marker, color=colour, linewidth=1.3,
-                label=sentence(str(var.attrs.get("long_name", name))))
+        ax.plot(
+            x,
+            var.values,
+            marker=marker,
+            color=colour,
+            linewidth=1.3,
+            label=sentence(str(var.attrs.get("long_name", name))),
+        )
         units.append(str(var.attrs.get("units", "")))
         if reference is not None and name in reference.data_vars:
             ref = reference[name]
             rx = np.asarray(ref[factor].values, dtype=float) * scale
-            ax.plot(rx, ref.values, marker=marker, color=colour, linestyle="none",
-                    markerfacecolor="none", markersize=8,
-                    label=f"{sentence(str(var.attrs.get('long_name', name)))}, "
-                          f"{reference.attrs.get('source', 'reference')}")
+            ax.plot(
+                rx,
+                ref.values,
+                marker=marker,
+                color=colour,
+                linestyle="none",
+                markerfacecolor="none",
+                markersize=8,
+                label=f"{sentence(str(var.attrs.get('long_name', name)))}, "
+                f"{reference.attrs.get('source', 'reference')}",
+            )
     if "min_clearance" in outputs:
         ax.axhline(0.0, color="0.6", linewidth=0.8, zorder=0)
         margin = collision_margin(table)
