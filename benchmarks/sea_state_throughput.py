@@ -30,7 +30,7 @@ import numpy as np
 import recoil_uq
 from recoil_uq.model.heave import IrregularHeave
 from recoil_uq.model.options import SolverOptions
-from recoil_uq.model.physics.waves import heave_components
+from recoil_uq.model.physics.realisation import heave_components
 
 SEA = dict(rao="generic_drillship_beam", mud_friction_sign=0.0, frontal_force_sign=0.0)
 OPERABILITY_RUNS = 57 * 400

@@ -18,13 +18,9 @@ from recoil_uq.model.options import (
     SolverOptions,
 )
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
-from recoil_uq.model.physics.waves import (
-    RAO_NAMES,
-    HeaveComponents,
-    HeaveRAO,
-    SdofRAO,
-    SpectrumTable,
-)
+from recoil_uq.model.physics.rao import RAO_NAMES, HeaveRAO, SdofRAO
+from recoil_uq.model.physics.realisation import HeaveComponents
+from recoil_uq.model.physics.spectrum import SpectrumTable
 from recoil_uq.model.solver import simulate
 from recoil_uq.nightly.run import run_nightly
 from recoil_uq.report.figures import (

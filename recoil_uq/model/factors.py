@@ -16,7 +16,11 @@ import pandas as pd
 
 from recoil_uq.errors import ModelError
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
-from recoil_uq.model.physics.waves import MAX_DISCONNECT_TIME, SEED_LIMIT, sea_state_violations
+from recoil_uq.model.physics.realisation import (
+    MAX_DISCONNECT_TIME,
+    SEED_LIMIT,
+    sea_state_violations,
+)
 
 __all__ = [
     "Factor",

@@ -5,7 +5,7 @@ Two generators with one interface, for a batch of samples:
 - :class:`RegularHeave`: ``x0 = A sin(ωt + φ)`` (model-spec §5), the default;
 - :class:`IrregularHeave`: ``x0(t) = Σ_k c_k sin(ω_k (t + t_d) + ψ_k)``, a sea state
   (seastate-spec §3.4, Eqs. 3.7-3.8), from seeded or explicit components
-  (:mod:`recoil_uq.model.physics.waves`).
+  (:mod:`recoil_uq.model.physics.realisation`).
 
 Each gives :meth:`steps` (x0, ẋ0 and, when asked, ẍ0 at t = 0, h/2, h, 3h/2, ..., the
 ETDRK4 stage times),
@@ -23,13 +23,15 @@ from recoil_uq.errors import ModelError
 from recoil_uq.model.factors import SPECTRUM_FACTORS, resolve_samples
 from recoil_uq.model.options import SolverOptions
 from recoil_uq.model.params import RecoilParameters
-from recoil_uq.model.physics.waves import (
-    HeaveComponents,
+from recoil_uq.model.physics.heave_statistics import (
     heave_at_disconnect,
-    heave_components,
     heave_zero_crossing_period,
-    regular_components,
     significant_heave,
+)
+from recoil_uq.model.physics.realisation import (
+    HeaveComponents,
+    heave_components,
+    regular_components,
 )
 
 __all__ = [

@@ -28,16 +28,10 @@ from typing import Any
 import numpy as np
 
 from recoil_uq.errors import ModelError
+from recoil_uq.model.physics.rao import RAO_NAMES, HeaveRAO, SdofRAO, UnityRAO, rao_from_columns
+from recoil_uq.model.physics.realisation import MAX_COMPONENTS
 from recoil_uq.model.physics.riser import INERTIAS
-from recoil_uq.model.physics.waves import (
-    MAX_COMPONENTS,
-    RAO_NAMES,
-    HeaveRAO,
-    SdofRAO,
-    SpectrumTable,
-    UnityRAO,
-    rao_from_columns,
-)
+from recoil_uq.model.physics.spectrum import SpectrumTable
 
 __all__ = [
     "SolverOptions",
@@ -187,7 +181,7 @@ class OptionRule:
 def _rao(name: str, value: Any, allowed: str):
     """The option ``rao`` in its canonical form: a name, or an RAO object (seastate-spec §2).
 
-    A mapping is a table of named columns (:func:`~recoil_uq.model.physics.waves.rao_from_columns`)
+    A mapping is a table of named columns (:func:`~recoil_uq.model.physics.rao.rao_from_columns`)
     or ``{"sdof": {"natural_period": ..., "damping_ratio": ...}}``.
     """
     if isinstance(value, str) and value in RAO_NAMES:

@@ -24,7 +24,7 @@ from recoil_uq.errors import ModelError, StudyError
 from recoil_uq.model.factors import FACTORS, factor_names
 from recoil_uq.model.metrics import METRICS as _METRIC_TABLE
 from recoil_uq.model.options import OPTION_RULES, OptionError, SolverOptions
-from recoil_uq.model.physics.waves import read_rao_csv
+from recoil_uq.model.physics.rao import read_rao_csv
 from recoil_uq.study import settings as settings_kind
 from recoil_uq.study.designs import (
     DISTRIBUTIONS,

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import ENGINEERING_FACTORS, FACTORS, base_values, factor_names
-from recoil_uq.model.physics.waves import dnv_peak_enhancement
+from recoil_uq.model.physics.spectrum import dnv_peak_enhancement
 from recoil_uq.study.designs import (
     DNV_LEVEL,
     KINDS,

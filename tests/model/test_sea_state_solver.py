@@ -14,7 +14,7 @@ import pytest
 from reference_model import reference_solve
 
 import recoil_uq
-from recoil_uq.model.physics.waves import HeaveComponents, regular_components
+from recoil_uq.model.physics.realisation import HeaveComponents, regular_components
 
 CLEARANCE = (
     "max_clearance",

@@ -1,4 +1,5 @@
-"""Sea-state heave (recoil_uq.model.physics.waves): seastate-spec §8 items that need no solver.
+"""Sea-state heave (recoil_uq.model.physics: spectrum, rao, realisation, heave_statistics):
+seastate-spec §8 items that need no solver.
 
 Each test names its spec item; tolerances are the spec's unless a comment says otherwise.
 Seeds are 0, 1, ...; the measured figures of the spec were reproduced with these seeds.
@@ -13,29 +14,35 @@ import pytest
 from scipy.integrate import quad
 
 from recoil_uq.errors import ModelError
-from recoil_uq.model.physics import waves
-from recoil_uq.model.physics.waves import (
-    GENERIC_DRILLSHIP_BEAM,
-    GENERIC_DRILLSHIP_HEAD,
-    HeaveComponents,
-    HeaveRAO,
-    SdofRAO,
-    SpectrumTable,
-    UnityRAO,
-    dnv_peak_enhancement,
+from recoil_uq.model.physics.heave_statistics import (
+    autocorrelation,
     heave_at_disconnect,
-    heave_components,
     heave_motion,
     heave_zero_crossing_period,
-    jonswap_spectrum,
-    rao_from_columns,
-    read_rao_csv,
-    regular_components,
-    resolve_rao,
-    sea_state_violations,
     significant_heave,
     spectral_moment,
+)
+from recoil_uq.model.physics.rao import (
+    GENERIC_DRILLSHIP_BEAM,
+    GENERIC_DRILLSHIP_HEAD,
+    HeaveRAO,
+    SdofRAO,
+    UnityRAO,
+    rao_from_columns,
+    read_rao_csv,
+    resolve_rao,
+)
+from recoil_uq.model.physics.realisation import (
+    HeaveComponents,
+    heave_components,
+    regular_components,
+    sea_state_violations,
     wave_uniforms,
+)
+from recoil_uq.model.physics.spectrum import (
+    SpectrumTable,
+    dnv_peak_enhancement,
+    jonswap_spectrum,
 )
 
 HS, TP, GAMMA = 6.0, 12.0, 3.3  # the sea state of §8 V2-V8
@@ -558,8 +565,8 @@ def test_a_record_does_not_repeat(mode, at_period, maximum):
     c = sea(20, mode)
     repeat = 2 * np.pi / ((BAND[1] - BAND[0]) / 256)
     assert repeat == pytest.approx(877.7, abs=0.05)
-    assert np.mean(np.abs(waves.autocorrelation(c, repeat))) == pytest.approx(at_period, abs=0.02)
-    largest = np.max(np.abs(waves.autocorrelation(c, np.arange(100.0, 20000.0, 0.25))), axis=1)
+    assert np.mean(np.abs(autocorrelation(c, repeat))) == pytest.approx(at_period, abs=0.02)
+    largest = np.max(np.abs(autocorrelation(c, np.arange(100.0, 20000.0, 0.25))), axis=1)
     assert largest.mean() == pytest.approx(maximum, abs=0.03)
     assert np.all(largest < 0.8)
 
