@@ -4,9 +4,10 @@ One call advances every sample of a batch together: each state variable is a num
 over samples and the time loop is the only Python loop.
 
 The batch and its forcing are assembled in :mod:`recoil_uq.model.equations`; the ETDRK4 step
-(exact modal flow, φ-functions, mud column) is :mod:`recoil_uq.model.integrator`. Here: the
-options, the time loop with its monitors (extremes and crossings between steps), the
-refinement of stiff samples and the dataset.
+(exact modal flow, φ-functions, mud column) is :mod:`recoil_uq.model.integrator`; what the
+loop observes (extremes, crossings, forces) is :mod:`recoil_uq.model.monitor`; the dataset
+is packed by :mod:`recoil_uq.model.dataset`. Here: :func:`simulate`, the time loop, the
+refinement of stiff samples and the acceptance checks.
 
 Integrator
 ----------
@@ -35,11 +36,10 @@ from collections.abc import Mapping
 import numpy as np
 import xarray as xr
 
-from recoil_uq._version import __version__
+from recoil_uq.model.dataset import SERIES, to_dataset
 from recoil_uq.model.equations import Batch, Forcing, RunOptions, subset_batch
-from recoil_uq.model.extrema import CrossingTracker, ExtremumTracker
-from recoil_uq.model.factors import FACTORS, check_factor_scope, physical_violations
-from recoil_uq.model.heave import GENERATOR, resolve_heave_samples
+from recoil_uq.model.factors import check_factor_scope, physical_violations
+from recoil_uq.model.heave import resolve_heave_samples
 from recoil_uq.model.integrator import (
     MAX_DISCHARGE_TIME,
     Propagator,
@@ -50,10 +50,10 @@ from recoil_uq.model.integrator import (
     to_physical,
 )
 from recoil_uq.model.metrics import CHECKS, METRICS, metrics_of
-from recoil_uq.model.options import DEFAULT_TIME_STEP, SolverOptions, rao_label
+from recoil_uq.model.monitor import Monitor
+from recoil_uq.model.options import DEFAULT_TIME_STEP, SolverOptions
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.acceptance import acceptance
-from recoil_uq.model.physics.mud import MudColumn
 
 __all__ = ["simulate", "DEFAULT_TIME_STEP"]
 
@@ -66,39 +66,6 @@ __all__ = ["simulate", "DEFAULT_TIME_STEP"]
 #: such samples pay for the small steps.
 STIFFNESS_STEP_LIMIT = 0.3
 MAX_REFINEMENTS = 5
-
-#: Time series kept with ``keep_time_series=True``: name -> (dims, units, long_name, scope).
-_SERIES: dict[str, tuple[tuple[str, ...], str, str, str]] = {
-    "clearance": (("sample", "time"), "m", "clearance LMRP-BOP", "both"),
-    "piston_displacement": (("sample", "time"), "m", "tensioner piston displacement xp", "both"),
-    "mud_length": (("sample", "time"), "m", "mud column length Lm", "both"),
-    "mud_velocity": (("sample", "time"), "m/s", "mud column velocity (downward)", "both"),
-    "wall_friction": (
-        ("sample", "time"),
-        "N",
-        "seawater and mud friction on the riser wall Ff",
-        "both",
-    ),
-    "block_displacement": (("sample", "block", "time"), "m", "block displacement u", "both"),
-    "block_velocity": (("sample", "block", "time"), "m/s", "block velocity du/dt", "both"),
-    "tensioner_force": (("sample", "time"), "N", "delivered tensioner force F_T", "force_balance"),
-    "effective_tension": (
-        ("sample", "spring", "time"),
-        "N",
-        "effective tension T_eff of each riser spring",
-        "force_balance",
-    ),
-    "heave": (("sample", "time"), "m", "vessel heave at the tensioner x0", "both"),
-}
-#: Heave components kept with ``keep_heave_components=True`` (realisation time, §3.6).
-_COMPONENTS: dict[str, tuple[str, str]] = {
-    "component_frequency": ("rad/s", "heave component frequency omega_k"),
-    "component_amplitude": ("m", "heave component amplitude c_k (after the RAO)"),
-    "component_phase": ("rad", "heave component phase psi_k at realisation time 0"),
-}
-
-#: Depths of the two riser springs as fractions of L (E7.2).
-SPRING_DEPTHS = (1.0 / 3.0, 2.0 / 3.0)
 
 
 def simulate(
@@ -287,7 +254,7 @@ def simulate(
     if options.force_balance:
         outputs.update(_checks(outputs, options))
     status[valid] = outputs.pop("status")
-    return _to_dataset(factors, valid, outputs, series, status, options, parameters)
+    return to_dataset(factors, valid, outputs, series, status, options, parameters)
 
 
 def _resolve_parameters(parameters) -> RecoilParameters:
@@ -303,149 +270,13 @@ def _resolve_parameters(parameters) -> RecoilParameters:
     )
 
 
-class _Monitor:
-    """Everything observed along the trajectory at each half step (step ends and mid-steps).
-
-    Extremes (located between the points on Hermite cubics), crossings (stroke-out, first
-    fall, re-contact) and, in force balance, the tensioner force, effective tensions and the
-    energy the valve and floor take out (Simpson's rule over each step).
-    """
-
-    def __init__(self, batch: Batch, forcing: Forcing, options: RunOptions):
-        n, self.half = batch.size, 0.5 * options.time_step
-        self.batch, self.forcing, self.options = batch, forcing, options
-        half = self.half
-        self.clearance = ExtremumTracker(n, half, min_after_first_peak=True)
-        self.piston = ExtremumTracker(n, half)
-        self.speed = ExtremumTracker(n, half)
-        self.vessel = ExtremumTracker(n, half)  # the heave x0
-        self.fall = CrossingTracker(n, half, strict=False, check_start=False)
-        self.recontact = CrossingTracker(n, half)
-        self.watch_stroke = options.stroke_limits is not None
-        self.stroke = (CrossingTracker(n, half), CrossingTracker(n, half))
-        self.force_balance = options.force_balance
-        if self.force_balance:
-            self.force = ExtremumTracker(n, half)
-            self.tension = (ExtremumTracker(n, half), ExtremumTracker(n, half))
-            self.energy = np.zeros(n)
-            self.contents = np.zeros((2, n))
-        self.index = 0
-        self.last = None  # the force-balance series values of the latest point
-
-    def observe(self, q, p, g, x0, dx0, ddx0, end: bool):
-        """Feed the state at the next half step; returns the clearance there [m]."""
-        b = self.batch
-        lmrp, top = b.modes[2], b.modes[0]
-        t = self.index * self.half
-        clearance = b.elongation + sum3(lmrp, q)
-        # at t = 0 the LMRP is at rest exactly (E5), not to the round-off of the modes
-        velocity = b.initial_velocity[2] if self.index == 0 else sum3(lmrp, p)
-        acceleration = sum3(lmrp, g - b.frequencies * b.frequencies * q)
-        self.clearance.add(clearance, velocity)
-        xp, rate = sum3(top, q) - x0, sum3(top, p) - dx0
-        self.piston.add(xp, rate)
-        self.speed.add(velocity, acceleration)
-        self.vessel.add(x0, dx0)
-        self.fall.add(velocity, acceleration)
-        fallen = ~np.isnan(self.fall.time)
-        self.recontact.add(clearance, velocity, armed=fallen, start_time=self.fall.time)
-        if self.watch_stroke:
-            self.stroke[0].add(b.stroke_high - xp, -rate)
-            self.stroke[1].add(xp - b.stroke_low, rate)
-        if self.force_balance:
-            self._observe_forces(t, q, p, g, x0, dx0, ddx0, end)
-        self.index += 1
-        return clearance
-
-    def _observe_forces(self, t, q, p, g, x0, dx0, ddx0, end: bool):
-        b = self.batch
-        tensioner = self.forcing.tensioner(t, q, p, x0, dx0)
-        top_acceleration = sum3(b.modes[0], g - b.frequencies * b.frequencies * q)
-        acceleration_xp = top_acceleration - ddx0  # ẍp = ü1 − ẍ0
-        self.force.add(tensioner.raw, tensioner.rate_of_raw(acceleration_xp))
-        u, v = to_physical(b.modes, q), to_physical(b.modes, p)
-        tensions = []
-        for j in range(2):
-            # the contents term is held over the half step (it changes slowly, E11)
-            value = b.riser_stiffness * (u[j] - u[j + 1]) - b.bore_share * self.contents[j]
-            self.tension[j].add(value, b.riser_stiffness * (v[j] - v[j + 1]))
-            tensions.append(value)
-        weight = (1.0 if self.index == 0 else 2.0 if end else 4.0) * self.options.time_step / 6.0
-        self.energy += weight * (tensioner.gas - tensioner.delivered) * tensioner.rate
-        self.last = (tensioner.delivered, np.stack(tensions))
-        self._last_weight_term = (tensioner.gas - tensioner.delivered) * tensioner.rate
-
-    def update_contents(self, mud: MudColumn, length, velocity, column) -> None:
-        """The contents' excess pressure force A·Δp at the spring depths (E7.3), per sample."""
-        if self.force_balance:
-            depths = [f * mud.length for f in SPRING_DEPTHS]
-            forces = mud.contents_excess_force(length, velocity, depths)
-            self.contents = np.stack([f[column] for f in forces])
-
-    def finish(self) -> dict:
-        """The observed outputs (E9.4)."""
-        b, n = self.batch, self.batch.size
-        clear, piston, speed = self.clearance.finish(), self.piston.finish(), self.speed.finish()
-        vessel = self.vessel.finish()
-        out = {
-            "max_clearance": clear.max_value,
-            "time_of_max_clearance": clear.max_time,
-            "min_clearance": clear.min_value,
-            "time_of_min_clearance": clear.min_time,
-            "max_piston_displacement": np.maximum(piston.max_value, -piston.min_value),
-            "max_lmrp_velocity": np.maximum(speed.max_value, -speed.min_value),
-            "max_heave": np.maximum(vessel.max_value, -vessel.min_value),
-            "highest_piston_displacement": piston.max_value,
-            "time_of_highest_piston_displacement": piston.max_time,
-            "lowest_piston_displacement": piston.min_value,
-            "time_of_lowest_piston_displacement": piston.min_time,
-            "initial_piston_displacement": b.initial_piston,
-            "max_lmrp_up_velocity": speed.max_value,
-            "time_of_max_lmrp_up_velocity": speed.max_time,
-            "time_of_first_fall": self.fall.time,
-            "time_of_recontact": self.recontact.time,
-            # at the start of the fall the LMRP is at rest: no impact speed (E8)
-            "recontact_speed": np.where(
-                self.recontact.time == self.fall.time, 0.0, -self.recontact.slope
-            ),
-        }
-        stroke_time, stroke_speed = np.full(n, np.nan), np.full(n, np.nan)
-        if self.watch_stroke:
-            up, down = self.stroke
-            first_up = ~(down.time < up.time)
-            stroke_time = np.where(first_up, up.time, down.time)
-            stroke_speed = np.abs(np.where(first_up, up.slope, down.slope))
-        out.update({"time_of_stroke_out": stroke_time, "stroke_out_speed": stroke_speed})
-        if self.force_balance:
-            force = self.force.finish()
-            t1, t2 = (tr.finish() for tr in self.tension)
-            lower = t2.min_value < t1.min_value
-            self.energy -= self.options.time_step / 6.0 * self._last_weight_term
-            out.update(
-                {
-                    "max_tensioner_force": np.maximum(force.max_value, 0.0),
-                    "time_of_max_tensioner_force": force.max_time,
-                    "min_tensioner_force": force.min_value,
-                    "time_of_min_tensioner_force": force.min_time,
-                    "min_effective_tension": np.where(lower, t2.min_value, t1.min_value),
-                    "time_of_min_effective_tension": np.where(lower, t2.min_time, t1.min_time),
-                    "depth_of_min_effective_tension": b.water_depth
-                    * np.where(lower, SPRING_DEPTHS[1], SPRING_DEPTHS[0]),
-                    "ars_coefficient": b.valve,
-                    "ars_energy": self.energy,
-                }
-            )
-            out.update(b.fixed)
-        return out
-
-
 def _integrate(batch: Batch, parameters: RecoilParameters, options: RunOptions):
     """Advance all samples over the duration; return per-sample outputs and time series."""
     n, h, half = batch.size, options.time_step, 0.5 * options.time_step
     w = batch.frequencies
     full, mid = Propagator(w, h), Propagator(w, half)
     forcing = Forcing(batch, parameters, options)
-    monitor = _Monitor(batch, forcing, options)
+    monitor = Monitor(batch, forcing, options)
     top = batch.modes[0]
 
     q = to_modal(batch.modes, batch.masses * batch.initial_displacement)
@@ -466,7 +297,7 @@ def _integrate(batch: Batch, parameters: RecoilParameters, options: RunOptions):
             friction, frontal = [f[column] for f in friction], [f[column] for f in frontal]
         return new_length, new_velocity, friction, frontal
 
-    kept = [k for k, v in _SERIES.items() if v[3] == "both" or options.force_balance]
+    kept = [k for k, v in SERIES.items() if v[3] == "both" or options.force_balance]
     series: dict[str, list] = {k: [] for k in kept}
 
     def record(q, p, g, x0, dx0, ddx0, friction):
@@ -632,130 +463,3 @@ def _status(discharge) -> np.ndarray:
     status = np.full(discharge.size, "ok", dtype=object)
     status[np.isnan(discharge)] = f"mud column not empty after {MAX_DISCHARGE_TIME:g} s"
     return status
-
-
-def _to_dataset(
-    factors, valid, outputs, series, status, options: RunOptions, parameters: RecoilParameters
-) -> xr.Dataset:
-
-    n = status.size
-    ok = np.zeros(n, dtype=bool)
-    ok[valid] = True
-    ok &= status == "ok"
-    keep = ok[valid]  # among the integrated samples, the successful ones
-
-    def full(values, trailing=(), fill=np.nan, dtype=float):
-        out = np.full((n,) + trailing, fill, dtype=dtype)
-        out[valid] = values
-        out[~ok] = fill
-        return out
-
-    def attrs(name):
-        return {"units": METRICS[name].unit, "long_name": METRICS[name].long_name}
-
-    outputs["stroke_out"] = np.isfinite(outputs["time_of_stroke_out"])
-    if options.force_balance:
-        outputs["lift_off"] = outputs["release_force"] > 0.0
-    data = {}
-    for name in metrics_of(options.given.formulation):
-        kind = METRICS[name].kind
-        if kind == "scalar":
-            data[name] = ("sample", full(outputs[name]), attrs(name))
-        elif kind == "flag" and name != "collision":
-            data[name] = ("sample", full(outputs[name], fill=False, dtype=bool), attrs(name))
-        elif kind == "text":
-            data[name] = (
-                "sample",
-                full(outputs[name], fill="", dtype=object).astype(str),
-                attrs(name),
-            )
-    data["natural_period"] = (
-        ("sample", "mode"),
-        full(outputs["natural_period"], (3,)),
-        attrs("natural_period"),
-    )
-    collision = np.zeros(n, dtype=bool)
-    collision[ok] = data["min_clearance"][1][ok] < options.collision_margin
-    data["collision"] = (
-        "sample",
-        collision,
-        {
-            "units": "1",
-            "long_name": f"minimum clearance below {options.collision_margin:g} m (collision)",
-        },
-    )
-    data["status"] = ("sample", status.astype(str), {"long_name": "ok, or why the sample failed"})
-    coords = {"sample": np.arange(n), "mode": [1, 2, 3]}
-    for name in factors:
-        factor = FACTORS[name]
-        coords[name] = (
-            "sample",
-            factors[name],
-            {"units": factor.unit, "long_name": factor.long_name},
-        )
-    for name, (units, long_name) in _COMPONENTS.items():
-        if name in series:
-            values = series.pop(name)
-            arr = np.full((n, values.shape[1]), np.nan)
-            arr[valid[keep]] = values[keep]
-            data[name] = (("sample", "component"), arr, {"units": units, "long_name": long_name})
-    if series:
-        time = np.arange(options.steps + 1) * options.time_step
-        coords["time"] = ("time", time, {"units": "s", "long_name": "time after disconnection"})
-        coords["block"] = ("block", [1, 2, 3], {"long_name": "mass block (1 top, 3 LMRP end)"})
-        if options.force_balance:
-            coords["spring"] = ("spring", [1, 2], {"long_name": "riser spring (1 top, 2 bottom)"})
-        for name, values in series.items():
-            dims, units, long_name, _ = _SERIES[name]
-            values = np.moveaxis(values, -2, 0)  # sample first: (n, [block,] time)
-            arr = np.full((n,) + values.shape[1:], np.nan)
-            arr[valid[keep]] = values[keep]
-            data[name] = (dims, arr, {"units": units, "long_name": long_name})
-    given = options.given
-    model = (
-        "force balance by tension setting, model-spec-engineering reading"
-        if options.force_balance
-        else "Wang & Gao (2019) three-mass recoil model, model-spec reading"
-    )
-    attrs = {
-        "model": model,
-        "formulation": given.formulation,
-        "recoil_uq_version": __version__,
-        "duration": options.duration,
-        "time_step": options.time_step,
-        "dat_model": "nonlinear" if options.nonlinear_dat else "linear",
-        "drag": int(options.drag),
-        "mud_friction": options.mud_friction,
-        "mud_friction_sign": options.friction_sign,
-        "frontal_force_sign": options.frontal_sign,
-        "collision_margin": options.collision_margin,
-        "inertia": given.resolved_inertia(),
-        **_heave_attrs(given),
-        "parameters": parameters.to_json(),
-    }
-    if options.stroke_limits is not None:
-        attrs["stroke_limits"] = list(options.stroke_limits)
-    if options.force_balance:
-        attrs.update(
-            {
-                "tension_basis": str(given.tension_basis or "rp16q"),
-                "anti_recoil": int(options.anti_recoil),
-                "ars_direction": given.ars_direction or "up",
-            }
-        )
-    return xr.Dataset(data, coords=coords, attrs=attrs)
-
-
-def _heave_attrs(given: SolverOptions) -> dict:
-    """The heave attributes of a dataset (seastate-spec §4.1)."""
-    spectrum = given.wave_spectrum
-    return {
-        "heave": given.heave,
-        "wave_spectrum": spectrum if isinstance(spectrum, str) else "table",
-        "spectrum_normalisation": given.spectrum_normalisation,
-        "rao": rao_label(given.rao),
-        "wave_components": given.wave_components,
-        "frequency_band": list(given.frequency_band),
-        "component_amplitudes": given.component_amplitudes,
-        "generator": GENERATOR,
-    }
