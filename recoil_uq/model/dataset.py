@@ -12,11 +12,10 @@ import numpy as np
 import xarray as xr
 
 from recoil_uq._version import __version__
-from recoil_uq.model.equations import RunOptions
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.heave import GENERATOR
 from recoil_uq.model.metrics import METRICS, metrics_of
-from recoil_uq.model.options import SolverOptions, rao_label
+from recoil_uq.model.options import ResolvedOptions, rao_label
 from recoil_uq.model.params import RecoilParameters
 
 __all__ = ["to_dataset", "heave_attrs", "SERIES", "COMPONENTS"]
@@ -53,7 +52,7 @@ COMPONENTS: dict[str, tuple[str, str]] = {
 
 
 def to_dataset(
-    factors, valid, outputs, series, status, options: RunOptions, parameters: RecoilParameters
+    factors, valid, outputs, series, status, options: ResolvedOptions, parameters: RecoilParameters
 ) -> xr.Dataset:
     """The dataset of one call: ``factors`` of all samples, ``outputs`` and ``series`` of the
     integrated ones (``valid``), ``status`` of all; a sample that is not "ok" keeps NaN, False
@@ -77,7 +76,7 @@ def to_dataset(
     if options.force_balance:
         outputs["lift_off"] = outputs["release_force"] > 0.0
     data = {}
-    for name in metrics_of(options.given.formulation):
+    for name in metrics_of(options.formulation):
         kind = METRICS[name].kind
         if kind == "scalar":
             data[name] = ("sample", full(outputs[name]), attrs(name))
@@ -131,7 +130,6 @@ def to_dataset(
             arr = np.full((n,) + values.shape[1:], np.nan)
             arr[valid[keep]] = values[keep]
             data[name] = (dims, arr, {"units": units, "long_name": long_name})
-    given = options.given
     model = (
         "force balance by tension setting, model-spec-engineering reading"
         if options.force_balance
@@ -139,18 +137,18 @@ def to_dataset(
     )
     attrs = {
         "model": model,
-        "formulation": given.formulation,
+        "formulation": options.formulation,
         "recoil_uq_version": __version__,
         "duration": options.duration,
         "time_step": options.time_step,
-        "dat_model": "nonlinear" if options.nonlinear_dat else "linear",
+        "dat_model": options.dat_model,
         "drag": int(options.drag),
         "mud_friction": options.mud_friction,
-        "mud_friction_sign": options.friction_sign,
-        "frontal_force_sign": options.frontal_sign,
+        "mud_friction_sign": options.mud_friction_sign,
+        "frontal_force_sign": options.frontal_force_sign,
         "collision_margin": options.collision_margin,
-        "inertia": given.resolved_inertia(),
-        **heave_attrs(given),
+        "inertia": options.inertia,
+        **heave_attrs(options),
         "parameters": parameters.to_json(),
     }
     if options.stroke_limits is not None:
@@ -158,24 +156,24 @@ def to_dataset(
     if options.force_balance:
         attrs.update(
             {
-                "tension_basis": str(given.tension_basis or "rp16q"),
+                "tension_basis": str(options.tension_basis),
                 "anti_recoil": int(options.anti_recoil),
-                "ars_direction": given.ars_direction or "up",
+                "ars_direction": options.ars_direction,
             }
         )
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
-def heave_attrs(given: SolverOptions) -> dict:
+def heave_attrs(options: ResolvedOptions) -> dict:
     """The heave attributes of a dataset (seastate-spec §4.1)."""
-    spectrum = given.wave_spectrum
+    spectrum = options.wave_spectrum
     return {
-        "heave": given.heave,
+        "heave": options.heave,
         "wave_spectrum": spectrum if isinstance(spectrum, str) else "table",
-        "spectrum_normalisation": given.spectrum_normalisation,
-        "rao": rao_label(given.rao),
-        "wave_components": given.wave_components,
-        "frequency_band": list(given.frequency_band),
-        "component_amplitudes": given.component_amplitudes,
+        "spectrum_normalisation": options.spectrum_normalisation,
+        "rao": rao_label(options.rao),
+        "wave_components": options.wave_components,
+        "frequency_band": list(options.frequency_band),
+        "component_amplitudes": options.component_amplitudes,
         "generator": GENERATOR,
     }

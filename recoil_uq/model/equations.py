@@ -15,7 +15,7 @@ import numpy as np
 
 from recoil_uq.model.heave import build_heave
 from recoil_uq.model.integrator import sum3, to_modal, to_physical
-from recoil_uq.model.options import OptionError, SolverOptions
+from recoil_uq.model.options import ResolvedOptions, dynamic_tension_limit_of
 from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.physics.anti_recoil import (
     closure,
@@ -44,93 +44,14 @@ from recoil_uq.model.physics.tensioner import (
 )
 
 __all__ = [
-    "RunOptions",
     "Batch",
+    "FormulationConstants",
     "Forcing",
     "Tensioner",
     "subset_batch",
     "normal_modes",
-    "stroke_limits_of",
     "force_balance_constants",
-    "PAPER_STROKE_FRACTION",
 ]
-
-#: The E4.4 default stroke limits of the paper's nonlinear law, as fractions of the gas
-#: volumes that may be used: each volume keeps at least 10 % of its initial value.
-PAPER_STROKE_FRACTION = 0.9
-
-
-@dataclass(frozen=True)
-class RunOptions:
-    """The run settings the integrator reads, resolved from :class:`SolverOptions`."""
-
-    duration: float
-    time_step: float
-    steps: int
-    nonlinear_dat: bool
-    drag: bool
-    mud_friction: str
-    friction_sign: float
-    frontal_sign: float
-    collision_margin: float
-    keep_time_series: bool
-    force_balance: bool
-    anti_recoil: bool
-    both_ways: bool
-    stroke_limits: tuple[float, float] | None
-    given: SolverOptions
-
-    @classmethod
-    def of(cls, given: SolverOptions, parameters: RecoilParameters) -> RunOptions:
-        return cls(
-            given.duration,
-            given.step,
-            given.steps,
-            given.dat_model == "nonlinear",
-            given.drag,
-            given.mud_friction,
-            given.mud_friction_sign,
-            given.frontal_force_sign,
-            given.collision_margin,
-            given.keep_time_series,
-            given.force_balance,
-            given.anti_recoil_on,
-            given.ars_direction == "both",
-            stroke_limits_of(given, parameters),
-            given,
-        )
-
-
-def stroke_limits_of(given: SolverOptions, parameters: RecoilParameters):
-    """The stroke limits (s_down, s_up) of E4.4 [m], or None (no stroke-out watched).
-
-    Raises OptionError where a nonlinear law's limits leave a gas volume <= 0 (E3.2).
-    """
-    p = parameters
-    limits = given.stroke_limits
-    if limits is None:
-        if given.force_balance:
-            limits = (-8.0, 8.0)
-        elif given.dat_model == "nonlinear":
-            limits = (
-                -PAPER_STROKE_FRACTION * p.rod_end_volume / p.rod_end_area,
-                PAPER_STROKE_FRACTION * p.rear_end_volume / p.rear_end_area,
-            )
-    if (
-        limits is not None
-        and given.dat_model == "nonlinear"
-        and not (
-            p.rod_end_volume + p.rod_end_area * limits[0] > 0.0
-            and p.rear_end_volume - p.rear_end_area * limits[1] > 0.0
-        )
-    ):
-        raise OptionError(
-            "stroke_limits",
-            given.stroke_limits,
-            f"limits inside the gas volumes, ({-p.rod_end_volume / p.rod_end_area:.4g}, "
-            f"{p.rear_end_volume / p.rear_end_area:.4g}) m exclusive",
-        )
-    return limits
 
 
 @dataclass(frozen=True)
@@ -172,7 +93,7 @@ class Batch:
         cls,
         factors: dict[str, np.ndarray],
         parameters: RecoilParameters,
-        options: RunOptions,
+        options: ResolvedOptions,
         components=None,
     ) -> Batch:
         p = parameters
@@ -181,11 +102,9 @@ class Batch:
         inner = outer - 2.0 * factors["riser_wall_thickness"]
         density = factors["mud_density"]
         riser = riser_properties(depth, outer, inner, parameters)
-        masses = inertia_masses(
-            riser, depth, outer, inner, density, parameters, options.given.resolved_inertia()
-        )
+        masses = inertia_masses(riser, depth, outer, inner, density, parameters, options.inertia)
         dat_factor = factors["dat_stiffness_factor"]
-        vessel = build_heave(factors, options.given, components)
+        vessel = build_heave(factors, options, components)
         start = vessel.summary()
         heave, heave_rate = start["heave_at_disconnect"], start["heave_velocity_at_disconnect"]
         zeros = np.zeros_like(depth)
@@ -193,30 +112,29 @@ class Batch:
         low, high = np.full_like(depth, low), np.full_like(depth, high)
         kr = riser.spring_stiffness
         if options.force_balance:
-            engineering = force_balance_constants(
+            start = force_balance_constants(
                 factors, riser, masses, inner, kr, heave, heave_rate, low, high, parameters, options
-            )
-            top, elongation, initial_u, initial_v, initial_xp, weight, setting, precharge, fixed = (
-                engineering
             )
         else:
             base_stiffness = (
                 dat_stiffness(0.0, parameters)
-                if options.nonlinear_dat
+                if options.dat_model == "nonlinear"
                 else linear_dat_stiffness(parameters)
             )
-            top = dat_factor * float(base_stiffness)
             elongation = riser.static_elongation
             initial_u = np.stack([zeros, -0.5 * elongation, -elongation])  # Eq. (18)
-            initial_v = np.zeros_like(initial_u)
-            initial_xp, weight, setting, precharge, fixed = (
-                -heave,
-                np.zeros_like(initial_u),
-                zeros,
-                zeros,
-                {},
+            start = FormulationConstants(
+                top_stiffness=dat_factor * float(base_stiffness),
+                elongation=elongation,
+                initial_displacement=initial_u,
+                initial_velocity=np.zeros_like(initial_u),
+                initial_piston=-heave,
+                weights=np.zeros_like(initial_u),
+                setting=zeros,
+                precharge=zeros,
+                fixed={},
             )
-        frequencies, modes = normal_modes(stiffness_matrix(top, kr), masses)
+        frequencies, modes = normal_modes(stiffness_matrix(start.top_stiffness, kr), masses)
         drag = (
             block_drag_coefficient(depth, outer, p.seawater_density, p.tangential_drag_coefficient)
             if options.drag
@@ -234,32 +152,32 @@ class Batch:
         anti = options.force_balance and options.anti_recoil
         valve = valve_coefficient(factors["ars_orifice_diameter"], p) if anti else zeros
         return cls(
-            depth.size,
-            elongation,
-            masses,
-            top,
-            dat_factor,
-            frequencies,
-            modes,
-            vessel,
-            drag,
-            mud,
-            mud_index,
-            initial_u,
-            initial_v,
-            initial_xp,
-            low,
-            high,
-            weight,
-            setting,
-            precharge,
-            kr,
-            bore_area(inner) / mud.area[mud_index],
-            valve,
-            factors["ars_delay"],
-            factors["ars_ramp_time"],
-            depth,
-            fixed,
+            size=depth.size,
+            elongation=start.elongation,
+            masses=masses,
+            top_stiffness=start.top_stiffness,
+            dat_factor=dat_factor,
+            frequencies=frequencies,
+            modes=modes,
+            heave=vessel,
+            drag_coefficient=drag,
+            mud=mud,
+            mud_index=mud_index,
+            initial_displacement=start.initial_displacement,
+            initial_velocity=start.initial_velocity,
+            initial_piston=start.initial_piston,
+            stroke_low=low,
+            stroke_high=high,
+            weights=start.weights,
+            setting=start.setting,
+            precharge=start.precharge,
+            riser_stiffness=kr,
+            bore_share=bore_area(inner) / mud.area[mud_index],
+            valve=valve,
+            valve_delay=factors["ars_delay"],
+            valve_ramp=factors["ars_ramp_time"],
+            water_depth=depth,
+            fixed=start.fixed,
         )
 
     def spring(self, nonlinear: bool) -> GasSpring:
@@ -275,6 +193,25 @@ class Batch:
         )
 
 
+@dataclass(frozen=True)
+class FormulationConstants:
+    """What a formulation hands to its :class:`Batch` (the fields of the same names), arrays
+    over the samples: the tensioner spring of the modes, the initial state, and in force
+    balance the weights, the setting and the outputs known before integration (E2-E5;
+    :func:`force_balance_constants`). The paper's formulation gives its spring Kt, the state
+    of Eq. (18) and zeros for the force-balance fields."""
+
+    top_stiffness: np.ndarray  # Kt or k·K0, the tensioner spring of the modes [N/m]
+    elongation: np.ndarray  # clearance offset: ΔL (paper), −u_BOP (force balance) [m]
+    initial_displacement: np.ndarray  # u(0), (3, n) [m]
+    initial_velocity: np.ndarray  # u̇(0), (3, n) [m/s]
+    initial_piston: np.ndarray  # xp(0) [m]
+    weights: np.ndarray  # (W1, W2, W3), (3, n) [N]
+    setting: np.ndarray  # T_set [N]
+    precharge: np.ndarray  # p_h0 [Pa]
+    fixed: dict  # per-sample outputs known before integration (E2, E5, E7.4)
+
+
 def force_balance_constants(
     factors,
     riser,
@@ -286,50 +223,55 @@ def force_balance_constants(
     low,
     high,
     parameters: RecoilParameters,
-    options: RunOptions,
-):
+    options: ResolvedOptions,
+) -> FormulationConstants:
     """Setting, tensioner, connected initial state and the outputs known before integration."""
-    p, given = parameters, options.given
+    p = parameters
     depth, density = factors["water_depth"], factors["mud_density"]
     weight = weights(riser.line_mass, p)
     reference = reference_top_tension(
-        given.tension_basis or "rp16q", weight, density, inner, depth, riser.top_tension, p
+        options.tension_basis, weight, density, inner, depth, riser.top_tension, p
     )
     setting = factors["top_tension_ratio"] * reference
     precharge = rod_end_precharge(setting, p)
-    if given.tensioner_stiffness is not None:
-        base = np.full_like(setting, given.tensioner_stiffness)
-    else:
+    if options.tensioner_stiffness is not None:
+        base = np.full_like(setting, options.tensioner_stiffness)
+    else:  # the default: the gas-law tangent at the setting (E3.2)
         base = gas_stiffness(0.0, precharge, p)
     top = factors["dat_stiffness_factor"] * base
     spring = GasSpring(
-        setting, top, factors["dat_stiffness_factor"], precharge, low, high, options.nonlinear_dat
+        setting,
+        top,
+        factors["dat_stiffness_factor"],
+        precharge,
+        low,
+        high,
+        options.dat_model == "nonlinear",
     )
     state = connected_state(spring, weight, kr, heave, heave_rate, p)
     overpull = setting - weight.total
     equilibrium = equilibrium_piston(spring, weight, p)
     mud_term = (density - p.seawater_density) * p.gravity * bore_area(inner) * depth
-    limit = given.dynamic_tension_limit
     fixed = {
         "top_tension": setting,
         "reference_top_tension": reference,
-        "dynamic_tension_limit": reference / 0.9 if limit is None else np.full_like(setting, limit),
+        "dynamic_tension_limit": dynamic_tension_limit_of(options, reference, setting),
         "overpull": overpull,
         "release_force": state.tensioner_force - weight.total,
         "equilibrium_piston_displacement": equilibrium,
         "equilibrium_clearance": equilibrium + 2.0 * overpull / kr,
         "connected_effective_tension": state.tensioner_force - weight.line - mud_term,
     }
-    return (
-        top,
-        -state.bop,
-        state.displacement,
-        state.velocity,
-        state.piston,
-        weight.blocks,
-        setting,
-        precharge,
-        fixed,
+    return FormulationConstants(
+        top_stiffness=top,
+        elongation=-state.bop,
+        initial_displacement=state.displacement,
+        initial_velocity=state.velocity,
+        initial_piston=state.piston,
+        weights=weight.blocks,
+        setting=setting,
+        precharge=precharge,
+        fixed=fixed,
     )
 
 
@@ -419,19 +361,19 @@ class Tensioner:
 class Forcing:
     """Modal forcing g = Φᵀ f(t, u, u̇) of everything that is not the linear spring chain."""
 
-    def __init__(self, batch: Batch, parameters: RecoilParameters, options: RunOptions):
+    def __init__(self, batch: Batch, parameters: RecoilParameters, options: ResolvedOptions):
         self.batch = batch
         self.parameters = parameters
         modes = batch.modes
         self.on_top = modes[0]  # Φᵀ e1, (3, n)
-        self.on_friction = options.friction_sign / 3.0 * (modes[0] + modes[1] + modes[2])
-        self.on_frontal = options.frontal_sign * modes[2]
+        self.on_friction = options.mud_friction_sign / 3.0 * (modes[0] + modes[1] + modes[2])
+        self.on_frontal = options.frontal_force_sign * modes[2]
         self.drag = options.drag
-        self.nonlinear = options.nonlinear_dat
+        self.nonlinear = options.dat_model == "nonlinear"
         self.force_balance = options.force_balance
-        self.both_ways = options.both_ways
+        self.both_ways = options.ars_direction == "both"
         self.gravity = -to_modal(modes, batch.weights)  # −Φᵀ W
-        self.spring = batch.spring(options.nonlinear_dat) if options.force_balance else None
+        self.spring = batch.spring(self.nonlinear) if options.force_balance else None
         self.preload = float(dat_force(0.0, parameters))
         self.stiffness_ratio = np.zeros(batch.size)  # max rate of the explicit stiff terms [1/s]
 

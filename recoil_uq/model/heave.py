@@ -21,7 +21,7 @@ import numpy as np
 
 from recoil_uq.errors import ModelError
 from recoil_uq.model.factors import SPECTRUM_FACTORS, resolve_samples
-from recoil_uq.model.options import SolverOptions
+from recoil_uq.model.options import ResolvedOptions, SolverOptions
 from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.physics.heave_statistics import (
     heave_at_disconnect,
@@ -194,7 +194,7 @@ def resolve_heave_samples(
 
 def build_heave(
     factors: Mapping[str, np.ndarray],
-    options: SolverOptions,
+    options: SolverOptions | ResolvedOptions,
     components: HeaveComponents | None = None,
 ):
     """The heave of the samples ``factors`` (valid ones only, seastate-spec §4.2).

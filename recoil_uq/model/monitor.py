@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from recoil_uq.model.equations import Batch, Forcing, RunOptions
+from recoil_uq.model.equations import Batch, Forcing
 from recoil_uq.model.extrema import CrossingTracker, ExtremumTracker
 from recoil_uq.model.integrator import sum3, to_physical
+from recoil_uq.model.options import ResolvedOptions
 from recoil_uq.model.physics.mud import MudColumn
 
 __all__ = ["Monitor", "SPRING_DEPTHS"]
@@ -31,7 +32,7 @@ class Monitor:
     energy the valve and floor take out (Simpson's rule over each step).
     """
 
-    def __init__(self, batch: Batch, forcing: Forcing, options: RunOptions):
+    def __init__(self, batch: Batch, forcing: Forcing, options: ResolvedOptions):
         n, self.half = batch.size, 0.5 * options.time_step
         self.batch, self.forcing, self.options = batch, forcing, options
         half = self.half

@@ -13,6 +13,14 @@ Invalid values raise :class:`OptionError` before any work, naming the option, th
 the allowed values. A study's options are stored with its results as one JSON attribute,
 ``solver_options`` (the study file's ``[solver]`` table), read back by
 :func:`stored_options`.
+
+Defaults, in one place: each rule holds the option's ``default`` (the :class:`SolverOptions`
+field default, what ``simulate`` takes when the keyword is not given) and its ``fallback``
+(what None stands for in a run, a value or a function of the options and the parameters where
+it depends on the formulation). :meth:`SolverOptions.resolve` applies them and gives the
+:class:`ResolvedOptions` the model reads, under the same field names. Two defaults are per
+sample: :func:`dynamic_tension_limit_of` (T_ref/0.9) and the tensioner stiffness (the gas-law
+tangent at the setting, :mod:`recoil_uq.model.equations`).
 """
 
 from __future__ import annotations
@@ -28,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from recoil_uq.errors import ModelError
+from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.physics.rao import RAO_NAMES, HeaveRAO, SdofRAO, UnityRAO, rao_from_columns
 from recoil_uq.model.physics.realisation import MAX_COMPONENTS
 from recoil_uq.model.physics.riser import INERTIAS
@@ -35,6 +44,7 @@ from recoil_uq.model.physics.spectrum import SpectrumTable
 
 __all__ = [
     "SolverOptions",
+    "ResolvedOptions",
     "OptionError",
     "stored_options",
     "OptionRule",
@@ -46,6 +56,9 @@ __all__ = [
     "MAX_COLLISION_MARGIN",
     "FORCE_BALANCE_OPTIONS",
     "SEA_STATE_OPTIONS",
+    "PAPER_STROKE_FRACTION",
+    "FORCE_BALANCE_STROKE_LIMITS",
+    "dynamic_tension_limit_of",
     "rao_label",
 ]
 
@@ -59,6 +72,11 @@ DEFAULT_TIME_STEP = 0.05
 #: Longest simulated duration accepted [s], and the largest |collision_margin| [m].
 MAX_DURATION = 3600.0
 MAX_COLLISION_MARGIN = 1000.0
+#: The E4.4 default stroke limits of the paper's nonlinear law, as fractions of the gas
+#: volumes that may be used: each volume keeps at least 10 % of its initial value.
+PAPER_STROKE_FRACTION = 0.9
+#: The force balance's default stroke limits (s_down, s_up) [m] (E3.3).
+FORCE_BALANCE_STROKE_LIMITS = (-8.0, 8.0)
 
 
 class OptionError(ModelError):
@@ -78,6 +96,12 @@ class OptionRule:
     the range), "band" (a pair 0 < low < high), "rao" or "spectrum" (a name or a table,
     seastate-spec §1.2, §2). ``optional``: None is accepted (it means "the default of the
     formulation").
+
+    ``default`` is the option's value when it is not given (the :class:`SolverOptions` field
+    default). ``fallback`` is what None stands for in a run (:meth:`resolve`): a value, or a
+    function ``(options, parameters) -> value`` where it depends on the formulation or the
+    parameters (its docstring says what it gives); None where None stays None (no stroke
+    limits, or a default per sample).
     """
 
     kind: str
@@ -88,6 +112,19 @@ class OptionRule:
     choices: tuple = ()
     help: str = ""
     optional: bool = False
+    default: Any = None
+    fallback: Any = None
+
+    def resolve(self, value: Any, options: SolverOptions, parameters: RecoilParameters) -> Any:
+        """What the (checked) ``value`` means in a run: itself, or the fallback for None.
+
+        A zero given where the fallback is zero (the zero force limits) reads as the
+        fallback, +0.0.
+        """
+        fallback = self.fallback
+        if value is None or (self.kind == "number" and fallback == 0.0 and value == 0.0):
+            return fallback(options, parameters) if callable(fallback) else fallback
+        return value
 
     def allowed(self) -> str:
         text = self._allowed()
@@ -223,10 +260,62 @@ def _is_number(value: Any) -> bool:
     )
 
 
+def _duration(options: SolverOptions, parameters: RecoilParameters) -> float:
+    """30 s (DEFAULT_DURATION); 90 s with heave="irregular" (DEFAULT_IRREGULAR_DURATION)."""
+    return DEFAULT_IRREGULAR_DURATION if options.heave == "irregular" else DEFAULT_DURATION
+
+
+def _inertia(options: SolverOptions, parameters: RecoilParameters) -> str:
+    """ "submerged" for the paper's formulation, "dry" for the force balance (E4.3)."""
+    return "dry" if options.force_balance else "submerged"
+
+
+def _stroke_limits(options: SolverOptions, parameters: RecoilParameters):
+    """(−8, 8) m in force balance (E3.3); for the paper's nonlinear law the limits that leave
+    10 % of each gas volume, (−0.9·V_rod/A_rod, 0.9·V_rear/A_rear); none for its linear law
+    (E4.4)."""
+    p = parameters
+    if options.force_balance:
+        return FORCE_BALANCE_STROKE_LIMITS
+    if options.dat_model == "nonlinear":
+        return (
+            -PAPER_STROKE_FRACTION * p.rod_end_volume / p.rod_end_area,
+            PAPER_STROKE_FRACTION * p.rear_end_volume / p.rear_end_area,
+        )
+    return None
+
+
+def dynamic_tension_limit_of(options, reference, like):
+    """The dynamic tension limit DTL of each sample [N] (E2.4).
+
+    Parameters
+    ----------
+    options : SolverOptions or ResolvedOptions
+        Its ``dynamic_tension_limit`` [N], or None.
+    reference : numpy.ndarray
+        The reference top tension T_ref per sample [N] (E2.2).
+    like : numpy.ndarray
+        An array over the samples: a given limit is broadcast to its shape.
+
+    Returns
+    -------
+    numpy.ndarray
+        The given limit, or ``T_ref/0.9`` (API RP 16Q: the setting at most 90 % of the DTL).
+    """
+    limit = options.dynamic_tension_limit
+    return reference / 0.9 if limit is None else np.full_like(like, limit)
+
+
 #: The rule of every option; ``time_step`` is further bounded by the duration.
 OPTION_RULES: dict[str, OptionRule] = {
     "duration": OptionRule(
-        "number", "s", 0.0, MAX_DURATION, low_open=True, help="simulated time after disconnection"
+        "number",
+        "s",
+        0.0,
+        MAX_DURATION,
+        low_open=True,
+        help="simulated time after disconnection",
+        fallback=_duration,
     ),
     "time_step": OptionRule(
         "number",
@@ -235,45 +324,56 @@ OPTION_RULES: dict[str, OptionRule] = {
         MAX_DURATION,
         low_open=True,
         help="integration step (rounded down to divide the duration)",
+        fallback=DEFAULT_TIME_STEP,
     ),
     "dat_model": OptionRule(
         "choice",
         choices=("linear", "nonlinear"),
         help="tensioner as the linear spring Kt or the gas law Eq. (3)",
+        default="linear",
     ),
-    "drag": OptionRule("bool", help="hydrodynamic drag on the blocks, Eq. (8)"),
+    "drag": OptionRule("bool", help="hydrodynamic drag on the blocks, Eq. (8)", default=True),
     "mud_friction": OptionRule(
         "choice",
         choices=("printed", "darcy"),
         help="annulus pressure drop as printed (A-2) or Darcy-Weisbach",
+        default="printed",
     ),
-    "mud_friction_sign": OptionRule("sign", help="sign of the riser-wall friction Ff/3"),
-    "frontal_force_sign": OptionRule("sign", help="sign of the frontal force Fend on the LMRP"),
+    "mud_friction_sign": OptionRule(
+        "sign", help="sign of the riser-wall friction Ff/3", default=-1.0
+    ),
+    "frontal_force_sign": OptionRule(
+        "sign", help="sign of the frontal force Fend on the LMRP", default=-1.0
+    ),
     "collision_margin": OptionRule(
         "number",
         "m",
         -MAX_COLLISION_MARGIN,
         MAX_COLLISION_MARGIN,
         help="collision: minimum clearance below this",
+        default=0.0,
     ),
-    "keep_time_series": OptionRule("bool", help="also return the time series"),
+    "keep_time_series": OptionRule("bool", help="also return the time series", default=False),
     # The engineering formulation, model-spec-engineering E1-E9.
     "formulation": OptionRule(
         "choice",
         choices=("wang_gao_2019", "force_balance"),
         help="the paper's displacement model or the force balance (E1)",
+        default="wang_gao_2019",
     ),
     "inertia": OptionRule(
         "choice",
         choices=INERTIAS,
         optional=True,
         help="block inertia (E4.3); None: submerged (paper), dry (force balance)",
+        fallback=_inertia,
     ),
     "stroke_limits": OptionRule(
         "limits",
         "m",
         optional=True,
         help="piston stroke limits (s_down, s_up) from mid-stroke (E4.4)",
+        fallback=_stroke_limits,
     ),
     "tension_basis": OptionRule(
         "basis",
@@ -284,6 +384,7 @@ OPTION_RULES: dict[str, OptionRule] = {
         optional=True,
         choices=("rp16q", "wang_gao_2019"),
         help="reference top tension T_ref (E2.2); None: rp16q",
+        fallback="rp16q",
     ),
     "tensioner_stiffness": OptionRule(
         "number",
@@ -301,14 +402,17 @@ OPTION_RULES: dict[str, OptionRule] = {
         math.inf,
         low_open=True,
         optional=True,
-        help="dynamic tension limit DTL (E2.4); None: T_ref/0.9",
+        help="dynamic tension limit DTL (E2.4); None: T_ref/0.9 (dynamic_tension_limit_of)",
     ),
-    "anti_recoil": OptionRule("bool", optional=True, help="anti-recoil valve (E6); None: off"),
+    "anti_recoil": OptionRule(
+        "bool", optional=True, help="anti-recoil valve (E6); None: off", fallback=False
+    ),
     "ars_direction": OptionRule(
         "choice",
         choices=("up", "both"),
         optional=True,
         help="strokes the valve throttles (E6.3); None: up",
+        fallback="up",
     ),
     "clearance_margin": OptionRule(
         "number",
@@ -317,6 +421,7 @@ OPTION_RULES: dict[str, OptionRule] = {
         MAX_COLLISION_MARGIN,
         optional=True,
         help="clearance check limit (E8); None: 1 m",
+        fallback=1.0,
     ),
     "tensioner_force_limit": OptionRule(
         "number",
@@ -325,6 +430,7 @@ OPTION_RULES: dict[str, OptionRule] = {
         math.inf,
         optional=True,
         help="min_tension check limit (E8); None: 0 N",
+        fallback=0.0,
     ),
     "effective_tension_limit": OptionRule(
         "number",
@@ -333,6 +439,7 @@ OPTION_RULES: dict[str, OptionRule] = {
         math.inf,
         optional=True,
         help="effective tension check limits (E8); None: 0 N",
+        fallback=0.0,
     ),
     "lmrp_velocity_limit": OptionRule(
         "number",
@@ -342,31 +449,49 @@ OPTION_RULES: dict[str, OptionRule] = {
         low_open=True,
         optional=True,
         help="LMRP up-velocity check limit (E8); None: 5 m/s",
+        fallback=5.0,
     ),
     # Irregular heave (seastate-spec §4.1)
     "heave": OptionRule(
         "choice",
         choices=("regular", "irregular"),
         help="heave A sin(wt + phi), or a sea state (JONSWAP x RAO)",
+        default="regular",
     ),
-    "wave_spectrum": OptionRule("spectrum", help="wave spectrum: JONSWAP or a table"),
+    "wave_spectrum": OptionRule(
+        "spectrum", help="wave spectrum: JONSWAP or a table", default="jonswap"
+    ),
     "spectrum_normalisation": OptionRule(
         "choice",
         choices=("dnv", "exact"),
         help="JONSWAP A_gamma: 1 - 0.287 ln(gamma), or m0 = Hs^2/16",
+        default="dnv",
     ),
-    "rao": OptionRule("rao", help="heave RAO at the moonpool"),
+    "rao": OptionRule("rao", help="heave RAO at the moonpool", default="sdof"),
     "wave_components": OptionRule(
-        "integer", "", 1, MAX_COMPONENTS, help="number N of wave components"
+        "integer", "", 1, MAX_COMPONENTS, help="number N of wave components", default=256
     ),
-    "frequency_band": OptionRule("band", help="realisation band (b_lo, b_hi) x peak frequency"),
+    "frequency_band": OptionRule(
+        "band",
+        help="realisation band (b_lo, b_hi) x peak frequency",
+        default=(0.5, 4.0),
+    ),
     "component_amplitudes": OptionRule(
         "choice",
         choices=("rayleigh", "deterministic"),
         help="Rayleigh-distributed or deterministic amplitudes",
+        default="rayleigh",
     ),
-    "keep_heave_components": OptionRule("bool", help="also return the heave components"),
+    "keep_heave_components": OptionRule(
+        "bool", help="also return the heave components", default=False
+    ),
 }
+
+
+def _default(name: str) -> Any:
+    """The default of an option (its rule's): the :class:`SolverOptions` field default."""
+    return OPTION_RULES[name].default
+
 
 #: The formulations of model-spec-engineering E1 (the first is the default).
 #: Options that only the force balance takes (E1); with the paper's formulation they must be None.
@@ -396,46 +521,46 @@ SEA_STATE_OPTIONS = (
 class SolverOptions:
     """The validated options of one :func:`recoil_uq.simulate` call.
 
-    ``duration`` None means :data:`DEFAULT_DURATION` (:data:`DEFAULT_IRREGULAR_DURATION`
-    with ``heave="irregular"``); ``time_step`` None means
-    :data:`DEFAULT_TIME_STEP`. Every field is checked against :data:`OPTION_RULES` on
-    construction.
+    The field defaults are the rules' (:data:`OPTION_RULES`). ``duration`` None means
+    :data:`DEFAULT_DURATION` (:data:`DEFAULT_IRREGULAR_DURATION` with ``heave="irregular"``);
+    ``time_step`` None means :data:`DEFAULT_TIME_STEP`. Every field is checked against
+    :data:`OPTION_RULES` on construction. :meth:`resolve` gives the options a run reads, every
+    None replaced by its fallback.
     """
 
-    duration: float | None = None
-    time_step: float | None = None
-    dat_model: str = "linear"
-    drag: bool = True
-    mud_friction: str = "printed"
-    mud_friction_sign: float = -1.0
-    frontal_force_sign: float = -1.0
-    collision_margin: float = 0.0
-    keep_time_series: bool = False
-    formulation: str = "wang_gao_2019"
-    inertia: str | None = None
-    stroke_limits: tuple[float, float] | None = None
-    tension_basis: str | float | None = None
-    tensioner_stiffness: float | None = None
-    dynamic_tension_limit: float | None = None
-    anti_recoil: bool | None = None
-    ars_direction: str | None = None
-    clearance_margin: float | None = None
-    tensioner_force_limit: float | None = None
-    effective_tension_limit: float | None = None
-    lmrp_velocity_limit: float | None = None
-    heave: str = "regular"
-    wave_spectrum: Any = "jonswap"
-    spectrum_normalisation: str = "dnv"
-    rao: Any = "sdof"
-    wave_components: int = 256
-    frequency_band: tuple[float, float] = (0.5, 4.0)
-    component_amplitudes: str = "rayleigh"
-    keep_heave_components: bool = False
+    duration: float | None = _default("duration")
+    time_step: float | None = _default("time_step")
+    dat_model: str = _default("dat_model")
+    drag: bool = _default("drag")
+    mud_friction: str = _default("mud_friction")
+    mud_friction_sign: float = _default("mud_friction_sign")
+    frontal_force_sign: float = _default("frontal_force_sign")
+    collision_margin: float = _default("collision_margin")
+    keep_time_series: bool = _default("keep_time_series")
+    formulation: str = _default("formulation")
+    inertia: str | None = _default("inertia")
+    stroke_limits: tuple[float, float] | None = _default("stroke_limits")
+    tension_basis: str | float | None = _default("tension_basis")
+    tensioner_stiffness: float | None = _default("tensioner_stiffness")
+    dynamic_tension_limit: float | None = _default("dynamic_tension_limit")
+    anti_recoil: bool | None = _default("anti_recoil")
+    ars_direction: str | None = _default("ars_direction")
+    clearance_margin: float | None = _default("clearance_margin")
+    tensioner_force_limit: float | None = _default("tensioner_force_limit")
+    effective_tension_limit: float | None = _default("effective_tension_limit")
+    lmrp_velocity_limit: float | None = _default("lmrp_velocity_limit")
+    heave: str = _default("heave")
+    wave_spectrum: Any = _default("wave_spectrum")
+    spectrum_normalisation: str = _default("spectrum_normalisation")
+    rao: Any = _default("rao")
+    wave_components: int = _default("wave_components")
+    frequency_band: tuple[float, float] = _default("frequency_band")
+    component_amplitudes: str = _default("component_amplitudes")
+    keep_heave_components: bool = _default("keep_heave_components")
 
     def __post_init__(self):
-        heave = OPTION_RULES["heave"].check("heave", self.heave)
-        default = DEFAULT_IRREGULAR_DURATION if heave == "irregular" else DEFAULT_DURATION
-        duration = default if self.duration is None else self.duration
+        OPTION_RULES["heave"].check("heave", self.heave)  # the duration's fallback reads it
+        duration = OPTION_RULES["duration"].resolve(self.duration, self, None)
         object.__setattr__(self, "duration", OPTION_RULES["duration"].check("duration", duration))
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
@@ -468,16 +593,20 @@ class SolverOptions:
         """True for the engineering formulation (model-spec-engineering)."""
         return self.formulation == "force_balance"
 
-    @property
-    def anti_recoil_on(self) -> bool:
-        """The anti-recoil valve is modelled (E6)."""
-        return bool(self.anti_recoil)
+    def resolve(self, parameters: RecoilParameters) -> ResolvedOptions:
+        """The options of a run with these ``parameters``: every None replaced by its rule's
+        fallback, ``time_step`` the step taken (:attr:`step`) and ``steps``.
 
-    def resolved_inertia(self) -> str:
-        """The inertia option with its per-formulation default (E4.3)."""
-        if self.inertia is not None:
-            return self.inertia
-        return "dry" if self.force_balance else "submerged"
+        Raises OptionError where the stroke limits of a nonlinear law leave a gas volume <= 0
+        (E3.2).
+        """
+        values = {
+            name: rule.resolve(getattr(self, name), self, parameters)
+            for name, rule in OPTION_RULES.items()
+        }
+        values["time_step"] = self.step
+        _check_stroke_limits(values["stroke_limits"], self, parameters)
+        return ResolvedOptions(**values, steps=self.steps)
 
     @classmethod
     def from_mapping(cls, options: Mapping[str, Any]) -> SolverOptions:
@@ -492,13 +621,80 @@ class SolverOptions:
     @property
     def steps(self) -> int:
         """Number of steps spanning the duration (the step is rounded down to divide it)."""
-        step = DEFAULT_TIME_STEP if self.time_step is None else self.time_step
+        step = OPTION_RULES["time_step"].resolve(self.time_step, self, None)
         return max(1, math.ceil(self.duration / step - 1e-9))
 
     @property
     def step(self) -> float:
         """The step actually taken [s]: ``duration / steps``."""
         return self.duration / self.steps
+
+
+@dataclass(frozen=True)
+class ResolvedOptions:
+    """The options one run reads: the fields of :class:`SolverOptions` under the same names,
+    every None replaced by its rule's fallback (:meth:`SolverOptions.resolve`).
+
+    ``time_step`` is the step taken, ``duration / steps`` [s]; ``stroke_limits`` is None
+    where no stroke-out is watched (the paper's linear law); ``tensioner_stiffness`` and
+    ``dynamic_tension_limit`` stay None where their default is per sample. Force-balance
+    options hold their fallback in either formulation; the paper's does not read them.
+    """
+
+    duration: float
+    time_step: float
+    dat_model: str
+    drag: bool
+    mud_friction: str
+    mud_friction_sign: float
+    frontal_force_sign: float
+    collision_margin: float
+    keep_time_series: bool
+    formulation: str
+    inertia: str
+    stroke_limits: tuple[float, float] | None
+    tension_basis: str | float
+    tensioner_stiffness: float | None
+    dynamic_tension_limit: float | None
+    anti_recoil: bool
+    ars_direction: str
+    clearance_margin: float
+    tensioner_force_limit: float
+    effective_tension_limit: float
+    lmrp_velocity_limit: float
+    heave: str
+    wave_spectrum: Any
+    spectrum_normalisation: str
+    rao: Any
+    wave_components: int
+    frequency_band: tuple[float, float]
+    component_amplitudes: str
+    keep_heave_components: bool
+    steps: int
+
+    @property
+    def force_balance(self) -> bool:
+        """True for the engineering formulation (model-spec-engineering)."""
+        return self.formulation == "force_balance"
+
+
+def _check_stroke_limits(limits, given: SolverOptions, parameters: RecoilParameters) -> None:
+    """OptionError where a nonlinear law's stroke limits leave a gas volume <= 0 (E3.2)."""
+    p = parameters
+    if (
+        limits is not None
+        and given.dat_model == "nonlinear"
+        and not (
+            p.rod_end_volume + p.rod_end_area * limits[0] > 0.0
+            and p.rear_end_volume - p.rear_end_area * limits[1] > 0.0
+        )
+    ):
+        raise OptionError(
+            "stroke_limits",
+            given.stroke_limits,
+            f"limits inside the gas volumes, ({-p.rod_end_volume / p.rod_end_area:.4g}, "
+            f"{p.rear_end_volume / p.rear_end_area:.4g}) m exclusive",
+        )
 
 
 def stored_options(attrs: Mapping[str, Any]) -> dict[str, Any]:

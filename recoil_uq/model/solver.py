@@ -37,7 +37,7 @@ import numpy as np
 import xarray as xr
 
 from recoil_uq.model.dataset import SERIES, to_dataset
-from recoil_uq.model.equations import Batch, Forcing, RunOptions, subset_batch
+from recoil_uq.model.equations import Batch, Forcing, subset_batch
 from recoil_uq.model.factors import check_factor_scope, physical_violations
 from recoil_uq.model.heave import resolve_heave_samples
 from recoil_uq.model.integrator import (
@@ -51,7 +51,7 @@ from recoil_uq.model.integrator import (
 )
 from recoil_uq.model.metrics import CHECKS, METRICS, metrics_of
 from recoil_uq.model.monitor import Monitor
-from recoil_uq.model.options import DEFAULT_TIME_STEP, SolverOptions
+from recoil_uq.model.options import DEFAULT_TIME_STEP, ResolvedOptions, SolverOptions
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.acceptance import acceptance
 
@@ -233,7 +233,7 @@ def simulate(
         component_amplitudes=component_amplitudes,
         keep_heave_components=keep_heave_components,
     )
-    options = RunOptions.of(given, parameters)
+    options = given.resolve(parameters)
     factors = resolve_heave_samples(samples, parameters, given, heave_components)
     check_factor_scope(samples, options.force_balance, options.anti_recoil, parameters)
     status = physical_violations(factors, parameters)
@@ -244,7 +244,7 @@ def simulate(
     _refine_stiff_samples(batch, outputs, series, parameters, options)
     _flag_non_finite(outputs, options)
     outputs.update(batch.heave.summary())  # properties of the input: not flagged above
-    if options.given.keep_heave_components:
+    if options.keep_heave_components:
         components = batch.heave.components()
         series.update(
             component_frequency=components.frequency,
@@ -270,7 +270,7 @@ def _resolve_parameters(parameters) -> RecoilParameters:
     )
 
 
-def _integrate(batch: Batch, parameters: RecoilParameters, options: RunOptions):
+def _integrate(batch: Batch, parameters: RecoilParameters, options: ResolvedOptions):
     """Advance all samples over the duration; return per-sample outputs and time series."""
     n, h, half = batch.size, options.time_step, 0.5 * options.time_step
     w = batch.frequencies
@@ -390,26 +390,25 @@ def _integrate(batch: Batch, parameters: RecoilParameters, options: RunOptions):
     return outputs, {k: np.stack(v, axis=-1) for k, v in series.items() if v}
 
 
-def _checks(outputs, options: RunOptions) -> dict:
+def _checks(outputs, options: ResolvedOptions) -> dict:
     """The acceptance checks of E8 from the outputs of the force balance."""
-    given = options.given
     s_down, s_up = options.stroke_limits
     limits = {
-        "clearance": 1.0 if given.clearance_margin is None else given.clearance_margin,
+        "clearance": options.clearance_margin,
         "stroke_up": s_up,
         "stroke_down": s_down,
         "max_tension": outputs["dynamic_tension_limit"],
-        "min_tension": given.tensioner_force_limit or 0.0,
-        "effective_tension": given.effective_tension_limit or 0.0,
-        "connected_tension": given.effective_tension_limit or 0.0,
-        "lmrp_velocity": 5.0 if given.lmrp_velocity_limit is None else given.lmrp_velocity_limit,
+        "min_tension": options.tensioner_force_limit,
+        "effective_tension": options.effective_tension_limit,
+        "connected_tension": options.effective_tension_limit,
+        "lmrp_velocity": options.lmrp_velocity_limit,
     }
     return acceptance({name: outputs[name] for name in CHECKS.values()}, limits)
 
 
-def _flag_non_finite(outputs, options: RunOptions) -> None:
+def _flag_non_finite(outputs, options: ResolvedOptions) -> None:
     """Last guard: an "ok" sample whose metrics are not all finite is reported, not returned."""
-    for name in metrics_of(options.given.formulation):
+    for name in metrics_of(options.formulation):
         metric = METRICS[name]
         if metric.kind != "scalar" or metric.event or name not in outputs:
             continue
@@ -421,7 +420,7 @@ def _flag_non_finite(outputs, options: RunOptions) -> None:
             )
 
 
-def _refine_stiff_samples(batch, outputs, series, parameters, options: RunOptions) -> None:
+def _refine_stiff_samples(batch, outputs, series, parameters, options: ResolvedOptions) -> None:
     """Solve again, with smaller steps, the samples whose stiff explicit terms outran the step.
 
     The rate of the part of the tensioner left to the explicit stages (the nonlinear gas
