@@ -4,6 +4,12 @@ The solver writes the ``units`` and ``long_name`` attributes from it, study file
 ``analysable`` ones as outputs, the reports and the reproduction page label tables and figures
 with ``label``, and ``recoil-uq simulate`` prints the table in its order. Add an output here
 and everything else sees it.
+
+The acceptance checks (model-spec-engineering E8) are one table too, :data:`ACCEPTANCE_CHECKS`:
+one :class:`AcceptanceCheck` record per check gives its value output, margin sign, limit and
+meaning; the solver computes the checks from it, the settings analysis and the reports read
+their names and order from it, and each check adds its ``limit_<k>``, ``margin_<k>`` and
+``pass_<k>`` outputs to :data:`METRICS`.
 """
 
 from __future__ import annotations
@@ -16,6 +22,8 @@ __all__ = [
     "Metric",
     "METRICS",
     "ANALYSABLE_METRICS",
+    "AcceptanceCheck",
+    "ACCEPTANCE_CHECKS",
     "CHECKS",
     "label_of",
     "metrics_of",
@@ -255,40 +263,151 @@ METRICS: dict[str, Metric] = {
     ),
 }
 
-#: The acceptance checks of model-spec-engineering E8, in table order: name -> value output.
-CHECKS: dict[str, str] = {
-    "clearance": "min_clearance",
-    "stroke_up": "highest_piston_displacement",
-    "stroke_down": "lowest_piston_displacement",
-    "max_tension": "max_tensioner_force",
-    "min_tension": "min_tensioner_force",
-    "effective_tension": "min_effective_tension",
-    "connected_tension": "connected_effective_tension",
-    "lmrp_velocity": "max_lmrp_up_velocity",
-}
-for _check, _value in CHECKS.items():
-    _unit = METRICS[_value].unit
-    METRICS[f"limit_{_check}"] = Metric(
-        _unit,
-        f"limit of the {_check} check (E8)",
-        f"{_check} limit",
-        analysable=False,
-        scope="force_balance",
-    )
-    METRICS[f"margin_{_check}"] = Metric(
-        _unit,
-        f"margin of the {_check} check (>= 0 passes)",
-        f"{_check} margin",
-        scope="force_balance",
-    )
-    METRICS[f"pass_{_check}"] = Metric(
-        "1",
-        f"the {_check} check passes",
-        f"{_check} passes",
-        kind="flag",
-        analysable=False,
-        scope="force_balance",
-    )
+
+@dataclass(frozen=True)
+class AcceptanceCheck:
+    """One acceptance check: a per-sample value against a limit (model-spec-engineering E8).
+
+    ``name`` is the check ``k`` (its outputs are ``limit_<k>``, ``margin_<k>``, ``pass_<k>``).
+    ``value`` is the output it checks (a :data:`METRICS` name; the check has its unit).
+    ``margin_sign``: +1 for a lower bound (margin = value − limit), −1 for an upper bound
+    (margin = limit − value); a margin >= 0 passes. The limit of a run is set by the solver
+    option ``limit_option``, whose default is its rule's
+    (:data:`~recoil_uq.model.options.OPTION_RULES`): the option's resolved value, one end
+    ``limit_end`` (0: s_down, 1: s_up) of a pair option, or, where the default is per sample,
+    the output ``limit_output``.
+    ``meaning``: what passing means, one sentence with its source (lower case, no full stop:
+    the report joins them).
+    """
+
+    name: str
+    value: str
+    margin_sign: float
+    limit_option: str
+    meaning: str
+    limit_end: int | None = None
+    limit_output: str | None = None
+
+    @property
+    def unit(self) -> str:
+        """The unit of the value, the limit and the margin."""
+        return METRICS[self.value].unit
+
+    def limit(self, options, outputs):
+        """The limit of each run, from the resolved options
+        (:class:`~recoil_uq.model.options.ResolvedOptions`) or, with ``limit_output``, the
+        per-sample ``outputs`` of the run."""
+        if self.limit_output is not None:
+            return outputs[self.limit_output]
+        limit = getattr(options, self.limit_option)
+        return limit if self.limit_end is None else limit[self.limit_end]
+
+
+def _check_table(*checks: AcceptanceCheck) -> dict[str, AcceptanceCheck]:
+    """A table of checks by name, in the given order (the order of ``failed_checks``)."""
+    return {check.name: check for check in checks}
+
+
+#: The acceptance checks of model-spec-engineering E8, in table order.
+ACCEPTANCE_CHECKS: dict[str, AcceptanceCheck] = _check_table(
+    AcceptanceCheck(
+        "clearance",
+        "min_clearance",
+        1.0,
+        "clearance_margin",
+        "the LMRP stays above the BOP by the clearance margin at its fall-back minimum "
+        "(E8, the margin a guess [G], practice 1–3 m)",
+    ),
+    AcceptanceCheck(
+        "stroke_up",
+        "highest_piston_displacement",
+        -1.0,
+        "stroke_limits",
+        "the tensioner piston stays below the upper end s_up of its stroke (E4.4, after "
+        "the ±8–9 m stroke of drilling-riser tensioners, Grytøyr OMAE2010-20976)",
+        limit_end=1,
+    ),
+    AcceptanceCheck(
+        "stroke_down",
+        "lowest_piston_displacement",
+        1.0,
+        "stroke_limits",
+        "the tensioner piston stays above the lower end s_down of its stroke (E4.4)",
+        limit_end=0,
+    ),
+    AcceptanceCheck(
+        "max_tension",
+        "max_tensioner_force",
+        -1.0,
+        "dynamic_tension_limit",
+        "the delivered tensioner force stays below the dynamic tension limit, the "
+        "tensioner's rating (E2.4, API RP 16Q: the setting at most 90 % of the DTL)",
+        limit_output="dynamic_tension_limit",
+    ),
+    AcceptanceCheck(
+        "min_tension",
+        "min_tensioner_force",
+        1.0,
+        "tensioner_force_limit",
+        "no tensioner goes slack, its force before the cavitation floor stays above the "
+        "limit (E8, ABS: no slack tensioners or compressed DATs)",
+    ),
+    AcceptanceCheck(
+        "effective_tension",
+        "min_effective_tension",
+        1.0,
+        "effective_tension_limit",
+        "the riser's effective tension stays positive at both springs after the release "
+        "(E7.3, API RP 16Q and ABS)",
+    ),
+    AcceptanceCheck(
+        "connected_tension",
+        "connected_effective_tension",
+        1.0,
+        "effective_tension_limit",
+        "the effective tension at the LMRP of the connected riser is positive before the "
+        "release (E7.4, API RP 16Q and ABS)",
+    ),
+    AcceptanceCheck(
+        "lmrp_velocity",
+        "max_lmrp_up_velocity",
+        -1.0,
+        "lmrp_velocity_limit",
+        "the LMRP's upward speed stays below the limit, which passes the release jump R/Z "
+        "at RP 16Q overpulls and fails an uncontrolled recoil (E8, the limit a guess [G])",
+    ),
+)
+#: The acceptance checks of E8, in table order: name -> value output.
+CHECKS: dict[str, str] = {name: check.value for name, check in ACCEPTANCE_CHECKS.items()}
+
+
+def _add_check_metrics(checks: dict[str, AcceptanceCheck], source: str) -> None:
+    """The ``limit_<k>``, ``margin_<k>`` and ``pass_<k>`` outputs of each check of a table."""
+    for name, check in checks.items():
+        METRICS[f"limit_{name}"] = Metric(
+            check.unit,
+            f"limit of the {name} check ({source})",
+            f"{name} limit",
+            analysable=False,
+            scope="force_balance",
+        )
+        METRICS[f"margin_{name}"] = Metric(
+            check.unit,
+            f"margin of the {name} check (>= 0 passes)",
+            f"{name} margin",
+            scope="force_balance",
+        )
+        METRICS[f"pass_{name}"] = Metric(
+            "1",
+            f"the {name} check passes",
+            f"{name} passes",
+            kind="flag",
+            analysable=False,
+            scope="force_balance",
+        )
+
+
+_add_check_metrics(ACCEPTANCE_CHECKS, "E8")
 METRICS["safe"] = Metric(
     "1",
     "every acceptance check passes (E8)",

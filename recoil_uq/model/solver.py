@@ -49,7 +49,7 @@ from recoil_uq.model.integrator import (
     to_modal,
     to_physical,
 )
-from recoil_uq.model.metrics import CHECKS, METRICS, metrics_of
+from recoil_uq.model.metrics import ACCEPTANCE_CHECKS, METRICS, metrics_of
 from recoil_uq.model.monitor import Monitor
 from recoil_uq.model.options import DEFAULT_TIME_STEP, ResolvedOptions, SolverOptions
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
@@ -391,19 +391,11 @@ def _integrate(batch: Batch, parameters: RecoilParameters, options: ResolvedOpti
 
 
 def _checks(outputs, options: ResolvedOptions) -> dict:
-    """The acceptance checks of E8 from the outputs of the force balance."""
-    s_down, s_up = options.stroke_limits
-    limits = {
-        "clearance": options.clearance_margin,
-        "stroke_up": s_up,
-        "stroke_down": s_down,
-        "max_tension": outputs["dynamic_tension_limit"],
-        "min_tension": options.tensioner_force_limit,
-        "effective_tension": options.effective_tension_limit,
-        "connected_tension": options.effective_tension_limit,
-        "lmrp_velocity": options.lmrp_velocity_limit,
-    }
-    return acceptance({name: outputs[name] for name in CHECKS.values()}, limits)
+    """The acceptance checks of E8 (:data:`~recoil_uq.model.metrics.ACCEPTANCE_CHECKS`) from
+    the outputs of the force balance."""
+    values = {check.value: outputs[check.value] for check in ACCEPTANCE_CHECKS.values()}
+    limits = {name: check.limit(options, outputs) for name, check in ACCEPTANCE_CHECKS.items()}
+    return acceptance(values, limits)
 
 
 def _flag_non_finite(outputs, options: ResolvedOptions) -> None:

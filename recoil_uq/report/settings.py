@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from recoil_uq.model.metrics import ACCEPTANCE_CHECKS
 from recoil_uq.report.figures.settings import condition_text, plot_settings_plane
 from recoil_uq.report.page import (
     Cell,
@@ -26,6 +27,13 @@ def _margin_cell(value: float, unit: str) -> Cell:
     if unit == "N":
         return number_cell(value / 1e6, 3, "MN")
     return number_cell(value, 3, unit)
+
+
+def _checks_text(checks: list[str]) -> str:
+    """The sentence of the note on the acceptance checks among ``checks``: each with what
+    passing means (its record's ``meaning`` in ACCEPTANCE_CHECKS); "" when there is none."""
+    known = [f"{k} = {ACCEPTANCE_CHECKS[k].meaning}" for k in checks if k in ACCEPTANCE_CHECKS]
+    return f" The checks: {'; '.join(known)}." if known else ""
 
 
 def _criterion_text(ds: xr.Dataset) -> str:
@@ -136,12 +144,7 @@ def _recommendation_table(ds: xr.Dataset) -> Table:
         "limit of 0 N by the largest force limit, the dynamic tension limit), ties going "
         "to the next smallest margin. Margins are the worst over the "
         f"{int(ds.attrs.get('runs_per_setting', 0))} runs of each setting "
-        f"({ds.attrs.get('uncertainty_factors', '')}); ≥ 0 passes. The checks: clearance "
-        "= LMRP above the BOP by the clearance margin, stroke_up / stroke_down = "
-        "tensioner piston inside its stroke, max_tension = tensioner force below its "
-        "rating, min_tension = no slack tensioner, effective_tension / connected_tension "
-        "= positive effective tension after / before the release, lmrp_velocity = LMRP "
-        "upward speed below its limit."
+        f"({ds.attrs.get('uncertainty_factors', '')}); ≥ 0 passes.{_checks_text(checks)}"
     )
     return Table(
         "Recommended settings, one row per condition",

@@ -1,6 +1,7 @@
 """Acceptance checks of a disconnect (model-spec-engineering E8): limits, margins, pass flags.
 
-Pure functions of per-sample arrays. A check passes when its signed margin is >= 0.
+Pure functions of per-sample arrays. A check passes when its signed margin is >= 0. The checks
+are the records of a table (:data:`~recoil_uq.model.metrics.ACCEPTANCE_CHECKS`).
 """
 
 from __future__ import annotations
@@ -9,37 +10,31 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from recoil_uq.model.metrics import CHECKS
+from recoil_uq.model.metrics import ACCEPTANCE_CHECKS, AcceptanceCheck
 
-__all__ = ["MARGIN_SIGN", "acceptance"]
-
-#: +1: margin = value − limit (a lower bound), −1: margin = limit − value (an upper bound).
-MARGIN_SIGN = {
-    "clearance": 1.0,
-    "stroke_up": -1.0,
-    "stroke_down": 1.0,
-    "max_tension": -1.0,
-    "min_tension": 1.0,
-    "effective_tension": 1.0,
-    "connected_tension": 1.0,
-    "lmrp_velocity": -1.0,
-}
+__all__ = ["acceptance"]
 
 
-def acceptance(values: Mapping[str, np.ndarray], limits: Mapping[str, np.ndarray]) -> dict:
+def acceptance(
+    values: Mapping[str, np.ndarray],
+    limits: Mapping[str, np.ndarray],
+    checks: Mapping[str, AcceptanceCheck] = ACCEPTANCE_CHECKS,
+) -> dict:
     r"""Limits, signed margins and pass flags of the acceptance checks of a disconnect (E8).
 
     Parameters
     ----------
     values : Mapping[str, numpy.ndarray]
-        The value output of every check, keyed by its output name in
-        :data:`~recoil_uq.model.metrics.CHECKS` (``min_clearance`` [m],
+        The value output of every check, keyed by its output name (``value`` of its record;
+        for the checks of E8: ``min_clearance`` [m],
         ``highest_piston_displacement`` and ``lowest_piston_displacement`` [m],
         ``max_tensioner_force`` and ``min_tensioner_force`` [N], ``min_effective_tension``
         and ``connected_effective_tension`` [N], ``max_lmrp_up_velocity`` (upward) [m/s]),
         arrays over samples. A NaN value fails its check.
     limits : Mapping[str, array_like]
         Each check name to its limit, scalar or per sample, in the unit of its value.
+    checks : Mapping[str, AcceptanceCheck], default ACCEPTANCE_CHECKS
+        The table of checks, by name, in the order of ``failed_checks``.
 
     Returns
     -------
@@ -47,7 +42,7 @@ def acceptance(values: Mapping[str, np.ndarray], limits: Mapping[str, np.ndarray
         For every check ``k``: ``limit_<k>`` (float array, the value's unit), ``margin_<k>``
         (the value's unit, ≥ 0 passes) and ``pass_<k>`` (bool); ``safe`` (bool: all pass) and
         ``failed_checks`` (object array of the failed check names joined by ``","`` in the
-        order of ``CHECKS``, ``""`` when safe).
+        order of ``checks``, ``""`` when safe).
 
     Notes
     -----
@@ -56,11 +51,10 @@ def acceptance(values: Mapping[str, np.ndarray], limits: Mapping[str, np.ndarray
        \text{margin}_k = s_k\,(\text{value}_k - \text{limit}_k), \qquad
        \text{pass}_k = \text{margin}_k \ge 0
 
-    with :math:`s_k = +1` for a lower bound and :math:`-1` for an upper bound
-    (:data:`MARGIN_SIGN`). The limits' defaults and sources: clearance margin 1 m [G], the
-    stroke limits (E3.3), the dynamic tension limit T_ref/0.9 (API RP 16Q [2]_), no slack
-    tensioners and positive effective tension (ABS and RP 16Q, as quoted in E8), LMRP
-    velocity 5 m/s [G].
+    with :math:`s_k = +1` for a lower bound and :math:`-1` for an upper bound (the record's
+    ``margin_sign``). Each record names the option that sets its limit and, in ``meaning``,
+    the source of the check (E8, API RP 16Q [2]_, ABS); the defaults of the limits are the
+    options' (:data:`~recoil_uq.model.options.OPTION_RULES`).
 
     References
     ----------
@@ -85,13 +79,13 @@ def acceptance(values: Mapping[str, np.ndarray], limits: Mapping[str, np.ndarray
     (['stroke_up,lmrp_velocity'], -5.849)
     """
     out: dict[str, np.ndarray] = {}
-    first = np.asarray(values[CHECKS["clearance"]])
+    first = np.asarray(values[next(iter(checks.values())).value])
     failed = np.full(first.shape, "", dtype=object)
     safe = np.ones(first.shape, dtype=bool)
-    for check, value_name in CHECKS.items():
-        value = np.asarray(values[value_name], dtype=float)
+    for check, record in checks.items():
+        value = np.asarray(values[record.value], dtype=float)
         limit = np.broadcast_to(np.asarray(limits[check], dtype=float), value.shape)
-        margin = MARGIN_SIGN[check] * (value - limit)
+        margin = record.margin_sign * (value - limit)
         passed = margin >= 0.0  # NaN compares False: a failed value fails
         out[f"limit_{check}"] = np.array(limit, dtype=float)
         out[f"margin_{check}"] = margin
