@@ -86,70 +86,78 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""",
     solver.add_argument(
         "--duration",
         type=float,
-        default=None,
+        default=_default("duration"),
         help=f"simulated time [s] (default {rq.DEFAULT_DURATION:g}, "
         f"{rq.DEFAULT_IRREGULAR_DURATION:g} with --heave irregular)",
     )
     solver.add_argument(
-        "--time-step", type=float, default=None, help="integration step [s] (default: automatic)"
+        "--time-step",
+        type=float,
+        default=_default("time_step"),
+        help="integration step [s] (default: automatic)",
     )
     solver.add_argument(
         "--dat-model",
         choices=_choices("dat_model"),
-        default="linear",
-        help="tensioner as the linear spring Kt or the gas-spring law (default linear)",
+        default=_default("dat_model"),
+        help="tensioner as the linear spring Kt or the gas-spring law "
+        f"(default {_default('dat_model')})",
     )
     solver.add_argument("--no-drag", action="store_true", help="switch hydrodynamic drag off")
     solver.add_argument(
         "--mud-friction",
         choices=_choices("mud_friction"),
-        default="printed",
-        help="annulus pressure drop as printed (A-2) or textbook Darcy (default printed)",
+        default=_default("mud_friction"),
+        help="annulus pressure drop as printed (A-2) or textbook Darcy "
+        f"(default {_default('mud_friction')})",
     )
     solver.add_argument(
         "--mud-friction-sign",
         type=float,
         choices=(-1.0, 0.0, 1.0),
-        default=-1.0,
-        help="sign of the riser-wall mud friction (-1 down, 0 off, 1 up; default -1)",
+        default=_default("mud_friction_sign"),
+        help="sign of the riser-wall mud friction (-1 down, 0 off, 1 up; "
+        f"default {_default('mud_friction_sign'):g})",
     )
     solver.add_argument(
         "--frontal-force-sign",
         type=float,
         choices=(-1.0, 0.0, 1.0),
-        default=-1.0,
-        help="sign of the frontal mud force on the LMRP (default -1)",
+        default=_default("frontal_force_sign"),
+        help=f"sign of the frontal mud force on the LMRP (default "
+        f"{_default('frontal_force_sign'):g})",
     )
     solver.add_argument(
         "--collision-margin",
         type=float,
-        default=0.0,
-        help="collision when the minimum clearance is below this [m] (default 0)",
+        default=_default("collision_margin"),
+        help="collision when the minimum clearance is below this [m] "
+        f"(default {_default('collision_margin'):g})",
     )
     solver.add_argument(
         "--heave",
         choices=_choices("heave"),
-        default="regular",
+        default=_default("heave"),
         help="heave A sin(wt + phi), or a sea state from the sea-state factors "
-        "(docs/sea_states.md; default regular)",
+        f"(docs/sea_states.md; default {_default('heave')})",
     )
     solver.add_argument(
         "--rao",
-        default="sdof",
+        default=_default("rao"),
         choices=tuple(rq.RAO_NAMES),
-        help="heave RAO with --heave irregular (default sdof)",
+        help=f"heave RAO with --heave irregular (default {_default('rao')})",
     )
     solver.add_argument(
         "--formulation",
         choices=_choices("formulation"),
-        default="wang_gao_2019",
+        default=_default("formulation"),
         help="the paper's model or the engineering force balance with its "
-        "acceptance checks (docs/engineering.md; default wang_gao_2019)",
+        f"acceptance checks (docs/engineering.md; default {_default('formulation')})",
     )
     solver.add_argument(
         "--inertia",
         choices=_choices("inertia"),
-        default=None,
+        default=_default("inertia"),
         help="block inertia (default: submerged for the paper, dry for force balance)",
     )
     solver.add_argument(
@@ -158,8 +166,9 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""",
     solver.add_argument(
         "--ars-direction",
         choices=_choices("ars_direction"),
-        default=None,
-        help="force balance: strokes the valve throttles (default up)",
+        default=_default("ars_direction"),
+        help="force balance: strokes the valve throttles "
+        f"(default {rq.OPTION_RULES['ars_direction'].fallback})",
     )
     parser.add_argument("--png", metavar="PATH", help="write the clearance time series figure here")
     parser.set_defaults(handler=_simulate)
@@ -170,14 +179,15 @@ def _choices(option: str) -> tuple[str, ...]:
     return rq.OPTION_RULES[option].choices
 
 
-def _simulate(args: argparse.Namespace) -> int:
-    if args.png and not Path(args.png).resolve().parent.is_dir():  # before the solve
-        raise rq.RecoilUQError(f"--png {args.png}: its folder does not exist")
-    samples = {
-        name: [getattr(args, name)] for name in rq.FACTORS if getattr(args, name) is not None
-    }
-    ds = rq.simulate(
-        samples,
+def _default(option: str):
+    """The default of an option, from its one rule (the SolverOptions field default)."""
+    return rq.OPTION_RULES[option].default
+
+
+def _simulate_options(args: argparse.Namespace) -> dict:
+    """The solver options of ``recoil-uq simulate``: the flags ``--no-drag`` and
+    ``--anti-recoil`` map onto ``drag`` and ``anti_recoil``, ``--png`` keeps the time series."""
+    return dict(
         duration=args.duration,
         time_step=args.time_step,
         dat_model=args.dat_model,
@@ -194,6 +204,15 @@ def _simulate(args: argparse.Namespace) -> int:
         anti_recoil=True if args.anti_recoil else None,
         ars_direction=args.ars_direction,
     )
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    if args.png and not Path(args.png).resolve().parent.is_dir():  # before the solve
+        raise rq.RecoilUQError(f"--png {args.png}: its folder does not exist")
+    samples = {
+        name: [getattr(args, name)] for name in rq.FACTORS if getattr(args, name) is not None
+    }
+    ds = rq.simulate(samples, **_simulate_options(args))
     case = ds.isel(sample=0)
     print(f"status: {case.status.item()}")
     for name in (name for name in rq.FACTORS if name in case.coords):

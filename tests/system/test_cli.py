@@ -5,6 +5,7 @@ The studies are tiny (a few short runs) so that the real solver stays cheap.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import signal
 import subprocess
@@ -19,7 +20,7 @@ import xarray as xr
 from cli_checks import assert_refused, snapshot
 
 import recoil_uq
-from recoil_uq.cli import main
+from recoil_uq.cli import _simulate_options, build_parser, main
 from recoil_uq.model.factors import FACTOR_NAMES
 from recoil_uq.study import store
 from recoil_uq.study.parser import load_study
@@ -383,6 +384,25 @@ def test_bad_simulate_options_give_one_line_not_a_traceback(argv, expected, caps
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("recoil-uq: error: ") and err.count("\n") == 1 and expected in err, err
+
+
+def test_simulate_defaults_equal_solver_options_name_for_name():
+    """``recoil-uq simulate`` with no option gives the SolverOptions defaults: every argparse
+    default, through the flags' mapping (--no-drag, --anti-recoil, --png), equals the field."""
+    args = build_parser().parse_args(["simulate"])
+    options = _simulate_options(args)
+    defaults = {f.name: f.default for f in dataclasses.fields(recoil_uq.SolverOptions)}
+    assert set(options) <= set(defaults)
+    for name, value in options.items():
+        assert value == defaults[name] and type(value) is type(defaults[name]), name
+    # the flags: off by default, and mapped onto their option when given
+    assert (args.no_drag, args.anti_recoil, args.png) == (False, False, None)
+    flags = _simulate_options(
+        build_parser().parse_args(["simulate", "--no-drag", "--anti-recoil", "--png", "x.png"])
+    )
+    assert (flags["drag"], flags["anti_recoil"], flags["keep_time_series"]) == (False, True, True)
+    # every option the command line declares reaches simulate
+    assert {name for name in vars(args) if name in defaults} <= set(options)
 
 
 def test_failed_runs_refused_by_the_uncertainty_analysis_give_one_line(
