@@ -115,7 +115,9 @@ class OptionRule:
     default: Any = None
     fallback: Any = None
 
-    def resolve(self, value: Any, options: SolverOptions, parameters: RecoilParameters) -> Any:
+    def resolve(
+        self, value: Any, options: SolverOptions, parameters: RecoilParameters | None
+    ) -> Any:
         """What the (checked) ``value`` means in a run: itself, or the fallback for None.
 
         A zero given where the fallback is zero (the zero force limits) reads as the
