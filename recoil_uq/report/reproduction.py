@@ -494,7 +494,7 @@ def sweep_table(
     results: xr.Dataset, factor: str, outputs: Sequence[str] = _TABLE_OUTPUTS
 ) -> xr.Dataset | None:
     """The runs of ``results`` that vary ``factor`` alone (the others at the base case), the
-    factor as dimension (the layout of :func:`recoil_uq.analysis.sweep_tables`, whatever
+    factor as dimension (the layout of :func:`recoil_uq.study.analysis.sweep_tables`, whatever
     the study); None when fewer than 2 such runs."""
     columns = {
         name: sweep_series(results, factor, name) for name in outputs if name in results.data_vars

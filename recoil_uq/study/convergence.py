@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from recoil_uq.study.analysis import AnalysisError, sobol_indices
+from recoil_uq.study.analysis.common import AnalysisError, check_kind
+from recoil_uq.study.analysis.sobol import sobol_indices
 from recoil_uq.study.designs import Design
 
 __all__ = [
@@ -54,8 +55,7 @@ _INDICES = ("S1", "S1_conf", "ST", "ST_conf")
 
 def sobol_prefix(design: Design, n: int) -> Design:
     """The design of the first ``n`` base samples (Saltelli blocks) of a Sobol' design."""
-    if design.kind != "sobol":
-        raise ValueError(f"sobol_prefix needs a sobol design, got {design.kind!r}")
+    check_kind(design, "sobol_prefix", "sobol")
     total = int(design.settings["n"])
     if not 1 <= n <= total:
         raise ValueError(f"n = {n!r} must lie in [1, {total}]")

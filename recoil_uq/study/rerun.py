@@ -26,7 +26,7 @@ from recoil_uq.model.metrics import METRICS, succeeded
 from recoil_uq.model.options import stored_options
 from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.solver import simulate
-from recoil_uq.study.analysis import kept_variables, not_run_fill
+from recoil_uq.study.analysis.tables import kept_variables, not_run_fill
 
 __all__ = ["rerun", "sweep_samples", "sweep_time_series", "grid_from_results"]
 
@@ -142,7 +142,7 @@ def _check_rerun(stored: xr.Dataset, solved: xr.Dataset) -> None:
 
 def sweep_samples(summary: xr.Dataset, sweep: str) -> np.ndarray:
     """Positions along ``sample`` of the runs of ``sweep`` in a sweep study's ``indices.nc``
-    (:func:`recoil_uq.analysis.sweep_summary`), in the order of the study file."""
+    (:func:`recoil_uq.study.analysis.sweep_summary`), in the order of the study file."""
     if "sweep" not in summary.variables or summary["sweep"].dims != ("sample",):
         raise ValueError(
             "not the analysis of a sweep study: no 'sweep' coordinate along "

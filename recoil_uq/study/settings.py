@@ -36,13 +36,17 @@ import xarray as xr
 from recoil_uq.errors import ModelError
 from recoil_uq.model.factors import FACTORS, check_factor_scope, factor_names
 from recoil_uq.model.metrics import CHECKS
-from recoil_uq.study.analysis import (
+from recoil_uq.study.analysis.common import (
     AnalysisError,
+    FailedPolicy,
+    apply_failed_policy,
+    check_kind,
+    check_policy,
     failed_runs,
     labelled_variable,
-    wilson_interval,
-    wilson_score_interval,
+    note_dropped,
 )
+from recoil_uq.study.analysis.uncertainty import wilson_interval, wilson_score_interval
 from recoil_uq.study.designs import Design, study_wave_seeds
 
 __all__ = [
@@ -73,7 +77,10 @@ SETTINGS_FILE = "settings.nc"
 CRITERIA = ("all_pass", "probability")
 #: Failed runs (status not ok): refuse the analysis, or count them as unsafe and failing
 #: every check (conservative).
-FAILED_POLICIES = ("refuse", "unsafe")
+FAILED = FailedPolicy(
+    "settings", ("refuse", "unsafe"), "count them as unsafe and failing every check"
+)
+FAILED_POLICIES = FAILED.policies
 #: The factors the uncertainty sets per run; they may be neither a condition nor a setting.
 UNCERTAINTY_FACTORS = ("phase_deg", "wave_seed", "disconnect_time")
 #: Heave phases of a regular-heave study when ``[design.uncertainty]`` gives none.
@@ -479,12 +486,10 @@ def settings_analysis(
         ``condition``, the setting factors along ``setting``; the variables are described by
         their ``long_name`` (``docs/studies.md`` lists them).
     """
-    if design.kind != SETTINGS_KIND:
-        raise AnalysisError(f"settings_analysis needs a settings design, got {design.kind!r}")
+    check_kind(design, "settings_analysis", SETTINGS_KIND)
     if criterion not in CRITERIA:
         raise AnalysisError(f"criterion = {criterion!r}; allowed: {', '.join(CRITERIA)}")
-    if failed not in FAILED_POLICIES:
-        raise AnalysisError(f"failed = {failed!r}; allowed: {', '.join(FAILED_POLICIES)}")
+    check_policy(failed, FAILED.policies)
     if results.sizes.get("sample") != len(design):
         raise AnalysisError(
             f"results have {results.sizes.get('sample')} samples but the "
@@ -497,12 +502,9 @@ def settings_analysis(
             'run the study with formulation = "force_balance"'
         )
     bad = failed_runs(results, [f"margin_{k}" for k in checks])
-    if bad.any() and failed == "refuse":
-        raise AnalysisError(
-            f"the settings analysis refuses failed runs ({int(bad.sum())} of "
-            f"{bad.size}, e.g. sample {int(np.flatnonzero(bad)[0])}); fix them "
-            'or set analysis failed = "unsafe" (count them as unsafe)'
-        )
+    described = apply_failed_policy(FAILED, failed, results, bad)
+    if described:
+        note_dropped(FAILED, f"{described}; counted as unsafe and failing every check")
     margins = np.column_stack(
         [np.asarray(results[f"margin_{k}"].values, dtype=float) for k in checks]
     )

@@ -253,7 +253,7 @@ def test_morris_drops_only_the_failed_trajectories(caplog):
     y[5] = np.nan  # trajectory 1 (4 runs per trajectory)
     status = np.full(len(design), "ok", dtype=object)
     status[37] = "integration failed"  # trajectory 9
-    with caplog.at_level("WARNING", logger="recoil_uq.analysis"):
+    with caplog.at_level("WARNING", logger="recoil_uq.study.analysis"):
         ds = analyze(design, _results(y, status=status), seed=0)
     assert ds.attrs["n_trajectories_dropped"] == 2
     assert ds.attrs["n_trajectories_used"] == 8

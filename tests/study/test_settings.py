@@ -303,7 +303,12 @@ def test_failed_runs_are_refused_or_counted_as_unsafe():
     status = results["status"].values.astype(object)
     status[4] = "unresolved: the tensioner is too stiff"
     results["status"] = ("sample", status)
-    with pytest.raises(AnalysisError, match="refuses failed runs .1 of 6, e.g. sample 4"):
+    with pytest.raises(
+        AnalysisError,
+        match=r"the settings analysis refuses failed runs: 1 of 6 runs failed \(samples 4\); "
+        r"status: unresolved: the tensioner is too stiff\. "
+        r'Fix them or set analysis failed = "unsafe"',
+    ):
         settings_analysis(design, results)
     ds = settings_analysis(design, results, failed="unsafe")
     assert ds["n_unsafe"].values.tolist() == [[0, 1]]

@@ -399,4 +399,5 @@ def test_failed_runs_refused_by_the_uncertainty_analysis_give_one_line(
     assert main(["run", str(study), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("recoil-uq: error: ") and err.count("\n") == 1, err
-    assert "refuse failed runs" in err and "planted by the test" in err, err
+    assert "the uncertainty analysis refuses failed runs" in err, err
+    assert "planted by the test" in err and 'failed = "drop"' in err, err
