@@ -48,8 +48,6 @@ from scipy.stats import qmc
 from recoil_uq.errors import StudyError
 
 __all__ = [
-    "KINDS",
-    "SENSITIVITY_KINDS",
     "UNCERTAINTY_KINDS",
     "DISTRIBUTIONS",
     "Design",
@@ -71,17 +69,6 @@ __all__ = [
     "DNV_LEVEL",
 ]
 
-#: Design kinds, in the order the docs present them.
-KINDS = (
-    "sweep",
-    "grid",
-    "morris",
-    "sobol",
-    "monte_carlo",
-    "latin_hypercube",
-    "sea_state_grid",
-    "settings",
-)
 #: Wave seeds of a study: ``study.seed·SEED_STRIDE + i`` for realisation i (seastate-spec §7.1).
 SEED_STRIDE = 2**20
 #: Gravity of the steepness filter [m/s²] (seastate-spec §1.3).
@@ -90,7 +77,7 @@ GRAVITY = 9.81
 #: "dnv"``: a γ below the factor's range, so it cannot be mistaken for a number; the runs
 #: get the DNV-RP-C205 γ of their Hs and Tp (seastate-spec §4.5, Eq. 1.5).
 DNV_LEVEL = 0.0
-SENSITIVITY_KINDS = ("morris", "sobol")
+#: The sampling methods of :func:`uncertainty_design`, each the name of its design kind.
 UNCERTAINTY_KINDS = ("monte_carlo", "latin_hypercube")
 
 #: Distribution kinds and their named parameters (all in the unit of the factor except
@@ -383,11 +370,11 @@ class Design:
     Attributes
     ----------
     kind : str
-        One of :data:`KINDS`.
+        The name of its design kind, a key of :data:`recoil_uq.study.kinds.KINDS`.
     samples : pandas.DataFrame
         One row per model run (index ``sample`` = 0..n-1), one column per factor, SI values
         (``phase_deg`` in degrees). For :func:`build_design` the columns are all seven
-        :data:`~recoil_uq.factors.FACTOR_NAMES` in that order.
+        :data:`~recoil_uq.model.factors.FACTOR_NAMES` in that order.
     factors : tuple of str
         The varied factors, in the order of the SALib problem / the grid axes.
     problem : dict or None

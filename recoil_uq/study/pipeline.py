@@ -5,7 +5,7 @@ Layout of an output directory ``OUT``::
     OUT/chunks/chunk_000000.nc ...   results of each chunk of runs (kept for resuming)
     OUT/results.nc                   every run: factors as coordinates, metrics, status,
                                      provenance attributes (study text, seed, versions, ...)
-    OUT/indices.nc                   the analysis (recoil_uq.analysis.analyze): sensitivity
+    OUT/indices.nc                   the analysis (recoil_uq.study.analysis.analyze): sensitivity
                                      indices, statistics, or the sweep / grid tables
                                      (OUT/settings.nc for a settings study, analysis_file)
     OUT/convergence.nc               Sobol' studies: S1, ST and their intervals on every
@@ -41,12 +41,12 @@ from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.solver import simulate
 from recoil_uq.study import runner, store
-from recoil_uq.study.analysis import analyze, delta_indices, regional_sensitivity
-from recoil_uq.study.convergence import StopRule, sobol_convergence
+from recoil_uq.study.analysis import delta_indices, regional_sensitivity
+from recoil_uq.study.convergence import StopRule
 from recoil_uq.study.designs import Design
+from recoil_uq.study.kinds import INDICES_FILE, KINDS, kind_of
 from recoil_uq.study.parser import load_study, parse_study
 from recoil_uq.study.plan import build_design
-from recoil_uq.study.settings import SETTINGS_FILE, SETTINGS_KIND, settings_analysis
 from recoil_uq.study.study_file import Study
 
 __all__ = [
@@ -66,7 +66,6 @@ __all__ = [
 ]
 
 RESULTS_FILE = "results.nc"
-INDICES_FILE = "indices.nc"
 CONVERGENCE_FILE = "convergence.nc"
 REGIONAL_FILE = "regional.nc"
 STUDY_FILE = "study.toml"
@@ -74,8 +73,9 @@ CHUNK_DIR = "chunks"
 
 
 def analysis_file(kind: str) -> str:
-    """Name of the analysis file of a study of design ``kind`` in its output directory."""
-    return SETTINGS_FILE if kind == SETTINGS_KIND else INDICES_FILE
+    """Name of the analysis file of a study of design ``kind`` in its output directory
+    (``indices.nc`` unless the kind's record names another; also for a kind unknown here)."""
+    return KINDS[kind].analysis_file if kind in KINDS else INDICES_FILE
 
 
 class RunError(StudyError):
@@ -230,7 +230,7 @@ def analyze_dir(out_dir: str | os.PathLike[str]) -> RunResult:
     results = load_results(out_dir)
     study = parse_study(results.attrs["study_text"], source=f"{results_path}:study_text")
     n = None
-    if study.kind == "sobol":  # the n the run reached (design.stop may have doubled it)
+    if kind_of(study.kind).resizable:  # the n the run reached (design.stop may double it)
         n = int(stored_design_settings(results.attrs).get("n", study.design_options["n"]))
     design = build_design(study, n=n)
     if results.sizes.get(runner.SAMPLE_DIM) != len(design) or not all(
@@ -262,13 +262,15 @@ def _remove_temporaries(out_dir: Path) -> None:
     intact: writes are atomic."""
     ours = tuple(
         f".{name}."
-        for name in (
-            RESULTS_FILE,
-            INDICES_FILE,
-            CONVERGENCE_FILE,
-            REGIONAL_FILE,
-            SETTINGS_FILE,
-            STUDY_FILE,
+        for name in dict.fromkeys(
+            (
+                RESULTS_FILE,
+                INDICES_FILE,
+                *(kind.analysis_file for kind in KINDS.values()),
+                CONVERGENCE_FILE,
+                REGIONAL_FILE,
+                STUDY_FILE,
+            )
         )
     )
     store.remove_files(
@@ -391,7 +393,9 @@ def _run_stages(
     while True:
         breaks = [first_rows * 2**k for k in range(len(stages))]
         results = _with_design(run(design.samples, breaks=breaks), design, study)
-        indices = analyze(design, results, outputs=study.outputs, **study.analysis_options)
+        indices = kind_of(design.kind).analyse(
+            design, results, outputs=study.outputs, **study.analysis_options
+        )
         reason = rule.reason(indices, stages[-1])
         if reason is not None:
             results.attrs.update(rule.attrs(indices, stages[-1], reason, stages))
@@ -417,9 +421,9 @@ def _analyse(
     """indices.nc (``indices`` when the stop rule already computed them) and, after it,
     convergence.nc (Sobol') or regional.nc (uncertainty studies asking for rsa or delta);
     returns the extra datasets by RunResult field."""
+    kind = kind_of(design.kind)
     if indices is None:
-        analyse = settings_analysis if design.kind == SETTINGS_KIND else analyze
-        indices = analyse(design, results, outputs=study.outputs, **study.analysis_options)
+        indices = kind.analyse(design, results, outputs=study.outputs, **study.analysis_options)
     provenance = {
         name: value
         for name, value in results.attrs.items()
@@ -427,10 +431,10 @@ def _analyse(
     }
     stamp = {"results_created": results.attrs.get("created", ""), "created": store.utc_timestamp()}
     indices = indices.assign_attrs(provenance, **stamp)
-    indices_path = store.save_dataset(indices, out_dir / analysis_file(design.kind))
+    indices_path = store.save_dataset(indices, out_dir / kind.analysis_file)
     extra = {}
-    if design.kind == "sobol":
-        extra["convergence"] = sobol_convergence(
+    if kind.convergence is not None:
+        extra["convergence"] = kind.convergence(
             design, results, study.outputs, **study.analysis_options
         )
     regional = study.regional_options

@@ -1,7 +1,8 @@
 """From a validated study to its design: the one place that joins study files and designs.
 
-``study_file`` parses and validates; ``designs`` builds sample tables from explicit
-arguments; :func:`build_design` reads the one and calls the other.
+``parser`` parses and validates; ``designs`` builds sample tables from explicit arguments;
+:func:`build_design` sets the columns and their base values and calls the ``build`` of the
+study's design kind (:data:`recoil_uq.study.kinds.KINDS`), which calls its sampler.
 """
 
 from __future__ import annotations
@@ -9,20 +10,8 @@ from __future__ import annotations
 from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import ENGINEERING_FACTORS, FACTORS, base_values, factor_names
 from recoil_uq.model.physics.waves import dnv_peak_enhancement
-from recoil_uq.study.designs import (
-    DNV_LEVEL,
-    KINDS,
-    UNCERTAINTY_KINDS,
-    Design,
-    grid_design,
-    morris_design,
-    sea_state_grid_design,
-    sobol_design,
-    study_wave_seeds,
-    sweep_design,
-    uncertainty_design,
-)
-from recoil_uq.study.settings import interval_trials, settings_design, uncertainty_grid
+from recoil_uq.study.designs import DNV_LEVEL, Design
+from recoil_uq.study.kinds import KINDS, DesignColumns, kind_of
 from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
 
 __all__ = ["build_design", "design_factors"]
@@ -37,7 +26,7 @@ def design_factors(study: Study) -> tuple[str, ...]:
     written before the engineering factors existed still resume.
     """
     named = set(study.varied_factors) | {name for name, _ in study.fixed}
-    for sweep in study.sweeps if study.kind == "sweep" else ():
+    for sweep in study.sweeps:  # sweep designs only
         named |= {name for name, _ in sweep.fixed}
     return tuple(
         name
@@ -50,7 +39,7 @@ def build_design(study: Study, n: int | None = None) -> Design:
     """The design of a validated study: the columns of :func:`design_factors`, SI, fixed
     order.
 
-    Factors the study does not vary are at :func:`recoil_uq.factors.base_values` (phase 0)
+    Factors the study does not vary are at :func:`recoil_uq.model.factors.base_values` (phase 0)
     or at the study's ``[fixed]`` values. Random designs use ``study.seed``; with irregular
     heave a Monte Carlo or Latin hypercube run i gets ``wave_seed = seed·2²⁰ + i``
     (seastate-spec §4.2) unless the study fixes it, and ``peak_enhancement = "dnv"`` in
@@ -61,8 +50,10 @@ def build_design(study: Study, n: int | None = None) -> Design:
     ``design.n`` of a Sobol' study (a later stage of ``design.stop``: the same sequence,
     longer).
     """
-    if n is not None and study.kind != "sobol":
-        raise StudyError(f"n = {n!r}: only a sobol design can be built at another n")
+    kind = kind_of(study.kind)
+    if n is not None and not kind.resizable:
+        resizable = " or ".join(name for name, other in KINDS.items() if other.resizable)
+        raise StudyError(f"n = {n!r}: only a {resizable} design can be built at another n")
     names = design_factors(study)
     base = base_values(heave=study.heave)
     base.update(dict(study.fixed))
@@ -71,7 +62,7 @@ def build_design(study: Study, n: int | None = None) -> Design:
     if base.get("peak_enhancement") == DNV_PEAK_ENHANCEMENT:
         base["peak_enhancement"] = DNV_LEVEL  # replaced per row below
     try:
-        design = _design(study, base, names, units, n)
+        design = kind.build(study, DesignColumns(names, base, units, n))
     except StudyError:
         raise
     except ValueError as error:  # what only the drawn samples show (designs.py)
@@ -98,75 +89,3 @@ def _apply_dnv_rule(design: Design) -> None:
         else f"dnv: level {DNV_LEVEL:g} of the grid stands for the DNV-RP-C205 rule from Hs and Tp "
         "per run"
     )
-
-
-def _design(study: Study, base: dict, names, units, n: int | None) -> Design:
-    options = study.design_options
-    if study.kind == "sea_state_grid":
-        return sea_state_grid_design(
-            options["significant_wave_height"],
-            options["peak_period"],
-            realisations=options["realisations"],
-            disconnect_instants=options["disconnect_instants"],
-            instant_spacing=options["instant_spacing"],
-            max_steepness=options["max_steepness"],
-            seed=study.seed,
-            base=base,
-            units=units,
-        )
-    if study.kind == "sweep":
-        return sweep_design(study.sweeps, base, units=units)
-    if study.kind == "settings":
-        return settings_design(
-            dict(options["conditions"]),
-            dict(options["settings"]),
-            uncertainty_grid(options, study.seed),
-            base=base,
-            units=units,
-            interval_trials=interval_trials(options),
-        )
-    if study.kind == "grid":
-        grid = dict(study.grid)
-        return grid_design(
-            {name: grid[name] for name in names if name in grid},
-            base,
-            units=units,
-            heave_bound=study.heave_bound,
-        )
-    if study.kind == "sobol":
-        return sobol_design(
-            study.ranges,
-            options["n"] if n is None else n,
-            second_order=options["second_order"],
-            seed=study.seed,
-            base=base,
-            units=units,
-        )
-    if study.kind == "morris":
-        return morris_design(
-            study.ranges,
-            options["trajectories"],
-            levels=options["levels"],
-            optimal_trajectories=options.get("optimal_trajectories"),
-            seed=study.seed,
-            base=base,
-            units=units,
-        )
-    if study.kind in UNCERTAINTY_KINDS:
-        dists = dict(study.distributions)
-        if (
-            study.heave == "irregular"
-            and "wave_seed" not in dists
-            and "wave_seed" not in dict(study.fixed)
-        ):
-            base["wave_seed"] = study_wave_seeds(study.seed, options["n"])
-        return uncertainty_design(
-            {name: dists[name] for name in names if name in dists},
-            options["n"],
-            method=study.kind,
-            seed=study.seed,
-            base=base,
-            units=units,
-            heave_bound=study.heave_bound,
-        )
-    raise ValueError(f"unknown design kind {study.kind!r}; allowed: {', '.join(KINDS)}")

@@ -33,8 +33,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from recoil_uq.errors import ModelError
-from recoil_uq.model.factors import FACTORS, check_factor_scope, factor_names
+from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import CHECKS
 from recoil_uq.study.analysis.common import (
     AnalysisError,
@@ -46,7 +45,7 @@ from recoil_uq.study.analysis.common import (
     labelled_variable,
     note_dropped,
 )
-from recoil_uq.study.analysis.uncertainty import wilson_interval, wilson_score_interval
+from recoil_uq.study.analysis.uncertainty import wilson_score_interval
 from recoil_uq.study.designs import Design, study_wave_seeds
 
 __all__ = [
@@ -60,13 +59,9 @@ __all__ = [
     "recommend",
     "check_names",
     "factor_names_of",
-    "parse_design",
-    "parse_analysis",
     "uncertainty_grid",
     "interval_trials",
     "SETTINGS_FILE",
-    "DESIGN_KEYS",
-    "ANALYSIS_KEYS",
 ]
 
 SETTINGS_KIND = "settings"
@@ -86,194 +81,6 @@ UNCERTAINTY_FACTORS = ("phase_deg", "wave_seed", "disconnect_time")
 #: Heave phases of a regular-heave study when ``[design.uncertainty]`` gives none.
 DEFAULT_PHASES = 12
 DEFAULT_SETTING_UNSAFE_LIMIT = 0.05
-
-#: Keys of ``[design]`` and ``[analysis]`` of a settings study.
-DESIGN_KEYS = ("kind", "conditions", "settings", "uncertainty")
-ANALYSIS_KEYS = ("criterion", "unsafe_probability_limit", "conf_level", "failed", "margin_scale")
-_REGULAR_KEYS = ("phases", "phase_deg")
-_IRREGULAR_KEYS = ("realisations", "disconnect_instants", "instant_spacing")
-
-
-# --------------------------------------------------------------------------------------------
-# study-file parsing (called by recoil_uq.study.study_file with its parser)
-
-
-def parse_design(
-    parser: Any,
-    table: Mapping[str, Any],
-    solver: Mapping[str, Any],
-    fixed: Mapping[str, float],
-    seed: int | None,
-) -> dict[str, Any]:
-    """The ``[design]`` table of a settings study as design options (pairs, SI values).
-
-    ``parser`` is the study-file parser (its key, value and factor checks and error style).
-    """
-    parser.check_keys(table, "design", DESIGN_KEYS, " for a settings design")
-    heave = solver.get("heave", "regular")
-    grids = {}
-    for part, required in (("conditions", False), ("settings", True)):
-        path = f"design.{part}"
-        values = parser.table(table, part, path, required=required)
-        if required and not values:
-            raise parser.fail(
-                path,
-                values,
-                "give at least one controllable factor, e.g. top_tension_ratio = [0.9, 1.0, 1.1]",
-            )
-        parser.unique_factors(values, path)
-        grid = {}
-        for key, value in values.items():
-            name, scale, unit = parser.factor_key(key, f"{path}.{key}", value)
-            if name in UNCERTAINTY_FACTORS:
-                raise parser.fail(
-                    f"{path}.{key}",
-                    value,
-                    "this factor is the uncertainty "
-                    "every setting must survive; set it in [design.uncertainty]",
-                )
-            if name not in factor_names(heave):
-                raise parser.fail(
-                    f"{path}.{key}",
-                    value,
-                    f"heave = {heave!r} does not use this "
-                    f"factor; its factors: {', '.join(factor_names(heave))}",
-                )
-            if name in fixed:
-                raise parser.fail(f"{path}.{key}", value, f"factor {name!r} is also in [fixed]")
-            if part == "settings" and name in grids["conditions"]:
-                raise parser.fail(f"{path}.{key}", value, f"factor {name!r} is already a condition")
-            grid[name] = parser.values_list(value, f"{path}.{key}", name, scale, unit, dnv=True)
-            try:  # the engineering factors need the force balance (and the valve), E1 / E9.1
-                check_factor_scope(
-                    {name: grid[name]},
-                    solver.get("formulation") == "force_balance",
-                    bool(solver.get("anti_recoil")),
-                )
-            except ModelError as error:
-                raise parser.fail(
-                    f"{path}.{key}",
-                    value,
-                    f"{error}; set [solver] formulation "
-                    '= "force_balance" (and anti_recoil = true for the ars_* '
-                    "factors)",
-                ) from None
-        grids[part] = grid
-    if solver.get("formulation") != "force_balance":
-        raise parser.fail(
-            "solver.formulation",
-            solver.get("formulation", "wang_gao_2019"),
-            'a settings study needs the acceptance checks of formulation = "force_balance"',
-        )
-    uncertainty = parser.table(table, "uncertainty", "design.uncertainty")
-    options: dict[str, Any] = {
-        "conditions": tuple(grids["conditions"].items()),
-        "settings": tuple(grids["settings"].items()),
-        "heave": heave,
-    }
-    if heave == "irregular":
-        parser.check_keys(
-            uncertainty, "design.uncertainty", _IRREGULAR_KEYS, " with irregular heave"
-        )
-        if seed is None or seed >= 2**32:
-            raise parser.fail(
-                "study.seed",
-                seed,
-                "a settings study on sea states derives the "
-                "wave seeds seed * 2**20 + i from it: give an integer in "
-                "[0, 2**32)",
-            )
-        if "realisations" not in uncertainty:
-            raise parser.fail_missing(
-                "design.uncertainty.realisations",
-                "give the number of wave seeds per setting (>= 1)",
-            )
-        options["realisations"] = parser.integer(
-            uncertainty["realisations"], "design.uncertainty.realisations", 1
-        )
-        options["disconnect_instants"] = parser.integer(
-            uncertainty.get("disconnect_instants", 1), "design.uncertainty.disconnect_instants", 1
-        )
-        spacing = parser.number(
-            uncertainty.get("instant_spacing", 90.0), "design.uncertainty.instant_spacing", "s"
-        )
-        if not spacing > 0:
-            raise parser.fail("design.uncertainty.instant_spacing", spacing, "must be > 0 s")
-        options["instant_spacing"] = spacing
-        return options
-    parser.check_keys(uncertainty, "design.uncertainty", _REGULAR_KEYS, " with regular heave")
-    if "phases" in uncertainty and "phase_deg" in uncertainty:
-        raise parser.fail(
-            "design.uncertainty",
-            uncertainty,
-            "give phases (a number of equally spaced phases) or phase_deg (a list), not both",
-        )
-    if "phase_deg" in uncertainty:
-        phases = parser.values_list(
-            uncertainty["phase_deg"], "design.uncertainty.phase_deg", "phase_deg", 1.0, "deg"
-        )
-    else:
-        count = parser.integer(
-            uncertainty.get("phases", DEFAULT_PHASES), "design.uncertainty.phases", 1
-        )
-        phases = tuple(360.0 * j / count for j in range(count))
-    options["phase_deg"] = phases
-    return options
-
-
-def parse_analysis(
-    parser: Any, table: Mapping[str, Any], design: Mapping[str, Any]
-) -> dict[str, Any]:
-    """The ``[analysis]`` table of a settings study as :func:`settings_analysis` keywords."""
-    parser.check_keys(table, "analysis", ANALYSIS_KEYS, " for a settings design")
-    criterion = parser.string(
-        table.get("criterion", CRITERIA[0]), "analysis.criterion", CRITERIA, "criterion"
-    )
-    conf_level = parser.fraction(
-        table.get("conf_level", 0.95), "analysis.conf_level", "the confidence level"
-    )
-    options: dict[str, Any] = {"criterion": criterion, "conf_level": conf_level}
-    if "unsafe_probability_limit" in table and criterion != "probability":
-        raise parser.fail(
-            "analysis.unsafe_probability_limit",
-            table["unsafe_probability_limit"],
-            'only the criterion "probability" takes a limit; set criterion = "probability"',
-        )
-    if criterion == "probability":
-        limit = parser.fraction(
-            table.get("unsafe_probability_limit", DEFAULT_SETTING_UNSAFE_LIMIT),
-            "analysis.unsafe_probability_limit",
-            "the limit of P(unsafe)",
-        )
-        trials = interval_trials(design)
-        best = wilson_interval(0, trials, conf_level)[1]
-        if best >= limit:
-            raise parser.fail(
-                "analysis.unsafe_probability_limit",
-                limit,
-                f"with {trials} independent runs per setting even 0 unsafe runs "
-                f"give a Wilson upper bound of {best:.3g}, so no setting could "
-                "be feasible; raise the limit or the number of phases / "
-                "realisations",
-            )
-        options["unsafe_probability_limit"] = limit
-    options["failed"] = parser.string(
-        table.get("failed", FAILED_POLICIES[0]),
-        "analysis.failed",
-        FAILED_POLICIES,
-        "failed-run policy for a settings design",
-    )
-    scales = parser.table(table, "margin_scale", "analysis.margin_scale")
-    parser.check_keys(scales, "analysis.margin_scale", tuple(CHECKS), " (acceptance checks)")
-    for key, value in scales.items():
-        if not parser.number(value, f"analysis.margin_scale.{key}") > 0:
-            raise parser.fail(
-                f"analysis.margin_scale.{key}",
-                value,
-                "must be > 0 (in the unit of the check's margin)",
-            )
-    options["margin_scale"] = tuple((key, float(value)) for key, value in scales.items())
-    return options
 
 
 def interval_trials(design: Mapping[str, Any]) -> int:

@@ -32,7 +32,7 @@ Schema (``docs/studies.md`` has the full reference with examples)::
     [design]                     # required
     kind = "sobol"               # sweep | grid | morris | sobol | monte_carlo | latin_hypercube
                                  # | settings ([design.conditions], [design.settings],
-                                 # [design.uncertainty]: recoil_uq.study.settings)
+                                 # [design.uncertainty]: recoil_uq.study.kinds.settings)
     n = 1024                     # sobol: power of two; monte_carlo/latin_hypercube: >= 2
     second_order = true          # sobol only (default false)
     stop = { ci_width = 0.05, max_n = 65536 }  # sobol only, optional: double n until every
@@ -75,9 +75,10 @@ Schema (``docs/studies.md`` has the full reference with examples)::
 
     [analysis]                   # optional, kind-specific (see below)
 
-Factor keys are the names of :data:`recoil_uq.factors.FACTORS` (SI units; ``phase_deg`` in
-degrees) or a millimetre alias with the unit in the key (``riser_outer_diameter_mm``,
-``riser_wall_thickness_mm``), converted to metres here and nowhere else. A value given in
+Factor keys are the names of :data:`recoil_uq.model.factors.FACTORS` (SI units;
+``phase_deg`` in degrees) or a millimetre alias with the unit in the key
+(``riser_outer_diameter_mm``, ``riser_wall_thickness_mm``), converted to metres by the
+checker (:class:`recoil_uq.study.checker.Checker`) and nowhere else. A value given in
 metres under a metre key that only makes sense in millimetres (``riser_outer_diameter =
 533.4``) is rejected with a hint to use the ``_mm`` key. All values must lie in the global
 range of model-spec §7; range bounds (``low``, ``high``) may equal the ends of that range.
@@ -99,7 +100,7 @@ range of model-spec §7; range bounds (``low``, ``high``) may equal the ends of 
   threshold), ``rsa_bins`` (10); ``delta`` (false) with ``delta_resamples`` (10): regional
   and delta indices (``Study.regional_options``, ``OUT/regional.nc``);
 - settings: ``criterion``, ``unsafe_probability_limit``, ``conf_level``, ``failed``,
-  ``margin_scale`` (:func:`recoil_uq.study.settings.parse_analysis`);
+  ``margin_scale`` (:func:`recoil_uq.study.kinds.settings.parse_analysis`);
 - sweep / grid: none.
 """
 
@@ -111,21 +112,16 @@ from typing import Any
 from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import ANALYSABLE_METRICS
-from recoil_uq.study import settings as settings_kind
-from recoil_uq.study.analysis import DEFAULT_QUANTILES, DEFAULT_UNSAFE_PROBABILITY_LIMIT
-from recoil_uq.study.analysis import FAILED_POLICIES as ANALYSIS_POLICIES
-from recoil_uq.study.designs import SENSITIVITY_KINDS, Distribution, FactorRange, HeaveBound, Sweep
+from recoil_uq.study.designs import Distribution, FactorRange, HeaveBound, Sweep
 
 __all__ = [
     "Study",
     "StudyError",
     "METRICS",
     "DEFAULT_OUTPUTS",
-    "DEFAULT_QUANTILES",
-    "DEFAULT_UNSAFE_PROBABILITY_LIMIT",
+    "DEFAULT_CHUNK_SIZE",
     "FACTOR_KEYS",
-    "FAILED_POLICIES",
-    "REGIONAL_KEYS",
+    "DNV_PEAK_ENHANCEMENT",
 ]
 
 
@@ -145,23 +141,6 @@ FACTOR_KEYS: dict[str, tuple[str, float, str]] = {
     },
 }
 
-
-#: Failed-run policies per design kind; the first one is the default.
-FAILED_POLICIES: dict[str, tuple[str, ...]] = {
-    **ANALYSIS_POLICIES,
-    "settings": settings_kind.FAILED_POLICIES,
-}
-
-#: ``[analysis]`` keys of uncertainty designs that ask for regional (RSA) and delta indices.
-REGIONAL_KEYS = (
-    "rsa",
-    "rsa_output",
-    "rsa_threshold",
-    "rsa_unsafe",
-    "rsa_bins",
-    "delta",
-    "delta_resamples",
-)
 #: ``peak_enhancement = "dnv"`` in [fixed] or in a grid list: the DNV-RP-C205 rule per run
 #: (seastate-spec §4.5, Eq. 1.5).
 DNV_PEAK_ENHANCEMENT = "dnv"
@@ -182,7 +161,7 @@ class Study:
     ----------
     name, description : str
     kind : str
-        Design kind, one of :data:`recoil_uq.designs.KINDS`.
+        Design kind, a key of :data:`recoil_uq.study.kinds.KINDS`.
     seed : int or None
         Seed of random designs and of bootstrap confidence intervals.
     chunk_size : int
@@ -203,6 +182,9 @@ class Study:
         Sobol' ranges theirs.
     fixed : tuple of (factor, value)
         Factors held at a non-base value in every run.
+    varied_factors : tuple of str
+        The factors the design varies, in FACTORS order (what the kind's record,
+        :data:`recoil_uq.study.kinds.KINDS`, says of the parsed study).
     source : str
         File the study was read from (``"<string>"`` for :func:`parse_study`).
     text : str
@@ -225,6 +207,7 @@ class Study:
     fixed: tuple[tuple[str, float], ...] = ()
     analysis: tuple[tuple[str, Any], ...] = ()
     regional: tuple[tuple[str, Any], ...] = ()
+    varied_factors: tuple[str, ...] = ()
     source: str = "<string>"
     text: str = field(default="", repr=False, compare=False)
 
@@ -240,7 +223,7 @@ class Study:
 
     @property
     def analysis_options(self) -> dict[str, Any]:
-        """Keyword options for :func:`recoil_uq.analysis.analyze`, defaults filled in."""
+        """Keyword options for :func:`recoil_uq.study.analysis.analyze`, defaults filled in."""
         return _unpack(self.analysis)
 
     @property
@@ -253,22 +236,3 @@ class Study:
     def heave(self) -> str:
         """The heave mode of the study's solver ("regular" or "irregular")."""
         return dict(self.solver).get("heave", "regular")
-
-    @property
-    def varied_factors(self) -> tuple[str, ...]:
-        """The factors the design varies, in FACTOR_NAMES order."""
-        if self.kind == "sea_state_grid":
-            return ("significant_wave_height", "peak_period")
-        if self.kind == "sweep":
-            swept = {s.factor for s in self.sweeps}
-        elif self.kind == "grid":
-            swept = {name for name, _ in self.grid}
-        elif self.kind == "settings":
-            options = self.design_options
-            swept = {name for part in ("conditions", "settings") for name, _ in options[part]}
-            swept |= set(settings_kind.uncertainty_grid(options, self.seed))
-        elif self.kind in SENSITIVITY_KINDS:
-            swept = {r.name for r in self.ranges}
-        else:
-            swept = {name for name, _ in self.distributions}
-        return tuple(name for name in FACTORS if name in swept)

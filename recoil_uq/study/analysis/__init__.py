@@ -22,7 +22,7 @@ SALib analyzers), one module per method over one helper module, as SALib's ``ana
 :func:`analyze` takes the :class:`~recoil_uq.study.designs.Design` that produced the runs and
 the results Dataset (dim ``sample``, one scalar variable per metric, optional ``status``) and
 returns the labelled ``xarray.Dataset`` of the design's kind (what the pipeline stores as
-``OUT/indices.nc``).
+``OUT/indices.nc``): the analysis its :class:`~recoil_uq.study.kinds.DesignKind` names.
 
 A run has *failed* when its ``status`` is not ``"ok"`` or one of the analysed metrics is not
 finite. Sobol' refuses failed runs unless told to drop whole Saltelli blocks; Morris drops the
@@ -71,7 +71,7 @@ from recoil_uq.study.analysis.uncertainty import (
     wilson_interval,
     wilson_score_interval,
 )
-from recoil_uq.study.designs import UNCERTAINTY_KINDS, Design
+from recoil_uq.study.designs import Design
 
 __all__ = [
     "analyze",
@@ -104,7 +104,8 @@ __all__ = [
     "not_run_fill",
 ]
 
-#: The failed-run policies of each method's design kinds, the first the default.
+#: The failed-run policies of each method's design kinds, the first the default (as before
+#: the split; the design kinds' records, :data:`recoil_uq.study.kinds.KINDS`, hold them).
 FAILED_POLICIES: dict[str, tuple[str, ...]] = {
     "sobol": sobol.FAILED.policies,
     "morris": morris.FAILED.policies,
@@ -117,7 +118,8 @@ FAILED_POLICIES: dict[str, tuple[str, ...]] = {
 def analyze(
     design: Design, results: xr.Dataset, outputs: Sequence[str] | None = None, **options: Any
 ) -> xr.Dataset:
-    """Indices or statistics of ``results`` for the kind of ``design``.
+    """Indices or statistics of ``results`` for the kind of ``design``: the ``analyse`` of its
+    :class:`~recoil_uq.study.kinds.DesignKind`.
 
     Parameters
     ----------
@@ -135,14 +137,9 @@ def analyze(
         :func:`sea_state_statistics` or :func:`~recoil_uq.study.settings.settings_analysis`;
         ``Study.analysis_options`` holds the right ones).
     """
-    functions = {
-        "sobol": sobol_indices,
-        "morris": morris_indices,
-        "sweep": sweep_summary,
-        "grid": grid_summary,
-        "sea_state_grid": sea_state_statistics,
-        **{k: uncertainty_statistics for k in UNCERTAINTY_KINDS},
-    }
-    if design.kind not in functions:
+    # The kinds' records name the methods of this package, so the registry is read here.
+    from recoil_uq.study.kinds import KINDS
+
+    if design.kind not in KINDS:
         raise AnalysisError(f"unknown design kind {design.kind!r}")
-    return functions[design.kind](design, results, outputs, **options)
+    return KINDS[design.kind].analyse(design, results, outputs, **options)
