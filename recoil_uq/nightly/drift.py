@@ -19,7 +19,7 @@ before) are compared by their tolerance alone (docs/nightly.md).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -29,7 +29,7 @@ from recoil_uq.model.metrics import METRICS, succeeded
 from recoil_uq.report.reproduction import find_run
 from recoil_uq.study.settings import factor_names_of
 
-__all__ = ["key_figures", "compare_figures", "night_drift", "DEFAULT_TOLERANCES"]
+__all__ = ["key_figures", "compare_figures", "night_drift", "DEFAULT_TOLERANCES", "KEY_FIGURES"]
 
 #: Drift tolerances when the configuration does not set them (recoil_uq.nightly.config).
 DEFAULT_TOLERANCES: dict[str, float] = {
@@ -91,7 +91,9 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
     Each is ``{"label", "value", "unit", "tolerance", "headline"}``: ``tolerance`` names the
     drift tolerance that applies (:data:`DEFAULT_TOLERANCES`), ``headline`` marks the few
     shown in the overview of ``index.html``; a ranking's value is the list of factors (or
-    groups) from the most to the least influential.
+    groups) from the most to the least influential. The runs and failed runs of every study,
+    then the figures of its design kind (:data:`KEY_FIGURES`; the base case alone for a kind
+    without an entry).
     """
     figures: dict[str, dict[str, Any]] = {}
     n = results.sizes["sample"]
@@ -99,8 +101,15 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
     figures["n_runs"] = _figure("runs", n, "", "runs")
     figures["n_failed"] = _figure("failed runs", int((~ok).sum()), "", "failed")
     kind = str(indices.attrs.get("kind", results.attrs.get("design_kind", "")))
+    figures.update(KEY_FIGURES.get(kind, _base_only)(results, indices, ok))
+    return figures
 
-    base = find_run(results, "phase_deg", 0.0)  # the base case: every factor at its base
+
+def _base_case(results: xr.Dataset, headline: bool = False) -> dict[str, dict[str, Any]]:
+    """The clearances of the base case (every factor at its base), when the study ran it;
+    ``headline``: its max and min clearance are headlines."""
+    figures = {}
+    base = find_run(results, "phase_deg", 0.0)
     if base is not None:
         for name, label in (
             ("max_clearance", "base case: max clearance"),
@@ -114,131 +123,176 @@ def key_figures(results: xr.Dataset, indices: xr.Dataset) -> dict[str, dict[str,
                     results[name].values[base],
                     METRICS[name].unit,
                     "time" if "time" in name else "clearance",
-                    headline=kind == "sweep" and name in ("max_clearance", "min_clearance"),
+                    headline=headline and name in ("max_clearance", "min_clearance"),
                 )
-    if kind in ("sweep", "grid") and ok.any():
-        for name, label, pick in (
-            ("max_clearance", "largest max clearance", np.nanmax),
-            ("min_clearance", "lowest min clearance", np.nanmin),
-        ):
-            if name in results.data_vars:
-                values = np.asarray(results[name].values, dtype=float)[ok]
-                figures[f"extreme.{name}"] = _figure(
-                    label,
-                    pick(values),
-                    "m",
-                    "clearance",
-                    headline=kind == "grid" and name == "min_clearance",
-                )
-        if "collision" in results.data_vars:
-            share = float(np.mean(np.asarray(results["collision"].values, dtype=bool)[ok]))
-            figures["collision_share"] = _figure(
-                "share of runs that collide", share, "", "probability"
-            )
-        if "safe" in results.data_vars:  # force balance: the acceptance checks (E8)
-            share = float(np.mean(~np.asarray(results["safe"].values, dtype=bool)[ok]))
-            figures["unsafe_share"] = _figure(
-                "share of runs failing an acceptance check",
-                share,
-                "",
-                "probability",
-                headline=kind == "grid",
-            )
-
-    outputs = [str(o) for o in indices["output"].values] if "output" in indices.coords else []
-    headline = _headline_output(outputs)
-    if kind in ("morris", "sobol"):
-        factors = [str(f) for f in indices["factor"].values]
-        measure, label, tolerance = (
-            ("mu_star", "mu*", "effect") if kind == "morris" else ("ST", "ST", "index")
-        )
-        for output in outputs:
-            values = np.asarray(indices[measure].sel(output=output).values, dtype=float)
-            confs = {
-                name: (
-                    np.asarray(indices[f"{name}_conf"].sel(output=output).values, dtype=float)
-                    if kind == "sobol"
-                    else None
-                )
-                for name in ("S1", "ST")
-            }
-            ranked = {}
-            if kind == "sobol":
-                ranked["intervals"] = {
-                    f: [_number(v), _number(c)] for f, v, c in zip(factors, values, confs["ST"])
-                }
-            figures[f"ranking.{measure}.{output}"] = _figure(
-                f"ranking by {label} of {output}",
-                _ranking(values, factors),
-                "",
-                "ranking",
-                headline=output == headline,
-                **ranked,
-            )
-            scale = (
-                float(np.nanmax(np.abs(values)))
-                if kind == "morris" and np.isfinite(values).any()
-                else 1.0
-            )
-            for j, (factor, value) in enumerate(zip(factors, values)):
-                extra = {"conf": _number(confs["ST"][j])} if kind == "sobol" else {}
-                figures[f"{measure}.{output}.{factor}"] = _figure(
-                    f"{label} of {output}: {factor}",
-                    value / scale if scale > 0 else value,
-                    "of the largest" if kind == "morris" else "",
-                    tolerance,
-                    **extra,
-                )
-            if kind == "sobol":
-                first = np.asarray(indices["S1"].sel(output=output).values, dtype=float)
-                for j, (factor, value) in enumerate(zip(factors, first)):
-                    figures[f"S1.{output}.{factor}"] = _figure(
-                        f"S1 of {output}: {factor}",
-                        value,
-                        "",
-                        "index",
-                        conf=_number(confs["S1"][j]),
-                    )
-    if kind == "settings":
-        figures.update(_recommendations(indices))
-    if kind in ("monte_carlo", "latin_hypercube"):
-        if "collision_probability" in indices:
-            figures["collision_probability"] = _figure(
-                "P(collision)",
-                indices["collision_probability"].values,
-                "",
-                "probability",
-                headline="unsafe_probability" not in indices,
-            )
-        if "unsafe_probability" in indices:  # force balance: P(unsafe), P(fail) per check
-            figures["unsafe_probability"] = _figure(
-                "P(unsafe)", indices["unsafe_probability"].values, "", "probability", headline=True
-            )
-            for check in (str(c) for c in indices["check"].values):
-                figures[f"fail_probability.{check}"] = _figure(
-                    f"P(fail {check})",
-                    indices["fail_probability"].sel(check=check).values,
-                    "",
-                    "probability",
-                )
-        quantiles = indices["quantile"].values if "quantile" in indices.coords else []
-        for output in outputs:
-            unit = str(results[output].attrs.get("units", "")) if output in results else ""
-            tolerance = "time" if unit == "s" else "clearance" if unit == "m" else "probability"
-            if unit not in ("m", "s"):
-                continue  # e.g. velocities: no declared tolerance
-            figures[f"mean.{output}"] = _figure(
-                f"mean {output}", indices["mean"].sel(output=output).values, unit, tolerance
-            )
-            for q in quantiles:
-                if float(q) in (0.05, 0.95):
-                    figures[f"quantile_{float(q):g}.{output}"] = _figure(
-                        f"{float(q):.0%} quantile of {output}",
-                        indices["quantiles"].sel(output=output, quantile=q).values,
-                        unit,
-                        tolerance,
-                    )
     return figures
+
+
+def _base_only(results: xr.Dataset, indices: xr.Dataset, ok: np.ndarray) -> dict[str, Any]:
+    return _base_case(results)
+
+
+def _extremes(results: xr.Dataset, ok: np.ndarray, headline: bool) -> dict[str, Any]:
+    """The extremes over the runs of a sweep or grid, and the shares of colliding and unsafe
+    runs; ``headline``: the lowest min clearance and the unsafe share are headlines."""
+    figures: dict[str, dict[str, Any]] = {}
+    if not ok.any():
+        return figures
+    for name, label, pick in (
+        ("max_clearance", "largest max clearance", np.nanmax),
+        ("min_clearance", "lowest min clearance", np.nanmin),
+    ):
+        if name in results.data_vars:
+            values = np.asarray(results[name].values, dtype=float)[ok]
+            figures[f"extreme.{name}"] = _figure(
+                label,
+                pick(values),
+                "m",
+                "clearance",
+                headline=headline and name == "min_clearance",
+            )
+    if "collision" in results.data_vars:
+        share = float(np.mean(np.asarray(results["collision"].values, dtype=bool)[ok]))
+        figures["collision_share"] = _figure("share of runs that collide", share, "", "probability")
+    if "safe" in results.data_vars:  # force balance: the acceptance checks (E8)
+        share = float(np.mean(~np.asarray(results["safe"].values, dtype=bool)[ok]))
+        figures["unsafe_share"] = _figure(
+            "share of runs failing an acceptance check",
+            share,
+            "",
+            "probability",
+            headline=headline,
+        )
+    return figures
+
+
+def _sweep_figures(results: xr.Dataset, indices: xr.Dataset, ok: np.ndarray) -> dict[str, Any]:
+    return {**_base_case(results, headline=True), **_extremes(results, ok, headline=False)}
+
+
+def _grid_figures(results: xr.Dataset, indices: xr.Dataset, ok: np.ndarray) -> dict[str, Any]:
+    return {**_base_case(results), **_extremes(results, ok, headline=True)}
+
+
+def _outputs(indices: xr.Dataset) -> list[str]:
+    return [str(o) for o in indices["output"].values] if "output" in indices.coords else []
+
+
+def _morris_figures(results: xr.Dataset, indices: xr.Dataset, ok: np.ndarray) -> dict[str, Any]:
+    """The ranking by mu* of each output and each mu*, relative to the largest."""
+    figures = _base_case(results)
+    outputs = _outputs(indices)
+    headline = _headline_output(outputs)
+    factors = [str(f) for f in indices["factor"].values]
+    for output in outputs:
+        values = np.asarray(indices["mu_star"].sel(output=output).values, dtype=float)
+        figures[f"ranking.mu_star.{output}"] = _figure(
+            f"ranking by mu* of {output}",
+            _ranking(values, factors),
+            "",
+            "ranking",
+            headline=output == headline,
+        )
+        scale = float(np.nanmax(np.abs(values))) if np.isfinite(values).any() else 1.0
+        for factor, value in zip(factors, values):
+            figures[f"mu_star.{output}.{factor}"] = _figure(
+                f"mu* of {output}: {factor}",
+                value / scale if scale > 0 else value,
+                "of the largest",
+                "effect",
+            )
+    return figures
+
+
+def _sobol_figures(results: xr.Dataset, indices: xr.Dataset, ok: np.ndarray) -> dict[str, Any]:
+    """The ranking by ST of each output with its intervals, each ST and each S1 with theirs."""
+    figures = _base_case(results)
+    outputs = _outputs(indices)
+    headline = _headline_output(outputs)
+    factors = [str(f) for f in indices["factor"].values]
+    for output in outputs:
+        values = np.asarray(indices["ST"].sel(output=output).values, dtype=float)
+        confs = {
+            name: np.asarray(indices[f"{name}_conf"].sel(output=output).values, dtype=float)
+            for name in ("S1", "ST")
+        }
+        figures[f"ranking.ST.{output}"] = _figure(
+            f"ranking by ST of {output}",
+            _ranking(values, factors),
+            "",
+            "ranking",
+            headline=output == headline,
+            intervals={
+                f: [_number(v), _number(c)] for f, v, c in zip(factors, values, confs["ST"])
+            },
+        )
+        for j, (factor, value) in enumerate(zip(factors, values)):
+            figures[f"ST.{output}.{factor}"] = _figure(
+                f"ST of {output}: {factor}",
+                value,
+                "",
+                "index",
+                conf=_number(confs["ST"][j]),
+            )
+        first = np.asarray(indices["S1"].sel(output=output).values, dtype=float)
+        for j, (factor, value) in enumerate(zip(factors, first)):
+            figures[f"S1.{output}.{factor}"] = _figure(
+                f"S1 of {output}: {factor}",
+                value,
+                "",
+                "index",
+                conf=_number(confs["S1"][j]),
+            )
+    return figures
+
+
+def _uncertainty_figures(
+    results: xr.Dataset, indices: xr.Dataset, ok: np.ndarray
+) -> dict[str, Any]:
+    """P(collision), P(unsafe) and P(fail) per check, the mean and the 5 % and 95 % quantiles
+    of each output in m or s."""
+    figures = _base_case(results)
+    if "collision_probability" in indices:
+        figures["collision_probability"] = _figure(
+            "P(collision)",
+            indices["collision_probability"].values,
+            "",
+            "probability",
+            headline="unsafe_probability" not in indices,
+        )
+    if "unsafe_probability" in indices:  # force balance: P(unsafe), P(fail) per check
+        figures["unsafe_probability"] = _figure(
+            "P(unsafe)", indices["unsafe_probability"].values, "", "probability", headline=True
+        )
+        for check in (str(c) for c in indices["check"].values):
+            figures[f"fail_probability.{check}"] = _figure(
+                f"P(fail {check})",
+                indices["fail_probability"].sel(check=check).values,
+                "",
+                "probability",
+            )
+    quantiles = indices["quantile"].values if "quantile" in indices.coords else []
+    for output in _outputs(indices):
+        unit = str(results[output].attrs.get("units", "")) if output in results else ""
+        tolerance = "time" if unit == "s" else "clearance" if unit == "m" else "probability"
+        if unit not in ("m", "s"):
+            continue  # e.g. velocities: no declared tolerance
+        figures[f"mean.{output}"] = _figure(
+            f"mean {output}", indices["mean"].sel(output=output).values, unit, tolerance
+        )
+        for q in quantiles:
+            if float(q) in (0.05, 0.95):
+                figures[f"quantile_{float(q):g}.{output}"] = _figure(
+                    f"{float(q):.0%} quantile of {output}",
+                    indices["quantiles"].sel(output=output, quantile=q).values,
+                    unit,
+                    tolerance,
+                )
+    return figures
+
+
+def _settings_figures(results: xr.Dataset, indices: xr.Dataset, ok: np.ndarray) -> dict[str, Any]:
+    return {**_base_case(results), **_recommendations(indices)}
 
 
 def _recommendations(ds: xr.Dataset) -> dict[str, dict[str, Any]]:
@@ -262,6 +316,20 @@ def _recommendations(ds: xr.Dataset) -> dict[str, dict[str, Any]]:
         headline=True,
     )
     return figures
+
+
+#: The key figures of each design kind, one function per kind ``(results, indices, ok) ->
+#: figures``, each beginning with the base case (:func:`key_figures` adds the run counts).
+KEY_FIGURES: dict[str, Callable[[xr.Dataset, xr.Dataset, np.ndarray], dict[str, Any]]] = {
+    "sweep": _sweep_figures,
+    "grid": _grid_figures,
+    "morris": _morris_figures,
+    "sobol": _sobol_figures,
+    "monte_carlo": _uncertainty_figures,
+    "latin_hypercube": _uncertainty_figures,
+    "sea_state_grid": _base_only,
+    "settings": _settings_figures,
+}
 
 
 def compare_figures(

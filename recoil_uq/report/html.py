@@ -36,12 +36,12 @@ from recoil_uq.model.params import stored_parameters
 from recoil_uq.report.figures.common import collision_margin
 from recoil_uq.report.page import environment
 from recoil_uq.report.sections import (
-    SECTIONS,
     Reruns,
     base_case_figure,
     factor_summary,
     failed_table,
     formulation_statement,
+    kind_report,
     reproduction_section,
     status_counts,
     summary_findings,
@@ -61,17 +61,6 @@ __all__ = ["write_report", "render_report", "ReportError", "REPORT_FILE", "REPRO
 
 REPORT_FILE = "report.html"
 REPRODUCTION_FILE = "reproduction.html"
-
-_KIND_TITLES = {
-    "sweep": "one-at-a-time sweeps",
-    "grid": "full-factorial grid",
-    "morris": "Morris screening",
-    "sobol": "Sobol' variance-based sensitivity",
-    "monte_carlo": "Monte Carlo uncertainty propagation",
-    "latin_hypercube": "Latin hypercube uncertainty propagation",
-    "sea_state_grid": "sea-state operability: P(unsafe) per Hs × Tp",
-    "settings": "recoil settings: conditions × settings × uncertainty",
-}
 
 
 def _read(path: Path, out_dir: Path) -> xr.Dataset:
@@ -195,11 +184,15 @@ def render_report(
     kind = str(results.attrs.get("design_kind", indices.attrs.get("kind", "")))
     outputs = _outputs(results, indices)
     n, failed, _ = status_counts(results)
-    section = SECTIONS.get(kind)
+    presented = kind_report(kind)
     reruns = Reruns(results)
     extra = dict(extra or {})
-    figures, tables = section(results, indices, outputs, reruns, extra) if section else ([], [])
-    base = base_case_figure(results, reruns) if kind in ("sweep", "grid") else None
+    figures, tables = (
+        presented.section(results, indices, outputs, reruns, extra)
+        if presented.section
+        else ([], [])
+    )
+    base = base_case_figure(results, reruns) if presented.base_case else None
     if base is not None:
         figures.insert(0, ("Base case", [base]))
     repro = None if reproduction is False else reproduction_section(results)
@@ -214,7 +207,7 @@ def render_report(
         "title": f"recoil_uq report: {provenance['study_name']}",
         "p": provenance,
         "kind": kind,
-        "kind_title": _KIND_TITLES.get(kind, kind),
+        "kind_title": presented.title,
         "description": _study_description(results),
         "n_runs": n,
         "n_failed": failed,

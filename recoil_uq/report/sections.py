@@ -3,18 +3,20 @@ Section 4.4.
 
 A section function ``(results, indices, outputs, reruns, extra) -> (figures, tables)`` gives
 the figure groups (``[(title, [FigureImage, ...]), ...]``) and the tables
-(:class:`~recoil_uq.report.page.Table`) of its design kind; :data:`SECTIONS` maps a design
-kind to it. ``extra`` holds the study's other datasets by name (``"convergence"``:
-``convergence.nc`` of a Sobol' study, ``"regional"``: ``regional.nc`` of an uncertainty
-study), when they exist. Figures are drawn by :mod:`recoil_uq.report.figures` from data prepared by
-:mod:`recoil_uq.study.rerun`, :mod:`recoil_uq.study.analysis` and
+(:class:`~recoil_uq.report.page.Table`) of its design kind; :data:`KIND_REPORTS` holds, per
+design kind, one :class:`KindReport`: its title, its section, its summary findings and
+whether the base case is drawn first. ``extra`` holds the study's other datasets by name
+(``"convergence"``: ``convergence.nc`` of a Sobol' study, ``"regional"``: ``regional.nc`` of
+an uncertainty study), when they exist. Figures are drawn by :mod:`recoil_uq.report.figures`
+from data prepared by :mod:`recoil_uq.study.rerun`, :mod:`recoil_uq.study.analysis` and
 :mod:`recoil_uq.report.reproduction`.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -72,7 +74,9 @@ from recoil_uq.study.analysis import sweep_tables
 from recoil_uq.study.rerun import rerun, sweep_samples
 
 __all__ = [
-    "SECTIONS",
+    "KIND_REPORTS",
+    "KindReport",
+    "kind_report",
     "REPRODUCTION_MIN_SHARE",
     "Reruns",
     "sweep_section",
@@ -651,15 +655,33 @@ def summary_findings(
 ) -> list[str]:
     """Sentences for the summary: the points a heave bound skipped; how an automatically
     stopped Sobol' study stopped, and whether each output's ranking is settled; what a
-    settings study found."""
-    skipped = skipped_findings(design_settings or {})
-    if kind == "settings" and indices is not None:
-        return settings_findings(indices)
+    settings study found (the ``findings`` of the kind's :class:`KindReport`)."""
+    return kind_report(kind).findings(extra, indices, design_settings or {})
+
+
+def _skipped_findings(
+    extra: Extra, indices: xr.Dataset | None, design_settings: Mapping[str, Any]
+) -> list[str]:
+    return skipped_findings(design_settings)
+
+
+def _sobol_findings(
+    extra: Extra, indices: xr.Dataset | None, design_settings: Mapping[str, Any]
+) -> list[str]:
+    """How an automatically stopped study stopped, and whether each ranking is settled."""
     convergence = extra.get("convergence")
-    if kind != "sobol" or convergence is None:
-        return skipped
+    if convergence is None:
+        return skipped_findings(design_settings)
     stop = convergence.attrs.get("stop_message")
     return ([f"The study {stop}."] if stop else []) + list(ranking_sentences(convergence).values())
+
+
+def _settings_findings(
+    extra: Extra, indices: xr.Dataset | None, design_settings: Mapping[str, Any]
+) -> list[str]:
+    if indices is None:
+        return skipped_findings(design_settings)
+    return settings_findings(indices)
 
 
 def sea_state_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list, list]:
@@ -728,17 +750,52 @@ def sea_state_section(results, indices, outputs, reruns, extra: Extra) -> tuple[
     return figures, [table]
 
 
-#: The section function of each design kind.
-SECTIONS = {
-    "sweep": sweep_section,
-    "grid": grid_section,
-    "morris": morris_section,
-    "sobol": sobol_section,
-    "monte_carlo": uncertainty_section,
-    "latin_hypercube": uncertainty_section,
-    "sea_state_grid": sea_state_section,
-    "settings": settings_section,
+Section = Callable[..., tuple[list, list]]
+Findings = Callable[[Extra, xr.Dataset | None, Mapping[str, Any]], list[str]]
+
+
+@dataclass(frozen=True)
+class KindReport:
+    """How the report presents one design kind.
+
+    Attributes
+    ----------
+    title : str
+        The kind in words, under the study's name.
+    section : callable or None
+        ``(results, indices, outputs, reruns, extra) -> (figures, tables)``; None: the report
+        has no section of its own for the kind.
+    findings : callable
+        ``(extra, indices, design settings) -> sentences`` of the summary.
+    base_case : bool
+        The base-case figure opens the figures (the designs that hold the base run).
+    """
+
+    title: str
+    section: Section | None = None
+    findings: Findings = _skipped_findings
+    base_case: bool = False
+
+
+#: How the report presents each design kind: one entry per kind.
+KIND_REPORTS: dict[str, KindReport] = {
+    "sweep": KindReport("one-at-a-time sweeps", sweep_section, base_case=True),
+    "grid": KindReport("full-factorial grid", grid_section, base_case=True),
+    "morris": KindReport("Morris screening", morris_section),
+    "sobol": KindReport("Sobol' variance-based sensitivity", sobol_section, _sobol_findings),
+    "monte_carlo": KindReport("Monte Carlo uncertainty propagation", uncertainty_section),
+    "latin_hypercube": KindReport("Latin hypercube uncertainty propagation", uncertainty_section),
+    "sea_state_grid": KindReport("sea-state operability: P(unsafe) per Hs × Tp", sea_state_section),
+    "settings": KindReport(
+        "recoil settings: conditions × settings × uncertainty", settings_section, _settings_findings
+    ),
 }
+
+
+def kind_report(kind: str) -> KindReport:
+    """The :class:`KindReport` of ``kind``; for a kind without one, its name as the title and
+    no section."""
+    return KIND_REPORTS.get(kind) or KindReport(kind)
 
 
 def reproduction_section(results: xr.Dataset) -> dict[str, Any] | None:

@@ -5,7 +5,7 @@ import numpy as np
 import xarray as xr
 
 import recoil_uq
-from recoil_uq.report.sections import SECTIONS
+from recoil_uq.report.sections import KIND_REPORTS
 from recoil_uq.study.analysis import sea_state_statistics
 from recoil_uq.study.designs import sea_state_grid_design
 
@@ -41,7 +41,8 @@ def test_plot_operability_marks_cells_and_the_limiting_height():
 
 def test_sea_state_table_has_a_row_per_height_and_the_limiting_row():
     ds, results = _indices()
-    figures, tables = SECTIONS["sea_state_grid"](results, ds, ["min_clearance"], None, {})
+    section = KIND_REPORTS["sea_state_grid"].section
+    figures, tables = section(results, ds, ["min_clearance"], None, {})
     table = tables[0]
     assert table.columns == ("Hs [m]", "Tp 5 s", "Tp 10 s")
     assert [row[0].text for row in table.rows] == ["1", "2", "6", "limiting Hs [m]"]

@@ -26,8 +26,9 @@ from recoil_uq.model.factors import base_values
 from recoil_uq.report import paper
 from recoil_uq.report.html import REPORT_FILE, REPRODUCTION_FILE, ReportError, write_report
 from recoil_uq.report.reproduction import evaluate_claims
-from recoil_uq.report.sections import SECTIONS
+from recoil_uq.report.sections import KIND_REPORTS
 from recoil_uq.study import store
+from recoil_uq.study.kinds import KINDS
 from recoil_uq.study.pipeline import run_study
 
 REPO = Path(__file__).resolve().parents[2]
@@ -210,8 +211,12 @@ def test_section_report_in_chromium(section, browser, tmp_path):
 def test_every_section_takes_the_arguments_render_report_passes():
     # the sea-state section once lagged behind a new argument: its report raised TypeError
     expected = ["results", "indices", "outputs", "reruns", "extra"]
-    for kind, section in SECTIONS.items():
-        assert list(inspect.signature(section).parameters) == expected, kind
+    for kind, presented in KIND_REPORTS.items():
+        assert list(inspect.signature(presented.section).parameters) == expected, kind
+
+
+def test_every_design_kind_has_one_report_entry():
+    assert list(KIND_REPORTS) == list(KINDS)
 
 
 def test_operability_report_shows_the_sea_state_table(small):
