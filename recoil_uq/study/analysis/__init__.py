@@ -48,6 +48,7 @@ from recoil_uq.study.analysis.common import (
     apply_failed_policy,
     failed_runs,
     labelled_variable,
+    logger,
     unsafe_runs,
 )
 from recoil_uq.study.analysis.morris import morris_indices
@@ -102,6 +103,7 @@ __all__ = [
     "labelled_variable",
     "kept_variables",
     "not_run_fill",
+    "logger",
 ]
 
 #: The failed-run policies of each method's design kinds, the first the default (as before
