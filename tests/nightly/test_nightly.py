@@ -357,3 +357,10 @@ def test_base_case_figures_of_a_paper_study_with_seven_factor_columns():
             ]
         )
     assert figures["base.max_clearance"]["value"] == pytest.approx(expected, rel=0, abs=0)
+
+
+def test_every_design_kind_has_one_key_figure_function():
+    from recoil_uq.nightly.drift import KEY_FIGURES
+    from recoil_uq.study.kinds import KINDS
+
+    assert list(KEY_FIGURES) == list(KINDS)

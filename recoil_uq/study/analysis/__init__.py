@@ -38,7 +38,6 @@ from typing import Any
 
 import xarray as xr
 
-from recoil_uq.study.analysis import morris, sea_state, sobol, uncertainty
 from recoil_uq.study.analysis.common import (
     DEFAULT_QUANTILES,
     SAFE_VARIABLE,
@@ -106,15 +105,15 @@ __all__ = [
     "logger",
 ]
 
-#: The failed-run policies of each method's design kinds, the first the default (as before
-#: the split; the design kinds' records, :data:`recoil_uq.study.kinds.KINDS`, hold them).
-FAILED_POLICIES: dict[str, tuple[str, ...]] = {
-    "sobol": sobol.FAILED.policies,
-    "morris": morris.FAILED.policies,
-    "monte_carlo": uncertainty.FAILED.policies,
-    "latin_hypercube": uncertainty.FAILED.policies,
-    "sea_state_grid": sea_state.FAILED.policies,
-}
+
+def __getattr__(name: str) -> Any:
+    """``FAILED_POLICIES``, the failed-run policies by design kind (the first the default), as
+    the module had them: read from the kinds' records (:data:`recoil_uq.study.kinds.KINDS`)."""
+    if name == "FAILED_POLICIES":
+        from recoil_uq.study.kinds import KINDS
+
+        return {kind.name: kind.failed_policies for kind in KINDS.values() if kind.failed_policies}
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def analyze(

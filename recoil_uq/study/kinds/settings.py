@@ -14,7 +14,13 @@ from recoil_uq.study.analysis.uncertainty import wilson_interval
 from recoil_uq.study.checker import Checker
 from recoil_uq.study.designs import Design
 from recoil_uq.study.kinds.common import failed_policy
-from recoil_uq.study.kinds.record import DesignColumns, DesignKind, DesignParts, StudyTables
+from recoil_uq.study.kinds.record import (
+    DesignColumns,
+    DesignKind,
+    DesignParts,
+    StudyTables,
+    no_options,
+)
 from recoil_uq.study.settings import (
     CRITERIA,
     DEFAULT_PHASES,
@@ -244,7 +250,7 @@ KIND = DesignKind(
     analysis_keys=ANALYSIS_KEYS,
     failed_policies=FAILED.policies,
     random=False,
-    parse_design=lambda check, table: {},
+    parse_design=no_options,
     parse_factors=parse_factors,
     parse_analysis=parse_analysis,
     build=build,
