@@ -7,12 +7,19 @@ by writing the pair and listing the adder in :data:`_COMMANDS`.
 Bad input (a study file, an option, an output directory that belongs to another study) gives
 one line ``recoil-uq: error: <file>: <key>: <value>: ... allowed ...`` on stderr and exit
 code 2, before any work starts. Other exceptions are bugs and keep their traceback.
+
+SIGINT (Ctrl-C) and SIGTERM (what ``timeout``, systemd, Slurm and ``docker stop`` send) end a
+command the same way: the work is unwound (parallel workers stopped, finished chunks kept),
+one line on stderr with the resume hint, exit code 130 or 143 (128 + the signal number).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -26,6 +33,29 @@ __all__ = ["main", "build_parser"]
 PROG = "recoil-uq"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM arrived: unwound like Ctrl-C (joblib stops its workers on KeyboardInterrupt)."""
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise _Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM raises :class:`_Terminated` in the main thread while the command runs; the
+    previous handler is restored afterwards (``main`` may be called from a program)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers can only be set from the main thread
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 class _UsageError(Exception):
@@ -483,10 +513,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     with warnings.catch_warnings():
         warnings.showwarning = _show_warning
         try:
-            return args.handler(args)
+            with _sigterm_as_interrupt():
+                return args.handler(args)
         except rq.RecoilUQError as error:
             print(f"{PROG}: error: {error}", file=sys.stderr)
             return EXIT_USAGE
+        except _Terminated:
+            print(
+                f"{PROG}: terminated (SIGTERM); run the same command again to resume",
+                file=sys.stderr,
+            )
+            return EXIT_TERMINATED
         except KeyboardInterrupt:
             print(f"{PROG}: interrupted; run the same command again to resume", file=sys.stderr)
             return EXIT_INTERRUPTED

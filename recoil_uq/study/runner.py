@@ -22,6 +22,15 @@ builds its constants in the worker, and the result comes back to this process, w
 writes files (workers need no shared file system). A dask worker lost mid-run (killed,
 pre-empted) costs only the chunks it was computing: the scheduler runs them again on another
 worker (up to ``distributed.scheduler.allowed-failures`` times per chunk).
+
+Workers never outlive the process that started them, however it dies (SIGKILL included):
+every loky or multiprocessing worker watches its parent (:func:`exit_with_parent`, started
+by the pool as each worker's initializer) and exits within :data:`PARENT_POLL_INTERVAL`
+seconds of the parent's death, which closes the last write ends of the pipes that the loky
+and multiprocessing resource trackers read, so they exit too (and clean up what the workers
+left). The worker processes of a dask ``LocalCluster`` watch their parent by themselves
+(distributed closes a "parent alive" pipe). No child is then left holding the caller's
+stdout or stderr open.
 """
 
 from __future__ import annotations
@@ -31,6 +40,8 @@ import hashlib
 import json
 import os
 import sys
+import threading
+import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -61,6 +72,8 @@ __all__ = [
     "ChunkInfo",
     "StaleChunkWarning",
     "SAMPLE_DIM",
+    "exit_with_parent",
+    "PARENT_POLL_INTERVAL",
 ]
 
 #: The dimension along which samples run, in every dataset of the engine.
@@ -85,6 +98,12 @@ SINGLE_THREADED_ENV = {
 }
 #: Seconds a run waits for the first worker of a dask scheduler (HPC workers may be queued).
 DEFAULT_WAIT_FOR_WORKERS = 120.0
+#: Seconds between two looks of a worker process at its parent (:func:`exit_with_parent`).
+PARENT_POLL_INTERVAL = 0.2
+#: Backends whose workers are processes started by this one (they get :func:`exit_with_parent`).
+_PROCESS_BACKENDS = ("loky", "multiprocessing")
+#: joblib's warning when its result generator is closed before the end (run interrupted).
+_EXIT_EARLY_WARNING = r"\d+ tasks (have been successfully executed|which were still being)"
 
 
 class StaleChunkWarning(UserWarning):
@@ -328,13 +347,25 @@ def run_samples(
                 stack.enter_context(parallel_config(backend="dask", client=opened.client))
                 parallel = Parallel(n_jobs=-1, batch_size=1, return_as="generator_unordered")
             else:
+                watch = (
+                    {"initializer": exit_with_parent, "initargs": (os.getpid(),)}
+                    if opened.name in _PROCESS_BACKENDS
+                    else {}
+                )
                 parallel = Parallel(
                     n_jobs=opened.n_jobs,
                     backend=opened.name,
                     batch_size=1,
                     return_as="generator_unordered",
+                    **watch,
                 )
-            for k, result in parallel(tasks):
+            # Interrupted (Ctrl-C, SIGTERM, an error), the generator is closed here, in this
+            # thread: joblib stops the workers and would warn about the chunks it computed
+            # or cancelled in vain, which the rerun computes again anyway.
+            stack.enter_context(warnings.catch_warnings())
+            warnings.filterwarnings("ignore", message=_EXIT_EARLY_WARNING, category=UserWarning)
+            outputs = stack.enter_context(contextlib.closing(parallel(tasks)))
+            for k, result in outputs:
                 start, stop = bounds[k]
                 stamped = result.assign_coords({SAMPLE_DIM: np.arange(start, stop)})
                 stamped.attrs.update(
@@ -580,6 +611,37 @@ def _is_terminal(stream: Any) -> bool:
         return bool(stream.isatty())
     except (AttributeError, ValueError):
         return False
+
+
+def exit_with_parent(parent_pid: int, interval: float = PARENT_POLL_INTERVAL) -> None:
+    """Worker side: exit (``os._exit``) as soon as the process ``parent_pid`` is gone.
+
+    The initializer of every loky / multiprocessing worker of :func:`run_samples`: a daemon
+    thread compares ``os.getppid()`` with ``parent_pid`` every ``interval`` seconds. When
+    the parent dies, however (SIGKILL, OOM killer, a crash), the kernel gives the worker a
+    new parent (init or a subreaper), so the worker exits within ``interval`` seconds,
+    closing the pipes it holds (the caller's stdout / stderr, the resource trackers').
+
+    Why polling the parent's PID rather than ``prctl(PR_SET_PDEATHSIG)``: the death signal
+    is Linux-only and fires when the *thread* that started the worker ends, not the process
+    (loky starts replacement workers from its manager thread, and a run started from a
+    short-lived thread would kill the reused pool under the next run); a pipe whose write
+    end only the parent holds would need loky to pass one more descriptor (it closes all
+    but its own when it starts a worker). ``getppid`` works on every POSIX system, for any
+    start method, costs one system call per ``interval`` and needs nothing of joblib but
+    the initializer. (Windows has no reparenting: there the check never fires, and a worker
+    ends when loky's pipes break, as before.)
+    """
+    if os.getppid() != parent_pid:  # the parent died while this worker was starting
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(interval)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="recoil_uq-watch-parent", daemon=True).start()
 
 
 def _evaluate_chunk(evaluate: Evaluate, index: int, rows: _Rows) -> tuple[int, xr.Dataset]:

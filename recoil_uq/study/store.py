@@ -13,15 +13,22 @@ Round trips are exact (``xarray.Dataset.identical``):
 - attributes that netCDF cannot hold (``None``, ``bool``, ``dict``, ``list``, ``tuple``) are
   stored as JSON text and listed in the attribute :data:`JSON_ATTRS` of their variable or of
   the dataset, so that loading decodes them to the same Python values.
+
+A SIGINT or SIGTERM that arrives while a dataset is read or written takes effect when that
+read or write is over (:func:`signals_deferred`): the exception their handlers raise must not
+land inside the netCDF library, whose clean-up would wait forever for a lock it holds.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
+import signal
+import threading
 import uuid
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from datetime import UTC, datetime
 from numbers import Number
 from pathlib import Path
@@ -43,6 +50,7 @@ __all__ = [
     "list_files",
     "remove_files",
     "is_temporary",
+    "signals_deferred",
     "provenance_attrs",
     "utc_timestamp",
     "sha256_text",
@@ -76,14 +84,14 @@ def load_dataset(path: str | os.PathLike[str]) -> xr.Dataset:
     Raises ``OSError`` (or ``ValueError``) when the file is missing or not readable netCDF,
     for example truncated.
     """
-    with xr.open_dataset(path, engine=ENGINE, decode_timedelta=False) as stored:
+    with signals_deferred(), xr.open_dataset(path, engine=ENGINE, decode_timedelta=False) as stored:
         ds = stored.load()
     return _decode(ds)
 
 
 def load_attrs(path: str | os.PathLike[str]) -> dict[str, Any]:
     """The global attributes of the netCDF file ``path``, decoded, without loading the data."""
-    with xr.open_dataset(path, engine=ENGINE, decode_timedelta=False) as stored:
+    with signals_deferred(), xr.open_dataset(path, engine=ENGINE, decode_timedelta=False) as stored:
         return _decode_attrs(dict(stored.attrs))
 
 
@@ -106,15 +114,58 @@ def _write_atomically(path: str | os.PathLike[str], write) -> Path:
     """
     path = Path(path)
     tmp = _temporary_path(path)
-    try:
-        write(tmp)
-        _fsync_file(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with signals_deferred():
+        try:
+            write(tmp)
+            _fsync_file(tmp)
+            os.replace(tmp, path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
     _fsync_directory(path.parent)
     return path
+
+
+#: Signals whose Python handlers :func:`signals_deferred` holds back.
+_DEFERRED_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """SIGINT and SIGTERM arriving inside the block are handled when it ends.
+
+    Their Python handlers (``KeyboardInterrupt`` for SIGINT, the command line's for SIGTERM)
+    raise wherever the main thread happens to be; inside ``xarray.Dataset.to_netcdf`` or
+    ``open_dataset`` that exception is raised with xarray's (non-reentrant) netCDF lock
+    held, and the clean-up that closes the file then waits for that lock forever. Inside
+    the block a signal is only recorded; on leaving it, the handler that was in place runs
+    (the default action for ``SIG_DFL``, nothing for ``SIG_IGN``). Blocks nest. Outside the
+    main thread (where no Python signal handler runs) this does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+
+    def record(signum, frame) -> None:
+        pending.append(signum)
+
+    previous = {}
+    try:
+        for signum in _DEFERRED_SIGNALS:
+            handler = signal.getsignal(signum)
+            if handler is not None:  # None: a handler installed from C, left alone
+                previous[signum] = signal.signal(signum, record)
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        for signum in dict.fromkeys(pending):
+            handler = previous[signum]
+            if callable(handler):
+                handler(signum, None)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(signum)
 
 
 def read_text(path: str | os.PathLike[str]) -> str:
