@@ -275,9 +275,12 @@ def write_report(out_dir: str | os.PathLike[str], *, reproduction: bool | None =
     ------
     ReportError
         ``out_dir`` holds no readable ``results.nc`` and ``indices.nc`` of a study.
+    recoil_uq.study.store.WriteError
+        ``out_dir`` cannot be written (an ``OSError`` too).
     """
     out_dir = Path(out_dir)
     results, indices = _load(out_dir)
+    store.check_writable(out_dir)  # before the figures are drawn, not after
     html, page = render_report(
         results, indices, out_dir, reproduction=reproduction, extra=_load_extra(out_dir)
     )

@@ -44,6 +44,7 @@ from recoil_uq.study import runner, store
 from recoil_uq.study.analysis import analyze, delta_indices, regional_sensitivity
 from recoil_uq.study.convergence import StopRule, sobol_convergence
 from recoil_uq.study.designs import Design
+from recoil_uq.study.folder import unfinished_run
 from recoil_uq.study.parser import load_study, parse_study
 from recoil_uq.study.plan import build_design
 from recoil_uq.study.settings import SETTINGS_FILE, SETTINGS_KIND, settings_analysis
@@ -76,6 +77,13 @@ CHUNK_DIR = "chunks"
 def analysis_file(kind: str) -> str:
     """Name of the analysis file of a study of design ``kind`` in its output directory."""
     return SETTINGS_FILE if kind == SETTINGS_KIND else INDICES_FILE
+
+
+#: What the holder of an output folder's lock does (:func:`recoil_uq.study.store.locked`).
+_LOCKED = (
+    "another recoil-uq run is writing into this folder; wait for it to end (or stop it), "
+    "or choose another --out"
+)
 
 
 class RunError(StudyError):
@@ -173,10 +181,14 @@ def run_study(
                 )
             except ValueError as error:
                 raise _option_error(error) from None
-        # All checks passed: from here on, work. (A local dask cluster starts only when
-        # there are chunks to compute.)
+        # All checks passed: from here on, work, holding the folder's lock (a second run
+        # on it is refused). (A local dask cluster starts only when there are chunks to
+        # compute.) The copy of the study comes first: an interrupted folder names it.
+        stack.enter_context(store.locked(out_dir, what=_LOCKED))
         store.ensure_directory(chunk_dir)
+        store.check_writable(out_dir, chunk_dir, advice="make it writable or choose another --out")
         _remove_temporaries(out_dir)
+        store.ensure_text(study.text, out_dir / STUDY_FILE)
         if fresh:
             store.remove_files(info.path for info in chunks)
         evaluate = functools.partial(simulate, **options)
@@ -192,9 +204,8 @@ def run_study(
             fingerprint=fingerprint,
         )
         design, results, indices = _run_stages(study, design, run)
-    results_path = store.save_dataset(results, out_dir / RESULTS_FILE)
-    store.save_text(study.text, out_dir / STUDY_FILE)
-    indices, indices_path, extra = _analyse(design, results, study, out_dir, indices)
+        results_path = store.save_dataset(results, out_dir / RESULTS_FILE)
+        indices, indices_path, extra = _analyse(design, results, study, out_dir, indices)
     return RunResult(out_dir, results_path, indices_path, results, indices, chunk_size, **extra)
 
 
@@ -204,7 +215,8 @@ def load_results(out_dir: str | os.PathLike[str]) -> xr.Dataset:
     path = Path(out_dir) / RESULTS_FILE
     if not path.is_file():
         raise RunError(
-            f"{path}: no results file; run the study first "
+            unfinished_run(out_dir, study_file=STUDY_FILE, chunk_dir=CHUNK_DIR)
+            or f"{path}: no results file; run the study first "
             f"(recoil-uq run STUDY.toml --out {out_dir})"
         )
     try:
@@ -228,6 +240,7 @@ def analyze_dir(out_dir: str | os.PathLike[str]) -> RunResult:
     out_dir = Path(out_dir)
     results_path = out_dir / RESULTS_FILE
     results = load_results(out_dir)
+    store.check_writable(out_dir)  # before the analysis, not after it
     study = parse_study(results.attrs["study_text"], source=f"{results_path}:study_text")
     n = None
     if study.kind == "sobol":  # the n the run reached (design.stop may have doubled it)

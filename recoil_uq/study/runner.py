@@ -81,7 +81,14 @@ SAMPLE_DIM = "sample"
 
 _CHUNK_GLOB = "chunk_*.nc"
 _TEMPORARY_GLOB = ".chunk_*"
-_CHUNK_ATTRS = ("chunk_fingerprint", "chunk_index", "chunk_size", "chunk_start", "chunk_stop")
+_CHUNK_ATTRS = (
+    "chunk_fingerprint",
+    "chunk_index",
+    "chunk_size",
+    "chunk_start",
+    "chunk_stop",
+    "chunk_count",
+)
 
 Evaluate = Callable[[pd.DataFrame], xr.Dataset]
 
@@ -112,12 +119,15 @@ class StaleChunkWarning(UserWarning):
 
 @dataclass(frozen=True)
 class ChunkInfo:
-    """What a chunk file says about itself; ``fingerprint`` is None when it is unreadable."""
+    """What a chunk file says about itself; ``fingerprint`` is None when it is unreadable.
+    ``chunk_count`` is the number of chunks of the run that wrote it (None for the chunks of
+    older versions)."""
 
     index: int
     path: Path
     fingerprint: str | None
     chunk_size: int | None
+    chunk_count: int | None = None
 
 
 def chunk_path(chunk_dir: str | Path, index: int) -> Path:
@@ -158,8 +168,11 @@ def scan_chunks(chunk_dir: str | Path) -> list[ChunkInfo]:
             continue  # not a name this module writes
         try:
             attrs = store.load_attrs(path)
+            count = int(attrs["chunk_count"]) if "chunk_count" in attrs else None
             infos.append(
-                ChunkInfo(index, path, str(attrs["chunk_fingerprint"]), int(attrs["chunk_size"]))
+                ChunkInfo(
+                    index, path, str(attrs["chunk_fingerprint"]), int(attrs["chunk_size"]), count
+                )
             )
         except (OSError, ValueError, KeyError):
             infos.append(ChunkInfo(index, path, None, None))
@@ -374,6 +387,7 @@ def run_samples(
                     chunk_size=chunk_size,
                     chunk_start=start,
                     chunk_stop=stop,
+                    chunk_count=len(bounds),
                 )
                 store.save_dataset(stamped, chunk_path(chunk_dir, k))
                 del result, stamped  # the chunk lives on disk now
@@ -411,7 +425,8 @@ def _integer(value: Any) -> bool:
 
 def check_backend_options(backend: Any, n_jobs: Any = 1, scheduler: Any = None) -> None:
     """Raise ``ValueError`` for a ``backend`` or ``scheduler`` that :func:`open_backend`
-    refuses without trying it (a scheduler that cannot be reached is found on opening).
+    refuses without trying it (a scheduler that cannot be reached is found on opening), and
+    for ``backend="dask"`` without dask.distributed installed.
 
     The message starts with the option's name: ``"backend: 'spark': allowed: ..."``.
     """
@@ -428,6 +443,8 @@ def check_backend_options(backend: Any, n_jobs: Any = 1, scheduler: Any = None) 
         )
     if backend is not None and (not isinstance(backend, str) or backend not in BACKENDS):
         raise StudyError(f"backend: {backend!r}: allowed: {', '.join(BACKENDS)}")
+    if backend == "dask":
+        _import_distributed()  # not installed: refused before anything is written
     if scheduler is None:
         return
     if backend != "dask":

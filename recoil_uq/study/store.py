@@ -22,12 +22,16 @@ land inside the netCDF library, whose clean-up would wait forever for a lock it 
 from __future__ import annotations
 
 import contextlib
+import errno
 import hashlib
 import json
 import os
 import signal
+import socket
 import threading
+import time
 import uuid
+import warnings
 from collections.abc import Iterable, Iterator, Mapping
 from datetime import UTC, datetime
 from numbers import Number
@@ -37,13 +41,20 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+try:
+    import fcntl
+except ImportError:  # Windows: no flock
+    fcntl = None
+
 from recoil_uq._version import __version__
+from recoil_uq.errors import RecoilUQError, StudyError
 
 __all__ = [
     "save_dataset",
     "load_dataset",
     "load_attrs",
     "save_text",
+    "ensure_text",
     "save_bytes",
     "read_text",
     "ensure_directory",
@@ -51,6 +62,12 @@ __all__ = [
     "remove_files",
     "is_temporary",
     "signals_deferred",
+    "check_writable",
+    "locked",
+    "lock_holder",
+    "WriteError",
+    "LockHeldError",
+    "LOCK_FILE",
     "provenance_attrs",
     "utc_timestamp",
     "sha256_text",
@@ -100,6 +117,16 @@ def save_text(text: str, path: str | os.PathLike[str]) -> Path:
     return save_bytes(text.encode("utf-8"), path)
 
 
+def ensure_text(text: str, path: str | os.PathLike[str]) -> Path:
+    """:func:`save_text` unless ``path`` holds ``text`` already (then it is not touched)."""
+    try:
+        if read_text(path) == text:
+            return Path(path)
+    except (OSError, UnicodeDecodeError):
+        pass
+    return save_text(text, path)
+
+
 def save_bytes(data: bytes, path: str | os.PathLike[str]) -> Path:
     """Write ``data`` (e.g. the PNG of ``plotting.figure_to_png_bytes``) to ``path``
     atomically (temporary file, fsync, rename); return the path."""
@@ -110,7 +137,8 @@ def _write_atomically(path: str | os.PathLike[str], write) -> Path:
     """``write(tmp)`` a temporary file beside ``path``, fsync it, rename it over ``path``.
 
     A crash at any moment leaves either the old file or the new one, never half of one; the
-    temporary file is removed if ``write`` fails.
+    temporary file is removed if ``write`` fails. A folder that cannot be written raises
+    :class:`WriteError` (``path`` is then unchanged).
     """
     path = Path(path)
     tmp = _temporary_path(path)
@@ -119,11 +147,191 @@ def _write_atomically(path: str | os.PathLike[str], write) -> Path:
             write(tmp)
             _fsync_file(tmp)
             os.replace(tmp, path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
+        except BaseException as error:
+            with contextlib.suppress(OSError):
+                tmp.unlink(missing_ok=True)
+            if isinstance(error, OSError) and error.errno in _WRITE_ERRNOS:
+                raise _write_error(path, error) from None
             raise
     _fsync_directory(path.parent)
     return path
+
+
+class WriteError(RecoilUQError, OSError):
+    """A file or folder that cannot be written: permissions, a read-only file system, a
+    full disk. One line naming the path and the reason; an ``OSError`` too (its ``errno``
+    and ``filename`` are those of the failed call), so ``except OSError`` still catches it.
+    """
+
+    def __str__(self) -> str:  # the message, not OSError's "[Errno 13] ..."
+        return str(self.args[0]) if self.args else ""
+
+
+#: errno values of a folder that cannot be written (the others are not the user's doing).
+_WRITE_ERRNOS = frozenset(
+    getattr(errno, name)
+    for name in ("EACCES", "EPERM", "EROFS", "ENOSPC", "EDQUOT")
+    if hasattr(errno, name)
+)
+
+
+def _refused(message: str, error: OSError, path: str | os.PathLike[str]) -> WriteError:
+    """A :class:`WriteError` saying ``message``, with the ``errno`` of ``error``."""
+    problem = WriteError(message)
+    problem.errno, problem.strerror, problem.filename = error.errno, error.strerror, str(path)
+    return problem
+
+
+def _write_error(path: Path, error: OSError) -> WriteError:
+    """``path: cannot write it (Permission denied: <the folder refused>); ...``."""
+    refused = error.filename if error.filename not in (None, str(path)) else None
+    where = Path(refused).parent if refused and is_temporary(refused) else refused
+    reason = error.strerror or type(error).__name__
+    detail = f"{reason}: {where}" if where else reason
+    return _refused(f"{path}: cannot write it ({detail}); nothing was changed", error, path)
+
+
+def check_writable(*directories: str | os.PathLike[str], advice: str = "make it writable") -> None:
+    """Raise :class:`WriteError` unless a file can be created (and removed) in each of
+    ``directories`` (existing folders); its message ends with ``advice``. A real probe: the
+    permission bits say nothing for root, ACLs or a file system mounted read-only."""
+    for directory in map(Path, directories):
+        probe = _temporary_path(directory / "probe")
+        try:
+            probe.touch(exist_ok=False)
+            probe.unlink()
+        except OSError as error:
+            if error.errno not in _WRITE_ERRNOS:
+                raise
+            raise _refused(
+                f"{directory}: cannot write into this folder ({error.strerror}); {advice}",
+                error,
+                directory,
+            ) from None
+
+
+#: The lock file of an output folder (:func:`locked`), hidden; removed when the run ends.
+LOCK_FILE = ".lock"
+
+
+class LockHeldError(StudyError):
+    """The output folder is locked by another process (:func:`locked`)."""
+
+
+@contextlib.contextmanager
+def locked(
+    directory: str | os.PathLike[str],
+    *,
+    what: str = "it is writing into this folder; wait for it to end, or choose another folder",
+) -> Iterator[Path]:
+    """Hold the exclusive lock of ``directory`` (created when missing) inside the block.
+
+    The lock is ``flock`` on ``directory/.lock``, which holds the holder's PID, host and
+    start time. The kernel releases it when the holder exits, however it dies (a lock file
+    left by a killed run is simply taken over); it works across hosts on NFS. It is taken
+    without waiting: a folder that another process holds raises :class:`LockHeldError`
+    naming the lock file, the holder and ``what`` (what the holder does, what to do). The
+    file is removed on leaving the block, while still held; a process that opened it just
+    before checks, once it holds its lock, that the path still names the file it locked,
+    and starts again if not. Where ``flock`` is missing or not supported by the file
+    system, a ``RuntimeWarning`` says so and the block runs unlocked.
+    """
+    directory = ensure_directory(directory)
+    path = directory / LOCK_FILE
+    fd = _lock(path, what)
+    try:
+        yield path
+    finally:
+        if fd is not None:
+            with contextlib.suppress(OSError):
+                path.unlink()
+            os.close(fd)
+
+
+def _lock(path: Path, what: str) -> int | None:
+    """The descriptor of ``path``, locked (None when the file system cannot lock)."""
+    if fcntl is None:  # not a POSIX system
+        warnings.warn(
+            f"{path}: cannot lock the folder on this platform; make sure that no other "
+            "process writes into it meanwhile",
+            RuntimeWarning,
+            stacklevel=4,
+        )
+        return None
+    attempts = 20
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as error:
+            if error.errno not in _WRITE_ERRNOS:
+                raise
+            raise _refused(
+                f"{path.parent}: cannot write into this folder ({error.strerror}); "
+                "make it writable or choose another folder",
+                error,
+                path.parent,
+            ) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            holder = lock_holder(path.parent)
+            attempts -= 1
+            if holder is None and attempts:  # released meanwhile (or only looked at)
+                time.sleep(0.01)
+                continue
+            raise LockHeldError(
+                f"{path}: locked by {holder or 'another process'}: {what}"
+            ) from None
+        except OSError as error:  # ENOLCK, EOPNOTSUPP: a file system without locks
+            os.close(fd)
+            warnings.warn(
+                f"{path}: cannot lock the folder ({error.strerror}); make sure that no "
+                "other process writes into it meanwhile",
+                RuntimeWarning,
+                stacklevel=4,
+            )
+            return None
+        try:
+            current = os.stat(path).st_ino
+        except FileNotFoundError:
+            current = None
+        if current == os.fstat(fd).st_ino:
+            break
+        os.close(fd)  # its holder removed the file we locked: lock the new one
+    os.ftruncate(fd, 0)
+    record = f"PID {os.getpid()} on {socket.gethostname()} since {utc_timestamp()}\n"
+    os.write(fd, record.encode("utf-8"))
+    return fd
+
+
+def lock_holder(directory: str | os.PathLike[str]) -> str | None:
+    """Who holds the lock of ``directory`` (``"PID 4242 on node7 since ..."``), or None
+    when no process holds it (no lock file, or one left by a process that ended)."""
+    path = Path(directory) / LOCK_FILE
+    if fcntl is None:
+        return None
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            pass  # held: read who holds it
+        except OSError:
+            return None
+        else:
+            return None  # nobody holds it
+        for _ in range(50):  # the holder writes its name just after locking
+            text = os.pread(fd, 200, 0).decode("utf-8", "replace").strip()
+            if text:
+                return text
+            time.sleep(0.01)
+        return "a process that did not say who it is"
+    finally:
+        os.close(fd)
 
 
 #: Signals whose Python handlers :func:`signals_deferred` holds back.
@@ -174,9 +382,17 @@ def read_text(path: str | os.PathLike[str]) -> str:
 
 
 def ensure_directory(path: str | os.PathLike[str]) -> Path:
-    """Create the directory ``path`` (and its parents) unless it exists; return it."""
+    """Create the directory ``path`` (and its parents) unless it exists; return it.
+    :class:`WriteError` when it cannot be created."""
     path = Path(path)
-    path.mkdir(parents=True, exist_ok=True)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        if error.errno not in _WRITE_ERRNOS:
+            raise
+        raise _refused(
+            f"{path}: cannot create this folder ({error.strerror})", error, path
+        ) from None
     return path
 
 
@@ -188,9 +404,15 @@ def list_files(directory: str | os.PathLike[str], pattern: str) -> list[Path]:
 
 
 def remove_files(paths: Iterable[str | os.PathLike[str]]) -> None:
-    """Delete ``paths`` (those already gone are skipped)."""
-    for path in paths:
-        Path(path).unlink(missing_ok=True)
+    """Delete ``paths`` (those already gone are skipped); :class:`WriteError` for one that
+    cannot be deleted."""
+    for path in map(Path, paths):
+        try:
+            path.unlink(missing_ok=True)
+        except OSError as error:
+            if error.errno not in _WRITE_ERRNOS:
+                raise
+            raise _refused(f"{path}: cannot delete it ({error.strerror})", error, path) from None
 
 
 def is_temporary(path: str | os.PathLike[str]) -> bool:

@@ -159,6 +159,7 @@ def test_sigterm_of_a_parallel_run_ends_like_ctrl_c(tmp_path, tag):
     # what was computed is kept, and the rerun resumes from it (see test_faults)
     chunks = store.list_files(tmp_path / "out" / "chunks", "chunk_*.nc")
     assert 2 <= len(chunks) < N_CHUNKS
+    assert not (tmp_path / "out" / store.LOCK_FILE).exists()  # released and removed
 
 
 def test_sigkill_of_a_run_on_its_own_dask_cluster_leaves_no_process_behind(tmp_path, tag):
