@@ -40,7 +40,7 @@ from recoil_uq.report.figures import (
     plot_sweep_clearance,
     plot_sweep_extremes,
 )
-from recoil_uq.report.figures.common import factor_name, sentence
+from recoil_uq.report.figures.common import factor_name, sentence, unit_text
 from recoil_uq.report.page import (
     MAX_TABLE_ROWS,
     Cell,
@@ -401,11 +401,17 @@ def sobol_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list
         convergence = extra.get("convergence")
         if convergence is not None:
             stop = convergence.attrs.get("stop_message")
+            single = convergence.sizes.get("n_base", 0) < 2  # the figure says so, no bands
             group.append(
                 embed_figure(
-                    f"Convergence of the Sobol' indices of {label_of(output)} over the prefixes "
-                    f"of the design (bands: bootstrap intervals). "
-                    f"{ranking_sentences(convergence)[output]}"
+                    (
+                        f"Convergence of the Sobol' indices of {label_of(output)}: the design "
+                        "has a single power-of-two prefix, so there is no convergence to show. "
+                        if single
+                        else f"Convergence of the Sobol' indices of {label_of(output)} over "
+                        "the prefixes of the design (bands: bootstrap intervals). "
+                    )
+                    + f"{ranking_sentences(convergence)[output]}"
                     + (f" The study {stop}." if stop else ""),
                     lambda output=output: plot_sobol_convergence(convergence, output),  # noqa: B023
                     f"sobol-convergence-{output}",
@@ -918,9 +924,19 @@ def factor_summary(results: xr.Dataset) -> Table:
         "Factors over the runs",
         ("factor", "name in files", "smallest", "largest", "distinct values"),
         tuple(rows),
-        "riser diameter and wall in mm, phase in degrees, the rest SI",
+        _factor_units_note(results),
         id="factors",
     )
+
+
+def _factor_units_note(results: xr.Dataset) -> str:
+    """The unit of each factor row as the table shows it (the factor's display unit)."""
+    shown = [
+        f"{FACTORS[name].long_name} [{unit_text(FACTORS[name].display_unit or FACTORS[name].unit)}]"
+        for name in FACTORS
+        if name in results.variables
+    ]
+    return "units as shown: " + ", ".join(shown)
 
 
 def acceptance_tables(indices: xr.Dataset) -> list[Table]:

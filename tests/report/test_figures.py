@@ -7,8 +7,10 @@ into a temporary directory and read back from its ``results.nc`` / ``indices.nc`
 figure is written to PNG and checked not to be blank; axis labels must carry the units.
 """
 
+import io
 import subprocess
 import sys
+from html import unescape
 from pathlib import Path
 
 import numpy as np
@@ -24,10 +26,13 @@ from recoil_uq.cli import main
 from recoil_uq.model.dat_curves import dat_curves
 from recoil_uq.report import figures
 from recoil_uq.report.figures import envelope
+from recoil_uq.report.figures.common import new_axes, set_title
+from recoil_uq.report.html import write_report
+from recoil_uq.report.sections import factor_summary
 from recoil_uq.study import rerun as curves
 from recoil_uq.study import store
 from recoil_uq.study.analysis import sweep_tables
-from recoil_uq.study.pipeline import INDICES_FILE, RESULTS_FILE, run_study
+from recoil_uq.study.pipeline import CONVERGENCE_FILE, INDICES_FILE, RESULTS_FILE, run_study
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 PACKAGE = Path(recoil_uq.__file__).parent
@@ -45,24 +50,44 @@ def base_case():
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
-    """Run a study of tests/studies once per module; return (results, indices) read back."""
+    """Run a study of tests/studies once per module; return (results, indices) read back
+    (the output folder of each is ``run_dir.outs[name]``)."""
     done = {}
 
     def run(name):
         if name not in done:
             out = tmp_path_factory.mktemp(name)
             run_study(STUDIES / f"{name}.toml", out, progress=False)
+            run.outs[name] = out
             done[name] = (
                 store.load_dataset(out / RESULTS_FILE),
                 store.load_dataset(out / INDICES_FILE),
             )
         return done[name]
 
+    run.outs = {}
     return run
 
 
+def assert_titles_inside(fig: Figure) -> None:
+    """Laid out and drawn, every title of ``fig`` (and its suptitle) lies inside the figure:
+    none is clipped at an edge of the image."""
+    fig.draw_without_rendering()  # the layout engine runs, the text is measured
+    titles = [ax.title for ax in fig.get_axes()] + [fig._suptitle]
+    for title in (t for t in titles if t is not None and t.get_text()):
+        box, frame = title.get_window_extent(), fig.bbox
+        assert (
+            box.x0 >= frame.x0 - 0.5
+            and box.x1 <= frame.x1 + 0.5
+            and box.y0 >= frame.y0 - 0.5
+            and box.y1 <= frame.y1 + 0.5
+        ), f"title {title.get_text()!r} at {box.bounds} outside the figure {frame.bounds}"
+
+
 def check_png(obj, path: Path) -> np.ndarray:
-    """Write ``obj`` (Axes or Figure) as PNG; assert the image is not blank; return it."""
+    """Write ``obj`` (Axes or Figure) as PNG; assert the image is not blank and that no
+    title is clipped; return the image."""
+    assert_titles_inside(obj.figure if isinstance(obj, Axes) else obj)
     data = figures.figure_to_png_bytes(obj)
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     store.save_bytes(data, path)
@@ -96,6 +121,36 @@ def test_clearance_history_marks_the_solver_extremes(base_case, tmp_path):
         value = f"{float(case[f'{kind}_clearance']):.3f} m"
         assert any(value in text.get_text() for text in ax.texts)
     check_png(ax, tmp_path / "fig09.png")
+
+
+def test_long_titles_wrap_inside_the_figure(base_case, tmp_path):
+    """The base case's title (every factor of the run) and any longer one break into lines
+    within the axes' width; laid out, drawn and saved, no title is cut at the edges."""
+    ax = figures.plot_clearance_history(base_case)
+    title = ax.get_title()
+    assert "\n" in title and title.startswith("phase 0 deg, depth 3000 m")
+    assert "orifice 3 in" in title  # the whole factor list, every part of it drawn
+    assert_titles_inside(ax.figure)
+    fig = figures.figure_mud_discharge(base_case)
+    assert "\n" in fig._suptitle.get_text()
+    assert_titles_inside(fig)
+
+    for figsize, fontsize, repeat in ((figures.FIGSIZE, 9, 6), ((4.5, 3.5), 10, 3)):
+        ax = new_axes(None, figsize=figsize)
+        ax.plot([0, 1], [0, 1])
+        text = "A title far longer than any figure of ours would carry, " * repeat
+        set_title(ax, text.strip(), fontsize=fontsize)
+        lines = ax.get_title().split("\n")
+        assert len(lines) > 2 and " ".join(lines) == text.strip()  # only spaces replaced
+        assert_titles_inside(ax.figure)
+        assert ax.get_window_extent().height > 20  # the layout kept room for the plot
+        # nothing drawn reaches past the figure's edges (the saved image, cropped to what
+        # is drawn, shows all of it anyway)
+        drawn, frame = ax.figure.get_tightbbox(), ax.figure.bbox_inches
+        assert drawn.x0 >= frame.x0 and drawn.x1 <= frame.x1, drawn
+        assert drawn.y0 >= frame.y0 and drawn.y1 <= frame.y1, drawn
+        image = mpimg.imread(io.BytesIO(figures.figure_to_png_bytes(ax)))
+        assert image.shape[0] > 100 and image.shape[1] > 100
 
 
 def test_clearance_history_needs_time_series_and_one_sample(tmp_path):
@@ -256,9 +311,17 @@ def test_sweep_extremes_against_the_factor(run_dir, tmp_path):
     )
     ax = figures.plot_sweep_extremes(tables["phase"], reference=paper)
     assert ax.get_xlabel() == "Heave phase at disconnection [deg]"
-    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    texts = [" ".join(t.get_text().split()) for t in ax.get_legend().get_texts()]
     assert "Maximum clearance LMRP-BOP, paper Table 3" in texts
     check_png(ax, tmp_path / "extremes_phase.png")
+    # the legend covers no data: it lies outside the axes, and inside the figure
+    legend = ax.get_legend().get_window_extent()
+    assert not legend.overlaps(ax.get_window_extent())
+    assert ax.figure.bbox.contains(legend.x0, legend.y0)
+    assert ax.figure.bbox.contains(legend.x1, legend.y1)
+    for line in ax.get_lines():
+        points = line.get_transform().transform(line.get_xydata())
+        assert not any(legend.contains(x, y) for x, y in points), line.get_label()
     with pytest.raises(ValueError, match="sweep_tables"):
         figures.plot_sweep_extremes(summary)
 
@@ -305,6 +368,41 @@ def test_sobol_bars_and_second_order_map(run_dir, tmp_path):
     _, morris = run_dir("morris_small")
     with pytest.raises(ValueError, match="no 'S2'"):
         figures.plot_sobol_s2(morris, "max_clearance")
+
+
+def test_sobol_convergence_of_a_single_n_says_so(run_dir, tmp_path):
+    """N = 8 has one power-of-two prefix: the figure says there is no convergence to show
+    (no dot per index, no legend); the report's caption promises no bands."""
+    run_dir("sobol_small")
+    out = run_dir.outs["sobol_small"]
+    convergence = store.load_dataset(out / CONVERGENCE_FILE)
+    assert convergence.sizes["n_base"] == 1
+    ax = figures.plot_sobol_convergence(convergence, "max_clearance")
+    assert [t.get_text() for t in ax.texts] == ["one N (N = 8): no convergence to show"]
+    assert not ax.get_lines() and not ax.collections and ax.get_legend() is None
+    assert "Convergence of the Sobol' indices" in ax.get_title()
+    assert_titles_inside(ax.figure)
+    figures.figure_to_png_bytes(ax)
+
+    page = unescape(store.read_text(write_report(out)))
+    assert "single power-of-two prefix, so there is no convergence to show" in page
+    assert "bands: bootstrap intervals" not in page
+
+
+def test_factor_table_caption_names_the_units_shown(run_dir):
+    """The factors table shows riser sizes in mm and the ARS orifice in inches: its caption
+    says so, factor by factor, instead of "the rest SI"."""
+    results, _ = run_dir("sobol_small")
+    table = factor_summary(results)
+    assert "the rest SI" not in table.note
+    assert table.note.startswith("units as shown: ")
+    for name in ("riser_outer_diameter", "ars_orifice_diameter", "phase_deg", "water_depth"):
+        factor = recoil_uq.FACTORS[name]
+        assert f"{factor.long_name} [{factor.display_unit or factor.unit}]" in table.note
+    assert "anti-recoil residual orifice diameter [in]" in table.note
+    assert "riser outer diameter [mm]" in table.note
+    row = next(r for r in table.rows if r[1].text == "ars_orifice_diameter")
+    assert row[2].text == "3"  # 0.0762 m shown as 3 (in), as the caption says
 
 
 # --------------------------------------------------------------------------------------------
@@ -427,3 +525,7 @@ def test_cli_simulate_writes_the_clearance_png(tmp_path, capsys):
     assert f"{path}: clearance LMRP-BOP against time" in capsys.readouterr().out
     image = mpimg.imread(path)
     assert image.shape[0] > 300 and image[..., :3].std() > 0.05
+    # cropped to what is drawn, the image is no wider than the figure and its margins: the
+    # title (every factor of the run) wrapped instead of reaching past the edges
+    margin = 2 * 0.06 * figures.PNG_DPI
+    assert image.shape[1] <= figures.FIGSIZE[0] * figures.PNG_DPI + margin + 1

@@ -20,6 +20,8 @@ from recoil_uq.report.figures.common import (
     collision_margin,
     margin_line,
     new_axes,
+    set_suptitle,
+    set_title,
     value_text,
     var_label,
 )
@@ -134,8 +136,8 @@ def plot_clearance_history(
     ax.set_xlim(float(time.values[0]), duration)
     ax.margins(y=0.18)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
-    ax.set_title(_case_text(case), fontsize=8)
+    ax.legend(loc="best", fontsize=8)  # where it covers least of the curve and the notes
+    set_title(ax, _case_text(case), fontsize=8)
     return ax
 
 
@@ -200,5 +202,5 @@ def figure_mud_discharge(
     title = _case_text(case)
     if discharge is not None and np.isfinite(float(discharge.values)):
         title += f"\nmud column empty after {float(discharge.values):.4g} s"
-    fig.suptitle(title, fontsize=8)
+    set_suptitle(fig, title, fontsize=8)
     return fig

@@ -21,6 +21,7 @@ from recoil_uq.report.figures.common import (
     degree_ticks,
     display_unit,
     new_axes,
+    set_title,
 )
 from recoil_uq.study.analysis import SKIPPED_STATUS
 
@@ -279,7 +280,8 @@ def plot_envelope(
             frameon=False,
             ncols=len(handles),
         )
-    ax.set_title(
+    set_title(
+        ax,
         f"Operability envelope: {var.attrs.get('long_name', output)}",
         fontsize=9,
         pad=22 if handles else None,
@@ -356,5 +358,5 @@ def plot_failing_check(
         bbox_to_anchor=(1.01, 1.0),
         frameon=False,
     )
-    ax.set_title("Acceptance: first failing check of each run", fontsize=9)
+    set_title(ax, "Acceptance: first failing check of each run", fontsize=9)
     return ax

@@ -9,7 +9,10 @@ from matplotlib.lines import Line2D
 
 from recoil_uq.errors import ReportError
 from recoil_uq.model.options import DEFAULT_IRREGULAR_DURATION, stored_options
-from recoil_uq.report.figures.common import new_axes
+from recoil_uq.report.figures.common import (
+    new_axes,
+    set_title,
+)
 from recoil_uq.report.figures.envelope import cell_edges, hatch_cells
 
 __all__ = ["plot_operability"]
@@ -124,7 +127,8 @@ def plot_operability(ds: xr.Dataset, ax: Axes | None = None) -> Axes:
     n = int(np.nanmax(np.asarray(ds["n_runs"].values, dtype=float))) if "n_runs" in ds else 0
     criterion = ds.attrs.get("unsafe_criterion", "collision")
     rao = options.get("rao", "sdof")
-    ax.set_title(
+    set_title(
+        ax,
         f"P(unsafe: {criterion}) per sea state\nRAO "
         f"{rao if isinstance(rao, str) else 'table'}, "
         f"{float(options.get('duration', DEFAULT_IRREGULAR_DURATION)):g} s window, margin "

@@ -9,7 +9,14 @@ import xarray as xr
 from matplotlib.axes import Axes
 
 from recoil_uq.errors import ReportError
-from recoil_uq.report.figures.common import MAX_COLOUR, MIN_COLOUR, factor_name, new_axes, unit_text
+from recoil_uq.report.figures.common import (
+    MAX_COLOUR,
+    MIN_COLOUR,
+    factor_name,
+    new_axes,
+    set_title,
+    unit_text,
+)
 
 __all__ = ["plot_morris", "plot_sobol_indices", "plot_sobol_s2", "plot_sobol_convergence"]
 
@@ -104,7 +111,7 @@ def plot_morris(indices: xr.Dataset, output: str, *, ax: Axes | None = None) -> 
     ax.set_ylabel(f"Standard deviation of the elementary effects σ [{unit}]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
-    ax.set_title(f"Morris screening: {_output_long_name(indices, output)}", fontsize=9)
+    set_title(ax, f"Morris screening: {_output_long_name(indices, output)}", fontsize=9)
     return ax
 
 
@@ -147,7 +154,8 @@ def plot_sobol_indices(indices: xr.Dataset, output: str, *, ax: Axes | None = No
     ax.grid(True, axis="x", alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
     n = indices.attrs.get("n_base_samples")
-    ax.set_title(
+    set_title(
+        ax,
         f"Sobol' indices: {_output_long_name(indices, output)}"
         + (f" (N = {n})" if n is not None else ""),
         fontsize=9,
@@ -199,13 +207,14 @@ def plot_sobol_s2(
                     )
     unit = unit_text(str(part["S2"].attrs.get("units", "1")))
     ax.figure.colorbar(image, ax=ax, label=f"Second-order Sobol' index S2 [{unit}]", shrink=0.85)
-    ax.set_title(f"Second-order Sobol' indices\n{_output_long_name(indices, output)}", fontsize=9)
+    set_title(ax, f"Second-order Sobol' indices\n{_output_long_name(indices, output)}", fontsize=9)
     return ax
 
 
 def plot_sobol_convergence(convergence: xr.Dataset, output: str, *, ax: Axes | None = None) -> Axes:
     """S1 (dashed) and ST (solid) of every factor of one output against the number of base
-    samples N, each with its bootstrap interval as a band.
+    samples N, each with its bootstrap interval as a band; with a single N (a design too
+    small for two power-of-two prefixes), the text "one N: no convergence to show" instead.
 
     ``convergence`` is the ``convergence.nc`` of a Sobol' study (``S1, S1_conf, ST, ST_conf``
     over ``n_base`` x ``factor`` x ``output``, :func:`recoil_uq.study.convergence.
@@ -216,6 +225,27 @@ def plot_sobol_convergence(convergence: xr.Dataset, output: str, *, ax: Axes | N
     ax = new_axes(ax)
     part = convergence.sel(output=output)
     n = np.asarray(convergence["n_base"].values, dtype=float)
+    if n.size < 2:  # one point per index is no convergence: say so instead of drawing dots
+        only = f" (N = {n[0]:g})" if n.size else ""
+        ax.text(
+            0.5,
+            0.5,
+            f"one N{only}: no convergence to show",
+            transform=ax.transAxes,
+            ha="center",
+            va="center",
+            fontsize=10,
+            color="0.3",
+        )
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_xlabel("Number of base samples N")
+        set_title(
+            ax,
+            f"Convergence of the Sobol' indices: {_output_long_name(convergence, output)}",
+            fontsize=9,
+        )
+        return ax
     for k, factor in enumerate(str(f) for f in part["factor"].values):
         colour = f"C{k % 10}"
         for key, style in (("ST", "-"), ("S1", "--")):
@@ -244,7 +274,8 @@ def plot_sobol_convergence(convergence: xr.Dataset, output: str, *, ax: Axes | N
         "ci_width": f"; stopped: every interval ≤ {convergence.attrs.get('stop_ci_width')}",
         "max_n": "; stopped at max_n before converging",
     }.get(reason, "")
-    ax.set_title(
+    set_title(
+        ax,
         f"Convergence of the Sobol' indices: {_output_long_name(convergence, output)}{stop}",
         fontsize=9,
     )

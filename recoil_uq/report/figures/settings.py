@@ -12,7 +12,13 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from recoil_uq.errors import ReportError
-from recoil_uq.report.figures.common import axis_label, display_unit, new_axes, value_text
+from recoil_uq.report.figures.common import (
+    axis_label,
+    display_unit,
+    new_axes,
+    set_title,
+    value_text,
+)
 from recoil_uq.report.figures.envelope import CHECK_COLOURS, cell_edges, region_outline
 from recoil_uq.study.settings import factor_names_of
 
@@ -203,5 +209,5 @@ def plot_settings_plane(
             )
             + ")"
         )
-    ax.set_title(title, fontsize=8, wrap=True)
+    set_title(ax, title, fontsize=8)
     return ax

@@ -3,6 +3,7 @@ against the swept value (Table 3)."""
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 
 import numpy as np
@@ -22,11 +23,15 @@ from recoil_uq.report.figures.common import (
     margin_line,
     new_axes,
     sentence,
+    set_title,
     unit_text,
     value_text,
 )
 
 __all__ = ["plot_sweep_clearance", "plot_sweep_extremes"]
+
+#: Characters per line of a legend entry of :func:`plot_sweep_extremes`.
+_LEGEND_WIDTH = 30
 
 
 def plot_sweep_clearance(
@@ -110,8 +115,8 @@ def plot_sweep_clearance(
         borderaxespad=0.0,
     )
     title = series.attrs.get("sweep", factor_name(factor))
-    ax.set_title(
-        f"Sweep: {title}" + (" (▲ maximum, ▼ minimum)" if mark_extremes else ""), fontsize=9
+    set_title(
+        ax, f"Sweep: {title}" + (" (▲ maximum, ▼ minimum)" if mark_extremes else ""), fontsize=9
     )
     return ax
 
@@ -135,6 +140,8 @@ def plot_sweep_extremes(
     reference : xarray.Dataset, optional
         Published values (e.g. Table 3 of the paper) with the same output names along the
         same factor; drawn as open markers, named by ``reference.attrs["source"]``.
+
+    The legend stands outside the axes, on their right, so that it covers none of the data.
     """
     if len(table.dims) != 1 or "sample" in table.dims:
         raise ReportError(
@@ -149,7 +156,7 @@ def plot_sweep_extremes(
                 f"output {name!r} is not in the sweep table; available: "
                 f"{', '.join(map(str, table.data_vars))}"
             )
-    ax = new_axes(ax)
+    ax = new_axes(ax, figsize=(8.6, 4.2))
     scale, xunit = display_unit(factor, table[factor].attrs)
     x = np.asarray(table[factor].values, dtype=float) * scale
     styles = {"max_clearance": (MAX_COLOUR, "^"), "min_clearance": (MIN_COLOUR, "v")}
@@ -191,8 +198,17 @@ def plot_sweep_extremes(
     unit = units[0] if len(set(units)) == 1 else "see legend"
     ax.set_ylabel(f"{sentence(common or 'value')} [{unit_text(unit)}]")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(f"Sweep: {table.attrs.get('sweep', factor_name(factor))}", fontsize=9)
+    # outside the axes, right of them: the curves and the published points fill the axes
+    handles, labels = ax.get_legend_handles_labels()
+    ax.legend(
+        handles,
+        [textwrap.fill(label, _LEGEND_WIDTH, break_long_words=False) for label in labels],
+        fontsize=8,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        borderaxespad=0.0,
+    )
+    set_title(ax, f"Sweep: {table.attrs.get('sweep', factor_name(factor))}", fontsize=9)
     return ax
 
 

@@ -22,6 +22,7 @@ from recoil_uq.report.figures.common import (
     margin_line,
     new_axes,
     sentence,
+    set_title,
     var_label,
 )
 
@@ -103,7 +104,8 @@ def plot_histogram(
     ax.grid(True, alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
-    ax.set_title(
+    set_title(
+        ax,
         f"{sentence(str(var.attrs.get('long_name', output)))}: {_runs_text(values.size, left_out)}",
         fontsize=9,
     )
@@ -159,7 +161,8 @@ def plot_cdf(
     ax.set_ylim(-0.02, 1.02)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
-    ax.set_title(
+    set_title(
+        ax,
         f"{sentence(str(var.attrs.get('long_name', output)))}: {_runs_text(values.size, left_out)}",
         fontsize=9,
     )
@@ -279,7 +282,8 @@ def plot_rsa_cdfs(regional: xr.Dataset, factor: str, *, ax: Axes | None = None) 
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
     ks, p = (float(part[name].values) for name in ("ks_statistic", "ks_pvalue"))
-    ax.set_title(
+    set_title(
+        ax,
         f"Safe and unsafe runs: {factor_name(factor)} (Smirnov distance {ks:.3f}, p = {p:.2g})",
         fontsize=9,
     )
