@@ -261,13 +261,14 @@ Writes into DIR:
                               statistics, or the sweep / grid tables
   DIR/settings.nc             instead, for a settings study: P(unsafe) and margins per
                               condition and setting, the recommended settings
-  DIR/study.toml              a copy of the study file
+  DIR/study.toml              a copy of the study file, written before the first chunk
 
-Resume: run the same command again after an interruption (Ctrl-C, a crash, a killed job).
-Chunks already in DIR/chunks are reused, the others are computed; the result is the same
-as that of an uninterrupted run. Unreadable chunks are recomputed. A DIR holding chunks or
-results of a different study, design, solver options or recoil_uq version is refused
-unless --fresh is given.
+Resume: run the same command again after an interruption (Ctrl-C, SIGTERM, a crash, a
+killed job). Chunks already in DIR/chunks are reused, the others are computed; the result
+is the same as that of an uninterrupted run. Unreadable chunks are recomputed. A DIR
+holding chunks or results of a different study, design, solver options or recoil_uq
+version is refused unless --fresh is given. Until then 'analyze' and 'report' on DIR say
+how far the run got. One run at a time: a second run on DIR is refused (DIR/.lock).
 
 Everything is checked before any work starts; bad input leaves DIR untouched.""",
     )
