@@ -27,6 +27,7 @@ from recoil_uq.report.figures import (
     plot_clearance_history,
     plot_operability,
     plot_settings_plane,
+    plot_time_history,
     save_figure,
 )
 from recoil_uq.report.html import REPORT_FILE, REPRODUCTION_FILE, write_report
@@ -68,6 +69,7 @@ __all__ = [
     "plot_clearance_history",
     "plot_operability",
     "plot_settings_plane",
+    "plot_time_history",
     "save_figure",
     "settings_design",
     "settings_analysis",

@@ -39,6 +39,9 @@ Modules, their functions, the data they draw and the paper's figure:
 - ``settings``: :func:`plot_settings_plane`, from the ``settings.nc`` of a settings study.
 - ``operability``: :func:`plot_operability`, from the ``indices.nc`` of a sea_state_grid
   study (seastate-spec §7.1).
+- ``time_history``: :func:`plot_time_history`, the seven panels of one run (the governing
+  run of a study, model-spec-rig R7), from ``simulate(..., keep_time_series=True)``; it
+  takes and returns the seven Axes (``axes=None``, a numpy array), not one.
 - ``common``: display units and labels shared by the families; :func:`figure_to_png_bytes`,
   :func:`save_figure`.
 """
@@ -60,6 +63,7 @@ from recoil_uq.report.figures.sensitivity import (
 )
 from recoil_uq.report.figures.settings import plot_settings_plane
 from recoil_uq.report.figures.sweeps import plot_sweep_clearance, plot_sweep_extremes
+from recoil_uq.report.figures.time_history import plot_time_history
 from recoil_uq.report.figures.uncertainty import (
     plot_cdf,
     plot_collision_probability,
@@ -89,6 +93,7 @@ __all__ = [
     "plot_failing_check",
     "plot_operability",
     "plot_settings_plane",
+    "plot_time_history",
     "figure_to_png_bytes",
     "FIGSIZE",
     "PNG_DPI",
