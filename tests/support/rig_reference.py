@@ -47,8 +47,11 @@ Readings where the spec leaves a choice (each also named in the test module)
 2. ``lock_slips`` counts every entry into SLIP_UP/SLIP_DOWN (from LOCKED at a band edge, and
    an engagement or relock whose ``R_L`` is already outside the band) over ``[0, t_w]``.
 3. ``ars_energy`` keeps E6.6's integrand ``(φ·F_gas − F_T)·ẋp`` in every mode (0 while
-   LOCKED, where ``ẋp ≡ 0``; the relief's work while slipping), over ``[0, duration]``: the
-   pre-release interval is not counted (R3.1: "all other metrics start at t = 0").
+   LOCKED, where ``ẋp ≡ 0``; the relief's work while slipping) and E's window
+   ``[0, duration]`` (R1.5); the pre-release interval is not counted (R3.1: "all other
+   metrics start at t = 0"). R8.2's "ARS energy" of the lock rows is the energy over the
+   result window: output here as ``ars_energy_rig`` (``lock d=+2``: 9.804 MJ over
+   ``[0, 2.74 s]``, 16.838 MJ over ``[0, 30 s]``; equal where ``t_w = duration``).
 4. Tensioner-force outputs of E (``max/min_tensioner_force``) include the pre-release
    interval like the rig's (R10.2: "their time_of_... outputs may be negative"); every other
    E output starts at ``t = 0``.
@@ -61,10 +64,27 @@ Readings where the spec leaves a choice (each also named in the test module)
    the settled state is ``"lock"`` only for an engagement within ``[0, T_r]``.
 8. Settled state with ``"isolate"`` and no isolation by ``T_r``, or ``"lock"`` not engaged by
    ``T_r``: the damper state (``settled_end_state`` ``"none"``), ``end_state_reached``
-   False; a trigger that never fired gives the open-valve state (``c_eq = 0``).
+   False; a trigger that never fired gives the open-valve state (``c_eq = 0``). Notes:
+   "stroke limit reached before the end state", "lock slipping at the end of the recoil
+   window", "lock not engaged in the recoil window", "isolation after the recoil window",
+   "trigger never fired".
 9. A relock is armed 1 µs after each slip starts (``ẋp`` leaves 0 quadratically there): this
    keeps a root at the restart instant from counting as a relock; a physical relock that
    soon would be the tangency R10.3 excludes.
+10. The default ``dtl_per_unit`` is 750 kips exactly (3 336 166.2 N): R8.1's DTL 20.016997 MN
+    and ``F_hi`` 19.016147 MN are printed with it (R1.1's 3.336166e6 N gives 20.016996 and
+    19.016146 MN).
+11. R10.3's exclusions are reported as ``tangency`` flags: an arrival tangency is a local
+    extremum of ``xp`` within 1 mm of a limit up to the first one after ``t_arr`` (plus an
+    arrival within 0.05 s of ``T_r``); an engagement tangency a local extremum of ``ẋp``
+    within 2 mm/s of 0 while armed, or a top within 1 mm of ``xp(0)``; a band tangency an
+    extremum of ``R_L`` within 5 kN of an edge while LOCKED, or of ``ẋp`` within 2 mm/s of 0
+    while slipping.
+
+Outputs the spec does not name, kept for the tests: ``value_of_<k>`` (the value of check k),
+``ars_energy_rig``, ``highest_piston_displacement_rig`` (max ``xp`` over ``[0, t_w]``,
+R8.2's first column), ``time_of_first_up_arrival`` (``t_up``), ``settled_natural_period``,
+``settled_periods``, ``check_tables`` (both tables), ``K_iso``, ``ars_opening``.
 
 All quantities SI.
 """
@@ -174,24 +194,33 @@ class RigModel:
         for key, allowed in _CHOICES.items():
             if getattr(o, key) not in allowed:
                 raise ValueError(f"{key} must be one of {allowed}, got {getattr(o, key)!r}")
-        eng_params, rig = _split_params(params)
-        self.rig = rig
+        eng_params, self.rig = _split_params(params)
         delay = float(factors.get("ars_delay", 0.0))
-        fb_factors = dict(factors, ars_delay=max(delay, 0.0))  # E's rule; ours below
-        self.fb = fb = er.ForceBalanceModel(
+        # the force-balance model sees E's delay rule (>= 0); the rig's rule is ours below
+        self.fb = er.ForceBalanceModel(
             eng_params,
-            **fb_factors,
+            **dict(factors, ars_delay=max(delay, 0.0)),
             **{k: options[k] for k in _FB_OPTIONS},
         )
-        p = fb.params
         self.o = o
         self.anti_recoil = bool(o.anti_recoil)
+        self._trigger_and_end_state(o, delay)
+        self._units_and_ratings(o)
+        self._stroke_limits(o)
+        self._isolation()
+        self._windows(o)
+        d_o = float(factors.get("ars_orifice_diameter", 0.0762))
+        self.ars_opening = 100.0 * (d_o / self.rig.full_bore_diameter) ** 2  # R1.4 [%]
+        self.M_LI = self.fb.m[2] - self.fb.m[1]  # m3 = M_in/3 + M_LI, m2 = M_in/3 (E4.3)
+        self.mud0 = ("interval", 0) if self.fb.mud_on_riser else ("done",)
+
+    def _trigger_and_end_state(self, o, delay: float) -> None:
+        """R3.1 trigger and delay (per-sample invalid inputs, R9), R3.3 end state."""
         if o.ars_end_state != "none" and not self.anti_recoil:
             raise ValueError("ars_end_state other than 'none' requires anti_recoil=True")
-        # ---- R3.1 trigger and delay ----------------------------------------------------
         self.trigger = o.ars_trigger
-        self.delay, self.t_r = delay, fb.t_r
-        if delay < -rig.max_arm_time:
+        self.delay, self.t_r = delay, self.fb.t_r
+        if delay < -self.rig.max_arm_time:
             raise ValueError("invalid input: ars_delay < -max_arm_time")
         if delay < 0.0 and self.trigger != "eds":
             raise ValueError("invalid input: ars_delay < 0 needs ars_trigger='eds'")
@@ -199,19 +228,22 @@ class RigModel:
         self.end_state, self.end_delay = o.ars_end_state, float(o.ars_end_delay)
         if self.end_delay < 0.0:
             raise ValueError("ars_end_delay must be >= 0")
-        # ---- R2.3 units lost -------------------------------------------------------------
+        # t_c: known from the start with "eds", found by the trigger event otherwise
+        self.t_c = delay if (self.anti_recoil and self.trigger == "eds") else None
+        self.t_start = min(self.t_c, 0.0) if self.t_c is not None else 0.0
+
+    def _units_and_ratings(self, o) -> None:
+        """R2.3 units lost, R2.1 T_min, R1.2 DTL, R3.3 lock band."""
+        fb, p, rig = self.fb, self.fb.params, self.rig
         self.Nu = fb.Nu
         self.n_lost = int(o.units_lost_at_eds)
         if not 0 <= self.n_lost < self.Nu:
             raise ValueError("units_lost_at_eds must satisfy 0 <= n < tensioner_units")
         self.N_act = self.Nu - self.n_lost
         self.phi = self.N_act / self.Nu
-        # ---- R1.2 DTL, R2.1 T_min, R3.3 band ---------------------------------------------
-        T_SRmin = p.weight_tolerance_factor * fb.W_tot + fb.mud_term
-        self.T_SRmin = T_SRmin
-        self.T_min = (
-            T_SRmin * self.Nu / (p.ring_reduction_factor * (self.Nu - p.tensioners_out_of_service))
-        )
+        self.T_SRmin = p.weight_tolerance_factor * fb.W_tot + fb.mud_term  # E2.2 "rp16q"
+        n_out = p.tensioners_out_of_service
+        self.T_min = self.T_SRmin * self.Nu / (p.ring_reduction_factor * (self.Nu - n_out))
         dtl = o.dynamic_tension_limit
         self.fallbacks = ""
         if dtl is None:
@@ -224,36 +256,34 @@ class RigModel:
         self.F_lo = rig.lock_floor_force
         self.F_hi = rig.lock_relief_fraction * self.unit_dtl * self.N_act
         self.R_after = self.phi * fb.T_set - fb.W_tot
-        # ---- R1.3 governing stroke limits ------------------------------------------------
-        tj = o.telescopic_joint_stroke
+
+    def _stroke_limits(self, o) -> None:
+        """R1.3: the governing pair of the tensioner and telescopic-joint strokes."""
+        fb, tj = self.fb, o.telescopic_joint_stroke
         tj_down, tj_up = (fb.s_down, fb.s_up) if tj is None else (float(v) for v in tj)
         if not tj_down < 0.0 < tj_up:
             raise ValueError("telescopic_joint_stroke must satisfy down < 0 < up")
         self.x_down, self.x_up = max(fb.s_down, tj_down), min(fb.s_up, tj_up)
-        # ---- R3.3 APV isolation -----------------------------------------------------------
-        self.V_acc = rig.accumulator_gas_volume
+
+    def _isolation(self) -> None:
+        """R1.1 accumulator volume, R3.3 linear isolated stiffness (tangent split)."""
+        fb = self.fb
+        self.V_acc = self.rig.accumulator_gas_volume
         if not 0.0 < self.V_acc < fb.Vh0 or self.V_acc + fb.Ar * fb.s_down <= 0.0:
             raise ValueError("accumulator_gas_volume outside (0, V_h0) or V_acc + Ar s_down <= 0")
         self.K_rod = fb.Nu * fb.n * fb.p_h0 * fb.Ar**2 / fb.Vh0
         self.K_rear = fb.Nu * fb.n * fb.pl0 * fb.Ap**2 / fb.Vl0
-        self.K_iso = (
-            fb.K * (self.K_rod * fb.Vh0 / self.V_acc + self.K_rear) / (self.K_rod + self.K_rear)
-        )
-        self.iso = None  # set at isolation: SimpleNamespace of the isolated law
-        # ---- R1.4 ---------------------------------------------------------------------------
-        d_o = float(factors.get("ars_orifice_diameter", 0.0762))
-        self.ars_opening = 100.0 * (d_o / rig.full_bore_diameter) ** 2
-        # ---- windows (R4.1) ---------------------------------------------------------------
+        split = (self.K_rod * fb.Vh0 / self.V_acc + self.K_rear) / (self.K_rod + self.K_rear)
+        self.K_iso = fb.K * split
+        self.iso = None  # the isolated law, frozen at isolation (:meth:`isolate`)
+
+    def _windows(self, o) -> None:
+        """R4.1: duration and recoil window (reading 5)."""
         self.T = float(o.duration)
         T_r = min(30.0, self.T) if o.recoil_window is None else float(o.recoil_window)
         if not 0.0 < T_r <= self.T:
             raise ValueError("recoil_window must satisfy 0 < T_r <= duration")
         self.T_r = T_r
-        # ---- run-time values ------------------------------------------------------------
-        self.t_c = delay if (self.anti_recoil and self.trigger == "eds") else None
-        self.t_start = min(self.t_c, 0.0) if self.t_c is not None else 0.0
-        self.M_LI = fb.m[2] - fb.m[1]  # m3 = M_in/3 + M_LI, m2 = M_in/3 (E4.3)
-        self.mud0 = ("interval", 0) if fb.mud_on_riser else ("done",)
 
     # ---- heave --------------------------------------------------------------------------
     def heave(self, t: float) -> tuple[float, float, float]:
