@@ -4,8 +4,11 @@ scipy DOP853, rtol 1e-9, event restarts), as issue 19's "How it is checked" asks
 Seeded random samples over the rig options of ``/work/shared/model-spec-rig.md`` R9: the three
 triggers (``"eds"`` with a negative delay, ``"velocity"``, ``"stroke"``), the three end states
 (``"none"``, ``"isolate"`` with the linear and the nonlinear law, ``"lock"`` with slips in both
-directions), units lost at the EDS, the telescopic-joint stroke, both criteria, the DTL
-fallback. Compared within R10.3's tolerances:
+directions), ``ars_end_delay``, units lost at the EDS, the telescopic-joint stroke, a recoil
+window shorter than the run, ``top_out_speed_limit``, ``settled_stroke_margin``, both criteria,
+the DTL as rating, fallback and number, and the rig fields ``accumulator_gas_volume``,
+``setting_dtl_fraction``, ``max_arm_time`` and the lock band. Compared within R10.3's
+tolerances:
 
 - lengths 1 mm, times 0.05 s, velocities 2 mm/s, forces max(5 kN, 5e-4·T_set), energies 0.5 %
   or 1 kJ;
@@ -218,7 +221,9 @@ NEGATIVE_DELAY = dict(ars_delay=(-2.0, -0.2))
 #: The seeds were chosen so that each draw does what its name says and is clear of R10.3's
 #: exclusions and of the flag tolerances (11 reference samples).
 CASES = {
-    "eds negative delay, none": case(100, "arrival", NEGATIVE_DELAY, **ARS),
+    "eds negative delay, none": case(
+        100, "arrival", NEGATIVE_DELAY, {"max_arm_time": 2.5}, **ARS, top_out_speed_limit=1.0
+    ),
     "eds negative delay, lock": case(
         201, "lock", dict(LOCK_RANGES, **NEGATIVE_DELAY), **ARS, ars_end_state="lock"
     ),
@@ -241,9 +246,16 @@ CASES = {
         ars_trigger_stroke=1.5,
         ars_end_state="isolate",
         ars_end_delay=1.0,
+        params={"accumulator_gas_volume": 2.5},
     ),
     "isolate, nonlinear law": case(
-        501, "isolate", **ARS, dat_model="nonlinear", ars_end_state="isolate", ars_end_delay=2.0
+        501,
+        "isolate",
+        **ARS,
+        dat_model="nonlinear",
+        ars_end_state="isolate",
+        ars_end_delay=2.0,
+        dynamic_tension_limit=2.2e7,
     ),
     "isolate, both directions, joint stroke": case(
         600,
@@ -269,9 +281,14 @@ CASES = {
         **ARS,
         ars_end_state="lock",
         units_lost_at_eds=1,
+        settled_stroke_margin=0.5,
     ),
     "one unit lost, none, derived DTL": case(
-        901, **ARS, units_lost_at_eds=1, dynamic_tension_limit="derived"
+        901,
+        params={"setting_dtl_fraction": 0.95},
+        **ARS,
+        units_lost_at_eds=1,
+        dynamic_tension_limit="derived",
     ),
     "ARS off, engineering criteria": case(1000, "arrival", criteria="engineering"),
     "lock, engineering criteria": case(

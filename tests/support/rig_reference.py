@@ -18,7 +18,9 @@ Public functions
                           ``xp_isolation``, ``t_lock``, ``xp_lock``, ``xp_lock_last``) plus
                           diagnostics (``solution``, ``model``, ``locks``, ``slips``, the
                           tangency flags of R10.3).
+``rig_model``             the :class:`RigModel` of one sample without integrating it.
 ``RigModel``              the derived rig quantities (R1-R3) and the equations of one sample.
+``tension_setting``       the precondition check of R2.2 (value, governing limit, margin).
 ``settled_soft``          the analytic soft hang-off (R4.2: ``"none"``/``"isolate"``/open
                           valve) with the harmonic-balance amplitude by bisection.
 ``settled_lock``          the analytic hard hang-off of a locked riser (R4.2).
