@@ -20,7 +20,7 @@ def dat_curves(
     Parameters
     ----------
     parameters : RecoilParameters, optional
-        Default :data:`~recoil_uq.params.wang_gao_2019`.
+        Default :data:`~recoil_uq.model.params.wang_gao_2019`.
     piston_displacement : array_like, optional
         Piston displacements relative to the cylinder, positive when the rod-end gas volume
         grows [m]. Default ``points`` values evenly over ``|xp| <= Sp``

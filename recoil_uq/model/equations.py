@@ -395,7 +395,7 @@ class Forcing:
         """Tensioner force on block 1 beyond the linear spring ``−Kt·u1`` of the chain [N].
 
         Records how stiff the part of the tensioner left to the explicit stages is (see
-        :func:`_refine_stiff_samples`).
+        :func:`~recoil_uq.model.solver._refine_stiff_samples`).
         """
         b = self.batch
         if self.force_balance:

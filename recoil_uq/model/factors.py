@@ -1,7 +1,7 @@
 """The study factors (model-spec §7): names, units, base values, ranges, sweep values.
 
 A *factor* is an input that a study varies per sample. Every other physical input stays at
-the parameter set (:mod:`recoil_uq.params`). Factor values are SI except ``phase_deg``,
+the parameter set (:mod:`recoil_uq.model.params`). Factor values are SI except ``phase_deg``,
 whose unit is in its name (degrees are what engineers quote for the heave phase).
 """
 

@@ -117,7 +117,9 @@ def simulate(
         name, or a force-balance factor off its base value where the run cannot use it,
         raises ValueError.
     duration : float, optional
-        Simulated time after disconnection [s]; default :data:`DEFAULT_DURATION` (30 s).
+        Simulated time after disconnection [s]; default
+        :data:`~recoil_uq.model.options.DEFAULT_DURATION` (30 s), with ``heave="irregular"``
+        :data:`~recoil_uq.model.options.DEFAULT_IRREGULAR_DURATION` (90 s).
     time_step : float, optional
         Integration step [s]; default :data:`DEFAULT_TIME_STEP`. Rounded down so that a
         whole number of steps spans ``duration``.
@@ -135,7 +137,7 @@ def simulate(
     keep_time_series : bool
         Also return ``clearance(sample, time)`` and the other time series.
     parameters : RecoilParameters or mapping, optional
-        The parameter set (default :data:`~recoil_uq.params.wang_gao_2019`), or a mapping
+        The parameter set (default :data:`~recoil_uq.model.params.wang_gao_2019`), or a mapping
         of field overrides applied to it.
     formulation : {"wang_gao_2019", "force_balance"}
         The paper's displacement model (default, model-spec §5) or the engineering force

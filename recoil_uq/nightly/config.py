@@ -89,7 +89,7 @@ class NightlyConfig:
 
 def load_config(path: str | os.PathLike[str]) -> NightlyConfig:
     """Read and check a nightly configuration, and every study it names (with its
-    overrides); raises :class:`NightlyError` or :class:`~recoil_uq.study.StudyError`."""
+    overrides); raises :class:`NightlyError` or :class:`~recoil_uq.errors.StudyError`."""
     path = Path(path)
     try:
         text = store.read_text(path)

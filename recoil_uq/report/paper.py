@@ -5,7 +5,7 @@ claims (Secs. 4.3, 4.4.1-4.4.6 and Conclusion (2)), as data.
 This module holds no computation. The numbers are transcribed from model-spec §8 (which
 reads them off the paper; the signs of the Table 3 minima are reconstructed from the text,
 the 30° row is uncertain) and, where §8 gives no time, from the paper's text. Each claim
-names the simple rule of :mod:`recoil_uq.reproduction` that checks it against our results
+names the simple rule of :mod:`recoil_uq.report.reproduction` that checks it against our results
 and the reason to give when our model does not reproduce it (a pointer into
 ``docs/model.md``). Nothing here is, or may be, tuned to our results: a value or a claim is
 what the paper says, and a tolerance is what an independent re-implementation of the same
@@ -156,7 +156,7 @@ class PublishedValue:
 class Check:
     """One test of a claim: ``rule`` applied to ``output`` along the sweep of ``factor``.
 
-    ``params`` are the rule's arguments (see :data:`recoil_uq.reproduction.RULES`), e.g.
+    ``params`` are the rule's arguments (see :data:`recoil_uq.report.reproduction.RULES`), e.g.
     ``{"at": 60.0}`` for ``argmax_at``.
     """
 

@@ -1,4 +1,4 @@
-"""Our results side by side with what Wang & Gao (2019) published (:mod:`recoil_uq.paper`).
+"""Our results side by side with what Wang & Gao (2019) published (:mod:`recoil_uq.report.paper`).
 
 :func:`compare_values` puts every published number next to the value of the same run in our
 results; :func:`evaluate_claims` checks every qualitative claim by an explicit rule
@@ -7,7 +7,7 @@ Dataset (``OUT/results.nc`` of a study holding the Section 4.4 runs, e.g.
 ``studies/section_4_4.toml``) and return pandas DataFrames, one row per number or claim.
 
 A run is found by its factor values: the named factor at the published value, every other
-factor at the base case (:func:`recoil_uq.factors.base_values`). A number or claim whose runs
+factor at the base case (:func:`recoil_uq.model.factors.base_values`). A number or claim whose runs
 the results do not hold is reported as "not in this study", never guessed.
 """
 
@@ -132,7 +132,7 @@ def compare_values(
         factor_value, factor_unit, paper, ours, difference`` (ours - paper), ``unit,
         tolerance`` (the largest difference that counts as reproduced, in ``unit``),
         ``verdict`` (:data:`REPRODUCED`, :data:`NOT_REPRODUCED` or :data:`NOT_IN_STUDY`),
-        ``reason`` (text of :data:`recoil_uq.paper.REASONS` when not reproduced), ``note``
+        ``reason`` (text of :data:`recoil_uq.report.paper.REASONS` when not reproduced), ``note``
         and ``sample`` (the run's position, -1 when missing).
     """
     rows = []
@@ -476,7 +476,7 @@ def summary_counts(table: pd.DataFrame) -> dict[str, int]:
 
 def significance_threshold(results: xr.Dataset) -> float:
     """The threshold of "significant" / "slight" changes for ``results`` [m]
-    (:data:`recoil_uq.paper.SIGNIFICANT_FRACTION` of the base run's peak-to-peak
+    (:data:`recoil_uq.report.paper.SIGNIFICANT_FRACTION` of the base run's peak-to-peak
     clearance); NaN without a base run."""
     return _threshold(results)
 

@@ -373,8 +373,9 @@ class Design:
         The name of its design kind, a key of :data:`recoil_uq.study.kinds.KINDS`.
     samples : pandas.DataFrame
         One row per model run (index ``sample`` = 0..n-1), one column per factor, SI values
-        (``phase_deg`` in degrees). For :func:`build_design` the columns are all seven
-        :data:`~recoil_uq.model.factors.FACTOR_NAMES` in that order.
+        (``phase_deg`` in degrees). For :func:`~recoil_uq.study.plan.build_design` the
+        columns are the study's :func:`~recoil_uq.study.plan.design_factors`, in
+        :data:`~recoil_uq.model.factors.FACTORS` order.
     factors : tuple of str
         The varied factors, in the order of the SALib problem / the grid axes.
     problem : dict or None

@@ -3,7 +3,7 @@
 The rows of a design are cut into fixed chunks, chunk ``k`` holding rows
 ``[k * chunk_size, (k + 1) * chunk_size)``. Each chunk is evaluated by *one* call of the
 (vectorised) model, in parallel with joblib, and written by the driver process to
-``chunk_dir/chunk_<k>.nc`` as soon as it is done (atomically, see :mod:`recoil_uq.store`).
+``chunk_dir/chunk_<k>.nc`` as soon as it is done (atomically, see :mod:`recoil_uq.study.store`).
 Each chunk file records in its attributes the fingerprint of the design it belongs to
 (:func:`design_fingerprint`), its index and the chunk size.
 

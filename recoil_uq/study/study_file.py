@@ -152,7 +152,8 @@ def _unpack(pairs: tuple[tuple[str, Any], ...]) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class Study:
-    """A validated study (build it with :func:`load_study` or :func:`parse_study`).
+    """A validated study (build it with :func:`~recoil_uq.study.parser.load_study` or
+    :func:`~recoil_uq.study.parser.parse_study`).
 
     All values are SI (``phase_deg`` in degrees) and immutable; the ``*_options`` properties
     return fresh plain dicts (JSON-able) each time.
@@ -186,7 +187,8 @@ class Study:
         The factors the design varies, in FACTORS order (what the kind's record,
         :data:`recoil_uq.study.kinds.KINDS`, says of the parsed study).
     source : str
-        File the study was read from (``"<string>"`` for :func:`parse_study`).
+        File the study was read from (``"<string>"`` for
+        :func:`~recoil_uq.study.parser.parse_study`).
     text : str
         The TOML text, for provenance.
     """

@@ -327,7 +327,7 @@ def heave_components(
         γ in [1, 7] [-]; JONSWAP only, default 3.3.
     wave_spectrum : "jonswap" or SpectrumTable, default "jonswap"
     spectrum_normalisation : {"dnv", "exact"}, default "dnv"
-        See :func:`jonswap_normalisation`.
+        See :func:`~recoil_uq.model.physics.spectrum.jonswap_normalisation`.
     rao : str or HeaveRAO or SdofRAO or UnityRAO, default "sdof"
         See :func:`resolve_rao`.
     wave_components : int, default 256

@@ -206,7 +206,8 @@ class SpectrumTable:
     Notes
     -----
     The realisation band is [ω₁, ω_M]. When ``significant_wave_height`` is given to
-    :func:`heave_components`, the table is scaled by ``(Hs/Hm0_table)²`` with
+    :func:`~recoil_uq.model.physics.realisation.heave_components`, the table is scaled by
+    ``(Hs/Hm0_table)²`` with
 
     .. math:: H_{m0,table} = 4\\sqrt{\\textstyle\\int S\\,dω} \\quad \\text{(trapezoid, exact here)}
 

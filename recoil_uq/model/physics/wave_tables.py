@@ -36,7 +36,8 @@ def check_choice(option: str, value, allowed):
 def table_columns(option: str, columns) -> list[np.ndarray]:
     """Check (name, values, unit, low, strict_low) columns of a table; return float arrays.
 
-    Shared by :class:`SpectrumTable` and :class:`HeaveRAO`: at least 2 rows, equal lengths,
+    Shared by :class:`~recoil_uq.model.physics.spectrum.SpectrumTable` and
+    :class:`~recoil_uq.model.physics.rao.HeaveRAO`: at least 2 rows, equal lengths,
     finite values, the bounds, and a strictly increasing first column (the frequency).
     """
     arrays = [np.array(values, dtype=float, ndmin=1) for _, values, *_ in columns]
