@@ -2,7 +2,7 @@
 cluster, for growing numbers of samples.
 
 Each row is a fresh subprocess that solves ``N`` samples drawn uniformly from the §7 ranges
-(seeded) with ``recoil_uq.runner.run_samples`` and ``recoil_uq.simulate`` (default solver
+(seeded) with ``recoil_uq.study.runner.run_samples`` and ``recoil_uq.simulate`` (default solver
 options unless given), in chunks, with ``--workers`` worker processes:
 
 - ``loky``: joblib's process pool (``n_jobs = workers``);

@@ -4,7 +4,7 @@ Runs ``studies/sobol.toml`` (by default) with its number of base samples ``desig
 each ``--n`` value and with each ``--jobs`` value, every run in a fresh subprocess and a fresh
 output directory, and prints a table:
 
-- wall: ``recoil_uq.pipeline.run_study`` (design, chunked parallel solve, results.nc,
+- wall: ``recoil_uq.study.pipeline.run_study`` (design, chunked parallel solve, results.nc,
   analysis, indices.nc), without the interpreter start and imports;
 - runs/s: model runs per second of that wall time;
 - design / analysis: the time of ``build_design`` and of ``analyze_dir`` (timed again

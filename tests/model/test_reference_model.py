@@ -1,4 +1,4 @@
-"""Sanity checks of the independent reference model (tests/reference_model.py).
+"""Sanity checks of the independent reference model (tests/support/reference_model.py).
 
 Reference numbers are the sanity values of ``/work/shared/model-spec.md`` §1-§5 unless a
 comment says they are this oracle's own measured values (regression pins).

@@ -1,4 +1,4 @@
-"""The batched solver against independent oracles (tests/reference_model.py).
+"""The batched solver against independent oracles (tests/support/reference_model.py).
 
 - the exact modal solution of the linear model without drag and mud;
 - a per-sample ``solve_ivp`` (DOP853, rtol 1e-9) of the full model, every option, on random

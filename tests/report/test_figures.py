@@ -2,7 +2,7 @@
 datasets.
 
 Every plot function is drawn from what the engine really produces: short ``simulate`` runs
-and the tiny studies of ``tests/studies`` run through ``recoil_uq.pipeline.run_study``
+and the tiny studies of ``tests/studies`` run through ``recoil_uq.study.pipeline.run_study``
 into a temporary directory and read back from its ``results.nc`` / ``indices.nc``. Each
 figure is written to PNG and checked not to be blank; axis labels must carry the units.
 """

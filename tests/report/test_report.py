@@ -67,7 +67,7 @@ name = "orifice"
 ars_orifice_diameter = [0.0381, 0.0762, 0.1524]
 """
 
-# model-spec §8, transcribed again here (independently of recoil_uq/paper.py).
+# model-spec §8, transcribed again here (independently of recoil_uq/report/paper.py).
 SPEC_FIG9 = {
     "max_clearance": 7.254,
     "time_of_max_clearance": 4.8,

@@ -1,4 +1,4 @@
-"""Chunking, parallel execution, resume and stale-chunk handling of recoil_uq.runner."""
+"""Chunking, parallel execution, resume and stale-chunk handling of recoil_uq.study.runner."""
 
 from __future__ import annotations
 

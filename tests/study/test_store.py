@@ -1,4 +1,4 @@
-"""netCDF round trips, atomic writes and provenance of recoil_uq.store."""
+"""netCDF round trips, atomic writes and provenance of recoil_uq.study.store."""
 
 from __future__ import annotations
 

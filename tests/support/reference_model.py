@@ -1,8 +1,9 @@
 """Independent reference implementation of the riser recoil model (test oracle).
 
 Written from ``/work/shared/model-spec.md`` §1-§6 only (Wang & Gao 2019, Ocean Eng. 189,
-106406; equation numbers are the paper's). It shares no code with ``recoil_uq.solver`` or
-``recoil_uq.physics``: the point is that the two implementations agree independently.
+106406; equation numbers are the paper's). It shares no code with ``recoil_uq.model``
+(``recoil_uq.model.solver``, ``recoil_uq.model.physics``): the point is that the two
+implementations agree independently.
 
 Public functions
 ----------------
@@ -10,7 +11,7 @@ Public functions
                          full state [u1, u2, u3, v1, v2, v3, Lm, vm] (riser + mud column).
 ``modal_exact_linear``   closed-form (modal) solution of the linear, drag-free, mud-free model.
 ``TABLE1``               the spec §1 parameter values, hard-coded (tests check they equal
-                         ``recoil_uq.params.wang_gao_2019``).
+                         ``recoil_uq.model.params.wang_gao_2019``).
 
 Numerical treatment of the mud column (spec §4)
 -----------------------------------------------
@@ -42,7 +43,7 @@ from scipy.integrate import solve_ivp
 
 __all__ = ["TABLE1", "reference_solve", "modal_exact_linear"]
 
-#: Spec §1 (Table 1 reconstructed), field names as in ``recoil_uq.params.RecoilParameters``.
+#: Spec §1 (Table 1 reconstructed), field names as in ``recoil_uq.model.params.RecoilParameters``.
 TABLE1 = SimpleNamespace(
     water_depth=3000.0,
     riser_outer_diameter=0.5334,

@@ -2,7 +2,7 @@
 chunk, finds no half-written or corrupt file, and ends with the dataset of an uninterrupted
 run.
 
-The driver is a subprocess running :func:`recoil_uq.pipeline.run_study` on a 43-chunk
+The driver is a subprocess running :func:`recoil_uq.study.pipeline.run_study` on a 43-chunk
 Sobol' study with a cheap stand-in for the solver (``evaluators.fake_simulate``, which
 leaves a marker file per evaluation, named after the chunk it evaluated).
 """
