@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from recoil_uq.errors import ModelError
+from recoil_uq.model.options import MAX_DURATION
 from recoil_uq.model.params import RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.realisation import (
     MAX_DISCONNECT_TIME,
@@ -36,6 +37,11 @@ __all__ = [
     "base_values",
     "resolve_samples",
     "physical_violations",
+    "Physical",
+    "refuse_unphysical",
+    "range_problem",
+    "study_range_note",
+    "unit_slip",
     "FORCE_BALANCE_FACTORS",
     "ARS_FACTORS",
     "ENGINEERING_FACTORS",
@@ -47,6 +53,48 @@ RISER_GEOMETRY_GROUP = "riser geometry"
 
 
 @dataclass(frozen=True)
+class Physical:
+    """The values a factor can have at all (not the study range), and why.
+
+    Below ``low`` (or at it, when ``low_open``) a sample is *physically impossible*: the
+    solver flags it per sample (``status = "invalid input: ..."``, :func:`physical_violations`)
+    and solves the others, so a study whose distribution reaches that edge loses no other
+    run. Above ``high`` (or at it, when ``high_open``) the value is *wrong input*, a unit
+    slip (millimetres under a metre key) or a typo: :func:`refuse_unphysical` refuses the whole
+    call before any work, unless ``ceiling`` is false, where ``high`` is a bound of the
+    model's validity that is flagged per sample like the floor (the sea-state factors,
+    :func:`~recoil_uq.model.physics.realisation.sea_state_violations`). ``low = None``: the
+    floor is ``seawater_density`` of the parameter set (the mud). ``reason`` says, in one
+    line, why the range ends where it does.
+    """
+
+    low: float | None = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    high_open: bool = False
+    reason: str = ""
+    ceiling: bool = True
+
+    def text(self, unit: str, floor: float | None = None) -> str:
+        """The range as ``(0, 12000] m`` (``floor``: the value of a parameter floor)."""
+        low = floor if self.low is None else self.low
+        unit = "" if unit == "1" else f" {unit}"
+        return (
+            f"{'(' if self.low_open or low == -math.inf else '['}{low:g}, {self.high:g}"
+            f"{')' if self.high_open or self.high == math.inf else ']'}{unit}"
+        )
+
+    def above(self, values: np.ndarray) -> np.ndarray:
+        """Where ``values`` lie beyond the ceiling."""
+        return values >= self.high if self.high_open else values > self.high
+
+    def below(self, values: np.ndarray, floor: float | None = None) -> np.ndarray:
+        """Where ``values`` lie below the floor (``floor``: the value of a parameter floor)."""
+        low = floor if self.low is None else self.low
+        return values <= low if self.low_open else values < low
+
+
+@dataclass(frozen=True)
 class Factor:
     """One study factor: its name in files and datasets, unit, range and sweep values.
 
@@ -55,7 +103,9 @@ class Factor:
     design. ``accepted_low`` (default ``low``) is the smallest value a study may give.
     ``sweep_values`` are the Section 4.4 sweep values of the paper. ``display_unit`` and
     ``display_scale`` say how tables, figures and study files show the factor to people
-    (riser diameters in mm: value [m] × 1000); the data stay SI.
+    (riser diameters in mm: value [m] × 1000); the data stay SI. ``physical`` is the range
+    of values the factor can have at all, wider than the study range (:class:`Physical`:
+    the policy of every entry point, docs/model.md "Factor ranges").
     """
 
     name: str
@@ -70,6 +120,7 @@ class Factor:
     display_unit: str = ""
     display_scale: float = 1.0
     short: str = ""
+    physical: Physical = Physical()
 
     @property
     def short_label(self) -> str:
@@ -114,6 +165,7 @@ FACTORS: dict[str, Factor] = {
             tuple(float(p) for p in range(0, 360, 30)),
             high_inclusive=False,
             short="phase",
+            physical=Physical(reason="the heave is periodic in the phase: every angle is physical"),
         ),
         Factor(
             "water_depth",
@@ -123,6 +175,12 @@ FACTORS: dict[str, Factor] = {
             3000.0,
             (500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0),
             short="depth",
+            physical=Physical(
+                0.0,
+                12000.0,
+                low_open=True,
+                reason="no sea is deeper than 11 km, the Challenger Deep",
+            ),
         ),
         # Accepted from 0.5 m: the physically bounded box of seastate-spec §7.3 starts there.
         Factor(
@@ -134,6 +192,7 @@ FACTORS: dict[str, Factor] = {
             (2.21, 4.42, 8.84, 13.26),
             accepted_low=0.5,
             short="heave",
+            physical=Physical(0.0, 30.0, reason="no vessel heaves 30 m, in any sea state"),
         ),
         Factor(
             "heave_frequency",
@@ -143,6 +202,12 @@ FACTORS: dict[str, Factor] = {
             _PI / 2,
             (_PI / 20, _PI / 10, _PI / 5, _PI / 4, _PI / 3, _PI / 2),
             short="ω",
+            physical=Physical(
+                0.0,
+                6.0,
+                low_open=True,
+                reason="a heave period under 1.05 s is vibration, not vessel heave",
+            ),
         ),
         Factor(
             "dat_stiffness_factor",
@@ -152,6 +217,12 @@ FACTORS: dict[str, Factor] = {
             4.0,
             (0.5, 1.0, 2.0, 4.0),
             short="DAT ×",
+            physical=Physical(
+                0.0,
+                100.0,
+                low_open=True,
+                reason="a hundredfold DAT stiffness is a rigid link, not a tensioner",
+            ),
         ),
         Factor(
             "riser_outer_diameter",
@@ -164,6 +235,12 @@ FACTORS: dict[str, Factor] = {
             display_unit="mm",
             display_scale=1000.0,
             short="OD",
+            physical=Physical(
+                0.0,
+                2.0,
+                low_open=True,
+                reason="no drilling riser is 2 m across, the largest are about 0.6 m",
+            ),
         ),
         Factor(
             "riser_wall_thickness",
@@ -176,6 +253,12 @@ FACTORS: dict[str, Factor] = {
             display_unit="mm",
             display_scale=1000.0,
             short="wall",
+            physical=Physical(
+                0.0,
+                1.0,
+                low_open=True,
+                reason="a wall is thinner than the radius of the widest riser",
+            ),
         ),
         # model-spec-engineering E9.1
         Factor(
@@ -186,6 +269,12 @@ FACTORS: dict[str, Factor] = {
             1.3,
             (0.75, 0.9, 1.0, 1.1, 1.3),
             short="T/Tref",
+            physical=Physical(
+                0.0,
+                10.0,
+                low_open=True,
+                reason="ten times the reference top tension is beyond any tensioner system",
+            ),
         ),
         Factor(
             "ars_delay",
@@ -195,6 +284,11 @@ FACTORS: dict[str, Factor] = {
             2.0,
             (0.0, 0.5, 1.0, 2.0),
             short="ARS delay",
+            physical=Physical(
+                0.0,
+                MAX_DURATION,
+                reason="a valve that closes after the longest simulated duration never acts",
+            ),
         ),
         Factor(
             "ars_ramp_time",
@@ -204,6 +298,12 @@ FACTORS: dict[str, Factor] = {
             3.0,
             (0.2, 1.0, 2.0, 3.0),
             short="ARS ramp",
+            physical=Physical(
+                0.0,
+                MAX_DURATION,
+                low_open=True,
+                reason="a valve that closes after the longest simulated duration never acts",
+            ),
         ),
         Factor(
             "ars_orifice_diameter",
@@ -215,6 +315,12 @@ FACTORS: dict[str, Factor] = {
             display_unit="in",
             display_scale=1.0 / 0.0254,
             short="orifice",
+            # E10.4.7: a 10 m orifice is the vanishing valve, the case without it
+            physical=Physical(
+                0.0,
+                low_open=True,
+                reason="a wide orifice is the vanishing valve, the case without it (E10.4.7)",
+            ),
         ),
         Factor(
             "mud_density",
@@ -224,6 +330,12 @@ FACTORS: dict[str, Factor] = {
             2000.0,
             (1200.0, 1400.0, 1600.0, 1800.0, 2000.0),
             short="mud",
+            physical=Physical(
+                None,
+                3000.0,
+                low_open=True,
+                reason="no drilling mud is heavier than 3000 kg/m3, the heaviest are about 2.6 SG",
+            ),
         ),
         # Sea state of heave="irregular" (seastate-spec §4.2); ranges are the study ranges.
         Factor(
@@ -234,6 +346,9 @@ FACTORS: dict[str, Factor] = {
             15.0,
             (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0),
             short="Hs",
+            physical=Physical(
+                0.0, 30.0, low_open=True, reason="the largest Hs ever measured is under 20 m"
+            ),
         ),
         Factor(
             "peak_period",
@@ -243,6 +358,9 @@ FACTORS: dict[str, Factor] = {
             25.0,
             (6.0, 8.0, 10.0, 12.0, 14.0, 16.0, 18.0, 20.0),
             short="Tp",
+            physical=Physical(
+                0.0, 40.0, low_open=True, reason="no wind sea or swell peaks beyond 40 s"
+            ),
         ),
         Factor(
             "peak_enhancement",
@@ -252,6 +370,12 @@ FACTORS: dict[str, Factor] = {
             7.0,
             (1.0, 2.0, 3.3, 5.0, 7.0),
             short="γ",
+            physical=Physical(
+                1.0,
+                7.0,
+                reason="the JONSWAP form holds for gamma in [1, 7], flagged per sample",
+                ceiling=False,
+            ),
         ),
         Factor(
             "wave_seed",
@@ -262,6 +386,13 @@ FACTORS: dict[str, Factor] = {
             (0.0,),
             high_inclusive=False,
             short="seed",
+            physical=Physical(
+                0.0,
+                float(SEED_LIMIT),
+                high_open=True,
+                reason="an integer seed of PCG64 below 2**53, flagged per sample",
+                ceiling=False,
+            ),
         ),
         Factor(
             "disconnect_time",
@@ -271,6 +402,12 @@ FACTORS: dict[str, Factor] = {
             MAX_DISCONNECT_TIME,
             (0.0, 90.0, 180.0, 270.0),
             short="t_d",
+            physical=Physical(
+                0.0,
+                MAX_DISCONNECT_TIME,
+                reason="the realisation is generated for its first hour, flagged per sample",
+                ceiling=False,
+            ),
         ),
     )
 }
@@ -497,44 +634,34 @@ def physical_violations(
     """Per-sample reason ('' when fine) for factor values no riser or sea state can have.
 
     These are flagged per sample by the solver, not raised: a study at the edge of its ranges
-    must not lose its other samples to one impossible combination.
+    must not lose its other samples to one impossible combination. The floors are those of
+    the factor table (:attr:`Factor.physical`, below which a value is impossible), then the
+    combinations: a riser bore wide enough around the drill pipe; the sea-state factors are
+    checked by :func:`~recoil_uq.model.physics.realisation.sea_state_violations`.
     """
     depth = factors["water_depth"]
     outer = factors["riser_outer_diameter"]
     wall = factors["riser_wall_thickness"]
     inner = outer - 2.0 * wall
     pipe = parameters.drill_pipe_outer_diameter
-    never = np.zeros(depth.shape, dtype=bool)
-
-    def check(name, bad):  # only the factors of the sample's heave mode are there
-        return bad(factors[name]) if name in factors else never
-
-    checks = [
-        (depth <= 0.0, "water_depth must be > 0 m"),
-        (check("heave_amplitude", lambda a: a < 0.0), "heave_amplitude must be >= 0 m"),
-        (check("heave_frequency", lambda w: w <= 0.0), "heave_frequency must be > 0 rad/s"),
-        (factors["dat_stiffness_factor"] <= 0.0, "dat_stiffness_factor must be > 0"),
-        (outer <= 0.0, "riser_outer_diameter must be > 0 m"),
-        (wall <= 0.0, "riser_wall_thickness must be > 0 m"),
-        (
-            inner <= pipe,
-            f"riser inner diameter (outer - 2 wall) must exceed the drill pipe "
-            f"outer diameter {pipe} m",
-        ),
-        (
-            inner - pipe < 2 * MIN_ANNULUS_GAP,
-            f"the annulus between riser bore and drill pipe must be at least "
-            f"{MIN_ANNULUS_GAP * 1e3:g} mm wide",
-        ),
-        (factors["top_tension_ratio"] <= 0.0, "top_tension_ratio must be > 0"),
-        (factors["ars_delay"] < 0.0, "ars_delay must be >= 0 s"),
-        (factors["ars_ramp_time"] <= 0.0, "ars_ramp_time must be > 0 s"),
-        (factors["ars_orifice_diameter"] <= 0.0, "ars_orifice_diameter must be > 0 m"),
-        (
-            factors["mud_density"] <= parameters.seawater_density,
-            f"mud_density must exceed seawater_density {parameters.seawater_density:g} kg/m3",
-        ),
-    ]
+    checks = []
+    for name, factor in FACTORS.items():  # in table order: the first reason is reported
+        if name in SEA_STATE_FACTORS or name not in factors:
+            continue  # only the factors of the sample's heave mode are there
+        checks.extend(_floor_check(factor, factors[name], parameters))
+        if name == "riser_wall_thickness":
+            checks += [
+                (
+                    inner <= pipe,
+                    f"riser inner diameter (outer - 2 wall) must exceed the drill pipe "
+                    f"outer diameter {pipe} m",
+                ),
+                (
+                    inner - pipe < 2 * MIN_ANNULUS_GAP,
+                    f"the annulus between riser bore and drill pipe must be at least "
+                    f"{MIN_ANNULUS_GAP * 1e3:g} mm wide",
+                ),
+            ]
     reasons = np.full(depth.shape, "", dtype=object)
     for violated, text in checks:
         fresh = violated & (reasons == "")
@@ -543,3 +670,118 @@ def physical_violations(
     fresh = (np.broadcast_to(sea, depth.shape) != "") & (reasons == "")
     reasons[fresh] = np.broadcast_to(sea, depth.shape)[fresh]
     return reasons
+
+
+def _floor_check(factor: Factor, values: np.ndarray, parameters: RecoilParameters) -> list:
+    """``[(violated, text)]`` of the physical floor of ``factor`` (none for the phase)."""
+    physical = factor.physical
+    if physical.low is None:  # the mud: heavier than the seawater of the parameter set
+        floor = parameters.seawater_density
+        return [
+            (
+                physical.below(values, floor),
+                f"{factor.name} must exceed seawater_density {floor:g} {factor.unit}",
+            )
+        ]
+    if physical.low == -math.inf:
+        return []
+    unit = "" if factor.unit == "1" else f" {factor.unit}"
+    relation = ">" if physical.low_open else ">="
+    return [(physical.below(values), f"{factor.name} must be {relation} {physical.low:g}{unit}")]
+
+
+def unit_slip(name: str, value: float) -> tuple[str, float] | None:
+    """``(display unit, SI value)`` when ``value``, read in the factor's display unit
+    (millimetres for the riser, inches for the orifice), lies in the study range: what a
+    value typed in the wrong unit was probably meant to be; else None."""
+    factor = FACTORS[name]
+    if not factor.display_unit:
+        return None
+    meant = float(value) / factor.display_scale
+    return (factor.display_unit, meant) if factor.contains(meant) else None
+
+
+def refuse_unphysical(factors: Mapping[str, np.ndarray], where: str = "") -> None:
+    """Raise :class:`ModelError` for the first factor value above its physical ceiling
+    (:class:`Physical`): wrong input for the whole call, before any work.
+
+    The message names the factor, the value (and its sample), the physical range and why it
+    ends there, the study range, and the unit the value looks like it was typed in (``it looks
+    like millimetres: give riser_outer_diameter = 0.5334 m``). ``where`` prefixes it (a
+    study file, a design).
+    """
+    for name, values in factors.items():
+        factor = FACTORS.get(name)
+        if factor is None or not factor.physical.ceiling:
+            continue
+        values = np.asarray(values, dtype=float)
+        above = np.flatnonzero(factor.physical.above(values))
+        if above.size == 0:
+            continue
+        value = float(values[above[0]])
+        sample = f" (sample {above[0]} of {values.size})" if values.size > 1 else ""
+        raise ModelError(f"{where}{range_problem(name, value)}{sample}")
+
+
+def range_problem(name: str, value: float) -> str:
+    """``"water_depth = 100000: outside the physical range (0, 12000] m (why); ..."``: the one
+    message of a value above the physical ceiling, whichever entry point it came through."""
+    factor = FACTORS[name]
+    physical = factor.physical
+    text = (
+        f"{name} = {value:g}: outside the physical range "
+        f"{physical.text(factor.unit)} ({physical.reason}); the study range is "
+        f"{factor.range_text()}"
+    )
+    slip = unit_slip(name, value)
+    if slip is not None:
+        unit, meant = slip
+        text += (
+            f"; it looks like {_UNIT_WORDS.get(unit, unit)}: give {name} = {meant:g} {factor.unit}"
+        )
+    return text
+
+
+#: How a display unit is named in the hint of :func:`range_problem`.
+_UNIT_WORDS = {"mm": "millimetres", "in": "inches"}
+
+
+def study_range_note(
+    factors: Mapping[str, np.ndarray], parameters: RecoilParameters = wang_gao_2019
+) -> str | None:
+    """One line on the physical factor values outside the study range (model-spec §7): they
+    run, the model is only validated inside it. None when there are none.
+
+    ``"water_depth 6000 m (1 of 3 samples) outside the study range [500, 3000] m; ..."``: per
+    factor the value furthest outside. Impossible values (below the floor: flagged per sample)
+    and values above the ceiling (refused) are not counted.
+    """
+    parts = []
+    for name, values in factors.items():
+        factor = FACTORS.get(name)
+        if factor is None:
+            continue
+        values = np.asarray(values, dtype=float)
+        floor = parameters.seawater_density if factor.physical.low is None else None
+        physical = ~factor.physical.below(values, floor) & ~factor.physical.above(values)
+        inside = (values >= factor.accepted) & (
+            values <= factor.high if factor.high_inclusive else values < factor.high
+        )
+        outside = np.flatnonzero(physical & ~inside)
+        if outside.size == 0:
+            continue
+        centre = 0.5 * (factor.accepted + factor.high)
+        worst = float(values[outside[np.argmax(np.abs(values[outside] - centre))]])
+        count = f" ({outside.size} of {values.size} samples)" if values.size > 1 else ""
+        unit = "" if factor.unit == "1" else f" {factor.unit}"
+        slip = unit_slip(name, worst)
+        hint = f" (in {_UNIT_WORDS[slip[0]]}? {name} = {slip[1]:g}{unit})" if slip else ""
+        parts.append(
+            f"{name} {worst:g}{unit}{count} outside the study range {factor.range_text()}{hint}"
+        )
+    if not parts:
+        return None
+    return (
+        "; ".join(parts)
+        + ": physical, so solved, but beyond the ranges the model is validated on (model-spec §7)"
+    )

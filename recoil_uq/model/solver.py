@@ -39,6 +39,7 @@ import xarray as xr
 from recoil_uq.model.dataset import SERIES, to_dataset
 from recoil_uq.model.equations import Batch, Forcing, subset_batch
 from recoil_uq.model.factors import check_factor_scope, physical_violations
+from recoil_uq.model.guards import before_solve
 from recoil_uq.model.heave import resolve_heave_samples
 from recoil_uq.model.integrator import (
     MAX_DISCHARGE_TIME,
@@ -236,6 +237,7 @@ def simulate(
     options = given.resolve(parameters)
     factors = resolve_heave_samples(samples, parameters, given, heave_components)
     check_factor_scope(samples, options.force_balance, options.anti_recoil, parameters)
+    before_solve(factors, options, parameters)  # ranges, work caps (model/guards.py)
     status = physical_violations(factors, parameters)
     valid = np.flatnonzero(status == "")
     explicit = None if heave_components is None else heave_components.subset(valid)
