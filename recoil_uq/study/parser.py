@@ -35,7 +35,7 @@ from recoil_uq.study.study_file import (
 __all__ = ["load_study", "parse_study"]
 
 _TOP_KEYS = ("study", "solver", "design", "factors", "sweeps", "fixed", "analysis")
-_STUDY_KEYS = ("name", "description", "seed", "chunk_size", "outputs")
+_STUDY_KEYS = ("name", "description", "seed", "chunk_size", "outputs", "force")
 
 
 def _pairs(mapping: Mapping[str, Any]) -> tuple[tuple[str, Any], ...]:
@@ -78,6 +78,7 @@ def _study(check: Checker, data: dict[str, Any], text: str) -> Study:
         seed = check.integer(head["seed"], "study.seed", 0, "must be an integer >= 0")
     chunk_size = check.integer(head.get("chunk_size", DEFAULT_CHUNK_SIZE), "study.chunk_size", 1)
     outputs = _outputs(check, head.get("outputs", list(DEFAULT_OUTPUTS)))
+    force = check.boolean(head.get("force", False), "study.force")
 
     design_table = check.table(data, "design", "design", required=True)
     if "kind" not in design_table:
@@ -123,6 +124,7 @@ def _study(check: Checker, data: dict[str, Any], text: str) -> Study:
         analysis=_pairs(analysis),
         regional=_pairs(regional),
         varied_factors=tuple(name for name in FACTORS if name in varied),
+        force=force,
         source=check.source,
         text=text,
     )

@@ -27,6 +27,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import json
+import logging
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -38,7 +39,8 @@ import xarray as xr
 
 from recoil_uq._version import __version__
 from recoil_uq.errors import StudyError
-from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.factors import FACTORS, study_range_note
+from recoil_uq.model.guards import within_study
 from recoil_uq.model.solver import simulate
 from recoil_uq.study import runner, store
 from recoil_uq.study.analysis import delta_indices, regional_sensitivity
@@ -47,7 +49,7 @@ from recoil_uq.study.designs import Design
 from recoil_uq.study.folder import unfinished_run
 from recoil_uq.study.kinds import INDICES_FILE, KINDS, kind_of
 from recoil_uq.study.parser import load_study, parse_study
-from recoil_uq.study.plan import build_design
+from recoil_uq.study.plan import build_design, design_estimate
 from recoil_uq.study.study_file import Study
 
 __all__ = [
@@ -65,6 +67,9 @@ __all__ = [
     "STUDY_FILE",
     "CHUNK_DIR",
 ]
+
+#: The logger of the study layer's notes.
+logger = logging.getLogger("recoil_uq.study")
 
 RESULTS_FILE = "results.nc"
 CONVERGENCE_FILE = "convergence.nc"
@@ -114,6 +119,7 @@ def run_study(
     progress: bool = True,
     backend: str | None = None,
     scheduler: str | os.PathLike[str] | Any = None,
+    force: bool = False,
 ) -> RunResult:
     """Run (or resume) the study in ``study_path`` into ``out_dir`` and analyse it.
 
@@ -142,6 +148,10 @@ def run_study(
         running dask scheduler, or a ``distributed.Client``; default: a LocalCluster of
         ``n_jobs`` processes started for the run. The scheduler is reached (and must have a
         worker) before anything is written.
+    force
+        Run a design above the work caps (:mod:`recoil_uq.model.guards`: runs, steps per
+        run, memory), as ``[study] force = true`` does; else such a study is refused before
+        anything is built, in one line with its estimate.
 
     Raises
     ------
@@ -158,7 +168,11 @@ def run_study(
         )
     except ValueError as error:
         raise _option_error(error) from None
-    design = build_design(study)
+    force = bool(force) or study.force
+    design = build_design(study, force=force)
+    note = study_range_note({name: design.samples[name].to_numpy() for name in design.samples})
+    if note is not None:  # a distribution's tail: said once here, not by every chunk
+        logger.warning("%s: the design: %s", study.source, note)
     options = study.solver_options
     key = _model_key(options)
     fingerprint = runner.design_fingerprint(design.samples, key)
@@ -171,6 +185,19 @@ def run_study(
     if not fresh:
         _refuse_foreign(out_dir, chunks, fingerprint)
     chunk_size = _resolve_chunk_size(chunk_dir, chunks, fingerprint, chunk_size, study, fresh)
+    estimate = design_estimate(study)
+    logger.info(
+        "%s: a %s design of %d runs in %d chunks of %d%s",
+        study.source,
+        design.kind,
+        len(design),
+        len(runner.chunk_bounds(len(design), chunk_size)),
+        chunk_size,
+        ""
+        if estimate is None
+        else f", {estimate.steps_per_run:,} steps per run, about "
+        f"{estimate.memory / 2**20:.3g} MiB in memory{' (forced)' if force else ''}",
+    )
 
     with contextlib.ExitStack() as stack:
         opened = backend
@@ -191,7 +218,7 @@ def run_study(
         store.ensure_text(study.text, out_dir / STUDY_FILE)
         if fresh:
             store.remove_files(info.path for info in chunks)
-        evaluate = functools.partial(simulate, **options)
+        evaluate = functools.partial(within_study, simulate, force=force, **options)
         run = functools.partial(
             runner.run_samples,
             evaluate=evaluate,
@@ -203,7 +230,7 @@ def run_study(
             key=key,
             fingerprint=fingerprint,
         )
-        design, results, indices = _run_stages(study, design, run)
+        design, results, indices = _run_stages(study, design, run, force)
         results_path = store.save_dataset(results, out_dir / RESULTS_FILE)
         indices, indices_path, extra = _analyse(design, results, study, out_dir, indices)
     return RunResult(out_dir, results_path, indices_path, results, indices, chunk_size, **extra)
@@ -245,7 +272,7 @@ def analyze_dir(out_dir: str | os.PathLike[str]) -> RunResult:
     n = None
     if kind_of(study.kind).resizable:  # the n the run reached (design.stop may double it)
         n = int(stored_design_settings(results.attrs).get("n", study.design_options["n"]))
-    design = build_design(study, n=n)
+    design = build_design(study, n=n, force=True)  # it was run: its size was allowed
     if results.sizes.get(runner.SAMPLE_DIM) != len(design) or not all(
         name in results.coords
         and np.array_equal(results[name].values, design.samples[name].to_numpy())
@@ -387,7 +414,7 @@ def _stop_rule(study: Study) -> StopRule | None:
 
 
 def _run_stages(
-    study: Study, design: Design, run: Any
+    study: Study, design: Design, run: Any, force: bool = False
 ) -> tuple[Design, xr.Dataset, xr.Dataset | None]:
     """Run the design (``run(samples, breaks=...)``: :func:`runner.run_samples` with its
     options) and, under ``design.stop``, double N until the stop rule holds; returns the
@@ -413,7 +440,7 @@ def _run_stages(
         if reason is not None:
             results.attrs.update(rule.attrs(indices, stages[-1], reason, stages))
             return design, results, indices
-        longer = build_design(study, n=2 * stages[-1])
+        longer = build_design(study, n=2 * stages[-1], force=force)
         if not longer.samples.iloc[: len(design)].equals(design.samples):
             raise RunError(
                 f"{study.source}: design.stop: the design at n = {2 * stages[-1]} "

@@ -7,14 +7,28 @@ study's design kind (:data:`recoil_uq.study.kinds.KINDS`), which calls its sampl
 
 from __future__ import annotations
 
-from recoil_uq.errors import StudyError
-from recoil_uq.model.factors import ENGINEERING_FACTORS, FACTORS, base_values, factor_names
+from recoil_uq.errors import ModelError, StudyError
+from recoil_uq.model.factors import (
+    ENGINEERING_FACTORS,
+    FACTORS,
+    base_values,
+    factor_names,
+    refuse_unphysical,
+)
+from recoil_uq.model.guards import (
+    WorkEstimate,
+    WorkLimitError,
+    bytes_per_run,
+    integration_steps,
+)
+from recoil_uq.model.options import ResolvedOptions, SolverOptions
+from recoil_uq.model.params import wang_gao_2019
 from recoil_uq.model.physics.spectrum import dnv_peak_enhancement
 from recoil_uq.study.designs import DNV_LEVEL, Design
 from recoil_uq.study.kinds import KINDS, DesignColumns, kind_of
 from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, Study
 
-__all__ = ["build_design", "design_factors"]
+__all__ = ["build_design", "design_factors", "design_estimate", "check_design_size"]
 
 
 def design_factors(study: Study) -> tuple[str, ...]:
@@ -35,7 +49,47 @@ def design_factors(study: Study) -> tuple[str, ...]:
     )
 
 
-def build_design(study: Study, n: int | None = None) -> Design:
+#: How a study is forced past the work caps (:mod:`recoil_uq.model.guards`).
+HOW_TO_FORCE = "recoil-uq run --force, or [study] force = true"
+
+
+def design_estimate(study: Study, n: int | None = None) -> WorkEstimate | None:
+    """The runs, steps per run and memory of the study's design at ``n`` (as
+    :func:`build_design`), counted from the study alone (the kind's ``runs``); None for a kind
+    that cannot count its runs before building them."""
+    count = kind_of(study.kind).runs
+    if count is None:
+        return None
+    return _estimate(study, count(study, n))
+
+
+def _estimate(study: Study, runs: int) -> WorkEstimate:
+    options = _resolved(study)
+    # the design table and the factor coordinates of the results: two floats per column
+    per_run = bytes_per_run(options) + 16.0 * len(design_factors(study))
+    return WorkEstimate(int(runs), integration_steps(options), runs * per_run)
+
+
+def _resolved(study: Study) -> ResolvedOptions:
+    return SolverOptions.from_mapping(study.solver_options).resolve(wang_gao_2019)
+
+
+def check_design_size(study: Study, estimate: WorkEstimate) -> None:
+    """Refuse a design above the work caps in one line: the estimate, how to force it."""
+    options = _resolved(study)
+    try:
+        estimate.refuse(
+            f"{study.source}: the {study.kind} design (runs of {options.duration:g} s at "
+            f"time_step {options.time_step:g} s)",
+            "narrow the design (fewer levels, runs or trajectories, a smaller n), or take a "
+            "larger time_step or a shorter duration",
+            HOW_TO_FORCE,
+        )
+    except WorkLimitError as error:  # a study's error
+        raise StudyError(str(error)) from None
+
+
+def build_design(study: Study, n: int | None = None, *, force: bool | None = None) -> Design:
     """The design of a validated study: the columns of :func:`design_factors`, SI, fixed
     order.
 
@@ -49,7 +103,16 @@ def build_design(study: Study, n: int | None = None) -> Design:
     ``n`` replaces
     ``design.n`` of a Sobol' study (a later stage of ``design.stop``: the same sequence,
     longer).
+
+    Before anything is built, the design's size is estimated (:func:`design_estimate`) and a
+    design above the work caps (:mod:`recoil_uq.model.guards`) is refused with a one-line
+    :class:`~recoil_uq.errors.StudyError`, unless ``force`` (None: ``study.force``). A drawn
+    value above a factor's physical ceiling (a distribution's far tail) is refused too.
     """
+    force = study.force if force is None else force
+    estimate = design_estimate(study, n)
+    if estimate is not None and not force:
+        check_design_size(study, estimate)
     kind = kind_of(study.kind)
     if n is not None and not kind.resizable:
         resizable = " or ".join(name for name, other in KINDS.items() if other.resizable)
@@ -69,6 +132,15 @@ def build_design(study: Study, n: int | None = None) -> Design:
         raise StudyError(f"{study.source}: {error}") from None
     if "peak_enhancement" in design.samples:
         _apply_dnv_rule(design)
+    if estimate is None and not force:  # a kind that cannot count its runs: now counted
+        check_design_size(study, _estimate(study, len(design)))
+    try:
+        refuse_unphysical(
+            {name: design.samples[name].to_numpy() for name in design.samples.columns},
+            f"{study.source}: the drawn design: ",
+        )
+    except ModelError as error:
+        raise StudyError(f"{error}; narrow the distribution") from None
     return design
 
 

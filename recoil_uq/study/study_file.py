@@ -185,6 +185,9 @@ class Study:
     varied_factors : tuple of str
         The factors the design varies, in FACTORS order (what the kind's record,
         :data:`recoil_uq.study.kinds.KINDS`, says of the parsed study).
+    force : bool
+        ``[study] force = true``: run the study past the work caps
+        (:mod:`recoil_uq.model.guards`), as ``recoil-uq run --force`` does.
     source : str
         File the study was read from (``"<string>"`` for :func:`parse_study`).
     text : str
@@ -208,6 +211,7 @@ class Study:
     analysis: tuple[tuple[str, Any], ...] = ()
     regional: tuple[tuple[str, Any], ...] = ()
     varied_factors: tuple[str, ...] = ()
+    force: bool = False
     source: str = "<string>"
     text: str = field(default="", repr=False, compare=False)
 

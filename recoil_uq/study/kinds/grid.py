@@ -3,6 +3,7 @@ out on it (:func:`~recoil_uq.study.analysis.grid_summary`)."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from recoil_uq.study.analysis.tables import grid_summary
@@ -37,6 +38,11 @@ def build(study: Study, columns: DesignColumns) -> Design:
     )
 
 
+def runs(study: Study, n: int | None) -> int:
+    """The cells of the grid: the product of the level counts (a heave bound skips some)."""
+    return math.prod(len(values) for _, values in study.grid)
+
+
 KIND = DesignKind(
     name="grid",
     design_keys=("kind",),
@@ -49,4 +55,5 @@ KIND = DesignKind(
     build=build,
     analyse=grid_summary,
     varied_factors=lambda parts, seed: {name for name, _ in parts.grid},
+    runs=runs,
 )

@@ -67,6 +67,13 @@ def build(study: Study, columns: DesignColumns) -> Design:
     )
 
 
+def runs(study: Study, n: int | None) -> int:
+    """G + 1 runs per trajectory (G groups), of every candidate trajectory (the candidates
+    are built before the optimal ones are chosen)."""
+    groups = len({r.group if r.group is not None else r.name for r in study.ranges})
+    return study.design_options["trajectories"] * (groups + 1)
+
+
 KIND = DesignKind(
     name="morris",
     design_keys=("kind", "trajectories", "levels", "optimal_trajectories"),
@@ -80,4 +87,5 @@ KIND = DesignKind(
     analyse=morris_indices,
     varied_factors=varied_ranges,
     check_heave=regular_heave_only("morris"),
+    runs=runs,
 )

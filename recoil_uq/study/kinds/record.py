@@ -151,6 +151,11 @@ class DesignKind:
     resizable : bool
         The design can be built at another ``n`` whose first rows are the design at ``n``
         (``design.stop`` doubles it; ``analyze_dir`` rebuilds the ``n`` a run reached).
+    runs : callable or None
+        ``(Study, n) -> int``: the runs ``build`` gives (at most; ``n`` as in
+        :class:`DesignColumns`), counted from the study alone, before anything is built, for
+        the work caps (:func:`~recoil_uq.study.plan.design_estimate`); None: the design is
+        built first and its rows counted.
     """
 
     name: str
@@ -173,3 +178,4 @@ class DesignKind:
     analysis_file: str = INDICES_FILE
     convergence: Callable[..., xr.Dataset] | None = None
     resizable: bool = False
+    runs: Callable[[Study, int | None], int] | None = None

@@ -117,6 +117,17 @@ def build(study: Study, columns: DesignColumns) -> Design:
     )
 
 
+def runs(study: Study, n: int | None) -> int:
+    """Hs levels × Tp levels × realisations × instants (the steep cells are skipped)."""
+    options = study.design_options
+    return (
+        len(options["significant_wave_height"])
+        * len(options["peak_period"])
+        * options["realisations"]
+        * options["disconnect_instants"]
+    )
+
+
 KIND = DesignKind(
     name="sea_state_grid",
     design_keys=(
@@ -138,4 +149,5 @@ KIND = DesignKind(
     analyse=sea_state_statistics,
     varied_factors=lambda parts, seed: ("significant_wave_height", "peak_period"),
     check_heave=check_heave,
+    runs=runs,
 )

@@ -4,6 +4,7 @@ which settings pass every acceptance check and the recommended one per condition
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -244,6 +245,17 @@ def varied_factors(parts: DesignParts, seed: int | None) -> set[str]:
     return swept | set(uncertainty_grid(options, seed))
 
 
+def runs(study: Study, n: int | None) -> int:
+    """Conditions × settings × the uncertainty grid, counted without drawing it."""
+    options = study.design_options
+    cells = math.prod(
+        len(values) for part in ("conditions", "settings") for _, values in options[part]
+    )
+    if options.get("heave", "regular") == "irregular":
+        return cells * options["realisations"] * options["disconnect_instants"]
+    return cells * len(options["phase_deg"])
+
+
 KIND = DesignKind(
     name=SETTINGS_KIND,
     design_keys=DESIGN_KEYS,
@@ -257,4 +269,5 @@ KIND = DesignKind(
     analyse=settings_analysis,
     varied_factors=varied_factors,
     analysis_file=SETTINGS_FILE,
+    runs=runs,
 )

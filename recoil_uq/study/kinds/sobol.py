@@ -104,6 +104,16 @@ def build(study: Study, columns: DesignColumns) -> Design:
     )
 
 
+def runs(study: Study, n: int | None) -> int:
+    """Saltelli's n·(G + 2) rows, n·(2G + 2) with second order (G groups); under
+    ``design.stop`` at its ``max_n``, the largest stage."""
+    options = study.design_options
+    if n is None:
+        n = options.get("stop_max_n", options["n"])
+    groups = len({r.group if r.group is not None else r.name for r in study.ranges})
+    return n * ((2 * groups if options["second_order"] else groups) + 2)
+
+
 KIND = DesignKind(
     name="sobol",
     design_keys=("kind", "n", "second_order", "stop"),
@@ -119,4 +129,5 @@ KIND = DesignKind(
     check_heave=regular_heave_only("sobol"),
     convergence=sobol_convergence,
     resizable=True,
+    runs=runs,
 )

@@ -43,6 +43,11 @@ def build(study: Study, columns: DesignColumns) -> Design:
     return sweep_design(study.sweeps, columns.base, units=columns.units)
 
 
+def runs(study: Study, n: int | None) -> int:
+    """One run per swept value (a heave bound skips some)."""
+    return sum(len(sweep.values) for sweep in study.sweeps)
+
+
 KIND = DesignKind(
     name="sweep",
     design_keys=("kind",),
@@ -55,4 +60,5 @@ KIND = DesignKind(
     build=build,
     analyse=sweep_summary,
     varied_factors=lambda parts, seed: {s.factor for s in parts.sweeps},
+    runs=runs,
 )

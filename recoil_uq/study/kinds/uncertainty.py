@@ -148,4 +148,5 @@ def uncertainty_kind(method: str) -> DesignKind:
         varied_factors=lambda parts, seed: {name for name, _ in parts.distributions},
         check_heave=wave_seed_rule,
         parse_regional=_parse_regional,
+        runs=lambda study, n: int(study.design_options["n"]),
     )
