@@ -53,6 +53,7 @@ from recoil_uq.study.pipeline import (
     REGIONAL_FILE,
     RunError,
     analysis_file,
+    check_same_study,
     load_results,
     stored_design_settings,
 )
@@ -78,6 +79,7 @@ def _load(out_dir: Path) -> tuple[xr.Dataset, xr.Dataset]:
     """``results.nc`` and the analysis file of its design kind (:func:`analysis_file`)."""
     try:
         results = load_results(out_dir)
+        check_same_study(out_dir, results)  # every file of one study
     except RunError as error:  # a report function raises ReportError
         raise ReportError(str(error)) from None
     kind = str(results.attrs.get("design_kind", ""))

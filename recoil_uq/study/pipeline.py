@@ -57,6 +57,8 @@ __all__ = [
     "analyze_dir",
     "analysis_file",
     "load_results",
+    "check_same_study",
+    "ANALYSIS_FILES",
     "stored_design_settings",
     "RunResult",
     "RunError",
@@ -255,6 +257,32 @@ def load_results(out_dir: str | os.PathLike[str]) -> xr.Dataset:
     return results
 
 
+def check_same_study(out_dir: str | os.PathLike[str], results: xr.Dataset) -> None:
+    """Refuse a folder whose analysis files (:data:`ANALYSIS_FILES`) are not of the study of
+    its ``results.nc`` (``results``): a one-line :class:`RunError` naming both files when a
+    ``design_fingerprint`` differs. A file without one (written before it existed) or that
+    cannot be read (its reader says so) is let through."""
+    out_dir = Path(out_dir)
+    ours = results.attrs.get("design_fingerprint")
+    if not isinstance(ours, str) or not ours:
+        return
+    for name in ANALYSIS_FILES:
+        path = out_dir / name
+        if not path.is_file():
+            continue
+        try:
+            theirs = store.load_attrs(path).get("design_fingerprint")
+        except (OSError, ValueError):
+            continue
+        if isinstance(theirs, str) and theirs and theirs != ours:
+            raise RunError(
+                f"{path}: of another study than {out_dir / RESULTS_FILE} (design_fingerprint "
+                f"{theirs[:12]}... against {ours[:12]}...); remove it (`recoil-uq analyze "
+                f"{out_dir}` writes it again from {RESULTS_FILE}), or run the study again "
+                "into another folder"
+            )
+
+
 def stored_design_settings(attrs: Mapping[str, Any]) -> dict[str, Any]:
     """The ``design_settings`` JSON attribute of a results file, decoded ({} when absent)."""
     text = attrs.get("design_settings", "")
@@ -267,6 +295,7 @@ def analyze_dir(out_dir: str | os.PathLike[str]) -> RunResult:
     out_dir = Path(out_dir)
     results_path = out_dir / RESULTS_FILE
     results = load_results(out_dir)
+    check_same_study(out_dir, results)
     store.check_writable(out_dir)  # before the analysis, not after it
     study = parse_study(results.attrs["study_text"], source=f"{results_path}:study_text")
     n = None
@@ -518,6 +547,12 @@ def _regional(design: Design, results: xr.Dataset, study: Study) -> xr.Dataset:
 
 
 _EXTRA_FILES = {"convergence": CONVERGENCE_FILE, "regional": REGIONAL_FILE}
+#: The analysis files of a folder, beside its results.nc.
+ANALYSIS_FILES = tuple(
+    dict.fromkeys(
+        (INDICES_FILE, *(kind.analysis_file for kind in KINDS.values()), *_EXTRA_FILES.values())
+    )
+)
 _INDICES_PROVENANCE = (
     "recoil_uq_version",
     "study_name",
