@@ -417,14 +417,22 @@ def _with_design(results: xr.Dataset, design: Design, study: Study) -> xr.Datase
             attrs["long_name"] = FACTORS[name].long_name
         coords[name] = (runner.SAMPLE_DIM, design.samples[name].to_numpy(), attrs)
     results = results.assign_coords(coords)
+    provenance = store.provenance_attrs(
+        study_text=study.text,
+        seed=study.seed,
+        solver_options=study.solver_options,
+        design_kind=design.kind,
+        factor_units=design.units,
+    )
     results.attrs.update(
-        store.provenance_attrs(
-            study_text=study.text,
-            seed=study.seed,
-            solver_options=study.solver_options,
-            design_kind=design.kind,
-            factor_units=design.units,
-        )
+        store.cf_attrs(
+            title=f"recoil_uq results of study {study.name!r}: {len(design)} runs of a "
+            f"{design.kind} design",
+            history=f"recoil-uq run {study.source}: {len(design)} runs",
+            source=str(results.attrs.get("model", "")),
+            created=provenance["created"],
+        ),
+        **provenance,
     )
     results.attrs.update(
         study_name=study.name,
@@ -499,7 +507,16 @@ def _analyse(
         if name in _INDICES_PROVENANCE or name.startswith("stop_")
     }
     stamp = {"results_created": results.attrs.get("created", ""), "created": store.utc_timestamp()}
-    indices = indices.assign_attrs(provenance, **stamp)
+
+    def described(file: str) -> dict[str, str]:  # the CF attributes of an analysis file
+        return store.cf_attrs(
+            title=f"recoil_uq analysis ({file}) of study {study.name!r}, a {design.kind} design",
+            history=f"analysis of {RESULTS_FILE} ({len(design)} runs) into {file}",
+            source=str(results.attrs.get("model", "")),
+            created=stamp["created"],
+        )
+
+    indices = indices.assign_attrs(provenance, **stamp, **described(kind.analysis_file))
     indices_path = store.save_dataset(indices, out_dir / kind.analysis_file)
     extra = {}
     if kind.convergence is not None:
@@ -510,7 +527,7 @@ def _analyse(
     if regional.get("rsa") or regional.get("delta"):
         extra["regional"] = _regional(design, results, study)
     for name, ds in extra.items():
-        extra[name] = ds.assign_attrs(provenance, **stamp)
+        extra[name] = ds.assign_attrs(provenance, **stamp, **described(_EXTRA_FILES[name]))
         store.save_dataset(extra[name], out_dir / _EXTRA_FILES[name])
     return indices, indices_path, extra
 

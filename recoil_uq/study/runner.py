@@ -382,6 +382,11 @@ def run_samples(
                 start, stop = bounds[k]
                 stamped = result.assign_coords({SAMPLE_DIM: np.arange(start, stop)})
                 stamped.attrs.update(
+                    store.cf_attrs(
+                        title=f"recoil_uq chunk {k + 1} of {len(bounds)} of a study run",
+                        history=f"model runs {start} to {stop - 1} of a study",
+                        source=str(stamped.attrs.get("model", "")),
+                    ),
                     chunk_fingerprint=fingerprint,
                     chunk_index=k,
                     chunk_size=chunk_size,
@@ -723,7 +728,7 @@ def _combine(paths: Iterator[Path], fingerprint: str) -> xr.Dataset:
         join="exact",
         combine_attrs="drop_conflicts",
     )
-    for name in _CHUNK_ATTRS:
+    for name in (*_CHUNK_ATTRS, *store.cf_attrs("", "", "")):  # they describe the chunks
         combined.attrs.pop(name, None)
     combined.attrs["design_fingerprint"] = fingerprint
     return combined

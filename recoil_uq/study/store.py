@@ -8,7 +8,11 @@ a killed run sees either the old file or the new one, never a half-written file.
 Round trips are exact (``xarray.Dataset.identical``):
 
 - boolean variables (netCDF has no boolean type) are stored as ``int8`` with the attribute
-  ``dtype = "bool"`` and decoded back to ``bool`` (xarray's CF convention);
+  ``dtype = "bool"`` and decoded back to ``bool`` (xarray's CF convention), with the CF flag
+  attributes ``flag_values = [0, 1]`` and ``flag_meanings = "false true"`` for other readers
+  (added on writing, taken off on reading: the dataset read equals the one written; a plain
+  ``xarray.open_dataset`` shows them beside the booleans). The string ``status`` is free text,
+  one reason per run, so it has no flags (CF flags are integer codes);
 - string variables (``status``) are stored as netCDF-4 variable-length strings;
 - attributes that netCDF cannot hold (``None``, ``bool``, ``dict``, ``list``, ``tuple``) are
   stored as JSON text and listed in the attribute :data:`JSON_ATTRS` of their variable or of
@@ -69,6 +73,9 @@ __all__ = [
     "LockHeldError",
     "LOCK_FILE",
     "provenance_attrs",
+    "cf_attrs",
+    "CONVENTIONS",
+    "REFERENCES",
     "utc_timestamp",
     "sha256_text",
     "JSON_ATTRS",
@@ -449,6 +456,29 @@ def provenance_attrs(
     }
 
 
+#: The CF version the global attributes of the study's files follow.
+CONVENTIONS = "CF-1.10"
+#: The ``references`` global attribute: the model's source.
+REFERENCES = (
+    "Y. Wang, D. Gao, Ocean Engineering 189 (2019) 106406, doi:10.1016/j.oceaneng.2019.106406; "
+    "the model's reading: docs/model.md and docs/engineering.md of recoil_uq"
+)
+
+
+def cf_attrs(title: str, history: str, source: str, created: str | None = None) -> dict[str, str]:
+    """The CF global attributes of a file the study writes (CF-1.10 §2.6.2): ``Conventions``,
+    ``title``, ``history`` (``created`` (default: now, UTC) and ``history``, one line),
+    ``source`` (``recoil_uq <version>: source``) and ``references``. ``institution`` is left
+    out: the engine does not know who runs it."""
+    return {
+        "Conventions": CONVENTIONS,
+        "title": title,
+        "history": f"{created or utc_timestamp()} {history}",
+        "source": f"recoil_uq {__version__}: {source}" if source else f"recoil_uq {__version__}",
+        "references": REFERENCES,
+    }
+
+
 def utc_timestamp(moment: datetime | None = None) -> str:
     """``moment`` (default: now) as UTC ISO 8601 to the second, e.g. 2024-05-01T12:00:00+00:00."""
     return (moment or datetime.now(UTC)).astimezone(UTC).isoformat(timespec="seconds")
@@ -506,11 +536,17 @@ def _decode_attrs(attrs: Mapping[str, Any]) -> dict[str, Any]:
     return decoded
 
 
+#: The CF flag attributes of a boolean variable (:func:`_encode`, :func:`_decode`).
+_BOOLEAN_FLAGS = {"flag_values": np.array([0, 1], dtype=np.int8), "flag_meanings": "false true"}
+
+
 def _encode(ds: xr.Dataset) -> xr.Dataset:
     out = ds.copy(deep=False)
     out.attrs = _encode_attrs(ds.attrs, "dataset")
     for name, variable in out.variables.items():
         variable.attrs = _encode_attrs(ds.variables[name].attrs, f"variable {name!r}")
+        if variable.dtype == bool and not set(_BOOLEAN_FLAGS) & set(variable.attrs):
+            variable.attrs.update(_BOOLEAN_FLAGS)
         # Encodings carried over from a loaded file (source, chunking, string widths) must not
         # leak into the new file; xarray's defaults are exact for our dtypes.
         variable.encoding = {}
@@ -523,7 +559,20 @@ def _decode(ds: xr.Dataset) -> xr.Dataset:
     ds.attrs = _decode_attrs(ds.attrs)
     for variable in ds.variables.values():
         variable.attrs = _decode_attrs(variable.attrs)
+        if variable.dtype == bool and _is_boolean_flags(variable.attrs):
+            for key in _BOOLEAN_FLAGS:
+                del variable.attrs[key]
     return ds
+
+
+def _is_boolean_flags(attrs: Mapping[str, Any]) -> bool:
+    """True when ``attrs`` hold the flag attributes :func:`_encode` gives a boolean."""
+    values = attrs.get("flag_values")
+    return (
+        attrs.get("flag_meanings") == _BOOLEAN_FLAGS["flag_meanings"]
+        and values is not None
+        and np.array_equal(np.asarray(values), _BOOLEAN_FLAGS["flag_values"])
+    )
 
 
 # --- files ------------------------------------------------------------------------------
