@@ -1,8 +1,15 @@
 """Command line: ``recoil-uq <command> ...`` (argparse only; the work is in the library).
 
-Each command is a pair of small functions: ``_add_<command>(subparsers)`` declares its
+Each command is a pair of small functions: ``_add_<command>(parser)`` declares its
 arguments and sets ``handler``; ``_<command>(args) -> int`` calls the library. Add a command
-by writing the pair and listing the adder in :data:`_COMMANDS`.
+by writing the pair and listing its name, one-line help and adder in :data:`_COMMANDS`. A
+command's arguments are declared only when it runs or its help is shown (:class:`_Command`),
+and the public face loads its names on first use, so ``recoil-uq --version`` and
+``recoil-uq --help`` import neither numpy nor the model.
+
+``-q`` / ``--quiet``: only errors on stderr (no warnings, notes or progress bar); ``-v`` /
+``--verbose``: also the informational lines of the ``recoil_uq`` loggers (``-vv``: debug).
+Both are taken before or after the command's name.
 
 Bad input (a study file, an option, an output directory that belongs to another study) gives
 one line ``recoil-uq: error: <file>: <key>: <value>: ... allowed ...`` on stderr and exit
@@ -17,14 +24,17 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
+import logging
+import math
+import os
 import signal
 import sys
 import threading
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-
-import numpy as np
+from typing import Any
 
 import recoil_uq as rq
 
@@ -34,6 +44,7 @@ PROG = "recoil-uq"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 128 + signal.SIGTERM  # 143
+EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE  # 141, as a shell reports a writer killed by SIGPIPE
 
 
 class _Terminated(KeyboardInterrupt):
@@ -67,6 +78,53 @@ class _ArgumentParser(argparse.ArgumentParser):
         raise _UsageError(f"{PROG}: error: {message} (see '{self.prog} --help')")
 
 
+class _Command(_ArgumentParser):
+    """The parser of one command, whose arguments its adder declares on first use: when the
+    command is parsed or its help shown, not when ``recoil-uq --help`` lists the commands."""
+
+    def __init__(self, *args: Any, **kwargs: Any):
+        super().__init__(*args, **kwargs)
+        self.adder: Callable[[argparse.ArgumentParser], None] | None = None
+
+    def _declare(self) -> None:
+        adder, self.adder = self.adder, None
+        if adder is not None:
+            adder(self)
+            _add_verbosity(self, argparse.SUPPRESS)
+
+    def parse_known_args(self, args=None, namespace=None):
+        self._declare()
+        return super().parse_known_args(args, namespace)
+
+    def format_help(self) -> str:
+        self._declare()
+        return super().format_help()
+
+    def format_usage(self) -> str:
+        self._declare()
+        return super().format_usage()
+
+
+def _add_verbosity(parser: argparse.ArgumentParser, default: Any) -> None:
+    """``-q`` and ``-v``; a command's own take ``argparse.SUPPRESS`` as default, so that
+    those given before the command's name stay."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        default=default,
+        help="only errors on stderr: no warnings, notes or progress bar",
+    )
+    group.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=default,
+        help="also the informational lines (-vv: debug lines) on stderr",
+    )
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -92,17 +150,21 @@ def _jobs(text: str) -> int:
 # --- simulate -------------------------------------------------------------------------------
 
 
-def _add_simulate(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "simulate",
-        help="solve one disconnection case and print its metrics",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        description="""\
+def _add_simulate(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.description = """\
 Solve one emergency-disconnection case (by default the base case of Wang & Gao 2019: 3000 m,
-21 in riser, heave 4.42 m at pi/10 rad/s, phase 0) and print its clearance metrics.
-Factors not given stay at the base case. With --png, also write the clearance LMRP-BOP
-against time (the paper's Fig. 9) with its maximum and minimum marked.""",
-    )
+21 in riser, heave 4.42 m at pi/10 rad/s, phase 0) and print its verdict and metrics: the
+status first, then whether the clearance fell below the collision margin (and, with the force
+balance, whether every acceptance check passed), then the factors and every output with its
+unit. --json prints the same as one JSON object. With --png, also write the clearance
+LMRP-BOP against time (the paper's Fig. 9) with its maximum and minimum marked.
+
+Factors not given stay at the base case. A value outside the study range but physical runs,
+with one warning line; a value no riser or sea state can have (a depth <= 0 or above 12 km, a
+riser diameter above 2 m: millimetres typed in metres) is refused in one line naming the
+factor and its physical range, exit code 2 (docs/model.md, "Factor ranges"). A case above the
+work caps (10 million steps: duration / time-step) is refused unless --force."""
     factors = parser.add_argument_group("factors (model-spec §7; SI units, phase in degrees)")
     for name, factor in rq.FACTORS.items():
         factors.add_argument(
@@ -110,7 +172,8 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""",
             type=float,
             metavar=factor.unit.upper(),
             help=f"{factor.long_name} [{factor.unit}], "
-            f"study range {factor.range_text()}, base {factor.base():g}",
+            f"study range {factor.range_text()}, physical "
+            f"{factor.physical.text(factor.unit, 1025.0)}, base {factor.base():g}",
         )
     solver = parser.add_argument_group("solver options")
     solver.add_argument(
@@ -200,8 +263,33 @@ against time (the paper's Fig. 9) with its maximum and minimum marked.""",
         help="force balance: strokes the valve throttles "
         f"(default {rq.OPTION_RULES['ars_direction'].fallback})",
     )
-    parser.add_argument("--png", metavar="PATH", help="write the clearance time series figure here")
+    parser.add_argument(
+        "--png",
+        metavar="PATH.png",
+        type=_png_path,
+        help="write the clearance time series figure here, as PNG (the name must end in .png)",
+    )
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="print one JSON object (status, verdict, factors and outputs with their units) "
+        "instead of the text",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="solve a case above the work caps (steps per run, memory)",
+    )
     parser.set_defaults(handler=_simulate)
+
+
+def _png_path(text: str) -> str:
+    """``--png``: a path ending in .png (the figure is written as PNG, whatever the name)."""
+    if Path(text).suffix.lower() != ".png":
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: the figure is written as PNG: give a path ending in .png"
+        )
+    return text
 
 
 def _choices(option: str) -> tuple[str, ...]:
@@ -242,34 +330,121 @@ def _simulate(args: argparse.Namespace) -> int:
     samples = {
         name: [getattr(args, name)] for name in rq.FACTORS if getattr(args, name) is not None
     }
-    ds = rq.simulate(samples, **_simulate_options(args))
+    with rq.force() if args.force else contextlib.nullcontext():
+        ds = rq.simulate(samples, **_simulate_options(args))
     case = ds.isel(sample=0)
-    print(f"status: {case.status.item()}")
+    status = str(case.status.item())
+    if status.startswith(_INVALID):  # one impossible case: bad input, nothing to show
+        name = status.removeprefix(_INVALID).split(" ", 1)[0]
+        given = f"{name} = {samples[name][0]:g}: " if name in samples else ""
+        raise rq.ModelError(f"{given}{status}; nothing was solved")
+    if args.png:
+        rq.save_figure(rq.plot_clearance_history(ds, sample=0), args.png)
+    if args.json:
+        print(json.dumps(_case_record(case, args.png), indent=1, allow_nan=False))
+    else:
+        _print_case(case)
+        if args.png:
+            print(f"{args.png}: clearance LMRP-BOP against time")
+    return 0 if status == "ok" else 1
+
+
+#: The start of a status that says the sample could not exist (model/factors.py).
+_INVALID = "invalid input: "
+#: The outputs that make the verdict, shown first.
+_VERDICT = ("status", "collision", "safe", "failed_checks")
+
+
+def _verdict(case) -> dict[str, Any]:
+    """The verdict of one solved case: in words, and its parts."""
+    status = str(case.status.item())
+    collision = bool(case["collision"].item())
+    record: dict[str, Any] = {"status": status, "collision": collision}
+    if "safe" in case.variables:
+        record["safe"] = bool(case["safe"].item())
+        failed = str(case["failed_checks"].item())
+        record["failed_checks"] = [c for c in failed.replace(",", " ").split() if c]
+    if status != "ok":
+        words = "not solved"
+    elif "safe" in record:
+        words = "safe" if record["safe"] else "unsafe"
+    else:
+        words = "collision" if collision else "no collision"
+    return {"verdict": words, **record}
+
+
+def _plain(value: Any) -> Any:
+    """A number or an array of a dataset as JSON (NaN: null)."""
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _case_record(case, png: str | None) -> dict[str, Any]:
+    """``simulate --json``: the verdict, the factors and the outputs with their units."""
+    record: dict[str, Any] = _verdict(case)
+    record["collision_margin"] = float(case.attrs.get("collision_margin", 0.0))
+    record["factors"] = {
+        name: {
+            "value": _plain(case[name].item()),
+            "units": case[name].attrs.get("units", ""),
+            "long_name": case[name].attrs.get("long_name", ""),
+        }
+        for name in rq.FACTORS
+        if name in case.coords
+    }
+    record["outputs"] = {
+        name: {
+            "value": _plain(case[name].values.tolist()),
+            "units": case[name].attrs.get("units", ""),
+            "long_name": case[name].attrs.get("long_name", ""),
+        }
+        for name in rq.METRICS
+        if name in case.variables and name not in _VERDICT
+    }
+    if png:
+        record["figure"] = png
+    record["recoil_uq_version"] = rq.__version__
+    return record
+
+
+def _print_case(case) -> None:
+    """The text of ``simulate``: the verdict first, then the factors and the outputs."""
+    verdict = _verdict(case)
+    margin = float(case.attrs.get("collision_margin", 0.0))
+    clearance = (
+        f"min clearance {float(case['min_clearance'].item()):.6g} m; a collision is below "
+        f"{margin:g} m"
+    )
+    print(f"status: {verdict['status']}")
+    if "safe" in verdict:
+        failed = ", ".join(verdict["failed_checks"]) or "none"
+        print(f"verdict: {verdict['verdict']} (failed checks: {failed})")
+        print(f"collision: {'yes' if verdict['collision'] else 'no'} ({clearance})")
+    else:
+        print(f"verdict: {verdict['verdict']} ({clearance})")
+    print("factors:")
     for name in (name for name in rq.FACTORS if name in case.coords):
         print(f"  {name:24s} {case[name].item():12.6g} {case[name].attrs['units']}")
-    for name in (name for name in rq.METRICS if name in case.variables):
-        values = np.atleast_1d(case[name].values)
+    print("outputs:")
+    for name in (name for name in rq.METRICS if name in case.variables and name not in _VERDICT):
+        values = case[name].values.reshape(-1)
         if values.dtype == bool or values.dtype.kind in "UO":
             text, units = ", ".join(str(v) if v != "" else "-" for v in values), ""
         else:
             text = ", ".join(f"{v:.6g}" for v in values)
             units = case[name].attrs.get("units", "")
-        print(f"{name:26s} {text} {units}  ({case[name].attrs['long_name']})")
-    if args.png:
-        rq.save_figure(rq.plot_clearance_history(ds, sample=0), args.png)
-        print(f"{args.png}: clearance LMRP-BOP against time")
-    return 0 if case.status.item() == "ok" else 1
+        print(f"  {name:26s} {text} {units}  ({case[name].attrs['long_name']})")
 
 
 # --- run ------------------------------------------------------------------------------------
 
 
-def _add_run(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "run",
-        help="run (or resume) a study and analyse it",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        description="""\
+def _add_run(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.description = """\
 Run every model run of the study file STUDY.toml, then analyse the results.
 
 Writes into DIR:
@@ -289,8 +464,7 @@ holding chunks or results of a different study, design, solver options or recoil
 version is refused unless --fresh is given. Until then 'analyze' and 'report' on DIR say
 how far the run got. One run at a time: a second run on DIR is refused (DIR/.lock).
 
-Everything is checked before any work starts; bad input leaves DIR untouched.""",
-    )
+Everything is checked before any work starts; bad input leaves DIR untouched."""
     parser.add_argument("study", metavar="STUDY.toml", help="study file (see docs/studies.md)")
     parser.add_argument(
         "--out", metavar="DIR", required=True, help="output directory (created when missing)"
@@ -337,6 +511,12 @@ Everything is checked before any work starts; bad input leaves DIR untouched."""
         "file of a running dask scheduler; without it a local cluster of "
         "--n-jobs single-threaded worker processes is started for the run",
     )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="run a study above the work caps (10 million runs, 10 million steps per run, "
+        "10^12 sample-steps, 16 GiB; the study key [study] force = true does the same)",
+    )
     parser.set_defaults(handler=_run)
 
 
@@ -347,9 +527,10 @@ def _run(args: argparse.Namespace) -> int:
         n_jobs=args.n_jobs,
         chunk_size=args.chunk_size,
         fresh=args.fresh,
-        progress=not args.no_progress,
+        progress=not (args.no_progress or args.quiet),
         backend=args.backend,
         scheduler=args.scheduler,
+        force=args.force,
     )
     n = result.results.sizes["sample"]
     print(
@@ -376,17 +557,13 @@ def _print_analysis(result) -> None:
 # --- analyze --------------------------------------------------------------------------------
 
 
-def _add_analyze(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "analyze",
-        help="analyse the results of a finished run again",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        description=f"""\
+def _add_analyze(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.description = f"""\
 Analyse DIR/{rq.RESULTS_FILE} of a finished 'recoil-uq run' again and rewrite DIR/{rq.INDICES_FILE}
 (DIR/settings.nc for a settings study).
 The study (design and analysis options) is the one stored in DIR/{rq.RESULTS_FILE}; no model run
-is repeated.""",
-    )
+is repeated."""
     parser.add_argument("dir", metavar="DIR", help="output directory of 'recoil-uq run'")
     parser.set_defaults(handler=_analyze)
 
@@ -400,20 +577,16 @@ def _analyze(args: argparse.Namespace) -> int:
 # --- report ---------------------------------------------------------------------------------
 
 
-def _add_report(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "report",
-        help="write the HTML report of a finished run",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        description=f"""\
+def _add_report(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.description = f"""\
 Write DIR/report.html for the study stored in DIR ({rq.RESULTS_FILE} and {rq.INDICES_FILE} of
 'recoil-uq run'): one self-contained HTML file (figures embedded, no network resource) with
 the study's summary and provenance, its figures and sortable tables, and the failed runs.
 
 For a study holding the runs of Section 4.4 of Wang & Gao (2019) (studies/section_4_4.toml)
 the report also compares every published number and claim with ours, and the comparison is
-written on its own as DIR/reproduction.html.""",
-    )
+written on its own as DIR/reproduction.html."""
     parser.add_argument("dir", metavar="DIR", help="output directory of 'recoil-uq run'")
     parser.set_defaults(handler=_report)
 
@@ -432,12 +605,9 @@ def _report(args: argparse.Namespace) -> int:
 EXIT_DRIFT = 1
 
 
-def _add_nightly(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "nightly",
-        help="run the nightly studies, their reports and the drift check",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        description="""\
+def _add_nightly(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.description = """\
 Run every study of the nightly configuration into OUT/YYYY-MM-DD/<study>/ (results,
 analysis, report.html), append the night to OUT/history.json and rewrite OUT/index.html:
 the history of the nights, their key figures (base-case clearances, P(collision), the
@@ -445,8 +615,7 @@ sensitivity rankings) and the drift flags against the previous night.
 
 Exit code: 0 no drift, 1 drift (a key figure moved beyond its tolerance, a ranking changed,
 more runs failed, or a study did not finish), 2 bad input (configuration, study file,
-history file), before any study runs. See docs/nightly.md for scheduling.""",
-    )
+history file), before any study runs. See docs/nightly.md for scheduling."""
     parser.add_argument(
         "--config",
         metavar="FILE",
@@ -496,8 +665,14 @@ def _nightly(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------------------------
 
-#: One adder per command, in the order of ``recoil-uq --help``.
-_COMMANDS: tuple[Callable, ...] = (_add_simulate, _add_run, _add_analyze, _add_report, _add_nightly)
+#: Each command's name, one-line help and adder, in the order of ``recoil-uq --help``.
+_COMMANDS: tuple[tuple[str, str, Callable[[argparse.ArgumentParser], None]], ...] = (
+    ("simulate", "solve one disconnection case and print its verdict and metrics", _add_simulate),
+    ("run", "run (or resume) a study and analyse it", _add_run),
+    ("analyze", "analyse the results of a finished run again", _add_analyze),
+    ("report", "write the HTML report of a finished run", _add_report),
+    ("nightly", "run the nightly studies, their reports and the drift check", _add_nightly),
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -507,14 +682,54 @@ def build_parser() -> argparse.ArgumentParser:
         "after an emergency disconnection (Wang & Gao 2019 model).",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {rq.__version__}")
-    subparsers = parser.add_subparsers(title="commands", dest="command", metavar="COMMAND")
-    for add in _COMMANDS:
-        add(subparsers)
+    _add_verbosity(parser, None)
+    subparsers = parser.add_subparsers(
+        title="commands", dest="command", metavar="COMMAND", parser_class=_Command
+    )
+    for name, help_, add in _COMMANDS:
+        subparsers.add_parser(name, help=help_).adder = add
     return parser
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
     print(f"{PROG}: warning: {message}", file=sys.stderr if file is None else file)
+
+
+class _LineFormatter(logging.Formatter):
+    """``recoil-uq: warning: <message>``, like the warnings and the errors."""
+
+    def format(self, record: logging.LogRecord) -> str:
+        return f"{PROG}: {record.levelname.lower()}: {record.getMessage()}"
+
+
+@contextlib.contextmanager
+def _verbosity(quiet: bool, verbose: int) -> Iterator[None]:
+    """Inside the block, the ``recoil_uq`` loggers print on stderr from WARNING (ERROR with
+    ``quiet``, INFO with ``-v``, DEBUG with ``-vv``); ``quiet`` also silences the warnings."""
+    level = (
+        logging.ERROR
+        if quiet
+        else logging.DEBUG
+        if verbose >= 2
+        else logging.INFO
+        if verbose
+        else logging.WARNING
+    )
+    logger = logging.getLogger("recoil_uq")
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(_LineFormatter())
+    previous = logger.level
+    logger.addHandler(handler)
+    logger.setLevel(level)
+    try:
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            if quiet:
+                warnings.simplefilter("ignore")
+            yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(previous)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -530,8 +745,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
-    with warnings.catch_warnings():
-        warnings.showwarning = _show_warning
+    with _verbosity(bool(args.quiet), int(args.verbose or 0)):
         try:
             with _sigterm_as_interrupt():
                 return args.handler(args)
@@ -547,6 +761,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         except KeyboardInterrupt:
             print(f"{PROG}: interrupted; run the same command again to resume", file=sys.stderr)
             return EXIT_INTERRUPTED
+        except BrokenPipeError:  # the reader of stdout left (`recoil-uq simulate | head`)
+            with contextlib.suppress(OSError):
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":
