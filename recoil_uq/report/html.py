@@ -34,7 +34,8 @@ from recoil_uq.model.metrics import ANALYSABLE_METRICS, label_of
 from recoil_uq.model.options import OPTION_RULES, SEA_STATE_OPTIONS, stored_options
 from recoil_uq.model.params import stored_parameters
 from recoil_uq.report.figures.common import collision_margin
-from recoil_uq.report.page import environment
+from recoil_uq.report.lead import lead
+from recoil_uq.report.page import FigureImage, environment
 from recoil_uq.report.sections import (
     Reruns,
     base_case_figure,
@@ -205,6 +206,9 @@ def render_report(
         )
     provenance = _provenance(results, indices, out_dir)
     notes = [str(indices.attrs.get("notes", ""))] if indices.attrs.get("notes") else []
+    findings = summary_findings(kind, extra, indices, stored_design_settings(results.attrs))
+    opening = lead(presented.lead, results, indices, findings)
+    lead_figures = _lead_figures(figures, opening.figures)
     context = {
         "title": f"recoil_uq report: {provenance['study_name']}",
         "p": provenance,
@@ -220,7 +224,9 @@ def render_report(
         "tables": tables,
         "failed": failed_table(results),
         "notes": notes,
-        "findings": summary_findings(kind, extra, indices, stored_design_settings(results.attrs)),
+        "lead": opening.sentences,
+        "lead_figures": lead_figures,
+        "findings": [line for line in findings if line not in opening.sentences],
         "reproduction": repro,
         "reproduction_file": REPRODUCTION_FILE,
         "factor_summary": factor_summary(results),
@@ -245,6 +251,22 @@ def render_report(
         else None
     )
     return html, page
+
+
+def _lead_figures(figures: list, ids: tuple[str, ...]) -> list[FigureImage]:
+    """The figures that open the report: the first figure group (moved out of the Figures
+    section: the base case, or the kind's first figure), then a copy of each figure named
+    by ``ids`` (it also stays in its group)."""
+    if not figures:
+        return []
+    first = list(figures.pop(0)[1])
+    for _, items in figures:
+        for item in items:
+            if item.id in ids:
+                first.append(
+                    FigureImage(item.caption, item.data_uri, item.error, f"lead-{item.id}")
+                )
+    return first
 
 
 def _study_description(results: xr.Dataset) -> str:

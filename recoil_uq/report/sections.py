@@ -43,6 +43,7 @@ from recoil_uq.report.figures import (
     plot_sweep_extremes,
 )
 from recoil_uq.report.figures.common import factor_name, sentence, unit_text
+from recoil_uq.report.lead import KindLead, sweep_lead
 from recoil_uq.report.page import (
     MAX_TABLE_ROWS,
     Cell,
@@ -775,17 +776,22 @@ class KindReport:
         ``(extra, indices, design settings) -> sentences`` of the summary.
     base_case : bool
         The base-case figure opens the figures (the designs that hold the base run).
+    lead : callable or None
+        ``(results, indices) -> Lead``: the sentences that open the report and the ids of
+        the figures that follow them (:mod:`recoil_uq.report.lead`); None: the first
+        findings.
     """
 
     title: str
     section: Section | None = None
     findings: Findings = _skipped_findings
     base_case: bool = False
+    lead: KindLead | None = None
 
 
 #: How the report presents each design kind: one entry per kind.
 KIND_REPORTS: dict[str, KindReport] = {
-    "sweep": KindReport("one-at-a-time sweeps", sweep_section, base_case=True),
+    "sweep": KindReport("one-at-a-time sweeps", sweep_section, base_case=True, lead=sweep_lead),
     "grid": KindReport("full-factorial grid", grid_section, base_case=True),
     "morris": KindReport("Morris screening", morris_section),
     "sobol": KindReport("Sobol' variance-based sensitivity", sobol_section, _sobol_findings),
