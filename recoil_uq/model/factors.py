@@ -76,11 +76,13 @@ class Physical:
     ceiling: bool = True
 
     def text(self, unit: str, floor: float | None = None) -> str:
-        """The range as ``(0, 12000] m`` (``floor``: the value of a parameter floor)."""
+        """The range as ``(0, 12000] m`` (``floor``: the value of a parameter floor, else
+        its name)."""
         low = floor if self.low is None else self.low
+        low_text = "seawater_density" if low is None else f"{low:g}"
         unit = "" if unit == "1" else f" {unit}"
         return (
-            f"{'(' if self.low_open or low == -math.inf else '['}{low:g}, {self.high:g}"
+            f"{'(' if self.low_open or low == -math.inf else '['}{low_text}, {self.high:g}"
             f"{')' if self.high_open or self.high == math.inf else ']'}{unit}"
         )
 
@@ -754,16 +756,17 @@ def study_range_note(
 
     ``"water_depth 6000 m (1 of 3 samples) outside the study range [500, 3000] m; ..."``: per
     factor the value furthest outside. Impossible values (below the floor: flagged per sample)
-    and values above the ceiling (refused) are not counted.
+    and values above the ceiling (refused) are not counted, nor the samples of an impossible
+    combination.
     """
+    possible = physical_violations(factors, parameters) == ""  # the others are flagged
     parts = []
     for name, values in factors.items():
         factor = FACTORS.get(name)
         if factor is None:
             continue
         values = np.asarray(values, dtype=float)
-        floor = parameters.seawater_density if factor.physical.low is None else None
-        physical = ~factor.physical.below(values, floor) & ~factor.physical.above(values)
+        physical = possible & ~factor.physical.above(values)
         inside = (values >= factor.accepted) & (
             values <= factor.high if factor.high_inclusive else values < factor.high
         )
