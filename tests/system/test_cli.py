@@ -67,7 +67,7 @@ kind = "sweep"
 """
 
 #: Attributes that differ between two runs of the same study by design.
-_PER_RUN_ATTRS = ("created", "study_source")
+_PER_RUN_ATTRS = ("created", "history", "study_source")
 
 
 def _write(path: Path, text: str) -> Path:

@@ -41,7 +41,7 @@ REPO = Path(__file__).resolve().parents[2]
 STUDY = REPO / "tests" / "studies" / "sobol_chunks.toml"  # 64 runs in 16 chunks
 
 #: Attributes that differ between two runs of the same study by design.
-_PER_RUN_ATTRS = ("created", "study_source")
+_PER_RUN_ATTRS = ("created", "history", "study_source")
 
 
 def _assert_bitwise_equal(a: xr.Dataset, b: xr.Dataset, drop_attrs=_PER_RUN_ATTRS) -> None:

@@ -87,7 +87,7 @@ if __name__ == "__main__":
     pipeline.run_study(study, out, n_jobs=n_jobs, progress=False)
 """
 
-_PER_RUN_ATTRS = ("created", "study_source")
+_PER_RUN_ATTRS = ("created", "history", "study_source")
 
 
 def _env() -> dict[str, str]:
