@@ -10,6 +10,7 @@ from typing import Any
 
 from recoil_uq.errors import ModelError
 from recoil_uq.model.factors import check_factor_scope, factor_names
+from recoil_uq.model.guards import MAX_RUNS
 from recoil_uq.model.metrics import CHECKS
 from recoil_uq.study.analysis.uncertainty import wilson_interval
 from recoil_uq.study.checker import Checker
@@ -173,6 +174,13 @@ def _options(
         count = check.integer(
             uncertainty.get("phases", DEFAULT_PHASES), "design.uncertainty.phases", 1
         )
+        if count > MAX_RUNS:  # the phases are listed in the study: refused before that
+            raise check.fail(
+                "design.uncertainty.phases",
+                count,
+                f"at most {MAX_RUNS:,} equally spaced phases (one every "
+                f"{360.0 / MAX_RUNS:g} deg), the work cap of a whole design",
+            )
         phases = tuple(360.0 * j / count for j in range(count))
     options["phase_deg"] = phases
     return options
