@@ -421,3 +421,40 @@ def test_no_reproduction_page_for_other_studies(small):
     for name in ("morris_small", "sobol_small", "uncertainty_small"):
         assert not (small[name] / REPRODUCTION_FILE).exists()
         assert 'id="reproduction"' not in (small[name] / REPORT_FILE).read_text()
+
+
+# --- what the report says first (issue 20, defect 8) ------------------------------------
+
+
+def test_the_main_report_leads_with_findings_and_its_first_figures(section):
+    html = (section / REPORT_FILE).read_text(encoding="utf-8")
+    summary = html.index('<section id="summary">')
+    lead = re.search(r'<div class="lead" id="lead">(.*?)</div>', html, re.S)
+    assert lead and lead.start() < html.index('<div class="callout formulation"')
+    sentences = [unescape(s) for s in re.findall(r"<p>(.*?)</p>", lead.group(1))]
+    assert 2 <= len(sentences) <= 3 and all("nan" not in s for s in sentences), sentences
+    assert sentences[0].startswith("In the base case") and "clearance" in sentences[0]
+    assert "Of the 7 sweeps, the minimum clearance moves most with the" in sentences[1]
+    assert "runs collide" in sentences[-1] or "No run collides" in sentences[-1]
+    # the first figures follow the sentences, before the reproduction and its tables
+    first_image = html.index("<img ", summary)
+    details = html.index('<details id="reproduction-details">')
+    assert lead.end() < first_image < details
+    assert html.index('id="figure-base-case"') < details
+    assert html.index('id="figure-lead-sweep-') < details  # the sweep that moves it most
+    assert details < html.index('id="table-published-values"') < html.index("</details>", details)
+    headline = unescape(re.search(r'id="reproduction-headline">(.*?)</p>', html).group(1))
+    assert re.match(r"\d+ of 68 published numbers and \d+ of 28 qualitative claims", headline)
+    assert "published numbers reproduced" not in html  # no scorecard among the cards
+    # the page of its own keeps the tables open
+    page = (section / REPRODUCTION_FILE).read_text(encoding="utf-8")
+    assert 'id="table-published-values"' in page and "<details id=" not in page
+
+
+@pytest.mark.parametrize("name", SMALL)
+def test_every_report_leads_with_what_its_runs_did(small, name):
+    html = (small[name] / REPORT_FILE).read_text(encoding="utf-8")
+    lead = re.search(r'<div class="lead" id="lead">(.*?)</div>', html, re.S)
+    assert lead, name
+    text = unescape(lead.group(1))
+    assert re.search(r"collide|acceptance check|could not be solved", text), text
