@@ -767,9 +767,8 @@ def study_range_note(
             continue
         values = np.asarray(values, dtype=float)
         physical = possible & ~factor.physical.above(values)
-        inside = (values >= factor.accepted) & (
-            values <= factor.high if factor.high_inclusive else values < factor.high
-        )
+        # as a range bound: the excluded end too (phase 360 deg, the heave state of 0 deg)
+        inside = (values >= factor.accepted) & (values <= factor.high)
         outside = np.flatnonzero(physical & ~inside)
         if outside.size == 0:
             continue

@@ -27,6 +27,7 @@ from recoil_uq.model.factors import (
     resolve_samples,
 )
 from recoil_uq.model.physics.realisation import sea_state_violations
+from recoil_uq.study.pipeline import run_study
 
 ARS = {"formulation": "force_balance", "anti_recoil": True}
 
@@ -186,3 +187,23 @@ def test_the_phase_is_physical_at_any_angle(caplog):
     assert ds.status.values.tolist() == ["ok", "ok"]
     assert "phase_deg 720 deg (1 of 2 samples) outside the study range [0, 360) deg" in caplog.text
     assert ds.max_clearance.values[0] == pytest.approx(ds.max_clearance.values[1], abs=1e-9)
+
+
+def test_a_study_says_its_values_outside_the_study_range_once_not_per_chunk(tmp_path, caplog):
+    # a normal depth puts ~0.07 % of its runs outside [500, 3000] m (the file allows 0.1 %)
+    study = tmp_path / "tail.toml"
+    study.write_text(
+        '[study]\nname = "tail"\nseed = 3\nchunk_size = 1000\n[solver]\nduration = 0.1\n'
+        '[design]\nkind = "monte_carlo"\nn = 4000\n[factors]\n'
+        'water_depth = { distribution = "normal", mean = 1750, std = 370 }\n',
+        encoding="utf-8",
+    )
+    with caplog.at_level(logging.WARNING, logger="recoil_uq"):
+        result = run_study(study, tmp_path / "out", progress=False)
+    outside = result.results["water_depth"].values
+    count = int(((outside < 500) | (outside > 3000)).sum())
+    assert count > 0
+    (record,) = caplog.records
+    assert record.name == "recoil_uq.study"
+    assert "the design: water_depth" in record.getMessage()
+    assert f"({count} of 4000 samples) outside the study range [500, 3000] m" in record.getMessage()
