@@ -173,7 +173,8 @@ work caps (10 million steps: duration / time-step) is refused unless --force."""
             metavar=factor.unit.upper(),
             help=f"{factor.long_name} [{factor.unit}], "
             f"study range {factor.range_text()}, physical "
-            f"{factor.physical.text(factor.unit, 1025.0)}, base {factor.base():g}",
+            f"{factor.physical.text(factor.unit, rq.wang_gao_2019.seawater_density)}, "
+            f"base {factor.base():g}",
         )
     solver = parser.add_argument_group("solver options")
     solver.add_argument(
