@@ -431,7 +431,7 @@ def test_the_main_report_leads_with_findings_and_its_first_figures(section):
     summary = html.index('<section id="summary">')
     lead = re.search(r'<div class="lead" id="lead">(.*?)</div>', html, re.S)
     assert lead and lead.start() < html.index('<div class="callout formulation"')
-    sentences = [unescape(s) for s in re.findall(r"<p>(.*?)</p>", lead.group(1))]
+    sentences = [unescape(s) for s in re.findall(r'<p class="finding">(.*?)</p>', lead.group(1))]
     assert 2 <= len(sentences) <= 3 and all("nan" not in s for s in sentences), sentences
     assert sentences[0].startswith("In the base case") and "clearance" in sentences[0]
     assert "Of the 7 sweeps, the minimum clearance moves most with the" in sentences[1]
