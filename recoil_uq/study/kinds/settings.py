@@ -4,11 +4,13 @@ which settings pass every acceptance check and the recommended one per condition
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
 from recoil_uq.errors import ModelError
 from recoil_uq.model.factors import check_factor_scope, factor_names
+from recoil_uq.model.guards import MAX_RUNS
 from recoil_uq.model.metrics import CHECKS
 from recoil_uq.study.analysis.uncertainty import wilson_interval
 from recoil_uq.study.checker import Checker
@@ -172,6 +174,13 @@ def _options(
         count = check.integer(
             uncertainty.get("phases", DEFAULT_PHASES), "design.uncertainty.phases", 1
         )
+        if count > MAX_RUNS:  # the phases are listed in the study: refused before that
+            raise check.fail(
+                "design.uncertainty.phases",
+                count,
+                f"at most {MAX_RUNS:,} equally spaced phases (one every "
+                f"{360.0 / MAX_RUNS:g} deg), the work cap of a whole design",
+            )
         phases = tuple(360.0 * j / count for j in range(count))
     options["phase_deg"] = phases
     return options
@@ -244,6 +253,17 @@ def varied_factors(parts: DesignParts, seed: int | None) -> set[str]:
     return swept | set(uncertainty_grid(options, seed))
 
 
+def runs(study: Study, n: int | None) -> int:
+    """Conditions × settings × the uncertainty grid, counted without drawing it."""
+    options = study.design_options
+    cells = math.prod(
+        len(values) for part in ("conditions", "settings") for _, values in options[part]
+    )
+    if options.get("heave", "regular") == "irregular":
+        return cells * options["realisations"] * options["disconnect_instants"]
+    return cells * len(options["phase_deg"])
+
+
 KIND = DesignKind(
     name=SETTINGS_KIND,
     design_keys=DESIGN_KEYS,
@@ -257,4 +277,5 @@ KIND = DesignKind(
     analyse=settings_analysis,
     varied_factors=varied_factors,
     analysis_file=SETTINGS_FILE,
+    runs=runs,
 )
