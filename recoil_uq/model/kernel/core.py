@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from recoil_uq.model.kernel import layout as L
 from recoil_uq.model.kernel.physics import (
@@ -623,6 +623,7 @@ def time_events(o, p, ds, y, aux, t, duration):
         o[L.MODE_AT_WINDOW] = ds[D_MODE]
         if math.isnan(o[L.W_END_CLEARANCE]):  # no arrival before T_r: c(T_r)
             o[L.W_END_CLEARANCE] = y[2] + p[L.ELONGATION]
+            o[L.W_ENERGY] = y[6]
     return changed
 
 
@@ -822,6 +823,8 @@ def integrate_sample(
             o[L.W_END_CLEARANCE] = hermite_value(
                 ob[c], ob[c + 1], ob_new[c], ob_new[c + 1], h, (arrived - t) / h
             )
+            dense(r, (arrived - t) / h, ytmp)
+            o[L.W_ENERGY] = ytmp[6]
         t_stop = t + stop * h if kind != EV_NONE else t_end
         if t < end_mean_start <= t_stop:
             dense(r, (end_mean_start - t) / h, ytmp)
@@ -901,6 +904,28 @@ def integrate_batch(
 ):
     """Every sample of the batch, one after the other (each on its own steps)."""
     for i in range(P.shape[0]):
+        integrate_sample(
+            P[i],
+            O[i],
+            S[i],
+            output_step,
+            keep_series,
+            duration,
+            tolerance,
+            heave,
+            heave_start,
+            mud,
+            discharge,
+        )
+
+
+@njit(parallel=True, **OPTIONS)
+def integrate_batch_threads(
+    P, O, S, output_step, keep_series, duration, tolerance, heave, heave_start, mud, discharge
+):
+    """:func:`integrate_batch` with the samples shared among numba's threads (the same
+    numbers: each sample is integrated on its own)."""
+    for i in prange(P.shape[0]):
         integrate_sample(
             P[i],
             O[i],

@@ -17,8 +17,6 @@ import math
 from numba import njit
 
 from recoil_uq.model.kernel.layout import (
-    ACC_VOLUME,
-    ACTIVE_FRACTION,
     BORE_SHARE,
     DRAG,
     EXPONENT,

@@ -29,8 +29,6 @@ from recoil_uq.model.kernel.layout import (
     MUD_FRONTAL,
     MUD_LENGTH,
     MUD_VELOCITY,
-    N_HEAVE,
-    N_MUD,
 )
 from recoil_uq.model.physics.mud import LAMINAR_LIMIT
 
