@@ -126,7 +126,6 @@ def to_dataset(
             coords["spring"] = ("spring", [1, 2], {"long_name": "riser spring (1 top, 2 bottom)"})
         for name, values in series.items():
             dims, units, long_name, _ = SERIES[name]
-            values = np.moveaxis(values, -2, 0)  # sample first: (n, [block,] time)
             arr = np.full((n,) + values.shape[1:], np.nan)
             arr[valid[keep]] = values[keep]
             data[name] = (dims, arr, {"units": units, "long_name": long_name})

@@ -1,10 +1,9 @@
-"""The equations of the recoil model for one batch: constants per sample and the forcing.
+"""The equations of the recoil model for one batch: the constants of every sample.
 
-:class:`Batch` assembles, from the factors of the valid samples, everything the time loop
-needs: masses, the tensioner at its setting, the modes of ``(K, M)``, the initial state (the
-paper's Eq. 18, or the connected quasi-static state of the force balance, E5), drag, mud
-columns and the heave generator. :class:`Forcing` is the modal forcing ``g = Φᵀ f(t, u, u̇)``
-of everything that is not the linear spring chain (model-spec §5; model-spec-engineering E4).
+:class:`Batch` assembles, from the factors of the valid samples, everything the compiled
+kernel (:mod:`recoil_uq.model.kernel`) needs: masses, the tensioner at its setting, the
+modes of ``(K, M)`` (for the natural periods), the initial state (the paper's Eq. 18, or the
+connected quasi-static state of the force balance, E5), drag, mud columns and the heave.
 """
 
 from __future__ import annotations
@@ -14,16 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from recoil_uq.model.heave import build_heave
-from recoil_uq.model.integrator import sum3, to_modal, to_physical
 from recoil_uq.model.options import ResolvedOptions, dynamic_tension_limit_of
 from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.physics.anti_recoil import (
-    closure,
-    delivered_force,
     valve_coefficient,
-    valve_force,
 )
-from recoil_uq.model.physics.hydrodynamics import block_drag_coefficient, drag_force
+from recoil_uq.model.physics.hydrodynamics import block_drag_coefficient
 from recoil_uq.model.physics.mud import MudColumn
 from recoil_uq.model.physics.riser import inertia_masses, riser_properties, stiffness_matrix
 from recoil_uq.model.physics.tension import (
@@ -37,8 +32,6 @@ from recoil_uq.model.physics.tension import (
     weights,
 )
 from recoil_uq.model.physics.tensioner import (
-    continued_gas_law,
-    dat_force,
     dat_stiffness,
     linear_dat_stiffness,
 )
@@ -46,9 +39,6 @@ from recoil_uq.model.physics.tensioner import (
 __all__ = [
     "Batch",
     "FormulationConstants",
-    "Forcing",
-    "Tensioner",
-    "subset_batch",
     "normal_modes",
     "force_balance_constants",
 ]
@@ -275,27 +265,6 @@ def force_balance_constants(
     )
 
 
-def subset_batch(batch: Batch, index) -> Batch:
-    """The constants of the samples ``index`` only."""
-    fields = {
-        name: value[..., index]
-        for name, value in batch.__dict__.items()
-        if isinstance(value, np.ndarray) and name != "mud_index"
-    }
-    columns, mud_index = np.unique(batch.mud_index[index], return_inverse=True)
-    if columns.size == len(index):
-        columns, mud_index = batch.mud_index[index], np.arange(len(index))
-    fixed = {name: value[index] for name, value in batch.fixed.items()}
-    return Batch(
-        size=len(index),
-        mud=batch.mud.subset(columns),
-        mud_index=mud_index,
-        heave=batch.heave.subset(index),
-        fixed=fixed,
-        **fields,
-    )
-
-
 def normal_modes(stiffness: np.ndarray, masses: np.ndarray):
     """Natural frequencies (3, n) and mass-normalised mode shapes Φ (3, 3, n) of (K, M).
 
@@ -306,128 +275,3 @@ def normal_modes(stiffness: np.ndarray, masses: np.ndarray):
     eigenvalues, vectors = np.linalg.eigh(symmetric)  # ascending
     modes = vectors * scale[:, :, None]
     return np.sqrt(eigenvalues).T, np.ascontiguousarray(modes.transpose(1, 2, 0))
-
-
-class Tensioner:
-    """The force-balance tensioner at one stage: gas spring, valve and floor (E3, E6).
-
-    Attributes are per-sample arrays: ``rate`` ẋp, ``gas`` F_gas, ``stiffness`` −dF_gas/dxp,
-    ``raw`` F_gas + F_v (before the floor), ``delivered`` F_T, and for the valve
-    ``coefficient`` c_v(t), ``coefficient_rate`` ċ_v, ``unit_force``/``unit_slope`` F_v and
-    dF_v/dẋp per unit c_v.
-    """
-
-    def __init__(
-        self, batch: Batch, spring: GasSpring, parameters, both_ways: bool, t, u1, v1, x0, dx0
-    ):
-        xp = u1 - x0
-        self.rate = v1 - dx0
-        self.gas, self.stiffness = spring.force_and_stiffness(xp, parameters)
-        if batch.valve.any():
-            schedule, schedule_rate = closure(t, batch.valve_delay, batch.valve_ramp)
-            self.coefficient = batch.valve * schedule
-            self.coefficient_rate = batch.valve * schedule_rate
-            self.unit_force, self.unit_slope = valve_force(self.rate, 1.0, both_ways)
-            self.raw = self.gas + self.coefficient * self.unit_force
-        else:
-            self.coefficient = None
-            self.raw = self.gas
-        self.delivered = delivered_force(self.raw)
-
-    def rate_of_raw(self, acceleration_xp):
-        """d(F_gas + F_v)/dt from ẍp [N/s] (E11)."""
-        slope = -self.stiffness * self.rate
-        if self.coefficient is not None:
-            slope = (
-                slope
-                + self.coefficient_rate * self.unit_force
-                + self.coefficient * self.unit_slope * acceleration_xp
-            )
-        return slope
-
-    def stiffness_rate(self, batch: Batch):
-        """max(ω of the gas spring beyond the modal one, λ_v of the valve) [1/s] (E11)."""
-        floored = self.raw <= 0.0
-        excess = np.where(
-            floored, batch.top_stiffness, np.abs(self.stiffness - batch.top_stiffness)
-        )
-        rate = np.sqrt(excess / batch.masses[0])
-        if self.coefficient is not None:
-            valve = np.abs(self.coefficient * self.unit_slope) / batch.masses[0]
-            rate = np.maximum(rate, np.where(floored, 0.0, valve))
-        return rate
-
-
-class Forcing:
-    """Modal forcing g = Φᵀ f(t, u, u̇) of everything that is not the linear spring chain."""
-
-    def __init__(self, batch: Batch, parameters: RecoilParameters, options: ResolvedOptions):
-        self.batch = batch
-        self.parameters = parameters
-        modes = batch.modes
-        self.on_top = modes[0]  # Φᵀ e1, (3, n)
-        self.on_friction = options.mud_friction_sign / 3.0 * (modes[0] + modes[1] + modes[2])
-        self.on_frontal = options.frontal_force_sign * modes[2]
-        self.drag = options.drag
-        self.nonlinear = options.dat_model == "nonlinear"
-        self.force_balance = options.force_balance
-        self.both_ways = options.ars_direction == "both"
-        self.gravity = -to_modal(modes, batch.weights)  # −Φᵀ W
-        self.spring = batch.spring(self.nonlinear) if options.force_balance else None
-        self.preload = float(dat_force(0.0, parameters))
-        self.stiffness_ratio = np.zeros(batch.size)  # max rate of the explicit stiff terms [1/s]
-
-    def tensioner(self, t: float, q, p, x0, dx0) -> Tensioner:
-        """The force-balance tensioner in modal state (q, p) at time t."""
-        return Tensioner(
-            self.batch,
-            self.spring,
-            self.parameters,
-            self.both_ways,
-            t,
-            sum3(self.on_top, q),
-            sum3(self.on_top, p),
-            x0,
-            dx0,
-        )
-
-    def top_force(self, t: float, q, p, x0, dx0):
-        """Tensioner force on block 1 beyond the linear spring ``−Kt·u1`` of the chain [N].
-
-        Records how stiff the part of the tensioner left to the explicit stages is (see
-        :func:`~recoil_uq.model.solver._refine_stiff_samples`).
-        """
-        b = self.batch
-        if self.force_balance:
-            tensioner = self.tensioner(t, q, p, x0, dx0)
-            np.maximum(self.stiffness_ratio, tensioner.stiffness_rate(b), out=self.stiffness_ratio)
-            return tensioner.delivered + b.top_stiffness * sum3(self.on_top, q)
-        if not self.nonlinear:
-            return b.top_stiffness * x0  # F_top = −Kt (u1 − x0)
-        u1 = sum3(self.on_top, q)
-        xp = u1 - x0
-        # Beyond the stroke limits the gas law is continued by its tangent (E4.4).
-        force, stiffness = continued_gas_law(
-            xp,
-            b.stroke_low,
-            b.stroke_high,
-            self.parameters.tensioner_count,
-            self.parameters.rod_end_pressure,
-            self.parameters,
-        )
-        excess = np.abs(b.dat_factor * stiffness - b.top_stiffness)
-        np.maximum(self.stiffness_ratio, np.sqrt(excess / b.masses[0]), out=self.stiffness_ratio)
-        return b.dat_factor * (force - self.preload) + b.top_stiffness * u1
-
-    def __call__(self, t: float, q, p, friction, frontal, x0, dx0):
-        g = (
-            self.on_top * self.top_force(t, q, p, x0, dx0)
-            + self.on_friction * friction
-            + self.on_frontal * frontal
-        )
-        if self.force_balance:
-            g += self.gravity
-        if self.drag:
-            velocity = to_physical(self.batch.modes, p)
-            g += to_modal(self.batch.modes, drag_force(velocity, self.batch.drag_coefficient))
-        return g

@@ -52,6 +52,7 @@ __all__ = [
     "DEFAULT_DURATION",
     "DEFAULT_IRREGULAR_DURATION",
     "DEFAULT_TIME_STEP",
+    "DEFAULT_TOLERANCE",
     "MAX_DURATION",
     "MAX_COLLISION_MARGIN",
     "FORCE_BALANCE_OPTIONS",
@@ -66,8 +67,12 @@ __all__ = [
 DEFAULT_DURATION = 30.0
 #: The same for ``heave="irregular"`` [s] (seastate-spec §5: 7.5 peak periods at Tp 12 s).
 DEFAULT_IRREGULAR_DURATION = 90.0
-#: Step used when ``time_step=None`` [s]; meets 1 mm / 0.02 s over the ranges of model-spec §7
-#: with a margin of 3 or more (see ``tests/model/test_solver_reference.py``, docs/model.md).
+#: Tolerance of the per-sample step control (relative and absolute, in SI units: m, m/s):
+#: lengths within 1e-4 m, times within 1e-4 s, forces within 0.1 kN of the references at it
+#: (tests/model/test_kernel_reference.py, docs/model.md).
+DEFAULT_TOLERANCE = 1e-7
+MIN_TOLERANCE, MAX_TOLERANCE = 1e-12, 1e-3
+#: Spacing of the time series when ``time_step=None`` [s] (no result depends on it).
 DEFAULT_TIME_STEP = 0.05
 #: Longest simulated duration accepted [s], and the largest |collision_margin| [m].
 MAX_DURATION = 3600.0
@@ -325,8 +330,17 @@ OPTION_RULES: dict[str, OptionRule] = {
         0.0,
         MAX_DURATION,
         low_open=True,
-        help="integration step (rounded down to divide the duration)",
+        help="spacing of the time series (rounded down to divide the duration); the "
+        "integration takes its own steps, see tolerance",
         fallback=DEFAULT_TIME_STEP,
+    ),
+    "tolerance": OptionRule(
+        "number",
+        "",
+        MIN_TOLERANCE,
+        MAX_TOLERANCE,
+        help="tolerance of each sample's step control (relative and absolute, SI units)",
+        default=DEFAULT_TOLERANCE,
     ),
     "dat_model": OptionRule(
         "choice",
@@ -532,6 +546,7 @@ class SolverOptions:
 
     duration: float | None = _default("duration")
     time_step: float | None = _default("time_step")
+    tolerance: float = _default("tolerance")
     dat_model: str = _default("dat_model")
     drag: bool = _default("drag")
     mud_friction: str = _default("mud_friction")
@@ -645,6 +660,7 @@ class ResolvedOptions:
 
     duration: float
     time_step: float
+    tolerance: float
     dat_model: str
     drag: bool
     mud_friction: str

@@ -360,48 +360,52 @@ def test_connected_initial_state_at_the_heave_phase(phase, law, xp0, release):
     assert kr * (u[1] - u[2]) == pytest.approx(force - 2 * line / 3, rel=1e-9)  # T2
 
 
-def test_undamped_linear_force_balance_against_the_exact_modal_solution():
-    # E10.4.3: paper basis (the floor stays inactive), no drag or mud, with heave.
-    for phase in (0.0, 90.0, 215.0, 300.0):
-        d = recoil_uq.simulate(
-            base(phase_deg=phase),
-            duration=20.0,
-            keep_time_series=True,
-            tension_basis="wang_gao_2019",
-            **FB,
-            **QUIET,
-        ).isel(sample=0)
-        r = riser_properties(3000.0, P.riser_outer_diameter, P.riser_inner_diameter, P)
-        m = np.ravel(
-            inertia_masses(
-                r, 3000.0, P.riser_outer_diameter, P.riser_inner_diameter, 1400.0, P, "dry"
-            )
-        )
-        kt = float(d.tensioner_stiffness)
-        k = stiffness_matrix(kt, float(r.spring_stiffness))
-        line = float(r.line_mass) * P.gravity
-        weights = np.array([line / 3, line / 3, line / 3 + P.lmrp_mass * P.gravity])
-        f0 = np.array([float(d.top_tension), 0.0, 0.0]) - weights
-        u_eq = np.linalg.solve(k, f0)
-        values, vectors = np.linalg.eigh(k / np.sqrt(np.outer(m, m)))
-        phi = vectors / np.sqrt(m)[:, None]  # Φᵀ M Φ = I
-        wk = np.sqrt(values)
-        a, omega, ph = P.heave_amplitude, P.heave_frequency, math.radians(phase)
-        t = d.time.values
-        force = phi[0] * kt * a / (wk**2 - omega**2)  # particular amplitude per mode
-        q_p = force[:, None] * np.sin(omega * t + ph)
-        dq_p0 = force * omega * math.cos(ph)
-        u0 = d.block_displacement.values[:, 0]
-        v0 = d.block_velocity.values[:, 0]
-        q0 = phi.T @ (m * (u0 - u_eq)) - q_p[:, 0]
-        dq0 = phi.T @ (m * v0) - dq_p0
-        q = (
-            q0[:, None] * np.cos(wk[:, None] * t)
-            + (dq0 / wk)[:, None] * np.sin(wk[:, None] * t)
-            + q_p
-        )
-        u3 = u_eq[2] + phi[2] @ q
-        np.testing.assert_allclose(d.clearance.values, u3 - u0[2], atol=1e-8, rtol=0)
+def _modal_error(phase, tolerance):
+    """Largest clearance error [m] of the kernel against the exact modal solution (E10.4.3)."""
+    d = recoil_uq.simulate(
+        base(phase_deg=phase),
+        duration=20.0,
+        tolerance=tolerance,
+        keep_time_series=True,
+        tension_basis="wang_gao_2019",
+        **FB,
+        **QUIET,
+    ).isel(sample=0)
+    r = riser_properties(3000.0, P.riser_outer_diameter, P.riser_inner_diameter, P)
+    m = np.ravel(
+        inertia_masses(r, 3000.0, P.riser_outer_diameter, P.riser_inner_diameter, 1400.0, P, "dry")
+    )
+    kt = float(d.tensioner_stiffness)
+    k = stiffness_matrix(kt, float(r.spring_stiffness))
+    line = float(r.line_mass) * P.gravity
+    weights = np.array([line / 3, line / 3, line / 3 + P.lmrp_mass * P.gravity])
+    f0 = np.array([float(d.top_tension), 0.0, 0.0]) - weights
+    u_eq = np.linalg.solve(k, f0)
+    values, vectors = np.linalg.eigh(k / np.sqrt(np.outer(m, m)))
+    phi = vectors / np.sqrt(m)[:, None]  # Φᵀ M Φ = I
+    wk = np.sqrt(values)
+    a, omega, ph = P.heave_amplitude, P.heave_frequency, math.radians(phase)
+    t = d.time.values
+    force = phi[0] * kt * a / (wk**2 - omega**2)  # particular amplitude per mode
+    q_p = force[:, None] * np.sin(omega * t + ph)
+    dq_p0 = force * omega * math.cos(ph)
+    u0 = d.block_displacement.values[:, 0]
+    v0 = d.block_velocity.values[:, 0]
+    q0 = phi.T @ (m * (u0 - u_eq)) - q_p[:, 0]
+    dq0 = phi.T @ (m * v0) - dq_p0
+    q = q0[:, None] * np.cos(wk[:, None] * t) + (dq0 / wk)[:, None] * np.sin(wk[:, None] * t) + q_p
+    u3 = u_eq[2] + phi[2] @ q
+    return float(np.max(np.abs(d.clearance.values - (u3 - u0[2]))))
+
+
+@pytest.mark.parametrize("phase", [0.0, 90.0, 215.0, 300.0])
+def test_undamped_linear_force_balance_against_the_exact_modal_solution(phase):
+    # E10.4.3: paper basis (the floor stays inactive), no drag or mud, with heave. The error
+    # is the step control's: far below 1 mm at the default tolerance, and proportional to the
+    # tolerance (measured 1.3-2.7e-6 m at 1e-7, 100x less per 100x smaller tolerance).
+    errors = [_modal_error(phase, tolerance) for tolerance in (1e-7, 1e-9, 1e-11)]
+    assert errors[0] < 1e-5
+    assert errors[1] < errors[0] / 50 and errors[2] < errors[1] / 50
 
 
 def test_rigid_riser_one_degree_of_freedom_limit():

@@ -1,39 +1,62 @@
 """The compiled time integration of the recoil model (numba), and its Python face.
 
-:func:`integrate` takes a batch (:class:`recoil_uq.model.equations.Batch`) and returns the
-per-sample outputs and time series; the kernel itself is :mod:`.core` (per-sample adaptive
-Dormand–Prince 5(4), monitors on the dense output), its forcing tables :mod:`.tables`, the
-column layout of its arrays :mod:`.layout`.
+:func:`integrate` hands a batch (:class:`recoil_uq.model.equations.Batch`) to the kernel
+and returns its per-sample outputs and time series. The kernel is :mod:`.core` (per-sample
+adaptive Dormand–Prince 5(4) with events and monitors), its right-hand side :mod:`.physics`,
+its forcing tables :mod:`.tables`, the column layout of its arrays :mod:`.layout`.
+
+The kernel is compiled once per machine (numba, ``cache=True``: the machine code is kept
+beside the sources, or in numba's user cache where that is read-only) and loaded from there
+by every later process; :func:`warm_up` compiles or loads it up front, with a message while
+a compilation runs.
 """
 
 from __future__ import annotations
 
+import logging
+import time
+from pathlib import Path
+
+import numba
 import numpy as np
 
 from recoil_uq.model.kernel import layout as L
-from recoil_uq.model.kernel.core import integrate_batch
+from recoil_uq.model.kernel.core import integrate_batch, integrate_batch_threads
 from recoil_uq.model.kernel.tables import (
     HEAVE_STEP,
+    MAX_DISCHARGE_TIME,
     MUD_STEP,
     heave_tables,
     mud_table_inputs,
     mud_tables,
 )
+from recoil_uq.model.physics.tensioner import dat_force
 
-__all__ = ["integrate", "DEFAULT_TOLERANCE"]
+__all__ = ["integrate", "warm_up", "is_compiled", "SPRING_DEPTHS"]
 
-#: Tolerance of the per-sample step control (relative and absolute, SI units).
-DEFAULT_TOLERANCE = 1e-8
+log = logging.getLogger(__name__)
+
+#: Depths of the two riser springs as fractions of L (E7.2).
+SPRING_DEPTHS = (1.0 / 3.0, 2.0 / 3.0)
+
+_STATUS_TEXT = {
+    L.STATUS_STEP_CAP: "unresolved: the step control needed more steps than its cap; the "
+    "sample is too stiff for the kernel",
+    L.STATUS_STEP_UNDERFLOW: "unresolved: the step control needed a step below its smallest "
+    "(the sample is too stiff to integrate)",
+    L.STATUS_NON_FINITE: "numerical failure: the state became infinite (the sample is beyond "
+    "what the model can integrate)",
+}
 
 
 def _parameters(batch, parameters, options) -> np.ndarray:
-    """The per-sample constant rows P of the batch (layout.P columns)."""
+    """The per-sample constant rows P of the batch (:mod:`.layout`, P columns)."""
     n = batch.size
     P = np.zeros((n, L.N_P))
     p = parameters
     fb = options.force_balance
     P[:, L.FORCE_BALANCE] = float(fb)
-    P[:, L.NONLINEAR] = float(options.nonlinear_dat)
+    P[:, L.NONLINEAR] = float(options.dat_model == "nonlinear")
     P[:, L.M1], P[:, L.M2], P[:, L.M3] = batch.masses
     P[:, L.KR] = batch.riser_stiffness
     P[:, L.K_LINEAR] = batch.top_stiffness
@@ -44,8 +67,6 @@ def _parameters(batch, parameters, options) -> np.ndarray:
         P[:, L.GAS_UNITS] = p.tensioner_units
         P[:, L.GAS_PRESSURE] = batch.precharge
     else:
-        from recoil_uq.model.physics.tensioner import dat_force
-
         P[:, L.G0] = float(dat_force(0.0, p))
         P[:, L.GAS_UNITS] = p.tensioner_count
         P[:, L.GAS_PRESSURE] = p.rod_end_pressure
@@ -57,34 +78,35 @@ def _parameters(batch, parameters, options) -> np.ndarray:
     P[:, L.EXPONENT] = p.polytropic_exponent
     P[:, L.STROKE_LOW] = batch.stroke_low
     P[:, L.STROKE_HIGH] = batch.stroke_high
+    P[:, L.LIMIT_DOWN] = batch.stroke_low
+    P[:, L.LIMIT_UP] = batch.stroke_high
     P[:, L.W1], P[:, L.W2], P[:, L.W3] = batch.weights
     P[:, L.DRAG] = batch.drag_coefficient
-    P[:, L.FRICTION_SIGN] = options.friction_sign
-    P[:, L.FRONTAL_SIGN] = options.frontal_sign
+    P[:, L.FRICTION_SIGN] = options.mud_friction_sign
+    P[:, L.FRONTAL_SIGN] = options.frontal_force_sign
     P[:, L.VALVE] = batch.valve
     P[:, L.VALVE_DELAY] = batch.valve_delay
     P[:, L.VALVE_RAMP] = batch.valve_ramp
-    P[:, L.VALVE_BOTH] = float(options.both_ways)
+    P[:, L.VALVE_BOTH] = float(options.ars_direction == "both")
     heave = batch.heave
-    if hasattr(heave, "realisation"):
+    if _irregular(heave):
         P[:, L.HEAVE_ROW] = np.arange(n)
+        P[:, L.END_PERIOD] = np.nan
     else:
         P[:, L.HEAVE_ROW] = -1.0
         P[:, L.HEAVE_AMPLITUDE] = heave.amplitude
         P[:, L.HEAVE_FREQUENCY] = heave.frequency
         P[:, L.HEAVE_PHASE] = heave.phase
+        P[:, L.END_PERIOD] = 2.0 * np.pi / heave.frequency
     P[:, L.MUD_ROW] = batch.mud_index
     P[:, L.BORE_SHARE] = batch.bore_share
     P[:, L.U1 : L.U3 + 1] = batch.initial_displacement.T
     P[:, L.V1 : L.V3 + 1] = batch.initial_velocity.T
     P[:, L.ELONGATION] = batch.elongation
-    P[:, L.LIMIT_DOWN] = batch.stroke_low
-    P[:, L.LIMIT_UP] = batch.stroke_high
-    P[:, L.T_START] = 0.0
-    P[:, L.ACTIVE_FRACTION] = 1.0
     units = p.tensioner_units if fb else p.tensioner_count
     P[:, L.UNITS] = units
     P[:, L.ACTIVE_UNITS] = units
+    P[:, L.ACTIVE_FRACTION] = 1.0
     P[:, L.TRIGGER] = L.TRIGGER_EDS
     P[:, L.END_STATE] = L.END_NONE
     P[:, L.RECOIL_WINDOW] = options.duration
@@ -92,31 +114,205 @@ def _parameters(batch, parameters, options) -> np.ndarray:
     P[:, L.LOCK_HIGH] = np.inf
     P[:, L.LMRP_MASS] = batch.masses[2] - batch.masses[1]
     P[:, L.LMRP_WEIGHT] = p.lmrp_mass * p.gravity
-    P[:, L.END_PERIOD] = np.nan if hasattr(heave, "realisation") else 2 * np.pi / heave.frequency
     return P
 
 
-def integrate(batch, parameters, options, tolerance: float = DEFAULT_TOLERANCE):
-    """Integrate every sample of ``batch``; returns (O, series, discharge, grid step)."""
-    duration = options.duration
-    P = _parameters(batch, parameters, options)
-    mud_nodes = int(np.ceil(duration / MUD_STEP - 1e-9)) + 2
+def _irregular(heave) -> bool:
+    return hasattr(heave, "realisation")
+
+
+def _tables(batch, duration: float):
+    """The mud table of every column and the heave table of every irregular sample."""
     inputs = mud_table_inputs(batch.mud)
-    mud = np.empty((inputs[0].shape[0], mud_nodes, L.N_MUD))
-    discharge = np.empty(inputs[0].shape[0])
-    mud_tables(*inputs, mud_nodes, mud, discharge)
+    columns = inputs[0].shape[0]
+    mud = np.empty((columns, int(np.ceil(duration / MUD_STEP - 1e-9)) + 3, L.N_MUD))
+    discharge = np.empty(columns)
+    mud_tables(*inputs, mud.shape[1], mud, discharge)
     heave = batch.heave
-    if hasattr(heave, "realisation"):
-        nodes = int(np.ceil(duration / HEAVE_STEP - 1e-9)) + 2
+    if _irregular(heave):
+        nodes = int(np.ceil(duration / HEAVE_STEP - 1e-9)) + 3
         table = np.empty((batch.size, nodes, L.N_HEAVE))
         heave_tables(heave.frequency, heave.amplitude, heave.phase, 0.0, nodes, table)
     else:
         table = np.zeros((1, 2, L.N_HEAVE))
+    return mud, discharge, table
+
+
+def integrate(batch, parameters, options, threads: int = 1):
+    """Integrate every sample of ``batch`` (one sample at a time, each on its own steps).
+
+    Returns the per-sample outputs (the names of :data:`~recoil_uq.model.metrics.METRICS`,
+    and ``status``) and the time series (name -> array, sample first) when
+    ``options.keep_time_series``.
+    """
+    mud, discharge, heave = _tables(batch, options.duration)
+    P = _parameters(batch, parameters, options)
     keep = bool(options.keep_time_series)
-    steps = options.steps
-    O = np.empty((batch.size, L.N_O))
-    S = np.empty((batch.size, L.N_S, steps + 1) if keep else (batch.size, L.N_S, 1))
-    integrate_batch(
-        P, O, S, options.time_step, keep, duration, tolerance, table, 0.0, mud, discharge
+    results = np.empty((batch.size, L.N_O))
+    series = np.empty((batch.size, L.N_S, options.steps + 1 if keep else 1))
+    arguments = (
+        P,
+        results,
+        series,
+        float(options.time_step),
+        keep,
+        float(options.duration),
+        float(options.tolerance),
+        heave,
+        0.0,
+        mud,
+        discharge,
     )
-    return O, S, discharge
+    warm_up()
+    if threads > 1:
+        previous = numba.get_num_threads()
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        try:
+            integrate_batch_threads(*arguments)
+        finally:
+            numba.set_num_threads(previous)
+    else:
+        integrate_batch(*arguments)
+    outputs = _outputs(results, batch, discharge, options)
+    return outputs, (_series(series, batch) if keep else {})
+
+
+def _outputs(o, batch, discharge, options) -> dict:
+    """The kernel's result columns under the names of METRICS."""
+
+    def col(name):
+        return o[:, getattr(L, name)].copy()
+
+    arrival, slope = col("TIME_ARRIVAL"), col("ARRIVAL_SLOPE")
+    fall, recontact = col("TIME_FALL"), col("TIME_RECONTACT")
+    out = {
+        "max_clearance": col("MAX_CLEARANCE"),
+        "time_of_max_clearance": col("TIME_MAX_CLEARANCE"),
+        "min_clearance": col("MIN_CLEARANCE"),
+        "time_of_min_clearance": col("TIME_MIN_CLEARANCE"),
+        "final_clearance": col("FINAL_CLEARANCE"),
+        "max_piston_displacement": np.maximum(col("MAX_XP"), -col("MIN_XP")),
+        "max_lmrp_velocity": np.maximum(col("MAX_V3"), -col("MIN_V3")),
+        "max_heave": np.maximum(col("MAX_X0"), -col("MIN_X0")),
+        "highest_piston_displacement": col("MAX_XP"),
+        "time_of_highest_piston_displacement": col("TIME_MAX_XP"),
+        "lowest_piston_displacement": col("MIN_XP"),
+        "time_of_lowest_piston_displacement": col("TIME_MIN_XP"),
+        "initial_piston_displacement": batch.initial_piston,
+        "max_lmrp_up_velocity": col("MAX_V3"),
+        "time_of_max_lmrp_up_velocity": col("TIME_MAX_V3"),
+        "time_of_first_fall": fall,
+        "time_of_recontact": recontact,
+        # at the start of the fall the LMRP is at rest: no impact speed (E8)
+        "recontact_speed": np.where(recontact == fall, 0.0, -col("RECONTACT_SLOPE")),
+        "time_of_stroke_out": arrival,
+        "stroke_out_speed": np.abs(slope),
+        "static_elongation": batch.elongation,
+        "discharge_time": discharge[batch.mud_index],
+        "tensioner_stiffness": batch.top_stiffness,
+        "natural_period": (2.0 * np.pi / batch.frequencies).T,
+        "status": _status(o[:, L.STATUS], discharge[batch.mud_index]),
+    }
+    if options.force_balance:
+        t1, t2 = col("MIN_T1"), col("MIN_T2")
+        lower = t2 < t1
+        out.update(
+            {
+                "max_tensioner_force": col("MAX_FORCE"),
+                "time_of_max_tensioner_force": col("TIME_MAX_FORCE"),
+                "min_tensioner_force": col("MIN_DEMAND"),
+                "time_of_min_tensioner_force": col("TIME_MIN_DEMAND"),
+                "min_effective_tension": np.where(lower, t2, t1),
+                "time_of_min_effective_tension": np.where(
+                    lower, col("TIME_MIN_T2"), col("TIME_MIN_T1")
+                ),
+                "depth_of_min_effective_tension": batch.water_depth
+                * np.where(lower, SPRING_DEPTHS[1], SPRING_DEPTHS[0]),
+                "ars_coefficient": batch.valve,
+                "ars_energy": col("ENERGY"),
+            }
+        )
+        out.update(batch.fixed)
+    return out
+
+
+def _status(codes, discharge) -> np.ndarray:
+    status = np.full(codes.size, "ok", dtype=object)
+    status[np.isnan(discharge)] = f"mud column not empty after {MAX_DISCHARGE_TIME:g} s"
+    for code, text in _STATUS_TEXT.items():
+        status[codes == code] = text
+    return status
+
+
+def _series(s, batch) -> dict:
+    """The time series under the names of :data:`recoil_uq.model.dataset.SERIES`."""
+    return {
+        "clearance": s[:, L.S_CLEARANCE],
+        "piston_displacement": s[:, L.S_XP],
+        "mud_length": s[:, L.S_MUD_LENGTH],
+        "mud_velocity": s[:, L.S_MUD_VELOCITY],
+        "wall_friction": s[:, L.S_WALL_FRICTION],
+        "block_displacement": s[:, L.S_U1 : L.S_U3 + 1],
+        "block_velocity": s[:, L.S_V1 : L.S_V3 + 1],
+        "tensioner_force": s[:, L.S_FORCE],
+        "effective_tension": s[:, L.S_T1 : L.S_T2 + 1],
+        "heave": s[:, L.S_HEAVE],
+    }
+
+
+def is_compiled() -> bool:
+    """Whether the kernel's machine code is in this process or in the cache on disk."""
+    if integrate_batch.signatures:
+        return True
+    try:  # numba's on-disk cache index of the function (private, so guarded)
+        return Path(integrate_batch._cache._cache_file._index_path).is_file()
+    except AttributeError:
+        return True
+
+
+def warm_up() -> None:
+    """Compile the kernel (or load it from the cache) before the first batch.
+
+    A compilation takes about a minute, once per machine; a message says so while it runs.
+    Called by :func:`integrate` and, before they start workers, by the study runner and the
+    test suite, so that parallel workers load the cached code instead of compiling it each.
+    """
+    if integrate_batch.signatures:
+        return
+    compiling = not is_compiled()
+    if compiling:
+        log.warning("compiling the solver kernel (numba; once per machine, about a minute)...")
+    start = time.perf_counter()
+    _tiny_batch()
+    if compiling:
+        log.warning("solver kernel compiled in %.0f s", time.perf_counter() - start)
+
+
+def _tiny_batch() -> None:
+    """Call every compiled function once with the argument types of a real batch."""
+    consts = np.array([[100.0, 1.0, 1.0, 1.0, 1.0]])
+    per_column = np.ones((1, 3, 2))
+    mud = np.zeros((1, 4, L.N_MUD))
+    discharge = np.zeros(1)
+    mud_tables(
+        consts, per_column, per_column.copy(), np.ones(3), per_column.copy(), 4, mud, discharge
+    )
+    components = np.ones((1, 1))
+    heave = np.zeros((1, 2, L.N_HEAVE))
+    heave_tables(components, components.copy(), components.copy(), 0.0, 2, heave)
+    P = np.zeros((1, L.N_P))
+    P[0, [L.M1, L.M2, L.M3, L.UNITS, L.ACTIVE_UNITS, L.VALVE_RAMP]] = 1.0
+    P[0, L.HEAVE_ROW] = -1.0
+    integrate_batch(
+        P,
+        np.empty((1, L.N_O)),
+        np.empty((1, L.N_S, 1)),
+        1.0,
+        False,
+        1e-3,
+        1e-3,
+        heave,
+        0.0,
+        mud,
+        discharge,
+    )

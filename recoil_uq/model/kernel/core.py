@@ -601,6 +601,14 @@ def time_events(o, p, ds, y, aux, t, duration):
         if ds[D_MODE] == L.MODE_CLAMPED:
             ds[D_MODE] = L.MODE_FREE
         changed = True
+        xp = y[0] - aux[AX_X0]       # already at or beyond a stroke limit: arrival at 0 (E4.4)
+        if xp >= p[L.LIMIT_UP] or xp <= p[L.LIMIT_DOWN]:
+            up = xp >= p[L.LIMIT_UP]
+            o[L.TIME_ARRIVAL] = 0.0
+            o[L.ARRIVAL_UP] = 1.0 if up else 0.0
+            o[L.ARRIVAL_SLOPE] = aux[AX_V1] - aux[AX_DX0]
+            if up:
+                o[L.TIME_TOP_ARRIVAL] = 0.0
         if (
             p[L.TRIGGER] == L.TRIGGER_STROKE
             and math.isnan(ds[D_CLOSURE])
@@ -899,43 +907,19 @@ def _finish(o, p, y, t, duration, end_mean_low, steps, rejected):
 
 
 @njit(**OPTIONS)
-def integrate_batch(
-    P, O, S, output_step, keep_series, duration, tolerance, heave, heave_start, mud, discharge
-):
-    """Every sample of the batch, one after the other (each on its own steps)."""
-    for i in range(P.shape[0]):
-        integrate_sample(
-            P[i],
-            O[i],
-            S[i],
-            output_step,
-            keep_series,
-            duration,
-            tolerance,
-            heave,
-            heave_start,
-            mud,
-            discharge,
-        )
+def integrate_batch(params, results, series, *run):
+    """Every sample of the batch, one after the other (each on its own steps).
+
+    ``run``: the output step, keep_series, duration, tolerance, the heave table and its
+    start time, the mud table and the discharge times (:func:`integrate_sample`).
+    """
+    for i in range(params.shape[0]):
+        integrate_sample(params[i], results[i], series[i], *run)
 
 
 @njit(parallel=True, **OPTIONS)
-def integrate_batch_threads(
-    P, O, S, output_step, keep_series, duration, tolerance, heave, heave_start, mud, discharge
-):
+def integrate_batch_threads(params, results, series, *run):
     """:func:`integrate_batch` with the samples shared among numba's threads (the same
     numbers: each sample is integrated on its own)."""
-    for i in prange(P.shape[0]):
-        integrate_sample(
-            P[i],
-            O[i],
-            S[i],
-            output_step,
-            keep_series,
-            duration,
-            tolerance,
-            heave,
-            heave_start,
-            mud,
-            discharge,
-        )
+    for i in prange(params.shape[0]):
+        integrate_sample(params[i], results[i], series[i], *run)

@@ -385,7 +385,8 @@ def heave_at(table, row, start, t):
 
 
 def mud_table_inputs(column) -> tuple:
-    """The arrays :func:`mud_tables` takes, from a :class:`~recoil_uq.model.physics.mud.MudColumn`."""
+    """The arrays :func:`mud_tables` takes, from a
+    :class:`~recoil_uq.model.physics.mud.MudColumn`."""
     consts = np.stack(
         [
             column.length,
