@@ -534,9 +534,14 @@ def test_linear_law_trajectory_does_not_depend_on_the_stroke_limits():
     ],
 )
 def test_outcomes_do_not_depend_on_the_step(options, samples):
-    # E4.4, E8, E10.4: stroke-out time within 0.05 s and identical flags at two steps.
-    coarse = recoil_uq.simulate(base(**samples), time_step=0.05, **options).isel(sample=0)
-    fine = recoil_uq.simulate(base(**samples), time_step=0.025, **options).isel(sample=0)
+    # E4.4, E8, E10.4: stroke-out time within 0.05 s and identical flags at two tolerances
+    # of the step control; the output grid changes nothing at all.
+    coarse = recoil_uq.simulate(base(**samples), **options).isel(sample=0)
+    fine = recoil_uq.simulate(base(**samples), tolerance=1e-9, **options).isel(sample=0)
+    grid = recoil_uq.simulate(base(**samples), time_step=0.02, **options).isel(sample=0)
+    for name in coarse.data_vars:
+        numeric = coarse[name].dtype.kind == "f"
+        assert np.array_equal(coarse[name].values, grid[name].values, equal_nan=numeric), name
     assert coarse.stroke_out.item() == fine.stroke_out.item()
     if coarse.stroke_out.item():
         assert float(coarse.time_of_stroke_out) == pytest.approx(

@@ -27,7 +27,7 @@ from recoil_uq.model.solver import simulate
 
 FIELDS = dataclasses.fields(SolverOptions)
 #: Keywords of simulate that are not options: the parameter set and explicit components.
-NOT_OPTIONS = ("parameters", "heave_components")
+NOT_OPTIONS = ("parameters", "heave_components", "threads")
 
 
 def test_solver_options_fields_are_the_rules_in_their_order():

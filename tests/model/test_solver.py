@@ -6,6 +6,7 @@ Comparisons with the independent solve_ivp reference and the exact modal solutio
 
 import numpy as np
 import pytest
+import reference_model as rm
 
 import recoil_uq
 from recoil_uq.model.params import ParameterError
@@ -34,15 +35,19 @@ def mechanical_energy(ds, sample=0):
     return kinetic + potential, r
 
 
-def test_energy_is_conserved_without_heave_drag_and_mud():
+@pytest.mark.parametrize("tolerance, drift", [(1e-7, 2e-5), (1e-9, 2e-7), (1e-11, 2e-9)])
+def test_energy_is_conserved_without_heave_drag_and_mud(tolerance, drift):
+    # The step control's error, proportional to its tolerance (measured 9.8e-6, 1.0e-7 and
+    # 1.0e-9 of the initial energy).
     ds = recoil_uq.simulate(
         {"heave_amplitude": [0.0], "water_depth": [1200.0]},
         drag=False,
         keep_time_series=True,
+        tolerance=tolerance,
         **NO_MUD,
     )
     energy, _ = mechanical_energy(ds)
-    assert np.ptp(energy) / energy[0] < 1e-12
+    assert np.ptp(energy) / energy[0] < drift
 
 
 def test_energy_lost_equals_the_work_of_drag():
@@ -61,34 +66,39 @@ def test_energy_lost_equals_the_work_of_drag():
 
 
 @pytest.mark.parametrize(
-    "options, steps, lowest",
-    [
-        # Smooth forcing (heave only): the fourth order of the ETDRK4 stages (measured 3.99,
-        # 4.01, 4.12).
-        (dict(drag=False, **NO_MUD), [0.16, 0.08, 0.04, 0.02], 3.3),
-        # Drag u̇·|u̇| is only once continuously differentiable where a block turns, so single
-        # halvings are irregular (measured 3.77, 4.62, 2.32, 4.07) around a fourth-order mean.
-        (dict(drag=True, **NO_MUD), [0.08, 0.04, 0.02, 0.01, 0.005], 2.0),
-    ],
+    "options",
+    [dict(drag=False, **NO_MUD), dict(drag=True, **NO_MUD)],
+    ids=["heave", "heave and drag"],
 )
-def test_convergence_order_from_step_halvings(options, steps, lowest):
+def test_the_error_falls_with_the_tolerance(options):
+    # The per-sample step control keeps the global error proportional to its tolerance:
+    # log10 of the error falls by about one per decade of tolerance (measured 0.91, 0.97,
+    # 0.99 without drag; 0.90, 1.15, 0.95 with it, whose u̇·|u̇| is only C¹ where a block
+    # turns), against a solution at 1e-12.
     samples = {"phase_deg": [40.0], "heave_frequency": [np.pi / 4], "water_depth": [2200.0]}
+    tolerances = [1e-5, 1e-6, 1e-7, 1e-8]
     finals = [
-        recoil_uq.simulate(samples, time_step=h, **options).final_clearance.item() for h in steps
+        recoil_uq.simulate(samples, tolerance=tol, **options).final_clearance.item()
+        for tol in tolerances
     ]
-    exact = recoil_uq.simulate(samples, time_step=0.000625, **options).final_clearance.item()
+    exact = recoil_uq.simulate(samples, tolerance=1e-12, **options).final_clearance.item()
     errors = np.abs(np.array(finals) - exact)
-    rates = np.log2(errors[:-1] / errors[1:])
-    assert np.all(rates > lowest), rates
-    assert 3.5 < rates.mean() < 5.3, rates
+    slopes = np.log10(errors[:-1] / errors[1:])
+    assert np.all(slopes > 0.6), slopes
+    assert 0.8 < slopes.mean() < 1.3, slopes
+    assert errors[0] < 1e-3  # a millimetre at 1e-5 already
 
 
-def test_mud_switch_error_at_the_default_step_is_far_below_a_millimetre():
-    # With the laminar/turbulent jump the error is first order locally; measured size:
+def test_mud_forcing_error_is_far_below_a_millimetre():
+    # The mud forcing is tabulated on a 0.05 s grid and read between its nodes by a cubic that
+    # smears the jump of the wall friction at the laminar/turbulent switch; against the
+    # reference, which locates the jump exactly, the clearance stays within 0.5 mm (measured
+    # 0.31 and 0.37 mm, linear in the grid step; 2e-6 m with the mud forces off).
     ds = recoil_uq.simulate({"phase_deg": [0.0, 120.0]})
-    fine = recoil_uq.simulate({"phase_deg": [0.0, 120.0]}, time_step=0.00125)
-    for name in ("max_clearance", "min_clearance", "final_clearance"):
-        np.testing.assert_allclose(ds[name], fine[name], atol=2e-4)
+    for i, phase in enumerate((0.0, 120.0)):
+        ref = rm.reference_solve(None, phase_deg=phase, compute_discharge_time=False)
+        for name in ("max_clearance", "min_clearance", "final_clearance"):
+            assert float(ds[name][i]) == pytest.approx(ref[name], abs=5e-4), (name, phase)
 
 
 #: The seven factors of model-spec §7.

@@ -13,6 +13,7 @@ a compilation runs.
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import time
 from pathlib import Path
@@ -35,6 +36,11 @@ from recoil_uq.model.physics.tensioner import dat_force
 __all__ = ["integrate", "warm_up", "is_compiled", "SPRING_DEPTHS"]
 
 log = logging.getLogger(__name__)
+
+#: The modules of compiled code. numba keys a cached function by its own file only, so a
+#: change in a function it calls from another of these files would leave it stale:
+#: :func:`_drop_stale_cache` clears the cache when any of them changed.
+_SOURCES = ("layout.py", "tables.py", "physics.py", "core.py")
 
 #: Depths of the two riser springs as fractions of L (E7.2).
 SPRING_DEPTHS = (1.0 / 3.0, 2.0 / 3.0)
@@ -258,6 +264,31 @@ def _series(s, batch) -> dict:
         "effective_tension": s[:, L.S_T1 : L.S_T2 + 1],
         "heave": s[:, L.S_HEAVE],
     }
+
+
+def _drop_stale_cache() -> None:
+    """Remove the kernel's cached machine code if any kernel source changed since it was
+    compiled (a digest of the sources is kept beside the cache)."""
+    here = Path(__file__).parent
+    digest = hashlib.sha1(b"".join((here / name).read_bytes() for name in _SOURCES)).hexdigest()
+    try:  # numba's cache directory of these modules (private, so guarded)
+        cache = Path(integrate_batch._cache._cache_path)
+    except AttributeError:
+        return
+    stamp = cache / "recoil_uq_kernel_sources.sha1"
+    try:
+        if stamp.is_file() and stamp.read_text() == digest:
+            return
+        for module in _SOURCES:
+            for path in cache.glob(f"{Path(module).stem}.*.nb[ic]"):
+                path.unlink(missing_ok=True)
+        cache.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:  # a read-only cache: numba then compiles in memory, nothing is stale
+        return
+
+
+_drop_stale_cache()
 
 
 def is_compiled() -> bool:
