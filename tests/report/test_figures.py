@@ -8,6 +8,7 @@ figure is written to PNG and checked not to be blank; axis labels must carry the
 """
 
 import io
+import json
 import subprocess
 import sys
 from html import unescape
@@ -260,10 +261,15 @@ def test_rerun_refuses_other_solver_options(run_dir):
 
 def test_rerun_keeps_the_stored_time_step(run_dir):
     results, _ = run_dir("sweep_small")
-    older = results.assign_attrs(time_step=results.attrs["time_step"] / 2)  # another default
-    with pytest.raises(ValueError, match="differs from the stored results"):
-        curves.rerun(older, [1])  # the stored step is the one used
+    # the spacing of the series changes no result, and the stored one is the one used
+    finer = results.assign_attrs(time_step=results.attrs["time_step"] / 2)
+    assert curves.rerun(finer, [1]).attrs["time_step"] == finer.attrs["time_step"]
     assert curves.rerun(results, [1]).attrs["time_step"] == results.attrs["time_step"]
+    # results solved with other options than the stored ones are refused
+    options = json.loads(results.attrs.get("solver_options") or "{}")
+    other = results.assign_attrs(solver_options=json.dumps({**options, "tolerance": 1e-4}))
+    with pytest.raises(ValueError, match="differs from the stored results"):
+        curves.rerun(other, [1])
 
 
 def test_sweep_clearance_family(run_dir, tmp_path):

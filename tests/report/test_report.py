@@ -29,7 +29,7 @@ from recoil_uq.report.reproduction import evaluate_claims
 from recoil_uq.report.sections import KIND_REPORTS
 from recoil_uq.study import store
 from recoil_uq.study.kinds import KINDS
-from recoil_uq.study.pipeline import run_study
+from recoil_uq.study.pipeline import analyze_dir, run_study
 
 REPO = Path(__file__).resolve().parents[2]
 SMALL = (
@@ -41,15 +41,13 @@ SMALL = (
     "sweep_failed",
 )
 
-#: A study with a failed run (not in tests/studies/, whose studies all run cleanly).
+#: A study with a failed run (not in tests/studies/, whose studies all run cleanly). The
+#: kernel solves every case the factor ranges allow, so the failure is planted afterwards as
+#: the solver reports one (:func:`_fail_first_run`).
 SWEEP_FAILED = """\
-# A sweep with one run that cannot be solved: the anti-recoil valve's 1.5 in orifice is too
-# stiff for a 0.5 s step even refined 32x (lambda_v*h > 0.6, model-spec-engineering E11), so
-# that run is "unresolved". (The nonlinear DAT's "gas volume emptied" failure used here
-# before is now the stroke-out outcome of E4.4, status "ok".)
 [study]
 name = "sweep_failed"
-description = "Test: an orifice sweep whose 1.5 in run is unresolved at a 0.5 s step"
+description = "Test: an orifice sweep whose first run is marked failed after the run"
 outputs = ["max_clearance", "min_clearance"]
 chunk_size = 3
 
@@ -66,6 +64,25 @@ kind = "sweep"
 name = "orifice"
 ars_orifice_diameter = [0.0381, 0.0762, 0.1524]
 """
+FAILED_STATUS = (
+    "unresolved: the step control needed more steps than its cap; the sample is too stiff "
+    "for the kernel"
+)
+
+
+def _fail_first_run(out: Path) -> None:
+    """Mark run 0 of a finished study failed (status, NaN outputs), then analyse again."""
+    path = out / "results.nc"
+    results = store.load_dataset(path).load()
+    status = results["status"].values.astype(object)
+    status[0] = FAILED_STATUS
+    results["status"] = ("sample", status.astype(str), results["status"].attrs)
+    for var in results.data_vars.values():
+        if var.dims[:1] == ("sample",) and var.dtype.kind == "f":
+            var.values[0] = np.nan
+    store.save_dataset(results, path)
+    analyze_dir(out)
+
 
 # model-spec §8, transcribed again here (independently of recoil_uq/report/paper.py).
 SPEC_FIG9 = {
@@ -154,6 +171,8 @@ def small(tmp_path_factory) -> dict[str, Path]:
             study = out.parent / "sweep_failed.toml"
             study.write_text(SWEEP_FAILED)
         run_study(study, out, progress=False)
+        if name == "sweep_failed":
+            _fail_first_run(out)
         write_report(out)
         dirs[name] = out
     return dirs
@@ -281,7 +300,7 @@ def test_failed_runs_are_listed(small):
     results = store.load_dataset(small["sweep_failed"] / "results.nc")
     status = [str(s) for s in results["status"].values]
     failed = [s for s in status if s != "ok"]
-    assert len(failed) == 1 and failed[0].startswith("unresolved: the tensioner")
+    assert failed == [FAILED_STATUS]
     assert 'id="table-failed"' in html and failed[0] in html
     assert 'id="table-failed"' not in (small["grid_small"] / REPORT_FILE).read_text()
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from recoil_uq.model.kernel import layout as L
+import recoil_uq.model.kernel.layout as L
 from recoil_uq.model.kernel.core import integrate_batch, integrate_batch_threads
 from recoil_uq.model.kernel.tables import (
     HEAVE_STEP,

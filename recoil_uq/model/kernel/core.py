@@ -35,7 +35,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from recoil_uq.model.kernel import layout as L
+import recoil_uq.model.kernel.layout as L
 from recoil_uq.model.kernel.physics import (
     AX_ACTIVE,
     AX_CV,
@@ -601,7 +601,7 @@ def time_events(o, p, ds, y, aux, t, duration):
         if ds[D_MODE] == L.MODE_CLAMPED:
             ds[D_MODE] = L.MODE_FREE
         changed = True
-        xp = y[0] - aux[AX_X0]       # already at or beyond a stroke limit: arrival at 0 (E4.4)
+        xp = y[0] - aux[AX_X0]  # already at or beyond a stroke limit: arrival at 0 (E4.4)
         if xp >= p[L.LIMIT_UP] or xp <= p[L.LIMIT_DOWN]:
             up = xp >= p[L.LIMIT_UP]
             o[L.TIME_ARRIVAL] = 0.0
