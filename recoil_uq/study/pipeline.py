@@ -41,6 +41,7 @@ from recoil_uq._version import __version__
 from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import FACTORS, study_range_note
 from recoil_uq.model.guards import within_study
+from recoil_uq.model.kernel import warm_up as warm_up_kernel
 from recoil_uq.model.solver import simulate
 from recoil_uq.study import runner, store
 from recoil_uq.study.analysis import delta_indices, regional_sensitivity
@@ -220,6 +221,8 @@ def run_study(
         store.ensure_text(study.text, out_dir / STUDY_FILE)
         if fresh:
             store.remove_files(info.path for info in chunks)
+        # compiled (or loaded from its cache) here, once, not in every worker at once
+        warm_up_kernel()
         evaluate = functools.partial(within_study, simulate, force=force, **options)
         run = functools.partial(
             runner.run_samples,
