@@ -393,9 +393,9 @@ def _evaluate(t, y, p, ds, heave, heave_start, mud, discharge, dy, aux, ob):
 
 
 @njit(**OPTIONS)
-def _exact(theta, signal, context):
-    """A signal at fraction θ of the current step, from the dense output (``track``)."""
-    r, t, h, p, ds, heave, heave_start, mud, discharge, ytmp, dytmp, auxtmp, obtmp = context
+def _exact(theta, signal, t, h, context):
+    """A signal at fraction θ of the current step [t, t + h], from the dense output."""
+    r, p, ds, heave, heave_start, mud, discharge, ytmp, dytmp, auxtmp, obtmp = context
     dense(r, theta, ytmp)
     _evaluate(t + theta * h, ytmp, p, ds, heave, heave_start, mud, discharge, dytmp, auxtmp, obtmp)
     return obtmp[2 * signal]
@@ -436,31 +436,38 @@ def _reach(a, b, j, h):
 
 
 @njit(**OPTIONS)
-def track(o, p, a, b, t, h, stop, duration, context):
+def track(o, p, a, b, t, h, stop, duration, context, work):
     """Update every monitor over the part [t, t + stop·h] of the accepted step [t, t + h].
 
     An extremum inside the step takes its value from the dense output (:func:`_exact`, with
-    ``context``), its time from the cubic.
+    ``context``), its time from the cubic. ``work``: scratch of shape (4, N_OB).
     """
+    spread = 4.0 / 27.0 * h
+    for i in range(N_OB):  # the reach of each signal's cubic over the whole step
+        j = 2 * i
+        margin = spread * (abs(a[j + 1]) + abs(b[j + 1]))
+        work[0, i] = min(a[j], b[j]) - margin
+        work[1, i] = max(a[j], b[j]) + margin
+    for w in range(6):  # the part of the step inside each window, as fractions of it
+        start, end = window_bounds(w, o, p, duration)
+        work[2, w] = math.nan if math.isnan(start) else (0.0 if start <= t else (start - t) / h)
+        work[3, w] = stop if end >= t + stop * h else (end - t) / h
     for tracker in TRACKERS:
         signal, sense, window, column = tracker
-        start, end = window_bounds(window, o, p, duration)
-        if math.isnan(start):
+        record = o[column]
+        if not math.isnan(record) and (
+            work[1, signal] <= record if sense > 0 else work[0, signal] >= record
+        ):
             continue
-        lo = 0.0 if start <= t else (start - t) / h
-        hi = stop if end >= t + stop * h else (end - t) / h
-        if hi < lo or lo > stop:
+        lo, hi = work[2, window], work[3, window]
+        if not (lo <= hi and lo <= stop):
             continue
         j = 2 * signal
-        lowest, highest = _reach(a, b, j, h)
-        record = o[column]
-        if not math.isnan(record) and (highest <= record if sense > 0 else lowest >= record):
-            continue
         value, s = hermite_extreme(a[j], a[j + 1], b[j], b[j + 1], h, lo, hi, sense)
         if not math.isnan(record) and (value <= record if sense > 0 else value >= record):
             continue
         if 0.0 < s < 1.0:
-            value = _exact(s, signal, context)
+            value = _exact(s, signal, t, h, context)
         if math.isnan(record) or (value > record if sense > 0 else value < record):
             o[column] = value
             o[column + 1] = t + s * h
@@ -751,6 +758,8 @@ def integrate_sample(
     ob_new = np.empty(2 * N_OB)
     obtmp = np.empty(2 * N_OB)
     ds = np.empty(N_D)
+    work = np.empty((4, N_OB))
+    context = (r, p, ds, heave, heave_start, mud, discharge, ytmp, dytmp, auxtmp, obtmp)
     _start(o, p, ds)
     for i in range(6):
         y[i] = p[L.U1 + i]
@@ -818,8 +827,7 @@ def integrate_sample(
             stop = s_event
         if t >= 0.0:
             fall_and_recontact(o, ob, ob_new, t, h, stop)
-        context = (r, t, h, p, ds, heave, heave_start, mud, discharge, ytmp, dytmp, auxtmp, obtmp)
-        track(o, p, ob, ob_new, t, h, stop, duration, context)
+        track(o, p, ob, ob_new, t, h, stop, duration, context, work)
         arrived = o[L.TIME_ARRIVAL]
         if (
             math.isnan(o[L.W_END_CLEARANCE])

@@ -121,7 +121,7 @@ def continued(xp, low, high, p, rod_pressure, rod_volume):
     return force - stiffness * (xp - edge), stiffness
 
 
-@njit(**OPTIONS)
+@njit(inline="always", **OPTIONS)
 def spring_force(xp, p):
     """Tensioner spring of all units F(xp) [N] and −dF/dxp [N/m] (E3.2, E4.4; model-spec §3).
 
@@ -156,7 +156,7 @@ def isolated_law(xp, p, ds):
     return force - stiffness * (xp - edge), stiffness
 
 
-@njit(**OPTIONS)
+@njit(inline="always", **OPTIONS)
 def free_spring(xp, p, ds):
     """Spring of all units in the FREE modes: the setting's law, or the isolated one (R3.3)."""
     if ds[D_MODE] != MODE_ISOLATED:
@@ -167,14 +167,14 @@ def free_spring(xp, p, ds):
     return ds[D_ISO_FORCE] + p[K_FACTOR] * (law - ds[D_ISO_LAW]), p[K_FACTOR] * stiffness
 
 
-@njit(**OPTIONS)
+@njit(inline="always", **OPTIONS)
 def closure(t, start, ramp):
     """Smoothstep schedule S((t − t_c)/t_r) and its rate (E6.2; physics.anti_recoil.closure)."""
     s = min(max((t - start) / ramp, 0.0), 1.0)
     return s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s) / ramp
 
 
-@njit(**OPTIONS)
+@njit(inline="always", **OPTIONS)
 def valve_coefficient(t, p, ds):
     """c_v(t) = φ·c_res·S((t − t_c)/t_r) and its rate (R3.2); 0 while t_c is unknown."""
     start = ds[D_CLOSURE]
@@ -185,7 +185,7 @@ def valve_coefficient(t, p, ds):
     return scale * fraction, scale * rate
 
 
-@njit(**OPTIONS)
+@njit(inline="always", **OPTIONS)
 def sin_cos_small(d):
     """sin d and cos d by their Taylor series (|d| ≤ 0.6: round-off level), else libm."""
     if abs(d) > 0.6:
@@ -239,7 +239,7 @@ def heave_state(t, p, heave, heave_start):
     return x0, dx0, -(w * w) * x0, -(w * w) * dx0
 
 
-@njit(**OPTIONS)
+@njit(inline="always", **OPTIONS)
 def heave_after(sin0, cos0, t, dt, p, heave, heave_start):
     """The heave at t + dt, given sin and cos of the regular heave's argument at t.
 

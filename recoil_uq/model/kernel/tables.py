@@ -247,7 +247,7 @@ def mud_at(table, k, discharge_time, t, field):
     return value, slope
 
 
-@njit(**_OPTIONS)
+@njit(inline="always", **_OPTIONS)
 def mud_forces(table, k, discharge_time, t):
     """The riser's mud forcing (Ff, Fend) [N] at t: :func:`mud_at` of both fields."""
     if t < 0.0 or t >= discharge_time:
