@@ -70,7 +70,7 @@ DEFAULT_IRREGULAR_DURATION = 90.0
 #: Tolerance of the per-sample step control (relative and absolute, in SI units: m, m/s):
 #: lengths within 1e-4 m, times within 1e-4 s, forces within 0.1 kN of the references at it
 #: (tests/model/test_kernel_reference.py, docs/model.md).
-DEFAULT_TOLERANCE = 1e-7
+DEFAULT_TOLERANCE = 3e-6
 MIN_TOLERANCE, MAX_TOLERANCE = 1e-12, 1e-3
 #: Spacing of the time series when ``time_step=None`` [s] (no result depends on it).
 DEFAULT_TIME_STEP = 0.05

@@ -38,7 +38,7 @@ def simulate(
     *,
     duration: float | None = None,
     time_step: float | None = None,
-    tolerance: float = 1e-7,
+    tolerance: float = 3e-6,
     dat_model: str = "linear",
     drag: bool = True,
     mud_friction: str = "printed",

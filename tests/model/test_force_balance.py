@@ -498,9 +498,11 @@ def test_ars_terminal_velocity_with_constant_tensioner_force():
 
 def test_vanishing_valve_recovers_the_case_without_it():
     # E10.4.7: a 10 m orifice differs from no ARS by ~4.5e-7 m, linear in c_v (c_v ∝ d^-4:
-    # a 1 m orifice, 1e4 times the coefficient, differs by ~4.5e-3 m).
-    no_valve = recoil_uq.simulate(base(), **FB)
-    wide = recoil_uq.simulate(base(ars_orifice_diameter=10.0), **ARS)
+    # a 1 m orifice, 1e4 times the coefficient, differs by ~4.5e-3 m). At a tight tolerance,
+    # so that the step control's error (the valve's schedule corners are step boundaries,
+    # which change the steps) stays below the difference.
+    no_valve = recoil_uq.simulate(base(), tolerance=1e-10, **FB)
+    wide = recoil_uq.simulate(base(ars_orifice_diameter=10.0), tolerance=1e-10, **ARS)
     assert abs(wide.max_clearance.item() - no_valve.max_clearance.item()) < 1e-6
     assert abs(wide.min_clearance.item() - no_valve.min_clearance.item()) < 1e-6
 

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+import reference_model as rm
 
 import recoil_uq
 import recoil_uq.model.kernel.layout as L
@@ -138,41 +139,55 @@ def test_right_hand_side_mirrors_the_force_laws(both):
 
 
 def test_mud_table_mirrors_mud_column():
-    # the tabulation's RK4 steps and node forces are MudColumn's (model-spec §4, E7.3)
+    # the node forces are MudColumn's at the node states, and the states follow the column's
+    # equation (model-spec §4, E7.3): against RK4 steps of 1 ms with MudColumn.rk4_step
     depth = np.array([1500.0, 3000.0])
     column = MudColumn.build(
         depth, P.riser_inner_diameter, P, "printed", mud_density=np.array([1400.0, 1800.0])
     )
-    nodes = 41
+    nodes = 81
     table = np.empty((2, nodes, L.N_MUD))
     discharge = np.empty(2)
     tables.mud_tables(*tables.mud_table_inputs(column), nodes, table, discharge)
-    lm, v = column.length.copy(), np.zeros(2)
+    lm, v = table[:, :, L.MUD_LENGTH], table[:, :, L.MUD_VELOCITY]
     for j in range(nodes):
-        _, friction, frontal = column.rates(lm, v)
-        contents = column.contents_excess_force(lm, v, [depth / 3.0, 2.0 * depth / 3.0])
-        np.testing.assert_allclose(table[:, j, L.MUD_LENGTH], lm, rtol=1e-13)
-        np.testing.assert_allclose(table[:, j, L.MUD_VELOCITY], v, rtol=1e-12, atol=1e-15)
+        _, friction, frontal = column.rates(lm[:, j], v[:, j])
+        contents = column.contents_excess_force(lm[:, j], v[:, j], [depth / 3.0, 2.0 * depth / 3.0])
         np.testing.assert_allclose(table[:, j, L.MUD_FRICTION], friction, rtol=1e-11)
         np.testing.assert_allclose(table[:, j, L.MUD_FRONTAL], frontal, rtol=1e-11)
-        np.testing.assert_allclose(table[:, j, L.MUD_CONTENTS_1], contents[0], rtol=1e-10)
-        np.testing.assert_allclose(table[:, j, L.MUD_CONTENTS_2], contents[1], rtol=1e-10)
-        lm, v, _, _ = column.rk4_step(lm, v, tables.MUD_STEP)
-    # the discharge time is the column's (1104.6 s for the base column, model-spec §5)
+        np.testing.assert_allclose(
+            table[:, j, L.MUD_CONTENTS_1], contents[0], rtol=1e-10, atol=1e-9
+        )
+        np.testing.assert_allclose(
+            table[:, j, L.MUD_CONTENTS_2], contents[1], rtol=1e-10, atol=1e-9
+        )
+    # the states against the reference's column, which locates the laminar/turbulent jumps
+    # (and the sliding on them) exactly: measured 1.2e-4 and 5.6e-4 m/s at most
+    for i, (water_depth, density) in enumerate(((1500.0, 1400.0), (3000.0, 1800.0))):
+        ref = rm.reference_solve(
+            P.replace(mud_density=density),
+            water_depth=water_depth,
+            duration=2.0,
+            compute_discharge_time=False,
+        )["solution"]
+        states = ref(np.arange(nodes) * tables.MUD_STEP)
+        np.testing.assert_allclose(lm[i], states[6], rtol=1e-7)
+        np.testing.assert_allclose(v[i], states[7], rtol=0, atol=1e-3)
+    # the discharge time is the column's (1104.629 s for the base column, model-spec §5)
     base = MudColumn.build(3000.0, P.riser_inner_diameter, P)
     one = np.empty(1)
     tables.mud_tables(*tables.mud_table_inputs(base), 3, np.empty((1, 3, L.N_MUD)), one)
-    assert one[0] == pytest.approx(1104.629, abs=0.05)
+    assert one[0] == pytest.approx(1104.629164, abs=0.01)
 
 
 def test_mud_table_reads_back_smoothly_between_nodes():
-    table = np.zeros((1, 50, L.N_MUD))
-    t = np.arange(50) * tables.MUD_STEP
+    table = np.zeros((1, 100, L.N_MUD))
+    t = np.arange(100) * tables.MUD_STEP
     table[0, :, L.MUD_FRICTION] = np.sin(t)
     between = np.linspace(0.1, 2.0, 40)
     values = np.array([tables.mud_at(table, 0, np.nan, x, L.MUD_FRICTION) for x in between])
-    np.testing.assert_allclose(values[:, 0], np.sin(between), atol=2e-6)  # O(h³) cubic
-    np.testing.assert_allclose(values[:, 1], np.cos(between), atol=2e-3)
+    np.testing.assert_allclose(values[:, 0], np.sin(between), atol=3e-7)  # O(h³) cubic
+    np.testing.assert_allclose(values[:, 1], np.cos(between), atol=5e-4)
     forces = np.array([tables.mud_forces(table, 0, np.nan, x) for x in between])
     np.testing.assert_allclose(forces[:, 0], values[:, 0], rtol=0, atol=1e-15)
     # nothing before the release, nothing after the discharge
@@ -208,14 +223,15 @@ def test_heave_table_mirrors_the_sum_of_components():
 
 
 def test_regular_heave_rotation_is_the_sine():
-    p = _row(HEAVE_AMPLITUDE=4.42, HEAVE_FREQUENCY=math.pi / 10, HEAVE_PHASE=0.7, HEAVE_ROW=-1.0)
-    arg = math.pi / 10 * 3.1 + 0.7
+    # the stages' angle addition with Taylor sin/cos of ω·dt against libm sin and cos
+    p = _row(HEAVE_ROW=0.0, HEAVE_TABLE=0.0)
+    components = np.array([[[4.42, math.pi / 10, 0.7], [1.3, 0.9, -2.0]]])
+    heave = (np.zeros((1, 2, 3)), 0.0, components, np.empty((2, 2)))
+    physics.heave_phases(3.1, p, heave)
     for dt in (0.0, 0.01, 0.25, 1.9):
-        x0, dx0, ddx0, jerk = physics.heave_after(
-            math.sin(arg), math.cos(arg), 3.1, dt, p, np.zeros((1, 2, 3)), 0.0
-        )
-        exact = physics.heave_state(3.1 + dt, p, np.zeros((1, 2, 3)), 0.0)
-        np.testing.assert_allclose([x0, dx0, ddx0, jerk], exact, rtol=1e-13, atol=1e-14)
+        rotated = physics.heave_after(3.1, dt, p, heave)
+        exact = physics.heave_state(3.1 + dt, p, heave)
+        np.testing.assert_allclose(rotated, exact, rtol=1e-13, atol=1e-13)
 
 
 def test_hermite_location_of_extremes_and_crossings():
@@ -236,28 +252,27 @@ def test_hermite_location_of_extremes_and_crossings():
     assert core.first_crossing(y0 + 5, m0, y1 + 5, m1, h, 0.0, 1.0, True) == -1.0
 
 
-def test_dense_output_is_fourth_order():
-    # one DOPRI5 step of a free oscillator: the dense output's error falls as h⁵
+def test_dense_output_is_seventh_order():
+    # one DOP853 step of a free oscillator: the dense output's error falls as h⁸
     errors = []
-    for h in (0.4, 0.2, 0.1):
-        p = _row(
-            M1=1.0, M2=1.0, M3=1.0, KR=0.0, K_LINEAR=1.0, HEAVE_ROW=-1.0, UNITS=1.0, MUD_ROW=0.0
-        )
+    for h in (0.8, 0.4, 0.2):
+        p = _row(M1=1.0, M2=1.0, M3=1.0, KR=0.0, K_LINEAR=1.0, UNITS=1.0)
         ds = np.zeros(physics.N_D)
         ds[physics.D_FRACTION] = ds[physics.D_UNITS] = 1.0
         ds[physics.D_CLOSURE] = np.nan
-        mud, discharge, heave = np.zeros((1, 4, L.N_MUD)), np.array([np.nan]), np.zeros((1, 2, 3))
+        mud, discharge = np.zeros((1, 4, L.N_MUD)), np.array([np.nan])
+        heave = (np.zeros((1, 2, 3)), 0.0, np.zeros((1, 1, 3)), np.empty((2, 1)))
         y = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
-        k, ytmp, ynew = np.empty((7, 8)), np.empty(8), np.empty(8)
+        k, ytmp, ynew = np.empty((core.N_EXTENDED, 8)), np.empty(8), np.empty(8)
         aux = np.empty(physics.N_AX)
         physics.rhs(0.0, y, 0.0, 0.0, 0.0, 0.0, p, ds, mud, discharge, k[0], aux)
-        core.dopri_step(0.0, y, h, p, ds, heave, 0.0, mud, discharge, 1e-8, k, ytmp, ynew, aux)
-        r, out = np.empty((5, 8)), np.empty(8)
-        core.dense_coefficients(y, ynew, k, h, r)
-        core.dense(r, 0.37, out)
+        core.rk_step(0.0, y, h, p, ds, heave, mud, discharge, 1e-8, k, ytmp, ynew, aux)
+        r, out = np.empty((core.N_DENSE, 8)), np.empty(8)
+        core.dense_coefficients(0.0, y, ynew, k, h, p, ds, heave, mud, discharge, ytmp, aux, r)
+        core.dense(r, y, 0.37, out)
         errors.append(abs(out[0] - math.cos(0.37 * h)))
     rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
-    assert np.all(rates > 4.5), rates
+    assert np.all(rates > 7.0), (rates, errors)
 
 
 def test_batch_threads_and_grid_change_no_number():

@@ -42,6 +42,9 @@ log = logging.getLogger(__name__)
 #: :func:`_drop_stale_cache` clears the cache when any of them changed.
 _SOURCES = ("layout.py", "tables.py", "physics.py", "core.py")
 
+#: Irregular heave of at most so many components is summed at every stage (exactly as the
+#: regular heave, its one-component case: seastate-spec V7); more are tabulated.
+DIRECT_COMPONENTS = 4
 #: Depths of the two riser springs as fractions of L (E7.2).
 SPRING_DEPTHS = (1.0 / 3.0, 2.0 / 3.0)
 
@@ -95,15 +98,9 @@ def _parameters(batch, parameters, options) -> np.ndarray:
     P[:, L.VALVE_RAMP] = batch.valve_ramp
     P[:, L.VALVE_BOTH] = float(options.ars_direction == "both")
     heave = batch.heave
-    if _irregular(heave):
-        P[:, L.HEAVE_ROW] = np.arange(n)
-        P[:, L.END_PERIOD] = np.nan
-    else:
-        P[:, L.HEAVE_ROW] = -1.0
-        P[:, L.HEAVE_AMPLITUDE] = heave.amplitude
-        P[:, L.HEAVE_FREQUENCY] = heave.frequency
-        P[:, L.HEAVE_PHASE] = heave.phase
-        P[:, L.END_PERIOD] = 2.0 * np.pi / heave.frequency
+    P[:, L.HEAVE_ROW] = np.arange(n)
+    P[:, L.HEAVE_TABLE] = float(_tabulated(heave))
+    P[:, L.END_PERIOD] = np.nan if _irregular(heave) else 2.0 * np.pi / heave.frequency
     P[:, L.MUD_ROW] = batch.mud_index
     P[:, L.BORE_SHARE] = batch.bore_share
     P[:, L.U1 : L.U3 + 1] = batch.initial_displacement.T
@@ -127,21 +124,36 @@ def _irregular(heave) -> bool:
     return hasattr(heave, "realisation")
 
 
+def _tabulated(heave) -> bool:
+    """Irregular heave of more than :data:`DIRECT_COMPONENTS` components is read from a
+    table; fewer (and the regular heave, one) are summed directly at every stage."""
+    return _irregular(heave) and heave.frequency.shape[1] > DIRECT_COMPONENTS
+
+
 def _tables(batch, duration: float):
-    """The mud table of every column and the heave table of every irregular sample."""
+    """The mud table of every column, and the heave of every sample: its components, or
+    for many components its table (start time 0)."""
     inputs = mud_table_inputs(batch.mud)
     columns = inputs[0].shape[0]
     mud = np.empty((columns, int(np.ceil(duration / MUD_STEP - 1e-9)) + 3, L.N_MUD))
     discharge = np.empty(columns)
     mud_tables(*inputs, mud.shape[1], mud, discharge)
     heave = batch.heave
-    if _irregular(heave):
+    table = np.zeros((1, 2, L.N_HEAVE))
+    if _tabulated(heave):
         nodes = int(np.ceil(duration / HEAVE_STEP - 1e-9)) + 3
         table = np.empty((batch.size, nodes, L.N_HEAVE))
         heave_tables(heave.frequency, heave.amplitude, heave.phase, 0.0, nodes, table)
+        components = np.zeros((1, 1, 3))
+    elif _irregular(heave):
+        components = np.ascontiguousarray(
+            np.stack([heave.amplitude, heave.frequency, heave.phase], axis=-1)
+        )
     else:
-        table = np.zeros((1, 2, L.N_HEAVE))
-    return mud, discharge, table
+        components = np.ascontiguousarray(
+            np.stack([heave.amplitude, heave.frequency, heave.phase], axis=-1)[:, None, :]
+        )
+    return mud, discharge, (table, 0.0, components)
 
 
 def integrate(batch, parameters, options, threads: int = 1):
@@ -165,7 +177,6 @@ def integrate(batch, parameters, options, threads: int = 1):
         float(options.duration),
         float(options.tolerance),
         heave,
-        0.0,
         mud,
         discharge,
     )
@@ -174,7 +185,7 @@ def integrate(batch, parameters, options, threads: int = 1):
         previous = numba.get_num_threads()
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
         try:
-            integrate_batch_threads(*arguments)
+            integrate_batch_threads(*arguments[:7], *heave, mud, discharge)
         finally:
             numba.set_num_threads(previous)
     else:
@@ -333,17 +344,6 @@ def _tiny_batch() -> None:
     heave_tables(components, components.copy(), components.copy(), 0.0, 2, heave)
     P = np.zeros((1, L.N_P))
     P[0, [L.M1, L.M2, L.M3, L.UNITS, L.ACTIVE_UNITS, L.VALVE_RAMP]] = 1.0
-    P[0, L.HEAVE_ROW] = -1.0
-    integrate_batch(
-        P,
-        np.empty((1, L.N_O)),
-        np.empty((1, L.N_S, 1)),
-        1.0,
-        False,
-        1e-3,
-        1e-3,
-        heave,
-        0.0,
-        mud,
-        discharge,
-    )
+    forcing = (heave, 0.0, np.zeros((1, 1, 3)))
+    results, series = np.empty((1, L.N_O)), np.empty((1, L.N_S, 1))
+    integrate_batch(P, results, series, 1.0, False, 1e-3, 1e-3, forcing, mud, discharge)

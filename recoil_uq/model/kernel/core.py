@@ -1,8 +1,10 @@
-"""The compiled time integration: per-sample adaptive Dormand–Prince 5(4) with events.
+"""The compiled time integration: per-sample adaptive Runge–Kutta (DOP853) with events.
 
 Each sample is integrated on its own, from its start (0, or the arming instant of a
 negative ARS delay, model-spec-rig R3.1) to the duration, with its own step-size control,
-its own tensioner mode and its own pending events:
+its own tensioner mode and its own pending events. The method is the Dormand–Prince
+8(5,3) pair DOP853 [1]_ with Hairer's error estimate, PI step control and 7th-order dense
+output [2]_ (its three extra stages computed only in the steps that need it):
 
 - **time events** (the release at t = 0 after a clamped pre-phase, the valve schedule's
   corners t_c and t_c + t_r, the end state at max(t_e, 0), the recoil window T_r, the mud
@@ -11,8 +13,8 @@ its own tensioner mode and its own pending events:
 - **state events** (the ARS trigger, the lock's engagement, its band edges and relocks,
   R3.4) are sign changes of an event function over an accepted step, located on the cubic
   Hermite through its values and rates at the step's ends by bisection, the state there
-  taken from the step's 4th-order dense output, the mode switched and the integration
-  restarted from that state;
+  taken from the step's dense output, the mode switched and the integration restarted from
+  that state;
 - **monitors** (extremes and crossings: stroke-limit arrival, first fall, re-contact) are
   located on the same Hermite cubics, each over its window (the whole run, the result window
   [0, t_w] of R4.1, ...); the value of an extremum inside a step is taken from the dense
@@ -22,10 +24,10 @@ Time series are read off the dense output at the output grid, so no result depen
 
 References
 ----------
-.. [1] J. R. Dormand, P. J. Prince, "A family of embedded Runge-Kutta formulae",
-   J. Comput. Appl. Math. 6 (1980) 19-26, doi:10.1016/0771-050X(80)90013-3
+.. [1] P. J. Prince, J. R. Dormand, "High order embedded Runge-Kutta formulae", J. Comput.
+   Appl. Math. 7 (1981) 67-75, doi:10.1016/0771-050X(81)90010-3
 .. [2] E. Hairer, S. P. Nørsett, G. Wanner, "Solving Ordinary Differential Equations I",
-   2nd ed., Springer (1993), Sec. II.4-II.6 (step control, DOPRI5 dense output).
+   2nd ed., Springer (1993), Sec. II.4-II.6, II.10 (DOP853, step control, dense output).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ import math
 
 import numpy as np
 from numba import njit, prange
+from scipy.integrate._ivp import dop853_coefficients as _dop853
 
 import recoil_uq.model.kernel.layout as L
 from recoil_uq.model.kernel.physics import (
@@ -77,6 +80,7 @@ from recoil_uq.model.kernel.physics import (
     OPTIONS,
     contents_tensions,
     heave_after,
+    heave_phases,
     heave_state,
     isolated_law,
     mud_state,
@@ -93,11 +97,12 @@ MIN_STEP = 1.0e-9
 FIRST_STEP = 1.0e-3
 #: Accepted steps per sample before it is reported as unresolved.
 MAX_STEPS = 2_000_000
-#: Step control: safety factor, largest growth, exponents of the PI controller (β = 0.04).
+#: Step control: safety factor, largest growth, and the exponent 1/(q + 1) of the error, q = 7
+#: the order of the embedded estimate [2].
 SAFETY = 0.9
-MAX_GROWTH = 10.0
-EXPONENT_P = 0.04
-EXPONENT_I = 0.2 - 0.75 * EXPONENT_P
+MAX_GROWTH = 6.0
+ERROR_EXPONENT = 1.0 / 8.0
+PI_BETA = 0.04
 #: Bound of the step by the anti-recoil valve's rate λ_v = 2·c_v·|ẋp|/m1 in the FREE
 #: modes (E11, R10.2): h·λ_v ≤ this (inside the method's stability interval, ≈ 3.3).
 VALVE_STEP_LIMIT = 1.0
@@ -106,22 +111,17 @@ BISECTIONS = 48
 
 N_STATE = 8  # u1, u2, u3, u̇1, u̇2, u̇3, the valve energy E, ∫xp dt
 
-# Dormand–Prince 5(4) tableau [1]
-C2, C3, C4, C5 = 1 / 5, 3 / 10, 4 / 5, 8 / 9
-A21 = 1 / 5
-A31, A32 = 3 / 40, 9 / 40
-A41, A42, A43 = 44 / 45, -56 / 15, 32 / 9
-A51, A52, A53, A54 = 19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729
-A61, A62, A63, A64, A65 = 9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656
-A71, A73, A74, A75, A76 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
-E1, E3, E4, E5, E6, E7 = 71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40
-# Dense output of DOPRI5 (4th order) [2]
-D1 = -12715105075 / 11282082432
-D3 = 87487479700 / 32700410799
-D4 = -10690763975 / 1880347072
-D5 = 701980252875 / 199316789632
-D6 = -1453857185 / 822651844
-D7 = 69997945 / 29380423
+# Dormand–Prince 8(5,3) tableau, DOP853 [1], [2]: 12 stages (the 13th is f at the end of
+# the step, first-same-as-last) and 3 more for the 7th-order dense output (scipy's table).
+RK_A = _dop853.A
+RK_B = _dop853.B
+RK_C = _dop853.C
+RK_E3 = _dop853.E3
+RK_E5 = _dop853.E5
+RK_D = _dop853.D
+N_STAGES = _dop853.N_STAGES  # 12
+N_EXTENDED = _dop853.N_STAGES_EXTENDED  # 16
+N_DENSE = _dop853.INTERPOLATOR_POWER  # 7
 
 # Windows of the monitors (model-spec §6, E8, rig R4.1, R4.3)
 W_FULL = 0  # [0, duration]: the outputs of E
@@ -175,80 +175,87 @@ def _error_skipped(mode, i):
 
 
 @njit(**OPTIONS)
-def dopri_step(t, y, h, p, ds, heave, heave_start, mud, discharge, tolerance, k, ytmp, ynew, aux):
-    """One Dormand–Prince 5(4) step from (t, y) with k[0] = f(t, y); returns the error norm.
+def _stage_state(y, h, k, s, out):
+    """y + h·Σ_j a_sj·k_j over the stages before s."""
+    for i in range(N_STATE):
+        acc = 0.0
+        for j in range(s):
+            acc += RK_A[s, j] * k[j, i]
+        out[i] = y[i] + h * acc
 
-    Fills k[1..6] (k[6] = f(t + h, ynew), first-same-as-last), ``ynew`` and ``aux`` at the
-    end. The norm is the RMS over the six block states of the embedded error scaled by
-    ``tolerance·(1 + |y|)`` (components a mode prescribes left out).
+
+@njit(**OPTIONS)
+def rk_step(t, y, h, p, ds, heave, mud, discharge, tolerance, k, ytmp, ynew, aux):
+    """One DOP853 step from (t, y) with k[0] = f(t, y); returns the error norm.
+
+    Fills k[1..12] (k[12] = f(t + h, ynew), first-same-as-last), ``ynew`` and ``aux`` at the
+    end. The norm is Hairer's blend of the 5th- and 3rd-order embedded errors [2], each
+    component scaled by ``tolerance·(1 + |y|)``, over the six block states (components a
+    mode prescribes left out).
     """
-    sin0 = cos0 = 0.0
-    if p[L.HEAVE_ROW] < 0.0:
-        arg = p[L.HEAVE_FREQUENCY] * t + p[L.HEAVE_PHASE]
-        sin0, cos0 = math.sin(arg), math.cos(arg)
+    heave_phases(t, p, heave)
+    x0 = dx0 = ddx0 = jerk = 0.0
+    for s in range(1, N_STAGES):
+        _stage_state(y, h, k, s, ytmp)
+        x0, dx0, ddx0, jerk = heave_after(t, RK_C[s] * h, p, heave)
+        rhs(t + RK_C[s] * h, ytmp, x0, dx0, ddx0, jerk, p, ds, mud, discharge, k[s], aux)
     for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (A21 * k[0, i])
-    x0, dx0, ddx0, jerk = heave_after(sin0, cos0, t, C2 * h, p, heave, heave_start)
-    rhs(t + C2 * h, ytmp, x0, dx0, ddx0, jerk, p, ds, mud, discharge, k[1], aux)
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (A31 * k[0, i] + A32 * k[1, i])
-    x0, dx0, ddx0, jerk = heave_after(sin0, cos0, t, C3 * h, p, heave, heave_start)
-    rhs(t + C3 * h, ytmp, x0, dx0, ddx0, jerk, p, ds, mud, discharge, k[2], aux)
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (A41 * k[0, i] + A42 * k[1, i] + A43 * k[2, i])
-    x0, dx0, ddx0, jerk = heave_after(sin0, cos0, t, C4 * h, p, heave, heave_start)
-    rhs(t + C4 * h, ytmp, x0, dx0, ddx0, jerk, p, ds, mud, discharge, k[3], aux)
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (A51 * k[0, i] + A52 * k[1, i] + A53 * k[2, i] + A54 * k[3, i])
-    x0, dx0, ddx0, jerk = heave_after(sin0, cos0, t, C5 * h, p, heave, heave_start)
-    rhs(t + C5 * h, ytmp, x0, dx0, ddx0, jerk, p, ds, mud, discharge, k[4], aux)
-    for i in range(N_STATE):
-        ytmp[i] = y[i] + h * (
-            A61 * k[0, i] + A62 * k[1, i] + A63 * k[2, i] + A64 * k[3, i] + A65 * k[4, i]
-        )
-    x0, dx0, ddx0, jerk = heave_after(sin0, cos0, t, h, p, heave, heave_start)
-    rhs(t + h, ytmp, x0, dx0, ddx0, jerk, p, ds, mud, discharge, k[5], aux)
-    for i in range(N_STATE):
-        ynew[i] = y[i] + h * (
-            A71 * k[0, i] + A73 * k[2, i] + A74 * k[3, i] + A75 * k[4, i] + A76 * k[5, i]
-        )
-    rhs(t + h, ynew, x0, dx0, ddx0, jerk, p, ds, mud, discharge, k[6], aux)
+        acc = 0.0
+        for j in range(N_STAGES):
+            acc += RK_B[j] * k[j, i]
+        ynew[i] = y[i] + h * acc
+    rhs(t + h, ynew, x0, dx0, ddx0, jerk, p, ds, mud, discharge, k[N_STAGES], aux)  # c = 1
     mode = ds[D_MODE]
-    total = 0.0
+    err5 = 0.0
+    err3 = 0.0
     count = 0
     for i in range(6):
         if _error_skipped(mode, i):
             continue
-        e = h * (
-            E1 * k[0, i] + E3 * k[2, i] + E4 * k[3, i] + E5 * k[4, i] + E6 * k[5, i] + E7 * k[6, i]
-        )
+        e5 = 0.0
+        e3 = 0.0
+        for j in range(N_STAGES + 1):
+            e5 += RK_E5[j] * k[j, i]
+            e3 += RK_E3[j] * k[j, i]
         scale = tolerance * (1.0 + max(abs(y[i]), abs(ynew[i])))
-        total += (e / scale) ** 2
+        err5 += (e5 / scale) ** 2
+        err3 += (e3 / scale) ** 2
         count += 1
-    return math.sqrt(total / count)
+    if err5 == 0.0 and err3 == 0.0:
+        return 0.0
+    return abs(h) * err5 / math.sqrt((err5 + 0.01 * err3) * count)
 
 
 @njit(**OPTIONS)
-def dense_coefficients(y, ynew, k, h, r):
-    """The DOPRI5 continuous extension of the accepted step, for :func:`dense` [2]."""
+def dense_coefficients(t, y, ynew, k, h, p, ds, heave, mud, discharge, ytmp, aux, r):
+    """The 7th-order continuous extension of the accepted step [2] (3 more stages), for
+    :func:`dense`."""
+    heave_phases(t, p, heave)
+    for s in range(N_STAGES + 1, N_EXTENDED):
+        _stage_state(y, h, k, s, ytmp)
+        x0, dx0, ddx0, jerk = heave_after(t, RK_C[s] * h, p, heave)
+        rhs(t + RK_C[s] * h, ytmp, x0, dx0, ddx0, jerk, p, ds, mud, discharge, k[s], aux)
     for i in range(N_STATE):
-        diff = ynew[i] - y[i]
-        bspl = h * k[0, i] - diff
-        r[0, i] = y[i]
-        r[1, i] = diff
-        r[2, i] = bspl
-        r[3, i] = diff - h * k[6, i] - bspl
-        r[4, i] = h * (
-            D1 * k[0, i] + D3 * k[2, i] + D4 * k[3, i] + D5 * k[4, i] + D6 * k[5, i] + D7 * k[6, i]
-        )
+        delta = ynew[i] - y[i]
+        r[0, i] = delta
+        r[1, i] = h * k[0, i] - delta
+        r[2, i] = 2.0 * delta - h * (k[N_STAGES, i] + k[0, i])
+        for row in range(4):
+            acc = 0.0
+            for j in range(N_EXTENDED):
+                acc += RK_D[row, j] * k[j, i]
+            r[3 + row, i] = h * acc
 
 
 @njit(**OPTIONS)
-def dense(r, theta, out):
-    """State at fraction θ of the accepted step (4th order)."""
-    eta = 1.0 - theta
+def dense(r, y, theta, out):
+    """State at fraction θ of the accepted step from ``y`` (7th order)."""
     for i in range(N_STATE):
-        out[i] = r[0, i] + theta * (r[1, i] + eta * (r[2, i] + theta * (r[3, i] + eta * r[4, i])))
+        acc = 0.0
+        for q in range(N_DENSE - 1, -1, -1):
+            acc += r[q, i]
+            acc *= theta if (N_DENSE - 1 - q) % 2 == 0 else 1.0 - theta
+        out[i] = y[i] + acc
 
 
 # --- cubic Hermite of a signal over a step ---------------------------------------------------
@@ -385,19 +392,47 @@ def _crossing_of(a, b, j, h, lo, hi, sign, level, strict):
 
 
 @njit(**OPTIONS)
-def _evaluate(t, y, p, ds, heave, heave_start, mud, discharge, dy, aux, ob):
+def _evaluate(t, y, p, ds, heave, mud, discharge, dy, aux, ob):
     """f(t, y), its by-products and the observed signals at a point."""
-    x0, dx0, ddx0, jerk = heave_state(t, p, heave, heave_start)
+    x0, dx0, ddx0, jerk = heave_state(t, p, heave)
     rhs(t, y, x0, dx0, ddx0, jerk, p, ds, mud, discharge, dy, aux)
     observe(t, y, dy, aux, p, ds, mud, discharge, p[L.ELONGATION], ob)
 
 
 @njit(**OPTIONS)
+def _dense_state(theta, t, h, context):
+    """The state at fraction θ of the current step [t, t + h] into the context's ``ytmp``;
+    the dense output's extra stages are computed at the first call of a step."""
+    (
+        r,
+        p,
+        ds,
+        heave,
+        mud,
+        discharge,
+        ytmp,
+        dytmp,
+        auxtmp,
+        obtmp,
+        y,
+        ynew,
+        k,
+        ready,
+    ) = context
+    if ready[0] == 0.0:
+        dense_coefficients(t, y, ynew, k, h, p, ds, heave, mud, discharge, ytmp, auxtmp, r)
+        ready[0] = 1.0
+    dense(r, y, theta, ytmp)
+    return ytmp
+
+
+@njit(**OPTIONS)
 def _exact(theta, signal, t, h, context):
     """A signal at fraction θ of the current step [t, t + h], from the dense output."""
-    r, p, ds, heave, heave_start, mud, discharge, ytmp, dytmp, auxtmp, obtmp = context
-    dense(r, theta, ytmp)
-    _evaluate(t + theta * h, ytmp, p, ds, heave, heave_start, mud, discharge, dytmp, auxtmp, obtmp)
+    ytmp = _dense_state(theta, t, h, context)
+    p, ds, heave, mud, discharge = context[1:6]
+    dytmp, auxtmp, obtmp = context[7:10]
+    _evaluate(t + theta * h, ytmp, p, ds, heave, mud, discharge, dytmp, auxtmp, obtmp)
     return obtmp[2 * signal]
 
 
@@ -474,28 +509,47 @@ def track(o, p, a, b, t, h, stop, duration, context, work):
 
 
 @njit(**OPTIONS)
-def arrival(o, p, a, b, t, h, stop):
-    """The first stroke-limit arrivals (E4.4 on the governing limits, R1.3) in the step."""
+def _polish(s, signal, level, t, h, stop, context):
+    """Newton steps on the dense output from the Hermite root s of ``signal − level``: the
+    crossing to the dense output's accuracy, and the signal's rate there."""
+    obtmp = context[9]
+    rate = 0.0
+    for _ in range(3):
+        _exact(s, signal, t, h, context)
+        value, rate = obtmp[2 * signal] - level, obtmp[2 * signal + 1]
+        if rate == 0.0:
+            break
+        s = min(max(s - value / (rate * h), 0.0), stop)
+    return s, rate
+
+
+@njit(**OPTIONS)
+def arrival(o, p, a, b, t, h, stop, context):
+    """The first stroke-limit arrivals (E4.4 on the governing limits, R1.3) in the step,
+    located on the Hermite cubic, the speed there from the dense output."""
     j = 2 * OB_XP
     if math.isnan(o[L.TIME_TOP_ARRIVAL]) and p[L.LIMIT_UP] < math.inf:
         s = _crossing_of(a, b, j, h, 0.0, stop, -1.0, p[L.LIMIT_UP], True)
         if s >= 0.0:
+            s, rate = _polish(s, OB_XP, p[L.LIMIT_UP], t, h, stop, context)
             o[L.TIME_TOP_ARRIVAL] = t + s * h
             if math.isnan(o[L.TIME_ARRIVAL]):
                 o[L.TIME_ARRIVAL] = t + s * h
                 o[L.ARRIVAL_UP] = 1.0
-                o[L.ARRIVAL_SLOPE] = hermite_slope(a[j], a[j + 1], b[j], b[j + 1], h, s)
+                o[L.ARRIVAL_SLOPE] = rate
     if math.isnan(o[L.TIME_ARRIVAL]) and p[L.LIMIT_DOWN] > -math.inf:
         s = _crossing_of(a, b, j, h, 0.0, stop, 1.0, p[L.LIMIT_DOWN], True)
         if s >= 0.0:
+            s, rate = _polish(s, OB_XP, p[L.LIMIT_DOWN], t, h, stop, context)
             o[L.TIME_ARRIVAL] = t + s * h
             o[L.ARRIVAL_UP] = 0.0
-            o[L.ARRIVAL_SLOPE] = hermite_slope(a[j], a[j + 1], b[j], b[j + 1], h, s)
+            o[L.ARRIVAL_SLOPE] = rate
 
 
 @njit(**OPTIONS)
-def fall_and_recontact(o, a, b, t, h, stop):
-    """First fall of the LMRP (u̇3 below 0) and re-contact (clearance to 0 after it), E8."""
+def fall_and_recontact(o, a, b, t, h, stop, context):
+    """First fall of the LMRP (u̇3 below 0) and re-contact (clearance to 0 after it), E8,
+    located on the Hermite cubics, the impact speed from the dense output."""
     c = 2 * OB_C
     lo = 0.0
     if math.isnan(o[L.TIME_FALL]):
@@ -512,7 +566,9 @@ def fall_and_recontact(o, a, b, t, h, stop):
         s = first_crossing(a[c], a[c + 1], b[c], b[c + 1], h, lo, stop, True)
         if s >= 0.0:
             o[L.TIME_RECONTACT] = t + s * h
-            o[L.RECONTACT_SLOPE] = hermite_slope(a[c], a[c + 1], b[c], b[c + 1], h, s)
+            s, rate = _polish(s, OB_C, 0.0, t, h, stop, context)
+            o[L.TIME_RECONTACT] = t + s * h
+            o[L.RECONTACT_SLOPE] = rate
 
 
 @njit(**OPTIONS)
@@ -742,15 +798,22 @@ def _start(o, p, ds):
 
 @njit(**OPTIONS)
 def integrate_sample(
-    p, o, series, output_step, keep_series, duration, tolerance, heave, heave_start, mud, discharge
+    p, o, series, output_step, keep_series, duration, tolerance, forcing, mud, discharge
 ):
-    """Integrate one sample from its start to ``duration``; results into ``o``, ``series``."""
+    """Integrate one sample from its start to ``duration``; results into ``o``, ``series``.
+
+    ``forcing`` = (the irregular heave table, its start time, the heave components (row, k,
+    [amplitude, frequency, phase])): the heave of row ``p[HEAVE_ROW]`` of one of them.
+    """
+    table, start, components = forcing
+    heave = (table, start, components, np.empty((2, components.shape[1])))
     y = np.empty(N_STATE)
     ynew = np.empty(N_STATE)
     ytmp = np.empty(N_STATE)
     dytmp = np.empty(N_STATE)
-    k = np.empty((7, N_STATE))
-    r = np.empty((5, N_STATE))
+    k = np.empty((N_EXTENDED, N_STATE))
+    r = np.empty((N_DENSE, N_STATE))
+    ready = np.zeros(1)
     aux = np.empty(N_AX)
     aux_new = np.empty(N_AX)
     auxtmp = np.empty(N_AX)
@@ -759,7 +822,22 @@ def integrate_sample(
     obtmp = np.empty(2 * N_OB)
     ds = np.empty(N_D)
     work = np.empty((4, N_OB))
-    context = (r, p, ds, heave, heave_start, mud, discharge, ytmp, dytmp, auxtmp, obtmp)
+    context = (
+        r,
+        p,
+        ds,
+        heave,
+        mud,
+        discharge,
+        ytmp,
+        dytmp,
+        auxtmp,
+        obtmp,
+        y,
+        ynew,
+        k,
+        ready,
+    )
     _start(o, p, ds)
     for i in range(6):
         y[i] = p[L.U1 + i]
@@ -767,9 +845,9 @@ def integrate_sample(
     y[7] = 0.0
     t = min(p[L.T_START], 0.0)
     column = int(p[L.MUD_ROW])
-    _evaluate(t, y, p, ds, heave, heave_start, mud, discharge, k[0], aux, ob)
+    _evaluate(t, y, p, ds, heave, mud, discharge, k[0], aux, ob)
     if t == 0.0 and time_events(o, p, ds, y, aux, t, duration):
-        _evaluate(t, y, p, ds, heave, heave_start, mud, discharge, k[0], aux, ob)
+        _evaluate(t, y, p, ds, heave, mud, discharge, k[0], aux, ob)
     out_index = 0
     if keep_series and t == 0.0:
         _record(series, 0, t, y, aux, p, ds, mud, discharge)
@@ -777,8 +855,8 @@ def integrate_sample(
     end_mean_start = duration - p[L.END_PERIOD]
     end_mean_low = math.nan
     control = FIRST_STEP
-    previous_err = 1e-4
     after_rejection = False
+    previous_err = 1e-4
     steps = 0
     rejected = 0
     while t < duration:
@@ -800,9 +878,7 @@ def integrate_sample(
         if h < MIN_STEP:
             o[L.STATUS] = L.STATUS_STEP_UNDERFLOW
             break
-        err = dopri_step(
-            t, y, h, p, ds, heave, heave_start, mud, discharge, tolerance, k, ytmp, ynew, aux_new
-        )
+        err = rk_step(t, y, h, p, ds, heave, mud, discharge, tolerance, k, ytmp, ynew, aux_new)
         if not err <= 1.0:
             finite = True
             for i in range(N_STATE):
@@ -812,21 +888,23 @@ def integrate_sample(
                 o[L.STATUS] = L.STATUS_NON_FINITE
                 break
             rejected += 1
-            control = h * (0.2 if not math.isfinite(err) else max(0.2, SAFETY * err**-0.2))
+            control = h * (
+                0.2 if not math.isfinite(err) else max(0.2, SAFETY * err**-ERROR_EXPONENT)
+            )
             after_rejection = True
             continue
         t_end = event if landing else t + h
         h = t_end - t
-        observe(t_end, ynew, k[6], aux_new, p, ds, mud, discharge, p[L.ELONGATION], ob_new)
-        dense_coefficients(y, ynew, k, h, r)
+        observe(t_end, ynew, k[N_STAGES], aux_new, p, ds, mud, discharge, p[L.ELONGATION], ob_new)
+        ready[0] = 0.0
         stop = 1.0
         if t >= 0.0:
-            arrival(o, p, ob, ob_new, t, h, 1.0)
+            arrival(o, p, ob, ob_new, t, h, 1.0, context)
         kind, s_event = state_event(o, p, ds, ob, ob_new, t, h, 1.0)
         if kind != EV_NONE:
             stop = s_event
         if t >= 0.0:
-            fall_and_recontact(o, ob, ob_new, t, h, stop)
+            fall_and_recontact(o, ob, ob_new, t, h, stop, context)
         track(o, p, ob, ob_new, t, h, stop, duration, context, work)
         arrived = o[L.TIME_ARRIVAL]
         if (
@@ -839,37 +917,33 @@ def integrate_sample(
             o[L.W_END_CLEARANCE] = hermite_value(
                 ob[c], ob[c + 1], ob_new[c], ob_new[c + 1], h, (arrived - t) / h
             )
-            dense(r, (arrived - t) / h, ytmp)
-            o[L.W_ENERGY] = ytmp[6]
+            o[L.W_ENERGY] = _dense_state((arrived - t) / h, t, h, context)[6]
         t_stop = t + stop * h if kind != EV_NONE else t_end
         if t < end_mean_start <= t_stop:
-            dense(r, (end_mean_start - t) / h, ytmp)
-            end_mean_low = ytmp[7]
+            end_mean_low = _dense_state((end_mean_start - t) / h, t, h, context)[7]
         if keep_series:
             while out_index < series.shape[1]:
                 tk = out_index * output_step
                 if tk > t_stop + 1e-9 * output_step:
                     break
                 if tk >= t:
-                    dense(r, min(max((tk - t) / h, 0.0), 1.0), ytmp)
-                    _evaluate(
-                        tk, ytmp, p, ds, heave, heave_start, mud, discharge, dytmp, auxtmp, obtmp
-                    )
+                    _dense_state(min(max((tk - t) / h, 0.0), 1.0), t, h, context)
+                    _evaluate(tk, ytmp, p, ds, heave, mud, discharge, dytmp, auxtmp, obtmp)
                     _record(series, out_index, tk, ytmp, auxtmp, p, ds, mud, discharge)
                 out_index += 1
         if kind != EV_NONE:
-            dense(r, stop, ytmp)
+            _dense_state(stop, t, h, context)
             t = t_stop
             for i in range(N_STATE):
                 y[i] = ytmp[i]
-            _evaluate(t, y, p, ds, heave, heave_start, mud, discharge, k[0], aux, ob)
+            _evaluate(t, y, p, ds, heave, mud, discharge, k[0], aux, ob)
             switch(kind, o, p, ds, y, aux, t)
-            _evaluate(t, y, p, ds, heave, heave_start, mud, discharge, k[0], aux, ob)
+            _evaluate(t, y, p, ds, heave, mud, discharge, k[0], aux, ob)
         else:
             t = t_end
             for i in range(N_STATE):
                 y[i] = ynew[i]
-                k[0, i] = k[6, i]
+                k[0, i] = k[N_STAGES, i]
             for i in range(N_AX):
                 aux[i] = aux_new[i]
             for i in range(2 * N_OB):
@@ -878,7 +952,7 @@ def integrate_sample(
                 y[0] = aux[AX_U1]
                 y[3] = aux[AX_V1]
             if landing and time_events(o, p, ds, y, aux, t, duration):
-                _evaluate(t, y, p, ds, heave, heave_start, mud, discharge, k[0], aux, ob)
+                _evaluate(t, y, p, ds, heave, mud, discharge, k[0], aux, ob)
             if landing and t == 0.0 and keep_series and out_index == 0:
                 _record(series, 0, t, y, aux, p, ds, mud, discharge)
                 out_index = 1
@@ -887,11 +961,14 @@ def integrate_sample(
             o[L.STATUS] = L.STATUS_STEP_CAP
             break
         err = max(err, 1e-10)
-        factor = min(MAX_GROWTH, max(0.2, SAFETY * err**-EXPONENT_I * previous_err**EXPONENT_P))
+        factor = min(
+            MAX_GROWTH,
+            max(0.2, SAFETY * err ** -(ERROR_EXPONENT - 0.75 * PI_BETA) * previous_err**PI_BETA),
+        )
+        previous_err = max(err, 1e-4)
         if after_rejection:
             factor = min(factor, 1.0)
         after_rejection = False
-        previous_err = max(err, 1e-4)
         # after a step cut short by an event, the proposal before the cut stands
         control = max(trial, h * factor) if (landing or kind != EV_NONE) else h * factor
     _finish(o, p, y, t, duration, end_mean_low, steps, rejected)
@@ -918,16 +995,41 @@ def _finish(o, p, y, t, duration, end_mean_low, steps, rejected):
 def integrate_batch(params, results, series, *run):
     """Every sample of the batch, one after the other (each on its own steps).
 
-    ``run``: the output step, keep_series, duration, tolerance, the heave table and its
-    start time, the mud table and the discharge times (:func:`integrate_sample`).
+    ``run``: the output step, keep_series, duration, tolerance, the heave (table, start,
+    components), the mud table and the discharge times (:func:`integrate_sample`).
     """
     for i in range(params.shape[0]):
         integrate_sample(params[i], results[i], series[i], *run)
 
 
 @njit(parallel=True, **OPTIONS)
-def integrate_batch_threads(params, results, series, *run):
+def integrate_batch_threads(
+    params,
+    results,
+    series,
+    step,
+    keep,
+    duration,
+    tolerance,
+    table,
+    start,
+    components,
+    mud,
+    discharge,
+):
     """:func:`integrate_batch` with the samples shared among numba's threads (the same
-    numbers: each sample is integrated on its own)."""
+    numbers: each sample is integrated on its own). The heave is given unpacked (a parallel
+    loop takes arrays, not a tuple of them)."""
     for i in prange(params.shape[0]):
-        integrate_sample(params[i], results[i], series[i], *run)
+        integrate_sample(
+            params[i],
+            results[i],
+            series[i],
+            step,
+            keep,
+            duration,
+            tolerance,
+            (table, start, components),
+            mud,
+            discharge,
+        )

@@ -27,10 +27,8 @@ from recoil_uq.model.kernel.layout import (
     G0,
     GAS_PRESSURE,
     GAS_UNITS,
-    HEAVE_AMPLITUDE,
-    HEAVE_FREQUENCY,
-    HEAVE_PHASE,
     HEAVE_ROW,
+    HEAVE_TABLE,
     ISO_STIFFNESS,
     K_FACTOR,
     K_LINEAR,
@@ -227,32 +225,66 @@ def sin_cos_small(d):
 
 
 @njit(**OPTIONS)
-def heave_state(t, p, heave, heave_start):
-    """x0, ẋ0, ẍ0 and the jerk at t: A sin(ωt + φ), or the irregular heave table."""
+def heave_state(t, p, heave):
+    """x0, ẋ0, ẍ0 and the jerk at t [m, m/s, m/s², m/s³]: a sum of sinusoids (the regular
+    heave is one) evaluated directly, or the irregular heave table (many components).
+
+    ``heave`` = (table, its start time, components (row, k, [a, ω, ψ]), scratch (2, K)).
+    """
+    table, start, components, _ = heave
     row = int(p[HEAVE_ROW])
-    if row >= 0:
-        return heave_at(heave, row, heave_start, t)
-    a, w = p[HEAVE_AMPLITUDE], p[HEAVE_FREQUENCY]
-    arg = w * t + p[HEAVE_PHASE]
-    x0 = a * math.sin(arg)
-    dx0 = a * w * math.cos(arg)
-    return x0, dx0, -(w * w) * x0, -(w * w) * dx0
+    if p[HEAVE_TABLE] > 0.5:
+        return heave_at(table, row, start, t)
+    x0 = dx0 = ddx0 = jerk = 0.0
+    for k in range(components.shape[1]):
+        a, w, phase = components[row, k, 0], components[row, k, 1], components[row, k, 2]
+        arg = w * t + phase
+        xk = a * math.sin(arg)
+        dxk = a * w * math.cos(arg)
+        x0 += xk
+        dx0 += dxk
+        ddx0 -= (w * w) * xk
+        jerk -= (w * w) * dxk
+    return x0, dx0, ddx0, jerk
+
+
+@njit(**OPTIONS)
+def heave_phases(t, p, heave):
+    """sin and cos of each directly evaluated component's argument at t, into ``scratch``
+    (the start of a step; :func:`heave_after` rotates them to the stages)."""
+    _, _, components, scratch = heave
+    if p[HEAVE_TABLE] > 0.5:
+        return
+    row = int(p[HEAVE_ROW])
+    for k in range(components.shape[1]):
+        arg = components[row, k, 1] * t + components[row, k, 2]
+        scratch[0, k] = math.sin(arg)
+        scratch[1, k] = math.cos(arg)
 
 
 @njit(inline="always", **OPTIONS)
-def heave_after(sin0, cos0, t, dt, p, heave, heave_start):
-    """The heave at t + dt, given sin and cos of the regular heave's argument at t.
+def heave_after(t, dt, p, heave):
+    """The heave at t + dt, given sin and cos of each component's argument at t (``scratch``).
 
-    The angle addition with a Taylor sin/cos of ω·dt replaces two libm calls per stage.
+    The angle addition with a Taylor sin/cos of ω·dt replaces two libm calls per component
+    and stage; the irregular table is read directly.
     """
+    table, start, components, scratch = heave
     row = int(p[HEAVE_ROW])
-    if row >= 0:
-        return heave_at(heave, row, heave_start, t + dt)
-    a, w = p[HEAVE_AMPLITUDE], p[HEAVE_FREQUENCY]
-    sd, cd = sin_cos_small(w * dt)
-    x0 = a * (sin0 * cd + cos0 * sd)
-    dx0 = a * w * (cos0 * cd - sin0 * sd)
-    return x0, dx0, -(w * w) * x0, -(w * w) * dx0
+    if p[HEAVE_TABLE] > 0.5:
+        return heave_at(table, row, start, t + dt)
+    x0 = dx0 = ddx0 = jerk = 0.0
+    for k in range(components.shape[1]):
+        a, w = components[row, k, 0], components[row, k, 1]
+        sin0, cos0 = scratch[0, k], scratch[1, k]
+        sd, cd = sin_cos_small(w * dt)
+        xk = a * (sin0 * cd + cos0 * sd)
+        dxk = a * w * (cos0 * cd - sin0 * sd)
+        x0 += xk
+        dx0 += dxk
+        ddx0 -= (w * w) * xk
+        jerk -= (w * w) * dxk
+    return x0, dx0, ddx0, jerk
 
 
 @njit(**OPTIONS)

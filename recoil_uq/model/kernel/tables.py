@@ -3,15 +3,15 @@
 Neither forcing depends on the riser, so each is computed once per column (resp. per
 sample) on a fixed grid and the riser's adaptive steps read it by interpolation:
 
-- the mud column (model-spec §4) by classic RK4 steps of :data:`MUD_STEP`, the forces the
-  riser feels (``Ff``, ``Fend``) and the contents' excess pressure force at L/3 and 2L/3
-  (model-spec-engineering E7.3) at every node; read back by C¹ cubic Hermite interpolation
-  with central-difference node slopes (:func:`mud_at`);
+- the mud column (model-spec §4) by its own adaptive steps, and at every node of a
+  :data:`MUD_STEP` grid the forces the riser feels (``Ff``, ``Fend``) and the contents'
+  excess pressure force at L/3 and 2L/3 (model-spec-engineering E7.3); read back by C¹ cubic
+  Hermite interpolation with central-difference node slopes (:func:`mud_at`);
 - the irregular heave (seastate-spec Eq. 3.8), x0, ẋ0 and ẍ0 at every node by
   per-component rotation; read back by quintic Hermite interpolation (:func:`heave_at`).
 
-The mud formulas mirror :class:`recoil_uq.model.physics.mud.MudColumn` (its ``rates``,
-``rk4_step`` and ``contents_excess_force``) operation for operation;
+The mud formulas mirror :class:`recoil_uq.model.physics.mud.MudColumn` (its ``rates`` and
+``contents_excess_force``) operation for operation;
 ``tests/model/test_kernel.py`` checks that they agree.
 """
 
@@ -29,13 +29,17 @@ from recoil_uq.model.kernel.layout import (
     MUD_FRONTAL,
     MUD_LENGTH,
     MUD_VELOCITY,
+    N_MUD,
 )
 from recoil_uq.model.physics.mud import LAMINAR_LIMIT
 
-#: Step of the mud column's RK4 tabulation over the riser window [s].
-MUD_STEP = 0.05
-#: Step of the mud column after the riser window, until it is empty [s].
-MUD_TAIL_STEP = 1.0
+#: Node spacing of the mud table over the riser window [s].
+MUD_STEP = 0.025
+#: Step control of the column's own integration: relative tolerance, first, smallest and
+#: largest steps [s] (in the riser window, and after it until the column is empty).
+MUD_TOLERANCE = 1e-7
+MUD_FIRST_STEP, MUD_MIN_STEP = 1e-3, 1e-3
+MUD_MAX_STEP, MUD_TAIL_MAX_STEP = 0.5, 50.0
 #: A column still not empty by then is reported as a failed sample [s].
 MAX_DISCHARGE_TIME = 1.0e5
 #: Node spacing of the irregular heave table [s]: the quintic Hermite interpolant's relative
@@ -78,41 +82,38 @@ def _column_rates(
 
 
 @njit(**_OPTIONS)
-def _contents(
-    mud_length, velocity, length, drive, mass_water, mass_excess, fc, rpv, lam, rough, fpd, c, x
-):
-    """A·Δp(x) of the contents at depth x (MudColumn.contents_excess_force, E7.3) [N]."""
+def _node(mud_length, velocity, length, drive, mass_water, mass_excess, fc, c):
+    """The rates and the riser's forces of the column at a state, from its wall coefficients
+    ``c`` there (MudColumn.rates and .contents_excess_force, E7.3): (acceleration,
+    riser-wall friction, frontal force, A·Δp at L/3, A·Δp at 2L/3)."""
     if not mud_length > 0.0:
-        return 0.0
-    _wall_coefficients(c, velocity, rpv, lam, rough, fpd)
+        return 0.0, 0.0, 0.0, 0.0, 0.0
     water = length - mud_length
     mud = mud_length
+    riser_wall = velocity * (c[0, 0] * water + c[0, 1] * mud)
     wall_water = velocity * (c[0, 0] + c[1, 0] + c[2, 0]) * water
     wall_mud = velocity * (c[0, 1] + c[1, 1] + c[2, 1]) * mud
-    driving = drive * mud
     frontal = fc * velocity * abs(velocity)
+    driving = drive * mud
     mass_mud = (mass_water + mass_excess) * mud
     acceleration = (driving - wall_water - wall_mud - frontal) / (mass_water * water + mass_mud)
     above = mass_water * water * acceleration + wall_water
     below = driving - mass_mud * acceleration - wall_mud
-    in_water = -(min(x, water) / water if water > 0.0 else 0.0) * above
-    in_mud = (x - water) / mud * below if x > water else 0.0
-    return in_water + in_mud
+    return (
+        acceleration,
+        riser_wall,
+        frontal,
+        _pressure_force(length / 3.0, water, mud, above, below),
+        _pressure_force(2.0 * length / 3.0, water, mud, above, below),
+    )
 
 
 @njit(**_OPTIONS)
-def _rk4(lm, v, h, length, drive, mw, me, fc, rpv, lam, rough, fpd, c):
-    """One RK4 step of the column (MudColumn.rk4_step): the new (Lm, v)."""
-    half = 0.5 * h
-    a1, _, _ = _column_rates(lm, v, length, drive, mw, me, fc, rpv, lam, rough, fpd, c)
-    v2 = v + half * a1
-    a2, _, _ = _column_rates(lm - half * v, v2, length, drive, mw, me, fc, rpv, lam, rough, fpd, c)
-    v3 = v + half * a2
-    a3, _, _ = _column_rates(lm - half * v2, v3, length, drive, mw, me, fc, rpv, lam, rough, fpd, c)
-    v4 = v + h * a3
-    a4, _, _ = _column_rates(lm - h * v3, v4, length, drive, mw, me, fc, rpv, lam, rough, fpd, c)
-    sixth = h / 6.0
-    return lm - sixth * (v + 2.0 * (v2 + v3) + v4), v + sixth * (a1 + 2.0 * (a2 + a3) + a4)
+def _pressure_force(x, water, mud, above, below):
+    """A·Δp at depth x from the seawater and mud shares (E7.3)."""
+    in_water = -(min(x, water) / water if water > 0.0 else 0.0) * above
+    in_mud = (x - water) / mud * below if x > water else 0.0
+    return in_water + in_mud
 
 
 @njit(**_OPTIONS)
@@ -137,72 +138,143 @@ def _crossing_fraction(y0, m0, y1, m1, h):
 
 
 @njit(**_OPTIONS)
+def _column_step(lm, v, a, h, length, drive, mw, me, fc, rpv, lam, rough, fpd, c):
+    """One Dormand–Prince 5(4) step of the column from (Lm, v) with its rate ``a`` there:
+    the new (Lm, v), its rate, and the error norm (relative :data:`MUD_TOLERANCE`)."""
+    k1l, k1v = -v, a
+    l2, v2 = lm + h * 0.2 * k1l, v + h * 0.2 * k1v
+    k2l, k2v = -v2, _column_rates(l2, v2, length, drive, mw, me, fc, rpv, lam, rough, fpd, c)[0]
+    l3 = lm + h * (3 / 40 * k1l + 9 / 40 * k2l)
+    v3 = v + h * (3 / 40 * k1v + 9 / 40 * k2v)
+    k3l, k3v = -v3, _column_rates(l3, v3, length, drive, mw, me, fc, rpv, lam, rough, fpd, c)[0]
+    l4 = lm + h * (44 / 45 * k1l - 56 / 15 * k2l + 32 / 9 * k3l)
+    v4 = v + h * (44 / 45 * k1v - 56 / 15 * k2v + 32 / 9 * k3v)
+    k4l, k4v = -v4, _column_rates(l4, v4, length, drive, mw, me, fc, rpv, lam, rough, fpd, c)[0]
+    l5 = lm + h * (19372 / 6561 * k1l - 25360 / 2187 * k2l + 64448 / 6561 * k3l - 212 / 729 * k4l)
+    v5 = v + h * (19372 / 6561 * k1v - 25360 / 2187 * k2v + 64448 / 6561 * k3v - 212 / 729 * k4v)
+    k5l, k5v = -v5, _column_rates(l5, v5, length, drive, mw, me, fc, rpv, lam, rough, fpd, c)[0]
+    l6 = lm + h * (
+        9017 / 3168 * k1l
+        - 355 / 33 * k2l
+        + 46732 / 5247 * k3l
+        + 49 / 176 * k4l
+        - 5103 / 18656 * k5l
+    )
+    v6 = v + h * (
+        9017 / 3168 * k1v
+        - 355 / 33 * k2v
+        + 46732 / 5247 * k3v
+        + 49 / 176 * k4v
+        - 5103 / 18656 * k5v
+    )
+    k6l, k6v = -v6, _column_rates(l6, v6, length, drive, mw, me, fc, rpv, lam, rough, fpd, c)[0]
+    new_l = lm + h * (
+        35 / 384 * k1l + 500 / 1113 * k3l + 125 / 192 * k4l - 2187 / 6784 * k5l + 11 / 84 * k6l
+    )
+    new_v = v + h * (
+        35 / 384 * k1v + 500 / 1113 * k3v + 125 / 192 * k4v - 2187 / 6784 * k5v + 11 / 84 * k6v
+    )
+    new_a = _column_rates(new_l, new_v, length, drive, mw, me, fc, rpv, lam, rough, fpd, c)[0]
+    e1, e3, e4, e5, e6, e7 = (
+        71 / 57600,
+        -71 / 16695,
+        71 / 1920,
+        -17253 / 339200,
+        22 / 525,
+        -1 / 40,
+    )
+    err_l = h * (e1 * k1l + e3 * k3l + e4 * k4l + e5 * k5l + e6 * k6l + e7 * (-new_v))
+    err_v = h * (e1 * k1v + e3 * k3v + e4 * k4v + e5 * k5v + e6 * k6v + e7 * new_a)
+    scale_l = MUD_TOLERANCE * (1.0 + max(abs(lm), abs(new_l)))
+    scale_v = MUD_TOLERANCE * (1.0 + max(abs(v), abs(new_v)))
+    err = math.sqrt(0.5 * ((err_l / scale_l) ** 2 + (err_v / scale_v) ** 2))
+    return new_l, new_v, new_a, err
+
+
+@njit(**_OPTIONS)
+def _hermite(y0, m0, y1, m1, h, s):
+    s2 = s * s
+    s3 = s2 * s
+    return (
+        (2 * s3 - 3 * s2 + 1) * y0
+        + (s3 - 2 * s2 + s) * h * m0
+        + (-2 * s3 + 3 * s2) * y1
+        + (s3 - s2) * h * m1
+    )
+
+
+@njit(**_OPTIONS)
+def _fill_node(table, k, j, lm, v, length, drive, mw, me, fc, rpv, lam, rough, fpd, c):
+    """The node's forces from the column's state there (one wall evaluation)."""
+    _wall_coefficients(c, v, rpv, lam, rough, fpd)
+    _, friction, frontal, contents_1, contents_2 = _node(lm, v, length, drive, mw, me, fc, c)
+    table[k, j, MUD_FRICTION] = friction
+    table[k, j, MUD_FRONTAL] = frontal
+    table[k, j, MUD_CONTENTS_1] = contents_1
+    table[k, j, MUD_CONTENTS_2] = contents_2
+    table[k, j, MUD_LENGTH] = lm
+    table[k, j, MUD_VELOCITY] = v
+
+
+@njit(**_OPTIONS)
 def mud_tables(consts, rpv, lam, rough, fpd, nodes, table, discharge):
-    """Tabulate every column over ``nodes`` nodes of :data:`MUD_STEP` and find its discharge.
+    """Tabulate every column at ``nodes`` nodes of :data:`MUD_STEP` and find its discharge.
 
     ``consts[k]`` = (L, drive per length, ρw·A, (ρm − ρw)·A, ½ρm·A) of column k; ``rpv``,
-    ``lam``, ``fpd`` (k, wall, fluid) and ``rough`` (wall,) as in MudColumn. Fills
-    ``table[k, node, field]`` and ``discharge[k]`` (the time Lm reaches 0 [s], located on
-    the Hermite cubic of the step; NaN if not before :data:`MAX_DISCHARGE_TIME`).
+    ``lam``, ``fpd`` (k, wall, fluid) and ``rough`` (wall,) as in MudColumn. The column is
+    integrated by adaptive Dormand–Prince 5(4) steps (relative tolerance
+    :data:`MUD_TOLERANCE`; a step across a laminar/turbulent switch is shortened to at least
+    :data:`MUD_MIN_STEP`), its state at each node taken from the step's cubic Hermite, the
+    node's forces from that state. Fills ``table[k, node, field]`` and ``discharge[k]`` (the
+    time Lm reaches 0 [s], located on the Hermite cubic; NaN if not before
+    :data:`MAX_DISCHARGE_TIME`).
     """
     c = np.empty((3, 2))
-    h = MUD_STEP
+    end = (nodes - 1) * MUD_STEP
     for k in range(consts.shape[0]):
         length, drive, mw, me, fc = (
             consts[k, 0],
             consts[k, 1],
             consts[k, 2],
             consts[k, 3],
-            consts[k, 4],
+            (consts[k, 4]),
         )
-        lm, v = length, 0.0
+        rk, lk, fk = rpv[k], lam[k], fpd[k]
         discharge[k] = np.nan
-        for j in range(nodes):
-            if j > 0 and lm > 0.0:
-                new_lm, new_v = _rk4(
-                    lm, v, h, length, drive, mw, me, fc, rpv[k], lam[k], rough, fpd[k], c
-                )
-                if new_lm <= 0.0:
-                    s = _crossing_fraction(lm, -v, new_lm, -new_v, h)
-                    discharge[k] = (j - 1 + s) * h
-                    new_lm, new_v = 0.0, 0.0
-                lm, v = new_lm, new_v
-            _, friction, frontal = _column_rates(
-                lm, v, length, drive, mw, me, fc, rpv[k], lam[k], rough, fpd[k], c
-            )
-            table[k, j, MUD_FRICTION] = friction
-            table[k, j, MUD_FRONTAL] = frontal
-            table[k, j, MUD_CONTENTS_1] = _contents(
-                lm, v, length, drive, mw, me, fc, rpv[k], lam[k], rough, fpd[k], c, length / 3.0
-            )
-            table[k, j, MUD_CONTENTS_2] = _contents(
-                lm,
-                v,
-                length,
-                drive,
-                mw,
-                me,
-                fc,
-                rpv[k],
-                lam[k],
-                rough,
-                fpd[k],
-                c,
-                2.0 * length / 3.0,
-            )
-            table[k, j, MUD_LENGTH] = lm
-            table[k, j, MUD_VELOCITY] = v
-        # Beyond the window: the tail at MUD_TAIL_STEP until the column is empty.
-        t = (nodes - 1) * h
+        lm, v, t, h = length, 0.0, 0.0, MUD_FIRST_STEP
+        a = _column_rates(lm, v, length, drive, mw, me, fc, rk, lk, rough, fk, c)[0]
+        _fill_node(table, k, 0, lm, v, length, drive, mw, me, fc, rk, lk, rough, fk, c)
+        j = 1
         while lm > 0.0 and t < MAX_DISCHARGE_TIME:
-            new_lm, new_v = _rk4(
-                lm, v, MUD_TAIL_STEP, length, drive, mw, me, fc, rpv[k], lam[k], rough, fpd[k], c
+            new_l, new_v, new_a, err = _column_step(
+                lm, v, a, h, length, drive, mw, me, fc, rk, lk, rough, fk, c
             )
-            if new_lm <= 0.0:
-                s = _crossing_fraction(lm, -v, new_lm, -new_v, MUD_TAIL_STEP)
-                discharge[k] = t + s * MUD_TAIL_STEP
-            lm, v = new_lm, new_v
-            t += MUD_TAIL_STEP
+            if err > 1.0 and h > MUD_MIN_STEP:
+                h = max(MUD_MIN_STEP, h * max(0.2, 0.9 * err**-0.2))
+                continue
+            t_new = t + h
+            emptied = new_l <= 0.0
+            if emptied:
+                s = _crossing_fraction(lm, -v, new_l, -new_v, h)
+                discharge[k] = t + s * h
+            while j < nodes and j * MUD_STEP <= t_new:
+                tj = j * MUD_STEP
+                if emptied and tj >= discharge[k]:
+                    break
+                s = (tj - t) / h
+                lj = _hermite(lm, -v, new_l, -new_v, h, s)
+                vj = _hermite(v, a, new_v, new_a, h, s)
+                _fill_node(table, k, j, lj, vj, length, drive, mw, me, fc, rk, lk, rough, fk, c)
+                j += 1
+            if emptied:
+                break
+            lm, v, a, t = new_l, new_v, new_a, t_new
+            growth = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err**-0.2))
+            h = min(h * growth, MUD_MAX_STEP if t < end else MUD_TAIL_MAX_STEP)
+        while j < nodes:  # after the discharge the column exerts nothing
+            for field in range(N_MUD):
+                table[k, j, field] = 0.0
+            j += 1
 
 
 @njit(**_OPTIONS)
