@@ -40,6 +40,7 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import logging
+import math
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 
@@ -49,7 +50,7 @@ from recoil_uq.errors import ModelError
 from recoil_uq.model.dataset import SERIES
 from recoil_uq.model.factors import refuse_unphysical, study_range_note
 from recoil_uq.model.metrics import metrics_of
-from recoil_uq.model.options import ResolvedOptions
+from recoil_uq.model.options import DEFAULT_TOLERANCE, ResolvedOptions
 from recoil_uq.model.params import RecoilParameters
 
 __all__ = [
@@ -73,6 +74,8 @@ __all__ = [
 MAX_RUNS = 10_000_000
 #: Most steps of one run.
 MAX_STEPS_PER_RUN = 10_000_000
+#: Integration steps per simulated second, an upper estimate (:func:`integration_steps`).
+STEPS_PER_SECOND = 50
 #: Most sample-steps (runs × steps per run) of one call or one study.
 MAX_WORK = 10**12
 #: Most memory [bytes] a call or a study is estimated to hold.
@@ -152,9 +155,13 @@ def _size(nbytes: float) -> str:
 
 
 def integration_steps(options: ResolvedOptions) -> int:
-    """Steps of one run: ``duration / time_step`` (the time grid of the monitors and of the
-    time series; the stiff-sample refinement of a few samples is not counted)."""
-    return int(options.steps)
+    """Steps of one run, estimated from above: the compiled kernel takes its own steps per
+    sample, about :data:`STEPS_PER_SECOND` per simulated second at the default tolerance (10
+    to 20 measured over the factor ranges) and ``(tolerance₀/tolerance)^(1/8)`` times that at
+    another (its error falls as the step's 8th power). The time series' points, which follow
+    ``time_step``, are counted in :func:`bytes_per_run`."""
+    scale = (DEFAULT_TOLERANCE / options.tolerance) ** 0.125
+    return int(math.ceil(options.duration * STEPS_PER_SECOND * scale))
 
 
 def bytes_per_run(options: ResolvedOptions) -> float:

@@ -44,8 +44,13 @@ phase_deg = {_levels(0, 359, 400)}
 """,
     "sobol 2**30": """[study]\nname = "s"\nseed = 1\n[design]\nkind = "sobol"\nn = 1073741824
 [factors]\nwater_depth = {}\nphase_deg = {}\n""",
+    # the kernel takes its own steps: time_step spaces only the series, so it is their memory
     "3000 s at 1e-6 s": """[study]\nname = "t"\n[solver]\nduration = 3000\ntime_step = 1e-6
-[design]\nkind = "sweep"\n[[sweeps]]\nphase_deg = [0, 90]\n""",
+keep_time_series = true\n[design]\nkind = "sweep"\n[[sweeps]]\nphase_deg = [0, 90]\n""",
+    "tolerance 1e-12 over 3600 s x 10**6": """[study]\nname = "tol"\nseed = 1\n[solver]
+duration = 3600\ntolerance = 1e-12\n[design]\nkind = "monte_carlo"\nn = 1000000
+[factors]\nwater_depth = { distribution = "uniform", low = 500, high = 3000 }
+""",
     # held out
     "morris 10**8": """[study]\nname = "m"\nseed = 1\n[design]\nkind = "morris"
 trajectories = 100000000\n[factors]\nwater_depth = {}\nphase_deg = {}\n""",
@@ -81,7 +86,8 @@ def test_the_issue_inputs_name_their_estimates(tmp_path):
     expected = {
         "grid 400^3": "64,000,000 runs (cap 10,000,000)",
         "sobol 2**30": "4,294,967,296 runs (cap 10,000,000)",
-        "3000 s at 1e-6 s": "3,000,000,000 steps per run (cap 10,000,000)",
+        "3000 s at 1e-6 s": "TiB of memory (cap 16 GiB)",
+        "tolerance 1e-12 over 3600 s x 10**6": "sample-steps",
         "time series 1000 x 1e5 steps": "GiB of memory (cap 16 GiB)",
     }
     for name, words in expected.items():
@@ -122,11 +128,11 @@ def test_every_kind_counts_its_runs_before_building_and_nothing_shipped_trips_a_
 
 def test_simulate_refuses_absurd_step_counts_at_once_and_can_be_forced(monkeypatch):
     start = time.perf_counter()
-    with pytest.raises(WorkLimitError) as error:
-        recoil_uq.simulate({}, duration=3000.0, time_step=1e-6)
+    with pytest.raises(WorkLimitError) as error:  # the series' memory (time_step spaces them)
+        recoil_uq.simulate({}, duration=3000.0, time_step=1e-6, keep_time_series=True)
     assert time.perf_counter() - start < 1.0
     text = str(error.value)
-    assert "3,000,000,000 steps per run (cap 10,000,000)" in text and "\n" not in text
+    assert "GiB of memory (cap 16 GiB)" in text and "\n" not in text
     assert "with recoil_uq.force(): simulate(...)" in text and "--force" in text
     # forced: the same call runs (caps lowered here, so that the forced run is short)
     monkeypatch.setattr(guards, "MAX_STEPS_PER_RUN", 10)
