@@ -15,7 +15,7 @@ import reference_model as rm
 import recoil_uq
 import recoil_uq.model.kernel.layout as L
 from recoil_uq.model.heave import IrregularHeave
-from recoil_uq.model.kernel import core, is_compiled, physics, tables, warm_up
+from recoil_uq.model.kernel import hermite, is_compiled, physics, rk, tables, warm_up
 from recoil_uq.model.params import wang_gao_2019 as P
 from recoil_uq.model.physics.anti_recoil import closure, delivered_force, valve_force
 from recoil_uq.model.physics.hydrodynamics import drag_force
@@ -244,12 +244,12 @@ def test_hermite_location_of_extremes_and_crossings():
 
     h = 2.0  # the step [s]; the rates at its ends are d/dt = (d/ds)/h
     y0, m0, y1, m1 = cubic(0.0), slope(0.0) / h, cubic(1.0), slope(1.0) / h
-    value, s = core.hermite_extreme(y0, m0, y1, m1, h, 0.0, 1.0, 1.0)
+    value, s = hermite.hermite_extreme(y0, m0, y1, m1, h, 0.0, 1.0, 1.0)
     root = (2 * 2.05 - math.sqrt(4 * 2.05**2 - 12 * (0.2 * 0.55 + 0.2 * 1.3 + 0.55 * 1.3))) / 6
     assert s == pytest.approx(root, abs=1e-13) and value == pytest.approx(cubic(root), abs=1e-14)
-    crossing = core.first_crossing(-y0, -m0, -y1, -m1, h, 0.0, 1.0, True)
+    crossing = hermite.first_crossing(-y0, -m0, -y1, -m1, h, 0.0, 1.0, True)
     assert crossing == pytest.approx(0.2, abs=1e-13)
-    assert core.first_crossing(y0 + 5, m0, y1 + 5, m1, h, 0.0, 1.0, True) == -1.0
+    assert hermite.first_crossing(y0 + 5, m0, y1 + 5, m1, h, 0.0, 1.0, True) == -1.0
 
 
 def test_dense_output_is_seventh_order():
@@ -263,13 +263,13 @@ def test_dense_output_is_seventh_order():
         mud, discharge = np.zeros((1, 4, L.N_MUD)), np.array([np.nan])
         heave = (np.zeros((1, 2, 3)), 0.0, np.zeros((1, 1, 3)), np.empty((2, 1)))
         y = np.array([1.0, 0, 0, 0, 0, 0, 0, 0])
-        k, ytmp, ynew = np.empty((core.N_EXTENDED, 8)), np.empty(8), np.empty(8)
+        k, ytmp, ynew = np.empty((rk.N_EXTENDED, 8)), np.empty(8), np.empty(8)
         aux = np.empty(physics.N_AX)
         physics.rhs(0.0, y, 0.0, 0.0, 0.0, 0.0, p, ds, mud, discharge, k[0], aux)
-        core.rk_step(0.0, y, h, p, ds, heave, mud, discharge, 1e-8, k, ytmp, ynew, aux)
-        r, out = np.empty((core.N_DENSE, 8)), np.empty(8)
-        core.dense_coefficients(0.0, y, ynew, k, h, p, ds, heave, mud, discharge, ytmp, aux, r)
-        core.dense(r, y, 0.37, out)
+        rk.rk_step(0.0, y, h, p, ds, heave, mud, discharge, 1e-8, k, ytmp, ynew, aux)
+        r, out = np.empty((rk.N_DENSE, 8)), np.empty(8)
+        rk.dense_coefficients(0.0, y, ynew, k, h, p, ds, heave, mud, discharge, ytmp, aux, r)
+        rk.dense(r, y, 0.37, out)
         errors.append(abs(out[0] - math.cos(0.37 * h)))
     rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(rates > 7.0), (rates, errors)

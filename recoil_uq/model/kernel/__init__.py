@@ -1,9 +1,11 @@
 """The compiled time integration of the recoil model (numba), and its Python face.
 
 :func:`integrate` hands a batch (:class:`recoil_uq.model.equations.Batch`) to the kernel
-and returns its per-sample outputs and time series. The kernel is :mod:`.core` (per-sample
-adaptive Dormand–Prince 5(4) with events and monitors), its right-hand side :mod:`.physics`,
-its forcing tables :mod:`.tables`, the column layout of its arrays :mod:`.layout`.
+and returns its per-sample outputs and time series. The kernel's loop is
+:mod:`recoil_uq.model.kernel.core` (per-sample adaptive DOP853 with events and monitors),
+its right-hand side :mod:`recoil_uq.model.kernel.physics`, its forcing tables
+:mod:`recoil_uq.model.kernel.tables`, the columns of its arrays
+:mod:`recoil_uq.model.kernel.layout`.
 
 The kernel is compiled once per machine (numba, ``cache=True``: the machine code is kept
 beside the sources, or in numba's user cache where that is read-only) and loaded from there
@@ -40,7 +42,16 @@ log = logging.getLogger(__name__)
 #: The modules of compiled code. numba keys a cached function by its own file only, so a
 #: change in a function it calls from another of these files would leave it stale:
 #: :func:`_drop_stale_cache` clears the cache when any of them changed.
-_SOURCES = ("layout.py", "tables.py", "physics.py", "core.py")
+_SOURCES = (
+    "layout.py",
+    "tables.py",
+    "physics.py",
+    "rk.py",
+    "hermite.py",
+    "monitors.py",
+    "events.py",
+    "core.py",
+)
 
 #: Irregular heave of at most so many components is summed at every stage (exactly as the
 #: regular heave, its one-component case: seastate-spec V7); more are tabulated.
@@ -59,7 +70,8 @@ _STATUS_TEXT = {
 
 
 def _parameters(batch, parameters, options) -> np.ndarray:
-    """The per-sample constant rows P of the batch (:mod:`.layout`, P columns)."""
+    """The per-sample constant rows P of the batch (the P columns of
+    :mod:`recoil_uq.model.kernel.layout`)."""
     n = batch.size
     P = np.zeros((n, L.N_P))
     p = parameters
@@ -191,7 +203,7 @@ def integrate(batch, parameters, options, threads: int = 1):
     else:
         integrate_batch(*arguments)
     outputs = _outputs(results, batch, discharge, options)
-    return outputs, (_series(series, batch) if keep else {})
+    return outputs, (_series(series, options) if keep else {})
 
 
 def _outputs(o, batch, discharge, options) -> dict:
@@ -261,9 +273,9 @@ def _status(codes, discharge) -> np.ndarray:
     return status
 
 
-def _series(s, batch) -> dict:
+def _series(s, options) -> dict:
     """The time series under the names of :data:`recoil_uq.model.dataset.SERIES`."""
-    return {
+    series = {
         "clearance": s[:, L.S_CLEARANCE],
         "piston_displacement": s[:, L.S_XP],
         "mud_length": s[:, L.S_MUD_LENGTH],
@@ -271,10 +283,12 @@ def _series(s, batch) -> dict:
         "wall_friction": s[:, L.S_WALL_FRICTION],
         "block_displacement": s[:, L.S_U1 : L.S_U3 + 1],
         "block_velocity": s[:, L.S_V1 : L.S_V3 + 1],
-        "tensioner_force": s[:, L.S_FORCE],
-        "effective_tension": s[:, L.S_T1 : L.S_T2 + 1],
         "heave": s[:, L.S_HEAVE],
     }
+    if options.force_balance:
+        series["tensioner_force"] = s[:, L.S_FORCE]
+        series["effective_tension"] = s[:, L.S_T1 : L.S_T2 + 1]
+    return series
 
 
 def _drop_stale_cache() -> None:
