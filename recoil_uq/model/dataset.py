@@ -35,10 +35,35 @@ SERIES: dict[str, tuple[tuple[str, ...], str, str, str]] = {
     "block_displacement": (("sample", "block", "time"), "m", "block displacement u", "both"),
     "block_velocity": (("sample", "block", "time"), "m/s", "block velocity du/dt", "both"),
     "tensioner_force": (("sample", "time"), "N", "delivered tensioner force F_T", "force_balance"),
+    "unfloored_tensioner_force": (
+        ("sample", "time"),
+        "N",
+        "demanded tensioner force before the cavitation floor (F_gas + F_v; R_L locked)",
+        "force_balance",
+    ),
     "effective_tension": (
         ("sample", "spring", "time"),
         "N",
         "effective tension T_eff of each riser spring",
+        "force_balance",
+    ),
+    "connector_tension": (
+        ("sample", "time"),
+        "N",
+        "effective tension at the LMRP connector T_eff,L (rig R4.5)",
+        "force_balance",
+    ),
+    "tensioner_mode": (
+        ("sample", "time"),
+        "1",
+        "tensioner mode: 0 FREE, 1 FREE after APV isolation, 2 LOCKED, 3 SLIP_UP, 4 SLIP_DOWN "
+        "(rig R9)",
+        "force_balance",
+    ),
+    "valve_coefficient": (
+        ("sample", "time"),
+        "N s2/m2",
+        "anti-recoil valve coefficient c_v(t) of its schedule (rig R3.2)",
         "force_balance",
     ),
     "heave": (("sample", "time"), "m", "vessel heave at the tensioner x0", "both"),
@@ -76,7 +101,7 @@ def to_dataset(
     if options.force_balance:
         outputs["lift_off"] = outputs["release_force"] > 0.0
     data = {}
-    for name in metrics_of(options.formulation):
+    for name in metrics_of(options.formulation, options.criteria):
         kind = METRICS[name].kind
         if kind == "scalar":
             data[name] = ("sample", full(outputs[name]), attrs(name))
@@ -158,8 +183,20 @@ def to_dataset(
                 "tension_basis": str(options.tension_basis),
                 "anti_recoil": int(options.anti_recoil),
                 "ars_direction": options.ars_direction,
+                "criteria": options.criteria,
+                "recoil_window": options.recoil_window,
+                "ars_trigger": options.ars_trigger,
+                "ars_trigger_velocity": options.ars_trigger_velocity,
+                "ars_trigger_stroke": options.ars_trigger_stroke,
+                "ars_end_state": options.ars_end_state,
+                "ars_end_delay": options.ars_end_delay,
+                "units_lost_at_eds": options.units_lost_at_eds,
+                "top_out_speed_limit": options.top_out_speed_limit,
+                "settled_stroke_margin": options.settled_stroke_margin,
             }
         )
+        if options.telescopic_joint_stroke is not None:
+            attrs["telescopic_joint_stroke"] = list(options.telescopic_joint_stroke)
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 

@@ -18,11 +18,13 @@ from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.physics.anti_recoil import (
     valve_coefficient,
 )
+from recoil_uq.model.rig import RigConstants, rig_constants
 from recoil_uq.model.physics.hydrodynamics import block_drag_coefficient
 from recoil_uq.model.physics.mud import MudColumn
 from recoil_uq.model.physics.riser import inertia_masses, riser_properties, stiffness_matrix
 from recoil_uq.model.physics.tension import (
     GasSpring,
+    Weights,
     bore_area,
     connected_state,
     equilibrium_piston,
@@ -76,7 +78,10 @@ class Batch:
     valve_delay: np.ndarray  # t_d [s]
     valve_ramp: np.ndarray  # t_r [s]
     water_depth: np.ndarray  # L [m]
-    fixed: dict  # per-sample outputs known before integration (E2, E5, E7.4)
+    fixed: dict  # per-sample outputs known before integration (E2, E5, E7.4, R1-R2)
+    weight: Weights | None  # the blocks' weights and W_tot (force balance; None: paper)
+    rig: RigConstants | None  # the rig step's constants (force balance; None: paper)
+    settled_frequency: np.ndarray  # ω of the settled state: the heave's, or 2π/Tp [rad/s]
 
     @classmethod
     def build(
@@ -98,12 +103,13 @@ class Batch:
         start = vessel.summary()
         heave, heave_rate = start["heave_at_disconnect"], start["heave_velocity_at_disconnect"]
         zeros = np.zeros_like(depth)
+        settled_frequency = _settled_frequency(vessel, factors)
         low, high = options.stroke_limits or (-np.inf, np.inf)
         low, high = np.full_like(depth, low), np.full_like(depth, high)
         kr = riser.spring_stiffness
         if options.force_balance:
             start = force_balance_constants(
-                factors, riser, masses, inner, kr, heave, heave_rate, low, high, parameters, options
+                factors, riser, masses, inner, kr, vessel, low, high, parameters, options
             )
         else:
             base_stiffness = (
@@ -168,7 +174,16 @@ class Batch:
             valve_ramp=factors["ars_ramp_time"],
             water_depth=depth,
             fixed=start.fixed,
+            weight=start.weight,
+            rig=start.rig,
+            settled_frequency=settled_frequency,
         )
+
+    def settled_amplitude(self, outputs) -> np.ndarray:
+        """A of the settled state (R4.2): the regular heave's amplitude, or the largest |x0|
+        of the run (``outputs["max_heave"]``) for irregular heave [m]."""
+        amplitude = self.heave.amplitude
+        return amplitude if amplitude.ndim == 1 else outputs["max_heave"]
 
     def spring(self, nonlinear: bool) -> GasSpring:
         """The force-balance tensioner spring of these samples (E3.2)."""
@@ -199,7 +214,21 @@ class FormulationConstants:
     weights: np.ndarray  # (W1, W2, W3), (3, n) [N]
     setting: np.ndarray  # T_set [N]
     precharge: np.ndarray  # p_h0 [Pa]
-    fixed: dict  # per-sample outputs known before integration (E2, E5, E7.4)
+    fixed: dict  # per-sample outputs known before integration (E2, E5, E7.4, R1-R2)
+    weight: Weights | None = None  # force balance only
+    rig: RigConstants | None = None  # force balance only
+
+
+def _settled_frequency(vessel, factors) -> np.ndarray:
+    """ω of the settled state (R4.2): the regular heave's frequency; for irregular heave
+    2π/Tp, or without a peak period (a spectrum table, explicit components) the frequency of
+    each sample's largest component [rad/s]."""
+    if vessel.frequency.ndim == 1:
+        return vessel.frequency
+    if "peak_period" in factors:
+        return 2.0 * np.pi / factors["peak_period"]
+    largest = np.argmax(vessel.amplitude, axis=1)
+    return vessel.frequency[np.arange(largest.size), largest]
 
 
 def force_balance_constants(
@@ -208,20 +237,21 @@ def force_balance_constants(
     masses,
     inner,
     kr,
-    heave,
-    heave_rate,
+    vessel,
     low,
     high,
     parameters: RecoilParameters,
     options: ResolvedOptions,
 ) -> FormulationConstants:
-    """Setting, tensioner, connected initial state and the outputs known before integration."""
+    """Setting, tensioner, connected initial state (at the start of a pre-release interval,
+    R3.1) and the outputs known before integration (E2, E5, E7.4, R1-R2)."""
     p = parameters
     depth, density = factors["water_depth"], factors["mud_density"]
     weight = weights(riser.line_mass, p)
     reference = reference_top_tension(
         options.tension_basis, weight, density, inner, depth, riser.top_tension, p
     )
+    minimum = reference_top_tension("rp16q", weight, density, inner, depth, riser.top_tension, p)
     setting = factors["top_tension_ratio"] * reference
     precharge = rod_end_precharge(setting, p)
     if options.tensioner_stiffness is not None:
@@ -238,6 +268,17 @@ def force_balance_constants(
         high,
         options.dat_model == "nonlinear",
     )
+    limit = dynamic_tension_limit_of(options, reference, setting, p)
+    rig, rig_fixed = rig_constants(
+        factors, setting, top, precharge, weight, minimum, limit, options, p
+    )
+    at_release = vessel.summary()
+    heave = at_release["heave_at_disconnect"]
+    heave_rate = at_release["heave_velocity_at_disconnect"]
+    early = rig.start < 0.0
+    if early.any():  # the connected state where the pre-release interval starts (R3.1)
+        x0, rate = vessel.at(rig.start)
+        heave, heave_rate = np.where(early, x0, heave), np.where(early, rate, heave_rate)
     state = connected_state(spring, weight, kr, heave, heave_rate, p)
     overpull = setting - weight.total
     equilibrium = equilibrium_piston(spring, weight, p)
@@ -245,12 +286,13 @@ def force_balance_constants(
     fixed = {
         "top_tension": setting,
         "reference_top_tension": reference,
-        "dynamic_tension_limit": dynamic_tension_limit_of(options, reference, setting),
+        "dynamic_tension_limit": limit,
         "overpull": overpull,
         "release_force": state.tensioner_force - weight.total,
         "equilibrium_piston_displacement": equilibrium,
         "equilibrium_clearance": equilibrium + 2.0 * overpull / kr,
         "connected_effective_tension": state.tensioner_force - weight.line - mud_term,
+        **rig_fixed,
     }
     return FormulationConstants(
         top_stiffness=top,
@@ -262,6 +304,8 @@ def force_balance_constants(
         setting=setting,
         precharge=precharge,
         fixed=fixed,
+        weight=weight,
+        rig=rig,
     )
 
 

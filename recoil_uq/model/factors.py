@@ -281,15 +281,17 @@ FACTORS: dict[str, Factor] = {
         Factor(
             "ars_delay",
             "s",
-            "anti-recoil valve delay before closure",
-            0.0,
+            "anti-recoil valve delay before closure (negative: armed before unlatch)",
+            -5.0,
             2.0,
-            (0.0, 0.5, 1.0, 2.0),
+            (-1.0, 0.0, 0.5, 1.0, 2.0),
             short="ARS delay",
             physical=Physical(
-                0.0,
+                -30.0,
                 MAX_DURATION,
-                reason="a valve that closes after the longest simulated duration never acts",
+                reason="an ARS armed more than 30 s (the largest max_arm_time) before unlatch, "
+                "or closing after the longest simulated duration, is no recoil control (rig "
+                "R9; the rig's own bound max_arm_time is checked per sample)",
             ),
         ),
         Factor(

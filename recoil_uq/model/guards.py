@@ -167,7 +167,7 @@ def integration_steps(options: ResolvedOptions) -> int:
 def bytes_per_run(options: ResolvedOptions) -> float:
     """Memory one run holds [bytes]: its factors, outputs and solver state, its time series
     (``keep_time_series``: twice, while they are stacked) and heave components."""
-    floats = _FLOATS_PER_RUN + len(metrics_of(options.formulation))
+    floats = _FLOATS_PER_RUN + len(metrics_of(options.formulation, options.criteria))
     if options.keep_time_series:
         values = sum(
             _series_width(dims)

@@ -1,16 +1,17 @@
 """The vessel heave that drives the tensioner, as the solver's time loop sees it.
 
-Two generators with one interface, for a batch of samples:
+Two heaves with one interface, for a batch of samples:
 
 - :class:`RegularHeave`: ``x0 = A sin(ωt + φ)`` (model-spec §5), the default;
 - :class:`IrregularHeave`: ``x0(t) = Σ_k c_k sin(ω_k (t + t_d) + ψ_k)``, a sea state
   (seastate-spec §3.4, Eqs. 3.7-3.8), from seeded or explicit components
   (:mod:`recoil_uq.model.physics.realisation`).
 
-Each gives :meth:`steps` (x0, ẋ0 and, when asked, ẍ0 at t = 0, h/2, h, 3h/2, ..., the
-ETDRK4 stage times),
-:meth:`subset` (the samples the stiff-sample refinement solves again) and :meth:`summary`
-(the heave outputs of seastate-spec §4.3). :func:`build_heave` picks one from the options.
+Each gives its components per sample (``amplitude``, ``frequency``, ``phase`` at t = 0,
+which the compiled kernel sums or tabulates), :meth:`at` (x0 and ẋ0 at given times, for the
+connected state at the start of a pre-release interval, model-spec-rig R3.1), :meth:`subset`
+and :meth:`summary` (the heave outputs of seastate-spec §4.3). :func:`build_heave` picks one
+from the options.
 """
 
 from __future__ import annotations
@@ -39,13 +40,9 @@ __all__ = [
     "IrregularHeave",
     "build_heave",
     "resolve_heave_samples",
-    "REANCHOR_HALF_STEPS",
     "GENERATOR",
 ]
 
-#: The irregular rotation is recomputed from its argument every so many half steps, which
-#: keeps its round-off below 1e-12 m (seastate-spec §3.10).
-REANCHOR_HALF_STEPS = 1024
 #: The pinned generator, as the ``generator`` dataset attribute states it (seastate-spec §3.5).
 GENERATOR = "PCG64(SeedSequence(wave_seed)).random_raw; (bits>>11)*2**-53; u, v[, w]"
 
@@ -56,22 +53,9 @@ class RegularHeave:
     def __init__(self, amplitude, frequency, phase):
         self.amplitude, self.frequency, self.phase = amplitude, frequency, phase
 
-    def steps(self, half_step: float, acceleration: bool = False):
-        """Piston heave x0 = A sin(ωt + φ), its rate and acceleration [m, m/s, m/s²] at
-        t = 0, h/2, h, 3h/2, ... (the acceleration ``−ω²x0`` only with ``acceleration``, else
-        None).
-
-        A generator: each value follows from the previous by the angle-addition rotation
-        through ω·h/2, which is exact but for round-off (~1e-13 after 10⁴ steps) and far
-        cheaper than a sine and cosine per stage.
-        """
-        sin, cos = np.sin(self.phase), np.cos(self.phase)
-        sin_step, cos_step = np.sin(self.frequency * half_step), np.cos(self.frequency * half_step)
-        rate = self.amplitude * self.frequency
-        while True:
-            x0 = self.amplitude * sin
-            yield x0, rate * cos, -(self.frequency**2 * x0) if acceleration else None
-            sin, cos = sin * cos_step + cos * sin_step, cos * cos_step - sin * sin_step
+    def at(self, time) -> tuple[np.ndarray, np.ndarray]:
+        """x0 and ẋ0 of each sample at its time ``time`` [s] (model time) [m, m/s]."""
+        return _sinusoids_at(self.amplitude, self.frequency, self.phase, time)
 
     def subset(self, index) -> RegularHeave:
         return RegularHeave(self.amplitude[index], self.frequency[index], self.phase[index])
@@ -110,33 +94,9 @@ class IrregularHeave:
         self.amplitude = np.ascontiguousarray(shifted.amplitude)
         self.phase = np.ascontiguousarray(shifted.phase)
 
-    def steps(self, half_step: float, acceleration: bool = False):
-        """x0, ẋ0 [m, m/s] and, with ``acceleration``, ẍ0 [m/s²] (else None) at
-        t = 0, h/2, h, ... by per-component complex rotation.
-
-        ``z_k ← z_k·exp(i ω_k h/2)``, ``x0 = Σ c_k Im z_k``, ``ẋ0 = Σ c_k ω_k Re z_k``,
-        ``ẍ0 = −Σ c_k ω_k² Im z_k`` (seastate-spec Eq. 3.8, §3.10); every
-        :data:`REANCHOR_HALF_STEPS` half steps z is computed
-        again from its argument ``ω_k t + ψ_k`` so that round-off does not accumulate.
-        The sums run along each sample's own row, so a sample's numbers do not depend on
-        the batch around it.
-        """
-        omega, c, psi = self.frequency, self.amplitude, self.phase
-        rate = c * omega
-        curvature = rate * omega if acceleration else None
-        turn = np.exp(1j * omega * half_step)
-        index = 0
-        while True:
-            if index % REANCHOR_HALF_STEPS == 0:
-                z = np.exp(1j * (omega * (index * half_step) + psi))
-            else:
-                z *= turn
-            yield (
-                np.einsum("ij,ij->i", c, z.imag),
-                np.einsum("ij,ij->i", rate, z.real),
-                -np.einsum("ij,ij->i", curvature, z.imag) if acceleration else None,
-            )
-            index += 1
+    def at(self, time) -> tuple[np.ndarray, np.ndarray]:
+        """x0 and ẋ0 of each sample at its time ``time`` [s] (model time) [m, m/s]."""
+        return _sinusoids_at(self.amplitude, self.frequency, self.phase, time)
 
     def subset(self, index) -> IrregularHeave:
         return IrregularHeave(self.realisation.subset(index), self.disconnect_time[index])
@@ -161,6 +121,13 @@ class IrregularHeave:
         return HeaveComponents(
             *(np.broadcast_to(a, n) for a in (c.frequency, c.amplitude, c.phase))
         )
+
+
+def _sinusoids_at(amplitude, frequency, phase, time):
+    """``Σ_k a_k sin(ω_k t + φ_k)`` and its rate per sample (one component: 1-d arrays)."""
+    a, w, phi = (np.atleast_2d(np.asarray(v, dtype=float).T).T for v in (amplitude, frequency, phase))
+    argument = w * np.asarray(time, dtype=float).reshape(-1, 1) + phi
+    return (a * np.sin(argument)).sum(axis=1), (a * w * np.cos(argument)).sum(axis=1)
 
 
 def resolve_heave_samples(

@@ -25,6 +25,9 @@ __all__ = [
     "AcceptanceCheck",
     "ACCEPTANCE_CHECKS",
     "CHECKS",
+    "RIG_CHECKS",
+    "CHECK_TABLES",
+    "checks_of",
     "label_of",
     "metrics_of",
     "succeeded",
@@ -261,6 +264,342 @@ METRICS: dict[str, Metric] = {
         "ARS energy",
         scope="force_balance",
     ),
+    # model-spec-rig R1-R4, R9: rig data, N-1, the anti-recoil hardware, the two windows
+    "minimum_tension": Metric(
+        "N",
+        "RP 16Q minimum top tension with one unit out T_min (rig R2.1)",
+        "T_min",
+        scope="force_balance",
+    ),
+    "overpull_after_eds": Metric(
+        "N",
+        "overpull after the EDS with the units that carry load R' = phi T_set - W_tot (R2.3)",
+        "overpull after EDS",
+        scope="force_balance",
+    ),
+    "unit_dtl": Metric(
+        "N",
+        "dynamic tension limit of one tensioner unit DTL/N_u (R1.2)",
+        "unit DTL",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "lock_relief_force": Metric(
+        "N",
+        "relief force of the locked cylinders F_hi (R3.3)",
+        "lock relief F_hi",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "active_units": Metric(
+        "1",
+        "tensioner units carrying load after the EDS N_act (R2.3)",
+        "active units",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "stroke_limit_up": Metric(
+        "m",
+        "governing upper stroke limit x_up, tensioner and telescopic joint (R1.3)",
+        "stroke limit up",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "stroke_limit_down": Metric(
+        "m",
+        "governing lower stroke limit x_down, tensioner and telescopic joint (R1.3)",
+        "stroke limit down",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "trigger_margin_connected": Metric(
+        "",
+        "ARS trigger threshold minus the connected heave's stroke response (R3.1; m/s or m)",
+        "trigger margin connected",
+        analysable=False,
+        scope="force_balance",
+        event=True,
+    ),
+    "time_of_ars_trigger": Metric(
+        "s",
+        "time the velocity or stroke trigger fired (R3.1)",
+        "time of ARS trigger",
+        analysable=False,
+        scope="force_balance",
+        event=True,
+    ),
+    "time_of_ars_closure": Metric(
+        "s",
+        "start of the valve's closure t_c (R3.1)",
+        "time of ARS closure",
+        analysable=False,
+        scope="force_balance",
+        event=True,
+    ),
+    "time_of_isolation": Metric(
+        "s",
+        "time of the APV isolation t_i (R3.3)",
+        "time of isolation",
+        analysable=False,
+        scope="force_balance",
+        event=True,
+    ),
+    "isolation_piston_displacement": Metric(
+        "m",
+        "stroke at the APV isolation x_i (R3.3)",
+        "xp at isolation",
+        scope="force_balance",
+        event=True,
+    ),
+    "time_of_lock": Metric(
+        "s",
+        "time of the lock's first engagement (R3.4)",
+        "time of lock",
+        analysable=False,
+        scope="force_balance",
+        event=True,
+    ),
+    "lock_piston_displacement": Metric(
+        "m",
+        "stroke held at the lock's first engagement x_L (R3.4)",
+        "xp at lock",
+        scope="force_balance",
+        event=True,
+    ),
+    "lock_piston_displacement_last": Metric(
+        "m",
+        "stroke held at the last engagement in the result window (R3.4)",
+        "xp at last lock",
+        scope="force_balance",
+        event=True,
+    ),
+    "lock_slips": Metric(
+        "1",
+        "entries of the lock into a slip in the result window (R3.4)",
+        "lock slips",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "top_out_arrival": Metric(
+        "1",
+        "the first stroke-limit arrival is at x_up within the recoil window (R4.3)",
+        "top-out arrival",
+        kind="flag",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "time_of_top_out": Metric(
+        "s",
+        "time of the top-out arrival (R4.3)",
+        "time of top-out",
+        analysable=False,
+        scope="force_balance",
+        event=True,
+    ),
+    "top_out_speed": Metric(
+        "m/s",
+        "stroke speed at the top-out arrival, 0 without one (R4.3)",
+        "top-out speed",
+        scope="force_balance",
+    ),
+    "top_out_energy": Metric(
+        "J",
+        "kinetic energy of the whole riser at the top-out speed (R4.3)",
+        "top-out energy",
+        scope="force_balance",
+    ),
+    "max_ring_up_velocity": Metric(
+        "m/s",
+        "maximum upward tension-ring velocity du1/dt in the result window (R4.3)",
+        "max ring up velocity",
+        scope="force_balance",
+    ),
+    "max_unit_force": Metric(
+        "N",
+        "maximum tensioner force per active unit in the result window (R4.4)",
+        "max unit force",
+        scope="force_balance",
+    ),
+    "min_clearance_rig": Metric(
+        "m",
+        "fall-back minimum clearance in the result window (R4.3)",
+        "min clearance (rig)",
+        scope="force_balance",
+    ),
+    "lowest_piston_displacement_rig": Metric(
+        "m",
+        "minimum stroke xp up to the recoil window or the first top-out (R4.3)",
+        "min xp (rig)",
+        scope="force_balance",
+    ),
+    "min_tensioner_force_rig": Metric(
+        "N",
+        "minimum demanded tensioner force in the result window (R4.3)",
+        "min tensioner force (rig)",
+        scope="force_balance",
+    ),
+    "max_lmrp_up_velocity_rig": Metric(
+        "m/s",
+        "maximum upward LMRP velocity in the result window (R4.3)",
+        "max LMRP up velocity (rig)",
+        scope="force_balance",
+    ),
+    "min_effective_tension_L3": Metric(
+        "N",
+        "minimum effective tension at L/3 in the result window (R4.5)",
+        "min T_eff at L/3",
+        scope="force_balance",
+    ),
+    "min_effective_tension_2L3": Metric(
+        "N",
+        "minimum effective tension at 2L/3 in the result window (R4.5)",
+        "min T_eff at 2L/3",
+        scope="force_balance",
+    ),
+    "min_effective_tension_LMRP": Metric(
+        "N",
+        "minimum effective tension at the LMRP connector in the result window (R4.5)",
+        "min T_eff at the LMRP",
+        scope="force_balance",
+    ),
+    "min_effective_tension_rig": Metric(
+        "N",
+        "minimum effective tension at L/3, 2L/3 and the LMRP in the result window (R4.5)",
+        "min effective tension (rig)",
+        scope="force_balance",
+    ),
+    "time_of_min_effective_tension_rig": Metric(
+        "s",
+        "time of the rig's minimum effective tension (R4.5)",
+        "time of min effective tension (rig)",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "depth_of_min_effective_tension_rig": Metric(
+        "m",
+        "depth of the rig's minimum effective tension (R4.5)",
+        "depth of min effective tension (rig)",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "settled_end_state": Metric(
+        "",
+        "end state of the settled hang-off: none, isolate or lock (R4.2)",
+        "settled end state",
+        kind="text",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "end_state_reached": Metric(
+        "1",
+        "the end state settled in the recoil window without a stroke-limit arrival (R4.2)",
+        "end state reached",
+        kind="flag",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "end_state_note": Metric(
+        "",
+        "why the end state was not reached ('' when it was) (R4.2)",
+        "end state note",
+        kind="text",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "settled_piston_displacement": Metric(
+        "m",
+        "stroke of the settled hang-off xp_set (R4.2)",
+        "settled xp",
+        scope="force_balance",
+        event=True,
+    ),
+    "settled_stroke_amplitude": Metric(
+        "m",
+        "stroke heave amplitude of the settled hang-off a_p, damped (R4.2)",
+        "settled stroke amplitude",
+        scope="force_balance",
+        event=True,
+    ),
+    "settled_stroke_amplitude_undamped": Metric(
+        "m",
+        "stroke heave amplitude of the settled hang-off without the valve (R4.2)",
+        "settled stroke amplitude (undamped)",
+        scope="force_balance",
+        event=True,
+    ),
+    "settled_near_resonance": Metric(
+        "1",
+        "the heave period is near the settled system's fundamental period (R4.2)",
+        "settled near resonance",
+        kind="flag",
+        analysable=False,
+        scope="force_balance",
+    ),
+    "settled_clearance_mean": Metric(
+        "m",
+        "mean LMRP clearance of the settled hang-off c_set (R4.2)",
+        "settled clearance",
+        scope="force_balance",
+        event=True,
+    ),
+    "settled_clearance_amplitude": Metric(
+        "m",
+        "LMRP heave amplitude of the settled hang-off a_c (R4.2)",
+        "settled clearance amplitude",
+        scope="force_balance",
+        event=True,
+    ),
+    "settled_reaction_min": Metric(
+        "N",
+        "lower edge of the settled lock reaction band (R4.2; NaN unless locked)",
+        "settled reaction min",
+        scope="force_balance",
+        event=True,
+    ),
+    "settled_reaction_max": Metric(
+        "N",
+        "upper edge of the settled lock reaction band (R4.2; NaN unless locked)",
+        "settled reaction max",
+        scope="force_balance",
+        event=True,
+    ),
+    "settled_stroke_extreme": Metric(
+        "m",
+        "settled stroke xp_set +- a_p nearer its limit (R4.3; NaN if not reached)",
+        "settled stroke extreme",
+        scope="force_balance",
+        event=True,
+    ),
+    "settled_clearance_min": Metric(
+        "m",
+        "lowest settled clearance c_set - a_c (R4.3)",
+        "settled clearance min",
+        scope="force_balance",
+        event=True,
+    ),
+    "settled_reaction_extreme": Metric(
+        "N",
+        "settled lock reaction nearer its band edge (R4.3; NaN unless locked)",
+        "settled reaction extreme",
+        scope="force_balance",
+        event=True,
+    ),
+    "simulated_end_mean_xp": Metric(
+        "m",
+        "mean stroke over the last heave period of the run (R4.2 diagnostic)",
+        "end mean xp",
+        analysable=False,
+        scope="force_balance",
+        event=True,
+    ),
+    "rig_data_fallbacks": Metric(
+        "",
+        "rig data taken from a documented fallback instead of the rig ('dtl') (R1.2)",
+        "rig data fallbacks",
+        kind="text",
+        analysable=False,
+        scope="force_balance",
+    ),
 }
 
 
@@ -271,7 +610,9 @@ class AcceptanceCheck:
     ``name`` is the check ``k`` (its outputs are ``limit_<k>``, ``margin_<k>``, ``pass_<k>``).
     ``value`` is the output it checks (a :data:`METRICS` name; the check has its unit).
     ``margin_sign``: +1 for a lower bound (margin = value − limit), −1 for an upper bound
-    (margin = limit − value); a margin >= 0 passes. The limit of a run is set by the solver
+    (margin = limit − value), 0 for a window of two bounds, where the solver gives per sample
+    the bound that governs and its sign (:func:`recoil_uq.model.rig.rig_checks`); a margin
+    >= 0 passes. The limit of a run is set by the solver
     option ``limit_option``, whose default is its rule's
     (:data:`~recoil_uq.model.options.OPTION_RULES`): the option's resolved value, one end
     ``limit_end`` (0: s_down, 1: s_up) of a pair option, or, where the default is per sample,
@@ -324,16 +665,20 @@ ACCEPTANCE_CHECKS: dict[str, AcceptanceCheck] = _check_table(
         -1.0,
         "stroke_limits",
         "the tensioner piston stays below the upper end s_up of its stroke (E4.4, after "
-        "the ±8–9 m stroke of drilling-riser tensioners, Grytøyr OMAE2010-20976)",
+        "the ±8–9 m stroke of drilling-riser tensioners, Grytøyr OMAE2010-20976; the "
+        "governing limit of tensioner and telescopic joint, rig R1.3)",
         limit_end=1,
+        limit_output="stroke_limit_up",
     ),
     AcceptanceCheck(
         "stroke_down",
         "lowest_piston_displacement",
         1.0,
         "stroke_limits",
-        "the tensioner piston stays above the lower end s_down of its stroke (E4.4)",
+        "the tensioner piston stays above the lower end s_down of its stroke (E4.4; the "
+        "governing limit of tensioner and telescopic joint, rig R1.3)",
         limit_end=0,
+        limit_output="stroke_limit_down",
     ),
     AcceptanceCheck(
         "max_tension",
@@ -380,6 +725,119 @@ ACCEPTANCE_CHECKS: dict[str, AcceptanceCheck] = _check_table(
 #: The acceptance checks of E8, in table order: name -> value output.
 CHECKS: dict[str, str] = {name: check.value for name, check in ACCEPTANCE_CHECKS.items()}
 
+#: The rig's checks of model-spec-rig R4.3, in table order (the order of ``failed_checks``);
+#: the default table (``criteria="rig"``).
+RIG_CHECKS: dict[str, AcceptanceCheck] = _check_table(
+    AcceptanceCheck(
+        "tension_setting",
+        "top_tension",
+        0.0,
+        "dynamic_tension_limit",
+        "the tension setting lies between the RP 16Q minimum with one unit out and 90 % of "
+        "the rig's dynamic tension limit (R2.2, API RP 16Q)",
+    ),
+    AcceptanceCheck(
+        "clearance",
+        "min_clearance_rig",
+        1.0,
+        "clearance_margin",
+        "the LMRP stays above the BOP by the clearance margin at its fall-back minimum in "
+        "the result window (R4.3, the margin a guess [G])",
+    ),
+    AcceptanceCheck(
+        "top_out",
+        "top_out_speed",
+        -1.0,
+        "top_out_speed_limit",
+        "no arrival at the upper stroke limit in the recoil window faster than the top-out "
+        "speed limit (R4.3, the limit a guess [G])",
+    ),
+    AcceptanceCheck(
+        "stroke_down",
+        "lowest_piston_displacement_rig",
+        1.0,
+        "telescopic_joint_stroke",
+        "the stroke stays above the governing lower limit of tensioner and telescopic joint "
+        "(R1.3, R4.3)",
+        limit_end=0,
+        limit_output="stroke_limit_down",
+    ),
+    AcceptanceCheck(
+        "max_unit_tension",
+        "max_unit_force",
+        -1.0,
+        "dynamic_tension_limit",
+        "the force of each active tensioner unit stays below its dynamic tension limit "
+        "(R4.4, the rig's rating)",
+        limit_output="unit_dtl",
+    ),
+    AcceptanceCheck(
+        "min_tension",
+        "min_tensioner_force_rig",
+        1.0,
+        "tensioner_force_limit",
+        "no tensioner goes slack: the demanded force stays above the limit in the result "
+        "window (R4.3, ABS)",
+    ),
+    AcceptanceCheck(
+        "effective_tension",
+        "min_effective_tension_rig",
+        1.0,
+        "effective_tension_limit",
+        "the effective tension stays positive at L/3, 2L/3 and the LMRP connector in the "
+        "result window (R4.5, API RP 16Q and ABS)",
+    ),
+    AcceptanceCheck(
+        "connected_tension",
+        "connected_effective_tension",
+        1.0,
+        "effective_tension_limit",
+        "the effective tension at the LMRP of the connected riser is positive before the "
+        "release (E7.4, R3.1, API RP 16Q and ABS)",
+    ),
+    AcceptanceCheck(
+        "lmrp_velocity",
+        "max_lmrp_up_velocity_rig",
+        -1.0,
+        "lmrp_velocity_limit",
+        "the LMRP's upward speed stays below the limit in the result window (R4.3, the "
+        "limit a guess [G])",
+    ),
+    AcceptanceCheck(
+        "settled_stroke",
+        "settled_stroke_extreme",
+        0.0,
+        "settled_stroke_margin",
+        "the end state settles in the recoil window and its hang-off keeps the stroke "
+        "margin from both limits (R4.2, R4.3)",
+    ),
+    AcceptanceCheck(
+        "settled_clearance",
+        "settled_clearance_min",
+        1.0,
+        "clearance_margin",
+        "the settled hang-off keeps the LMRP above the BOP by the clearance margin (R4.2)",
+    ),
+    AcceptanceCheck(
+        "settled_lock",
+        "settled_reaction_extreme",
+        0.0,
+        "ars_end_state",
+        "the settled lock's reaction stays inside its band [F_lo, F_hi] (R3.3, R4.3; passes "
+        "for other end states)",
+    ),
+)
+#: The check tables by ``criteria`` (rig R1.5).
+CHECK_TABLES: dict[str, dict[str, AcceptanceCheck]] = {
+    "rig": RIG_CHECKS,
+    "engineering": ACCEPTANCE_CHECKS,
+}
+
+
+def checks_of(criteria: str | None) -> dict[str, AcceptanceCheck]:
+    """The check table of ``criteria`` ("rig", the default for None, or "engineering")."""
+    return CHECK_TABLES["rig" if criteria is None else criteria]
+
 
 def _add_check_metrics(checks: dict[str, AcceptanceCheck], source: str) -> None:
     """The ``limit_<k>``, ``margin_<k>`` and ``pass_<k>`` outputs of each check of a table."""
@@ -408,9 +866,12 @@ def _add_check_metrics(checks: dict[str, AcceptanceCheck], source: str) -> None:
 
 
 _add_check_metrics(ACCEPTANCE_CHECKS, "E8")
+_add_check_metrics(
+    {name: check for name, check in RIG_CHECKS.items() if name not in ACCEPTANCE_CHECKS}, "R4.3"
+)
 METRICS["safe"] = Metric(
     "1",
-    "every acceptance check passes (E8)",
+    "every acceptance check of the table of criteria passes (E8 or R4.3)",
     "safe",
     kind="flag",
     analysable=False,
@@ -429,10 +890,19 @@ METRICS["failed_checks"] = Metric(
 ANALYSABLE_METRICS = tuple(name for name, m in METRICS.items() if m.analysable)
 
 
-def metrics_of(formulation: str) -> tuple[str, ...]:
-    """The outputs a run of ``formulation`` returns, in table order."""
+def metrics_of(formulation: str, criteria: str | None = None) -> tuple[str, ...]:
+    """The outputs a run of ``formulation`` returns, in table order; in force balance the
+    check columns of the table of ``criteria`` only (:func:`checks_of`)."""
     scopes = ("both", "force_balance") if formulation == "force_balance" else ("both", "paper")
-    return tuple(name for name, m in METRICS.items() if m.scope in scopes)
+    chosen = checks_of(criteria)
+    other = {
+        f"{prefix}_{name}"
+        for table in CHECK_TABLES.values()
+        for name in table
+        if name not in chosen
+        for prefix in ("limit", "margin", "pass")
+    }
+    return tuple(name for name, m in METRICS.items() if m.scope in scopes and name not in other)
 
 
 def label_of(name: str) -> str:

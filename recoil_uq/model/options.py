@@ -72,6 +72,8 @@ DEFAULT_IRREGULAR_DURATION = 90.0
 #: (tests/model/test_kernel_reference.py, docs/model.md).
 DEFAULT_TOLERANCE = 3e-6
 MIN_TOLERANCE, MAX_TOLERANCE = 1e-12, 1e-3
+#: Recoil window of the rig checks when ``recoil_window`` is not given [s] (rig R4.1).
+DEFAULT_RECOIL_WINDOW = 30.0
 #: Spacing of the time series when ``time_step=None`` [s] (no result depends on it).
 DEFAULT_TIME_STEP = 0.05
 #: Longest simulated duration accepted [s], and the largest |collision_margin| [m].
@@ -272,6 +274,11 @@ def _duration(options: SolverOptions, parameters: RecoilParameters) -> float:
     return DEFAULT_IRREGULAR_DURATION if options.heave == "irregular" else DEFAULT_DURATION
 
 
+def _recoil_window(options: SolverOptions, parameters: RecoilParameters) -> float:
+    """30 s (DEFAULT_RECOIL_WINDOW), or the duration if it is shorter (R4.1)."""
+    return min(DEFAULT_RECOIL_WINDOW, options.duration)
+
+
 def _inertia(options: SolverOptions, parameters: RecoilParameters) -> str:
     """ "submerged" for the paper's formulation, "dry" for the force balance (E4.3)."""
     return "dry" if options.force_balance else "submerged"
@@ -292,25 +299,33 @@ def _stroke_limits(options: SolverOptions, parameters: RecoilParameters):
     return None
 
 
-def dynamic_tension_limit_of(options, reference, like):
-    """The dynamic tension limit DTL of each sample [N] (E2.4).
+def dynamic_tension_limit_of(options, reference, like, parameters: RecoilParameters):
+    """The dynamic tension limit DTL of each sample, all units [N] (rig R1.2).
 
     Parameters
     ----------
     options : SolverOptions or ResolvedOptions
-        Its ``dynamic_tension_limit`` [N], or None.
+        Its ``dynamic_tension_limit``: None, "derived" or a number [N].
     reference : numpy.ndarray
         The reference top tension T_ref per sample [N] (E2.2).
     like : numpy.ndarray
         An array over the samples: a given limit is broadcast to its shape.
+    parameters : RecoilParameters
+        ``dtl_per_unit`` [N] and ``tensioner_units``.
 
     Returns
     -------
     numpy.ndarray
-        The given limit, or ``T_ref/0.9`` (API RP 16Q: the setting at most 90 % of the DTL).
+        None: the rig's rating ``dtl_per_unit·tensioner_units``; "derived": ``T_ref/0.9``
+        (API RP 16Q: the setting at most 90 % of the DTL; a fallback, flagged in the outputs'
+        ``rig_data_fallbacks``); a number: that total.
     """
     limit = options.dynamic_tension_limit
-    return reference / 0.9 if limit is None else np.full_like(like, limit)
+    if limit is None:
+        return np.full_like(like, parameters.dtl_per_unit * parameters.tensioner_units)
+    if limit == "derived":
+        return reference / 0.9
+    return np.full_like(like, limit)
 
 
 #: The rule of every option; ``time_step`` is further bounded by the duration.
@@ -412,13 +427,15 @@ OPTION_RULES: dict[str, OptionRule] = {
         help="linear tensioner stiffness K0 (E3.2); None: K_G(0)",
     ),
     "dynamic_tension_limit": OptionRule(
-        "number",
+        "basis",
         "N",
         0.0,
         math.inf,
         low_open=True,
         optional=True,
-        help="dynamic tension limit DTL (E2.4); None: T_ref/0.9 (dynamic_tension_limit_of)",
+        choices=("derived",),
+        help='None: dtl_per_unit·tensioner_units; "derived": T_ref/0.9; a number: the total '
+        "[N] (rig R1.2; dynamic_tension_limit_of)",
     ),
     "anti_recoil": OptionRule(
         "bool", optional=True, help="anti-recoil valve (E6); None: off", fallback=False
@@ -466,6 +483,104 @@ OPTION_RULES: dict[str, OptionRule] = {
         optional=True,
         help="LMRP up-velocity check limit (E8); None: 5 m/s",
         fallback=5.0,
+    ),
+    # The rig step, model-spec-rig R1-R4, R9.
+    "ars_trigger": OptionRule(
+        "choice",
+        choices=("eds", "velocity", "stroke"),
+        optional=True,
+        help="what starts the valve's closure (R3.1): the EDS signal, a stroke rate, a stroke; "
+        "None: eds",
+        fallback="eds",
+    ),
+    "ars_trigger_velocity": OptionRule(
+        "number",
+        "m/s",
+        0.0,
+        math.inf,
+        low_open=True,
+        optional=True,
+        help='stroke rate of the "velocity" trigger (R3.1); None: 2 m/s',
+        fallback=2.0,
+    ),
+    "ars_trigger_stroke": OptionRule(
+        "number",
+        "m",
+        -MAX_COLLISION_MARGIN,
+        MAX_COLLISION_MARGIN,
+        optional=True,
+        help='stroke of the "stroke" trigger (R3.1); None: 2 m',
+        fallback=2.0,
+    ),
+    "ars_end_state": OptionRule(
+        "choice",
+        choices=("none", "isolate", "lock"),
+        optional=True,
+        help="the anti-recoil system's end state (R3.3): the damper only, APV isolation, the "
+        "lock; None: none",
+        fallback="none",
+    ),
+    "ars_end_delay": OptionRule(
+        "number",
+        "s",
+        0.0,
+        MAX_DURATION,
+        optional=True,
+        help="from the end of the closure to the end state (R3.3); None: 0 s",
+        fallback=0.0,
+    ),
+    "units_lost_at_eds": OptionRule(
+        "integer",
+        "",
+        0,
+        1000,
+        optional=True,
+        help="tensioner units that stop carrying load at the disconnection (R2.3); None: 0",
+        fallback=0,
+    ),
+    "telescopic_joint_stroke": OptionRule(
+        "limits",
+        "m",
+        optional=True,
+        help="telescopic-joint stroke (down, up) in the piston coordinate (R1.3); None: the "
+        "stroke_limits",
+    ),
+    "recoil_window": OptionRule(
+        "number",
+        "s",
+        0.0,
+        MAX_DURATION,
+        low_open=True,
+        optional=True,
+        help="recoil window T_r of the rig checks (R4.1), at most the duration; None: 30 s "
+        "(the duration if shorter)",
+        fallback=_recoil_window,
+    ),
+    "top_out_speed_limit": OptionRule(
+        "number",
+        "m/s",
+        0.0,
+        math.inf,
+        low_open=True,
+        optional=True,
+        help="top_out check limit (R4.3); None: 0.5 m/s",
+        fallback=0.5,
+    ),
+    "settled_stroke_margin": OptionRule(
+        "number",
+        "m",
+        0.0,
+        math.inf,
+        optional=True,
+        help="stroke the settled hang-off keeps from either limit (R4.3); None: 0 m",
+        fallback=0.0,
+    ),
+    "criteria": OptionRule(
+        "choice",
+        choices=("rig", "engineering"),
+        optional=True,
+        help="the check table: the rig's (R4.3) or the engineering formulation's (E8); None: rig",
+        fallback="rig",
     ),
     # Irregular heave (seastate-spec §4.1)
     "heave": OptionRule(
@@ -521,6 +636,17 @@ FORCE_BALANCE_OPTIONS = (
     "tensioner_force_limit",
     "effective_tension_limit",
     "lmrp_velocity_limit",
+    "ars_trigger",
+    "ars_trigger_velocity",
+    "ars_trigger_stroke",
+    "ars_end_state",
+    "ars_end_delay",
+    "units_lost_at_eds",
+    "telescopic_joint_stroke",
+    "recoil_window",
+    "top_out_speed_limit",
+    "settled_stroke_margin",
+    "criteria",
 )
 #: Options that only irregular heave uses (seastate-spec §4.1).
 SEA_STATE_OPTIONS = (
@@ -566,6 +692,17 @@ class SolverOptions:
     tensioner_force_limit: float | None = _default("tensioner_force_limit")
     effective_tension_limit: float | None = _default("effective_tension_limit")
     lmrp_velocity_limit: float | None = _default("lmrp_velocity_limit")
+    ars_trigger: str | None = _default("ars_trigger")
+    ars_trigger_velocity: float | None = _default("ars_trigger_velocity")
+    ars_trigger_stroke: float | None = _default("ars_trigger_stroke")
+    ars_end_state: str | None = _default("ars_end_state")
+    ars_end_delay: float | None = _default("ars_end_delay")
+    units_lost_at_eds: int | None = _default("units_lost_at_eds")
+    telescopic_joint_stroke: tuple[float, float] | None = _default("telescopic_joint_stroke")
+    recoil_window: float | None = _default("recoil_window")
+    top_out_speed_limit: float | None = _default("top_out_speed_limit")
+    settled_stroke_margin: float | None = _default("settled_stroke_margin")
+    criteria: str | None = _default("criteria")
     heave: str = _default("heave")
     wave_spectrum: Any = _default("wave_spectrum")
     spectrum_normalisation: str = _default("spectrum_normalisation")
@@ -598,6 +735,22 @@ class SolverOptions:
                         getattr(self, name),
                         "None (only formulation='force_balance' takes it)",
                     )
+        if self.recoil_window is not None and self.recoil_window > self.duration:
+            raise OptionError(
+                "recoil_window",
+                self.recoil_window,
+                f"a number in (0, {self.duration:g}] s (at most the duration, R4.1)",
+            )
+        if self.ars_end_state not in (None, "none") and not self.anti_recoil:
+            raise OptionError(
+                "ars_end_state",
+                self.ars_end_state,
+                '"none" or None without anti_recoil=True (the end state is the valve\'s, R3.3)',
+            )
+        if self.ars_trigger not in (None, "eds") and not self.anti_recoil:
+            raise OptionError(
+                "ars_trigger", self.ars_trigger, '"eds" or None without anti_recoil=True (R3.1)'
+            )
         if self.tensioner_stiffness is not None and self.dat_model == "nonlinear":
             raise OptionError(
                 "tensioner_stiffness",
@@ -680,6 +833,17 @@ class ResolvedOptions:
     tensioner_force_limit: float
     effective_tension_limit: float
     lmrp_velocity_limit: float
+    ars_trigger: str
+    ars_trigger_velocity: float
+    ars_trigger_stroke: float
+    ars_end_state: str
+    ars_end_delay: float
+    units_lost_at_eds: int
+    telescopic_joint_stroke: tuple[float, float] | None
+    recoil_window: float
+    top_out_speed_limit: float
+    settled_stroke_margin: float
+    criteria: str
     heave: str
     wave_spectrum: Any
     spectrum_normalisation: str

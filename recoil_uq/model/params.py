@@ -26,7 +26,12 @@ __all__ = [
     "wang_gao_2019",
     "parameter_table",
     "stored_parameters",
+    "KIP",
 ]
+
+
+#: One kip (1000 lbf) [N].
+KIP = 4448.2216152605
 
 
 class ParameterError(ModelError):
@@ -171,6 +176,80 @@ class RecoilParameters:
         },
     )
 
+    # The rig's data (model-spec-rig R1.1); the [G] values are guesses to replace.
+    dtl_per_unit: float = field(
+        default=750.0 * KIP,
+        metadata={
+            "unit": "N",
+            "meaning": "dynamic tension limit (rating) of one tensioner unit (750 kips [G])",
+            "low": 0.0,
+            "high": math.inf,
+            "low_inclusive": False,
+        },
+    )
+    setting_dtl_fraction: float = field(
+        default=0.90,
+        metadata={
+            "unit": "-",
+            "meaning": "largest tension setting as a fraction of the DTL (RP 16Q 90 %)",
+            "low": 0.0,
+            "high": 1.0,
+            "low_inclusive": False,
+        },
+    )
+    accumulator_gas_volume: float = field(
+        default=2.0,
+        metadata={
+            "unit": "m3",
+            "meaning": "rod-end gas volume of one unit's accumulator at mid-stroke, connected "
+            "after APV isolation [G]",
+            "low": 0.0,
+            "high": math.inf,
+            "low_inclusive": False,
+        },
+    )
+    lock_relief_fraction: float = field(
+        default=0.95,
+        metadata={
+            "unit": "-",
+            "meaning": "relief of the locked cylinders as a fraction of the unit DTL [G]",
+            "low": 0.0,
+            "high": 1.0,
+            "low_inclusive": False,
+        },
+    )
+    lock_floor_force: float = field(
+        default=0.0,
+        metadata={
+            "unit": "N",
+            "meaning": "lower edge F_lo of the lock band (the rod end cannot pull below vapour "
+            "pressure)",
+            "low": 0.0,
+            "high": math.inf,
+            "low_inclusive": True,
+        },
+    )
+    max_arm_time: float = field(
+        default=5.0,
+        metadata={
+            "unit": "s",
+            "meaning": "most negative allowed ars_delay (the ARS armed before unlatch) [G]",
+            "low": 0.0,
+            "high": 30.0,
+            "low_inclusive": True,
+        },
+    )
+    full_bore_diameter: float = field(
+        default=0.1524,
+        metadata={
+            "unit": "m",
+            "meaning": "bore of the full-bore valve the ARS opening refers to (6 in [G])",
+            "low": 0.0,
+            "high": math.inf,
+            "low_inclusive": False,
+        },
+    )
+
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
@@ -210,6 +289,11 @@ class RecoilParameters:
             raise ParameterError(
                 f"parameter 'tensioner_units' = {self.tensioner_units} must exceed "
                 f"tensioners_out_of_service = {self.tensioners_out_of_service}"
+            )
+        if not self.accumulator_gas_volume < self.rod_end_volume:
+            raise ParameterError(
+                f"parameter 'accumulator_gas_volume' = {self.accumulator_gas_volume} m3 must be "
+                f"smaller than rod_end_volume = {self.rod_end_volume} m3 (R1.1: (0, V_h0))"
             )
         if not self.seawater_density < self.steel_density:
             raise ParameterError(

@@ -25,10 +25,10 @@ from recoil_uq.model.equations import Batch
 from recoil_uq.model.factors import check_factor_scope, physical_violations
 from recoil_uq.model.guards import before_solve
 from recoil_uq.model.heave import resolve_heave_samples
-from recoil_uq.model.metrics import ACCEPTANCE_CHECKS, METRICS, metrics_of
+from recoil_uq.model.metrics import METRICS, metrics_of
 from recoil_uq.model.options import DEFAULT_TIME_STEP, ResolvedOptions, SolverOptions
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
-from recoil_uq.model.physics.acceptance import acceptance
+from recoil_uq.model.rig import check_rig_inputs, rig_checks, rig_violations
 
 __all__ = ["simulate", "DEFAULT_TIME_STEP"]
 
@@ -59,6 +59,17 @@ def simulate(
     tensioner_force_limit: float | None = None,
     effective_tension_limit: float | None = None,
     lmrp_velocity_limit: float | None = None,
+    ars_trigger: str | None = None,
+    ars_trigger_velocity: float | None = None,
+    ars_trigger_stroke: float | None = None,
+    ars_end_state: str | None = None,
+    ars_end_delay: float | None = None,
+    units_lost_at_eds: int | None = None,
+    telescopic_joint_stroke: tuple[float, float] | None = None,
+    recoil_window: float | None = None,
+    top_out_speed_limit: float | None = None,
+    settled_stroke_margin: float | None = None,
+    criteria: str | None = None,
     heave: str | None = None,
     wave_spectrum="jonswap",
     spectrum_normalisation: str = "dnv",
@@ -202,6 +213,17 @@ def simulate(
         tensioner_force_limit=tensioner_force_limit,
         effective_tension_limit=effective_tension_limit,
         lmrp_velocity_limit=lmrp_velocity_limit,
+        ars_trigger=ars_trigger,
+        ars_trigger_velocity=ars_trigger_velocity,
+        ars_trigger_stroke=ars_trigger_stroke,
+        ars_end_state=ars_end_state,
+        ars_end_delay=ars_end_delay,
+        units_lost_at_eds=units_lost_at_eds,
+        telescopic_joint_stroke=telescopic_joint_stroke,
+        recoil_window=recoil_window,
+        top_out_speed_limit=top_out_speed_limit,
+        settled_stroke_margin=settled_stroke_margin,
+        criteria=criteria,
         heave=heave,
         wave_spectrum=wave_spectrum,
         spectrum_normalisation=spectrum_normalisation,
@@ -214,8 +236,11 @@ def simulate(
     options = given.resolve(parameters)
     factors = resolve_heave_samples(samples, parameters, given, heave_components)
     check_factor_scope(samples, options.force_balance, options.anti_recoil, parameters)
+    check_rig_inputs(options, parameters)
     before_solve(factors, options, parameters)  # ranges, work caps (model/guards.py)
     status = physical_violations(factors, parameters)
+    rig = rig_violations(factors, options, parameters)
+    status = np.where(status == "", rig, status)
     valid = np.flatnonzero(status == "")
     explicit = None if heave_components is None else heave_components.subset(valid)
     batch = Batch.build({k: v[valid] for k, v in factors.items()}, parameters, options, explicit)
@@ -230,7 +255,7 @@ def simulate(
             component_phase=components.phase,
         )
     if options.force_balance:
-        outputs.update(_checks(outputs, options))
+        outputs.update(rig_checks(outputs, options, parameters))
     status[valid] = outputs.pop("status")
     return to_dataset(factors, valid, outputs, series, status, options, parameters)
 
@@ -261,17 +286,9 @@ def _resolve_parameters(parameters) -> RecoilParameters:
     )
 
 
-def _checks(outputs, options: ResolvedOptions) -> dict:
-    """The acceptance checks of E8 (:data:`~recoil_uq.model.metrics.ACCEPTANCE_CHECKS`) from
-    the outputs of the force balance."""
-    values = {check.value: outputs[check.value] for check in ACCEPTANCE_CHECKS.values()}
-    limits = {name: check.limit(options, outputs) for name, check in ACCEPTANCE_CHECKS.items()}
-    return acceptance(values, limits)
-
-
 def _flag_non_finite(outputs, options: ResolvedOptions) -> None:
     """Last guard: an "ok" sample whose metrics are not all finite is reported, not returned."""
-    for name in metrics_of(options.formulation):
+    for name in metrics_of(options.formulation, options.criteria):
         metric = METRICS[name]
         if metric.kind != "scalar" or metric.event or name not in outputs:
             continue

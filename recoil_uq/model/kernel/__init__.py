@@ -34,6 +34,7 @@ from recoil_uq.model.kernel.tables import (
     mud_tables,
 )
 from recoil_uq.model.physics.tensioner import dat_force
+from recoil_uq.model.rig import rig_outputs
 
 __all__ = ["integrate", "warm_up", "is_compiled", "SPRING_DEPTHS"]
 
@@ -99,8 +100,9 @@ def _parameters(batch, parameters, options) -> np.ndarray:
     P[:, L.EXPONENT] = p.polytropic_exponent
     P[:, L.STROKE_LOW] = batch.stroke_low
     P[:, L.STROKE_HIGH] = batch.stroke_high
-    P[:, L.LIMIT_DOWN] = batch.stroke_low
-    P[:, L.LIMIT_UP] = batch.stroke_high
+    rig = batch.rig
+    P[:, L.LIMIT_DOWN] = rig.limit_down if fb else batch.stroke_low
+    P[:, L.LIMIT_UP] = rig.limit_up if fb else batch.stroke_high
     P[:, L.W1], P[:, L.W2], P[:, L.W3] = batch.weights
     P[:, L.DRAG] = batch.drag_coefficient
     P[:, L.FRICTION_SIGN] = options.mud_friction_sign
@@ -112,24 +114,41 @@ def _parameters(batch, parameters, options) -> np.ndarray:
     heave = batch.heave
     P[:, L.HEAVE_ROW] = np.arange(n)
     P[:, L.HEAVE_TABLE] = float(_tabulated(heave))
-    P[:, L.END_PERIOD] = np.nan if _irregular(heave) else 2.0 * np.pi / heave.frequency
+    P[:, L.END_PERIOD] = 2.0 * np.pi / batch.settled_frequency
     P[:, L.MUD_ROW] = batch.mud_index
     P[:, L.BORE_SHARE] = batch.bore_share
     P[:, L.U1 : L.U3 + 1] = batch.initial_displacement.T
     P[:, L.V1 : L.V3 + 1] = batch.initial_velocity.T
     P[:, L.ELONGATION] = batch.elongation
-    units = p.tensioner_units if fb else p.tensioner_count
-    P[:, L.UNITS] = units
-    P[:, L.ACTIVE_UNITS] = units
-    P[:, L.ACTIVE_FRACTION] = 1.0
-    P[:, L.TRIGGER] = L.TRIGGER_EDS
-    P[:, L.END_STATE] = L.END_NONE
-    P[:, L.RECOIL_WINDOW] = options.duration
-    P[:, L.LOCK_LOW] = -np.inf
-    P[:, L.LOCK_HIGH] = np.inf
+    P[:, L.RECOIL_WINDOW] = options.recoil_window
     P[:, L.LMRP_MASS] = batch.masses[2] - batch.masses[1]
     P[:, L.LMRP_WEIGHT] = p.lmrp_mass * p.gravity
+    if not fb:
+        P[:, L.UNITS] = P[:, L.ACTIVE_UNITS] = p.tensioner_count
+        P[:, L.ACTIVE_FRACTION] = 1.0
+        return P
+    P[:, L.UNITS] = p.tensioner_units
+    P[:, L.ACTIVE_UNITS] = rig.active_units
+    P[:, L.ACTIVE_FRACTION] = rig.active_fraction
+    P[:, L.T_START] = rig.start
+    P[:, L.TRIGGER] = TRIGGERS[options.ars_trigger]
+    P[:, L.TRIGGER_LEVEL] = (
+        options.ars_trigger_velocity
+        if options.ars_trigger == "velocity"
+        else options.ars_trigger_stroke
+    )
+    P[:, L.END_STATE] = END_STATES[options.ars_end_state] if options.anti_recoil else L.END_NONE
+    P[:, L.END_DELAY] = options.ars_end_delay
+    P[:, L.ISO_STIFFNESS] = rig.isolated_stiffness
+    P[:, L.ACC_VOLUME] = p.accumulator_gas_volume
+    P[:, L.LOCK_LOW] = rig.lock_low
+    P[:, L.LOCK_HIGH] = rig.lock_high
     return P
+
+
+#: Codes of the ``ars_trigger`` and ``ars_end_state`` options in the kernel (R3.1, R3.3).
+TRIGGERS = {"eds": L.TRIGGER_EDS, "velocity": L.TRIGGER_VELOCITY, "stroke": L.TRIGGER_STROKE}
+END_STATES = {"none": L.END_NONE, "isolate": L.END_ISOLATE, "lock": L.END_LOCK}
 
 
 def _irregular(heave) -> bool:
@@ -144,7 +163,7 @@ def _tabulated(heave) -> bool:
 
 def _tables(batch, duration: float):
     """The mud table of every column, and the heave of every sample: its components, or
-    for many components its table (start time 0)."""
+    for many components its table (from the earliest start, R3.1)."""
     inputs = mud_table_inputs(batch.mud)
     columns = inputs[0].shape[0]
     mud = np.empty((columns, int(np.ceil(duration / MUD_STEP - 1e-9)) + 3, L.N_MUD))
@@ -152,10 +171,11 @@ def _tables(batch, duration: float):
     mud_tables(*inputs, mud.shape[1], mud, discharge)
     heave = batch.heave
     table = np.zeros((1, 2, L.N_HEAVE))
+    start = min(float(batch.rig.start.min()), 0.0) if batch.rig is not None else 0.0
     if _tabulated(heave):
-        nodes = int(np.ceil(duration / HEAVE_STEP - 1e-9)) + 3
+        nodes = int(np.ceil((duration - start) / HEAVE_STEP - 1e-9)) + 3
         table = np.empty((batch.size, nodes, L.N_HEAVE))
-        heave_tables(heave.frequency, heave.amplitude, heave.phase, 0.0, nodes, table)
+        heave_tables(heave.frequency, heave.amplitude, heave.phase, start, nodes, table)
         components = np.zeros((1, 1, 3))
     elif _irregular(heave):
         components = np.ascontiguousarray(
@@ -165,7 +185,7 @@ def _tables(batch, duration: float):
         components = np.ascontiguousarray(
             np.stack([heave.amplitude, heave.frequency, heave.phase], axis=-1)[:, None, :]
         )
-    return mud, discharge, (table, 0.0, components)
+    return mud, discharge, (table, start, components)
 
 
 def integrate(batch, parameters, options, threads: int = 1):
@@ -202,11 +222,11 @@ def integrate(batch, parameters, options, threads: int = 1):
             numba.set_num_threads(previous)
     else:
         integrate_batch(*arguments)
-    outputs = _outputs(results, batch, discharge, options)
+    outputs = _outputs(results, batch, discharge, options, parameters)
     return outputs, (_series(series, options) if keep else {})
 
 
-def _outputs(o, batch, discharge, options) -> dict:
+def _outputs(o, batch, discharge, options, parameters) -> dict:
     """The kernel's result columns under the names of METRICS."""
 
     def col(name):
@@ -223,6 +243,7 @@ def _outputs(o, batch, discharge, options) -> dict:
         "max_piston_displacement": np.maximum(col("MAX_XP"), -col("MIN_XP")),
         "max_lmrp_velocity": np.maximum(col("MAX_V3"), -col("MIN_V3")),
         "max_heave": np.maximum(col("MAX_X0"), -col("MIN_X0")),
+        "max_heave_rate": np.maximum(col("MAX_DX0"), -col("MIN_DX0")),
         "highest_piston_displacement": col("MAX_XP"),
         "time_of_highest_piston_displacement": col("TIME_MAX_XP"),
         "lowest_piston_displacement": col("MIN_XP"),
@@ -262,7 +283,33 @@ def _outputs(o, batch, discharge, options) -> dict:
             }
         )
         out.update(batch.fixed)
+        columns = {name.lower(): o[:, index] for name, index in L._O.items()}
+        columns.update(max_heave=out["max_heave"], max_heave_rate=out.pop("max_heave_rate"))
+        out.update(rig_outputs(columns, batch, options, parameters))
+        _released_early(out, columns, batch)
+    else:
+        out.pop("max_heave_rate")
     return out
+
+
+def _released_early(out: dict, columns: dict, batch) -> None:
+    """With a pre-release interval (a negative ARS delay, R3.1) the state at the release is
+    the simulated one, not E5's: ``release_force`` = T2(0) − W3, ``connected_effective_tension``
+    from the simulated F_T(0⁻), ``initial_piston_displacement`` = xp(0)."""
+    early = batch.rig.start < 0.0
+    if not early.any():
+        return
+    weight = batch.weight
+    force_e5 = out["release_force"] + weight.total
+    release = columns["release_tension"] - weight.blocks[2]
+    connected = out["connected_effective_tension"] + columns["connected_force"] - force_e5
+    out["release_force"] = np.where(early, release, out["release_force"])
+    out["connected_effective_tension"] = np.where(
+        early, connected, out["connected_effective_tension"]
+    )
+    out["initial_piston_displacement"] = np.where(
+        early, columns["xp_release"], out["initial_piston_displacement"]
+    )
 
 
 def _status(codes, discharge) -> np.ndarray:
@@ -287,7 +334,11 @@ def _series(s, options) -> dict:
     }
     if options.force_balance:
         series["tensioner_force"] = s[:, L.S_FORCE]
+        series["unfloored_tensioner_force"] = s[:, L.S_DEMAND]
         series["effective_tension"] = s[:, L.S_T1 : L.S_T2 + 1]
+        series["connector_tension"] = s[:, L.S_TL]
+        series["tensioner_mode"] = s[:, L.S_MODE]
+        series["valve_coefficient"] = s[:, L.S_VALVE]
     return series
 
 

@@ -117,9 +117,11 @@ def _record(series, index, t, y, aux, p, ds, mud, discharge):
     series[L.S_V3, index] = y[5]
     series[L.S_HEAVE, index] = aux[AX_X0]
     series[L.S_FORCE, index] = aux[AX_TOP]
-    t1, t2 = contents_tensions(t, y, aux, p, mud, discharge)
+    series[L.S_DEMAND, index] = aux[AX_DEMAND]
+    t1, t2, connector = contents_tensions(t, y, aux, p, mud, discharge)
     series[L.S_T1, index] = t1
     series[L.S_T2, index] = t2
+    series[L.S_TL, index] = connector
     mode = ds[D_MODE]
     series[L.S_MODE, index] = L.MODE_FREE if mode == L.MODE_CLAMPED else mode
     series[L.S_VALVE, index] = aux[AX_CV]
@@ -263,7 +265,6 @@ def integrate_sample(
             o[L.W_END_CLEARANCE] = hermite_value(
                 ob[c], ob[c + 1], ob_new[c], ob_new[c + 1], h, (arrived - t) / h
             )
-            o[L.W_ENERGY] = dense_state((arrived - t) / h, t, h, context)[6]
         t_stop = t + stop * h if kind != EV_NONE else t_end
         if t < end_mean_start <= t_stop:
             end_mean_low = dense_state((end_mean_start - t) / h, t, h, context)[7]

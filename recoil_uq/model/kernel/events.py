@@ -127,6 +127,7 @@ def time_events(o, p, ds, y, aux, t, duration):
         o[L.CONNECTED_FORCE] = aux[AX_TOP]
         o[L.XP_RELEASE] = y[0] - aux[AX_X0]
         o[L.RELEASE_TENSION] = p[L.KR] * (y[1] - y[2])
+        y[6] = 0.0  # the valve's energy counts from the release (E6.6)
         ds[D_FRACTION] = p[L.ACTIVE_FRACTION]
         ds[D_UNITS] = p[L.ACTIVE_UNITS]
         if ds[D_MODE] == L.MODE_CLAMPED:
@@ -162,7 +163,6 @@ def time_events(o, p, ds, y, aux, t, duration):
         o[L.MODE_AT_WINDOW] = ds[D_MODE]
         if math.isnan(o[L.W_END_CLEARANCE]):  # no arrival before T_r: c(T_r)
             o[L.W_END_CLEARANCE] = y[2] + p[L.ELONGATION]
-            o[L.W_ENERGY] = y[6]
     return changed
 
 

@@ -27,6 +27,7 @@ from recoil_uq.model.kernel.physics import (
     OB_UNIT,
     OB_V1,
     OB_V3,
+    OB_DX0,
     OB_X0,
     OB_XP,
     OPTIONS,
@@ -43,6 +44,8 @@ W_RESULT = 2  # [0, t_w], t_w = min(T_r, t_arr): the rig's recoil checks
 W_RESULT_FALL = 3  # [t_fall, t_w]
 W_FORCE = 4  # [t_start, t_w]: the rig's tensioner-force checks, with the pre-release phase
 W_DOWN = 5  # [0, min(T_r, t_up)]: the rig's stroke_down value
+W_ALL = 6  # [t_start, duration]: E's tensioner-force outputs, with the pre-release phase
+N_WINDOWS = 7
 
 #: The monitors: (signal, +1 maximum / −1 minimum, window, output column of the value; the
 #: column after it holds its time).
@@ -55,8 +58,10 @@ TRACKERS = (
     (OB_V3, -1, W_FULL, L.MIN_V3),
     (OB_X0, 1, W_FULL, L.MAX_X0),
     (OB_X0, -1, W_FULL, L.MIN_X0),
-    (OB_FORCE, 1, W_FULL, L.MAX_FORCE),
-    (OB_DEMAND, -1, W_FULL, L.MIN_DEMAND),
+    (OB_DX0, 1, W_FULL, L.MAX_DX0),
+    (OB_DX0, -1, W_FULL, L.MIN_DX0),
+    (OB_FORCE, 1, W_ALL, L.MAX_FORCE),
+    (OB_DEMAND, -1, W_ALL, L.MIN_DEMAND),
     (OB_T1, -1, W_FULL, L.MIN_T1),
     (OB_T2, -1, W_FULL, L.MIN_T2),
     (OB_C, -1, W_RESULT_FALL, L.W_MIN_CLEARANCE),
@@ -138,6 +143,8 @@ def window_bounds(window, o, p, duration):
         return fall, result_end
     if window == W_FORCE:
         return -math.inf, result_end
+    if window == W_ALL:
+        return -math.inf, duration
     top = o[L.TIME_TOP_ARRIVAL]
     down_end = p[L.RECOIL_WINDOW] if math.isnan(top) else min(p[L.RECOIL_WINDOW], top)
     return 0.0, down_end
@@ -163,7 +170,7 @@ def track(o, p, a, b, t, h, stop, duration, context, work):
         margin = spread * (abs(a[j + 1]) + abs(b[j + 1]))
         work[0, i] = min(a[j], b[j]) - margin
         work[1, i] = max(a[j], b[j]) + margin
-    for w in range(6):  # the part of the step inside each window, as fractions of it
+    for w in range(N_WINDOWS):  # the part of the step inside each window, as fractions
         start, end = window_bounds(w, o, p, duration)
         work[2, w] = math.nan if math.isnan(start) else (0.0 if start <= t else (start - t) / h)
         work[3, w] = stop if end >= t + stop * h else (end - t) / h

@@ -90,7 +90,8 @@ AX_X0, AX_DX0, AX_DDX0, AX_JERK = 0, 1, 2, 3
 AX_SPRING, AX_STIFFNESS, AX_CV, AX_CV_RATE, AX_ACTIVE = 4, 5, 6, 7, 8
 AX_DEMAND, AX_TOP, AX_REACTION, AX_FRICTION, AX_FRONTAL = 9, 10, 11, 12, 13
 AX_U1, AX_V1, AX_A1 = 14, 15, 16  # block 1 as the equations see it (prescribed when locked)
-N_AX = 17
+AX_A3 = 17  # ü3, the LMRP block's acceleration
+N_AX = 18
 
 
 @njit(**OPTIONS)
@@ -362,12 +363,13 @@ def rhs(t, y, x0, dx0, ddx0, jerk, p, ds, mud, discharge, dy, aux):
     aux[AX_U1] = u1
     aux[AX_V1] = v1
     aux[AX_A1] = a1
+    aux[AX_A3] = dy[5]
 
 
 # Observed signals at a point: value ob[2 i] and time derivative ob[2 i + 1].
-OB_C, OB_XP, OB_RATE, OB_V3, OB_V1, OB_X0 = 0, 1, 2, 3, 4, 5
-OB_FORCE, OB_UNIT, OB_DEMAND, OB_T1, OB_T2, OB_TL, OB_REACTION = 6, 7, 8, 9, 10, 11, 12
-N_OB = 13
+OB_C, OB_XP, OB_RATE, OB_V3, OB_V1, OB_X0, OB_DX0 = 0, 1, 2, 3, 4, 5, 6
+OB_FORCE, OB_UNIT, OB_DEMAND, OB_T1, OB_T2, OB_TL, OB_REACTION = 7, 8, 9, 10, 11, 12, 13
+N_OB = 14
 
 
 @njit(**OPTIONS)
@@ -388,6 +390,8 @@ def observe(t, y, dy, aux, p, ds, mud, discharge, elongation, ob):
     ob[2 * OB_V1 + 1] = aux[AX_A1]
     ob[2 * OB_X0] = aux[AX_X0]
     ob[2 * OB_X0 + 1] = aux[AX_DX0]
+    ob[2 * OB_DX0] = aux[AX_DX0]
+    ob[2 * OB_DX0 + 1] = aux[AX_DDX0]
     column = int(p[MUD_ROW])
     kr = p[KR]
     friction_rate = mud_at(mud, column, discharge[column], t, MUD_FRICTION)[1]
@@ -451,13 +455,15 @@ def mud_state(mud, column, discharge_time, t):
 
 @njit(**OPTIONS)
 def contents_tensions(t, y, aux, p, mud, discharge):
-    """Effective tension of the two springs at a point (E7.2) [N]."""
+    """Effective tension of the two springs (E7.2) and at the LMRP connector (R4.5) at a
+    point [N]."""
     column = int(p[MUD_ROW])
     kr = p[KR]
     bore = p[BORE_SHARE]
     c1 = mud_at(mud, column, discharge[column], t, MUD_CONTENTS_1)[0]
     c2 = mud_at(mud, column, discharge[column], t, MUD_CONTENTS_2)[0]
-    return kr * (aux[AX_U1] - y[1]) - bore * c1, kr * (y[1] - y[2]) - bore * c2
+    connector = p[LMRP_MASS] * aux[AX_A3] + p[LMRP_WEIGHT] - bore * aux[AX_FRONTAL]
+    return kr * (aux[AX_U1] - y[1]) - bore * c1, kr * (y[1] - y[2]) - bore * c2, connector
 
 
 __all__ = [

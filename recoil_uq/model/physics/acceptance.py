@@ -19,6 +19,8 @@ def acceptance(
     values: Mapping[str, np.ndarray],
     limits: Mapping[str, np.ndarray],
     checks: Mapping[str, AcceptanceCheck] = ACCEPTANCE_CHECKS,
+    signs: Mapping[str, np.ndarray] | None = None,
+    applicable: Mapping[str, np.ndarray] | None = None,
 ) -> dict:
     r"""Limits, signed margins and pass flags of the acceptance checks of a disconnect (E8).
 
@@ -34,7 +36,15 @@ def acceptance(
     limits : Mapping[str, array_like]
         Each check name to its limit, scalar or per sample, in the unit of its value.
     checks : Mapping[str, AcceptanceCheck], default ACCEPTANCE_CHECKS
-        The table of checks, by name, in the order of ``failed_checks``.
+        The table of checks, by name, in the order of ``failed_checks`` (the rig's:
+        :data:`~recoil_uq.model.metrics.RIG_CHECKS`).
+    signs : Mapping[str, numpy.ndarray], optional
+        Per-sample margin signs (+1 lower bound, −1 upper bound) of the checks whose record
+        has ``margin_sign`` 0 (a window of two bounds: ``limits`` holds the bound that
+        governs).
+    applicable : Mapping[str, numpy.ndarray], optional
+        Per check, the samples it applies to; elsewhere it passes with NaN limit and margin
+        (the rig's ``settled_lock`` for an end state other than the lock, R4.3).
 
     Returns
     -------
@@ -85,8 +95,14 @@ def acceptance(
     for check, record in checks.items():
         value = np.asarray(values[record.value], dtype=float)
         limit = np.broadcast_to(np.asarray(limits[check], dtype=float), value.shape)
-        margin = record.margin_sign * (value - limit)
+        sign = record.margin_sign if record.margin_sign else np.asarray(signs[check])
+        margin = sign * (value - limit)
         passed = margin >= 0.0  # NaN compares False: a failed value fails
+        if applicable is not None and check in applicable:
+            where = np.asarray(applicable[check], dtype=bool)
+            limit = np.where(where, limit, np.nan)
+            margin = np.where(where, margin, np.nan)
+            passed = passed | ~where
         out[f"limit_{check}"] = np.array(limit, dtype=float)
         out[f"margin_{check}"] = margin
         out[f"pass_{check}"] = passed
