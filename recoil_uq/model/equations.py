@@ -18,7 +18,6 @@ from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.physics.anti_recoil import (
     valve_coefficient,
 )
-from recoil_uq.model.rig import RigConstants, rig_constants
 from recoil_uq.model.physics.hydrodynamics import block_drag_coefficient
 from recoil_uq.model.physics.mud import MudColumn
 from recoil_uq.model.physics.riser import inertia_masses, riser_properties, stiffness_matrix
@@ -37,6 +36,7 @@ from recoil_uq.model.physics.tensioner import (
     dat_stiffness,
     linear_dat_stiffness,
 )
+from recoil_uq.model.rig import RigConstants, rig_constants
 
 __all__ = [
     "Batch",
@@ -100,8 +100,7 @@ class Batch:
         masses = inertia_masses(riser, depth, outer, inner, density, parameters, options.inertia)
         dat_factor = factors["dat_stiffness_factor"]
         vessel = build_heave(factors, options, components)
-        start = vessel.summary()
-        heave, heave_rate = start["heave_at_disconnect"], start["heave_velocity_at_disconnect"]
+        heave = vessel.summary()["heave_at_disconnect"]
         zeros = np.zeros_like(depth)
         settled_frequency = _settled_frequency(vessel, factors)
         low, high = options.stroke_limits or (-np.inf, np.inf)

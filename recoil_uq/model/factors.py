@@ -289,9 +289,8 @@ FACTORS: dict[str, Factor] = {
             physical=Physical(
                 -30.0,
                 MAX_DURATION,
-                reason="an ARS armed more than 30 s (the largest max_arm_time) before unlatch, "
-                "or closing after the longest simulated duration, is no recoil control (rig "
-                "R9; the rig's own bound max_arm_time is checked per sample)",
+                # max_arm_time (at most 30 s) bounds it per sample (rig R9)
+                reason="armed over 30 s before unlatch or closing after the run is no control",
             ),
         ),
         Factor(

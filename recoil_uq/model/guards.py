@@ -24,7 +24,7 @@ generous: nothing shipped or tested comes near them.
 
 ========================  ===============================================================
 :data:`MAX_RUNS`          10 000 000 runs (samples of one call, runs of one design)
-:data:`MAX_STEPS_PER_RUN` 10 000 000 steps of one run (``duration / time_step``)
+:data:`MAX_STEPS_PER_RUN` 10 000 000 steps of one run (:func:`integration_steps`)
 :data:`MAX_WORK`          10¹² sample-steps (runs × steps per run)
 :data:`MAX_MEMORY`        16 GiB estimated: the samples, the outputs and the time series
 ========================  ===============================================================

@@ -125,7 +125,9 @@ class IrregularHeave:
 
 def _sinusoids_at(amplitude, frequency, phase, time):
     """``Σ_k a_k sin(ω_k t + φ_k)`` and its rate per sample (one component: 1-d arrays)."""
-    a, w, phi = (np.atleast_2d(np.asarray(v, dtype=float).T).T for v in (amplitude, frequency, phase))
+    a, w, phi = (
+        np.atleast_2d(np.asarray(v, dtype=float).T).T for v in (amplitude, frequency, phase)
+    )
     argument = w * np.asarray(time, dtype=float).reshape(-1, 1) + phi
     return (a * np.sin(argument)).sum(axis=1), (a * w * np.cos(argument)).sum(axis=1)
 

@@ -291,6 +291,13 @@ METRICS: dict[str, Metric] = {
         analysable=False,
         scope="force_balance",
     ),
+    "ars_opening": Metric(
+        "%",
+        "throttle opening (d_o/d_full)² of a full-bore valve full_bore_diameter (R1.4)",
+        "ARS opening",
+        analysable=False,
+        scope="force_balance",
+    ),
     "active_units": Metric(
         "1",
         "tensioner units carrying load after the EDS N_act (R2.3)",

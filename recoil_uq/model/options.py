@@ -68,8 +68,9 @@ DEFAULT_DURATION = 30.0
 #: The same for ``heave="irregular"`` [s] (seastate-spec §5: 7.5 peak periods at Tp 12 s).
 DEFAULT_IRREGULAR_DURATION = 90.0
 #: Tolerance of the per-sample step control (relative and absolute, in SI units: m, m/s):
-#: lengths within 1e-4 m, times within 1e-4 s, forces within 0.1 kN of the references at it
-#: (tests/model/test_kernel_reference.py, docs/model.md).
+#: lengths within about 2e-4 m, times within 2e-3 s, forces within 1 kN of the independent
+#: references at it (tests/model/test_solver_reference.py, test_force_balance_reference.py,
+#: test_rig_product_reference.py; docs/model.md §6).
 DEFAULT_TOLERANCE = 3e-6
 MIN_TOLERANCE, MAX_TOLERANCE = 1e-12, 1e-3
 #: Recoil window of the rig checks when ``recoil_window`` is not given [s] (rig R4.1).

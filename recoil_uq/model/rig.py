@@ -124,7 +124,8 @@ def rig_constants(
     """The rig step's constants of the samples and its outputs known before the dynamics.
 
     Returns ``(RigConstants, fixed)``, ``fixed`` the outputs ``minimum_tension``,
-    ``overpull_after_eds``, ``unit_dtl``, ``lock_relief_force``, ``active_units``,
+    ``overpull_after_eds``, ``unit_dtl``, ``lock_relief_force``, ``ars_opening``,
+    ``active_units``,
     ``stroke_limit_up/down`` and ``rig_data_fallbacks`` (R1-R3, R9).
     """
     p = parameters
@@ -155,6 +156,7 @@ def rig_constants(
         "overpull_after_eds": unit_loss_statics(setting, weight.total, stiffness, phi).overpull,
         "unit_dtl": unit_dtl,
         "lock_relief_force": lock_high,
+        "ars_opening": 100.0 * (factors["ars_orifice_diameter"] / p.full_bore_diameter) ** 2,
         "active_units": constants.active_units,
         "stroke_limit_up": np.full(n, up),
         "stroke_limit_down": np.full(n, down),
@@ -280,6 +282,9 @@ def _settled(o, batch, arrived, options: ResolvedOptions, parameters: RecoilPara
                 values[slipping] = np.nan
         fields["near_resonance"][slipping] = False
     xp, amplitude = fields["piston_displacement"], fields["stroke_amplitude"]
+    upper = _upper_side(xp, amplitude, batch.rig.limit_up, batch.rig.limit_down)
+    band_min, band_max = fields["reaction_min"], fields["reaction_max"]
+    lower = _lower_side(band_min, band_max, batch.rig.lock_low, batch.rig.lock_high)
     return {
         "settled_end_state": kind,
         "end_state_reached": reached,
@@ -293,7 +298,23 @@ def _settled(o, batch, arrived, options: ResolvedOptions, parameters: RecoilPara
         "settled_reaction_min": fields["reaction_min"],
         "settled_reaction_max": fields["reaction_max"],
         "settled_clearance_min": fields["clearance_mean"] - fields["clearance_amplitude"],
+        "settled_stroke_extreme": np.where(
+            reached, np.where(upper, xp + amplitude, xp - amplitude), np.nan
+        ),
+        "settled_reaction_extreme": np.where(
+            kind == "lock", np.where(lower, band_min, band_max), np.nan
+        ),
     }
+
+
+def _upper_side(xp, amplitude, up, down) -> np.ndarray:
+    """Whether the settled stroke ``xp ± amplitude`` is nearer the upper limit (R4.3)."""
+    return up - xp - amplitude <= xp - amplitude - down
+
+
+def _lower_side(band_min, band_max, low, high) -> np.ndarray:
+    """Whether the settled lock reaction is nearer the band's lower edge (R4.3)."""
+    return band_min - low <= high - band_max
 
 
 def _take(fields: dict, other: dict, where: np.ndarray) -> None:
@@ -304,9 +325,7 @@ def _take(fields: dict, other: dict, where: np.ndarray) -> None:
 
 def rig_checks(outputs, options: ResolvedOptions, parameters: RecoilParameters) -> dict:
     """``limit_/margin_/pass_<k>``, ``safe`` and ``failed_checks`` of the table of
-    ``options.criteria`` (R4.3, or E8's, R1.5) from the per-sample ``outputs``; adds the
-    value outputs of the two-sided checks (``settled_stroke_extreme``,
-    ``settled_reaction_extreme``) to ``outputs``."""
+    ``options.criteria`` (R4.3, or E8's, R1.5) from the per-sample ``outputs``."""
     table = checks_of(options.criteria)
     limits = {
         name: check.limit(options, outputs) for name, check in table.items() if check.margin_sign
@@ -319,39 +338,23 @@ def rig_checks(outputs, options: ResolvedOptions, parameters: RecoilParameters) 
         lower = setting - low <= high - setting
         limits["tension_setting"] = np.where(lower, low, high)
         signs["tension_setting"] = np.where(lower, 1.0, -1.0)
-        _settled_stroke(outputs, options, limits, signs)
-        _settled_lock(outputs, parameters, limits, signs, applicable)
+
+        # settled_stroke: xp_set ± a_p nearer its limit, against it less the margin
+        up, down = outputs["stroke_limit_up"], outputs["stroke_limit_down"]
+        margin = options.settled_stroke_margin
+        upper = _upper_side(
+            outputs["settled_piston_displacement"], outputs["settled_stroke_amplitude"], up, down
+        )
+        limits["settled_stroke"] = np.where(upper, up - margin, down + margin)
+        signs["settled_stroke"] = np.where(upper, -1.0, 1.0)
+
+        # settled_lock: the settled reaction nearer its band edge, for the settled lock only
+        low, high = parameters.lock_floor_force, outputs["lock_relief_force"]
+        lower = _lower_side(
+            outputs["settled_reaction_min"], outputs["settled_reaction_max"], low, high
+        )
+        limits["settled_lock"] = np.where(lower, low, high)
+        signs["settled_lock"] = np.where(lower, 1.0, -1.0)
+        applicable["settled_lock"] = outputs["settled_end_state"] == "lock"
     values = {check.value: outputs[check.value] for check in table.values()}
     return acceptance(values, limits, table, signs=signs, applicable=applicable)
-
-
-def _settled_stroke(outputs, options: ResolvedOptions, limits: dict, signs: dict) -> None:
-    """``settled_stroke`` (R4.3): the settled stroke ``xp_set ± a_p`` nearer its limit,
-    against that limit less ``settled_stroke_margin``; NaN when the end state was not
-    reached."""
-    xp = outputs["settled_piston_displacement"]
-    amplitude = outputs["settled_stroke_amplitude"]
-    up, down = outputs["stroke_limit_up"], outputs["stroke_limit_down"]
-    margin = options.settled_stroke_margin
-    upper = up - xp - amplitude <= xp - amplitude - down
-    reached = outputs["end_state_reached"]
-    outputs["settled_stroke_extreme"] = np.where(
-        reached, np.where(upper, xp + amplitude, xp - amplitude), np.nan
-    )
-    limits["settled_stroke"] = np.where(upper, up - margin, down + margin)
-    signs["settled_stroke"] = np.where(upper, -1.0, 1.0)
-
-
-def _settled_lock(outputs, parameters, limits: dict, signs: dict, applicable: dict) -> None:
-    """``settled_lock`` (R4.3): the settled reaction nearer its band edge; applies to the
-    settled lock only."""
-    low, high = parameters.lock_floor_force, outputs["lock_relief_force"]
-    band_min, band_max = outputs["settled_reaction_min"], outputs["settled_reaction_max"]
-    lower = band_min - low <= high - band_max
-    lock = outputs["settled_end_state"] == "lock"
-    outputs["settled_reaction_extreme"] = np.where(
-        lock, np.where(lower, band_min, band_max), np.nan
-    )
-    limits["settled_lock"] = np.where(lower, low, high)
-    signs["settled_lock"] = np.where(lower, 1.0, -1.0)
-    applicable["settled_lock"] = lock

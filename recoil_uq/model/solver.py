@@ -52,7 +52,7 @@ def simulate(
     stroke_limits: tuple[float, float] | None = None,
     tension_basis: str | float | None = None,
     tensioner_stiffness: float | None = None,
-    dynamic_tension_limit: float | None = None,
+    dynamic_tension_limit: float | str | None = None,
     anti_recoil: bool | None = None,
     ars_direction: str | None = None,
     clearance_margin: float | None = None,
@@ -135,8 +135,10 @@ def simulate(
         are all the keywords below.
     tensioner_stiffness : float, optional
         Linear tensioner stiffness K0 [N/m] (E3.2); None: the gas-law tangent at the setting.
-    dynamic_tension_limit : float, optional
-        DTL [N] (E2.4); None: T_ref/0.9.
+    dynamic_tension_limit : float or "derived", optional
+        The rig's dynamic tension limit, total [N] (R1.2); None: the rating
+        ``dtl_per_unit · tensioner_units`` of the parameters; "derived": E2.4's T_ref/0.9,
+        flagged in ``rig_data_fallbacks``.
     anti_recoil : bool, optional
         The anti-recoil valve (E6); None: off.
     ars_direction : {"up", "both"}, optional
@@ -146,6 +148,37 @@ def simulate(
     effective_tension_limit, lmrp_velocity_limit : float, optional
         Limits of the effective tension and LMRP velocity checks (E8) [N, m/s]; None: 0 N,
         5 m/s.
+    ars_trigger : {"eds", "velocity", "stroke"}, optional
+        What arms the anti-recoil valve (R3.1): the EDS signal after ``ars_delay`` (which may
+        be negative: armed before the unlatch, the LMRP clamped until t = 0), the stroke rate
+        reaching ``ars_trigger_velocity`` [m/s] (None: 2 m/s) or the stroke reaching
+        ``ars_trigger_stroke`` [m] (None: 2 m), each followed by ``ars_delay``. None: "eds".
+    ars_trigger_velocity, ars_trigger_stroke : float, optional
+        The levels of the "velocity" and "stroke" triggers.
+    ars_end_state : {"none", "isolate", "lock"}, optional
+        What follows the throttle (R3.3): nothing (the valve stays a damper), APV isolation
+        ``ars_end_delay`` after the closure (the tensioners on the accumulator alone), or the
+        cylinder lock, engaging at the top of the next up-stroke after ``ars_end_delay`` and
+        slipping outside ``[lock_floor_force, lock_relief_force]``. None: "none".
+    ars_end_delay : float, optional
+        Delay of the isolation or the arming of the lock after the closure [s]; None: 0.
+    units_lost_at_eds : int, optional
+        Tensioner units lost at the disconnection (R2.3), ``0 <= n < tensioner_units``;
+        None: 0.
+    telescopic_joint_stroke : (float, float), optional
+        The telescopic joint's stroke ``(down, up)`` [m] (R1.3); the tighter of it and
+        ``stroke_limits`` governs. None: ``stroke_limits``.
+    recoil_window : float, optional
+        The recoil window T_r [s] (R4.1), ``0 < T_r <= duration``: the rig's checks read
+        ``[0, min(T_r, first stroke-limit arrival)]``. None: 30 s (or ``duration`` if shorter).
+    top_out_speed_limit : float, optional
+        Largest speed of a first arrival at the upper stroke limit (``top_out``) [m/s];
+        None: 0.5 m/s.
+    settled_stroke_margin : float, optional
+        Stroke the settled state must keep from each limit (``settled_stroke``) [m]; None: 0.
+    criteria : {"rig", "engineering"}, optional
+        The acceptance table (R4.3): the rig's ``RIG_CHECKS`` (default) or E8's ``CHECKS``
+        as before the rig step.
     heave : {"regular", "irregular"}, optional
         ``"regular"`` (default): ``A sin(ωt + φ)`` from ``heave_amplitude``,
         ``heave_frequency``, ``phase_deg``. ``"irregular"``: a sea state (seastate-spec

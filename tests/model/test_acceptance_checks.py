@@ -11,7 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from recoil_uq.model.metrics import ACCEPTANCE_CHECKS, CHECKS, METRICS, AcceptanceCheck
+from recoil_uq.model.metrics import (
+    ACCEPTANCE_CHECKS,
+    CHECKS,
+    METRICS,
+    RIG_CHECKS,
+    AcceptanceCheck,
+)
 from recoil_uq.model.options import OPTION_RULES
 from recoil_uq.model.physics.acceptance import acceptance
 from recoil_uq.model.solver import simulate
@@ -56,6 +62,7 @@ def test_the_limits_of_a_run_come_from_the_records_options():
         stroke_limits=(-6.0, 7.0),
         effective_tension_limit=1e5,
         dynamic_tension_limit=2e7,
+        criteria="engineering",
     )
     limits = {k: ds[f"limit_{k}"].values.tolist() for k in CHECKS}
     assert limits == {
@@ -73,6 +80,45 @@ def test_the_limits_of_a_run_come_from_the_records_options():
         np.testing.assert_array_equal(ds[f"margin_{check.name}"], margin)
 
 
+def test_the_rig_tables_limits_come_from_its_records_options():
+    ds = simulate(
+        {"phase_deg": [0.0, 90.0]},
+        formulation="force_balance",
+        duration=1.0,
+        clearance_margin=0.5,
+        stroke_limits=(-6.0, 7.0),
+        telescopic_joint_stroke=(-5.0, 9.0),  # the tighter of the two governs (R1.3)
+        effective_tension_limit=1e5,
+        dynamic_tension_limit=2.4e7,
+        top_out_speed_limit=0.8,
+    )
+    assert ds.attrs["criteria"] == "rig"
+    assert "limit_stroke_up" not in ds and "limit_max_tension" not in ds
+    skip = ("tension_setting", "settled_lock")
+    limits = {k: ds[f"limit_{k}"].values.tolist() for k in RIG_CHECKS if k not in skip}
+    assert limits == {
+        "clearance": [0.5, 0.5],
+        "top_out": [0.8, 0.8],
+        "stroke_down": [-5.0, -5.0],
+        "max_unit_tension": [4e6, 4e6],  # the rating per unit: 2.4e7 N over 6 units
+        "min_tension": [0.0, 0.0],
+        "effective_tension": [1e5, 1e5],
+        "connected_tension": [1e5, 1e5],
+        "lmrp_velocity": [5.0, 5.0],
+        "settled_stroke": [7.0, 7.0],  # nearer the upper limit: x_up − settled_stroke_margin
+        "settled_clearance": [0.5, 0.5],
+    }
+    # settled_lock does not apply without a lock: no limit, no margin, passing
+    assert np.isnan(ds.limit_settled_lock).all() and ds.pass_settled_lock.all()
+    # the setting sits at T_min, the band's lower edge: margin 0, passing
+    np.testing.assert_array_equal(ds.limit_tension_setting, ds.minimum_tension)
+    assert (ds.margin_tension_setting.values == 0.0).all() and ds.pass_tension_setting.all()
+    for name, check in RIG_CHECKS.items():
+        if check.margin_sign:  # one-sided: margin = sign · (value − limit)
+            margin = check.margin_sign * (ds[check.value] - ds[f"limit_{name}"])
+            np.testing.assert_array_equal(ds[f"margin_{name}"], margin)
+
+
 def test_a_second_table_is_another_set_of_records():
     table = {
         "hot": AcceptanceCheck("hot", "max_heave", -1.0, "clearance_margin", "not too hot"),
@@ -87,19 +133,22 @@ def test_a_second_table_is_another_set_of_records():
     assert out["margin_hot"].tolist() == [1.0, -1.0] and out["safe"].tolist() == [True, False]
 
 
-def _docs_rows() -> list[list[str]]:
-    """The rows of the table of docs/engineering.md §3 "The checks (E8)"."""
+def _docs_rows(heading: str) -> list[list[str]]:
+    """The rows of the first table after ``heading`` in docs/engineering.md."""
     text = DOCS.read_text(encoding="utf-8")
-    section = text[text.index("## 3. The checks (E8)") :]
-    section = section[: section.index("\n## ", 1)]
+    section = text[text.index(heading) :]
+    section = section[: section.index("\n#", 1)]
     rows = [line for line in section.splitlines() if line.startswith("| `")]
     return [[cell.strip() for cell in row.strip("|").split("|")] for row in rows]
+
+
+MARGINS = {1.0: "value − limit", -1.0: "limit − value"}
 
 
 def test_the_docs_table_of_checks_follows_the_records():
     """Every documented check agrees with its record, in table order (a check added to the
     table needs no row there, but a row must not disagree)."""
-    rows = _docs_rows()
+    rows = _docs_rows("## 3. The checks (E8)")
     names = [re.findall(r"`(\w+)`", row[0])[0] for row in rows]
     assert names == [name for name in CHECKS if name in names] and len(names) == 8
     for row, check in zip(rows, (ACCEPTANCE_CHECKS[name] for name in names)):
@@ -107,5 +156,15 @@ def test_the_docs_table_of_checks_follows_the_records():
         limit = re.findall(r"`(\w+)`", row[2])[0]
         expected = ("s_down", "s_up")[check.limit_end] if check.limit_end is not None else None
         assert limit == (expected or check.limit_option), check.name
-        margin = "value − limit" if check.margin_sign > 0 else "limit − value"
-        assert row[3] == margin, check.name
+        assert row[3] == MARGINS[check.margin_sign], check.name
+
+
+def test_the_docs_table_of_the_rig_checks_follows_its_records():
+    rows = _docs_rows("### 7.3 Two windows")
+    assert [re.findall(r"`(\w+)`", row[0])[0] for row in rows] == list(RIG_CHECKS)
+    for row, check in zip(rows, RIG_CHECKS.values()):
+        assert re.findall(r"`(\w+)`", row[1])[0] == check.value, check.name
+        if check.name != "tension_setting":  # its limit is an output, two-sided
+            assert re.findall(r"`(\w+)`", row[2])[0] == check.limit_option, check.name
+        margin = MARGINS.get(check.margin_sign, "distance inside")
+        assert row[3].startswith(margin), check.name

@@ -17,7 +17,8 @@ from recoil_uq.model.physics.mud import MudColumn
 from recoil_uq.model.physics.riser import inertia_masses, riser_properties, stiffness_matrix
 from recoil_uq.model.physics.tension import GasSpring, rod_end_precharge
 
-FB = dict(formulation="force_balance")
+#: E's inputs and E8's table (model-spec-rig R1.5: the rig step changes no E10 number then).
+FB = dict(formulation="force_balance", criteria="engineering", dynamic_tension_limit="derived")
 ARS = dict(FB, anti_recoil=True)
 QUIET = dict(drag=False, mud_friction_sign=0, frontal_force_sign=0)
 LENGTH, TIME, SPEED = 1e-3, 0.05, 2e-3

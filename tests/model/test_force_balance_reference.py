@@ -45,6 +45,7 @@ def random_case(seed, anti_recoil):
     }
     case["heave_amplitude"] = min(case["heave_amplitude"], 6.0)
     case["heave_frequency"] = min(case["heave_frequency"], 0.6)
+    case["ars_delay"] = abs(case["ars_delay"]) % 2.0  # E's delays: [0, 2] s (E9.1)
     if not anti_recoil:
         for name in ("ars_delay", "ars_ramp_time", "ars_orifice_diameter"):
             del case[name]
@@ -64,7 +65,11 @@ def test_random_samples_against_the_reference(seed, dat_model, anti_recoil):
     case = random_case(seed, anti_recoil)
     options = dict(dat_model=dat_model, anti_recoil=anti_recoil, duration=15.0)
     d = recoil_uq.simulate(
-        {k: [v] for k, v in case.items()}, formulation="force_balance", **options
+        {k: [v] for k, v in case.items()},
+        formulation="force_balance",
+        criteria="engineering",  # E's table and E's inputs (rig R1.5)
+        dynamic_tension_limit="derived",
+        **options,
     ).isel(sample=0)
     ref = reference_force_balance(**case, **options)
     assert d.status.item() == "ok"

@@ -127,4 +127,13 @@ def test_the_resolved_defaults_reach_the_dataset():
     assert ds.attrs["time_step"] == DEFAULT_TIME_STEP and ds.attrs["duration"] == 1.0
     limits = {k: float(ds[f"limit_{k}"].item()) for k in ("clearance", "lmrp_velocity")}
     assert limits == {"clearance": 1.0, "lmrp_velocity": 5.0}
-    assert ds["limit_max_tension"].item() == ds["reference_top_tension"].item() / 0.9
+    assert ds.attrs["criteria"] == "rig" and "limit_max_tension" not in ds
+    assert ds["dynamic_tension_limit"].item() == pytest.approx(20.016997e6, abs=1.0)  # R8.1
+    derived = simulate(
+        {"phase_deg": [0.0]},
+        formulation="force_balance",
+        duration=1.0,
+        dynamic_tension_limit="derived",
+        criteria="engineering",
+    )
+    assert derived["limit_max_tension"].item() == derived["reference_top_tension"].item() / 0.9

@@ -59,6 +59,7 @@ R9_OUTPUTS = (
     "overpull_after_eds",
     "unit_dtl",
     "lock_relief_force",
+    "ars_opening",
     "active_units",
     "stroke_limit_up",
     "stroke_limit_down",
@@ -368,7 +369,7 @@ def test_rig_sample_against_the_reference(name):
     assert int(d.active_units) == ref["active_units"]
     assert str(d.rig_data_fallbacks.item()) == ref["rig_data_fallbacks"]
     _compare(d, ref, ("stroke_limit_up", "stroke_limit_down"), 1e-9, sample)
-    _compare(d, ref, ("trigger_margin_connected",), 1e-9, sample)
+    _compare(d, ref, ("trigger_margin_connected", "ars_opening"), 1e-9, sample)
 
     # events (trigger, closure, isolation, lock), the slips and the arrival
     _compare(d, ref, EVENT_TIMES, 0.05, sample)
@@ -389,7 +390,7 @@ def test_rig_sample_against_the_reference(name):
     minima = sorted(ref[f"min_effective_tension_{j}"] for j in ("L3", "2L3", "LMRP"))
     if minima[1] - minima[0] > force:  # the depth is decided
         depth = ref["depth_of_min_effective_tension_rig"]
-        assert float(d.depth_of_min_effective_tension_rig) == depth
+        assert float(d.depth_of_min_effective_tension_rig) == pytest.approx(depth, rel=1e-12)
 
     # the settled state (R4.2)
     assert bool(d.end_state_reached) == ref["end_state_reached"], (name, sample)

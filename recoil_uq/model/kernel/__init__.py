@@ -171,7 +171,7 @@ def _tables(batch, duration: float):
     mud_tables(*inputs, mud.shape[1], mud, discharge)
     heave = batch.heave
     table = np.zeros((1, 2, L.N_HEAVE))
-    start = min(float(batch.rig.start.min()), 0.0) if batch.rig is not None else 0.0
+    start = float(batch.rig.start.min(initial=0.0)) if batch.rig is not None else 0.0
     if _tabulated(heave):
         nodes = int(np.ceil((duration - start) / HEAVE_STEP - 1e-9)) + 3
         table = np.empty((batch.size, nodes, L.N_HEAVE))
@@ -384,7 +384,7 @@ def warm_up() -> None:
     Called by :func:`integrate` and, before they start workers, by the study runner and the
     test suite, so that parallel workers load the cached code instead of compiling it each.
     """
-    if integrate_batch.signatures:
+    if getattr(integrate_batch, "signatures", True):  # compiled, or NUMBA_DISABLE_JIT
         return
     compiling = not is_compiled()
     if compiling:

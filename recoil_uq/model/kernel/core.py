@@ -200,8 +200,10 @@ def integrate_sample(
     if keep_series and t == 0.0:
         _record(series, 0, t, y, aux, p, ds, mud, discharge)
         out_index = 1
-    end_mean_start = duration - p[L.END_PERIOD]
-    end_mean_low = math.nan
+    # simulated_end_mean_xp: the mean of xp over the run's last heave period, or over the
+    # whole run after the release if that is shorter (R4.2)
+    end_mean_start = max(0.0, duration - p[L.END_PERIOD])
+    end_mean_low = y[7] if t >= end_mean_start else math.nan
     control = FIRST_STEP
     after_rejection = False
     previous_err = 1e-4
@@ -318,7 +320,7 @@ def integrate_sample(
         after_rejection = False
         # after a step cut short by an event, the proposal before the cut stands
         control = max(trial, h * factor) if (landing or kind != EV_NONE) else h * factor
-    _finish(o, p, y, t, duration, end_mean_low, steps, rejected)
+    _finish(o, p, y, t, duration, end_mean_start, end_mean_low, steps, rejected)
     if keep_series:
         while out_index < series.shape[1]:  # round-off at the very end
             _record(series, out_index, t, y, aux, p, ds, mud, discharge)
@@ -326,11 +328,11 @@ def integrate_sample(
 
 
 @njit(**OPTIONS)
-def _finish(o, p, y, t, duration, end_mean_low, steps, rejected):
+def _finish(o, p, y, t, duration, end_mean_start, end_mean_low, steps, rejected):
     o[L.FINAL_CLEARANCE] = y[2] + p[L.ELONGATION]
     o[L.ENERGY] = y[6]
-    if p[L.END_PERIOD] > 0.0 and not math.isnan(end_mean_low):
-        o[L.END_MEAN_XP] = (y[7] - end_mean_low) / p[L.END_PERIOD]
+    if duration > end_mean_start and not math.isnan(end_mean_low):
+        o[L.END_MEAN_XP] = (y[7] - end_mean_low) / (duration - end_mean_start)
     o[L.STEPS] = steps
     o[L.REJECTED] = rejected
     if math.isnan(o[L.TIME_FALL]):  # never turned down: the minimum is the last value

@@ -113,6 +113,10 @@ def switch(kind, o, p, ds, y, aux, t):
             return  # the ring has not lifted: no lock here (R3.4)
         _hold(o, p, ds, y, aux, t)
     elif kind == EV_BAND_LOW or kind == EV_BAND_HIGH:
+        # leave the lock from its exact state (ẋp = 0): a rounding-level ẋp of the dense
+        # output would read as an instant relock, and the slip would be counted twice
+        y[0] = aux[AX_X0] + ds[D_LOCK_XP]
+        y[3] = aux[AX_DX0]
         ds[D_MODE] = L.MODE_SLIP_UP if kind == EV_BAND_LOW else L.MODE_SLIP_DOWN
         if _in_result_window(o, p, t):
             o[L.LOCK_SLIPS] += 1.0
