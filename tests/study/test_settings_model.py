@@ -12,7 +12,13 @@ from recoil_uq.model.factors import base_values
 from recoil_uq.model.solver import simulate
 from recoil_uq.study.settings import settings_analysis, settings_design
 
-OPTIONS = {"formulation": "force_balance", "anti_recoil": True}
+#: E8's table on E's inputs (rig R1.5): the tension-ratio settings of this kind
+OPTIONS = {
+    "formulation": "force_balance",
+    "anti_recoil": True,
+    "criteria": "engineering",
+    "dynamic_tension_limit": "derived",
+}
 
 
 @pytest.fixture(scope="module")
