@@ -42,6 +42,7 @@ if TYPE_CHECKING:  # the same names, for readers and type checkers (loaded lazil
         plot_time_history,
         save_figure,
     )
+    from recoil_uq.report.governing import GoverningRun, governing_run
     from recoil_uq.report.html import REPORT_FILE, REPRODUCTION_FILE, write_report
     from recoil_uq.study.parser import load_study
     from recoil_uq.study.pipeline import (
@@ -82,6 +83,7 @@ _LAZY: dict[str, str] = {
         ),
         "recoil_uq.report.figures",
     ),
+    **dict.fromkeys(("GoverningRun", "governing_run"), "recoil_uq.report.governing"),
     **dict.fromkeys(("REPORT_FILE", "REPRODUCTION_FILE", "write_report"), "recoil_uq.report.html"),
     "load_study": "recoil_uq.study.parser",
     **dict.fromkeys(
@@ -129,6 +131,8 @@ __all__ = [
     "plot_operability",
     "plot_settings_plane",
     "plot_time_history",
+    "governing_run",
+    "GoverningRun",
     "save_figure",
     "settings_design",
     "settings_analysis",

@@ -157,8 +157,16 @@ Solve one emergency-disconnection case (by default the base case of Wang & Gao 2
 21 in riser, heave 4.42 m at pi/10 rad/s, phase 0) and print its verdict and metrics: the
 status first, then whether the clearance fell below the collision margin (and, with the force
 balance, whether every acceptance check passed), then the factors and every output with its
-unit. --json prints the same as one JSON object. With --png, also write the clearance
-LMRP-BOP against time (the paper's Fig. 9) with its maximum and minimum marked.
+unit. --json prints the same as one JSON object. With --png, also write the time history
+of the run (model-spec-rig R7) as PNG: seven panels sharing time, (1) heave, (2) stroke with
+its limits, the settled stroke and the top-out arrival, (3) tensioner force, total and per
+unit, with the rig's ratings, (4) the anti-recoil valve and the tensioner mode, (5) LMRP
+clearance with its margin, (6) LMRP and ring velocities, (7) effective tension; the recoil
+window shaded, what follows the first stroke-limit arrival faded (not a result), and a
+title (wrapped, never clipped) naming the case, the ARS setting and the failed checks; with
+the force balance the line naming the file also names the governing check and its margin.
+The panels a formulation does not compute say so (the paper's has no tensioner force,
+valve or effective tension).
 
 Factors not given stay at the base case. A value outside the study range but physical runs,
 with one warning line; a value no riser or sea state can have (a depth <= 0 or above 12 km, a
@@ -268,7 +276,9 @@ work caps (10 million steps: duration / time-step) is refused unless --force."""
         "--png",
         metavar="PATH.png",
         type=_png_path,
-        help="write the clearance time series figure here, as PNG (the name must end in .png)",
+        help="write the time history of the run here, as PNG (the name must end in .png): "
+        "seven panels sharing time (heave, stroke, tensioner force, valve and mode, "
+        "clearance, velocities, effective tension; model-spec-rig R7)",
     )
     parser.add_argument(
         "--json",
@@ -340,14 +350,25 @@ def _simulate(args: argparse.Namespace) -> int:
         given = f"{name} = {samples[name][0]:g}: " if name in samples else ""
         raise rq.ModelError(f"{given}{status}; nothing was solved")
     if args.png:
-        rq.save_figure(rq.plot_clearance_history(ds, sample=0), args.png)
+        drawn = _save_time_history(ds, args.png)
     if args.json:
         print(json.dumps(_case_record(case, args.png), indent=1, allow_nan=False))
     else:
         _print_case(case)
         if args.png:
-            print(f"{args.png}: clearance LMRP-BOP against time")
+            print(f"{args.png}: {drawn}")
     return 0 if status == "ok" else 1
+
+
+def _save_time_history(ds, path: str) -> str:
+    """Write the time history of the governing run of ``ds`` (the one run of ``simulate``)
+    to ``path``; what it shows, in words."""
+    governing = rq.governing_run(ds)
+    position = governing.position if governing is not None else 0
+    axes = rq.plot_time_history(ds, sample=position)
+    rq.save_figure(axes[0].figure, path)
+    words = f"time history of run {ds['sample'].values[position]} ({len(axes)} panels)"
+    return f"{words}; {governing.describe()}" if governing is not None else words
 
 
 #: The start of a status that says the sample could not exist (model/factors.py).

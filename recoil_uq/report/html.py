@@ -13,8 +13,11 @@ This module loads the results and orchestrates; the sections of each design kind
 :mod:`recoil_uq.report.sections`, the page building blocks (cells, tables, embedded figures,
 the Jinja2 environment of ``recoil_uq/report/templates``) in :mod:`recoil_uq.report.page`.
 Nothing is computed here that the engine does not store, except re-solving a sweep's runs
-with their time series for the families of clearance curves (checked against the stored
-metrics).
+with their time series for the families of clearance curves, and the governing run for its
+time history (:mod:`recoil_uq.report.governing`, model-spec-rig R7), both checked against
+the stored metrics. A study with acceptance checks (the force balance) opens its figures
+with the governing run's time history; one without (the paper's formulation) with the base
+case, when its design holds it.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from recoil_uq.model.metrics import ANALYSABLE_METRICS, label_of
 from recoil_uq.model.options import OPTION_RULES, SEA_STATE_OPTIONS, stored_options
 from recoil_uq.model.params import stored_parameters
 from recoil_uq.report.figures.common import collision_margin
+from recoil_uq.report.governing import governing_figure
 from recoil_uq.report.lead import lead
 from recoil_uq.report.page import FigureImage, environment
 from recoil_uq.report.sections import (
@@ -195,8 +199,10 @@ def render_report(
         if presented.section
         else ([], [])
     )
-    base = base_case_figure(results, reruns) if presented.base_case else None
-    if base is not None:
+    governing = governing_figure(results, reruns.of)
+    if governing is not None:
+        figures.insert(0, ("Governing run", [governing]))
+    elif presented.base_case and (base := base_case_figure(results, reruns)) is not None:
         figures.insert(0, ("Base case", [base]))
     repro = None if reproduction is False else reproduction_section(results)
     if reproduction and repro is None:

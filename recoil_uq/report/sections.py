@@ -15,6 +15,7 @@ from data prepared by :mod:`recoil_uq.study.rerun`, :mod:`recoil_uq.study.analys
 from __future__ import annotations
 
 import itertools
+import json
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -23,7 +24,7 @@ import numpy as np
 import xarray as xr
 
 from recoil_uq.model.factors import FACTORS
-from recoil_uq.model.metrics import CHECKS, METRICS, label_of, succeeded
+from recoil_uq.model.metrics import CHECK_TABLES, METRICS, label_of, succeeded
 from recoil_uq.model.options import stored_options
 from recoil_uq.report import paper
 from recoil_uq.report.figures import (
@@ -43,6 +44,7 @@ from recoil_uq.report.figures import (
     plot_sweep_extremes,
 )
 from recoil_uq.report.figures.common import factor_name, sentence, unit_text
+from recoil_uq.report.governing import LEGACY_CRITERIA, stored_criteria
 from recoil_uq.report.lead import KindLead, sweep_lead
 from recoil_uq.report.page import (
     MAX_TABLE_ROWS,
@@ -97,6 +99,7 @@ __all__ = [
     "formulation_statement",
     "acceptance_tables",
     "MAX_CHECK_PANELS",
+    "CRITERIA_WORDS",
 ]
 
 #: A reproduction section is added when the results hold at least this share of the runs of
@@ -192,19 +195,31 @@ def run_table(
 class Reruns:
     """Runs of the study solved again with their time series, on first use, checked against
     the stored metrics. With ``batch_all`` (sweeps) every run is solved in one batched
-    solver call; otherwise only the runs asked for."""
+    solver call; otherwise only the runs asked for. A force-balance study is solved again
+    under the acceptance criteria its results were judged by
+    (:func:`~recoil_uq.report.governing.stored_criteria`: results older than the
+    ``criteria`` option are "engineering", whatever the solver's default is now)."""
 
     def __init__(self, results: xr.Dataset):
         self.results = results
         self.batch_all = False
         self._series: dict[tuple[int, ...], xr.Dataset | Exception] = {}
+        criteria = stored_criteria(results.attrs)
+        options = stored_options(results.attrs)
+        self._source = (
+            results
+            if criteria is None or options.get("criteria") == criteria
+            else results.assign_attrs(
+                solver_options=json.dumps({**options, "criteria": criteria}, sort_keys=True)
+            )
+        )
 
     def of(self, positions: Sequence[int], **attrs: Any) -> xr.Dataset:
         positions = tuple(int(i) for i in positions)
         key = () if self.batch_all else positions
         if key not in self._series:
             try:
-                self._series[key] = rerun(self.results, list(key) or None)
+                self._series[key] = rerun(self._source, list(key) or None)
             except ValueError as error:  # remembered: every figure of these runs says it
                 self._series[key] = error
         solved = self._series[key]
@@ -274,15 +289,19 @@ def grid_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list,
                     )
                 )
     if "failed_checks" in indices and len(dims) >= 2:
-        figures.append(_failing_check_figures(indices, dims))
+        criteria = stored_criteria(results.attrs) or LEGACY_CRITERIA
+        figures.append(_failing_check_figures(indices, dims, CRITERIA_WORDS[criteria][0]))
     tables = [run_table(results, dims, outputs, "Runs of the grid", table_id="grid")]
     return figures, tables
 
 
-def _failing_check_figures(indices: xr.Dataset, dims: Sequence[str]) -> tuple[str, list]:
+def _failing_check_figures(
+    indices: xr.Dataset, dims: Sequence[str], table: str
+) -> tuple[str, list]:
     """The heading and the :func:`plot_failing_check` figures over two grid factors (the
     tension ratio on x and the heave amplitude on y when the grid has them), one per
-    combination of the other factors' values (the first :data:`MAX_CHECK_PANELS`)."""
+    combination of the other factors' values (the first :data:`MAX_CHECK_PANELS`); ``table``
+    names the check table whose order ``failed_checks`` follows."""
     x = "top_tension_ratio" if "top_tension_ratio" in dims else dims[0]
     y = (
         "heave_amplitude"
@@ -304,7 +323,7 @@ def _failing_check_figures(indices: xr.Dataset, dims: Sequence[str]) -> tuple[st
             embed_figure(
                 f"First failing acceptance check of each run over {factor_name(x)} × "
                 f"{factor_name(y)}{' at ' + fixed if fixed else ''} (checks in the order of "
-                "model-spec-engineering E8; green: every check passes)",
+                f"{table}; green: every check passes)",
                 lambda part=part: plot_failing_check(part, x=x, y=y),
                 "failing-check" + "".join(f"-{d}-{float(v):g}" for d, v in where.items()),
             )
@@ -775,7 +794,9 @@ class KindReport:
     findings : callable
         ``(extra, indices, design settings) -> sentences`` of the summary.
     base_case : bool
-        The base-case figure opens the figures (the designs that hold the base run).
+        The base-case figure opens the figures (the designs that hold the base run) when the
+        study has no governing run (the paper's formulation); a force-balance study opens
+        with its governing run's time history instead (:mod:`recoil_uq.report.governing`).
     lead : callable or None
         ``(results, indices) -> Lead``: the sentences that open the report and the ids of
         the figures that follow them (:mod:`recoil_uq.report.lead`); None: the first
@@ -1045,9 +1066,35 @@ def acceptance_tables(indices: xr.Dataset) -> list[Table]:
     ]
 
 
+#: What each table of acceptance criteria judges, in plain words: (its source, the words).
+CRITERIA_WORDS: dict[str, tuple[str, str]] = {
+    "rig": (
+        "model-spec-rig R4.3",
+        "The rig's checks: the tension setting between the RP 16Q minimum with one unit "
+        "out and 90 % of the rig's dynamic tension limit; over the result window (the "
+        "recoil window, up to the first stroke-limit arrival) the clearance, no top-out "
+        "faster than the speed limit, the stroke above its lower limit, each active unit's "
+        "force within its rating, no slack tensioner, positive effective tension down to "
+        "the LMRP connector (and at the LMRP before the release) and the LMRP speed; then "
+        "the settled hang-off: its stroke, clearance and lock band.",
+    ),
+    "engineering": (
+        "model-spec-engineering E8",
+        "The engineering formulation's checks, over the whole simulated duration: the "
+        "clearance, the stroke positions against both limits (so a slow creep into the "
+        "stroke limit fails), the total tensioner force against the dynamic tension limit, "
+        "slack tensioners, the effective tension of the two riser springs (and at the LMRP "
+        "before the release) and the LMRP speed; no settled state is judged.",
+    ),
+}
+
+
 def _limit_cell(values: np.ndarray, unit: str) -> Cell:
-    """The limit of a check over the runs (a range when it varies), forces in kN."""
+    """The limit of a check over the runs (a range when it varies), forces in kN; "–" where
+    no run has one (a check that does not apply)."""
     scale, shown = (1e-3, "kN") if unit == "N" else (1.0, "" if unit == "1" else unit)
+    if not np.isfinite(values).any():
+        return Cell("–", sort="", cls="na")
     low, high = float(np.nanmin(values)) * scale, float(np.nanmax(values)) * scale
     if low == high:
         return number_cell(low, 5, shown, strip=True)
@@ -1056,9 +1103,12 @@ def _limit_cell(values: np.ndarray, unit: str) -> Cell:
 
 def formulation_statement(results: xr.Dataset) -> dict[str, Any]:
     """Which formulation the study ran and, in plain words, what it can and cannot say
-    (issue 10; model-spec-engineering): ``{"name", "title", "can", "cannot", "limits"}`` with
-    ``limits`` the table of the acceptance checks and the limits the runs used (force
-    balance; None for the paper's formulation, whose one check is the collision margin)."""
+    (issue 10; model-spec-engineering): ``{"name", "title", "can", "cannot", "limits",
+    "criteria", "criteria_text"}`` with ``limits`` the table of the acceptance checks of the
+    results' criteria and the limits the runs used, ``criteria`` those criteria ("rig" or
+    "engineering", :func:`~recoil_uq.report.governing.stored_criteria`) and
+    ``criteria_text`` what they judge, in plain words (force balance; None, None and "" for
+    the paper's formulation, whose one check is the collision margin)."""
     options = stored_options(results.attrs)
     formulation = str(options.get("formulation", "wang_gao_2019"))
     margin = float(results.attrs.get("collision_margin", options.get("collision_margin", 0.0)))
@@ -1080,13 +1130,17 @@ def formulation_statement(results: xr.Dataset) -> dict[str, Any]:
                 'the riser: run formulation = "force_balance" for that.'
             ),
             "limits": None,
+            "criteria": None,
+            "criteria_text": "",
         }
     ars = bool(options.get("anti_recoil", False))
+    criteria = stored_criteria(results.attrs) or LEGACY_CRITERIA
+    source, words = CRITERIA_WORDS[criteria]
     rows, keys = [], []
-    for check, value in CHECKS.items():
+    for check, record in CHECK_TABLES[criteria].items():
         if f"limit_{check}" not in results:
             continue
-        unit = METRICS[value].unit
+        value, unit = record.value, record.unit
         passes = np.asarray(results[f"pass_{check}"].values, dtype=bool)
         rows.append(
             (
@@ -1099,7 +1153,7 @@ def formulation_statement(results: xr.Dataset) -> dict[str, Any]:
         )
         keys.append(check)
     limits = Table(
-        "Acceptance checks (model-spec-engineering E8) and the limits these runs used",
+        f"Acceptance checks ({source}, the {criteria} criteria) and the limits these runs used",
         ("check", "quantity", "output", "limit", "runs failing"),
         tuple(rows),
         "A run is safe when every check passes; margins ≥ 0 pass. "
@@ -1120,9 +1174,17 @@ def formulation_statement(results: xr.Dataset) -> dict[str, Any]:
                 if ars
                 else ", without an anti-recoil system"
             )
-            + f"; every run is judged by the {len(rows)} acceptance checks below, so the "
-            "report can say which disconnects are safe under these limits and which "
-            "check fails first."
+            + f"; every run is judged by the {len(rows)} acceptance checks of the "
+            f"{criteria} criteria below, so the report can say which disconnects are safe "
+            "under these limits and which check fails first."
+        ),
+        "criteria": criteria,
+        "criteria_text": f"Acceptance criteria: {criteria} ({source}). {words}"
+        + (
+            ""
+            if "criteria" in results.attrs or "criteria" in options
+            else " These results predate the choice of criteria (they carry no "
+            "criteria attribute), so they were judged by E8's checks."
         ),
         "cannot": (
             "Its verdicts are only as good as the limits and the rig data: the "

@@ -23,7 +23,6 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 import recoil_uq
-from recoil_uq.cli import main
 from recoil_uq.model.dat_curves import dat_curves
 from recoil_uq.report import figures
 from recoil_uq.report.figures import envelope
@@ -523,15 +522,3 @@ def test_no_pyplot_state_and_matplotlib_only_in_figures():
         )
     ]
     assert importers == []
-
-
-def test_cli_simulate_writes_the_clearance_png(tmp_path, capsys):
-    path = tmp_path / "base.png"
-    assert main(["simulate", "--duration", "5", "--png", str(path)]) == 0
-    assert f"{path}: clearance LMRP-BOP against time" in capsys.readouterr().out
-    image = mpimg.imread(path)
-    assert image.shape[0] > 300 and image[..., :3].std() > 0.05
-    # cropped to what is drawn, the image is no wider than the figure and its margins: the
-    # title (every factor of the run) wrapped instead of reaching past the edges
-    margin = 2 * 0.06 * figures.PNG_DPI
-    assert image.shape[1] <= figures.FIGSIZE[0] * figures.PNG_DPI + margin + 1

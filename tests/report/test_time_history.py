@@ -484,7 +484,8 @@ def test_what_the_engine_produces_today_is_drawn(formulation, tmp_path):
         assert level(panel(axes, "clearance"), "clearance_margin") == float(
             ds["limit_clearance"].values[0]
         )
-        assert "ARS delay 0 s, orifice 3 in" in title  # no full-bore diameter stored yet
+        # the rig step stores full_bore_diameter (6 in): the opening in the crew's terms (R1.4)
+        assert "ARS eds trigger, delay 0 s, opening 25 % (3 in)" in title
     figures.save_figure(axes[0].figure, tmp_path / f"{formulation}.png")
 
 

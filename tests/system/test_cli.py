@@ -421,3 +421,54 @@ def test_failed_runs_refused_by_the_uncertainty_analysis_give_one_line(
     assert err.startswith("recoil-uq: error: ") and err.count("\n") == 1, err
     assert "the uncertainty analysis refuses failed runs" in err, err
     assert "planted by the test" in err and 'failed = "drop"' in err, err
+
+
+# --- simulate --png: the time history of the run (model-spec-rig R7) -----------------------
+
+
+def test_simulate_png_writes_the_seven_panel_time_history(tmp_path, monkeypatch, capsys):
+    """The force balance with the valve (8 s): a PNG of the seven panels of the run, its
+    title wrapped inside the figure after saving, and the governing check named."""
+    from recoil_uq.report.figures.time_history import PANELS
+
+    saved, governing = [], []
+    save, pick = recoil_uq.save_figure, recoil_uq.governing_run
+
+    def recorded_save(figure, path, **kwargs):
+        saved.append(figure)
+        return save(figure, path, **kwargs)
+
+    def recorded_pick(ds):
+        governing.append(pick(ds))
+        return governing[-1]
+
+    monkeypatch.setattr(recoil_uq, "save_figure", recorded_save)
+    monkeypatch.setattr(recoil_uq, "governing_run", recorded_pick)
+    path = tmp_path / "history.png"
+    argv = ["simulate", "--formulation", "force_balance", "--anti-recoil", "--duration", "8"]
+    assert main([*argv, "--png", str(path)]) == 0
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (figure,) = saved
+    assert [ax.get_gid() for ax in figure.axes if ax.get_gid()] == list(PANELS)
+    # the title lies inside the figure as saved: wrapped, never clipped
+    figure.draw_without_rendering()
+    title = figure._suptitle
+    assert title is not None and "\n" in title.get_text()
+    box, frame = title.get_window_extent(), figure.bbox
+    assert frame.x0 - 0.5 <= box.x0 and box.x1 <= frame.x1 + 0.5
+    assert frame.y0 - 0.5 <= box.y0 and box.y1 <= frame.y1 + 0.5
+    assert all(box.y0 >= ax.get_window_extent().y1 for ax in figure.axes)
+    # the line naming the file names the governing check and its margin
+    (run,) = governing
+    assert run.position == 0 and run.criteria == "rig"
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    assert line == f"{path}: time history of run 0 (7 panels); {run.describe()}"
+    assert f"the {run.check} check governs" in line and run.margin_text in line
+
+
+def test_simulate_help_says_what_the_png_draws(capsys):
+    assert main(["simulate", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "write the time history of the run here, as PNG" in text
+    assert "seven panels sharing time (heave, stroke, tensioner force, valve and mode" in text
+    assert "clearance LMRP-BOP against time (the paper's Fig. 9)" not in text

@@ -14,7 +14,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
 from recoil_uq.errors import ReportError
-from recoil_uq.model.metrics import CHECKS
+from recoil_uq.model.metrics import CHECKS, RIG_CHECKS
 from recoil_uq.report.figures.common import (
     axis_label,
     collision_margin,
@@ -36,12 +36,15 @@ __all__ = [
 ]
 
 #: The colour of each cell category of :func:`plot_failing_check` and of the settings plane:
-#: "safe", then one per
-#: acceptance check of :data:`~recoil_uq.model.metrics.CHECKS` (categorical, tab10 without
-#: its green, which is the safe cells').
+#: "safe", then one per acceptance check of :data:`~recoil_uq.model.metrics.CHECKS` (E8;
+#: categorical, tab10 without its green, which is the safe cells'), then one per check of
+#: the rig's table (:data:`~recoil_uq.model.metrics.RIG_CHECKS`, R4.3) that E8 does not
+#: have, distinct from the colours of the E8 checks the rig's table keeps (top_out and
+#: max_unit_tension in the light shades of the E8 checks they replace, stroke_up and
+#: max_tension).
 CHECK_COLOURS: dict[str, str] = dict(
     zip(
-        ("safe", *CHECKS),
+        ("safe", *CHECKS, *(name for name in RIG_CHECKS if name not in CHECKS)),
         (
             "tab:green",
             "tab:red",
@@ -52,6 +55,12 @@ CHECK_COLOURS: dict[str, str] = dict(
             "tab:brown",
             "tab:gray",
             "tab:orange",
+            "tab:olive",
+            "#aec7e8",
+            "#c5b0d5",
+            "#393b79",
+            "gold",
+            "#843c39",
         ),
         strict=True,
     )
