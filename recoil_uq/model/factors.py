@@ -281,15 +281,16 @@ FACTORS: dict[str, Factor] = {
         Factor(
             "ars_delay",
             "s",
-            "anti-recoil valve delay before closure",
-            0.0,
+            "anti-recoil valve delay before closure (negative: armed before unlatch)",
+            -5.0,
             2.0,
-            (0.0, 0.5, 1.0, 2.0),
+            (-1.0, 0.0, 0.5, 1.0, 2.0),
             short="ARS delay",
             physical=Physical(
-                0.0,
+                -30.0,
                 MAX_DURATION,
-                reason="a valve that closes after the longest simulated duration never acts",
+                # max_arm_time (at most 30 s) bounds it per sample (rig R9)
+                reason="armed over 30 s before unlatch or closing after the run is no control",
             ),
         ),
         Factor(

@@ -25,10 +25,10 @@ from recoil_uq.model.equations import Batch
 from recoil_uq.model.factors import check_factor_scope, physical_violations
 from recoil_uq.model.guards import before_solve
 from recoil_uq.model.heave import resolve_heave_samples
-from recoil_uq.model.metrics import ACCEPTANCE_CHECKS, METRICS, metrics_of
+from recoil_uq.model.metrics import METRICS, metrics_of
 from recoil_uq.model.options import DEFAULT_TIME_STEP, ResolvedOptions, SolverOptions
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
-from recoil_uq.model.physics.acceptance import acceptance
+from recoil_uq.model.rig import check_rig_inputs, rig_checks, rig_violations
 
 __all__ = ["simulate", "DEFAULT_TIME_STEP"]
 
@@ -52,13 +52,24 @@ def simulate(
     stroke_limits: tuple[float, float] | None = None,
     tension_basis: str | float | None = None,
     tensioner_stiffness: float | None = None,
-    dynamic_tension_limit: float | None = None,
+    dynamic_tension_limit: float | str | None = None,
     anti_recoil: bool | None = None,
     ars_direction: str | None = None,
     clearance_margin: float | None = None,
     tensioner_force_limit: float | None = None,
     effective_tension_limit: float | None = None,
     lmrp_velocity_limit: float | None = None,
+    ars_trigger: str | None = None,
+    ars_trigger_velocity: float | None = None,
+    ars_trigger_stroke: float | None = None,
+    ars_end_state: str | None = None,
+    ars_end_delay: float | None = None,
+    units_lost_at_eds: int | None = None,
+    telescopic_joint_stroke: tuple[float, float] | None = None,
+    recoil_window: float | None = None,
+    top_out_speed_limit: float | None = None,
+    settled_stroke_margin: float | None = None,
+    criteria: str | None = None,
     heave: str | None = None,
     wave_spectrum="jonswap",
     spectrum_normalisation: str = "dnv",
@@ -124,8 +135,10 @@ def simulate(
         are all the keywords below.
     tensioner_stiffness : float, optional
         Linear tensioner stiffness K0 [N/m] (E3.2); None: the gas-law tangent at the setting.
-    dynamic_tension_limit : float, optional
-        DTL [N] (E2.4); None: T_ref/0.9.
+    dynamic_tension_limit : float or "derived", optional
+        The rig's dynamic tension limit, total [N] (R1.2); None: the rating
+        ``dtl_per_unit · tensioner_units`` of the parameters; "derived": E2.4's T_ref/0.9,
+        flagged in ``rig_data_fallbacks``.
     anti_recoil : bool, optional
         The anti-recoil valve (E6); None: off.
     ars_direction : {"up", "both"}, optional
@@ -135,6 +148,37 @@ def simulate(
     effective_tension_limit, lmrp_velocity_limit : float, optional
         Limits of the effective tension and LMRP velocity checks (E8) [N, m/s]; None: 0 N,
         5 m/s.
+    ars_trigger : {"eds", "velocity", "stroke"}, optional
+        What arms the anti-recoil valve (R3.1): the EDS signal after ``ars_delay`` (which may
+        be negative: armed before the unlatch, the LMRP clamped until t = 0), the stroke rate
+        reaching ``ars_trigger_velocity`` [m/s] (None: 2 m/s) or the stroke reaching
+        ``ars_trigger_stroke`` [m] (None: 2 m), each followed by ``ars_delay``. None: "eds".
+    ars_trigger_velocity, ars_trigger_stroke : float, optional
+        The levels of the "velocity" and "stroke" triggers.
+    ars_end_state : {"none", "isolate", "lock"}, optional
+        What follows the throttle (R3.3): nothing (the valve stays a damper), APV isolation
+        ``ars_end_delay`` after the closure (the tensioners on the accumulator alone), or the
+        cylinder lock, engaging at the top of the next up-stroke after ``ars_end_delay`` and
+        slipping outside ``[lock_floor_force, lock_relief_force]``. None: "none".
+    ars_end_delay : float, optional
+        Delay of the isolation or the arming of the lock after the closure [s]; None: 0.
+    units_lost_at_eds : int, optional
+        Tensioner units lost at the disconnection (R2.3), ``0 <= n < tensioner_units``;
+        None: 0.
+    telescopic_joint_stroke : (float, float), optional
+        The telescopic joint's stroke ``(down, up)`` [m] (R1.3); the tighter of it and
+        ``stroke_limits`` governs. None: ``stroke_limits``.
+    recoil_window : float, optional
+        The recoil window T_r [s] (R4.1), ``0 < T_r <= duration``: the rig's checks read
+        ``[0, min(T_r, first stroke-limit arrival)]``. None: 30 s (or ``duration`` if shorter).
+    top_out_speed_limit : float, optional
+        Largest speed of a first arrival at the upper stroke limit (``top_out``) [m/s];
+        None: 0.5 m/s.
+    settled_stroke_margin : float, optional
+        Stroke the settled state must keep from each limit (``settled_stroke``) [m]; None: 0.
+    criteria : {"rig", "engineering"}, optional
+        The acceptance table (R4.3): the rig's ``RIG_CHECKS`` (default) or E8's ``CHECKS``
+        as before the rig step.
     heave : {"regular", "irregular"}, optional
         ``"regular"`` (default): ``A sin(ωt + φ)`` from ``heave_amplitude``,
         ``heave_frequency``, ``phase_deg``. ``"irregular"``: a sea state (seastate-spec
@@ -202,6 +246,17 @@ def simulate(
         tensioner_force_limit=tensioner_force_limit,
         effective_tension_limit=effective_tension_limit,
         lmrp_velocity_limit=lmrp_velocity_limit,
+        ars_trigger=ars_trigger,
+        ars_trigger_velocity=ars_trigger_velocity,
+        ars_trigger_stroke=ars_trigger_stroke,
+        ars_end_state=ars_end_state,
+        ars_end_delay=ars_end_delay,
+        units_lost_at_eds=units_lost_at_eds,
+        telescopic_joint_stroke=telescopic_joint_stroke,
+        recoil_window=recoil_window,
+        top_out_speed_limit=top_out_speed_limit,
+        settled_stroke_margin=settled_stroke_margin,
+        criteria=criteria,
         heave=heave,
         wave_spectrum=wave_spectrum,
         spectrum_normalisation=spectrum_normalisation,
@@ -214,8 +269,11 @@ def simulate(
     options = given.resolve(parameters)
     factors = resolve_heave_samples(samples, parameters, given, heave_components)
     check_factor_scope(samples, options.force_balance, options.anti_recoil, parameters)
+    check_rig_inputs(options, parameters)
     before_solve(factors, options, parameters)  # ranges, work caps (model/guards.py)
     status = physical_violations(factors, parameters)
+    rig = rig_violations(factors, options, parameters)
+    status = np.where(status == "", rig, status)
     valid = np.flatnonzero(status == "")
     explicit = None if heave_components is None else heave_components.subset(valid)
     batch = Batch.build({k: v[valid] for k, v in factors.items()}, parameters, options, explicit)
@@ -230,7 +288,7 @@ def simulate(
             component_phase=components.phase,
         )
     if options.force_balance:
-        outputs.update(_checks(outputs, options))
+        outputs.update(rig_checks(outputs, options, parameters))
     status[valid] = outputs.pop("status")
     return to_dataset(factors, valid, outputs, series, status, options, parameters)
 
@@ -261,17 +319,9 @@ def _resolve_parameters(parameters) -> RecoilParameters:
     )
 
 
-def _checks(outputs, options: ResolvedOptions) -> dict:
-    """The acceptance checks of E8 (:data:`~recoil_uq.model.metrics.ACCEPTANCE_CHECKS`) from
-    the outputs of the force balance."""
-    values = {check.value: outputs[check.value] for check in ACCEPTANCE_CHECKS.values()}
-    limits = {name: check.limit(options, outputs) for name, check in ACCEPTANCE_CHECKS.items()}
-    return acceptance(values, limits)
-
-
 def _flag_non_finite(outputs, options: ResolvedOptions) -> None:
     """Last guard: an "ok" sample whose metrics are not all finite is reported, not returned."""
-    for name in metrics_of(options.formulation):
+    for name in metrics_of(options.formulation, options.criteria):
         metric = METRICS[name]
         if metric.kind != "scalar" or metric.event or name not in outputs:
             continue

@@ -117,9 +117,11 @@ def _record(series, index, t, y, aux, p, ds, mud, discharge):
     series[L.S_V3, index] = y[5]
     series[L.S_HEAVE, index] = aux[AX_X0]
     series[L.S_FORCE, index] = aux[AX_TOP]
-    t1, t2 = contents_tensions(t, y, aux, p, mud, discharge)
+    series[L.S_DEMAND, index] = aux[AX_DEMAND]
+    t1, t2, connector = contents_tensions(t, y, aux, p, mud, discharge)
     series[L.S_T1, index] = t1
     series[L.S_T2, index] = t2
+    series[L.S_TL, index] = connector
     mode = ds[D_MODE]
     series[L.S_MODE, index] = L.MODE_FREE if mode == L.MODE_CLAMPED else mode
     series[L.S_VALVE, index] = aux[AX_CV]
@@ -198,8 +200,10 @@ def integrate_sample(
     if keep_series and t == 0.0:
         _record(series, 0, t, y, aux, p, ds, mud, discharge)
         out_index = 1
-    end_mean_start = duration - p[L.END_PERIOD]
-    end_mean_low = math.nan
+    # simulated_end_mean_xp: the mean of xp over the run's last heave period, or over the
+    # whole run after the release if that is shorter (R4.2)
+    end_mean_start = max(0.0, duration - p[L.END_PERIOD])
+    end_mean_low = y[7] if t >= end_mean_start else math.nan
     control = FIRST_STEP
     after_rejection = False
     previous_err = 1e-4
@@ -263,7 +267,6 @@ def integrate_sample(
             o[L.W_END_CLEARANCE] = hermite_value(
                 ob[c], ob[c + 1], ob_new[c], ob_new[c + 1], h, (arrived - t) / h
             )
-            o[L.W_ENERGY] = dense_state((arrived - t) / h, t, h, context)[6]
         t_stop = t + stop * h if kind != EV_NONE else t_end
         if t < end_mean_start <= t_stop:
             end_mean_low = dense_state((end_mean_start - t) / h, t, h, context)[7]
@@ -317,7 +320,7 @@ def integrate_sample(
         after_rejection = False
         # after a step cut short by an event, the proposal before the cut stands
         control = max(trial, h * factor) if (landing or kind != EV_NONE) else h * factor
-    _finish(o, p, y, t, duration, end_mean_low, steps, rejected)
+    _finish(o, p, y, t, duration, end_mean_start, end_mean_low, steps, rejected)
     if keep_series:
         while out_index < series.shape[1]:  # round-off at the very end
             _record(series, out_index, t, y, aux, p, ds, mud, discharge)
@@ -325,11 +328,11 @@ def integrate_sample(
 
 
 @njit(**OPTIONS)
-def _finish(o, p, y, t, duration, end_mean_low, steps, rejected):
+def _finish(o, p, y, t, duration, end_mean_start, end_mean_low, steps, rejected):
     o[L.FINAL_CLEARANCE] = y[2] + p[L.ELONGATION]
     o[L.ENERGY] = y[6]
-    if p[L.END_PERIOD] > 0.0 and not math.isnan(end_mean_low):
-        o[L.END_MEAN_XP] = (y[7] - end_mean_low) / p[L.END_PERIOD]
+    if duration > end_mean_start and not math.isnan(end_mean_low):
+        o[L.END_MEAN_XP] = (y[7] - end_mean_low) / (duration - end_mean_start)
     o[L.STEPS] = steps
     o[L.REJECTED] = rejected
     if math.isnan(o[L.TIME_FALL]):  # never turned down: the minimum is the last value

@@ -113,6 +113,10 @@ def switch(kind, o, p, ds, y, aux, t):
             return  # the ring has not lifted: no lock here (R3.4)
         _hold(o, p, ds, y, aux, t)
     elif kind == EV_BAND_LOW or kind == EV_BAND_HIGH:
+        # leave the lock from its exact state (ẋp = 0): a rounding-level ẋp of the dense
+        # output would read as an instant relock, and the slip would be counted twice
+        y[0] = aux[AX_X0] + ds[D_LOCK_XP]
+        y[3] = aux[AX_DX0]
         ds[D_MODE] = L.MODE_SLIP_UP if kind == EV_BAND_LOW else L.MODE_SLIP_DOWN
         if _in_result_window(o, p, t):
             o[L.LOCK_SLIPS] += 1.0
@@ -127,6 +131,7 @@ def time_events(o, p, ds, y, aux, t, duration):
         o[L.CONNECTED_FORCE] = aux[AX_TOP]
         o[L.XP_RELEASE] = y[0] - aux[AX_X0]
         o[L.RELEASE_TENSION] = p[L.KR] * (y[1] - y[2])
+        y[6] = 0.0  # the valve's energy counts from the release (E6.6)
         ds[D_FRACTION] = p[L.ACTIVE_FRACTION]
         ds[D_UNITS] = p[L.ACTIVE_UNITS]
         if ds[D_MODE] == L.MODE_CLAMPED:
@@ -162,7 +167,6 @@ def time_events(o, p, ds, y, aux, t, duration):
         o[L.MODE_AT_WINDOW] = ds[D_MODE]
         if math.isnan(o[L.W_END_CLEARANCE]):  # no arrival before T_r: c(T_r)
             o[L.W_END_CLEARANCE] = y[2] + p[L.ELONGATION]
-            o[L.W_ENERGY] = y[6]
     return changed
 
 
