@@ -172,7 +172,7 @@ Factors not given stay at the base case. A value outside the study range but phy
 with one warning line; a value no riser or sea state can have (a depth <= 0 or above 12 km, a
 riser diameter above 2 m: millimetres typed in metres) is refused in one line naming the
 factor and its physical range, exit code 2 (docs/model.md, "Factor ranges"). A case above the
-work caps (10 million steps: duration / time-step) is refused unless --force."""
+work caps (10 million integration steps) is refused unless --force."""
     factors = parser.add_argument_group("factors (model-spec §7; SI units, phase in degrees)")
     for name, factor in rq.FACTORS.items():
         factors.add_argument(
@@ -196,7 +196,14 @@ work caps (10 million steps: duration / time-step) is refused unless --force."""
         "--time-step",
         type=float,
         default=_default("time_step"),
-        help="integration step [s] (default: automatic)",
+        help="spacing of the time series of --png [s] (default 0.05); the integration "
+        "takes its own steps",
+    )
+    solver.add_argument(
+        "--tolerance",
+        type=float,
+        default=_default("tolerance"),
+        help=f"tolerance of the step control (default {rq.OPTION_RULES['tolerance'].default:g})",
     )
     solver.add_argument(
         "--dat-model",
@@ -272,6 +279,47 @@ work caps (10 million steps: duration / time-step) is refused unless --force."""
         help="force balance: strokes the valve throttles "
         f"(default {rq.OPTION_RULES['ars_direction'].fallback})",
     )
+    rig = parser.add_argument_group(
+        "rig step (force balance; model-spec-rig, docs/engineering.md §7)"
+    )
+    rig.add_argument(
+        "--ars-trigger",
+        choices=_choices("ars_trigger"),
+        default=_default("ars_trigger"),
+        help="what arms the valve: the EDS signal after --ars-delay (may be negative), the "
+        "stroke rate or the stroke reaching a level (default eds)",
+    )
+    rig.add_argument(
+        "--ars-end-state",
+        choices=_choices("ars_end_state"),
+        default=_default("ars_end_state"),
+        help="what follows the throttle: nothing, APV isolation or the cylinder lock "
+        "(default none)",
+    )
+    rig.add_argument(
+        "--ars-end-delay",
+        type=float,
+        default=_default("ars_end_delay"),
+        help="delay of the isolation or of the lock's arming after the closure [s] (default 0)",
+    )
+    rig.add_argument(
+        "--units-lost-at-eds",
+        type=int,
+        default=_default("units_lost_at_eds"),
+        help="tensioner units lost at the disconnection (default 0)",
+    )
+    rig.add_argument(
+        "--recoil-window",
+        type=float,
+        default=_default("recoil_window"),
+        help="recoil window of the rig's checks [s] (default 30, or the duration if shorter)",
+    )
+    rig.add_argument(
+        "--criteria",
+        choices=_choices("criteria"),
+        default=_default("criteria"),
+        help="acceptance table: the rig's (default) or model-spec-engineering E8's",
+    )
     parser.add_argument(
         "--png",
         metavar="PATH.png",
@@ -332,6 +380,13 @@ def _simulate_options(args: argparse.Namespace) -> dict:
         inertia=args.inertia,
         anti_recoil=True if args.anti_recoil else None,
         ars_direction=args.ars_direction,
+        tolerance=args.tolerance,
+        ars_trigger=args.ars_trigger,
+        ars_end_state=args.ars_end_state,
+        ars_end_delay=args.ars_end_delay,
+        units_lost_at_eds=args.units_lost_at_eds,
+        recoil_window=args.recoil_window,
+        criteria=args.criteria,
     )
 
 
@@ -408,6 +463,8 @@ def _case_record(case, png: str | None) -> dict[str, Any]:
     """``simulate --json``: the verdict, the factors and the outputs with their units."""
     record: dict[str, Any] = _verdict(case)
     record["collision_margin"] = float(case.attrs.get("collision_margin", 0.0))
+    if "criteria" in case.attrs:  # the force balance's acceptance table (rig R1.5)
+        record["criteria"] = case.attrs["criteria"]
     record["factors"] = {
         name: {
             "value": _plain(case[name].item()),

@@ -20,7 +20,9 @@ Schema (``docs/studies.md`` has the full reference with examples)::
 
     [solver]                     # optional; keyword options of recoil_uq.simulate
     duration = 30.0              # s, > 0
-    time_step = 0.01             # s, > 0 and <= duration (omit for the solver's default)
+    time_step = 0.01             # s, spacing of the time series, > 0 and <= duration
+    tolerance = 3e-6             # step control of the integration (omit for the default)
+    criteria = "rig"             # force balance: "rig" | "engineering" (E8's checks)
     dat_model = "linear"         # "linear" | "nonlinear"
     drag = true
     mud_friction = "printed"     # "printed" | "darcy"

@@ -6,6 +6,7 @@ The studies are tiny (a few short runs) so that the real solver stays cheap.
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import signal
 import subprocess
@@ -472,3 +473,17 @@ def test_simulate_help_says_what_the_png_draws(capsys):
     assert "write the time history of the run here, as PNG" in text
     assert "seven panels sharing time (heave, stroke, tensioner force, valve and mode" in text
     assert "clearance LMRP-BOP against time (the paper's Fig. 9)" not in text
+
+
+def test_simulate_sets_the_rig_step(capsys):
+    # R8.3: the base case with the lock armed 1 s before the unlatch is safe; the damper alone
+    # fails only settled_stroke (it creeps into the stop)
+    argv = ["simulate", "--formulation", "force_balance", "--anti-recoil", "--json"]
+    assert main([*argv, "--ars-end-state", "lock", "--ars-delay", "-1"]) == 0
+    lock = json.loads(capsys.readouterr().out)
+    assert lock["safe"] is True and lock["criteria"] == "rig"
+    assert lock["outputs"]["time_of_lock"]["value"] == pytest.approx(10.670, abs=0.05)
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["failed_checks"] == ["settled_stroke"]
+    assert main([*argv, "--criteria", "engineering"]) == 0
+    assert json.loads(capsys.readouterr().out)["failed_checks"] == ["stroke_up"]
