@@ -89,8 +89,8 @@ def test_the_error_falls_with_the_tolerance(options):
 
 
 def test_mud_forcing_error_is_far_below_a_millimetre():
-    # The mud forcing is tabulated on a 25 ms grid (MUD_STEP) and read between its nodes by a cubic that
-    # smears the jump of the wall friction at the laminar/turbulent switch; against the
+    # The mud forcing is tabulated on a 25 ms grid (MUD_STEP) and read between its nodes by
+    # a cubic that smears the jump of the wall friction at the laminar/turbulent switch; against the
     # reference, which locates the jump exactly, the clearance stays within 0.5 mm (measured
     # 0.31 and 0.37 mm, linear in the grid step; 2e-6 m with the mud forces off).
     ds = recoil_uq.simulate({"phase_deg": [0.0, 120.0]})
