@@ -257,12 +257,6 @@ def test_the_header_of_older_results_names_the_engineering_criteria(study):
     assert (paper["criteria"], paper["criteria_text"]) == (None, "")
 
 
-@pytest.mark.xfail(
-    raises=KeyError,
-    reason="model WIP: simulate(criteria='engineering') raises KeyError "
-    "'settled_stroke_extreme' (recoil_uq/model/dataset.py, metrics_of lists rig outputs "
-    "that the engineering criteria do not compute)",
-)
 def test_older_results_are_solved_again_under_the_engineering_criteria(study):
     solved = Reruns(older(store.load_dataset(study / "results.nc"))).of([0])
     assert solved.attrs["criteria"] == "engineering"
