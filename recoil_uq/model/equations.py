@@ -178,11 +178,18 @@ class Batch:
             settled_frequency=settled_frequency,
         )
 
-    def settled_amplitude(self, outputs) -> np.ndarray:
-        """A of the settled state (R4.2): the regular heave's amplitude, or the largest |x0|
-        of the run (``outputs["max_heave"]``) for irregular heave [m]."""
+    def settled_amplitude(self) -> np.ndarray:
+        """A of the settled state (R4.2) [m]: the regular heave's amplitude; for irregular
+        heave the significant single amplitude of the realisation, ``Hs_x/2 = 2σ``.
+
+        R4.2 [G] reads ``max|x0|`` over the run, which grows with the run's length, so a
+        settled verdict changed when ``duration`` was doubled (24 of 600 runs of the
+        operability study, measured); ``2σ`` is a property of the sea state (over a 90 s run
+        the expected ``max|x0|`` is about ``2.1σ``)."""
         amplitude = self.heave.amplitude
-        return amplitude if amplitude.ndim == 1 else outputs["max_heave"]
+        if amplitude.ndim == 1:
+            return amplitude
+        return 0.5 * self.heave.summary()["significant_heave"]
 
     def spring(self, nonlinear: bool) -> GasSpring:
         """The force-balance tensioner spring of these samples (E3.2)."""

@@ -253,7 +253,7 @@ def _settled(o, batch, arrived, options: ResolvedOptions, parameters: RecoilPara
         batch.riser_stiffness,
         batch.weight,
         -batch.elongation,
-        batch.settled_amplitude(o),
+        batch.settled_amplitude(),
         batch.settled_frequency,
     )
     soft = dict(

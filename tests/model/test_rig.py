@@ -349,3 +349,28 @@ def test_a_negative_delay_beyond_the_arm_time_is_a_per_sample_failure():
 def test_an_accumulator_emptied_by_the_stroke_is_refused():
     with pytest.raises(ModelError, match="accumulator_gas_volume"):
         product(**ISOLATE, params={"accumulator_gas_volume": 0.01})
+
+
+def test_irregular_heave_settles_on_the_significant_amplitude():
+    # the settled state of a sea state takes A = Hs_x/2 = 2σ and ω = 2π/Tp (a property of the
+    # sea state, docs/engineering.md §7.2), so its verdicts do not grow with the run
+    sea = {
+        "significant_wave_height": [5.0, 5.0, 6.0],
+        "peak_period": [12.0, 16.0, 10.0],
+        "wave_seed": [1.0, 2.0, 3.0],
+    }
+    kw = dict(formulation="force_balance", heave="irregular", rao="generic_drillship_beam")
+    runs = [recoil_uq.simulate(sea, duration=d, recoil_window=30.0, **kw) for d in (60.0, 120.0)]
+    for name in ("settled_stroke_amplitude", "settled_clearance_amplitude", "failed_checks"):
+        assert (runs[0][name].values == runs[1][name].values).all(), name
+    regular = recoil_uq.simulate(
+        {
+            "heave_amplitude": runs[0].significant_heave.values / 2.0,
+            "heave_frequency": 2.0 * np.pi / np.array(sea["peak_period"]),
+        },
+        formulation="force_balance",
+    )
+    np.testing.assert_allclose(
+        runs[0].settled_stroke_amplitude_undamped, regular.settled_stroke_amplitude_undamped,
+        rtol=1e-12,
+    )  # fmt: skip
