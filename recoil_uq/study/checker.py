@@ -18,6 +18,7 @@ from typing import Any
 
 from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.options import OPTION_RULES
 from recoil_uq.study.designs import DNV_LEVEL
 from recoil_uq.study.study_file import DNV_PEAK_ENHANCEMENT, FACTOR_KEYS
 
@@ -172,6 +173,21 @@ class Checker:
         if not 0.0 < number < 1.0:
             raise self.fail(key, value, f"{what} must lie in (0, 1)")
         return number
+
+    def option_value(self, name: str, value: Any, key: str) -> Any:
+        """A value of the solver option ``name`` with the TOML type its rule asks for
+        (:data:`~recoil_uq.model.options.OPTION_RULES`); its range is the rule's to check
+        (:class:`~recoil_uq.model.options.SolverOptions`)."""
+        rule = OPTION_RULES[name]
+        if rule.kind == "choice":
+            return self.string(value, key, rule.choices, name)
+        if rule.kind == "bool":
+            return self.boolean(value, key)
+        if rule.kind == "number":
+            return self.number(value, key, rule.unit)
+        if rule.kind == "integer":
+            return self.integer(value, key)
+        return value
 
     # ---- factors -----------------------------------------------------------------------
     def factor_key(self, key: str, path: str, value: Any) -> tuple[str, float, str]:

@@ -391,6 +391,10 @@ class Design:
         ``trajectories``, ``grid``, ``distributions``, ...). JSON-able.
     units : dict
         Unit of each column of ``samples`` ('' when unknown, e.g. for test functions).
+    run_options : tuple of str
+        Columns of ``samples`` that are not factors but solver options set per run (the
+        anti-recoil end state of a limiting-heave study): each chunk is then one model call
+        per distinct combination of them (:mod:`recoil_uq.study.run_options`).
     """
 
     kind: str
@@ -400,6 +404,7 @@ class Design:
     labels: pd.DataFrame = field(default_factory=pd.DataFrame)
     settings: dict = field(default_factory=dict)
     units: dict = field(default_factory=dict)
+    run_options: tuple[str, ...] = ()
 
     def __len__(self) -> int:
         return len(self.samples)

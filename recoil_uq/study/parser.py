@@ -175,18 +175,10 @@ def _solver(check: Checker, table: Mapping[str, Any]) -> dict[str, Any]:
     options: dict[str, Any] = {}
     for key, value in table.items():
         path, rule = f"solver.{key}", OPTION_RULES[key]
-        if rule.kind == "choice":
-            options[key] = check.string(value, path, rule.choices, key)
-        elif rule.kind == "bool":
-            options[key] = check.boolean(value, path)
-        elif rule.kind == "number":
-            options[key] = check.number(value, path, rule.unit)
-        elif rule.kind == "integer":
-            options[key] = check.integer(value, path)
-        elif rule.kind == "rao" and isinstance(value, dict) and set(value) == {"file"}:
+        if rule.kind == "rao" and isinstance(value, dict) and set(value) == {"file"}:
             options[key] = _rao_file(check, value["file"], f"{path}.file")
         else:
-            options[key] = value
+            options[key] = check.option_value(key, value, path)
     try:
         checked = SolverOptions.from_mapping(options)
     except OptionError as error:

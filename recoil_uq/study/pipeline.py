@@ -51,6 +51,7 @@ from recoil_uq.study.folder import unfinished_run
 from recoil_uq.study.kinds import INDICES_FILE, KINDS, kind_of
 from recoil_uq.study.parser import load_study, parse_study
 from recoil_uq.study.plan import build_design, design_estimate
+from recoil_uq.study.run_options import evaluate_with_run_options
 from recoil_uq.study.study_file import Study
 
 __all__ = [
@@ -224,6 +225,10 @@ def run_study(
         # compiled (or loaded from its cache) here, once, not in every worker at once
         warm_up_kernel()
         evaluate = functools.partial(within_study, simulate, force=force, **options)
+        if design.run_options:  # one model call per combination of the per-run options
+            evaluate = functools.partial(
+                evaluate_with_run_options, evaluate=evaluate, columns=design.run_options
+            )
         run = functools.partial(
             runner.run_samples,
             evaluate=evaluate,
@@ -443,6 +448,8 @@ def _with_design(results: xr.Dataset, design: Design, study: Study) -> xr.Datase
         design_settings=json.dumps(design.settings, sort_keys=True),
         design_factors=json.dumps(list(design.factors)),
     )
+    if design.run_options:  # the columns that are solver options, for solving a run again
+        results.attrs["run_options"] = json.dumps(list(design.run_options))
     return results
 
 

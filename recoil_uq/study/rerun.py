@@ -13,6 +13,7 @@ No file is read or written here.
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -27,6 +28,7 @@ from recoil_uq.model.options import stored_options
 from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.solver import simulate
 from recoil_uq.study.analysis.tables import kept_variables, not_run_fill
+from recoil_uq.study.run_options import evaluate_with_run_options
 
 __all__ = ["rerun", "sweep_samples", "sweep_time_series", "grid_from_results"]
 
@@ -93,6 +95,9 @@ def rerun(
     frame = pd.DataFrame(
         {name: np.asarray(chosen[name].values, dtype=float) for name in FACTOR_NAMES}
     )
+    per_run = list(json.loads(results.attrs.get("run_options", "[]")))
+    for name in per_run:  # solver options that the design set per run (Design.run_options)
+        frame[name] = [_plain(v) for v in np.asarray(chosen[name].values)]
     if solver_options is None:
         options = stored_options(results.attrs)
         # The step and duration the runs really had (simulate records them), so that a later
@@ -103,7 +108,10 @@ def rerun(
     else:
         options = dict(solver_options)
     options["keep_time_series"] = True
-    solved = simulate(frame, parameters=parameters, **options)
+    for name in per_run:
+        options.pop(name, None)
+    solve = functools.partial(simulate, parameters=parameters, **options)
+    solved = evaluate_with_run_options(frame, evaluate=solve, columns=per_run)
     solved = solved.assign_coords(
         sample=("sample", np.asarray(chosen["sample"].values), solved["sample"].attrs)
     )
@@ -111,6 +119,13 @@ def rerun(
         _check_rerun(chosen, solved)
     solved.attrs["solver_options"] = json.dumps(options, sort_keys=True)
     return solved
+
+
+def _plain(value: Any) -> Any:
+    """A stored option value as ``simulate`` takes it: a Python string or number."""
+    if isinstance(value, (bytes, np.bytes_)):
+        return value.decode()
+    return value.item() if isinstance(value, np.generic) else value
 
 
 def _check_rerun(stored: xr.Dataset, solved: xr.Dataset) -> None:

@@ -34,16 +34,14 @@ import pandas as pd
 import xarray as xr
 
 from recoil_uq.model.factors import FACTORS
-from recoil_uq.model.metrics import CHECKS
 from recoil_uq.study.analysis.common import (
     AnalysisError,
     FailedPolicy,
-    apply_failed_policy,
+    acceptance_runs,
     check_kind,
     check_policy,
-    failed_runs,
     labelled_variable,
-    note_dropped,
+    margin_scales,
 )
 from recoil_uq.study.analysis.uncertainty import wilson_score_interval
 from recoil_uq.study.designs import Design, study_wave_seeds
@@ -57,7 +55,6 @@ __all__ = [
     "settings_design",
     "settings_analysis",
     "recommend",
-    "check_names",
     "factor_names_of",
     "uncertainty_grid",
     "interval_trials",
@@ -208,50 +205,6 @@ def factor_names_of(ds: xr.Dataset, part: str) -> list[str]:
     return [n.strip() for n in str(ds.attrs.get(f"{part}_factors", "")).split(",") if n.strip()]
 
 
-def check_names(results: xr.Dataset) -> list[str]:
-    """The acceptance checks in ``results`` (``margin_<k>`` and ``pass_<k>``), in CHECKS order."""
-    return [
-        c for c in CHECKS if f"margin_{c}" in results.data_vars and f"pass_{c}" in results.data_vars
-    ]
-
-
-def _scales(
-    results: xr.Dataset, checks: Sequence[str], override: Mapping[str, float]
-) -> tuple[np.ndarray, list[str]]:
-    """Normalisation scale of each check in each run, (sample, check), and what it is, in
-    words, per check (see the module doc)."""
-    n = results.sizes["sample"]
-    units = [str(results[f"margin_{k}"].attrs.get("units", "")) for k in checks]
-    limits = np.column_stack(
-        [
-            np.abs(np.asarray(results[f"limit_{k}"].values, dtype=float))
-            if f"limit_{k}" in results
-            else np.zeros(n)
-            for k in checks
-        ]
-    )
-    limits = np.where(np.isfinite(limits), limits, 0.0)
-    scales, words = limits.copy(), []
-    for j, k in enumerate(checks):
-        if k in override:
-            scales[:, j] = override[k]
-            words.append(f"{override[k]:g} {units[j]}".strip())
-            continue
-        same = [i for i, u in enumerate(units) if u == units[j]]
-        largest = np.asarray(same)[np.argmax(limits[:, same], axis=1)]
-        fallback = limits[np.arange(n), largest]
-        scales[:, j] = np.where(
-            limits[:, j] > 0, limits[:, j], np.where(fallback > 0, fallback, 1.0)
-        )
-        if n == 0 or limits[0, j] > 0:
-            words.append("its limit")
-        elif fallback[0] > 0:
-            words.append(f"the {checks[int(largest[0])]} limit")
-        else:
-            words.append(f"1 {units[j]}".strip())
-    return scales, words
-
-
 def settings_analysis(
     design: Design,
     results: xr.Dataset,
@@ -302,16 +255,9 @@ def settings_analysis(
             f"results have {results.sizes.get('sample')} samples but the "
             f"settings design has {len(design)} runs"
         )
-    checks = check_names(results)
-    if not checks:
-        raise AnalysisError(
-            "the results hold no acceptance checks (margin_<k>, pass_<k>): "
-            'run the study with formulation = "force_balance"'
-        )
-    bad = failed_runs(results, [f"margin_{k}" for k in checks])
-    described = apply_failed_policy(FAILED, failed, results, bad)
-    if described:
-        note_dropped(FAILED, f"{described}; counted as unsafe and failing every check")
+    checks, bad = acceptance_runs(
+        FAILED, failed, results, "counted as unsafe and failing every check"
+    )
     margins = np.column_stack(
         [np.asarray(results[f"margin_{k}"].values, dtype=float) for k in checks]
     )
@@ -322,7 +268,8 @@ def settings_analysis(
     unsafe = (
         ~np.asarray(results["safe"].values, dtype=bool) if "safe" in results else fails.any(axis=1)
     ) | bad
-    scales, scale_words = _scales(results, checks, dict(margin_scale))
+    margins = np.where(np.isnan(margins), np.where(fails, -np.inf, np.inf), margins)
+    scales, scale_words = margin_scales(results, checks, dict(margin_scale))
     normalised = np.where(bad[:, None], -np.inf, margins / scales)
     margins = np.where(bad[:, None], -np.inf, margins)
 

@@ -266,9 +266,10 @@ def test_shipped_random_designs_sizes_and_ranges():
 def test_test_studies_build(path):
     study = load_study(path)
     design = build_design(study)
-    assert list(design.samples.columns) == list(design_factors(study))
+    # the factors, then the solver options the design sets per run (Design.run_options)
+    assert list(design.samples.columns) == [*design_factors(study), *design.run_options]
     assert design.kind == study.kind
-    assert np.isfinite(design.samples.to_numpy()).all()
+    assert np.isfinite(design.samples[list(design_factors(study))].to_numpy()).all()
 
 
 def test_fixed_values_and_file_order_do_not_matter():

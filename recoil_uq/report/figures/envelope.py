@@ -14,7 +14,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
 from recoil_uq.errors import ReportError
-from recoil_uq.model.metrics import CHECKS
+from recoil_uq.model.metrics import CHECKS, RIG_CHECKS
 from recoil_uq.report.figures.common import (
     axis_label,
     collision_margin,
@@ -38,7 +38,7 @@ __all__ = [
 #: The colour of each cell category of :func:`plot_failing_check` and of the settings plane:
 #: "safe", then one per
 #: acceptance check of :data:`~recoil_uq.model.metrics.CHECKS` (categorical, tab10 without
-#: its green, which is the safe cells').
+#: its green, which is the safe cells'), then the rig's checks that E8 has not (RIG_CHECKS).
 CHECK_COLOURS: dict[str, str] = dict(
     zip(
         ("safe", *CHECKS),
@@ -53,6 +53,14 @@ CHECK_COLOURS: dict[str, str] = dict(
             "tab:gray",
             "tab:orange",
         ),
+        strict=True,
+    )
+)
+# the checks of the rig's table (model-spec-rig R4.3) that E8's has not
+CHECK_COLOURS.update(
+    zip(
+        (k for k in RIG_CHECKS if k not in CHECK_COLOURS),
+        ("tab:olive", "gold", "navy", "teal", "maroon", "black"),
         strict=True,
     )
 )

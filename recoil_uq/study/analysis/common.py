@@ -14,7 +14,7 @@ warning on the logger ``recoil_uq.study.analysis`` (nothing is printed).
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,7 +22,7 @@ import numpy as np
 import xarray as xr
 
 from recoil_uq.errors import StudyError
-from recoil_uq.model.metrics import succeeded
+from recoil_uq.model.metrics import CHECK_TABLES, checks_of, succeeded
 from recoil_uq.study.designs import Design
 
 __all__ = [
@@ -41,6 +41,9 @@ __all__ = [
     "output_unit",
     "factor_coords",
     "labelled_variable",
+    "acceptance_check_names",
+    "acceptance_runs",
+    "margin_scales",
     "unsafe_runs",
     "SAFE_VARIABLE",
     "UNSAFE_VARIABLE",
@@ -183,10 +186,15 @@ def check_results(design: Design, results: xr.Dataset) -> None:
         )
     for name in design.samples.columns:
         if name in results.variables and results[name].dims == ("sample",):
-            given = np.asarray(results[name].values, dtype=float)
             expected = design.samples[name].to_numpy()
-            if not np.allclose(given, expected, rtol=1e-12, atol=0.0):
-                first = int(np.flatnonzero(~np.isclose(given, expected, rtol=1e-12, atol=0.0))[0])
+            if expected.dtype.kind in "biuf":
+                given = np.asarray(results[name].values, dtype=float)
+                differ = ~np.isclose(given, expected, rtol=1e-12, atol=0.0)
+            else:  # a solver option set per run (Design.run_options): its values as text
+                given = np.asarray(results[name].values).astype(str)
+                differ = given != expected.astype(str)
+            if differ.any():
+                first = int(np.flatnonzero(differ)[0])
                 raise AnalysisError(
                     f"results do not belong to this design: {name!r} of sample "
                     f"{first} is {given[first]!r}, the design has "
@@ -255,3 +263,76 @@ def factor_coords(design: Design) -> dict[str, Any]:
 def labelled_variable(dims: tuple[str, ...], data: Any, units: str, long_name: str) -> xr.Variable:
     """An ``xarray.Variable`` with its ``units`` and ``long_name``."""
     return xr.Variable(dims, np.asarray(data), {"units": units, "long_name": long_name})
+
+
+def acceptance_check_names(results: xr.Dataset) -> list[str]:
+    """The acceptance checks in ``results`` (``margin_<k>`` and ``pass_<k>``), in the order of
+    the check table of their ``criteria`` (rig R1.5: R4.3's, or E8's under "engineering";
+    :func:`~recoil_uq.model.metrics.checks_of`); for results without the attribute, the table
+    with the most checks in them."""
+    criteria = results.attrs.get("criteria")
+    tables = [checks_of(criteria)] if criteria in CHECK_TABLES else list(CHECK_TABLES.values())
+    found = [[k for k in t if f"margin_{k}" in results and f"pass_{k}" in results] for t in tables]
+    return max(found, key=len)
+
+
+def margin_scales(
+    results: xr.Dataset, checks: Sequence[str], override: Mapping[str, float]
+) -> tuple[np.ndarray, list[str]]:
+    """Normalisation scale ``s_k`` of each check in each run, (sample, check), and what it is,
+    in words, per check: the check's ``|limit|`` when it is not 0; for a limit of 0 (the
+    tension checks: 0 N) the largest ``|limit|`` of the run's other checks in the same unit
+    (for the forces: the dynamic tension limit); 1 in the check's unit if there is none;
+    ``override`` gives ``s_k`` of the named checks [unit of the margin]. A normalised margin
+    ``margin_k / s_k`` of 0.2 reads "20 % of the limit left"."""
+    n = results.sizes["sample"]
+    units = [str(results[f"margin_{k}"].attrs.get("units", "")) for k in checks]
+    limits = np.column_stack(
+        [
+            np.abs(np.asarray(results[f"limit_{k}"].values, dtype=float))
+            if f"limit_{k}" in results
+            else np.zeros(n)
+            for k in checks
+        ]
+    ).reshape(n, len(checks))
+    limits = np.where(np.isfinite(limits), limits, 0.0)
+    scales, words = limits.copy(), []
+    for j, k in enumerate(checks):
+        if k in override:
+            scales[:, j] = override[k]
+            words.append(f"{override[k]:g} {units[j]}".strip())
+            continue
+        same = [i for i, u in enumerate(units) if u == units[j]]
+        largest = np.asarray(same)[np.argmax(limits[:, same], axis=1)]
+        fallback = limits[np.arange(n), largest]
+        scales[:, j] = np.where(
+            limits[:, j] > 0, limits[:, j], np.where(fallback > 0, fallback, 1.0)
+        )
+        if n == 0 or limits[0, j] > 0:
+            words.append("its limit")
+        elif fallback[0] > 0:
+            words.append(f"the {checks[int(largest[0])]} limit")
+        else:
+            words.append(f"1 {units[j]}".strip())
+    return scales, words
+
+
+def acceptance_runs(
+    policy: FailedPolicy, failed: str, results: xr.Dataset, counted: str
+) -> tuple[list[str], np.ndarray]:
+    """The acceptance checks of ``results`` (:func:`acceptance_check_names`; none: an
+    :class:`AnalysisError`) and the runs that did not run (``status`` not "ok"), under the
+    failed-run ``policy``: refused, or noted with what the analysis does with them
+    (``counted``). A NaN margin of a run that ran is its check's verdict, not a failed run
+    (rig R4.3: a NaN value fails its check; ``settled_lock`` not applicable passes)."""
+    checks = acceptance_check_names(results)
+    if not checks:
+        raise AnalysisError(
+            "the results hold no acceptance checks (margin_<k>, pass_<k>): "
+            'run the study with formulation = "force_balance"'
+        )
+    bad = ~succeeded(results)
+    described = apply_failed_policy(policy, failed, results, bad)
+    if described:
+        note_dropped(policy, f"{described}; {counted}")
+    return checks, bad

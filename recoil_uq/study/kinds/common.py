@@ -6,6 +6,8 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from recoil_uq.model.guards import MAX_RUNS
+from recoil_uq.model.metrics import ACCEPTANCE_CHECKS, RIG_CHECKS
 from recoil_uq.study.analysis.common import DEFAULT_QUANTILES
 from recoil_uq.study.checker import Checker
 from recoil_uq.study.factor_tables import factor_table, ranges
@@ -20,7 +22,12 @@ __all__ = [
     "regular_heave_only",
     "ranges_of",
     "varied_ranges",
+    "phase_grid",
+    "margin_scale",
 ]
+
+#: Every acceptance check of either table (E8, rig R4.3), for ``[analysis] margin_scale``.
+_ALL_CHECKS = tuple(dict.fromkeys((*ACCEPTANCE_CHECKS, *RIG_CHECKS)))
 
 
 def conf_level(check: Checker, table: Mapping[str, Any]) -> float:
@@ -108,3 +115,44 @@ def ranges_of(kind: str) -> Callable[[Checker, StudyTables, dict[str, Any]], Des
 def varied_ranges(parts: DesignParts, seed: int | None) -> set[str]:
     """The factors of a Morris or Sobol' design's ranges."""
     return {r.name for r in parts.ranges}
+
+
+def phase_grid(
+    check: Checker, table: Mapping[str, Any], path: str, default: int
+) -> tuple[float, ...]:
+    """A deterministic grid of heave phases [deg] from ``table``: ``phases = N`` equally
+    spaced phases (default ``default``: 0, 360/N, ...), or an explicit ``phase_deg = [...]``,
+    not both; ``path`` is the table's key path."""
+    if "phases" in table and "phase_deg" in table:
+        raise check.fail(
+            path,
+            table,
+            "give phases (a number of equally spaced phases) or phase_deg (a list), not both",
+        )
+    if "phase_deg" in table:
+        return check.values_list(table["phase_deg"], f"{path}.phase_deg", "phase_deg", 1.0, "deg")
+    count = check.integer(table.get("phases", default), f"{path}.phases", 1)
+    if count > MAX_RUNS:  # the phases are listed in the study: refused before that
+        raise check.fail(
+            f"{path}.phases",
+            count,
+            f"at most {MAX_RUNS:,} equally spaced phases (one every "
+            f"{360.0 / MAX_RUNS:g} deg), the work cap of a whole design",
+        )
+    return tuple(360.0 * j / count for j in range(count))
+
+
+def margin_scale(check: Checker, table: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
+    """``[analysis] margin_scale = { check = scale, ... }``: the normalisation scale of the
+    named acceptance checks (> 0, in the unit of the check's margin;
+    :func:`~recoil_uq.study.analysis.common.margin_scales`)."""
+    scales = check.table(table, "margin_scale", "analysis.margin_scale")
+    check.check_keys(scales, "analysis.margin_scale", _ALL_CHECKS, " (acceptance checks)")
+    for key, value in scales.items():
+        if not check.number(value, f"analysis.margin_scale.{key}") > 0:
+            raise check.fail(
+                f"analysis.margin_scale.{key}",
+                value,
+                "must be > 0 (in the unit of the check's margin)",
+            )
+    return tuple((key, float(value)) for key, value in scales.items())

@@ -10,12 +10,10 @@ from typing import Any
 
 from recoil_uq.errors import ModelError
 from recoil_uq.model.factors import check_factor_scope, factor_names
-from recoil_uq.model.guards import MAX_RUNS
-from recoil_uq.model.metrics import CHECKS
 from recoil_uq.study.analysis.uncertainty import wilson_interval
 from recoil_uq.study.checker import Checker
 from recoil_uq.study.designs import Design
-from recoil_uq.study.kinds.common import failed_policy
+from recoil_uq.study.kinds.common import failed_policy, margin_scale, phase_grid
 from recoil_uq.study.kinds.record import (
     DesignColumns,
     DesignKind,
@@ -160,28 +158,7 @@ def _options(
         options["instant_spacing"] = spacing
         return options
     check.check_keys(uncertainty, "design.uncertainty", _REGULAR_KEYS, " with regular heave")
-    if "phases" in uncertainty and "phase_deg" in uncertainty:
-        raise check.fail(
-            "design.uncertainty",
-            uncertainty,
-            "give phases (a number of equally spaced phases) or phase_deg (a list), not both",
-        )
-    if "phase_deg" in uncertainty:
-        phases = check.values_list(
-            uncertainty["phase_deg"], "design.uncertainty.phase_deg", "phase_deg", 1.0, "deg"
-        )
-    else:
-        count = check.integer(
-            uncertainty.get("phases", DEFAULT_PHASES), "design.uncertainty.phases", 1
-        )
-        if count > MAX_RUNS:  # the phases are listed in the study: refused before that
-            raise check.fail(
-                "design.uncertainty.phases",
-                count,
-                f"at most {MAX_RUNS:,} equally spaced phases (one every "
-                f"{360.0 / MAX_RUNS:g} deg), the work cap of a whole design",
-            )
-        phases = tuple(360.0 * j / count for j in range(count))
+    phases = phase_grid(check, uncertainty, "design.uncertainty", DEFAULT_PHASES)
     options["phase_deg"] = phases
     return options
 
@@ -222,16 +199,7 @@ def parse_analysis(
             )
         options["unsafe_probability_limit"] = limit
     options["failed"] = failed_policy(check, table, SETTINGS_KIND, FAILED.policies)
-    scales = check.table(table, "margin_scale", "analysis.margin_scale")
-    check.check_keys(scales, "analysis.margin_scale", tuple(CHECKS), " (acceptance checks)")
-    for key, value in scales.items():
-        if not check.number(value, f"analysis.margin_scale.{key}") > 0:
-            raise check.fail(
-                f"analysis.margin_scale.{key}",
-                value,
-                "must be > 0 (in the unit of the check's margin)",
-            )
-    options["margin_scale"] = tuple((key, float(value)) for key, value in scales.items())
+    options["margin_scale"] = margin_scale(check, table)
     return options
 
 
