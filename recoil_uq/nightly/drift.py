@@ -26,6 +26,7 @@ import numpy as np
 import xarray as xr
 
 from recoil_uq.model.metrics import METRICS, succeeded
+from recoil_uq.report.figures.limiting_heave import row_text, setting_text
 from recoil_uq.report.reproduction import find_run
 from recoil_uq.study.settings import factor_names_of
 
@@ -318,6 +319,37 @@ def _recommendations(ds: xr.Dataset) -> dict[str, dict[str, Any]]:
     return figures
 
 
+def _limiting_heave_figures(
+    results: xr.Dataset, indices: xr.Dataset, ok: np.ndarray
+) -> dict[str, dict[str, Any]]:
+    """A limiting-heave study (rig R5): per row its recommended setting and that setting's
+    A_lim per heave period (grid values: any change is drift), and the admissible rows."""
+    figures = _base_case(results)
+    for c in range(indices.sizes["condition"]):
+        where = row_text(indices, c)
+        best = int(indices["recommended_setting"].values[c])
+        if not bool(indices["admissible"].values[c]):
+            value = "no admissible setting"
+        elif best < 0:
+            value = "none holds the first amplitude at every period"
+        else:
+            limits = indices["limiting_amplitude"].values[c, best]
+            value = f"{setting_text(indices, best)}: A_lim " + ", ".join(
+                f"{a:g}" for a in np.asarray(limits, dtype=float)
+            )
+        figures[f"recommendation.{where}"] = _figure(
+            f"recommended setting and its A_lim per period at {where}", value, "", "recommendation"
+        )
+    figures["admissible_rows"] = _figure(
+        "rows with an admissible tension setting",
+        int(np.asarray(indices["admissible"].values, dtype=bool).sum()),
+        "",
+        "recommendation",
+        headline=True,
+    )
+    return figures
+
+
 #: The key figures of each design kind, one function per kind ``(results, indices, ok) ->
 #: figures``, each beginning with the base case (:func:`key_figures` adds the run counts).
 KEY_FIGURES: dict[str, Callable[[xr.Dataset, xr.Dataset, np.ndarray], dict[str, Any]]] = {
@@ -329,6 +361,7 @@ KEY_FIGURES: dict[str, Callable[[xr.Dataset, xr.Dataset, np.ndarray], dict[str, 
     "latin_hypercube": _uncertainty_figures,
     "sea_state_grid": _base_only,
     "settings": _settings_figures,
+    "limiting_heave": _limiting_heave_figures,
 }
 
 

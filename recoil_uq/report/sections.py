@@ -44,6 +44,7 @@ from recoil_uq.report.figures import (
 )
 from recoil_uq.report.figures.common import factor_name, sentence, unit_text
 from recoil_uq.report.lead import KindLead, sweep_lead
+from recoil_uq.report.limiting_heave import limiting_heave_findings, limiting_heave_section
 from recoil_uq.report.page import (
     MAX_TABLE_ROWS,
     Cell,
@@ -683,12 +684,16 @@ def _sobol_findings(
     return ([f"The study {stop}."] if stop else []) + list(ranking_sentences(convergence).values())
 
 
-def _settings_findings(
-    extra: Extra, indices: xr.Dataset | None, design_settings: Mapping[str, Any]
-) -> list[str]:
-    if indices is None:
-        return skipped_findings(design_settings)
-    return settings_findings(indices)
+def _findings_of(findings: Callable[[xr.Dataset], list[str]]) -> Findings:
+    """The summary findings of a kind read from its analysis file (``findings(indices)``), or,
+    without one, the points a heave bound skipped."""
+
+    def found(
+        extra: Extra, indices: xr.Dataset | None, design_settings: Mapping[str, Any]
+    ) -> list[str]:
+        return skipped_findings(design_settings) if indices is None else findings(indices)
+
+    return found
 
 
 def sea_state_section(results, indices, outputs, reruns, extra: Extra) -> tuple[list, list]:
@@ -799,7 +804,14 @@ KIND_REPORTS: dict[str, KindReport] = {
     "latin_hypercube": KindReport("Latin hypercube uncertainty propagation", uncertainty_section),
     "sea_state_grid": KindReport("sea-state operability: P(unsafe) per Hs × Tp", sea_state_section),
     "settings": KindReport(
-        "recoil settings: conditions × settings × uncertainty", settings_section, _settings_findings
+        "recoil settings: conditions × settings × uncertainty",
+        settings_section,
+        _findings_of(settings_findings),
+    ),
+    "limiting_heave": KindReport(
+        "recoil settings in the crew's terms: limiting heave amplitude per setting and period",
+        limiting_heave_section,
+        _findings_of(limiting_heave_findings),
     ),
 }
 

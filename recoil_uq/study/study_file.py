@@ -33,6 +33,9 @@ Schema (``docs/studies.md`` has the full reference with examples)::
     kind = "sobol"               # sweep | grid | morris | sobol | monte_carlo | latin_hypercube
                                  # | settings ([design.conditions], [design.settings],
                                  # [design.uncertainty]: recoil_uq.study.kinds.settings)
+                                 # | limiting_heave ([design.rows], [design.settings],
+                                 # heave_period, heave_amplitude, phases:
+                                 # recoil_uq.study.kinds.limiting_heave)
     n = 1024                     # sobol: power of two; monte_carlo/latin_hypercube: >= 2
     second_order = true          # sobol only (default false)
     stop = { ci_width = 0.05, max_n = 65536 }  # sobol only, optional: double n until every

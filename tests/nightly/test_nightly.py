@@ -173,15 +173,18 @@ def test_config_checks():
     sobol = next(s for s in config.studies if s.name == "sobol")
     assert parse_study(sobol.text).design_options["n"] == 256
     settings = parse_study(next(s for s in config.studies if s.name == "recoil_settings").text)
+    assert settings.kind == "limiting_heave"
     assert settings.design_options["phase_deg"] == [60.0 * j for j in range(6)]
-    assert settings.chunk_size == 720
+    assert len(dict(settings.design_options["settings"])["ars_delay"]) == 2
+    assert settings.chunk_size == 540
     assert config.tolerances["ranking"] == 3
 
 
 def test_nightly_engineering_studies_are_small():
     """The force-balance studies of the nightly set (issues 10 and 12): the three engineering
     studies at most 300 runs together (about 0.3 s per run per core with the valve), and the
-    settings table at 6 phases (1440 runs, about 3 min on 2 cores)."""
+    settings table in the crew's terms at 12 settings and 6 phases (19 440 runs of the rig
+    model, about 3 ms each per core: under a minute of CPU)."""
     config = load_config(REPO / "studies" / "nightly.toml")
     sizes = {}
     for entry in config.studies:
@@ -189,12 +192,12 @@ def test_nightly_engineering_studies_are_small():
         if study.solver_options.get("formulation") == "force_balance":
             sizes[entry.name] = len(build_design(study))
     # 8 x 3 x 2 grid (the [studies.factors] override), Sobol' N = 8 x (7 + 2), LHS 128;
-    # 8 conditions x 30 settings x 6 phases
+    # 3 admissible rows x 12 settings x 90 amplitudes x 6 phases
     assert sizes == {
         "engineering_envelope": 48,
         "engineering_sobol": 72,
         "engineering_uncertainty": 128,
-        "recoil_settings": 1440,
+        "recoil_settings": 19440,
     }
     assert (
         sizes["engineering_envelope"]

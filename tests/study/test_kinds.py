@@ -94,6 +94,7 @@ def test_the_registry_lists_every_kind_once_in_the_order_of_the_docs():
         "latin_hypercube",
         "sea_state_grid",
         "settings",
+        "limiting_heave",
     ]
     assert all(kind.name == name for name, kind in KINDS.items())
     assert [name for name, kind in KINDS.items() if kind.random] == [
@@ -104,6 +105,7 @@ def test_the_registry_lists_every_kind_once_in_the_order_of_the_docs():
         "sea_state_grid",
     ]
     assert analysis_file("settings") == "settings.nc" and analysis_file("sobol") == "indices.nc"
+    assert analysis_file("limiting_heave") == "limiting_heave.nc"
     assert analysis_file("") == "indices.nc"  # results of a kind unknown here
     with pytest.raises(ValueError, match="unknown design kind 'saltelli'; allowed: sweep, grid"):
         kind_of("saltelli")

@@ -46,7 +46,7 @@ def test_shipped_studies():
         "engineering_envelope": "grid",
         "engineering_sobol": "sobol",
         "engineering_uncertainty": "latin_hypercube",
-        "recoil_settings": "settings",
+        "recoil_settings": "limiting_heave",
     }
     for name in (
         "engineering_envelope",

@@ -37,6 +37,8 @@ Modules, their functions, the data they draw and the paper's figure:
   :func:`plot_failing_check` (cells coloured by the first failing acceptance check), from
   the ``indices.nc`` of a grid study (or :func:`recoil_uq.study.rerun.grid_from_results`).
 - ``settings``: :func:`plot_settings_plane`, from the ``settings.nc`` of a settings study.
+- ``limiting_heave``: :func:`plot_limiting_heave`, from the ``limiting_heave.nc`` of a
+  limiting_heave study (model-spec-rig R5): A_lim per setting and heave period of one row.
 - ``operability``: :func:`plot_operability`, from the ``indices.nc`` of a sea_state_grid
   study (seastate-spec §7.1).
 - ``time_history``: :func:`plot_time_history`, the seven panels of one run (the governing
@@ -54,6 +56,7 @@ from recoil_uq.report.figures.clearance import (
 from recoil_uq.report.figures.common import FIGSIZE, PNG_DPI, figure_to_png_bytes, save_figure
 from recoil_uq.report.figures.dat import figure_dat_curves, plot_dat_force, plot_dat_stiffness
 from recoil_uq.report.figures.envelope import plot_envelope, plot_failing_check
+from recoil_uq.report.figures.limiting_heave import plot_limiting_heave
 from recoil_uq.report.figures.operability import plot_operability
 from recoil_uq.report.figures.sensitivity import (
     plot_morris,
@@ -93,6 +96,7 @@ __all__ = [
     "plot_failing_check",
     "plot_operability",
     "plot_settings_plane",
+    "plot_limiting_heave",
     "plot_time_history",
     "figure_to_png_bytes",
     "FIGSIZE",

@@ -17,6 +17,8 @@ SALib analyzers), one module per method over one helper module, as SALib's ``ana
 - :mod:`~recoil_uq.study.analysis.tables`: sweeps and grids, the outputs re-labelled by sweep /
   laid out on the grid, for plotting.
 - :mod:`~recoil_uq.study.analysis.sea_state`: the sea-state operability grid.
+- :mod:`~recoil_uq.study.analysis.limiting_heave`: the limiting heave amplitude per setting
+  and heave period of the settings study in the crew's terms (model-spec-rig R5).
 - :mod:`~recoil_uq.study.analysis.common`: what they share, the failed-run policy among it.
 
 :func:`analyze` takes the :class:`~recoil_uq.study.designs.Design` that produced the runs and
@@ -50,6 +52,7 @@ from recoil_uq.study.analysis.common import (
     logger,
     unsafe_runs,
 )
+from recoil_uq.study.analysis.limiting_heave import limiting_heave_analysis
 from recoil_uq.study.analysis.morris import morris_indices
 from recoil_uq.study.analysis.regional import ECDF_POINTS, delta_indices, regional_sensitivity
 from recoil_uq.study.analysis.sea_state import (
@@ -88,6 +91,7 @@ __all__ = [
     "wilson_interval",
     "wilson_score_interval",
     "sea_state_statistics",
+    "limiting_heave_analysis",
     "acceptance_probabilities",
     "unsafe_runs",
     "SAFE_VARIABLE",

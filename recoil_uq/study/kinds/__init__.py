@@ -14,6 +14,7 @@ from recoil_uq.errors import StudyError
 from recoil_uq.study.kinds import (
     grid,
     latin_hypercube,
+    limiting_heave,
     monte_carlo,
     morris,
     sea_state_grid,
@@ -51,6 +52,7 @@ KINDS: dict[str, DesignKind] = {
         latin_hypercube.KIND,
         sea_state_grid.KIND,
         settings.KIND,
+        limiting_heave.KIND,
     )
 }
 
