@@ -270,15 +270,19 @@ def limiting_heave_findings(ds: xr.Dataset) -> list[str]:
         limits = np.asarray(cell["limiting_amplitude"].values, dtype=float)
         p = int(np.argmin(limits))
         at = cell.isel(period=p)
-        governs = (
-            "every grid amplitude passes"
-            if bool(at["at_cap"].values)
-            else f"then {at['governing_check'].values} fails at {float(at['governing_phase']):g}°"
-        )
+        n_phi = int(ds.attrs.get("phases", 0))
+        if bool(at["at_cap"].values):
+            governs = "where every grid amplitude up to A_max passes"
+        else:
+            failing = round(float(at["governing_failing_fraction"]) * n_phi)
+            governs = (
+                f"above which {at['governing_check'].values} fails first, worst at "
+                f"{float(at['governing_phase']):g}° ({failing}/{n_phi} phases)"
+            )
         lines.append(
             f"At {where} the best setting is {setting_text(ds, best)}: A_lim ≥ {limits[p]:.2f} m "
             f"(Hs_x {2 * limits[p]:.2f} m) at every heave period {min(periods):g}–"
-            f"{max(periods):g} s, smallest at T {periods[p]:g} s, where {governs}."
+            f"{max(periods):g} s, smallest at T {periods[p]:g} s, {governs}."
         )
     lines.append(
         f"The {int(ds.attrs.get('phases', 0))} heave phases of each amplitude are a "
