@@ -374,3 +374,20 @@ def test_irregular_heave_settles_on_the_significant_amplitude():
         runs[0].settled_stroke_amplitude_undamped, regular.settled_stroke_amplitude_undamped,
         rtol=1e-12,
     )  # fmt: skip
+
+
+def test_the_settled_state_of_a_sample_does_not_depend_on_its_batch():
+    # R10.2: the damped amplitude's bisection stops per sample (it once stopped when the
+    # whole batch had converged: 4.4e-8 m apart alone and in a batch of six)
+    samples = {
+        "phase_deg": [0.0, 60.0, 120.0, 180.0, 240.0, 300.0],
+        "heave_amplitude": [1.0, 2.0, 3.0, 4.0, 2.5, 1.5],
+        "ars_orifice_diameter": [0.0508, 0.0762, 0.1016, 0.0762, 0.1524, 0.0635],
+    }
+    kw = dict(formulation="force_balance", anti_recoil=True, duration=5.0)
+    batch = recoil_uq.simulate(samples, **kw)
+    names = [k for k in batch.data_vars if k.startswith("settled_")]
+    for i in range(6):
+        alone = recoil_uq.simulate({k: v[i : i + 1] for k, v in samples.items()}, **kw)
+        for name in names:
+            np.testing.assert_array_equal(alone[name].values, batch[name].values[i : i + 1])

@@ -698,12 +698,14 @@ def settled_state(
 
     undamped, _ = stroke_amplitude(np.zeros(size))
     low, high = np.zeros(size), undamped.copy()
-    for _ in range(200):
-        if not np.any(high - low > tolerance):
+    for _ in range(200):  # each sample stops at its own width: the same alone or in a batch
+        active = high - low > tolerance
+        if not active.any():
             break
         middle = 0.5 * (low + high)
         above = middle - stroke_amplitude(middle)[0] > 0.0
-        low, high = np.where(above, low, middle), np.where(above, middle, high)
+        low = np.where(active & ~above, middle, low)
+        high = np.where(active & above, middle, high)
     damped = 0.5 * (low + high)
     response = stroke_amplitude(damped)[1]
     natural = free_periods(top, kr, masses)[0]
