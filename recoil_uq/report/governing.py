@@ -50,7 +50,7 @@ from recoil_uq.model.options import stored_options
 from recoil_uq.report.figures import plot_time_history
 from recoil_uq.report.figures.common import display_unit, unit_text
 from recoil_uq.report.page import FigureImage, embed_figure, factor_text
-from recoil_uq.study.settings import _scales as margin_scales
+from recoil_uq.study.analysis.common import margin_scales
 
 __all__ = [
     "GoverningRun",

@@ -25,7 +25,7 @@ import xarray as xr
 from recoil_uq.model.factors import FACTOR_NAMES
 from recoil_uq.model.metrics import METRICS, succeeded
 from recoil_uq.model.options import stored_options
-from recoil_uq.model.params import RecoilParameters
+from recoil_uq.model.params import RecoilParameters, stored_parameters
 from recoil_uq.model.solver import simulate
 from recoil_uq.study.analysis.tables import kept_variables, not_run_fill
 from recoil_uq.study.run_options import evaluate_with_run_options
@@ -66,7 +66,8 @@ def rerun(
         the solver's defaults.
         ``keep_time_series`` is always true.
     parameters : RecoilParameters or mapping, optional
-        Passed to :func:`~recoil_uq.simulate` (default its base parameter set).
+        Passed to :func:`~recoil_uq.simulate`; default the parameter set stored with the
+        results (``attrs["parameters"]``).
     check : bool
         Compare the re-solved clearance metrics with those stored in ``results`` and raise
         ``ValueError`` when they differ (the results came from another model, parameter set
@@ -110,6 +111,10 @@ def rerun(
     options["keep_time_series"] = True
     for name in per_run:
         options.pop(name, None)
+    if parameters is None:  # the parameter set the runs had (the JSON attribute; the older
+        # "name=value" text holds strings, and its studies ran the base set)
+        stored = stored_parameters(results.attrs)
+        parameters = {k: v for k, v in stored.items() if not isinstance(v, str)} or None
     solve = functools.partial(simulate, parameters=parameters, **options)
     solved = evaluate_with_run_options(frame, evaluate=solve, columns=per_run)
     solved = solved.assign_coords(

@@ -522,3 +522,12 @@ def test_no_pyplot_state_and_matplotlib_only_in_figures():
         )
     ]
     assert importers == []
+
+
+def test_rerun_solves_with_the_stored_parameters(run_dir):
+    results, _ = run_dir("sweep_small")
+    stored = json.loads(results.attrs["parameters"])
+    assert curves.rerun(results, [1]).sizes["sample"] == 1  # the stored set reproduces them
+    heavier = results.assign_attrs(parameters=json.dumps({**stored, "lmrp_mass": 4.0e5}))
+    with pytest.raises(ValueError, match="differs from the stored results"):
+        curves.rerun(heavier, [1])  # solved with the stored set, which these runs did not have

@@ -252,7 +252,7 @@ def test_the_report_has_the_crew_table(small_run):
         "no admissible setting on this rig: T_min 4190.6 kips rounds up to T_op 4200 kips" in html
     )
     assert re.search(r">15791<.*?>3550<", html, re.S)  # T_op in kN and kips
-    assert "none, delay 0 s, 3 in (25%)" in html and "lock, delay 0 s, 3 in (25%)" in html
+    assert "none, delay 0 s, 3 in (25 %)" in html and "lock, delay 0 s, 3 in (25 %)" in html
     assert "0.00 · settled_stroke @ " in html
     findings = summary_findings("limiting_heave", {}, first.indices, {})
     assert any("not a probability" in line for line in findings)

@@ -50,7 +50,7 @@ def setting_text(ds: xr.Dataset, setting: int) -> str:
     for name in sorted(names, key=lambda n: SETTING_ORDER.index(n) if n in SETTING_ORDER else 99):
         value = part[name].values.item()
         if name == "ars_orifice_diameter":
-            opening = f" ({float(part['ars_opening'].values):.0%})" if "ars_opening" in ds else ""
+            opening = f" ({float(part['ars_opening'].values):.0f} %)" if "ars_opening" in ds else ""
             words.append(f"{value / 0.0254:.3g} in{opening}")
         elif name == "ars_delay":
             words.append(f"delay {value:+g} s" if value else "delay 0 s")

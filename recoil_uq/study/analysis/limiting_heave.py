@@ -523,8 +523,8 @@ def _coords(
         diameter = np.asarray(coords["ars_orifice_diameter"][1], dtype=float)
         coords["ars_opening"] = (
             "setting",
-            (diameter / float(info["full_bore_diameter"])) ** 2,
-            {"units": "1", "long_name": "ARS opening (d_o/d_full)^2 of the full-bore valve (R1.4)"},
+            100.0 * (diameter / float(info["full_bore_diameter"])) ** 2,
+            {"units": "%", "long_name": "ARS opening (d_o/d_full)^2 of the full-bore valve (R1.4)"},
         )
     periods = np.asarray(info["heave_period"], dtype=float)
     coords.update(
