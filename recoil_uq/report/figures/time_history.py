@@ -319,22 +319,9 @@ def _stroke(ax: Axes, case: xr.Dataset, ds: xr.Dataset, t, t_arr) -> None:
             f"{prefix}x_down {down:g} m" if down is not None else "",
             **style,
         )
-    xp_set = _scalar(case, "settled_piston_displacement")
-    a_p = _scalar(case, "settled_stroke_amplitude")
-    if xp_set is not None:
-        _level(ax, xp_set, 1.0, "xp_set", f"settled xp_set {xp_set:.3f} m", color=_SETTLED_COLOUR)
-        if a_p:
-            for sign, gid in ((1.0, "xp_set_plus"), (-1.0, "xp_set_minus")):
-                _level(
-                    ax,
-                    xp_set + sign * a_p,
-                    1.0,
-                    gid,
-                    f"xp_set ± a_p ({a_p:.3f} m)" if sign > 0 else "_nolegend_",
-                    color=_SETTLED_COLOUR,
-                    linewidth=0.8,
-                    linestyle=(0, (4, 3)),
-                )
+    _settled_band(
+        ax, case, "settled_piston_displacement", "settled_stroke_amplitude", "xp_set", "a_p"
+    )
     _arrival_mark(ax, case, ds)
 
 
@@ -565,22 +552,30 @@ def _clearance(ax: Axes, case: xr.Dataset, ds: xr.Dataset, t, t_arr) -> None:
         "clearance_margin",
         f"clearance margin {margin:g} m" if margin is not None else "",
     )
-    c_set = _scalar(case, "settled_clearance_mean")
-    a_c = _scalar(case, "settled_clearance_amplitude")
-    if c_set is not None:
-        _level(ax, c_set, 1.0, "c_set", f"settled c_set {c_set:.3f} m", color=_SETTLED_COLOUR)
-        if a_c:
-            for sign, gid in ((1.0, "c_set_plus"), (-1.0, "c_set_minus")):
-                _level(
-                    ax,
-                    c_set + sign * a_c,
-                    1.0,
-                    gid,
-                    f"c_set ± a_c ({a_c:.3f} m)" if sign > 0 else "_nolegend_",
-                    color=_SETTLED_COLOUR,
-                    linewidth=0.8,
-                    linestyle=(0, (4, 3)),
-                )
+    _settled_band(ax, case, "settled_clearance_mean", "settled_clearance_amplitude", "c_set", "a_c")
+
+
+def _settled_band(ax: Axes, case, mean_output, amplitude_output, name, amplitude_name) -> None:
+    """The analytic settled mean (R4.2) as a level ``name`` and its ± amplitude band
+    (``name_plus``, ``name_minus``), where the case has them."""
+    mean = _scalar(case, mean_output)
+    amplitude = _scalar(case, amplitude_output)
+    if mean is None:
+        return
+    _level(ax, mean, 1.0, name, f"settled {name} {mean:.3f} m", color=_SETTLED_COLOUR)
+    if not amplitude:
+        return
+    for sign, suffix in ((1.0, "plus"), (-1.0, "minus")):
+        _level(
+            ax,
+            mean + sign * amplitude,
+            1.0,
+            f"{name}_{suffix}",
+            f"{name} ± {amplitude_name} ({amplitude:.3f} m)" if sign > 0 else "_nolegend_",
+            color=_SETTLED_COLOUR,
+            linewidth=0.8,
+            linestyle=(0, (4, 3)),
+        )
 
 
 def _velocity(ax: Axes, case: xr.Dataset, t, t_arr) -> None:
