@@ -16,7 +16,7 @@ import pandas as pd
 
 from recoil_uq.errors import ModelError
 from recoil_uq.model.options import MAX_DURATION
-from recoil_uq.model.params import RecoilParameters, wang_gao_2019
+from recoil_uq.model.params import INCH, RecoilParameters, wang_gao_2019
 from recoil_uq.model.physics.realisation import (
     MAX_DISCONNECT_TIME,
     SEED_LIMIT,
@@ -316,7 +316,7 @@ FACTORS: dict[str, Factor] = {
             0.1524,
             (0.0381, 0.0508, 0.0762, 0.1016, 0.1524),
             display_unit="in",
-            display_scale=1.0 / 0.0254,
+            display_scale=1.0 / INCH,
             short="orifice",
             # E10.4.7: a 10 m orifice is the vanishing valve, the case without it
             physical=Physical(

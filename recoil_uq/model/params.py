@@ -27,11 +27,14 @@ __all__ = [
     "parameter_table",
     "stored_parameters",
     "KIP",
+    "INCH",
 ]
 
 
 #: One kip (1000 lbf) [N].
 KIP = 4448.2216152605
+#: One inch [m].
+INCH = 0.0254
 
 
 class ParameterError(ModelError):

@@ -21,6 +21,7 @@ from recoil_uq.model.metrics import checks_of
 from recoil_uq.model.options import ResolvedOptions
 from recoil_uq.model.params import RecoilParameters
 from recoil_uq.model.physics.acceptance import acceptance
+from recoil_uq.model.physics.anti_recoil import ars_opening
 from recoil_uq.model.physics.hangoff import isolated_stiffness, settled_state, unit_loss_statics
 from recoil_uq.model.physics.tension import Weights
 
@@ -156,7 +157,7 @@ def rig_constants(
         "overpull_after_eds": unit_loss_statics(setting, weight.total, stiffness, phi).overpull,
         "unit_dtl": unit_dtl,
         "lock_relief_force": lock_high,
-        "ars_opening": 100.0 * (factors["ars_orifice_diameter"] / p.full_bore_diameter) ** 2,
+        "ars_opening": ars_opening(factors["ars_orifice_diameter"], p.full_bore_diameter),
         "active_units": constants.active_units,
         "stroke_limit_up": np.full(n, up),
         "stroke_limit_down": np.full(n, down),

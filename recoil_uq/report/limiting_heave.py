@@ -8,9 +8,9 @@ import numpy as np
 import xarray as xr
 
 from recoil_uq.model.metrics import CHECK_TABLES
+from recoil_uq.model.params import KIP
 from recoil_uq.report.figures.limiting_heave import plot_limiting_heave, row_text, setting_text
 from recoil_uq.report.page import Cell, Table, embed_figure, number_cell, text_cell
-from recoil_uq.study.limiting_heave import KIP
 
 __all__ = ["limiting_heave_section", "limiting_heave_findings"]
 

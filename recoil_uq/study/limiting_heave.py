@@ -42,7 +42,7 @@ import pandas as pd
 
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.options import ResolvedOptions, dynamic_tension_limit_of
-from recoil_uq.model.params import RecoilParameters
+from recoil_uq.model.params import INCH, KIP, RecoilParameters
 from recoil_uq.model.physics.riser import riser_properties
 from recoil_uq.model.physics.tension import reference_top_tension, weights
 from recoil_uq.study.designs import Design, HeaveBound
@@ -50,7 +50,6 @@ from recoil_uq.study.designs import Design, HeaveBound
 __all__ = [
     "LIMITING_HEAVE_KIND",
     "LIMITING_HEAVE_FILE",
-    "KIP",
     "TENSION_ROUNDING",
     "DEFAULT_TENSION_STEP",
     "DEFAULT_BOUND",
@@ -66,8 +65,6 @@ __all__ = [
     "reference_tension",
     "operating_tensions",
     "amplitude_grid",
-    "opening_of",
-    "orifice_of",
     "limiting_heave_design",
     "cell_count",
     "conditions",
@@ -76,8 +73,6 @@ __all__ = [
 LIMITING_HEAVE_KIND = "limiting_heave"
 #: The analysis file of a limiting-heave study (beside results.nc).
 LIMITING_HEAVE_FILE = "limiting_heave.nc"
-#: One kip (1000 lbf) [N].
-KIP = 4448.2216152605
 #: T_op is T_min rounded up to this [N] (10 kips, R5.1).
 TENSION_ROUNDING = 10.0 * KIP
 #: Step between the T_op levels [N] (100 kips, R5.1 [G]).
@@ -87,14 +82,13 @@ DEFAULT_BOUND = HeaveBound(max_velocity=4.0, max_acceleration=2.8, max_amplitude
 #: The amplitude grid of R5.1: from 0.5 m in steps of 0.25 m [G].
 DEFAULT_AMPLITUDE_START = 0.5
 DEFAULT_AMPLITUDE_STEP = 0.25
-_INCH = 0.0254
 #: R5.1's rows [G]: water depth [m] × mud density [kg/m³].
 DEFAULT_ROWS = {"water_depth": (1500.0, 3000.0), "mud_density": (1400.0, 1800.0)}
 #: R5.1's settings: ARS delay [s], orifice 2, 3, 4, 6 in (11, 25, 44, 100 % of a 6 in full
 #: bore) [m], end state.
 DEFAULT_SETTINGS = {
     "ars_delay": (-1.0, 0.0, 1.0, 2.0),
-    "ars_orifice_diameter": tuple(d * _INCH for d in (2.0, 3.0, 4.0, 6.0)),
+    "ars_orifice_diameter": tuple(d * INCH for d in (2.0, 3.0, 4.0, 6.0)),
     "ars_end_state": ("none", "isolate", "lock"),
 }
 #: R5.1's sweep of the heave period [s] [G].
@@ -207,18 +201,6 @@ def amplitude_grid(
     else:
         points[-1] = top
     return points
-
-
-def opening_of(diameter: Any, parameters: RecoilParameters) -> np.ndarray:
-    """The crew's ARS opening ``(d_o/d_full)²`` of an orifice [1] (model-spec-rig R1.4),
-    ``d_full`` the ``full_bore_diameter`` (6 in: 3 in is 25 %)."""
-    return (np.asarray(diameter, dtype=float) / parameters.full_bore_diameter) ** 2
-
-
-def orifice_of(opening: Any, parameters: RecoilParameters) -> np.ndarray:
-    """The orifice diameter of an ARS opening [m]: ``d_o = d_full · √opening``, the opening a
-    fraction of the full bore (R1.4; :func:`opening_of` inverted)."""
-    return parameters.full_bore_diameter * np.sqrt(np.asarray(opening, dtype=float))
 
 
 def cell_count(

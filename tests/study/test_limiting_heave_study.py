@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from recoil_uq.errors import StudyError
+from recoil_uq.model.params import KIP
 from recoil_uq.study import pipeline, store
 from recoil_uq.study.analysis.limiting_heave import NO_ADMISSIBLE_SETTING, limiting_amplitude
-from recoil_uq.study.limiting_heave import KIP, LIMITING_HEAVE_FILE
+from recoil_uq.study.limiting_heave import LIMITING_HEAVE_FILE
 from recoil_uq.study.parser import load_study, parse_study
 from recoil_uq.study.plan import design_estimate
 from recoil_uq.study.rerun import rerun

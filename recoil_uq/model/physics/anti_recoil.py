@@ -11,7 +11,34 @@ import numpy as np
 
 from recoil_uq.model.params import RecoilParameters
 
-__all__ = ["valve_coefficient", "closure", "valve_force", "delivered_force"]
+__all__ = [
+    "valve_coefficient",
+    "closure",
+    "valve_force",
+    "delivered_force",
+    "ars_opening",
+    "orifice_of_opening",
+]
+
+
+def ars_opening(orifice_diameter, full_bore_diameter):
+    """The crew's throttle setting: the opening ``100·(d_o/d_full)²`` [%] of a full-bore
+    valve ``d_full`` (model-spec-rig R1.4; 3 in of 6 in is 25 %).
+
+    >>> float(ars_opening(0.0762, 0.1524))
+    25.0
+    """
+    return 100.0 * (np.asarray(orifice_diameter, dtype=float) / full_bore_diameter) ** 2
+
+
+def orifice_of_opening(opening, full_bore_diameter):
+    """The orifice diameter [m] of an opening [%] of the full bore (:func:`ars_opening`
+    inverted).
+
+    >>> round(float(orifice_of_opening(44.44444444444444, 0.1524)), 6)
+    0.1016
+    """
+    return full_bore_diameter * np.sqrt(np.asarray(opening, dtype=float) / 100.0)
 
 
 def valve_coefficient(orifice_diameter, parameters: RecoilParameters):

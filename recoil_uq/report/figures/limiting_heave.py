@@ -8,8 +8,8 @@ import numpy as np
 import xarray as xr
 from matplotlib.axes import Axes
 
+from recoil_uq.model.params import INCH, KIP
 from recoil_uq.report.figures.common import new_axes, set_title, value_text
-from recoil_uq.study.limiting_heave import KIP
 
 __all__ = ["plot_limiting_heave", "row_text", "setting_text", "SETTING_ORDER"]
 
@@ -51,7 +51,7 @@ def setting_text(ds: xr.Dataset, setting: int) -> str:
         value = part[name].values.item()
         if name == "ars_orifice_diameter":
             opening = f" ({float(part['ars_opening'].values):.0f} %)" if "ars_opening" in ds else ""
-            words.append(f"{value / 0.0254:.3g} in{opening}")
+            words.append(f"{value / INCH:.3g} in{opening}")
         elif name == "ars_delay":
             words.append(f"delay {value:+g} s" if value else "delay 0 s")
         elif isinstance(value, str):

@@ -37,7 +37,7 @@ from matplotlib.patches import Patch
 from recoil_uq.errors import ReportError
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.options import OPTION_RULES, stored_options
-from recoil_uq.model.params import stored_parameters
+from recoil_uq.model.params import KIP, stored_parameters
 from recoil_uq.report.figures.common import (
     MIN_COLOUR,
     axis_label,
@@ -50,15 +50,12 @@ from recoil_uq.report.figures.common import (
 __all__ = [
     "plot_time_history",
     "PANELS",
-    "KIP",
     "MODE_NAMES",
     "UNFLOORED_FORCE",
     "NOT_IN_RUN",
     "FADED_ALPHA",
 ]
 
-#: One kip [N] (1000 lbf), for the tensions a rig quotes in kips.
-KIP = 4448.2216152605
 #: What each of the seven panels shows, top to bottom (the Axes' ``gid``).
 PANELS = (
     "heave",

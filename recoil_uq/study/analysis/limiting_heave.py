@@ -30,7 +30,10 @@ import numpy as np
 import xarray as xr
 
 from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.metrics import METRICS
 from recoil_uq.model.options import OPTION_RULES
+from recoil_uq.model.params import KIP
+from recoil_uq.model.physics.anti_recoil import ars_opening
 from recoil_uq.study.analysis.common import (
     FailedPolicy,
     acceptance_runs,
@@ -40,7 +43,7 @@ from recoil_uq.study.analysis.common import (
     margin_scales,
 )
 from recoil_uq.study.designs import Design
-from recoil_uq.study.limiting_heave import KIP, LIMITING_HEAVE_KIND
+from recoil_uq.study.limiting_heave import LIMITING_HEAVE_KIND
 
 __all__ = [
     "limiting_heave_analysis",
@@ -523,8 +526,8 @@ def _coords(
         diameter = np.asarray(coords["ars_orifice_diameter"][1], dtype=float)
         coords["ars_opening"] = (
             "setting",
-            100.0 * (diameter / float(info["full_bore_diameter"])) ** 2,
-            {"units": "%", "long_name": "ARS opening (d_o/d_full)^2 of the full-bore valve (R1.4)"},
+            ars_opening(diameter, float(info["full_bore_diameter"])),
+            {"units": METRICS["ars_opening"].unit, "long_name": METRICS["ars_opening"].long_name},
         )
     periods = np.asarray(info["heave_period"], dtype=float)
     coords.update(

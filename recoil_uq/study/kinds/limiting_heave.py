@@ -14,6 +14,7 @@ from recoil_uq.errors import ModelError
 from recoil_uq.model.factors import FACTORS, check_factor_scope, factor_names
 from recoil_uq.model.options import OPTION_RULES, OptionError, SolverOptions
 from recoil_uq.model.params import wang_gao_2019
+from recoil_uq.model.physics.anti_recoil import orifice_of_opening
 from recoil_uq.study.analysis.limiting_heave import FAILED, limiting_heave_analysis
 from recoil_uq.study.checker import Checker, from_si
 from recoil_uq.study.designs import Design, HeaveBound
@@ -42,7 +43,6 @@ from recoil_uq.study.limiting_heave import (
     cell_count,
     conditions,
     limiting_heave_design,
-    orifice_of,
 )
 from recoil_uq.study.study_file import FACTOR_KEYS, Study
 
@@ -186,7 +186,10 @@ def _settings(
         if key == OPENING_KEY:
             name = "ars_orifice_diameter"
             settings[name] = tuple(
-                float(d) for d in orifice_of(_openings(check, value, where), wang_gao_2019)
+                float(d)
+                for d in orifice_of_opening(
+                    _openings(check, value, where), wang_gao_2019.full_bore_diameter
+                )
             )
         else:
             name, scale, unit = FACTOR_KEYS[key]
@@ -201,7 +204,7 @@ def _settings(
 
 
 def _openings(check: Checker, value: Any, where: str) -> tuple[float, ...]:
-    """ARS openings [%] of the full bore, each in (0, 100], as fractions."""
+    """ARS openings [%] of the full bore, each in (0, 100]."""
     if not isinstance(value, list) or not value:
         raise check.fail(where, value, "expected a non-empty array of openings [%] in (0, 100]")
     openings = []
@@ -211,18 +214,19 @@ def _openings(check: Checker, value: Any, where: str) -> tuple[float, ...]:
             raise check.fail(
                 f"{where}[{i}]", item, "an opening of the full-bore valve lies in (0, 100] %"
             )
-        openings.append(number / 100.0)
+        openings.append(number)
     if len(set(openings)) != len(openings):
         raise check.fail(where, value, "values must be distinct")
-    diameters = orifice_of(openings, wang_gao_2019)
+    diameters = orifice_of_opening(openings, wang_gao_2019.full_bore_diameter)
     factor = FACTORS["ars_orifice_diameter"]
+    scale, unit = factor.display_scale, factor.display_unit
     for i, d in enumerate(diameters):
         if not factor.contains(float(d)):
             raise check.fail(
                 f"{where}[{i}]",
                 value[i],
-                f"a {from_si(float(d), 1 / 0.0254):.3g} in orifice: outside the study range "
-                f"{check.range_text('ars_orifice_diameter', 1 / 0.0254, 'in')} of the orifice",
+                f"a {from_si(float(d), scale):.3g} {unit} orifice: outside the study range "
+                f"{check.range_text('ars_orifice_diameter', scale, unit)} of the orifice",
             )
     return tuple(openings)
 
