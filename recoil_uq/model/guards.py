@@ -50,7 +50,7 @@ from recoil_uq.errors import ModelError
 from recoil_uq.model.dataset import SERIES
 from recoil_uq.model.factors import refuse_unphysical, study_range_note
 from recoil_uq.model.metrics import metrics_of
-from recoil_uq.model.options import DEFAULT_TOLERANCE, ResolvedOptions
+from recoil_uq.model.options import DEFAULT_RECOIL_WINDOW, DEFAULT_TOLERANCE, ResolvedOptions
 from recoil_uq.model.params import RecoilParameters
 
 __all__ = [
@@ -202,13 +202,23 @@ def before_solve(
         estimate_call(n, options).refuse(
             f"simulate ({_count(n)} run{'s' if n != 1 else ''} of {options.duration:g} s at "
             f"time_step {options.time_step:g} s)",
-            "give fewer samples per call, a larger time_step or a shorter duration",
+            "give fewer samples per call, a larger time_step (the series) or tolerance, or a "
+            "shorter duration",
             "recoil-uq simulate --force; in Python: with recoil_uq.force(): simulate(...)",
         )
     if not _QUIET.get():
         note = study_range_note(factors, parameters)
         if note is not None:
             logger.warning("simulate: %s", note)
+        window = options.recoil_window
+        rig = options.force_balance and options.criteria == "rig"
+        if rig and window == options.duration < DEFAULT_RECOIL_WINDOW:
+            logger.warning(  # the default window, cut to a short run (R4.1)
+                "simulate: the rig's checks read a recoil window of only %g s, the duration: "
+                "give duration >= %g s for the rig's verdict",
+                window,
+                DEFAULT_RECOIL_WINDOW,
+            )
 
 
 @contextlib.contextmanager

@@ -168,13 +168,19 @@ def rig_constants(
 
 def _trigger_margin(batch, options: ResolvedOptions, outputs) -> np.ndarray:
     """``trigger_margin_connected`` (R3.1): the threshold minus the connected stroke response
-    ``max|ẋ0|/(1 + 2K/Kr)`` or ``max|x0|/(1 + 2K/Kr)``; NaN for the "eds" trigger."""
+    ``max|ẋ0|/(1 + 2K/Kr)`` or ``max|x0|/(1 + 2K/Kr)``; NaN for the "eds" trigger. A regular
+    heave's maxima are ``Aω`` and ``A`` (not the run's, which a short run would miss), an
+    irregular heave's those of the run."""
     response = 1.0 + 2.0 * batch.top_stiffness / batch.riser_stiffness
     if not options.anti_recoil or options.ars_trigger == "eds":
         return np.full(batch.size, np.nan)
+    heave = batch.heave
+    regular = heave.amplitude.ndim == 1
     if options.ars_trigger == "velocity":
-        return options.ars_trigger_velocity - outputs["max_heave_rate"] / response
-    return options.ars_trigger_stroke - outputs["max_heave"] / response
+        rate = heave.amplitude * heave.frequency if regular else outputs["max_heave_rate"]
+        return options.ars_trigger_velocity - rate / response
+    largest = heave.amplitude if regular else outputs["max_heave"]
+    return options.ars_trigger_stroke - largest / response
 
 
 def rig_outputs(o, batch, options: ResolvedOptions, parameters: RecoilParameters) -> dict:

@@ -116,6 +116,22 @@ def _study(design: str = "", solver: str = "", head: str = HEAD) -> str:
             r"fixed\.phase_deg = 30\.0: a limiting_heave design sets it in every run",
         ),
         (
+            _study("", "duration = 10.0\n"),
+            r"solver\.duration = 10\.0: the rig's checks read a 30 s recoil window",
+        ),
+        (
+            _study("", 'tension_basis = "wang_gao_2019"\n'),
+            r"solver\.tension_basis = \"wang_gao_2019\": T_op is T_min rounded up",
+        ),
+        (
+            _study("[design.rows]\nwater_depth = [3000]\nmud_density = [1800]\n"),
+            r"design\.rows = .*: no row has an admissible setting on this rig",
+        ),
+        (
+            _study("[design.heave_amplitude]\nstep = 1e-12\n"),
+            r"design\.heave_amplitude\.step = 1e-12: gives over 1e\+07 amplitudes a period",
+        ),
+        (
             _study('[analysis]\nfailed = "drop"\n'),
             r"analysis\.failed = \"drop\": unknown failed-run policy .*; allowed: fail, refuse",
         ),

@@ -11,8 +11,14 @@ from collections.abc import Mapping
 from typing import Any
 
 from recoil_uq.errors import ModelError
-from recoil_uq.model.factors import FACTORS, check_factor_scope, factor_names
-from recoil_uq.model.options import OPTION_RULES, OptionError, SolverOptions
+from recoil_uq.model.factors import FACTORS, base_values, check_factor_scope, factor_names
+from recoil_uq.model.guards import MAX_RUNS
+from recoil_uq.model.options import (
+    DEFAULT_RECOIL_WINDOW,
+    OPTION_RULES,
+    OptionError,
+    SolverOptions,
+)
 from recoil_uq.model.params import wang_gao_2019
 from recoil_uq.model.physics.anti_recoil import orifice_of_opening
 from recoil_uq.study.analysis.limiting_heave import FAILED, limiting_heave_analysis
@@ -96,6 +102,20 @@ def parse_factors(check: Checker, tables: StudyTables, design: dict[str, Any]) -
         )
     if solver.get("anti_recoil") is not True:
         raise check.fail("solver.anti_recoil", solver.get("anti_recoil", False), _SOLVER_NEEDS)
+    if solver.get("tension_basis", "rp16q") != "rp16q":
+        raise check.fail(
+            "solver.tension_basis",
+            solver["tension_basis"],
+            'T_op is T_min rounded up (R5.1): a limiting_heave study keeps "rp16q"',
+        )
+    resolved = SolverOptions.from_mapping(solver).resolve(wang_gao_2019)
+    if resolved.recoil_window < DEFAULT_RECOIL_WINDOW:
+        raise check.fail(
+            "solver.duration",
+            resolved.duration,
+            f"the rig's checks read a {DEFAULT_RECOIL_WINDOW:g} s recoil window (R4.1): give "
+            f"duration >= {DEFAULT_RECOIL_WINDOW:g} s",
+        )
     for name in tables.fixed:
         if name in DESIGN_SET:
             raise check.fail(
@@ -105,6 +125,15 @@ def parse_factors(check: Checker, tables: StudyTables, design: dict[str, Any]) -
                 "amplitude and phase grids); remove it from [fixed]",
             )
     rows = _rows(check, table, tables.fixed)
+    base = {**base_values(), **tables.fixed}
+    _, admissible = conditions(rows, base, resolved, wang_gao_2019, 1)
+    if not any(c["admissible"] for c in admissible):
+        raise check.fail(
+            "design.rows",
+            {name: list(values) for name, values in rows.items()},
+            "no row has an admissible setting on this rig (T_min above "
+            "setting_dtl_fraction · the dynamic tension limit, R2.2): nothing to run",
+        )
     settings = _settings(check, table, tables.fixed, solver, rows)
     periods = _periods(check, table)
     start, step, bound = _amplitudes(check, table, periods)
@@ -305,6 +334,10 @@ def _amplitudes(
     step = check.number(given.get("step", DEFAULT_AMPLITUDE_STEP), f"{path}.step", "m")
     if not step > 0:
         raise check.fail(f"{path}.step", given.get("step"), "must be > 0 m")
+    if (high - start) / step + 1.0 > MAX_RUNS:
+        raise check.fail(
+            f"{path}.step", given.get("step"), f"gives over {MAX_RUNS:.0e} amplitudes a period"
+        )
     if high < start:
         raise check.fail(f"{path}.high", given.get("high"), f"must be >= low = {start:g} m")
     bounds = {}
@@ -376,8 +409,7 @@ def runs(study: Study, n: int | None) -> int:
     """Admissible (row, T_op) conditions × settings × amplitude grid points × phases, counted
     from the rows' T_min without building the design."""
     options = study.design_options
-    base = {name: FACTORS[name].base() for name in FACTORS}
-    base.update(dict(study.fixed))
+    base = {**base_values(), **dict(study.fixed)}
     _, table = conditions(
         {name: values for name, values in options["rows"]},
         base,
