@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from recoil_uq.model.metrics import CHECK_TABLES
 from recoil_uq.model.params import KIP
 from recoil_uq.report.figures.limiting_heave import plot_limiting_heave, row_text, setting_text
 from recoil_uq.report.page import Cell, Table, embed_figure, number_cell, text_cell
+from recoil_uq.report.settings import checks_text
 
 __all__ = ["limiting_heave_section", "limiting_heave_findings"]
 
@@ -26,13 +26,6 @@ def _margin_cell(value: float, unit: str) -> Cell:
     if unit == "N":
         return number_cell(value / 1e3, 4, "kN")
     return number_cell(value, 3, unit)
-
-
-def _meanings(checks: list[str], criteria: str) -> str:
-    """What passing each check means (its record's ``meaning``)."""
-    table = CHECK_TABLES.get(criteria) or CHECK_TABLES["rig"]
-    known = [f"{k} = {table[k].meaning}" for k in checks if k in table]
-    return f" The checks: {'; '.join(known)}." if known else ""
 
 
 def _periods(ds: xr.Dataset) -> list[float]:
@@ -182,7 +175,7 @@ def _recommended_table(ds: xr.Dataset) -> Table:
         "Of the settings of a row, the one whose smallest A_lim over the heave periods is the "
         "largest (ties: the larger sum over the periods, then the first listed). Its margins "
         "are the worst over the phases at A_lim of its governing period (the period with the "
-        f"smallest A_lim); ≥ 0 passes.{_meanings(checks, str(ds.attrs.get('criteria', '')))}",
+        f"smallest A_lim); ≥ 0 passes.{checks_text(checks, str(ds.attrs.get('criteria', '')))}",
         id="recommended-limiting-heave",
     )
 

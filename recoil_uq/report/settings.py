@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from recoil_uq.model.metrics import ACCEPTANCE_CHECKS
+from recoil_uq.model.metrics import CHECK_TABLES
 from recoil_uq.report.figures.settings import condition_text, plot_settings_plane
+from recoil_uq.report.governing import LEGACY_CRITERIA
 from recoil_uq.report.page import (
     Cell,
     Table,
@@ -19,7 +20,7 @@ from recoil_uq.report.page import (
 )
 from recoil_uq.study.settings import factor_names_of
 
-__all__ = ["settings_section", "settings_findings", "limit_text"]
+__all__ = ["settings_section", "settings_findings", "limit_text", "checks_text"]
 
 
 def _margin_cell(value: float, unit: str) -> Cell:
@@ -29,10 +30,12 @@ def _margin_cell(value: float, unit: str) -> Cell:
     return number_cell(value, 3, unit)
 
 
-def _checks_text(checks: list[str]) -> str:
-    """The sentence of the note on the acceptance checks among ``checks``: each with what
-    passing means (its record's ``meaning`` in ACCEPTANCE_CHECKS); "" when there is none."""
-    known = [f"{k} = {ACCEPTANCE_CHECKS[k].meaning}" for k in checks if k in ACCEPTANCE_CHECKS]
+def checks_text(checks: list[str], criteria: str) -> str:
+    """The sentence of a note on the acceptance checks among ``checks``: each with what
+    passing means (its record's ``meaning`` in the table of ``criteria``; E8's for results
+    older than the choice); "" when there is none."""
+    table = CHECK_TABLES.get(criteria) or CHECK_TABLES[LEGACY_CRITERIA]
+    known = [f"{k} = {table[k].meaning}" for k in checks if k in table]
     return f" The checks: {'; '.join(known)}." if known else ""
 
 
@@ -144,7 +147,8 @@ def _recommendation_table(ds: xr.Dataset) -> Table:
         "limit of 0 N by the largest force limit, the dynamic tension limit), ties going "
         "to the next smallest margin. Margins are the worst over the "
         f"{int(ds.attrs.get('runs_per_setting', 0))} runs of each setting "
-        f"({ds.attrs.get('uncertainty_factors', '')}); ≥ 0 passes.{_checks_text(checks)}"
+        f"({ds.attrs.get('uncertainty_factors', '')}); ≥ 0 passes."
+        + checks_text(checks, str(ds.attrs.get("criteria", "")))
     )
     return Table(
         "Recommended settings, one row per condition",

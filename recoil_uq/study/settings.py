@@ -414,6 +414,7 @@ def settings_analysis(
         )
     attrs = {
         "kind": SETTINGS_KIND,
+        "criteria": str(results.attrs.get("criteria", "")),
         "criterion": criterion,
         "unsafe_probability_limit": float(unsafe_probability_limit)
         if criterion == "probability"

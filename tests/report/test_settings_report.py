@@ -70,3 +70,14 @@ def test_a_settings_plane_per_condition_without_errors(report):
     assert f"feasible ({int(feasible.sum())} of 6)" in [
         t.get_text() for t in ax.get_legend().get_texts()
     ]
+
+
+def test_the_note_reads_the_meanings_of_the_results_criteria():
+    from recoil_uq.model.metrics import ACCEPTANCE_CHECKS, RIG_CHECKS
+    from recoil_uq.report.settings import checks_text
+
+    rig = checks_text(["clearance", "top_out"], "rig")
+    assert RIG_CHECKS["clearance"].meaning in rig and RIG_CHECKS["top_out"].meaning in rig
+    old = checks_text(["clearance", "top_out"], "")  # results older than the choice: E8's
+    assert ACCEPTANCE_CHECKS["clearance"].meaning in old and "top_out" not in old
+    assert RIG_CHECKS["clearance"].meaning != ACCEPTANCE_CHECKS["clearance"].meaning
