@@ -36,8 +36,16 @@ from matplotlib.patches import Patch
 
 from recoil_uq.errors import ReportError
 from recoil_uq.model.factors import FACTORS
+from recoil_uq.model.kernel.layout import (
+    MODE_FREE,
+    MODE_ISOLATED,
+    MODE_LOCKED,
+    MODE_SLIP_DOWN,
+    MODE_SLIP_UP,
+)
 from recoil_uq.model.options import OPTION_RULES, stored_options
 from recoil_uq.model.params import KIP, stored_parameters
+from recoil_uq.model.physics.anti_recoil import ars_opening
 from recoil_uq.report.figures.common import (
     MIN_COLOUR,
     axis_label,
@@ -68,14 +76,14 @@ PANELS = (
 )
 #: Tensioner mode codes of ``tensioner_mode`` (R9) -> (band label, colour).
 MODE_NAMES: dict[int, tuple[str, str]] = {
-    0: ("FREE", "0.80"),
-    1: ("FREE, APVs isolated", "tab:cyan"),
-    2: ("LOCKED", "tab:green"),
-    3: ("SLIP up (F_lo)", "tab:orange"),
-    4: ("SLIP down (relief F_hi)", "tab:red"),
+    MODE_FREE: ("FREE", "0.80"),
+    MODE_ISOLATED: ("FREE, APVs isolated", "tab:cyan"),
+    MODE_LOCKED: ("LOCKED", "tab:green"),
+    MODE_SLIP_UP: ("SLIP up (F_lo)", "tab:orange"),
+    MODE_SLIP_DOWN: ("SLIP down (relief F_hi)", "tab:red"),
 }
 #: The unfloored tensioner force ``F_gas + F_v`` (sample, time) [N], drawn dotted when a run
-#: carries it (the model does not store it yet; this is the name the figure reads).
+#: carries it (a force-balance series, model/dataset.SERIES).
 UNFLOORED_FORCE = "unfloored_tensioner_force"
 #: What a panel without its series says.
 NOT_IN_RUN = "not in this run"
@@ -660,13 +668,13 @@ def _setting_text(case: xr.Dataset, ds: xr.Dataset) -> str | None:
     elif delay:
         parts.append(f"ARS delay {delay}")
     diameter = _scalar(case, "ars_orifice_diameter")
+    opening = _scalar(case, "ars_opening")  # the output; results older than it: from R1.4
     full = _number(stored_parameters(ds.attrs).get("full_bore_diameter"))
+    if opening is None and diameter is not None and full:
+        opening = float(ars_opening(diameter, full))
     if diameter is not None:
         size = _factor(case, "ars_orifice_diameter")
-        if full:
-            parts.append(f"opening {100 * (diameter / full) ** 2:.0f} % ({size})")
-        else:
-            parts.append(f"orifice {size}")
+        parts.append(f"opening {opening:.0f} % ({size})" if opening else f"orifice {size}")
     ramp = _factor(case, "ars_ramp_time")
     if ramp:
         parts.append(f"ramp {ramp}")
