@@ -407,9 +407,10 @@ def test_R8_4_C_end_state_none_reproduces_the_engineering_formulation():
     assert max(abs(r[k] - e[k]) for k in E_LENGTHS) < 7.1e-8
     assert max(abs(r[k] - e[k]) for k in E_FORCES) < 0.1
     assert r["ars_energy"] == pytest.approx(e["ars_energy"], abs=0.1)
-    for k in er.CHECKS:
+    for k in er.CHECKS:  # margins as their values: 7.1e-8 in m and m/s, 0.1 N in force
         assert r[f"limit_{k}"] == e[f"limit_{k}"]
-        assert r[f"margin_{k}"] == pytest.approx(e[f"margin_{k}"], abs=0.1)
+        tolerance = 0.1 if k.endswith("tension") else 7.1e-8  # the four force checks
+        assert r[f"margin_{k}"] == pytest.approx(e[f"margin_{k}"], abs=tolerance), k
         assert r[f"pass_{k}"] == e[f"pass_{k}"]
     assert r["failed_checks"] == e["failed_checks"]
     assert r["criteria"] == "engineering" and r["rig_data_fallbacks"] == "dtl"

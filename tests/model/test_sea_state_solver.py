@@ -86,8 +86,8 @@ def test_v7_disconnect_instant_with_the_shifted_phase():
         tolerance=1e-9,
         heave_components=regular_components(amplitude, frequency, phase, 37.3),
     )
-    for name in CLEARANCE:  # lengths to V7's 2.5e-7 m; times (located on cubics) to 1e-4 s
-        limit = 1e-4 if name.startswith("time") else 2.5e-7
+    for name in CLEARANCE:  # lengths to V7's 2.5e-7 m; times to 1e-5 s (measured 4.9e-6 s)
+        limit = 1e-5 if name.startswith("time") else 2.5e-7
         assert abs(float(shifted[name][0]) - float(regular[name][0])) <= limit, name
 
 

@@ -141,8 +141,9 @@ def test_when_every_run_passes_the_nearest_check_governs():
 
 
 def test_the_checks_are_those_of_the_criteria():
-    """The same columns under the engineering criteria: E8 has no top_out, so the clearance
-    governs; results without the criteria attribute are E8's."""
+    """The same columns under the engineering criteria: E8 has no top_out, so stroke_up (the
+    smallest margin of E8's checks) governs; results without the criteria attribute are
+    E8's."""
     margins = {"clearance": [0.2, 0.5], "top_out": [-1.0, 0.4], "stroke_up": [0.3, 0.1]}
     assert governing_run(checks_dataset(margins)).check == "top_out"
     for criteria in ("engineering", None):

@@ -454,7 +454,10 @@ def test_the_main_report_leads_with_findings_and_its_first_figures(section):
     assert 2 <= len(sentences) <= 3 and all("nan" not in s for s in sentences), sentences
     assert sentences[0].startswith("In the base case") and "clearance" in sentences[0]
     assert "Of the 7 sweeps, the minimum clearance moves most with the" in sentences[1]
-    assert "runs collide" in sentences[-1] or "No run collides" in sentences[-1]
+    results = store.load_dataset(section / "results.nc")
+    collide, n = int(results["collision"].values.sum()), results.sizes["sample"]
+    assert collide == n  # the paper's model with its mud forces: every run collides
+    assert sentences[-1].startswith(f"Every one of the {n} runs collides: "), sentences[-1]
     # the first figures follow the sentences, before the reproduction and its tables
     first_image = html.index("<img ", summary)
     details = html.index('<details id="reproduction-details">')

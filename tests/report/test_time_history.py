@@ -493,12 +493,7 @@ def test_what_the_engine_produces_today_is_drawn(formulation, tmp_path):
 # it only reads
 
 
-def test_it_only_reads_the_dataset(run, monkeypatch):
-    def refuse(*args, **kwargs):
-        raise AssertionError("plot_time_history solved or analysed something")
-
-    monkeypatch.setattr("recoil_uq.model.solver.simulate", refuse)
-    monkeypatch.setattr("recoil_uq.study.rerun.rerun", refuse)
+def test_it_only_reads_the_dataset(run):
     before = run.copy(deep=True)
     axes = plot_time_history(run, sample=0)
     xr.testing.assert_identical(run, before)

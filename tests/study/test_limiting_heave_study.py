@@ -229,7 +229,7 @@ def test_a_small_study_runs_analyses_and_resumes(small_run):
     # phase: the lock at 90 deg fails (R8.2 "lock, phase 90")
     assert bool(results["safe"].values[6 + 2 * 2])  # lock, 4.0 m, phase 0
     lock = ds.isel(condition=0, setting=1, period=0)
-    assert float(lock["limiting_amplitude"]) < 4.0 or bool(lock["at_cap"])
+    assert float(lock["limiting_amplitude"]) < 4.0 and not bool(lock["at_cap"])
     # resumed: every chunk reused, the same runs and analysis
     again = pipeline.run_study(SMALL, out, progress=False)
     for name in ("safe", "margin_settled_stroke", "max_unit_force"):
