@@ -2,7 +2,7 @@
 
 :class:`Batch` assembles, from the factors of the valid samples, everything the compiled
 kernel (:mod:`recoil_uq.model.kernel`) needs: masses, the tensioner at its setting, the
-modes of ``(K, M)`` (for the natural periods), the initial state (the paper's Eq. 18, or the
+natural periods of ``(K, M)``, the initial state (the paper's Eq. 18, or the
 connected quasi-static state of the force balance, E5), drag, mud columns and the heave.
 """
 
@@ -20,7 +20,12 @@ from recoil_uq.model.physics.anti_recoil import (
 )
 from recoil_uq.model.physics.hydrodynamics import block_drag_coefficient
 from recoil_uq.model.physics.mud import MudColumn
-from recoil_uq.model.physics.riser import inertia_masses, riser_properties, stiffness_matrix
+from recoil_uq.model.physics.riser import (
+    inertia_masses,
+    natural_periods,
+    riser_properties,
+    stiffness_matrix,
+)
 from recoil_uq.model.physics.tension import (
     GasSpring,
     Weights,
@@ -41,7 +46,6 @@ from recoil_uq.model.rig import RigConstants, rig_constants
 __all__ = [
     "Batch",
     "FormulationConstants",
-    "normal_modes",
     "force_balance_constants",
 ]
 
@@ -58,8 +62,7 @@ class Batch:
     masses: np.ndarray  # (3, n) [kg]
     top_stiffness: np.ndarray  # Kt or k·K0, the tensioner spring of the modes [N/m]
     dat_factor: np.ndarray  # k_factor [-]
-    frequencies: np.ndarray  # ω_k of the modes, (3, n) ascending [rad/s]
-    modes: np.ndarray  # Φ[i, k, n]: u_i = Σ_k Φ_ik q_k, Φᵀ M Φ = I
+    natural_periods: np.ndarray  # T_k of the modes, (3, n), longest first [s]
     heave: object  # RegularHeave or IrregularHeave (recoil_uq.model.heave)
     drag_coefficient: np.ndarray  # c of Eq. (8) per block [N s²/m²]
     mud: MudColumn  # one column per distinct (depth, inner diameter, density)
@@ -129,7 +132,7 @@ class Batch:
                 precharge=zeros,
                 fixed={},
             )
-        frequencies, modes = normal_modes(stiffness_matrix(start.top_stiffness, kr), masses)
+        periods = natural_periods(stiffness_matrix(start.top_stiffness, kr), masses)
         drag = (
             block_drag_coefficient(depth, outer, p.seawater_density, p.tangential_drag_coefficient)
             if options.drag
@@ -152,8 +155,7 @@ class Batch:
             masses=masses,
             top_stiffness=start.top_stiffness,
             dat_factor=dat_factor,
-            frequencies=frequencies,
-            modes=modes,
+            natural_periods=periods,
             heave=vessel,
             drag_coefficient=drag,
             mud=mud,
@@ -313,15 +315,3 @@ def force_balance_constants(
         weight=weight,
         rig=rig,
     )
-
-
-def normal_modes(stiffness: np.ndarray, masses: np.ndarray):
-    """Natural frequencies (3, n) and mass-normalised mode shapes Φ (3, 3, n) of (K, M).
-
-    With ``D = M^(-1/2)``, ``D K D = Q Λ Qᵀ`` (batched symmetric eigensolver) and ``Φ = D Q``.
-    """
-    scale = 1.0 / np.sqrt(masses.T)  # (n, 3)
-    symmetric = stiffness * scale[:, :, None] * scale[:, None, :]
-    eigenvalues, vectors = np.linalg.eigh(symmetric)  # ascending
-    modes = vectors * scale[:, :, None]
-    return np.sqrt(eigenvalues).T, np.ascontiguousarray(modes.transpose(1, 2, 0))

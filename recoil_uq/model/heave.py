@@ -57,9 +57,6 @@ class RegularHeave:
         """x0 and ẋ0 of each sample at its time ``time`` [s] (model time) [m, m/s]."""
         return _sinusoids_at(self.amplitude, self.frequency, self.phase, time)
 
-    def subset(self, index) -> RegularHeave:
-        return RegularHeave(self.amplitude[index], self.frequency[index], self.phase[index])
-
     def summary(self) -> dict[str, np.ndarray]:
         """Heave outputs of seastate-spec §4.3, regular column (all but ``max_heave``)."""
         a, w, phi = self.amplitude, self.frequency, self.phase
@@ -97,9 +94,6 @@ class IrregularHeave:
     def at(self, time) -> tuple[np.ndarray, np.ndarray]:
         """x0 and ẋ0 of each sample at its time ``time`` [s] (model time) [m, m/s]."""
         return _sinusoids_at(self.amplitude, self.frequency, self.phase, time)
-
-    def subset(self, index) -> IrregularHeave:
-        return IrregularHeave(self.realisation.subset(index), self.disconnect_time[index])
 
     def summary(self) -> dict[str, np.ndarray]:
         """Heave outputs of seastate-spec §4.3, irregular column (all but ``max_heave``)."""

@@ -53,7 +53,6 @@ class RigConstants:
     start: np.ndarray  # t_start: ars_delay < 0 with the "eds" trigger (R3.1), else 0 [s]
     active_units: np.ndarray  # N_act = N_u − units_lost_at_eds (R2.3)
     active_fraction: np.ndarray  # φ = N_act/N_u
-    unit_dtl: np.ndarray  # DTL/N_u [N] (R1.2)
     lock_low: np.ndarray  # F_lo [N] (R3.3)
     lock_high: np.ndarray  # F_hi = lock_relief_fraction·unit_dtl·N_act [N]
     isolated_stiffness: np.ndarray  # K_iso of the linear law [N/m] (R3.3)
@@ -145,7 +144,6 @@ def rig_constants(
         start=start,
         active_units=np.full(n, float(active)),
         active_fraction=np.full(n, phi),
-        unit_dtl=unit_dtl,
         lock_low=np.full(n, p.lock_floor_force),
         lock_high=lock_high,
         isolated_stiffness=isolated_stiffness(stiffness, precharge, p.accumulator_gas_volume, p),

@@ -26,7 +26,12 @@ from recoil_uq.model.factors import check_factor_scope, physical_violations
 from recoil_uq.model.guards import before_solve
 from recoil_uq.model.heave import resolve_heave_samples
 from recoil_uq.model.metrics import METRICS, metrics_of
-from recoil_uq.model.options import DEFAULT_TIME_STEP, ResolvedOptions, SolverOptions
+from recoil_uq.model.options import (
+    DEFAULT_TIME_STEP,
+    DEFAULT_TOLERANCE,
+    ResolvedOptions,
+    SolverOptions,
+)
 from recoil_uq.model.params import ParameterError, RecoilParameters, wang_gao_2019
 from recoil_uq.model.rig import check_rig_inputs, rig_checks, rig_violations
 
@@ -38,7 +43,7 @@ def simulate(
     *,
     duration: float | None = None,
     time_step: float | None = None,
-    tolerance: float = 3e-6,
+    tolerance: float = DEFAULT_TOLERANCE,
     dat_model: str = "linear",
     drag: bool = True,
     mud_friction: str = "printed",

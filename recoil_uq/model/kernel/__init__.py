@@ -260,7 +260,7 @@ def _outputs(o, batch, discharge, options, parameters) -> dict:
         "static_elongation": batch.elongation,
         "discharge_time": discharge[batch.mud_index],
         "tensioner_stiffness": batch.top_stiffness,
-        "natural_period": (2.0 * np.pi / batch.frequencies).T,
+        "natural_period": batch.natural_periods.T,
         "status": _status(o[:, L.STATUS], discharge[batch.mud_index]),
     }
     if options.force_balance:

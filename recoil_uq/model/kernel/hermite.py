@@ -34,15 +34,6 @@ def hermite_value(y0, m0, y1, m1, h, s):
 
 
 @njit(**OPTIONS)
-def hermite_slope(y0, m0, y1, m1, h, s):
-    return (
-        (6 * s * s - 6 * s) * (y0 - y1) / h
-        + (3 * s * s - 4 * s + 1) * m0
-        + (3 * s * s - 2 * s) * m1
-    )
-
-
-@njit(**OPTIONS)
 def _critical_points(y0, m0, y1, m1, h, lo, hi):
     """(count, r1, r2): the sorted roots in (lo, hi) of the Hermite cubic's derivative."""
     a = 6.0 * (y0 - y1) + 3.0 * h * (m0 + m1)

@@ -151,13 +151,6 @@ def window_bounds(window, o, p, duration):
 
 
 @njit(**OPTIONS)
-def _reach(a, b, j, h):
-    """Bounds of the Hermite cubic of signal j over the whole step: (lowest, highest)."""
-    spread = 4.0 / 27.0 * h * (abs(a[j + 1]) + abs(b[j + 1]))
-    return min(a[j], b[j]) - spread, max(a[j], b[j]) + spread
-
-
-@njit(**OPTIONS)
 def track(o, p, a, b, t, h, stop, duration, context, work):
     """Update every monitor over the part [t, t + stop·h] of the accepted step [t, t + h].
 

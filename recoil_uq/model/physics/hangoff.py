@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 
 from recoil_uq.model.params import RecoilParameters
-from recoil_uq.model.physics.riser import stiffness_matrix
+from recoil_uq.model.physics.riser import natural_periods, stiffness_matrix
 from recoil_uq.model.physics.tension import GasSpring, Weights
 from recoil_uq.model.physics.tensioner import continued_gas_law
 
@@ -306,13 +306,6 @@ def unit_loss_statics(setting, weight_total, stiffness, active_fraction) -> Unit
     return UnitLoss(overpull, overpull / (phi * np.asarray(stiffness, dtype=float)))
 
 
-def _periods(stiffness: np.ndarray, masses: np.ndarray) -> np.ndarray:
-    """Undamped periods (longest first), shape (d, n), of K (n, d, d) and masses (d, n)."""
-    scale = 1.0 / np.sqrt(masses.T)
-    eigenvalues = np.linalg.eigvalsh(stiffness * scale[:, :, None] * scale[:, None, :])
-    return (2.0 * np.pi / np.sqrt(eigenvalues)).T
-
-
 def free_periods(top_stiffness, riser_stiffness, masses) -> np.ndarray:
     r"""Free periods of the soft hang-off: the three-mass chain on a top spring (R4.2).
 
@@ -350,7 +343,7 @@ def free_periods(top_stiffness, riser_stiffness, masses) -> np.ndarray:
     [8.1176, 1.5315, 0.8451]
     """
     masses = np.asarray(masses, dtype=float).reshape(3, -1)
-    return _periods(stiffness_matrix(top_stiffness, riser_stiffness), masses)
+    return natural_periods(stiffness_matrix(top_stiffness, riser_stiffness), masses)
 
 
 def fixed_top_periods(riser_stiffness, masses) -> np.ndarray:
@@ -389,7 +382,7 @@ def fixed_top_periods(riser_stiffness, masses) -> np.ndarray:
     [2.593, 0.913]
     """
     masses = np.asarray(masses, dtype=float).reshape(3, -1)
-    return _periods(_fixed_top_stiffness(riser_stiffness), masses[1:])
+    return natural_periods(_fixed_top_stiffness(riser_stiffness), masses[1:])
 
 
 def _fixed_top_stiffness(riser_stiffness) -> np.ndarray:

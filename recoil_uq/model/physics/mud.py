@@ -255,15 +255,6 @@ class MudColumn:
             mass_excess=(rho_m - p.seawater_density) * area,
         )
 
-    def subset(self, index) -> MudColumn:
-        """The same column constants for the samples ``index`` only (an index or mask into n)."""
-        return MudColumn(
-            **{
-                name: value if name == "roughness_term" else value[..., index]
-                for name, value in self.__dict__.items()
-            }
-        )
-
     def _wall_coefficients(self, velocity):
         """Wall force per velocity and fluid length, (3, 2, n) [N·s/m²], computed in place."""
         speed = np.abs(velocity)

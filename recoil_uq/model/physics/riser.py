@@ -23,6 +23,7 @@ __all__ = [
     "INERTIAS",
     "stiffness_matrix",
     "mass_matrix",
+    "natural_periods",
 ]
 
 #: The inertia options of model-spec-engineering E4.3.
@@ -234,6 +235,15 @@ def inertia_masses(
     lmrp = p.lmrp_mass * p.steel_density / (p.steel_density - p.seawater_density)
     third = line / 3.0
     return np.stack([third + p.tensioner_mass, third, third + lmrp])
+
+
+def natural_periods(stiffness: np.ndarray, masses: np.ndarray) -> np.ndarray:
+    """Undamped natural periods (longest first), shape (d, n), of the stiffness matrices K
+    (n, d, d) and the block masses (d, n) [s] (batched symmetric eigensolver on
+    ``M^(-1/2) K M^(-1/2)``)."""
+    scale = 1.0 / np.sqrt(masses.T)
+    eigenvalues = np.linalg.eigvalsh(stiffness * scale[:, :, None] * scale[:, None, :])
+    return (2.0 * np.pi / np.sqrt(eigenvalues)).T
 
 
 def stiffness_matrix(top_stiffness, spring_stiffness) -> np.ndarray:
