@@ -46,6 +46,7 @@ from recoil_uq.model.params import INCH, KIP, RecoilParameters
 from recoil_uq.model.physics.riser import riser_properties
 from recoil_uq.model.physics.tension import reference_top_tension, weights
 from recoil_uq.study.designs import Design, HeaveBound
+from recoil_uq.study.run_options import plain_value
 
 __all__ = [
     "LIMITING_HEAVE_KIND",
@@ -331,7 +332,7 @@ def limiting_heave_design(
         "row_cells": row_info,
         "conditions": table,
         "settings": {
-            name: [_plain(v) for v in values] for name, values in grids["settings"].items()
+            name: [plain_value(v) for v in values] for name, values in grids["settings"].items()
         },
         "run_options": list(run_options),
         "heave_frequency": frequencies.tolist(),
@@ -342,7 +343,7 @@ def limiting_heave_design(
         "amplitude_start": float(amplitude_start),
         "amplitude_step": float(amplitude_step),
         "phase_deg": phases.tolist(),
-        "tension_basis": _plain(options.tension_basis),
+        "tension_basis": plain_value(options.tension_basis),
         "tension_levels": tension_levels,
         "tension_step": float(tension_step),
         "full_bore_diameter": float(parameters.full_bore_diameter),
@@ -416,12 +417,8 @@ def conditions(
 def _grid(part: str, values: Mapping[str, Sequence[Any]]) -> dict[str, list[Any]]:
     grid = {}
     for name, v in values.items():
-        levels = [_plain(x) for x in v]
+        levels = [plain_value(x) for x in v]
         if not levels or len(set(levels)) != len(levels):
             raise ValueError(f"{part} {name!r}: give distinct values, got {levels}")
         grid[name] = levels
     return grid
-
-
-def _plain(value: Any) -> Any:
-    return value.item() if isinstance(value, np.generic) else value

@@ -28,7 +28,7 @@ from recoil_uq.model.options import stored_options
 from recoil_uq.model.params import RecoilParameters, stored_parameters
 from recoil_uq.model.solver import simulate
 from recoil_uq.study.analysis.tables import kept_variables, not_run_fill
-from recoil_uq.study.run_options import evaluate_with_run_options
+from recoil_uq.study.run_options import evaluate_with_run_options, plain_value
 
 __all__ = ["rerun", "sweep_samples", "sweep_time_series", "grid_from_results"]
 
@@ -98,7 +98,7 @@ def rerun(
     )
     per_run = list(json.loads(results.attrs.get("run_options", "[]")))
     for name in per_run:  # solver options that the design set per run (Design.run_options)
-        frame[name] = [_plain(v) for v in np.asarray(chosen[name].values)]
+        frame[name] = [plain_value(v) for v in np.asarray(chosen[name].values)]
     if solver_options is None:
         options = stored_options(results.attrs)
         # The step and duration the runs really had (simulate records them), so that a later
@@ -124,13 +124,6 @@ def rerun(
         _check_rerun(chosen, solved)
     solved.attrs["solver_options"] = json.dumps(options, sort_keys=True)
     return solved
-
-
-def _plain(value: Any) -> Any:
-    """A stored option value as ``simulate`` takes it: a Python string or number."""
-    if isinstance(value, (bytes, np.bytes_)):
-        return value.decode()
-    return value.item() if isinstance(value, np.generic) else value
 
 
 def _check_rerun(stored: xr.Dataset, solved: xr.Dataset) -> None:

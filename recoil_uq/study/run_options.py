@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-__all__ = ["evaluate_with_run_options", "run_option_groups"]
+__all__ = ["evaluate_with_run_options", "run_option_groups", "plain_value"]
 
 
 def run_option_groups(
@@ -33,13 +33,21 @@ def run_option_groups(
     codes, uniques = pd.factorize(keys)
     groups = []
     for code in range(len(uniques)):
-        groups.append((dict(zip(columns, _plain(uniques[code]))), np.flatnonzero(codes == code)))
+        groups.append(
+            (
+                dict(zip(columns, (plain_value(v) for v in uniques[code]))),
+                np.flatnonzero(codes == code),
+            )
+        )
     return groups
 
 
-def _plain(values) -> list[object]:
-    """numpy scalars as Python values (``simulate`` checks its keywords' types)."""
-    return [value.item() if isinstance(value, np.generic) else value for value in values]
+def plain_value(value):
+    """A numpy scalar (or stored bytes) as the Python value ``simulate`` takes: it checks its
+    keywords' types."""
+    if isinstance(value, (bytes, np.bytes_)):
+        return value.decode()
+    return value.item() if isinstance(value, np.generic) else value
 
 
 def evaluate_with_run_options(

@@ -99,7 +99,6 @@ __all__ = [
     "SKIPPED_STATUS",
     "DEFAULT_QUANTILES",
     "DEFAULT_UNSAFE_PROBABILITY_LIMIT",
-    "FAILED_POLICIES",
     "AnalysisError",
     "FailedPolicy",
     "apply_failed_policy",
@@ -108,16 +107,6 @@ __all__ = [
     "not_run_fill",
     "logger",
 ]
-
-
-def __getattr__(name: str) -> Any:
-    """``FAILED_POLICIES``, the failed-run policies by design kind (the first the default), as
-    the module had them: read from the kinds' records (:data:`recoil_uq.study.kinds.KINDS`)."""
-    if name == "FAILED_POLICIES":
-        from recoil_uq.study.kinds import KINDS
-
-        return {kind.name: kind.failed_policies for kind in KINDS.values() if kind.failed_policies}
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def analyze(

@@ -209,7 +209,6 @@ def _runs(
     scales, words = margin_scales(results, checks, override)
     normalised = margins / scales
     normalised = np.where(np.isnan(normalised), np.where(fails, -np.inf, np.inf), normalised)
-    normalised = np.where(fails & (normalised >= 0), -0.0, normalised)  # a flag beats a margin
     for j, name in enumerate(checks):  # a passed precondition is not "closest to failing"
         if name in PRECONDITIONS:
             normalised[:, j] = np.where(fails[:, j], normalised[:, j], np.inf)
@@ -261,7 +260,6 @@ class _Grid:
         full = (*self.shape, self.n_phases)
         exists = np.zeros(full, dtype=bool)
         exists[self.index] = True
-        n_k = runs["margins"].shape[1]
 
         def laid(values: np.ndarray, fill: Any) -> np.ndarray:
             out = np.full(full + values.shape[1:], fill, dtype=values.dtype)
@@ -283,7 +281,7 @@ class _Grid:
         return {
             "exists": exists.any(axis=-1),
             "n_failing": failing.sum(axis=-1),
-            "n_fail_check": fails.sum(axis=-2) if n_k else np.zeros((*self.shape, 0), int),
+            "n_fail_check": fails.sum(axis=-2),
             "worst_phase": worst_phase,
             "worst_normalised": take(normalised),
             "worst_check": take(laid(runs["worst_check"], "")),
