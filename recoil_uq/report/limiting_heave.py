@@ -11,14 +11,11 @@ from recoil_uq.model.params import KIP
 from recoil_uq.report.figures.limiting_heave import plot_limiting_heave, row_text, setting_text
 from recoil_uq.report.page import Cell, Table, embed_figure, number_cell, text_cell
 from recoil_uq.report.settings import checks_text
+from recoil_uq.study.settings import factor_names_of
 
 __all__ = ["limiting_heave_section", "limiting_heave_findings"]
 
 _NA = Cell("–", "", "na")
-
-
-def _names(ds: xr.Dataset, attr: str) -> list[str]:
-    return [n.strip() for n in str(ds.attrs.get(attr, "")).split(",") if n.strip()]
 
 
 def _margin_cell(value: float, unit: str) -> Cell:
@@ -52,16 +49,16 @@ def _cell(ds: xr.Dataset, c: int, s: int, p: int) -> Cell:
 
 def _row_cells(ds: xr.Dataset, c: int) -> list[Cell]:
     part = ds.isel(condition=c)
-    cells = [number_cell(float(part[n].values), 5, strip=True) for n in _names(ds, "row_factors")]
+    cells = [number_cell(float(part[n].values), 5, strip=True) for n in factor_names_of(ds, "row")]
     top = float(part["operating_tension"].values)
     return [*cells, number_cell(top / 1e3, 5, strip=True), number_cell(top / KIP, 5, strip=True)]
 
 
 def _row_headers(ds: xr.Dataset) -> list[str]:
-    units = [str(ds[n].attrs.get("units", "")) for n in _names(ds, "row_factors")]
+    units = [str(ds[n].attrs.get("units", "")) for n in factor_names_of(ds, "row")]
     heads = [
         f"{n.replace('_', ' ')} [{u}]" if u else n.replace("_", " ")
-        for n, u in zip(_names(ds, "row_factors"), units)
+        for n, u in zip(factor_names_of(ds, "row"), units)
     ]
     return [*heads, "T_op [kN]", "T_op [kips]"]
 

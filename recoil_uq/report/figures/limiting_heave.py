@@ -10,6 +10,7 @@ from matplotlib.axes import Axes
 
 from recoil_uq.model.params import INCH, KIP
 from recoil_uq.report.figures.common import new_axes, set_title, value_text
+from recoil_uq.study.settings import factor_names_of
 
 __all__ = ["plot_limiting_heave", "row_text", "setting_text", "SETTING_ORDER"]
 
@@ -28,14 +29,12 @@ SETTING_ORDER = (
 )
 
 
-def _names(ds: xr.Dataset, attr: str) -> list[str]:
-    return [n.strip() for n in str(ds.attrs.get(attr, "")).split(",") if n.strip()]
-
-
 def row_text(ds: xr.Dataset, condition: int, *, tension: bool = True) -> str:
     """``"1500 m, 1400 kg/m3, T_op 1970 kips (8763 kN)"``: a row at its operating tension."""
     part = ds.isel(condition=condition)
-    words = [value_text(n, float(part[n].values), part[n].attrs) for n in _names(ds, "row_factors")]
+    words = [
+        value_text(n, float(part[n].values), part[n].attrs) for n in factor_names_of(ds, "row")
+    ]
     if tension:
         top = float(part["operating_tension"].values)
         words.append(f"T_op {top / KIP:.0f} kips ({top / 1e3:.0f} kN)")
@@ -45,7 +44,7 @@ def row_text(ds: xr.Dataset, condition: int, *, tension: bool = True) -> str:
 def setting_text(ds: xr.Dataset, setting: int) -> str:
     """``"lock, delay 0 s, 3 in (25 %)"``: one setting of the anti-recoil system in words."""
     part = ds.isel(setting=setting)
-    names = _names(ds, "setting_factors")
+    names = factor_names_of(ds, "setting")
     words = []
     for name in sorted(names, key=lambda n: SETTING_ORDER.index(n) if n in SETTING_ORDER else 99):
         value = part[name].values.item()
