@@ -26,6 +26,7 @@ if TYPE_CHECKING:  # the same names, for readers and type checkers (loaded lazil
     from recoil_uq.model.options import (
         DEFAULT_DURATION,
         DEFAULT_IRREGULAR_DURATION,
+        DEFAULT_RECOIL_WINDOW,
         OPTION_RULES,
         SolverOptions,
     )
@@ -62,7 +63,13 @@ _LAZY: dict[str, str] = {
     "force": "recoil_uq.model.guards",
     "METRICS": "recoil_uq.model.metrics",
     **dict.fromkeys(
-        ("DEFAULT_DURATION", "DEFAULT_IRREGULAR_DURATION", "OPTION_RULES", "SolverOptions"),
+        (
+            "DEFAULT_DURATION",
+            "DEFAULT_IRREGULAR_DURATION",
+            "DEFAULT_RECOIL_WINDOW",
+            "OPTION_RULES",
+            "SolverOptions",
+        ),
         "recoil_uq.model.options",
     ),
     **dict.fromkeys(
@@ -116,6 +123,7 @@ __all__ = [
     "RAO_NAMES",
     "DEFAULT_DURATION",
     "DEFAULT_IRREGULAR_DURATION",
+    "DEFAULT_RECOIL_WINDOW",
     "load_study",
     "run_study",
     "analyze_dir",

@@ -287,32 +287,34 @@ work caps (10 million integration steps) is refused unless --force."""
         choices=_choices("ars_trigger"),
         default=_default("ars_trigger"),
         help="what arms the valve: the EDS signal after --ars-delay (may be negative), the "
-        "stroke rate or the stroke reaching a level (default eds)",
+        "stroke rate or the stroke reaching a level " + _fallback_text("ars_trigger"),
     )
     rig.add_argument(
         "--ars-end-state",
         choices=_choices("ars_end_state"),
         default=_default("ars_end_state"),
         help="what follows the throttle: nothing, APV isolation or the cylinder lock "
-        "(default none)",
+        + _fallback_text("ars_end_state"),
     )
     rig.add_argument(
         "--ars-end-delay",
         type=float,
         default=_default("ars_end_delay"),
-        help="delay of the isolation or of the lock's arming after the closure [s] (default 0)",
+        help="delay of the isolation or of the lock's arming after the closure [s] "
+        + _fallback_text("ars_end_delay"),
     )
     rig.add_argument(
         "--units-lost-at-eds",
         type=int,
         default=_default("units_lost_at_eds"),
-        help="tensioner units lost at the disconnection (default 0)",
+        help="tensioner units lost at the disconnection " + _fallback_text("units_lost_at_eds"),
     )
     rig.add_argument(
         "--recoil-window",
         type=float,
         default=_default("recoil_window"),
-        help="recoil window of the rig's checks [s] (default 30, or the duration if shorter)",
+        help=f"recoil window of the rig's checks [s] (default {rq.DEFAULT_RECOIL_WINDOW:g}, or "
+        "the duration if shorter)",
     )
     rig.add_argument(
         "--criteria",
@@ -354,6 +356,14 @@ def _png_path(text: str) -> str:
 def _choices(option: str) -> tuple[str, ...]:
     """The values a choice option takes, from its one rule."""
     return rq.OPTION_RULES[option].choices
+
+
+def _fallback_text(option: str) -> str:
+    """``"(default eds)"``: what None means for an option, from its one rule."""
+    fallback = rq.OPTION_RULES[option].fallback
+    return (
+        f"(default {fallback:g})" if isinstance(fallback, (int, float)) else f"(default {fallback})"
+    )
 
 
 def _default(option: str):

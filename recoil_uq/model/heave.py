@@ -9,8 +9,8 @@ Two heaves with one interface, for a batch of samples:
 
 Each gives its components per sample (``amplitude``, ``frequency``, ``phase`` at t = 0,
 which the compiled kernel sums or tabulates), :meth:`at` (x0 and ẋ0 at given times, for the
-connected state at the start of a pre-release interval, model-spec-rig R3.1), :meth:`subset`
-and :meth:`summary` (the heave outputs of seastate-spec §4.3). :func:`build_heave` picks one
+connected state at the start of a pre-release interval, model-spec-rig R3.1) and
+:meth:`summary` (the heave outputs of seastate-spec §4.3). :func:`build_heave` picks one
 from the options.
 """
 
