@@ -38,7 +38,7 @@ from recoil_uq.model.options import OPTION_RULES, SEA_STATE_OPTIONS, stored_opti
 from recoil_uq.model.params import stored_parameters
 from recoil_uq.report.figures.common import collision_margin
 from recoil_uq.report.governing import governing_figure
-from recoil_uq.report.lead import lead
+from recoil_uq.report.lead import failing_runs, lead
 from recoil_uq.report.page import FigureImage, environment
 from recoil_uq.report.sections import (
     Reruns,
@@ -237,11 +237,7 @@ def render_report(
         "reproduction_file": REPRODUCTION_FILE,
         "factor_summary": factor_summary(results),
         "formulation": formulation_statement(results),
-        "n_unsafe": (
-            int((~np.asarray(results["safe"].values, dtype=bool)).sum())
-            if "safe" in results
-            else None
-        ),
+        "n_unsafe": int(failing_runs(results).sum()) if "safe" in results else None,
     }
     env = environment()
     html = env.get_template("report.html.j2").render(**context)

@@ -24,7 +24,7 @@ from recoil_uq.report.page import slug
 from recoil_uq.report.reproduction import find_run
 from recoil_uq.study.analysis import sweep_tables
 
-__all__ = ["Lead", "lead", "sweep_lead", "outcome_sentence", "LEAD_SENTENCES"]
+__all__ = ["Lead", "lead", "sweep_lead", "outcome_sentence", "failing_runs", "LEAD_SENTENCES"]
 
 #: At most this many sentences open a report.
 LEAD_SENTENCES = 3
@@ -56,6 +56,13 @@ def lead(
     return Lead(tuple(sentences[:LEAD_SENTENCES]), own.figures)
 
 
+def failing_runs(results: xr.Dataset) -> np.ndarray:
+    """The solved runs that fail an acceptance check (a run that could not be solved is
+    counted apart, as failed)."""
+    ok = np.asarray(succeeded(results), dtype=bool)
+    return ok & ~np.asarray(results["safe"].values, dtype=bool)
+
+
 def outcome_sentence(results: xr.Dataset) -> str:
     """How many runs fail an acceptance check (the force balance) or collide, and how many
     could not be solved."""
@@ -68,7 +75,7 @@ def outcome_sentence(results: xr.Dataset) -> str:
         else ""
     )
     if "safe" in results:
-        unsafe = ok & ~np.asarray(results["safe"].values, dtype=bool)
+        unsafe = failing_runs(results)
         if not unsafe.any():
             return f"Every one of the {solved} solved runs passes every acceptance check{unsolved}."
         checks = Counter(
