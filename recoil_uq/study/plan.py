@@ -21,8 +21,6 @@ from recoil_uq.model.guards import (
     bytes_per_run,
     integration_steps,
 )
-from recoil_uq.model.options import ResolvedOptions, SolverOptions
-from recoil_uq.model.params import wang_gao_2019
 from recoil_uq.model.physics.spectrum import dnv_peak_enhancement
 from recoil_uq.study.designs import DNV_LEVEL, Design
 from recoil_uq.study.kinds import KINDS, DesignColumns, kind_of
@@ -64,19 +62,15 @@ def design_estimate(study: Study, n: int | None = None) -> WorkEstimate | None:
 
 
 def _estimate(study: Study, runs: int) -> WorkEstimate:
-    options = _resolved(study)
+    options = study.resolved_options()
     # the design table and the factor coordinates of the results: two floats per column
     per_run = bytes_per_run(options) + 16.0 * len(design_factors(study))
     return WorkEstimate(int(runs), integration_steps(options), runs * per_run)
 
 
-def _resolved(study: Study) -> ResolvedOptions:
-    return SolverOptions.from_mapping(study.solver_options).resolve(wang_gao_2019)
-
-
 def check_design_size(study: Study, estimate: WorkEstimate) -> None:
     """Refuse a design above the work caps in one line: the estimate, how to force it."""
-    options = _resolved(study)
+    options = study.resolved_options()
     try:
         estimate.refuse(
             f"{study.source}: the {study.kind} design (runs of {options.duration:g} s at "

@@ -117,6 +117,8 @@ from typing import Any
 from recoil_uq.errors import StudyError
 from recoil_uq.model.factors import FACTORS
 from recoil_uq.model.metrics import ANALYSABLE_METRICS
+from recoil_uq.model.options import ResolvedOptions, SolverOptions
+from recoil_uq.model.params import wang_gao_2019
 from recoil_uq.study.designs import Distribution, FactorRange, HeaveBound, Sweep
 
 __all__ = [
@@ -226,6 +228,10 @@ class Study:
     def solver_options(self) -> dict[str, Any]:
         """Keyword options for ``recoil_uq.simulate`` (only those the file sets)."""
         return _unpack(self.solver)
+
+    def resolved_options(self) -> ResolvedOptions:
+        """The solver options of the runs, every default resolved (base parameters)."""
+        return SolverOptions.from_mapping(self.solver_options).resolve(wang_gao_2019)
 
     @property
     def design_options(self) -> dict[str, Any]:

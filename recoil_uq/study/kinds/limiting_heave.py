@@ -391,7 +391,7 @@ def build(study: Study, columns: DesignColumns) -> Design:
         _frequencies(options),
         options["phase_deg"],
         base=columns.base,
-        options=_resolved(study),
+        options=study.resolved_options(),
         parameters=wang_gao_2019,
         units=columns.units,
         tension_levels=options["tension_levels"],
@@ -399,10 +399,6 @@ def build(study: Study, columns: DesignColumns) -> Design:
         amplitude_start=options["amplitude_start"],
         amplitude_step=options["amplitude_step"],
     )
-
-
-def _resolved(study: Study):
-    return SolverOptions.from_mapping(study.solver_options).resolve(wang_gao_2019)
 
 
 def runs(study: Study, n: int | None) -> int:
@@ -413,7 +409,7 @@ def runs(study: Study, n: int | None) -> int:
     _, table = conditions(
         {name: values for name, values in options["rows"]},
         base,
-        _resolved(study),
+        study.resolved_options(),
         wang_gao_2019,
         options["tension_levels"],
     )
